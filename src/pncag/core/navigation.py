@@ -1,0 +1,84 @@
+"""Navigation-mode guidance: flying the ownship to its goal.
+
+The paper [1]_ has a navigation mode (Table 1) but does not say how the
+aircraft flies to its goal in it. Two standard laws are offered; both turn
+the velocity (the command is normal to ``v``, so the speed is held) and
+both are bounded by a turn-rate limit ``omega_max``:
+
+* :attr:`NavigationLaw.PURSUIT` (default): heading pursuit,
+  ``psi_dot = clip(k (lambda - psi), +-omega_max)``, where ``lambda`` is the
+  bearing of the goal and ``k`` the pursuit gain [1/s]. It flies to a fixed
+  goal from any heading, including one that points away from it.
+* :attr:`NavigationLaw.PN`: proportional navigation on the line of sight to
+  the goal, ``a = N_g |v| lambda_dot``; the classic missile law. From a
+  heading error above 90 degrees it may circle, so pursuit is the default.
+
+Pure, batched functions in SI units and radians.
+
+References
+----------
+.. [1] S.-C. Han and H. Bang, "Proportional navigation-based optimal collision
+   avoidance for UAVs", 2004.
+"""
+
+from __future__ import annotations
+
+from enum import Enum
+
+import numpy as np
+
+from .geometry import cross2, dot2, norm2, perp
+
+__all__ = ["NavigationLaw", "navigation_command"]
+
+
+class NavigationLaw(str, Enum):
+    """Law used in navigation mode."""
+
+    PURSUIT = "pursuit"
+    PN = "pn"
+
+
+def navigation_command(
+    p: np.ndarray,
+    v: np.ndarray,
+    goal: np.ndarray,
+    law: NavigationLaw,
+    gain: float,
+    max_turn_rate: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Acceleration that steers the ownship towards ``goal``.
+
+    Parameters
+    ----------
+    p, v, goal : ndarray, shape (..., 2)
+        Ownship position [m], velocity [m/s] and goal [m].
+    law : NavigationLaw
+    gain : float
+        Pursuit gain ``k`` [1/s], or the PN constant ``N_g`` [-].
+    max_turn_rate : float
+        ``omega_max`` [rad/s]; the lateral acceleration is at most
+        ``|v| omega_max``.
+
+    Returns
+    -------
+    accel : ndarray, shape (...)
+        Signed magnitude along the counter-clockwise normal of ``v``.
+    accel_vec : ndarray, shape (..., 2)
+    """
+    p, v, goal = (np.asarray(x, dtype=float) for x in (p, v, goal))
+    d = goal - p
+    speed = norm2(v)
+    if law is NavigationLaw.PURSUIT:
+        # heading error lambda - psi, frame free
+        err = np.arctan2(cross2(v, d), dot2(v, d))
+        turn = np.minimum(np.maximum(gain * err, -max_turn_rate), max_turn_rate)
+    elif law is NavigationLaw.PN:
+        d2 = dot2(d, d)
+        lam_dot = cross2(v, d) / np.where(d2 > 0.0, d2, 1.0)
+        turn = np.minimum(np.maximum(gain * lam_dot, -max_turn_rate), max_turn_rate)
+    else:  # pragma: no cover - Enum is closed
+        raise ValueError(f"unknown navigation law {law!r}")
+    accel = speed * turn
+    n_v = perp(v) / np.where(speed > 0.0, speed, 1.0)[..., None]
+    return accel, accel[..., None] * n_v
