@@ -1,0 +1,57 @@
+"""pncag: proportional-navigation collision avoidance guidance (Han & Bang, 2004).
+
+Layers, bottom up:
+
+* :mod:`pncag.core` - pure numerical core: geometry, guidance law, gains,
+  navigation, dynamics (SI units, radians, batched NumPy arrays);
+* :mod:`pncag.sim` - options, the encounter simulator and the closed-loop
+  gain optimiser;
+* :mod:`pncag.scenarios` - the paper's cases and TOML scenario files;
+* :mod:`pncag.report`, :mod:`pncag.plots`, :mod:`pncag.reproduce`,
+  :mod:`pncag.cli` - outputs and the command line.
+"""
+
+__version__ = "0.1.0"
+
+from .core.gains import closed_form_optimum, paper_optimal_nav_constant
+from .core.guidance import Mode, pncag_command
+from .core.navigation import NavigationLaw
+from .scenarios.cases import paper_case, paper_cases
+from .scenarios.files import ScenarioError, load_scenario
+from .scenarios.model import Scenario
+from .sim.config import (
+    Encounter,
+    FixedGain,
+    GuidanceConfig,
+    NavigationConfig,
+    PaperOptimalGain,
+    SimulationConfig,
+)
+from .sim.encounter import EncounterResult, EncounterSummary, simulate_encounter, simulate_encounters
+from .sim.tuning import compare_optimal_gains, direct_optimal_nav_constant
+
+__all__ = [
+    "__version__",
+    "Encounter",
+    "EncounterResult",
+    "EncounterSummary",
+    "FixedGain",
+    "GuidanceConfig",
+    "Mode",
+    "NavigationConfig",
+    "NavigationLaw",
+    "PaperOptimalGain",
+    "Scenario",
+    "ScenarioError",
+    "SimulationConfig",
+    "closed_form_optimum",
+    "compare_optimal_gains",
+    "direct_optimal_nav_constant",
+    "load_scenario",
+    "paper_case",
+    "paper_cases",
+    "paper_optimal_nav_constant",
+    "pncag_command",
+    "simulate_encounter",
+    "simulate_encounters",
+]

@@ -71,7 +71,8 @@ class PNCommand(NamedTuple):
     accel_vec : ndarray, shape (..., 2)
         The acceleration vector [m/s^2].
     theta_dot : ndarray, shape (...)
-        Its rate as used by the law [rad/s] (with the tangent-length floor).
+        Rate of the avoidance direction as used by the law [rad/s] (with
+        the tangent-length floor; 0 once the obstacle is no longer ahead).
     """
 
     accel: np.ndarray
@@ -231,7 +232,7 @@ def pncag_command(
     # (1) a = N v_rel theta_dot
     a = saturate(np.where(ahead, N * w * td, 0.0), accel_limit)
     n_rel = perp(v_rel) / np.where(w > 0.0, w, 1.0)[..., None]
-    return PNCommand(accel=a, accel_vec=a[..., None] * n_rel, theta_dot=td)
+    return PNCommand(accel=a, accel_vec=a[..., None] * n_rel, theta_dot=np.where(ahead, td, 0.0))
 
 
 def avoidance_complete(r: np.ndarray, v_rel: np.ndarray, R_P: np.ndarray) -> np.ndarray:

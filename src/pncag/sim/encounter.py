@@ -282,13 +282,19 @@ def simulate_encounters(
         """Signed accel, accel vector and |theta_dot| for every encounter."""
         p, v, p_T, v_T = unpack_state(y_s)
         in_avoid = mode_s == _AVOID
-        avoid = pncag_command(p_T - p, v - v_T, R_P, np.where(in_avoid, N, 2.0), side, dt, a_lim)
+        any_avoid = bool(in_avoid.any())
+        if any_avoid:
+            avoid = pncag_command(p_T - p, v - v_T, R_P, np.where(in_avoid, N, 2.0), side, dt, a_lim)
+            if in_avoid.all():
+                return avoid.accel, avoid.accel_vec, np.abs(avoid.theta_dot)
         a_nav, _ = navigation_command(p, v, goal, navigation.law, navigation.gain, navigation.max_turn_rate)
         a_nav = saturate(a_nav, a_lim)
         speed = norm2(v)
-        n_v = perp(v) / np.where(speed > 0.0, speed, 1.0)[:, None]
+        nav_vec = a_nav[:, None] * perp(v) / np.where(speed > 0.0, speed, 1.0)[:, None]
+        if not any_avoid:
+            return a_nav, nav_vec, np.zeros(M)
         a = np.where(in_avoid, avoid.accel, a_nav)
-        a_vec = np.where(in_avoid[:, None], avoid.accel_vec, a_nav[:, None] * n_v)
+        a_vec = np.where(in_avoid[:, None], avoid.accel_vec, nav_vec)
         return a, a_vec, np.where(in_avoid, np.abs(avoid.theta_dot), 0.0)
 
     n_steps = int(math.ceil(simulation.t_max / dt - 1e-9))

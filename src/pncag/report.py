@@ -1,0 +1,136 @@
+"""Summary records of simulated encounters and the files they are written to.
+
+Every file is written to a temporary name in the same folder and then
+renamed over the target, so an interrupted run never leaves a half-written
+file and earlier results stay intact.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+import tempfile
+from pathlib import Path
+
+from .sim.encounter import EncounterResult
+
+__all__ = ["JSON_KEYS", "summary_record", "json_record", "format_markdown", "write_text_atomic", "write_figure_atomic", "write_tables"]
+
+#: Keys of the JSON object for one encounter (``reproduce --json``, ``simulate --json``).
+JSON_KEYS = (
+    "case",
+    "N",
+    "K",
+    "min_separation_m",
+    "t_min_separation_s",
+    "avoidance_time_s",
+    "max_accel_mps2",
+    "arrival_time_s",
+)
+
+_TABLE_COLUMNS = (
+    ("case", "case", "{}"),
+    ("N", "N", "{:.4f}"),
+    ("K", "K", "{:g}"),
+    ("min_separation_m", "min sep [m]", "{:.3f}"),
+    ("min_separation_ratio", "min sep / R_P", "{:.6f}"),
+    ("t_min_separation_s", "t(min sep) [s]", "{:.2f}"),
+    ("avoidance_time_s", "avoidance [s]", "{:.1f}"),
+    ("max_accel_mps2", "max \\|a\\| [m/s^2]", "{:.3f}"),
+    ("accel_integral_mps", "int \\|a\\| dt [m/s]", "{:.2f}"),
+    ("max_cross_track_m", "max cross-track [m]", "{:.0f}"),
+    ("arrival_time_s", "arrival [s]", "{:.2f}"),
+    ("final_speed_mps", "final speed [m/s]", "{:.2f}"),
+)
+
+
+def _clean(x: float | None) -> float | None:
+    return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else x
+
+
+def summary_record(case: str, result: EncounterResult) -> dict:
+    """The summary of one encounter as a flat dict: :data:`JSON_KEYS` first, then extras."""
+    s = result.summary
+    R_P = result.guidance.safety_radius
+    return {
+        "case": case,
+        "N": s.nav_constant,
+        "K": s.weight,
+        "min_separation_m": s.min_separation,
+        "t_min_separation_s": s.t_min_separation,
+        "avoidance_time_s": s.avoidance_time,
+        "max_accel_mps2": s.max_accel,
+        "arrival_time_s": s.arrival_time,
+        "min_separation_ratio": s.min_separation / R_P,
+        "safety_radius_m": R_P,
+        "accel_integral_mps": s.accel_integral,
+        "max_cross_track_m": s.max_cross_track,
+        "final_speed_mps": s.final_speed,
+        "arrived": s.arrived,
+        "avoidance_entries": s.avoidance_entries,
+        "avoidance_exits": s.avoidance_exits,
+        "dt_s": float(result.t[1] - result.t[0]) if len(result.t) > 1 else None,
+    }
+
+
+def json_record(record: dict) -> dict:
+    """Only the :data:`JSON_KEYS` of a record, with non-finite numbers as null."""
+    return {k: _clean(record[k]) for k in JSON_KEYS}
+
+
+def format_markdown(records: list[dict]) -> str:
+    """A Markdown table of the records' main columns."""
+    head = "| " + " | ".join(title for _, title, _ in _TABLE_COLUMNS) + " |"
+    rule = "|" + "|".join("---" for _ in _TABLE_COLUMNS) + "|"
+    rows = []
+    for rec in records:
+        cells = []
+        for key, _, fmt in _TABLE_COLUMNS:
+            value = rec.get(key)
+            cells.append("-" if value is None else fmt.format(value))
+        rows.append("| " + " | ".join(cells) + " |")
+    return "\n".join([head, rule, *rows]) + "\n"
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and a rename."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_figure_atomic(fig, path: Path, dpi: int = 110) -> None:
+    """Save a matplotlib figure as PNG through a temporary file and a rename."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".png", dir=path.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=dpi, format="png")
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_tables(records: list[dict], out_dir: Path) -> list[Path]:
+    """Write ``results.csv`` (every field) and ``results.md`` (main columns)."""
+    out_dir = Path(out_dir)
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(records[0].keys()), lineterminator="\n")
+    writer.writeheader()
+    for rec in records:
+        writer.writerow({k: ("" if v is None else v) for k, v in rec.items()})
+    csv_path, md_path = out_dir / "results.csv", out_dir / "results.md"
+    write_text_atomic(csv_path, buf.getvalue())
+    write_text_atomic(md_path, format_markdown(records))
+    return [csv_path, md_path]

@@ -1,0 +1,72 @@
+"""The paper's Cases I-III, reproduced: simulations, figures and tables."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+from typing import Callable
+
+from .report import summary_record, write_figure_atomic, write_tables
+from .scenarios.cases import paper_cases
+from .scenarios.model import Scenario
+from .sim.encounter import EncounterResult, simulate_encounters
+
+__all__ = ["run_scenarios", "reproduce", "write_outputs"]
+
+
+def _stderr(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+def run_scenarios(scenarios: list[Scenario]) -> list[EncounterResult]:
+    """Simulate scenarios that share navigation and simulation options, side by side."""
+    nav, sim = scenarios[0].navigation, scenarios[0].simulation
+    if any(s.navigation != nav or s.simulation != sim for s in scenarios):
+        return [s.run() for s in scenarios]
+    return simulate_encounters([s.encounter for s in scenarios], [s.guidance for s in scenarios], nav, sim)
+
+
+def write_outputs(
+    names: list[str], results: list[EncounterResult], out_dir: Path, progress: Callable[[str], None] = _stderr
+) -> list[dict]:
+    """Write ``case_<name>.png`` for each result, then ``results.csv`` and ``results.md``."""
+    import matplotlib.pyplot as plt
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    records = []
+    for name, res in zip(names, results):
+        fig, _ = res.plot(title=f"PNCAG, case {name}")
+        path = out_dir / f"case_{name}.png"
+        write_figure_atomic(fig, path)
+        plt.close(fig)
+        progress(f"wrote {path}")
+        records.append(summary_record(name, res))
+    for path in write_tables(records, out_dir):
+        progress(f"wrote {path}")
+    return records
+
+
+def reproduce(
+    out_dir: Path,
+    *,
+    safety_radius: float | None = None,
+    nav_constant: float | None = None,
+    weight: float | None = None,
+    dt: float | None = None,
+    progress: Callable[[str], None] = _stderr,
+) -> list[dict]:
+    """Run Cases I-III with the given options and write figures and tables to ``out_dir``.
+
+    Returns one summary record per case (see :func:`pncag.report.summary_record`).
+    """
+    scenarios = [
+        s.with_options(safety_radius=safety_radius, nav_constant=nav_constant, weight=weight, dt=dt)
+        for s in paper_cases()
+    ]
+    t0 = time.perf_counter()
+    progress(f"simulating cases I, II, III (dt = {scenarios[0].simulation.dt:g} s) ...")
+    results = run_scenarios(scenarios)
+    progress(f"simulated in {time.perf_counter() - t0:.1f} s")
+    return write_outputs([s.name for s in scenarios], results, out_dir, progress)

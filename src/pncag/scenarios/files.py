@@ -1,0 +1,374 @@
+"""Scenario files: TOML, read with :mod:`tomllib` and validated in full.
+
+The format (every length in metres, speed in m/s, time in s; angles in
+radians counter-clockwise from the x (east) axis, or in degrees under the
+same key with a ``_deg`` suffix, converted once here)::
+
+    name = "crossing"                 # optional; default: the file's stem
+
+    [ownship]
+    position = [0.0, 0.0]             # required
+    goal = [0.0, 20000.0]             # required
+    velocity = [0.0, 100.0]           # either velocity ...
+    # speed = 100.0                   # ... or speed and heading / heading_deg
+    # heading_deg = 90.0
+
+    [[obstacles]]                     # a list; this version simulates one
+    position = [-10000.0, 10000.0]    # required
+    speed = 100.0                     # velocity, or speed and heading
+    heading_deg = 0.0
+
+    [guidance]                        # optional table
+    safety_radius = 1000.0            # R_P, default 1000
+    nav_constant = 3.0                # N > 1 (default 3) ...
+    # weight_K = 0.75                 # ... or K in [0, 1): N from (33)-(34)
+    # accel_limit = 30.0              # |a| limit [m/s^2], default none
+
+    [navigation]                      # optional table
+    law = "pursuit"                   # or "pn"
+    # gain = 0.2                      # 1/s for pursuit, N_g for pn
+    # max_turn_rate_deg = 3.0
+    # goal_tolerance = 50.0
+
+    [simulation]                      # optional table
+    dt = 0.1
+    t_max = 600.0
+
+Validation collects every problem before it reports, each with its field
+path (``obstacles[0].speed``), what was expected and what was found, and
+raises :class:`ScenarioError`.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Any, NamedTuple
+
+from ..core.navigation import NavigationLaw
+from ..sim.config import (
+    DEFAULT_NAV_CONSTANT,
+    DEFAULT_SAFETY_RADIUS,
+    Encounter,
+    FixedGain,
+    GuidanceConfig,
+    NavigationConfig,
+    PaperOptimalGain,
+    SimulationConfig,
+)
+from .model import Scenario
+
+__all__ = ["Problem", "ScenarioError", "load_scenario", "parse_scenario"]
+
+_TOP_KEYS = ("name", "description", "ownship", "obstacles", "guidance", "navigation", "simulation")
+_OWNSHIP_KEYS = ("position", "goal", "velocity", "speed", "heading", "heading_deg")
+_OBSTACLE_KEYS = ("position", "velocity", "speed", "heading", "heading_deg")
+_GUIDANCE_KEYS = ("safety_radius", "nav_constant", "weight_K", "accel_limit")
+_NAVIGATION_KEYS = ("law", "gain", "max_turn_rate", "max_turn_rate_deg", "goal_tolerance")
+_SIMULATION_KEYS = ("dt", "t_max")
+
+
+class Problem(NamedTuple):
+    """One validation problem: the field's path and what is wrong with it."""
+
+    field: str
+    message: str
+
+    def __str__(self) -> str:
+        return f"{self.field}: {self.message}"
+
+
+class ScenarioError(ValueError):
+    """A scenario file that cannot be used; lists every problem found.
+
+    Attributes
+    ----------
+    source : str
+        The file (or ``"<string>"``).
+    problems : list of Problem
+    """
+
+    def __init__(self, source: str, problems: list[Problem]):
+        self.source = source
+        self.problems = list(problems)
+        lines = [f"{source}: {p}" for p in self.problems]
+        head = f"{source}: {len(self.problems)} problem{'s' if len(self.problems) != 1 else ''} in the scenario"
+        super().__init__("\n".join([head, *lines]) if len(lines) > 1 else lines[0])
+
+
+def _found(value: Any) -> str:
+    if isinstance(value, bool):
+        return f"boolean {str(value).lower()}"
+    if isinstance(value, (int, float)):
+        return f"{value!r}"
+    if isinstance(value, str):
+        return f"string {value!r}"
+    if isinstance(value, list):
+        return f"a list of {len(value)} item{'s' if len(value) != 1 else ''}"
+    if isinstance(value, dict):
+        return "a table"
+    return type(value).__name__
+
+
+class _Reader:
+    """Collects problems while reading a parsed TOML document."""
+
+    def __init__(self) -> None:
+        self.problems: list[Problem] = []
+
+    def add(self, field: str, message: str) -> None:
+        self.problems.append(Problem(field, message))
+
+    def expect(self, field: str, expected: str, found: str) -> None:
+        self.add(field, f"expected {expected}, found {found}")
+
+    def table(self, doc: dict, key: str, path: str, allowed: tuple[str, ...], required: bool) -> dict | None:
+        if key not in doc:
+            if required:
+                self.add(path, "missing (a required table)")
+            return None if required else {}
+        value = doc[key]
+        if not isinstance(value, dict):
+            self.expect(path, "a table", _found(value))
+            return None
+        self.unknown(value, path, allowed)
+        return value
+
+    def unknown(self, table: dict, path: str, allowed: tuple[str, ...]) -> None:
+        for key in table:
+            if key not in allowed:
+                self.add(f"{path}.{key}" if path else key, f"unknown key (expected one of: {', '.join(allowed)})")
+
+    def number(self, table: dict, key: str, path: str, required: bool = False) -> float | None:
+        field = f"{path}.{key}"
+        if key not in table:
+            if required:
+                self.add(field, "missing (expected a number)")
+            return None
+        value = table[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.expect(field, "a number", _found(value))
+            return None
+        if not math.isfinite(value):
+            self.expect(field, "a finite number", _found(value))
+            return None
+        return float(value)
+
+    def vector(self, table: dict, key: str, path: str, required: bool = False) -> tuple[float, float] | None:
+        field = f"{path}.{key}"
+        if key not in table:
+            if required:
+                self.add(field, "missing (expected a list of 2 numbers)")
+            return None
+        value = table[key]
+        if not isinstance(value, list) or len(value) != 2:
+            self.expect(field, "a list of 2 numbers", _found(value))
+            return None
+        out = []
+        for i, item in enumerate(value):
+            if isinstance(item, bool) or not isinstance(item, (int, float)):
+                self.expect(f"{field}[{i}]", "a number", _found(item))
+                return None
+            if not math.isfinite(item):
+                self.expect(f"{field}[{i}]", "a finite number", _found(item))
+                return None
+            out.append(float(item))
+        return (out[0], out[1])
+
+    def angle(self, table: dict, key: str, path: str) -> float | None:
+        """An angle in radians from ``key`` or ``key_deg`` (not both)."""
+        if key in table and f"{key}_deg" in table:
+            self.add(f"{path}.{key}", f"expected one of {key} (rad) or {key}_deg, found both")
+            return None
+        if f"{key}_deg" in table:
+            value = self.number(table, f"{key}_deg", path)
+            return None if value is None else math.radians(value)
+        return self.number(table, key, path)
+
+    def velocity(self, table: dict, path: str) -> tuple[float, float] | None:
+        """``velocity``, or ``speed`` with ``heading``/``heading_deg``."""
+        has_polar = any(k in table for k in ("speed", "heading", "heading_deg"))
+        if "velocity" in table and has_polar:
+            self.add(f"{path}.velocity", "expected either velocity or speed and heading, found both")
+            return None
+        if "velocity" in table:
+            return self.vector(table, "velocity", path)
+        if not has_polar:
+            self.add(f"{path}.velocity", "missing (expected velocity = [vx, vy], or speed and heading)")
+            return None
+        speed = self.number(table, "speed", path, required=True)
+        if "heading" not in table and "heading_deg" not in table:
+            self.add(f"{path}.heading", "missing (expected heading [rad] or heading_deg, with speed)")
+            return None
+        heading = self.angle(table, "heading", path)
+        if speed is None or heading is None:
+            return None
+        if speed < 0.0:
+            self.expect(f"{path}.speed", "a speed >= 0", _found(speed))
+            return None
+        return (speed * math.cos(heading), speed * math.sin(heading))
+
+
+def parse_scenario(text: str, source: str = "<string>", default_name: str = "scenario") -> Scenario:
+    """Parse and validate the TOML text of a scenario.
+
+    Raises
+    ------
+    ScenarioError
+        With every problem found (invalid TOML is one problem).
+    """
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(source, [Problem("<file>", f"expected valid TOML, found a syntax error: {exc}")]) from None
+    rd = _Reader()
+    rd.unknown(doc, "", _TOP_KEYS)
+
+    name = doc.get("name", default_name)
+    if not isinstance(name, str) or not name:
+        rd.expect("name", "a non-empty string", _found(name))
+        name = default_name
+    if "description" in doc and not isinstance(doc["description"], str):
+        rd.expect("description", "a string", _found(doc["description"]))
+
+    own = rd.table(doc, "ownship", "ownship", _OWNSHIP_KEYS, required=True)
+    own_pos = own_vel = goal = None
+    if own is not None:
+        own_pos = rd.vector(own, "position", "ownship", required=True)
+        goal = rd.vector(own, "goal", "ownship", required=True)
+        own_vel = rd.velocity(own, "ownship")
+        if own_vel is not None and math.hypot(*own_vel) == 0.0:
+            rd.expect("ownship.speed" if "speed" in own else "ownship.velocity", "a non-zero ownship speed", "0")
+            own_vel = None
+
+    obstacles = []
+    raw_obs = doc.get("obstacles")
+    if raw_obs is None:
+        rd.add("obstacles", "missing (expected a list of obstacle tables, [[obstacles]])")
+    elif not isinstance(raw_obs, list) or not all(isinstance(o, dict) for o in raw_obs):
+        rd.expect("obstacles", "a list of tables ([[obstacles]])", _found(raw_obs))
+    elif len(raw_obs) != 1:
+        rd.expect("obstacles", "exactly 1 obstacle (several are not simulated in this version)", f"{len(raw_obs)}")
+    else:
+        for i, ob in enumerate(raw_obs):
+            path = f"obstacles[{i}]"
+            rd.unknown(ob, path, _OBSTACLE_KEYS)
+            obstacles.append((rd.vector(ob, "position", path, required=True), rd.velocity(ob, path)))
+
+    guid = rd.table(doc, "guidance", "guidance", _GUIDANCE_KEYS, required=False)
+    R_P, gain, accel_limit = DEFAULT_SAFETY_RADIUS, FixedGain(DEFAULT_NAV_CONSTANT), None
+    if guid is not None:
+        value = rd.number(guid, "safety_radius", "guidance")
+        if value is not None:
+            if value <= 0.0:
+                rd.expect("guidance.safety_radius", "a safety radius R_P > 0 m", _found(value))
+            else:
+                R_P = value
+        if "nav_constant" in guid and "weight_K" in guid:
+            rd.add("guidance.nav_constant", "expected one of nav_constant (N) or weight_K (K), found both")
+        else:
+            N = rd.number(guid, "nav_constant", "guidance")
+            if N is not None:
+                if N <= 1.0:
+                    rd.expect("guidance.nav_constant", "N > 1 (convergence condition, eq. (10))", _found(N))
+                else:
+                    gain = FixedGain(N)
+            K = rd.number(guid, "weight_K", "guidance")
+            if K is not None:
+                if not 0.0 <= K < 1.0:
+                    rd.expect("guidance.weight_K", "a cost weight K in [0, 1) (eqs. (19), (33))", _found(K))
+                else:
+                    gain = PaperOptimalGain(K)
+        value = rd.number(guid, "accel_limit", "guidance")
+        if value is not None:
+            if value <= 0.0:
+                rd.expect("guidance.accel_limit", "an acceleration limit > 0 m/s^2 (omit it for none)", _found(value))
+            else:
+                accel_limit = value
+
+    nav = rd.table(doc, "navigation", "navigation", _NAVIGATION_KEYS, required=False)
+    nav_kwargs: dict[str, Any] = {}
+    if nav is not None:
+        if "law" in nav:
+            law = nav["law"]
+            valid = [m.value for m in NavigationLaw]
+            if not isinstance(law, str) or law not in valid:
+                rd.expect("navigation.law", f"one of {', '.join(repr(v) for v in valid)}", _found(law))
+            else:
+                nav_kwargs["law"] = NavigationLaw(law)
+        for key, out_key, value in (
+            ("gain", "gain", rd.number(nav, "gain", "navigation")),
+            ("max_turn_rate", "max_turn_rate", rd.angle(nav, "max_turn_rate", "navigation")),
+            ("goal_tolerance", "goal_tolerance", rd.number(nav, "goal_tolerance", "navigation")),
+        ):
+            if value is None:
+                continue
+            if value <= 0.0:
+                field = key if key in nav else f"{key}_deg"
+                rd.expect(f"navigation.{field}", "a number > 0", _found(value))
+            else:
+                nav_kwargs[out_key] = value
+
+    simt = rd.table(doc, "simulation", "simulation", _SIMULATION_KEYS, required=False)
+    dt, t_max = SimulationConfig.dt, SimulationConfig.t_max
+    if simt is not None:
+        for key in ("dt", "t_max"):
+            value = rd.number(simt, key, "simulation")
+            if value is None:
+                continue
+            if value <= 0.0:
+                rd.expect(f"simulation.{key}", "a time > 0 s", _found(value))
+            elif key == "dt":
+                dt = value
+            else:
+                t_max = value
+        if dt >= t_max and dt > 0 and t_max > 0:
+            rd.expect("simulation.dt", f"dt < t_max = {t_max:g} s", _found(dt))
+
+    if own_pos is not None and len(obstacles) == 1 and obstacles[0][0] is not None:
+        ox, oy = obstacles[0][0]
+        rng = math.hypot(ox - own_pos[0], oy - own_pos[1])
+        if rng <= R_P:
+            rd.expect(
+                "ownship.position",
+                f"a start outside the safety circle of obstacles[0] (range > safety_radius = {R_P:g} m)",
+                f"range {rng:g} m",
+            )
+
+    if rd.problems:
+        raise ScenarioError(source, rd.problems)
+    (ob_pos, ob_vel), = obstacles
+    return Scenario(
+        name=name,
+        encounter=Encounter(own_pos, own_vel, goal, ob_pos, ob_vel),
+        guidance=GuidanceConfig(safety_radius=R_P, gain=gain, accel_limit=accel_limit),
+        navigation=NavigationConfig(**nav_kwargs),
+        simulation=SimulationConfig(dt=dt, t_max=t_max),
+    )
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file (see the module docs for the format).
+
+    Raises
+    ------
+    ScenarioError
+        If the file cannot be read, is not valid TOML or UTF-8, or fails
+        validation; the message names the file and every field at fault.
+    """
+    path = Path(path)
+    source = str(path)
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise ScenarioError(source, [Problem("<file>", "expected a readable scenario file, found no such file")]) from None
+    except IsADirectoryError:
+        raise ScenarioError(source, [Problem("<file>", "expected a readable scenario file, found a directory")]) from None
+    except OSError as exc:
+        raise ScenarioError(source, [Problem("<file>", f"expected a readable scenario file, found: {exc.strerror}")]) from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(source, [Problem("<file>", f"expected UTF-8 text, found an invalid byte at offset {exc.start}")]) from None
+    return parse_scenario(text, source=source, default_name=path.stem)

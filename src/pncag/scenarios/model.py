@@ -1,0 +1,63 @@
+"""A named scenario: one encounter and the options to simulate it."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+from ..sim.config import (
+    Encounter,
+    FixedGain,
+    GuidanceConfig,
+    NavigationConfig,
+    PaperOptimalGain,
+    SimulationConfig,
+)
+from ..sim.encounter import EncounterResult, simulate_encounter
+
+__all__ = ["Scenario"]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """An encounter with its guidance, navigation and simulation options.
+
+    Attributes
+    ----------
+    name : str
+    encounter : Encounter
+    guidance : GuidanceConfig
+    navigation : NavigationConfig
+    simulation : SimulationConfig
+    """
+
+    name: str
+    encounter: Encounter
+    guidance: GuidanceConfig = field(default_factory=GuidanceConfig)
+    navigation: NavigationConfig = field(default_factory=NavigationConfig)
+    simulation: SimulationConfig = field(default_factory=SimulationConfig)
+
+    def run(self) -> EncounterResult:
+        """Simulate the scenario (:func:`pncag.sim.encounter.simulate_encounter`)."""
+        return simulate_encounter(self.encounter, self.guidance, self.navigation, self.simulation)
+
+    def with_options(
+        self,
+        *,
+        safety_radius: float | None = None,
+        nav_constant: float | None = None,
+        weight: float | None = None,
+        dt: float | None = None,
+    ) -> "Scenario":
+        """A copy with some options replaced (``nav_constant`` and ``weight`` exclude each other)."""
+        if nav_constant is not None and weight is not None:
+            raise ValueError("nav_constant, weight: expected at most one of them, found both")
+        guidance = self.guidance
+        if safety_radius is not None:
+            guidance = dataclasses.replace(guidance, safety_radius=safety_radius)
+        if nav_constant is not None:
+            guidance = dataclasses.replace(guidance, gain=FixedGain(nav_constant))
+        if weight is not None:
+            guidance = dataclasses.replace(guidance, gain=PaperOptimalGain(weight))
+        simulation = self.simulation if dt is None else dataclasses.replace(self.simulation, dt=dt)
+        return dataclasses.replace(self, guidance=guidance, simulation=simulation)
