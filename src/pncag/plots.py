@@ -79,7 +79,8 @@ def plot_encounter(result: EncounterResult, title: str | None = None):
     a.plot(*(np.asarray(result.encounter.goal) / 1e3), "k*", ms=10, label="goal")
     a.plot(*own[0], "s", color="C0", ms=5)
     a.plot(*obs[0], "s", color="C3", ms=5)
-    a.set(xlabel="x [km]", ylabel="y [km]", title="Inertial trajectories", aspect="equal")
+    a.set(xlabel="x [km]", ylabel="y [km]", title="Inertial trajectories")
+    a.set_aspect("equal", adjustable="datalim")
     a.legend(fontsize=8, loc="best")
 
     a = ax["rel"]
@@ -128,7 +129,8 @@ def plot_encounter(result: EncounterResult, title: str | None = None):
         f"K = {s.weight:g}" if s.weight is not None else "K = - (fixed N)",
         f"min separation = {s.min_separation:.2f} m at t = {s.t_min_separation:.2f} s",
         f"time in avoidance = {s.avoidance_time:.1f} s",
-        f"max |a| = {s.max_accel:.3f} m/s^2,  int |a| dt = {s.accel_integral:.2f} m/s",
+        f"max |a| = {s.max_accel:.3f} m/s^2 (avoidance {s.max_avoidance_accel:.3f})",
+        f"int |a| dt = {s.accel_integral:.2f} m/s",
         f"max cross-track = {s.max_cross_track:.0f} m",
         f"arrival = {s.arrival_time:.1f} s" if s.arrival_time is not None else "goal not reached",
         f"final speed = {s.final_speed:.2f} m/s",

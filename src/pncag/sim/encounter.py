@@ -67,7 +67,9 @@ class EncounterSummary:
     avoidance_time : float
         Total time in avoidance mode [s].
     max_accel : float
-        Largest commanded ``|a|`` at the samples [m/s^2].
+        Largest commanded ``|a|`` at the samples [m/s^2], in either mode.
+    max_avoidance_accel : float
+        The same, over avoidance mode only (0 if there was none).
     accel_integral : float
         ``integral |a| dt`` [m/s].
     max_cross_track : float
@@ -95,6 +97,7 @@ class EncounterSummary:
     t_min_separation: float
     avoidance_time: float
     max_accel: float
+    max_avoidance_accel: float
     accel_integral: float
     max_cross_track: float
     arrived: bool
@@ -377,6 +380,7 @@ def simulate_encounters(
             t_min_separation=float(t_min[i]),
             avoidance_time=float(avoid_time[i]),
             max_accel=float(np.max(np.abs(A[i, :n]))),
+            max_avoidance_accel=float(np.max(np.abs(A[i, :n]) * (MODE[i, :n] == _AVOID))),
             accel_integral=float(a_integral[i]),
             max_cross_track=float(np.max(cross_track)),
             arrived=arrived,

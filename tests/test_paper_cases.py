@@ -1,0 +1,75 @@
+"""Acceptance: the paper's Cases I-III (Tables 2-3), convergence in dt, and the optimal N."""
+
+import math
+
+import pytest
+
+from pncag.core.gains import closed_form_optimum
+from pncag.reproduce import run_scenarios
+from pncag.scenarios.cases import CASE_NAMES, paper_case, paper_cases
+from pncag.sim.tuning import compare_optimal_gains
+
+R_P = 1000.0
+
+
+def _check_case(res):
+    s = res.summary
+    assert 0.999 * R_P <= s.min_separation <= 1.01 * R_P
+    assert s.avoidance_entries == 1 and s.avoidance_exits == 1
+    assert s.arrived
+
+
+def test_cases_with_default_N():
+    for res in run_scenarios(paper_cases()):
+        _check_case(res)
+        assert res.summary.nav_constant == 3.0
+
+
+def test_cases_with_paper_optimal_N():
+    results = run_scenarios([c.with_options(weight=0.75) for c in paper_cases()])
+    for res in results:
+        _check_case(res)
+        assert res.summary.weight == 0.75 and res.summary.nav_constant > closed_form_optimum(0.75)
+
+
+def test_case_I_obstacle_flies_east_and_cases_meet_at_0_10km():
+    # PAPER_NOTES 4: the aircraft meet at (0, 10) km if nobody manoeuvres
+    for name in CASE_NAMES:
+        e = paper_case(name).encounter
+        t = 10_000.0 / e.ownship_velocity[1]
+        x = e.obstacle_position[0] + e.obstacle_velocity[0] * t
+        y = e.obstacle_position[1] + e.obstacle_velocity[1] * t
+        assert math.hypot(x, y - 10_000.0) < 50.0, name
+    assert paper_case("I").encounter.obstacle_velocity == pytest.approx((100.0, 0.0), abs=1e-12)
+
+
+def test_head_on_cases_turn_right():
+    # Cases I and III put v_rel on the LOS: the tie is broken to the right (PAPER_NOTES 10)
+    for name in ("I", "III"):
+        res = paper_case(name).run()
+        assert res.summary.xi_0 < 0  # clockwise tangent
+        i = int(res.summary.t_min_separation / 0.1)
+        assert res.ownship_position[i, 0] > 0  # passes east of the collision point
+
+
+@pytest.mark.slow
+def test_results_converge_as_dt_shrinks():
+    seps = {}
+    for dt in (0.1, 0.05, 0.01):
+        for res, name in zip(run_scenarios([c.with_options(dt=dt) for c in paper_cases()]), CASE_NAMES):
+            assert res.summary.arrived, (name, dt)
+            assert res.summary.avoidance_exits == 1, (name, dt)
+            seps.setdefault(name, []).append(res.summary.min_separation)
+    for name, values in seps.items():
+        assert (max(values) - min(values)) / min(values) < 1e-3, (name, values)
+
+
+def test_optimal_gain_comparison_on_case_II():
+    g = compare_optimal_gains(paper_case("II").encounter, 0.75)
+    assert g.residual < 1e-10
+    # the closed-loop minimiser lands on the mu-free closed form ...
+    assert g.N_direct == pytest.approx(g.N_closed_form, abs=0.02)
+    # ... and costs no more in closed loop than the paper's N
+    assert g.cost_direct <= g.cost_paper
+    assert g.cost_closed_form <= g.cost_paper
+    assert g.N_paper > g.N_direct + 0.3
