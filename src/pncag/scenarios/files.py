@@ -140,13 +140,17 @@ class _Reader:
             if key not in allowed:
                 self.add(f"{path}.{key}" if path else key, f"unknown key (expected one of: {', '.join(allowed)})")
 
-    def number(self, table: dict, key: str, path: str, required: bool = False) -> float | None:
+    def lookup(self, table: dict, key: str, path: str, required: bool, expected: str):
+        """``(field path, value)``; value is None (and a problem noted if required) when absent."""
         field = f"{path}.{key}"
-        if key not in table:
-            if required:
-                self.add(field, "missing (expected a number)")
+        if key not in table and required:
+            self.add(field, f"missing (expected {expected})")
+        return field, table.get(key)
+
+    def number(self, table: dict, key: str, path: str, required: bool = False) -> float | None:
+        field, value = self.lookup(table, key, path, required, "a number")
+        if value is None:
             return None
-        value = table[key]
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.expect(field, "a number", _found(value))
             return None
@@ -156,12 +160,9 @@ class _Reader:
         return float(value)
 
     def vector(self, table: dict, key: str, path: str, required: bool = False) -> tuple[float, float] | None:
-        field = f"{path}.{key}"
-        if key not in table:
-            if required:
-                self.add(field, "missing (expected a list of 2 numbers)")
+        field, value = self.lookup(table, key, path, required, "a list of 2 numbers")
+        if value is None:
             return None
-        value = table[key]
         if not isinstance(value, list) or len(value) != 2:
             self.expect(field, "a list of 2 numbers", _found(value))
             return None
