@@ -46,6 +46,8 @@ __all__ = [
     "constant_gain_cost",
     "paper_optimal_nav_constant",
     "paper_residual",
+    "root_grid",
+    "ROOT_GRID_POINTS",
 ]
 
 
@@ -117,6 +119,15 @@ class PaperOptimum(NamedTuple):
     roots: tuple[float, ...]
 
 
+#: Points of the logarithmic grid of ``N - 1`` on which roots of (33)-(34) are bracketed.
+ROOT_GRID_POINTS = 4000
+
+
+def root_grid(n_hi: float) -> np.ndarray:
+    """``N`` values ``1 + exp(linspace(log 1e-4, log(n_hi - 1)))`` used to bracket roots."""
+    return 1.0 + np.exp(np.linspace(math.log(1e-4), math.log(n_hi - 1.0), ROOT_GRID_POINTS))
+
+
 def _theta_f(N: float, theta_0: float, xi_0: float) -> float:
     # (34) theta_f = (N theta_0 - psi_rel_0) / (N - 1) = theta_0 + xi_0 / (N - 1)
     return theta_0 + xi_0 / (N - 1.0)
@@ -182,7 +193,7 @@ def paper_optimal_nav_constant(
     def f(N: float) -> float:
         return N - _rhs33(N, *args)[0]
 
-    grid = 1.0 + np.geomspace(1e-4, n_hi - 1.0, 4000)
+    grid = root_grid(n_hi)
     values = np.array([f(float(n)) for n in grid])
     roots = []
     for i in np.flatnonzero(np.sign(values[:-1]) * np.sign(values[1:]) <= 0):

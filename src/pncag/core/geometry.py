@@ -68,8 +68,8 @@ def perp(a: np.ndarray) -> np.ndarray:
 
 
 def norm2(a: np.ndarray) -> np.ndarray:
-    """Euclidean norm of planar vectors, shape (...)."""
-    return np.hypot(a[..., 0], a[..., 1])
+    """Euclidean norm of planar vectors, shape (...), as ``sqrt(x^2 + y^2)``."""
+    return np.sqrt(a[..., 0] * a[..., 0] + a[..., 1] * a[..., 1])
 
 
 def wrap_angle(angle: np.ndarray) -> np.ndarray:

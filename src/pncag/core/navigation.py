@@ -6,9 +6,12 @@ the velocity (the command is normal to ``v``, so the speed is held) and
 both are bounded by a turn-rate limit ``omega_max``:
 
 * :attr:`NavigationLaw.PURSUIT` (default): heading pursuit,
-  ``psi_dot = clip(k (lambda - psi), +-omega_max)``, where ``lambda`` is the
-  bearing of the goal and ``k`` the pursuit gain [1/s]. It flies to a fixed
-  goal from any heading, including one that points away from it.
+  ``psi_dot = clip(k sin(lambda - psi), +-omega_max)`` while the goal is
+  ahead (``cos(lambda - psi) >= 0``) and a full-rate turn towards it
+  (``+-omega_max``, by the sign of ``sin(lambda - psi)``; left if the goal is
+  exactly behind) otherwise, where ``lambda`` is the bearing of the goal
+  and ``k`` the pursuit gain [1/s]. It flies to a fixed goal from any
+  heading. The sine needs no arctangent, so the compiled engine vectorises.
 * :attr:`NavigationLaw.PN`: proportional navigation on the line of sight to
   the goal, ``a = N_g |v| lambda_dot``; the classic missile law. From a
   heading error above 90 degrees it may circle, so pursuit is the default.
@@ -70,9 +73,13 @@ def navigation_command(
     d = goal - p
     speed = norm2(v)
     if law is NavigationLaw.PURSUIT:
-        # heading error lambda - psi, frame free
-        err = np.arctan2(cross2(v, d), dot2(v, d))
-        turn = np.minimum(np.maximum(gain * err, -max_turn_rate), max_turn_rate)
+        # sin and cos of the heading error lambda - psi, frame free
+        c = cross2(v, d)
+        dv = speed * norm2(d)
+        sin_err = c / np.where(dv > 0.0, dv, 1.0)
+        ahead = dot2(v, d) >= 0.0
+        demand = np.where(ahead, gain * sin_err, np.where(c < 0.0, -max_turn_rate, max_turn_rate))
+        turn = np.minimum(np.maximum(demand, -max_turn_rate), max_turn_rate)
     elif law is NavigationLaw.PN:
         d2 = dot2(d, d)
         lam_dot = cross2(v, d) / np.where(d2 > 0.0, d2, 1.0)

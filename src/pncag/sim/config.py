@@ -9,7 +9,7 @@ and each a parameter:
   being above 2 it lets the command fall to zero as the relative path grazes
   the safety circle (see :func:`pncag.core.guidance.pncag_command`);
 * no acceleration limit (the paper has none);
-* heading pursuit in navigation mode with gain 0.2 1/s and a turn-rate
+* heading pursuit (sine form) in navigation mode with gain 0.2 1/s and a turn-rate
   limit of 3 deg/s (the standard-rate turn); goal tolerance 50 m;
 * RK4 step ``dt = 0.1 s`` and ``t_max = 600 s``.
 """

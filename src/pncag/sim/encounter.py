@@ -179,8 +179,8 @@ def _paper_gain(weight: float, r: np.ndarray, v_rel: np.ndarray, v_T: np.ndarray
         weight,
         theta_0=float(theta0),
         psi_rel_0=math.atan2(v_rel[1], v_rel[0]),
-        rel_speed=math.hypot(v_rel[0], v_rel[1]),
-        obstacle_speed=math.hypot(v_T[0], v_T[1]),
+        rel_speed=math.sqrt(v_rel[0] * v_rel[0] + v_rel[1] * v_rel[1]),
+        obstacle_speed=math.sqrt(v_T[0] * v_T[0] + v_T[1] * v_T[1]),
         obstacle_heading=math.atan2(v_T[1], v_T[0]),
     ).N
 

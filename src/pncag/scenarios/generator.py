@@ -1,0 +1,138 @@
+"""Seeded random encounters, parametrised by the unmitigated closest approach.
+
+Each encounter is built backwards from where the aircraft would pass if
+neither manoeuvred: the horizontal miss distance (HMD), the time to closest
+approach, the intruder's speed and the relative heading. Default
+distributions (all independent, uniform):
+
+============================  ==========================================
+ownship speed                 60 - 250 m/s
+ownship heading               -pi - pi (irrelevant by rotation invariance)
+time to closest approach      60 - 120 s
+intruder speed                50 - 250 m/s
+relative heading              -pi - pi (intruder minus ownship heading)
+HMD, set ``conflicts``        0 - R_P (every encounter needs avoidance)
+HMD, set ``mixed``            0 - 4 R_P (about a quarter are conflicts)
+side of the miss              left or right, equally likely
+============================  ==========================================
+
+The ownship starts at the origin heading for its goal, which lies on its
+course twice as far as its position at the closest approach. Draws that
+would start within 2 R_P of each other (a slow relative speed) are drawn
+again. The same seed gives the same encounters.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+
+__all__ = ["EncounterSet", "GeneratedEncounters", "generate_encounters"]
+
+
+class EncounterSet(str, Enum):
+    """Which encounters to draw."""
+
+    CONFLICTS = "conflicts"
+    MIXED = "mixed"
+
+
+_HMD_SPAN = {EncounterSet.CONFLICTS: 1.0, EncounterSet.MIXED: 4.0}
+
+
+@dataclass(frozen=True)
+class GeneratedEncounters:
+    """Arrays of shape (n, 2) for the states and (n,) for the parameters."""
+
+    ownship_position: np.ndarray
+    ownship_velocity: np.ndarray
+    goal: np.ndarray
+    intruder_position: np.ndarray
+    intruder_velocity: np.ndarray
+    hmd: np.ndarray
+    t_cpa: np.ndarray
+    ownship_speed: np.ndarray
+    intruder_speed: np.ndarray
+    relative_heading: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.hmd)
+
+    def states(self) -> tuple[np.ndarray, ...]:
+        """``(ownship_position, ownship_velocity, goal, intruder_position, intruder_velocity)``."""
+        return (self.ownship_position, self.ownship_velocity, self.goal, self.intruder_position, self.intruder_velocity)
+
+
+def _draw(rng: np.random.Generator, n: int, hmd_max: float):
+    v = rng.uniform(60.0, 250.0, n)
+    psi = rng.uniform(-np.pi, np.pi, n)
+    t_cpa = rng.uniform(60.0, 120.0, n)
+    vT = rng.uniform(50.0, 250.0, n)
+    rel = rng.uniform(-np.pi, np.pi, n)
+    hmd = rng.uniform(0.0, hmd_max, n)
+    side = np.where(rng.random(n) < 0.5, -1.0, 1.0)
+    return v, psi, t_cpa, vT, rel, hmd, side
+
+
+def generate_encounters(
+    n: int,
+    rng: np.random.Generator,
+    encounter_set: EncounterSet | str = EncounterSet.CONFLICTS,
+    safety_radius: float = 1000.0,
+) -> GeneratedEncounters:
+    """Draw ``n`` encounters (see the module docs for the distributions).
+
+    Parameters
+    ----------
+    n : int
+        Number of encounters, >= 1.
+    rng : numpy.random.Generator
+        Source of randomness, e.g. ``numpy.random.default_rng(seed)``.
+    encounter_set : EncounterSet or str
+    safety_radius : float
+        ``R_P`` [m]; it scales the miss distances.
+    """
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise ValueError(f"n: expected a whole number of encounters >= 1, found {n!r}")
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError(f"rng: expected a numpy.random.Generator, found {type(rng).__name__}")
+    try:
+        encounter_set = EncounterSet(encounter_set)
+    except ValueError:
+        valid = ", ".join(s.value for s in EncounterSet)
+        raise ValueError(f"encounter_set: expected one of {valid}, found {encounter_set!r}") from None
+    if not np.isfinite(safety_radius) or safety_radius <= 0:
+        raise ValueError(f"safety_radius: expected a number > 0 m, found {safety_radius!r}")
+    hmd_max = _HMD_SPAN[encounter_set] * safety_radius
+
+    cols = list(_draw(rng, n, hmd_max))
+    while True:
+        v, psi, t_cpa, vT, rel, hmd, side = cols
+        own_v = np.stack([v * np.cos(psi), v * np.sin(psi)], axis=1)
+        int_v = np.stack([vT * np.cos(psi + rel), vT * np.sin(psi + rel)], axis=1)
+        w = own_v - int_v
+        speed_rel = np.hypot(w[:, 0], w[:, 1])
+        start_range = np.hypot(speed_rel * t_cpa, hmd)
+        redo = start_range < 2.0 * safety_radius
+        if not redo.any():
+            break
+        fresh = _draw(rng, int(redo.sum()), hmd_max)
+        for col, new in zip(cols, fresh):
+            col[redo] = new
+    unit_n = np.stack([-w[:, 1], w[:, 0]], axis=1) / speed_rel[:, None]
+    # intruder relative position at t_cpa is side * hmd * n, perpendicular to v_rel
+    r0 = (side * hmd)[:, None] * unit_n + w * t_cpa[:, None]
+    return GeneratedEncounters(
+        ownship_position=np.zeros((n, 2)),
+        ownship_velocity=own_v,
+        goal=2.0 * t_cpa[:, None] * own_v,
+        intruder_position=r0,
+        intruder_velocity=int_v,
+        hmd=hmd,
+        t_cpa=t_cpa,
+        ownship_speed=v,
+        intruder_speed=vT,
+        relative_heading=rel,
+    )

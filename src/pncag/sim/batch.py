@@ -1,0 +1,343 @@
+"""Batched, compiled encounter engine.
+
+Simulates ``M`` independent encounters (ownship, goal, one constant-velocity
+intruder) with the same dynamics, guidance, mode logic, limits and RK4
+integrator as the reference :func:`pncag.sim.encounter.simulate_encounters`,
+compiled with numba (:mod:`pncag.sim.kernels`). Metrics are accumulated as
+the batch runs, so memory is O(M); trajectories are kept only for the
+encounters listed in ``record``.
+
+The time loop runs in chunks of ``chunk_steps`` steps, so that long runs can
+report progress and be interrupted between chunks; inside a chunk, the
+time loop is outside and the encounters are spread over the CPU's threads.
+The compiled kernels are cached on disk (numba ``cache=True``): only the
+first run on a machine pays the compile time (:func:`compile_engine`
+measures it).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from ..core.gains import NoOptimalGainError
+from ..core.navigation import NavigationLaw
+from . import kernels as K_
+from .config import DEFAULT_NAV_CONSTANT, DEFAULT_SAFETY_RADIUS, NavigationConfig, SimulationConfig
+
+__all__ = ["BatchResult", "MemoryEstimateError", "simulate_batch", "memory_estimate", "compile_engine"]
+
+
+class MemoryEstimateError(ValueError):
+    """A batch whose memory estimate exceeds what the machine has available."""
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Per-encounter results of :func:`simulate_batch` (arrays of shape (M,)).
+
+    Attributes
+    ----------
+    min_separation, t_min_separation : ndarray
+        [m], [s].
+    avoidance_time : ndarray
+        [s].
+    accel_integral : ndarray
+        ``integral |a| dt`` [m/s].
+    max_accel, max_avoidance_accel : ndarray
+        [m/s^2].
+    max_cross_track : ndarray
+        [m].
+    arrival_time : ndarray
+        [s]; NaN where the goal was not reached.
+    final_speed : ndarray
+        [m/s].
+    nav_constant : ndarray
+        N of the first avoidance episode; NaN if there was none.
+    avoidance_entries, avoidance_exits : ndarray of int
+    well_clear_violation : ndarray of bool
+        RTCA DO-365 horizontal well-clear violated at some sample.
+    steps : ndarray of int
+        Integration steps taken (the encounter-steps of the run).
+    end_time : ndarray
+        Time of the last sample [s].
+    trajectories : dict
+        For each recorded index: ``{"t", "state" (n, 8), "mode", "accel"}``.
+    """
+
+    min_separation: np.ndarray
+    t_min_separation: np.ndarray
+    avoidance_time: np.ndarray
+    accel_integral: np.ndarray
+    theta_travel: np.ndarray
+    max_accel: np.ndarray
+    max_avoidance_accel: np.ndarray
+    max_cross_track: np.ndarray
+    arrival_time: np.ndarray
+    final_speed: np.ndarray
+    nav_constant: np.ndarray
+    avoidance_entries: np.ndarray
+    avoidance_exits: np.ndarray
+    well_clear_violation: np.ndarray
+    steps: np.ndarray
+    end_time: np.ndarray
+    trajectories: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def arrived(self) -> np.ndarray:
+        """Whether each encounter reached its goal."""
+        return ~np.isnan(self.arrival_time)
+
+    def __len__(self) -> int:
+        return len(self.min_separation)
+
+
+def _vectors(name: str, value, M: int | None) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim != 2 or arr.shape[1] != 2 or (M is not None and arr.shape[0] != M):
+        want = f"({M}, 2)" if M is not None else "(M, 2)"
+        raise ValueError(f"{name}: expected an array of shape {want}, found shape {arr.shape}")
+    bad = ~np.isfinite(arr).all(axis=1)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ValueError(f"{name}: expected finite numbers, found {arr[i].tolist()} at row {i} ({int(bad.sum())} rows)")
+    return np.ascontiguousarray(arr)
+
+
+def _per_encounter(name: str, value, M: int, check: Callable[[np.ndarray], np.ndarray], expected: str) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full(M, float(arr))
+    if arr.shape != (M,):
+        raise ValueError(f"{name}: expected a number or an array of shape ({M},), found shape {arr.shape}")
+    bad = ~check(arr)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ValueError(f"{name}: expected {expected}, found {arr[i]!r} at index {i}")
+    return arr
+
+
+def _available_memory() -> int:
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+
+
+def memory_estimate(n_encounters: int, n_steps: int, n_recorded: int = 0) -> int:
+    """Bytes the engine allocates for a batch (inputs, state, metrics, recorded trajectories)."""
+    per_encounter = 8 * (8 + K_.F_COLUMNS + K_.I_COLUMNS + K_.P_COLUMNS + 10 + 24)
+    per_sample = 8 * 8 + 8 + 8
+    return n_encounters * per_encounter + n_recorded * (n_steps + 1) * per_sample
+
+
+def _sample_times(n: int, dt: float, t_max: float) -> np.ndarray:
+    """The times of the first ``n`` samples, accumulated as the time loop does."""
+    times = np.empty(n)
+    t = 0.0
+    for j in range(n):
+        times[j] = t
+        t = t + min(dt, t_max - t)
+    return times
+
+
+def simulate_batch(
+    ownship_position,
+    ownship_velocity,
+    goal,
+    intruder_position,
+    intruder_velocity,
+    *,
+    safety_radius=DEFAULT_SAFETY_RADIUS,
+    nav_constant=None,
+    weight=None,
+    accel_limit=None,
+    navigation: NavigationConfig | None = None,
+    simulation: SimulationConfig | None = None,
+    avoidance: bool = True,
+    record=None,
+    progress: Callable[[int, int], None] | None = None,
+    chunk_steps: int = 250,
+) -> BatchResult:
+    """Simulate ``M`` encounters at once with the compiled engine.
+
+    Parameters
+    ----------
+    ownship_position, ownship_velocity, goal, intruder_position, intruder_velocity : array_like, shape (M, 2)
+        Initial states [m, m/s] and goals [m].
+    safety_radius : float or array_like, shape (M,)
+        ``R_P`` [m].
+    nav_constant : float or array_like, shape (M,), optional
+        N > 1 (10); default 3.
+    weight : float or array_like, shape (M,), optional
+        K in [0, 1): N from (33)-(34) at the start of each avoidance
+        episode. Excludes ``nav_constant``.
+    accel_limit : float or array_like, shape (M,), optional
+        ``|a|`` limit [m/s^2]; None or inf for none.
+    navigation, simulation : optional
+        Shared options, as for the reference simulator.
+    avoidance : bool
+        False flies every encounter unmitigated (navigation only).
+    record : sequence of int, optional
+        Encounters whose trajectories are kept.
+    progress : callable(steps_done, steps_total), optional
+        Called after each chunk of time steps.
+    chunk_steps : int
+        Time steps per compiled call.
+
+    Returns
+    -------
+    BatchResult
+        ``result.min_separation[i]`` equals the reference simulator's value
+        for encounter ``i`` to rounding.
+
+    Raises
+    ------
+    ValueError
+        For arrays of the wrong shape, non-finite values or values out of
+        range, each naming the argument and the first bad row.
+    MemoryEstimateError
+        If the estimated memory exceeds the memory available, before
+        anything is allocated.
+    NoOptimalGainError
+        If ``weight`` is given and (33)-(34) have no root for an encounter.
+    """
+    navigation = navigation or NavigationConfig()
+    simulation = simulation or SimulationConfig()
+    pos = _vectors("ownship_position", ownship_position, None)
+    M = pos.shape[0]
+    if M == 0:
+        raise ValueError("ownship_position: expected at least one encounter, found 0 rows")
+    vel = _vectors("ownship_velocity", ownship_velocity, M)
+    gl = _vectors("goal", goal, M)
+    ipos = _vectors("intruder_position", intruder_position, M)
+    ivel = _vectors("intruder_velocity", intruder_velocity, M)
+    speed = np.hypot(vel[:, 0], vel[:, 1])
+    if (speed == 0).any():
+        raise ValueError(f"ownship_velocity: expected a non-zero ownship speed, found 0 at row {int(np.argmin(speed))}")
+    R_P = _per_encounter("safety_radius", safety_radius, M, lambda a: np.isfinite(a) & (a > 0), "a safety radius > 0 m")
+    if nav_constant is not None and weight is not None:
+        raise ValueError("nav_constant, weight: expected at most one of them, found both")
+    N = _per_encounter(
+        "nav_constant", DEFAULT_NAV_CONSTANT if nav_constant is None else nav_constant, M,
+        lambda a: np.isfinite(a) & (a > 1), "N > 1 (convergence condition, eq. (10))",
+    )
+    Kw = np.full(M, np.nan)
+    if weight is not None:
+        Kw = _per_encounter("weight", weight, M, lambda a: np.isfinite(a) & (a >= 0) & (a < 1), "K in [0, 1)")
+    a_lim = _per_encounter(
+        "accel_limit", np.inf if accel_limit is None else accel_limit, M,
+        lambda a: ~np.isnan(a) & (a > 0), "an acceleration limit > 0 m/s^2 (None for none)",
+    )
+    rec = np.unique(np.asarray([] if record is None else record, dtype=np.int64))
+    if rec.size and (rec.min() < 0 or rec.max() >= M):
+        raise ValueError(f"record: expected encounter indices in [0, {M}), found {rec.min()}..{rec.max()}")
+    if int(chunk_steps) < 1:
+        raise ValueError(f"chunk_steps: expected an integer >= 1, found {chunk_steps!r}")
+
+    dt, t_max = simulation.dt, simulation.t_max
+    n_steps = int(math.ceil(t_max / dt - 1e-9))
+    need = memory_estimate(M, n_steps, rec.size)
+    have = _available_memory()
+    if need > 0.8 * have:
+        raise MemoryEstimateError(
+            f"batch of {M} encounters ({rec.size} recorded, {n_steps} steps): expected a memory estimate within "
+            f"80 % of the {have / 2**20:.0f} MiB available, found {need / 2**20:.0f} MiB; "
+            "use fewer encounters, or record fewer trajectories"
+        )
+
+    Y = np.ascontiguousarray(np.concatenate([pos, vel, ipos, ivel], axis=1))
+    F = np.zeros((M, K_.F_COLUMNS))
+    F[:, K_.F_SIDE] = -1.0
+    F[:, K_.F_N] = np.nan
+    F[:, K_.F_FIRST_N] = np.nan
+    F[:, K_.F_XI0] = np.nan
+    F[:, K_.F_MIN_SEP] = np.inf
+    F[:, K_.F_ARRIVAL] = np.nan
+    I = np.zeros((M, K_.I_COLUMNS), dtype=np.int64)
+    I[:, K_.I_ACTIVE] = 1
+    P = np.empty((M, K_.P_COLUMNS))
+    P[:, K_.P_RP] = R_P
+    P[:, K_.P_N] = N
+    P[:, K_.P_K] = Kw
+    P[:, K_.P_ALIM] = a_lim
+    P[:, K_.P_GX : K_.P_GY + 1] = gl
+    P[:, K_.P_SX : K_.P_SY + 1] = pos
+    rec_index = np.full(M, -1, dtype=np.int64)
+    rec_index[rec] = np.arange(rec.size)
+    rec_Y = np.zeros((rec.size, n_steps + 1, 8))
+    rec_mode = np.zeros((rec.size, n_steps + 1), dtype=np.int8)
+    rec_a = np.zeros((rec.size, n_steps + 1))
+
+    law_pn = navigation.law is NavigationLaw.PN
+    t = 0.0
+    k = 0
+    while k <= n_steps:
+        k_stop = min(k + int(chunk_steps), n_steps + 1)
+        t = K_.advance(Y, F, I, P, k, k_stop, n_steps, t, dt, t_max, law_pn, float(navigation.gain),
+                       float(navigation.max_turn_rate), float(navigation.goal_tolerance), bool(avoidance),
+                       rec_index, rec_Y, rec_mode, rec_a)
+        k = k_stop
+        entered = I[:, K_.I_ENTRIES] > 0
+        if weight is not None and np.isnan(F[entered, K_.F_N]).any():
+            i = int(np.flatnonzero(entered & np.isnan(F[:, K_.F_N]))[0])
+            raise NoOptimalGainError(
+                f"weight: eqs. (33)-(34) have no root with N > 1 (eq. (10)) for encounter {i} (K = {Kw[i]}); "
+                "give nav_constant instead or a larger K"
+            )
+        if progress is not None:
+            progress(min(k, n_steps), n_steps)
+        if not I[:, K_.I_ACTIVE].any():
+            break
+
+    trajectories = {}
+    for row, i in enumerate(rec):
+        n = int(I[i, K_.I_END]) + 1
+        trajectories[int(i)] = {
+            "t": _sample_times(n, dt, t_max),
+            "state": rec_Y[row, :n].copy(),
+            "mode": rec_mode[row, :n].copy(),
+            "accel": rec_a[row, :n].copy(),
+        }
+    return BatchResult(
+        min_separation=F[:, K_.F_MIN_SEP].copy(),
+        t_min_separation=F[:, K_.F_T_MIN].copy(),
+        avoidance_time=F[:, K_.F_AVOID_T].copy(),
+        accel_integral=F[:, K_.F_A_INT].copy(),
+        theta_travel=F[:, K_.F_THETA_TRAVEL].copy(),
+        max_accel=F[:, K_.F_MAX_A].copy(),
+        max_avoidance_accel=F[:, K_.F_MAX_A_AVOID].copy(),
+        max_cross_track=F[:, K_.F_MAX_XT].copy(),
+        arrival_time=F[:, K_.F_ARRIVAL].copy(),
+        final_speed=np.sqrt(Y[:, 2] * Y[:, 2] + Y[:, 3] * Y[:, 3]),
+        nav_constant=F[:, K_.F_FIRST_N].copy(),
+        avoidance_entries=I[:, K_.I_ENTRIES].copy(),
+        avoidance_exits=I[:, K_.I_EXITS].copy(),
+        well_clear_violation=I[:, K_.I_HWC].astype(bool),
+        steps=I[:, K_.I_STEPS].copy(),
+        end_time=F[:, K_.F_END_T].copy(),
+        trajectories=trajectories,
+    )
+
+
+def compile_engine() -> float:
+    """Run the engine once on a tiny batch; returns the seconds it took.
+
+    On a machine without numba's on-disk cache for this version this is the
+    compile time; afterwards it is the time to load the cache.
+    """
+    t0 = time.perf_counter()
+    simulate_batch([[0.0, 0.0]], [[0.0, 100.0]], [[0.0, 5000.0]], [[-2000.0, 2500.0]], [[100.0, 0.0]],
+                   simulation=SimulationConfig(dt=0.5, t_max=5.0))
+    simulate_batch([[0.0, 0.0]], [[0.0, 100.0]], [[0.0, 5000.0]], [[-2000.0, 2500.0]], [[100.0, 0.0]],
+                   weight=0.5, simulation=SimulationConfig(dt=0.5, t_max=5.0))
+    return time.perf_counter() - t0
