@@ -1,4 +1,4 @@
-"""Command-line interface: ``pncag reproduce | simulate | optimal-n``.
+"""Command-line interface: ``pncag reproduce | simulate | optimal-n | batch | bench``.
 
 Bad input (values, files, fields) is reported on standard error as
 ``pncag: error: ...`` with exit code 2 and no traceback; so is an
@@ -11,7 +11,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
+import tempfile
+import time
 from pathlib import Path
 
 from . import __version__
@@ -72,6 +75,22 @@ def build_parser() -> argparse.ArgumentParser:
     opt.add_argument("--K", type=_finite, help=f"cost weight K in [0, 1) (default: the file's, else {DEFAULT_WEIGHT})")
     opt.add_argument("--safety-radius", type=_finite, metavar="M", help="R_P [m]")
     opt.add_argument("--json", action="store_true", help="print a JSON object")
+
+    bat = sub.add_parser("batch", help="evaluate PNCAG on generated encounters with the compiled engine")
+    bat.add_argument("--n", type=int, required=True, help="number of encounters")
+    bat.add_argument("--seed", type=int, required=True, help="seed of the encounter generator")
+    bat.add_argument("--set", choices=("conflicts", "mixed"), default="conflicts", help="encounter set (default conflicts)")
+    bat.add_argument("--safety-radius", type=_finite, default=1000.0, metavar="M", help="R_P [m] (default 1000)")
+    bgain = bat.add_mutually_exclusive_group()
+    bgain.add_argument("--N", type=_finite, help="navigation constant N > 1 (default 3)")
+    bgain.add_argument("--K", type=_finite, help="cost weight K in [0, 1): N from eqs. (33)-(34)")
+    bat.add_argument("--out", type=Path, metavar="FILE.parquet", help="write the per-encounter table")
+    bat.add_argument("--force", action="store_true", help="overwrite an existing --out file")
+    bat.add_argument("--json", action="store_true", help="print a JSON object instead of the table")
+
+    ben = sub.add_parser("bench", help="engine vs reference loop vs solve_ivp on the same encounters")
+    ben.add_argument("--n", type=int, default=100_000, help="encounters for the engine (default 100000)")
+    ben.add_argument("--json", action="store_true", help="print a JSON object")
     return parser
 
 
@@ -152,7 +171,121 @@ def _cmd_optimal_n(args) -> None:
     print(f"  closed-loop cost (19): paper {g.cost_paper:.6g}, direct {g.cost_direct:.6g}, closed form {g.cost_closed_form:.6g}")
 
 
-_COMMANDS = {"reproduce": _cmd_reproduce, "simulate": _cmd_simulate, "optimal-n": _cmd_optimal_n}
+class ProgressBar:
+    """A text progress bar on standard error (redrawn in place on a terminal)."""
+
+    def __init__(self, label: str, width: int = 30):
+        self.label = label
+        self.width = width
+        self.tty = sys.stderr.isatty()
+        self.last = -1
+        self.t0 = time.perf_counter()
+
+    def __call__(self, done: int, total: int) -> None:
+        frac = done / total if total else 1.0
+        pct = int(100 * frac)
+        if pct == self.last or (not self.tty and pct % 10 and pct < 100):
+            return
+        self.last = pct
+        fill = int(self.width * frac)
+        bar = "#" * fill + "." * (self.width - fill)
+        line = f"{self.label} [{bar}] {pct:3d}% {time.perf_counter() - self.t0:6.1f} s"
+        print(("\r" if self.tty else "") + line, end="" if self.tty and pct < 100 else "\n", file=sys.stderr, flush=True)
+
+
+def _write_parquet_atomic(table, path: Path) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".parquet", dir=path.parent)
+    os.close(fd)
+    try:
+        table.to_parquet(tmp, index=False)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _cmd_batch(args) -> None:
+    from .evaluation import evaluate
+
+    if args.n <= 0:
+        raise CliError(f"--n: expected a number of encounters >= 1, found {args.n}")
+    if args.safety_radius <= 0:
+        raise CliError(f"--safety-radius: expected a safety radius R_P > 0 m, found {args.safety_radius:g}")
+    out = args.out
+    if out is not None:
+        if out.suffix != ".parquet":
+            raise CliError(f"--out: expected a file name ending in .parquet, found {str(out)!r}")
+        if out.exists() and not args.force:
+            raise CliError(f"--out: {out} exists; expected a new file, or --force to overwrite it")
+        if not out.parent.is_dir():
+            raise CliError(f"--out: expected an existing folder for {out}, found no folder {out.parent}")
+    ev = evaluate(args.n, args.seed, args.set, safety_radius=args.safety_radius, nav_constant=args.N, weight=args.K,
+                  progress=ProgressBar(f"{args.n} {args.set}"))
+    if out is not None:
+        _write_parquet_atomic(ev.table, out)
+        print(f"wrote {out}", file=sys.stderr)
+    s = ev.summary
+    obj = {
+        "n": s["n"],
+        "los_rate": s["los_rate"],
+        "los_rate_ci95": s["los_rate_ci95"],
+        "nmac_rate": s["nmac_rate"],
+        "min_separation_p01_m": s["min_separation_p01_m"],
+        "min_separation_p50_m": s["min_separation_p50_m"],
+        "elapsed_s": ev.elapsed_s,
+        "encounter_steps_per_s": ev.encounter_steps_per_s,
+    }
+    if args.json:
+        _print_json(obj)
+        return
+    rows = [
+        ("encounters", f"{s['n']}"),
+        ("loss of separation", f"{s['los_rate']:.4%}  [{s['los_rate_ci95'][0]:.4%}, {s['los_rate_ci95'][1]:.4%}]"),
+        ("NMAC", f"{s['nmac_rate']:.4%}  [{s['nmac_rate_ci95'][0]:.4%}, {s['nmac_rate_ci95'][1]:.4%}]"),
+        ("DO-365 well-clear violation", f"{s['well_clear_violation_rate']:.4%}  [{s['well_clear_violation_rate_ci95'][0]:.4%}, {s['well_clear_violation_rate_ci95'][1]:.4%}]"),
+        ("min separation p1 / p5 / p50 [m]", f"{s['min_separation_p01_m']:.3f} / {s['min_separation_p05_m']:.3f} / {s['min_separation_p50_m']:.3f}"),
+        ("arrived", f"{s['arrived_rate']:.4%}"),
+        ("mean time in avoidance [s]", f"{s['avoidance_time_mean_s']:.2f}"),
+        ("mean integral \\|a\\| dt [m/s]", f"{s['accel_integral_mean_mps']:.3f}"),
+        ("mean arrival delay [s]", "-" if s["arrival_delay_mean_s"] is None else f"{s['arrival_delay_mean_s']:.3f}"),
+        ("more than one avoidance episode", f"{s['repeat_avoidance_rate']:.4%}"),
+        ("elapsed [s]", f"{ev.elapsed_s:.2f} (both passes)"),
+        ("encounter-steps per second", f"{ev.encounter_steps_per_s:.3g}"),
+    ]
+    width = max(len(k) for k, _ in rows)
+    print("| metric | value (95 % Wilson interval) |\n|---|---|")
+    for k, v in rows:
+        print(f"| {k.ljust(width)} | {v} |")
+
+
+def _cmd_bench(args) -> None:
+    from .bench import run_benchmark
+
+    if args.n < 20:
+        raise CliError(f"--n: expected at least 20 encounters, found {args.n}")
+    # reference subsets: 20 loop and 3 solve_ivp encounters at the default --n, fewer for small runs
+    r = run_benchmark(args.n, loop_subset=max(2, min(20, args.n // 5000)), ivp_subset=max(1, min(3, args.n // 30000)),
+                      progress=lambda msg: print(msg, file=sys.stderr, flush=True))
+    if args.json:
+        _print_json(r)
+        return
+    print(f"machine: {r['machine']}, numba threads: {r['threads']}")
+    print(f"engine compile (or cache load): {r['compile_or_load_s']:.2f} s")
+    print("| simulator | encounters | encounter-steps/s | engine speed-up |\n|---|---|---|---|")
+    print(f"| batched engine (numba) | {r['n_engine']} | {r['engine_steps_per_s']:.3g} | 1 |")
+    print(f"| reference simulator, Python loop | {r['n_loop']} | {r['loop_steps_per_s']:.3g} | {r['speedup_vs_loop']:.0f}x |")
+    print(f"| scipy solve_ivp per encounter | {r['n_solve_ivp']} | {r['solve_ivp_steps_per_s']:.3g} | {r['speedup_vs_solve_ivp']:.0f}x |")
+    print(f"peak RSS: {r['peak_rss_mb']:.0f} MB")
+
+
+_COMMANDS = {
+    "reproduce": _cmd_reproduce,
+    "simulate": _cmd_simulate,
+    "optimal-n": _cmd_optimal_n,
+    "batch": _cmd_batch,
+    "bench": _cmd_bench,
+}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -30,7 +30,7 @@ from ..core.navigation import NavigationLaw
 from . import kernels as K_
 from .config import DEFAULT_NAV_CONSTANT, DEFAULT_SAFETY_RADIUS, NavigationConfig, SimulationConfig
 
-__all__ = ["BatchResult", "MemoryEstimateError", "simulate_batch", "memory_estimate", "compile_engine"]
+__all__ = ["BatchResult", "MemoryEstimateError", "simulate_batch", "memory_estimate", "check_memory", "compile_engine"]
 
 
 class MemoryEstimateError(ValueError):
@@ -118,7 +118,7 @@ def _per_encounter(name: str, value, M: int, check: Callable[[np.ndarray], np.nd
     bad = ~check(arr)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise ValueError(f"{name}: expected {expected}, found {arr[i]!r} at index {i}")
+        raise ValueError(f"{name}: expected {expected}, found {float(arr[i])!r} at index {i}")
     return arr
 
 
@@ -138,6 +138,22 @@ def memory_estimate(n_encounters: int, n_steps: int, n_recorded: int = 0) -> int
     per_encounter = 8 * (8 + K_.F_COLUMNS + K_.I_COLUMNS + K_.P_COLUMNS + 10 + 24)
     per_sample = 8 * 8 + 8 + 8
     return n_encounters * per_encounter + n_recorded * (n_steps + 1) * per_sample
+
+
+def check_memory(n_encounters: int, n_steps: int, n_recorded: int = 0, extra_bytes: int = 0) -> int:
+    """Raise :class:`MemoryEstimateError` unless the batch fits in 80 % of the available memory.
+
+    Returns the estimate in bytes. Called before anything is allocated.
+    """
+    need = memory_estimate(n_encounters, n_steps, n_recorded) + int(extra_bytes)
+    have = _available_memory()
+    if need > 0.8 * have:
+        raise MemoryEstimateError(
+            f"batch of {n_encounters} encounters ({n_recorded} recorded, {n_steps} steps): expected a memory "
+            f"estimate within 80 % of the {have / 2**20:.0f} MiB available, found {need / 2**20:.0f} MiB; "
+            "use fewer encounters, or record fewer trajectories"
+        )
+    return need
 
 
 def _sample_times(n: int, dt: float, t_max: float) -> np.ndarray:
@@ -246,14 +262,7 @@ def simulate_batch(
 
     dt, t_max = simulation.dt, simulation.t_max
     n_steps = int(math.ceil(t_max / dt - 1e-9))
-    need = memory_estimate(M, n_steps, rec.size)
-    have = _available_memory()
-    if need > 0.8 * have:
-        raise MemoryEstimateError(
-            f"batch of {M} encounters ({rec.size} recorded, {n_steps} steps): expected a memory estimate within "
-            f"80 % of the {have / 2**20:.0f} MiB available, found {need / 2**20:.0f} MiB; "
-            "use fewer encounters, or record fewer trajectories"
-        )
+    check_memory(M, n_steps, rec.size)
 
     Y = np.ascontiguousarray(np.concatenate([pos, vel, ipos, ivel], axis=1))
     F = np.zeros((M, K_.F_COLUMNS))

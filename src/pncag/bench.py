@@ -1,0 +1,152 @@
+"""Benchmark: the same encounters through three simulators.
+
+(a) the compiled batch engine (:func:`pncag.sim.batch.simulate_batch`);
+(b) the reference simulator (:func:`pncag.sim.encounter.simulate_encounter`)
+    in a Python loop, on a subset;
+(c) a straightforward per-encounter :func:`scipy.integrate.solve_ivp`
+    simulation of the same model, as a user might write it: the law from
+    :mod:`pncag.core` inside the right-hand side, the mode switched there,
+    RK45 with ``max_step = dt`` and an arrival event, on a smaller subset.
+
+One encounter-step is one integration step of one unfinished encounter at
+``dt = 0.1 s``; for (c), which chooses its own steps, an encounter counts the
+steps the engine took for it. Speeds are reported as encounter-steps per
+second, with their ratios, in one process on one machine.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import platform
+import resource
+import time
+from typing import Callable
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .core.geometry import avoidance_side
+from .core.guidance import next_mode, pncag_command
+from .core.navigation import navigation_command
+from .scenarios.generator import generate_encounters
+from .sim.batch import compile_engine, simulate_batch
+from .sim.config import Encounter, NavigationConfig, SimulationConfig
+from .sim.encounter import simulate_encounter
+
+__all__ = ["run_benchmark", "solve_ivp_encounter", "machine_description"]
+
+
+def machine_description() -> str:
+    """CPU model, logical CPUs and Python version."""
+    model = platform.processor() or "unknown CPU"
+    try:
+        with open("/proc/cpuinfo", encoding="ascii", errors="replace") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    model = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return f"{model}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}"
+
+
+def solve_ivp_encounter(enc: Encounter, safety_radius: float, nav_constant: float, simulation: SimulationConfig,
+                        navigation: NavigationConfig) -> float:
+    """Fly one encounter with ``solve_ivp``; returns the final time reached."""
+    goal = np.asarray(enc.goal)
+    state = {"mode": 0, "side": -1.0}
+
+    def rhs(t, y):
+        p, v, p_T = y[0:2], y[2:4], y[4:6]
+        v_T = np.asarray(enc.obstacle_velocity)
+        r, v_rel = p_T - p, v - v_T
+        mode = int(next_mode(state["mode"], r, v_rel, safety_radius))
+        if mode == 1 and state["mode"] == 0:
+            state["side"] = float(avoidance_side(r, v_rel))
+        state["mode"] = mode
+        if mode == 1:
+            a_vec = pncag_command(r, v_rel, safety_radius, nav_constant, state["side"], simulation.dt).accel_vec
+        else:
+            _, a_vec = navigation_command(p, v, goal, navigation.law, navigation.gain, navigation.max_turn_rate)
+        return np.concatenate([v, a_vec, v_T])
+
+    def arrived(t, y):
+        return math.hypot(y[0] - goal[0], y[1] - goal[1]) - navigation.goal_tolerance
+
+    arrived.terminal = True
+    y0 = np.concatenate([enc.ownship_position, enc.ownship_velocity, enc.obstacle_position])
+    sol = solve_ivp(rhs, (0.0, simulation.t_max), y0, method="RK45", max_step=simulation.dt, events=arrived,
+                    rtol=1e-6, atol=1e-3)
+    return float(sol.t[-1])
+
+
+def _peak_rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def run_benchmark(
+    n: int = 100_000,
+    seed: int = 2004,
+    loop_subset: int = 20,
+    ivp_subset: int = 3,
+    progress: Callable[[str], None] | None = None,
+) -> dict:
+    """Run (a), (b) and (c) on the same generated conflicts; return the figures.
+
+    Keys: ``engine_steps_per_s``, ``loop_steps_per_s``, ``solve_ivp_steps_per_s``,
+    ``speedup_vs_solve_ivp``, ``speedup_vs_loop``, ``peak_rss_mb``, plus the sizes,
+    the compile (or cache-load) time and the machine.
+    """
+    say = progress or (lambda msg: None)
+    if n < max(loop_subset, ivp_subset):
+        raise ValueError(f"--n: expected at least {max(loop_subset, ivp_subset)} encounters, found {n}")
+    simulation = SimulationConfig(dt=0.1, t_max=600.0)
+    navigation = NavigationConfig()
+    gen = generate_encounters(n, np.random.default_rng(seed))
+    states = gen.states()
+
+    say("compiling (or loading the cached) engine ...")
+    compile_s = compile_engine()
+    say(f"engine: {n} encounters ...")
+    t0 = time.perf_counter()
+    res = simulate_batch(*states, simulation=simulation, navigation=navigation)
+    engine_s = time.perf_counter() - t0
+    engine_steps = int(res.steps.sum())
+
+    def encounter(i: int) -> Encounter:
+        return Encounter(*(tuple(a[i]) for a in states))
+
+    say(f"reference simulator in a Python loop: {loop_subset} encounters ...")
+    t0 = time.perf_counter()
+    loop_steps = 0
+    for i in range(loop_subset):
+        r = simulate_encounter(encounter(i), simulation=simulation, navigation=navigation)
+        loop_steps += len(r.t) - 1
+    loop_s = time.perf_counter() - t0
+
+    say(f"solve_ivp: {ivp_subset} encounters ...")
+    t0 = time.perf_counter()
+    for i in range(ivp_subset):
+        solve_ivp_encounter(encounter(i), 1000.0, 3.0, simulation, navigation)
+    ivp_s = time.perf_counter() - t0
+    ivp_steps = int(res.steps[:ivp_subset].sum())
+
+    engine_rate = engine_steps / engine_s
+    loop_rate = loop_steps / loop_s
+    ivp_rate = ivp_steps / ivp_s
+    return {
+        "engine_steps_per_s": engine_rate,
+        "loop_steps_per_s": loop_rate,
+        "solve_ivp_steps_per_s": ivp_rate,
+        "speedup_vs_solve_ivp": engine_rate / ivp_rate,
+        "speedup_vs_loop": engine_rate / loop_rate,
+        "peak_rss_mb": _peak_rss_mb(),
+        "n_engine": n,
+        "n_loop": loop_subset,
+        "n_solve_ivp": ivp_subset,
+        "engine_s": engine_s,
+        "compile_or_load_s": compile_s,
+        "threads": int(__import__("numba").get_num_threads()),
+        "machine": machine_description(),
+    }

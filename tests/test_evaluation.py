@@ -1,0 +1,75 @@
+"""Batch evaluation: metrics, intervals, determinism and the batch/bench commands."""
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from pncag.cli import main
+from pncag.evaluation import evaluate, wilson_interval
+
+
+def test_wilson_interval_reference_values():
+    # Wilson (1927) score interval; 95 %: 10 successes of 100 -> [0.0552, 0.1744]
+    lo, hi = wilson_interval(10, 100)
+    assert lo == pytest.approx(0.05522, abs=1e-4) and hi == pytest.approx(0.17437, abs=1e-4)
+    assert wilson_interval(0, 50)[0] == 0.0 and wilson_interval(50, 50)[1] == 1.0
+
+
+def test_metrics_are_consistent():
+    ev = evaluate(1500, 9, "mixed")
+    t = ev.table
+    assert len(t) == 1500 and ev.summary["n"] == 1500
+    np.testing.assert_allclose(t["unmitigated_miss_m"], t["hmd_m"], rtol=1e-6, atol=1e-3)
+    conflict = t["hmd_m"] < 1000.0
+    assert (t.loc[conflict, "avoidance_entries"] >= 1).all()
+    assert (t.loc[~conflict, "avoidance_time_s"] == 0).all()
+    assert (t.loc[~conflict, "arrival_delay_s"].abs() < 1e-6).all()
+    assert (t["los"] == (t["min_separation_m"] < 1000.0 * (1 - 1e-4))).all()
+    assert (t["nmac"] <= t["los"]).all()
+    # with R_P = 1000 m below DMOD = 1219.2 m, every resolved conflict violates DO-365 well clear
+    assert t.loc[conflict, "well_clear_violation"].all()
+    s = ev.summary
+    assert s["min_separation_p01_m"] <= s["min_separation_p50_m"]
+    lo, hi = s["los_rate_ci95"]
+    assert lo <= s["los_rate"] <= hi
+
+
+def test_batch_command_json_parquet_and_repeatability(tmp_path, capsys):
+    out = tmp_path / "r.parquet"
+    assert main(["batch", "--n", "800", "--seed", "11", "--out", str(out), "--json"]) == 0
+    obj = json.loads(capsys.readouterr().out)
+    assert list(obj) == ["n", "los_rate", "los_rate_ci95", "nmac_rate", "min_separation_p01_m",
+                         "min_separation_p50_m", "elapsed_s", "encounter_steps_per_s"]
+    assert obj["n"] == 800 and len(obj["los_rate_ci95"]) == 2
+    first = pd.read_parquet(out)
+    # not overwritten without --force, and left intact
+    assert main(["batch", "--n", "10", "--seed", "1", "--out", str(out)]) == 2
+    assert "exists" in capsys.readouterr().err
+    pd.testing.assert_frame_equal(pd.read_parquet(out), first)
+    assert main(["batch", "--n", "800", "--seed", "11", "--out", str(out), "--force"]) == 0
+    pd.testing.assert_frame_equal(pd.read_parquet(out), first)  # bit for bit
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["--n", "0", "--seed", "1"], "--n: expected a number of encounters >= 1, found 0"),
+    (["--n", "-5", "--seed", "1"], "--n: expected a number of encounters >= 1, found -5"),
+    (["--n", "10", "--seed", "1", "--N", "1"], "eq. (10)"),
+    (["--n", "10", "--seed", "1", "--safety-radius", "0"], "--safety-radius"),
+    (["--n", "10", "--seed", "1", "--out", "x.csv"], "ending in .parquet"),
+    (["--n", "10000000000", "--seed", "1"], "memory estimate"),
+])
+def test_batch_bad_input_exits_2(capsys, args, fragment):
+    assert main(["batch", *args]) == 2
+    err = capsys.readouterr().err
+    assert fragment in err and "Traceback" not in err
+
+
+def test_bench_reports_ratios(capsys):
+    assert main(["bench", "--n", "60", "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    for key in ("engine_steps_per_s", "loop_steps_per_s", "solve_ivp_steps_per_s", "speedup_vs_solve_ivp", "peak_rss_mb"):
+        assert key in r and r[key] > 0 and math.isfinite(r[key])
+    assert r["speedup_vs_solve_ivp"] == pytest.approx(r["engine_steps_per_s"] / r["solve_ivp_steps_per_s"])
