@@ -116,3 +116,18 @@ def test_no_root_of_33_34_is_reported():
     with pytest.raises(NoOptimalGainError, match="encounter 0"):
         simulate_batch([[0.0, 0.0]], [[250.0, 0.0]], [[60000.0, 0.0]], [[20000.0, 999.99999]], [[200.0, 0.0]],
                        weight=0.0)
+
+
+@pytest.mark.slow
+def test_engine_converges_as_dt_shrinks_on_10000_encounters():
+    gen = generate_encounters(10_000, np.random.default_rng(2026))
+    pct = {}
+    for dt in (0.1, 0.05, 0.02):
+        r = simulate_batch(*gen.states(), simulation=SimulationConfig(dt=dt, t_max=600.0))
+        assert r.arrived.all(), dt
+        assert r.min_separation.min() >= 0.999 * 1000.0, dt
+        pct[dt] = np.percentile(r.min_separation, [1, 5, 50])
+    for dt in (0.05, 0.02):
+        np.testing.assert_allclose(pct[dt], pct[0.1], rtol=1e-3)
+    # the finer step grazes R_P more closely
+    assert abs(pct[0.02][0] - 1000.0) < abs(pct[0.1][0] - 1000.0)
