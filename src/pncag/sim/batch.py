@@ -134,8 +134,8 @@ def _available_memory() -> int:
 
 
 def memory_estimate(n_encounters: int, n_steps: int, n_recorded: int = 0) -> int:
-    """Bytes the engine allocates for a batch (inputs, state, metrics, recorded trajectories)."""
-    per_encounter = 8 * (8 + K_.F_COLUMNS + K_.I_COLUMNS + K_.P_COLUMNS + 10 + 24)
+    """Bytes the engine allocates for a batch (inputs, working and finished state, results, trajectories)."""
+    per_encounter = 8 * (10 + 3 * (K_.F_COLUMNS + K_.I_COLUMNS) + 16)
     per_sample = 8 * 8 + 8 + 8
     return n_encounters * per_encounter + n_recorded * (n_steps + 1) * per_sample
 
@@ -264,53 +264,69 @@ def simulate_batch(
     n_steps = int(math.ceil(t_max / dt - 1e-9))
     check_memory(M, n_steps, rec.size)
 
-    Y = np.ascontiguousarray(np.concatenate([pos, vel, ipos, ivel], axis=1))
-    F = np.zeros((M, K_.F_COLUMNS))
-    F[:, K_.F_SIDE] = -1.0
-    F[:, K_.F_N] = np.nan
-    F[:, K_.F_FIRST_N] = np.nan
-    F[:, K_.F_XI0] = np.nan
-    F[:, K_.F_MIN_SEP] = np.inf
-    F[:, K_.F_ARRIVAL] = np.nan
-    I = np.zeros((M, K_.I_COLUMNS), dtype=np.int64)
-    I[:, K_.I_ACTIVE] = 1
-    P = np.empty((M, K_.P_COLUMNS))
-    P[:, K_.P_RP] = R_P
-    P[:, K_.P_N] = N
-    P[:, K_.P_K] = Kw
-    P[:, K_.P_ALIM] = a_lim
-    P[:, K_.P_GX : K_.P_GY + 1] = gl
-    P[:, K_.P_SX : K_.P_SY + 1] = pos
-    rec_index = np.full(M, -1, dtype=np.int64)
-    rec_index[rec] = np.arange(rec.size)
+    F = np.zeros((K_.F_COLUMNS, M))
+    F[K_.F_PX : K_.F_PY + 1] = pos.T
+    F[K_.F_VX : K_.F_VY + 1] = vel.T
+    F[K_.F_TX : K_.F_TY + 1] = ipos.T
+    F[K_.F_TVX : K_.F_TVY + 1] = ivel.T
+    F[K_.F_SIDE] = -1.0
+    F[K_.F_N] = np.nan
+    F[K_.F_FIRST_N] = np.nan
+    F[K_.F_XI0] = np.nan
+    F[K_.F_MIN_SEP] = np.inf
+    F[K_.F_ARRIVAL] = np.nan
+    F[K_.F_RP] = R_P
+    F[K_.F_N_FIXED] = N
+    F[K_.F_K] = Kw
+    F[K_.F_ALIM] = a_lim
+    F[K_.F_GX : K_.F_GY + 1] = gl.T
+    F[K_.F_SX : K_.F_SY + 1] = pos.T
+    I = np.zeros((K_.I_COLUMNS, M), dtype=np.int64)
+    I[K_.I_ACTIVE] = 1
+    I[K_.I_REC] = -1
+    I[K_.I_REC, rec] = np.arange(rec.size)
     rec_Y = np.zeros((rec.size, n_steps + 1, 8))
     rec_mode = np.zeros((rec.size, n_steps + 1), dtype=np.int8)
     rec_a = np.zeros((rec.size, n_steps + 1))
 
+    # finished encounters are moved out of the working arrays between chunks
+    F_done = np.empty_like(F)
+    I_done = np.empty_like(I)
+    where = np.arange(M)  # original index of each working column
     law_pn = navigation.law is NavigationLaw.PN
     t = 0.0
     k = 0
-    while k <= n_steps:
+    while k <= n_steps and where.size:
         k_stop = min(k + int(chunk_steps), n_steps + 1)
-        t = K_.advance(Y, F, I, P, k, k_stop, n_steps, t, dt, t_max, law_pn, float(navigation.gain),
+        # rows of F and I never overlap, so they are passed as separate (non-aliased) arrays
+        t = K_.advance(*F, *I, k, k_stop, n_steps, t, dt, t_max, law_pn, float(navigation.gain),
                        float(navigation.max_turn_rate), float(navigation.goal_tolerance), bool(avoidance),
-                       rec_index, rec_Y, rec_mode, rec_a)
+                       rec_Y, rec_mode, rec_a)
         k = k_stop
-        entered = I[:, K_.I_ENTRIES] > 0
-        if weight is not None and np.isnan(F[entered, K_.F_N]).any():
-            i = int(np.flatnonzero(entered & np.isnan(F[:, K_.F_N]))[0])
-            raise NoOptimalGainError(
-                f"weight: eqs. (33)-(34) have no root with N > 1 (eq. (10)) for encounter {i} (K = {Kw[i]}); "
-                "give nav_constant instead or a larger K"
-            )
+        if weight is not None:
+            bad = (I[K_.I_ENTRIES] > 0) & np.isnan(F[K_.F_N])
+            if bad.any():
+                i = int(where[np.flatnonzero(bad)[0]])
+                raise NoOptimalGainError(
+                    f"weight: eqs. (33)-(34) have no root with N > 1 (eq. (10)) for encounter {i} (K = {Kw[i]}); "
+                    "give nav_constant instead or a larger K"
+                )
         if progress is not None:
             progress(min(k, n_steps), n_steps)
-        if not I[:, K_.I_ACTIVE].any():
-            break
+        active = I[K_.I_ACTIVE] == 1
+        if not active.all():
+            F_done[:, where[~active]] = F[:, ~active]
+            I_done[:, where[~active]] = I[:, ~active]
+            F = np.ascontiguousarray(F[:, active])
+            I = np.ascontiguousarray(I[:, active])
+            where = where[active]
+    F_done[:, where] = F
+    I_done[:, where] = I
+    F, I = F_done, I_done
 
     trajectories = {}
     for row, i in enumerate(rec):
-        n = int(I[i, K_.I_END]) + 1
+        n = int(I[K_.I_END, i]) + 1
         trajectories[int(i)] = {
             "t": _sample_times(n, dt, t_max),
             "state": rec_Y[row, :n].copy(),
@@ -318,22 +334,22 @@ def simulate_batch(
             "accel": rec_a[row, :n].copy(),
         }
     return BatchResult(
-        min_separation=F[:, K_.F_MIN_SEP].copy(),
-        t_min_separation=F[:, K_.F_T_MIN].copy(),
-        avoidance_time=F[:, K_.F_AVOID_T].copy(),
-        accel_integral=F[:, K_.F_A_INT].copy(),
-        theta_travel=F[:, K_.F_THETA_TRAVEL].copy(),
-        max_accel=F[:, K_.F_MAX_A].copy(),
-        max_avoidance_accel=F[:, K_.F_MAX_A_AVOID].copy(),
-        max_cross_track=F[:, K_.F_MAX_XT].copy(),
-        arrival_time=F[:, K_.F_ARRIVAL].copy(),
-        final_speed=np.sqrt(Y[:, 2] * Y[:, 2] + Y[:, 3] * Y[:, 3]),
-        nav_constant=F[:, K_.F_FIRST_N].copy(),
-        avoidance_entries=I[:, K_.I_ENTRIES].copy(),
-        avoidance_exits=I[:, K_.I_EXITS].copy(),
-        well_clear_violation=I[:, K_.I_HWC].astype(bool),
-        steps=I[:, K_.I_STEPS].copy(),
-        end_time=F[:, K_.F_END_T].copy(),
+        min_separation=F[K_.F_MIN_SEP].copy(),
+        t_min_separation=F[K_.F_T_MIN].copy(),
+        avoidance_time=F[K_.F_AVOID_T].copy(),
+        accel_integral=F[K_.F_A_INT].copy(),
+        theta_travel=F[K_.F_THETA_TRAVEL].copy(),
+        max_accel=F[K_.F_MAX_A].copy(),
+        max_avoidance_accel=F[K_.F_MAX_A_AVOID].copy(),
+        max_cross_track=F[K_.F_MAX_XT].copy(),
+        arrival_time=F[K_.F_ARRIVAL].copy(),
+        final_speed=np.sqrt(F[K_.F_VX] * F[K_.F_VX] + F[K_.F_VY] * F[K_.F_VY]),
+        nav_constant=F[K_.F_FIRST_N].copy(),
+        avoidance_entries=I[K_.I_ENTRIES].copy(),
+        avoidance_exits=I[K_.I_EXITS].copy(),
+        well_clear_violation=I[K_.I_HWC].astype(bool),
+        steps=I[K_.I_STEPS].copy(),
+        end_time=F[K_.F_END_T].copy(),
         trajectories=trajectories,
     )
 

@@ -2,15 +2,27 @@
 
 Each function mirrors, operation for operation, the NumPy reference in
 :mod:`pncag.core` and :mod:`pncag.sim.encounter`, on scalars, so that the
-engine and the reference agree to rounding. The time loop runs in Python
-chunks around :func:`advance`; inside a chunk the time loop is outside and
-the encounters are spread over threads with ``prange`` inside it. Finished
-encounters are frozen (skipped). Every kernel is compiled with
-``cache=True``.
+engine and the reference agree to rounding.
 
-State of encounter ``i`` (columns of ``Y``): ownship x, y, vx, vy,
-obstacle x, y, vx, vy. Integer and float bookkeeping columns are named by
-the ``I_*`` and ``F_*`` constants.
+Layout: structure of arrays. Each float and integer variable of the
+encounters (the ``F_*`` and ``I_*`` constants give their order) is a
+separate contiguous array over the encounters, so the inner loops
+vectorise. :func:`advance` runs a chunk of
+time steps; the time loop is outside and each step makes three passes over
+the encounters, spread over threads with ``prange``:
+
+A. mode logic (Table 1, sec. 2.2), start of avoidance episodes (tangent,
+   N, possibly from (33)-(34)) and the end-of-run test; branchy but cheap;
+B. the RK4 step, the command at every stage (both laws are computed and
+   one selected, so the body has no branches) and the streamed metrics;
+   this is the hot loop and it vectorises;
+C. the in-step closest approach to the obstacle and to the goal
+   (Newton's method only where the range rate changes sign within the
+   step), kept out of pass B because its branches stop it vectorising.
+
+Finished encounters take part in pass B with their results masked, until
+:mod:`pncag.sim.batch` compacts them out between chunks. Every kernel is
+compiled with ``cache=True``.
 """
 
 from __future__ import annotations
@@ -20,7 +32,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["advance", "paper_gain", "F_COLUMNS", "I_COLUMNS", "P_COLUMNS"]
+__all__ = ["advance", "paper_gain", "F_COLUMNS", "I_COLUMNS"]
 
 TIE_TOLERANCE = 1e-9  # pncag.core.geometry.TIE_TOLERANCE
 LENGTH_GUARD = 1e-9  # pncag.core.guidance._LENGTH_GUARD
@@ -29,38 +41,38 @@ DMOD = 1219.2  # DO-365: 4000 ft
 HMD_STAR = 1219.2  # DO-365: 4000 ft
 TAU_MOD_STAR = 35.0  # DO-365: 35 s
 
-# float bookkeeping columns
-F_SIDE, F_N, F_FIRST_N, F_XI0, F_MIN_SEP, F_T_MIN, F_AVOID_T, F_A_INT, F_THETA_TRAVEL = range(9)
-F_MAX_A, F_MAX_A_AVOID, F_MAX_XT, F_ARRIVAL, F_END_T = range(9, 14)
-F_COLUMNS = 14
-# integer bookkeeping columns
-I_MODE, I_ACTIVE, I_ENTRIES, I_EXITS, I_HWC, I_STEPS, I_END = range(7)
-I_COLUMNS = 7
-# per-encounter parameters
-P_RP, P_N, P_K, P_ALIM, P_GX, P_GY, P_SX, P_SY = range(8)
-P_COLUMNS = 8
+# float variables: state, bookkeeping, parameters, scratch
+(F_PX, F_PY, F_VX, F_VY, F_TX, F_TY, F_TVX, F_TVY,
+ F_SIDE, F_N, F_FIRST_N, F_XI0, F_MIN_SEP, F_T_MIN, F_AVOID_T, F_A_INT, F_THETA_TRAVEL,
+ F_MAX_A, F_MAX_A_AVOID, F_MAX_XT, F_ARRIVAL, F_END_T,
+ F_RP, F_N_FIXED, F_K, F_ALIM, F_GX, F_GY, F_SX, F_SY,
+ F_OPX, F_OPY, F_OVX, F_OVY, F_OTX, F_OTY, F_A_SAMPLE) = range(37)
+F_COLUMNS = 37
+# integer variables
+(I_MODE, I_ACTIVE, I_ENTRIES, I_EXITS, I_HWC, I_STEPS, I_END, I_SAMPLE, I_STEP, I_REC) = range(10)
+I_COLUMNS = 10
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _norm(x, y):
     # pncag.core.geometry.norm2
     return math.sqrt(x * x + y * y)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _wrap(x):
     w = (x + math.pi) % (2.0 * math.pi) - math.pi
     return math.pi if w == -math.pi else w
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _rhs33(N, K, theta_0, xi_0, w, vT, psiT):
     theta_f = theta_0 + xi_0 / (N - 1.0)
     mu = vT * math.cos(theta_f - psiT) / w
     return 1.0 - mu + math.sqrt(K / (1.0 - K) + (1.0 - mu) ** 2)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def paper_gain(K, theta_0, psi_rel_0, w, vT, psiT):
     """Root of (33)-(34) of least cost, as :func:`pncag.core.gains.paper_optimal_nav_constant`.
 
@@ -107,54 +119,59 @@ def paper_gain(K, theta_0, psi_rel_0, w, vT, psiT):
     return best_n
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _command(px, py, vx, vy, tx, ty, tvx, tvy, mode, side, N, R_P, a_lim, gx, gy, law_pn, nav_gain, omega, dt):
-    """(ax, ay, signed a, |theta_dot|) as :func:`pncag.sim.encounter` ``command``."""
-    if mode == 1:
-        rx = tx - px
-        ry = ty - py
-        wx = vx - tvx
-        wy = vy - tvy
-        w = math.sqrt(wx * wx + wy * wy)
-        R_T = math.sqrt(rx * rx + ry * ry)
-        safe_R = R_T if R_T > 0.0 else 1.0
-        L = math.sqrt(max((R_T - R_P) * (R_T + R_P), 0.0))
-        cos_g = L / safe_R
-        sin_g = R_P / safe_R if R_T > R_P else 1.0
-        rhx = rx / safe_R
-        rhy = ry / safe_R
-        s_sin = side * sin_g
-        ux = cos_g * rhx + s_sin * (-rhy)
-        uy = cos_g * rhy + s_sin * rhx
-        Lf = max(max(L, N * w * dt), LENGTH_GUARD * R_P)
-        td = (wx * uy - wy * ux) / Lf
-        ahead = rx * wx + ry * wy > 0.0
-        a = N * w * td if ahead else 0.0
-        a = min(max(a, -a_lim), a_lim)
-        sw = w if w > 0.0 else 1.0
-        return a * (-wy / sw), a * (wx / sw), a, (abs(td) if ahead else 0.0)
+    """(ax, ay, signed a, |theta_dot|) as ``command`` in :mod:`pncag.sim.encounter`.
+
+    Both laws are evaluated and one is selected by ``mode``, without branches.
+    """
+    # avoidance (1), pncag.core.guidance.pncag_command
+    rx = tx - px
+    ry = ty - py
+    wx = vx - tvx
+    wy = vy - tvy
+    w = math.sqrt(wx * wx + wy * wy)
+    R_T = math.sqrt(rx * rx + ry * ry)
+    safe_R = R_T if R_T > 0.0 else 1.0
+    L = math.sqrt(max((R_T - R_P) * (R_T + R_P), 0.0))
+    cos_g = L / safe_R
+    sin_g = R_P / safe_R if R_T > R_P else 1.0
+    rhx = rx / safe_R
+    rhy = ry / safe_R
+    s_sin = side * sin_g
+    ux = cos_g * rhx + s_sin * (-rhy)
+    uy = cos_g * rhy + s_sin * rhx
+    Lf = max(max(L, N * w * dt), LENGTH_GUARD * R_P)
+    td = (wx * uy - wy * ux) / Lf
+    ahead = rx * wx + ry * wy > 0.0
+    a_av = N * w * td if ahead else 0.0
+    a_av = min(max(a_av, -a_lim), a_lim)
+    sw = w if w > 0.0 else 1.0
+    # navigation, pncag.core.navigation.navigation_command
     dx = gx - px
     dy = gy - py
     speed = math.sqrt(vx * vx + vy * vy)
     c = vx * dy - vy * dx
-    if law_pn:
-        d2 = dx * dx + dy * dy
-        turn = nav_gain * (c / (d2 if d2 > 0.0 else 1.0))
-    else:
-        dv = speed * math.sqrt(dx * dx + dy * dy)
-        sin_err = c / (dv if dv > 0.0 else 1.0)
-        if vx * dx + vy * dy >= 0.0:
-            turn = nav_gain * sin_err
-        else:
-            turn = -omega if c < 0.0 else omega
+    d2 = dx * dx + dy * dy
+    turn_pn = nav_gain * (c / (d2 if d2 > 0.0 else 1.0))
+    dv = speed * math.sqrt(d2)
+    sin_err = c / (dv if dv > 0.0 else 1.0)
+    behind = -omega if c < 0.0 else omega
+    turn_pursuit = nav_gain * sin_err if vx * dx + vy * dy >= 0.0 else behind
+    turn = turn_pn if law_pn else turn_pursuit
     turn = min(max(turn, -omega), omega)
-    a = speed * turn
-    a = min(max(a, -a_lim), a_lim)
+    a_nv = speed * turn
+    a_nv = min(max(a_nv, -a_lim), a_lim)
     ss = speed if speed > 0.0 else 1.0
-    return (a * -vy) / ss, (a * vx) / ss, a, 0.0
+    avoid = mode == 1
+    a = a_av if avoid else a_nv
+    ax = a_av * (-wy / sw) if avoid else (a_nv * -vy) / ss
+    ay = a_av * (wx / sw) if avoid else (a_nv * vx) / ss
+    q = (abs(td) if ahead else 0.0) if avoid else 0.0
+    return ax, ay, a, q
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _segment(x0x, x0y, d0x, d0y, x1x, x1y, d1x, d1y, h):
     """Closest approach over a step, as :func:`pncag.core.geometry.segment_min_distance`."""
     m0x = h * d0x
@@ -193,148 +210,201 @@ def _segment(x0x, x0y, d0x, d0y, x1x, x1y, d1x, d1y, h):
     return end_d, end_f
 
 
-@njit(cache=True, parallel=True)
-def advance(Y, F, I, P, k_start, k_stop, n_steps, t0, dt, t_max, law_pn, nav_gain, omega, tol, avoidance,
-            rec_index, rec_Y, rec_mode, rec_a):
+@njit(cache=True, parallel=True, error_model="numpy")
+def _pass_a(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_end_t, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_end, i_sample, i_step, i_rec, n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a, k, t, h):
+    """Pass A of step ``k``: mode logic, start of episodes, end of run, recording."""
+    M = px.shape[0]
+    for i in prange(M):
+        if i_active[i] == 0:
+            i_sample[i] = 0
+            i_step[i] = 0
+            continue
+        R_P = f_rp[i]
+        rx = tx[i] - px[i]
+        ry = ty[i] - py[i]
+        wx = vx[i] - tvx[i]
+        wy = vy[i] - tvy[i]
+        dot = rx * wx + ry * wy
+        cr = rx * wy - ry * wx
+        w = math.sqrt(wx * wx + wy * wy)
+        R_T = math.sqrt(rx * rx + ry * ry)
+        in_cone = (dot > 0.0) and (abs(cr) < R_P * w)
+        mode = i_mode[i]
+        if mode == 1:
+            new_mode = 0 if ((R_T >= R_P) and (not in_cone) and (dot < 0.0)) else 1
+        else:
+            new_mode = 1 if (in_cone and avoidance) else 0
+        if new_mode == 1 and mode == 0:
+            tie = abs(cr) <= TIE_TOLERANCE * R_T * w
+            side = -1.0 if (tie or cr < 0.0) else 1.0
+            f_side[i] = side
+            safe_R = R_T if R_T > 0.0 else 1.0
+            gamma = math.asin(min(R_P / safe_R, 1.0)) if R_T > R_P else 0.5 * math.pi
+            theta0 = _wrap(math.atan2(ry, rx) + side * gamma)
+            if math.isnan(f_k[i]):
+                N_ep = f_n_fixed[i]
+            else:
+                N_ep = paper_gain(f_k[i], theta0, math.atan2(wy, wx), math.sqrt(wx * wx + wy * wy),
+                                  math.sqrt(tvx[i] * tvx[i] + tvy[i] * tvy[i]), math.atan2(tvy[i], tvx[i]))
+            f_n[i] = N_ep
+            if math.isnan(f_first_n[i]):
+                f_first_n[i] = N_ep
+                f_xi0[i] = (theta0 - math.atan2(wy, wx) + math.pi) % (2.0 * math.pi) - math.pi
+            i_entries[i] += 1
+        elif new_mode == 0 and mode == 1:
+            i_exits[i] += 1
+        i_mode[i] = new_mode
+        r_row = i_rec[i]
+        if r_row >= 0:
+            rec_Y[r_row, k, 0] = px[i]
+            rec_Y[r_row, k, 1] = py[i]
+            rec_Y[r_row, k, 2] = vx[i]
+            rec_Y[r_row, k, 3] = vy[i]
+            rec_Y[r_row, k, 4] = tx[i]
+            rec_Y[r_row, k, 5] = ty[i]
+            rec_Y[r_row, k, 6] = tvx[i]
+            rec_Y[r_row, k, 7] = tvy[i]
+            rec_mode[r_row, k] = new_mode
+        i_end[i] = k
+        f_end_t[i] = t
+        i_sample[i] = 1
+        if k == n_steps or not math.isnan(f_arrival[i]):
+            i_active[i] = 0
+            i_step[i] = 0
+        else:
+            i_step[i] = 1
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _pass_b(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_end_t, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_end, i_sample, i_step, i_rec, n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a, k, t, h):
+    """Pass B of step ``k``: RK4 step and streamed metrics, branch free."""
+    M = px.shape[0]
+    for i in prange(M):
+        sample = i_sample[i] == 1
+        step = i_step[i] == 1
+        mode = i_mode[i]
+        side = f_side[i]
+        N = f_n[i] if mode == 1 else 2.0
+        R_P = f_rp[i]
+        a_lim = f_alim[i]
+        gx = f_gx[i]
+        gy = f_gy[i]
+        p0x, p0y, v0x, v0y = px[i], py[i], vx[i], vy[i]
+        t0x, t0y, wtx, wty = tx[i], ty[i], tvx[i], tvy[i]
+        hh = 0.5 * h
+        k1x, k1y, a1, q1 = _command(p0x, p0y, v0x, v0y, t0x, t0y, wtx, wty, mode, side, N, R_P, a_lim, gx, gy,
+                                    law_pn, nav_gain, omega, dt)
+        # sample metrics: command, cross-track, DO-365 well clear
+        f_a_sample[i] = a1
+        aa = abs(a1)
+        f_max_a[i] = max(f_max_a[i], aa) if sample else f_max_a[i]
+        f_max_a_avoid[i] = max(f_max_a_avoid[i], aa) if (sample & (mode == 1)) else f_max_a_avoid[i]
+        cx = gx - f_sx[i]
+        cy = gy - f_sy[i]
+        clen = math.sqrt(cx * cx + cy * cy)
+        ox = p0x - f_sx[i]
+        oy = p0y - f_sy[i]
+        xt = abs(cx * oy - cy * ox) / clen if clen > 0.0 else math.sqrt(ox * ox + oy * oy)
+        f_max_xt[i] = max(f_max_xt[i], xt) if sample else f_max_xt[i]
+        rx = t0x - p0x
+        ry = t0y - p0y
+        wx = v0x - wtx
+        wy = v0y - wty
+        dot = rx * wx + ry * wy
+        R_T2 = rx * rx + ry * ry
+        w2 = wx * wx + wy * wy
+        cr = rx * wy - ry * wx
+        near = R_T2 <= DMOD * DMOD
+        closing_hwc = (dot > 0.0) & ((R_T2 - DMOD * DMOD) <= TAU_MOD_STAR * dot) & (cr * cr <= HMD_STAR * HMD_STAR * w2)
+        i_hwc[i] = 1 if (sample & (near | closing_hwc)) else i_hwc[i]
+
+        p2x = p0x + hh * v0x
+        p2y = p0y + hh * v0y
+        v2x = v0x + hh * k1x
+        v2y = v0y + hh * k1y
+        t2x = t0x + hh * wtx
+        t2y = t0y + hh * wty
+        k2x, k2y, a2, q2 = _command(p2x, p2y, v2x, v2y, t2x, t2y, wtx, wty, mode, side, N, R_P, a_lim, gx, gy,
+                                    law_pn, nav_gain, omega, dt)
+        p3x = p0x + hh * v2x
+        p3y = p0y + hh * v2y
+        v3x = v0x + hh * k2x
+        v3y = v0y + hh * k2y
+        k3x, k3y, a3, q3 = _command(p3x, p3y, v3x, v3y, t2x, t2y, wtx, wty, mode, side, N, R_P, a_lim, gx, gy,
+                                    law_pn, nav_gain, omega, dt)
+        p4x = p0x + h * v3x
+        p4y = p0y + h * v3y
+        v4x = v0x + h * k3x
+        v4y = v0y + h * k3y
+        t4x = t0x + h * wtx
+        t4y = t0y + h * wty
+        k4x, k4y, a4, q4 = _command(p4x, p4y, v4x, v4y, t4x, t4y, wtx, wty, mode, side, N, R_P, a_lim, gx, gy,
+                                    law_pn, nav_gain, omega, dt)
+        wgt = h / 6.0
+        npx = p0x + wgt * (v0x + 2.0 * v2x + 2.0 * v3x + v4x)
+        npy = p0y + wgt * (v0y + 2.0 * v2y + 2.0 * v3y + v4y)
+        nvx = v0x + wgt * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
+        nvy = v0y + wgt * (k1y + 2.0 * k2y + 2.0 * k3y + k4y)
+        ntx = t0x + wgt * (wtx + 2.0 * wtx + 2.0 * wtx + wtx)
+        nty = t0y + wgt * (wty + 2.0 * wty + 2.0 * wty + wty)
+        a_int = wgt * (abs(a1) + 2.0 * abs(a2) + 2.0 * abs(a3) + abs(a4))
+        travel = wgt * (q1 + 2.0 * q2 + 2.0 * q3 + q4)
+        f_a_int[i] = f_a_int[i] + a_int if step else f_a_int[i]
+        f_theta_travel[i] = f_theta_travel[i] + travel if step else f_theta_travel[i]
+        f_avoid_t[i] = f_avoid_t[i] + h if (step & (mode == 1)) else f_avoid_t[i]
+        f_opx[i] = p0x
+        f_opy[i] = p0y
+        f_ovx[i] = v0x
+        f_ovy[i] = v0y
+        f_otx[i] = t0x
+        f_oty[i] = t0y
+        px[i] = npx if step else p0x
+        py[i] = npy if step else p0y
+        vx[i] = nvx if step else v0x
+        vy[i] = nvy if step else v0y
+        tx[i] = ntx if step else t0x
+        ty[i] = nty if step else t0y
+        i_steps[i] += 1 if step else 0
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _pass_c(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_end_t, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_end, i_sample, i_step, i_rec, n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a, k, t, h):
+    """Pass C of step ``k``: in-step closest approach, recorded commands."""
+    M = px.shape[0]
+    for i in prange(M):
+        if i_rec[i] >= 0 and i_sample[i] == 1:
+            rec_a[i_rec[i], k] = f_a_sample[i]
+        if i_step[i] == 0:
+            continue
+        p0x, p0y, v0x, v0y, t0x, t0y = f_opx[i], f_opy[i], f_ovx[i], f_ovy[i], f_otx[i], f_oty[i]
+        d, frac = _segment(t0x - p0x, t0y - p0y, tvx[i] - v0x, tvy[i] - v0y,
+                           tx[i] - px[i], ty[i] - py[i], tvx[i] - vx[i], tvy[i] - vy[i], h)
+        if d < f_min_sep[i]:
+            f_min_sep[i] = d
+            f_t_min[i] = t + frac * h
+        gx = f_gx[i]
+        gy = f_gy[i]
+        dg, frac_g = _segment(p0x - gx, p0y - gy, v0x, v0y, px[i] - gx, py[i] - gy, vx[i], vy[i], h)
+        if math.isnan(f_arrival[i]) and dg <= tol:
+            f_arrival[i] = t + frac_g * h
+
+
+@njit(cache=True, error_model="numpy")
+def advance(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_end_t, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample,
+            i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_end, i_sample, i_step, i_rec,
+            k_start, k_stop, n_steps, t0, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a):
     """Advance every active encounter from step ``k_start`` to ``k_stop`` (exclusive).
 
     Mirrors the loop of :func:`pncag.sim.encounter.simulate_encounters`.
-    ``rec_index[i]`` is the row of ``rec_Y`` (shape (S, n_steps + 1, 8))
+    ``i_rec[i]`` is the row of ``rec_Y`` (shape (S, n_steps + 1, 8))
     where encounter ``i``'s samples are recorded, or -1. Returns the time
     after the last step.
     """
-    M = Y.shape[0]
     t = t0
     for k in range(k_start, k_stop):
         h = min(dt, t_max - t)
-        for i in prange(M):
-            if I[i, I_ACTIVE] == 0:
-                continue
-            R_P = P[i, P_RP]
-            a_lim = P[i, P_ALIM]
-            gx = P[i, P_GX]
-            gy = P[i, P_GY]
-            px, py, vx, vy, tx, ty, tvx, tvy = Y[i, 0], Y[i, 1], Y[i, 2], Y[i, 3], Y[i, 4], Y[i, 5], Y[i, 6], Y[i, 7]
-            rx = tx - px
-            ry = ty - py
-            wx = vx - tvx
-            wy = vy - tvy
-            # mode logic (Table 1, sec. 2.2)
-            dot = rx * wx + ry * wy
-            cr = rx * wy - ry * wx
-            w = math.sqrt(wx * wx + wy * wy)
-            R_T = math.sqrt(rx * rx + ry * ry)
-            in_cone = (dot > 0.0) and (abs(cr) < R_P * w)
-            mode = I[i, I_MODE]
-            if mode == 1:
-                leave = (R_T >= R_P) and (not in_cone) and (dot < 0.0)
-                new_mode = 0 if leave else 1
-            else:
-                new_mode = 1 if (in_cone and avoidance) else 0
-            if new_mode == 1 and mode == 0:
-                tie = abs(cr) <= TIE_TOLERANCE * R_T * w
-                side = -1.0 if (tie or cr < 0.0) else 1.0
-                F[i, F_SIDE] = side
-                safe_R = R_T if R_T > 0.0 else 1.0
-                gamma = math.asin(min(R_P / safe_R, 1.0)) if R_T > R_P else 0.5 * math.pi
-                theta0 = _wrap(math.atan2(ry, rx) + side * gamma)
-                if math.isnan(P[i, P_K]):
-                    N_ep = P[i, P_N]
-                else:
-                    N_ep = paper_gain(P[i, P_K], theta0, math.atan2(wy, wx), math.sqrt(wx * wx + wy * wy),
-                                      math.sqrt(tvx * tvx + tvy * tvy), math.atan2(tvy, tvx))
-                F[i, F_N] = N_ep
-                if math.isnan(F[i, F_FIRST_N]):
-                    F[i, F_FIRST_N] = N_ep
-                    F[i, F_XI0] = (theta0 - math.atan2(wy, wx) + math.pi) % (2.0 * math.pi) - math.pi
-                I[i, I_ENTRIES] += 1
-            elif new_mode == 0 and mode == 1:
-                I[i, I_EXITS] += 1
-            mode = new_mode
-            I[i, I_MODE] = mode
-            side = F[i, F_SIDE]
-            N = F[i, F_N] if mode == 1 else 2.0
-
-            # sample: command (also RK4 stage 1), cross-track, DO-365 well clear
-            k1x, k1y, a_s, q1 = _command(px, py, vx, vy, tx, ty, tvx, tvy, mode, side, N, R_P, a_lim, gx, gy,
-                                    law_pn, nav_gain, omega, dt)
-            if abs(a_s) > F[i, F_MAX_A]:
-                F[i, F_MAX_A] = abs(a_s)
-            if mode == 1 and abs(a_s) > F[i, F_MAX_A_AVOID]:
-                F[i, F_MAX_A_AVOID] = abs(a_s)
-            cx = gx - P[i, P_SX]
-            cy = gy - P[i, P_SY]
-            clen = math.sqrt(cx * cx + cy * cy)
-            ox = px - P[i, P_SX]
-            oy = py - P[i, P_SY]
-            xt = abs(cx * oy - cy * ox) / clen if clen > 0.0 else math.sqrt(ox * ox + oy * oy)
-            if xt > F[i, F_MAX_XT]:
-                F[i, F_MAX_XT] = xt
-            if R_T <= DMOD:
-                I[i, I_HWC] = 1
-            elif dot > 0.0 and (R_T * R_T - DMOD * DMOD) / dot <= TAU_MOD_STAR and abs(cr) / w <= HMD_STAR:
-                I[i, I_HWC] = 1
-            r_row = rec_index[i]
-            if r_row >= 0:
-                for j in range(8):
-                    rec_Y[r_row, k, j] = Y[i, j]
-                rec_mode[r_row, k] = mode
-                rec_a[r_row, k] = a_s
-            I[i, I_END] = k
-            F[i, F_END_T] = t
-            if k == n_steps or not math.isnan(F[i, F_ARRIVAL]):
-                I[i, I_ACTIVE] = 0
-                continue
-
-            # RK4 step, mode held (dynamics.rk4_step)
-            hh = 0.5 * h
-            a1 = a_s
-            p2x = px + hh * vx
-            p2y = py + hh * vy
-            v2x = vx + hh * k1x
-            v2y = vy + hh * k1y
-            t2x = tx + hh * tvx
-            t2y = ty + hh * tvy
-            k2x, k2y, a2, q2 = _command(p2x, p2y, v2x, v2y, t2x, t2y, tvx, tvy, mode, side, N, R_P, a_lim, gx, gy,
-                                        law_pn, nav_gain, omega, dt)
-            p3x = px + hh * v2x
-            p3y = py + hh * v2y
-            v3x = vx + hh * k2x
-            v3y = vy + hh * k2y
-            k3x, k3y, a3, q3 = _command(p3x, p3y, v3x, v3y, t2x, t2y, tvx, tvy, mode, side, N, R_P, a_lim, gx, gy,
-                                        law_pn, nav_gain, omega, dt)
-            p4x = px + h * v3x
-            p4y = py + h * v3y
-            v4x = vx + h * k3x
-            v4y = vy + h * k3y
-            t4x = tx + h * tvx
-            t4y = ty + h * tvy
-            k4x, k4y, a4, q4 = _command(p4x, p4y, v4x, v4y, t4x, t4y, tvx, tvy, mode, side, N, R_P, a_lim, gx, gy,
-                                        law_pn, nav_gain, omega, dt)
-            wgt = h / 6.0
-            npx = px + wgt * (vx + 2.0 * v2x + 2.0 * v3x + v4x)
-            npy = py + wgt * (vy + 2.0 * v2y + 2.0 * v3y + v4y)
-            nvx = vx + wgt * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
-            nvy = vy + wgt * (k1y + 2.0 * k2y + 2.0 * k3y + k4y)
-            ntx = tx + wgt * (tvx + 2.0 * tvx + 2.0 * tvx + tvx)
-            nty = ty + wgt * (tvy + 2.0 * tvy + 2.0 * tvy + tvy)
-            F[i, F_A_INT] += wgt * (abs(a1) + 2.0 * abs(a2) + 2.0 * abs(a3) + abs(a4))
-            F[i, F_THETA_TRAVEL] += wgt * (q1 + 2.0 * q2 + 2.0 * q3 + q4)
-            if mode == 1:
-                F[i, F_AVOID_T] += h
-            d, frac = _segment(rx, ry, tvx - vx, tvy - vy, ntx - npx, nty - npy, tvx - nvx, tvy - nvy, h)
-            if d < F[i, F_MIN_SEP]:
-                F[i, F_MIN_SEP] = d
-                F[i, F_T_MIN] = t + frac * h
-            dg, frac_g = _segment(px - gx, py - gy, vx, vy, npx - gx, npy - gy, nvx, nvy, h)
-            if math.isnan(F[i, F_ARRIVAL]) and dg <= tol:
-                F[i, F_ARRIVAL] = t + frac_g * h
-            Y[i, 0] = npx
-            Y[i, 1] = npy
-            Y[i, 2] = nvx
-            Y[i, 3] = nvy
-            Y[i, 4] = ntx
-            Y[i, 5] = nty
-            I[i, I_STEPS] += 1
+        _pass_a(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_end_t, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_end, i_sample, i_step, i_rec, n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a, k, t, h)
+        _pass_b(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_end_t, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_end, i_sample, i_step, i_rec, n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a, k, t, h)
+        _pass_c(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_end_t, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_end, i_sample, i_step, i_rec, n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a, k, t, h)
         t = t + h
     return t
