@@ -99,6 +99,8 @@ BAD_FILES = [
     ("boolean for number", _with("dt = 0.1", "dt = true"), "simulation.dt", "found boolean true"),
     ("both N and K", _with("nav_constant = 3.0", "nav_constant = 3.0\nweight_K = 0.5"), "guidance.nav_constant", "found both"),
     ("two obstacles", VALID + "\n[[obstacles]]\nposition = [1.0, 2.0]\nvelocity = [1.0, 0.0]\n", "obstacles", "exactly 1 obstacle"),
+    ("turn rate <= 0", VALID + "\n[navigation]\nmax_turn_rate_deg = -3.0\n", "navigation.max_turn_rate_deg", "expected a turn rate > 0, found -3.0"),
+    ("navigation gain <= 0", VALID + "\n[navigation]\ngain = 0.0\n", "navigation.gain", "expected a number > 0, found 0.0"),
     ("bad navigation law", VALID + '\n[navigation]\nlaw = "zigzag"\n', "navigation.law", "one of 'pursuit', 'pn'"),
     ("invalid TOML", VALID + "\nspeed = = 3\n", "<file>", "expected valid TOML"),
 ]

@@ -159,6 +159,14 @@ class _Reader:
             return None
         return float(value)
 
+    def checked(self, table: dict, key: str, path: str, ok, expected: str) -> float | None:
+        """A number that must satisfy ``ok``; otherwise a problem ``expected ...`` and None."""
+        value = self.number(table, key, path)
+        if value is not None and not ok(value):
+            self.expect(f"{path}.{key}", expected, _found(value))
+            return None
+        return value
+
     def vector(self, table: dict, key: str, path: str, required: bool = False) -> tuple[float, float] | None:
         field, value = self.lookup(table, key, path, required, "a list of 2 numbers")
         if value is None:
@@ -260,33 +268,17 @@ def parse_scenario(text: str, source: str = "<string>", default_name: str = "sce
     guid = rd.table(doc, "guidance", "guidance", _GUIDANCE_KEYS, required=False)
     R_P, gain, accel_limit = DEFAULT_SAFETY_RADIUS, FixedGain(DEFAULT_NAV_CONSTANT), None
     if guid is not None:
-        value = rd.number(guid, "safety_radius", "guidance")
-        if value is not None:
-            if value <= 0.0:
-                rd.expect("guidance.safety_radius", "a safety radius R_P > 0 m", _found(value))
-            else:
-                R_P = value
+        value = rd.checked(guid, "safety_radius", "guidance", lambda x: x > 0.0, "a safety radius R_P > 0 m")
+        R_P = R_P if value is None else value
         if "nav_constant" in guid and "weight_K" in guid:
             rd.add("guidance.nav_constant", "expected one of nav_constant (N) or weight_K (K), found both")
         else:
-            N = rd.number(guid, "nav_constant", "guidance")
-            if N is not None:
-                if N <= 1.0:
-                    rd.expect("guidance.nav_constant", "N > 1 (convergence condition, eq. (10))", _found(N))
-                else:
-                    gain = FixedGain(N)
-            K = rd.number(guid, "weight_K", "guidance")
-            if K is not None:
-                if not 0.0 <= K < 1.0:
-                    rd.expect("guidance.weight_K", "a cost weight K in [0, 1) (eqs. (19), (33))", _found(K))
-                else:
-                    gain = PaperOptimalGain(K)
-        value = rd.number(guid, "accel_limit", "guidance")
-        if value is not None:
-            if value <= 0.0:
-                rd.expect("guidance.accel_limit", "an acceleration limit > 0 m/s^2 (omit it for none)", _found(value))
-            else:
-                accel_limit = value
+            N = rd.checked(guid, "nav_constant", "guidance", lambda x: x > 1.0, "N > 1 (convergence condition, eq. (10))")
+            K = rd.checked(guid, "weight_K", "guidance", lambda x: 0.0 <= x < 1.0,
+                           "a cost weight K in [0, 1) (eqs. (19), (33))")
+            gain = FixedGain(N) if N is not None else PaperOptimalGain(K) if K is not None else gain
+        accel_limit = rd.checked(guid, "accel_limit", "guidance", lambda x: x > 0.0,
+                                 "an acceleration limit > 0 m/s^2 (omit it for none)")
 
     nav = rd.table(doc, "navigation", "navigation", _NAVIGATION_KEYS, required=False)
     nav_kwargs: dict[str, Any] = {}
@@ -298,32 +290,24 @@ def parse_scenario(text: str, source: str = "<string>", default_name: str = "sce
                 rd.expect("navigation.law", f"one of {', '.join(repr(v) for v in valid)}", _found(law))
             else:
                 nav_kwargs["law"] = NavigationLaw(law)
-        for key, out_key, value in (
-            ("gain", "gain", rd.number(nav, "gain", "navigation")),
-            ("max_turn_rate", "max_turn_rate", rd.angle(nav, "max_turn_rate", "navigation")),
-            ("goal_tolerance", "goal_tolerance", rd.number(nav, "goal_tolerance", "navigation")),
-        ):
-            if value is None:
-                continue
-            if value <= 0.0:
-                field = key if key in nav else f"{key}_deg"
-                rd.expect(f"navigation.{field}", "a number > 0", _found(value))
-            else:
-                nav_kwargs[out_key] = value
+        for key in ("gain", "goal_tolerance"):
+            value = rd.checked(nav, key, "navigation", lambda x: x > 0.0, "a number > 0")
+            if value is not None:
+                nav_kwargs[key] = value
+        value = rd.angle(nav, "max_turn_rate", "navigation")
+        if value is not None and value <= 0.0:
+            key = "max_turn_rate_deg" if "max_turn_rate_deg" in nav else "max_turn_rate"
+            rd.expect(f"navigation.{key}", "a turn rate > 0", _found(nav[key]))
+        elif value is not None:
+            nav_kwargs["max_turn_rate"] = value
 
     simt = rd.table(doc, "simulation", "simulation", _SIMULATION_KEYS, required=False)
     dt, t_max = SimulationConfig.dt, SimulationConfig.t_max
     if simt is not None:
-        for key in ("dt", "t_max"):
-            value = rd.number(simt, key, "simulation")
-            if value is None:
-                continue
-            if value <= 0.0:
-                rd.expect(f"simulation.{key}", "a time > 0 s", _found(value))
-            elif key == "dt":
-                dt = value
-            else:
-                t_max = value
+        value = rd.checked(simt, "dt", "simulation", lambda x: x > 0.0, "a time > 0 s")
+        dt = dt if value is None else value
+        value = rd.checked(simt, "t_max", "simulation", lambda x: x > 0.0, "a time > 0 s")
+        t_max = t_max if value is None else value
         if dt >= t_max and dt > 0 and t_max > 0:
             rd.expect("simulation.dt", f"dt < t_max = {t_max:g} s", _found(dt))
 
