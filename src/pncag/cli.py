@@ -220,6 +220,9 @@ def _cmd_batch(args) -> None:
             raise CliError(f"--out: {out} exists; expected a new file, or --force to overwrite it")
         if not out.parent.is_dir():
             raise CliError(f"--out: expected an existing folder for {out}, found no folder {out.parent}")
+    from .sim.batch import compile_engine
+
+    print(f"engine compiled or loaded from its cache in {compile_engine():.2f} s", file=sys.stderr, flush=True)
     ev = evaluate(args.n, args.seed, args.set, safety_radius=args.safety_radius, nav_constant=args.N, weight=args.K,
                   progress=ProgressBar(f"{args.n} {args.set}"))
     if out is not None:
