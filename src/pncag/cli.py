@@ -1,4 +1,4 @@
-"""Command-line interface: ``pncag reproduce | simulate | optimal-n | batch | bench``.
+"""Command-line interface: ``pncag reproduce | simulate | optimal-n | batch | bench | bluesky``.
 
 Bad input (values, files, fields) is reported on standard error as
 ``pncag: error: ...`` with exit code 2 and no traceback; so is an
@@ -87,6 +87,18 @@ def build_parser() -> argparse.ArgumentParser:
     bat.add_argument("--out", type=Path, metavar="FILE.parquet", help="write the per-encounter table")
     bat.add_argument("--force", action="store_true", help="overwrite an existing --out file")
     bat.add_argument("--json", action="store_true", help="print a JSON object instead of the table")
+
+    blu = sub.add_parser("bluesky", help="run a BlueSky scenario headless with PNCAG, MVP or no resolution")
+    blu.add_argument("scenario", type=Path, metavar="SCENARIO.scn")
+    blu.add_argument("--reso", default="PNCAG", help="PNCAG (default), MVP or OFF")
+    blu.add_argument("--duration", type=_finite, metavar="S", help="simulated seconds (default: until QUIT)")
+    blu.add_argument("--pairs", type=Path, metavar="FILE.csv", help="write the minimum separation of every pair")
+    blu.add_argument("--json", action="store_true", help="print a JSON object")
+
+    bbe = sub.add_parser("bluesky-bench", help="time PNCAG against MVP per resolve call inside BlueSky")
+    bbe.add_argument("--sizes", type=int, nargs="+", default=[500, 2000], help="aircraft counts (default 500 2000)")
+    bbe.add_argument("--minutes", type=int, default=2, help="simulated minutes per run (default 2)")
+    bbe.add_argument("--json", action="store_true", help="print a JSON list")
 
     ben = sub.add_parser("bench", help="engine vs reference loop vs solve_ivp on the same encounters")
     ben.add_argument("--n", type=int, default=100_000, help="encounters for the engine (default 100000)")
@@ -282,7 +294,60 @@ def _cmd_bench(args) -> None:
     print(f"peak RSS: {r['peak_rss_mb']:.0f} MB")
 
 
+def _cmd_bluesky(args) -> None:
+    try:
+        from .integrations.bluesky_runner import METHODS, BlueSkyCommandError, run_scenario
+    except ImportError as exc:
+        raise CliError(f"bluesky: expected the optional BlueSky extra (pip install 'pncag[bluesky]'), found: {exc}") from None
+    reso = args.reso.upper()
+    if reso not in METHODS:
+        raise CliError(f"--reso: expected one of {', '.join(METHODS)}, found {args.reso!r}")
+    if not args.scenario.is_file():
+        raise CliError(f"{args.scenario}: expected a BlueSky scenario file, found no such file")
+    if args.pairs is not None and not args.pairs.parent.is_dir():
+        raise CliError(f"--pairs: expected an existing folder for {args.pairs}, found no folder {args.pairs.parent}")
+    print(f"running {args.scenario} with RESO {reso} ...", file=sys.stderr, flush=True)
+    try:
+        result = run_scenario(args.scenario, reso, args.duration)
+    except BlueSkyCommandError as exc:
+        raise CliError(str(exc)) from None
+    if args.pairs is not None:
+        from .report import write_text_atomic
+
+        rows = sorted(result.min_separation_per_pair_m.items(), key=lambda kv: kv[1])
+        write_text_atomic(args.pairs, "pair,min_separation_m\n" + "".join(f"{k},{v:.3f}\n" for k, v in rows))
+        print(f"wrote {args.pairs}", file=sys.stderr)
+    if args.json:
+        _print_json(result.to_json())
+        return
+    print(f"| reso | conflicts | LoS | min separation [m] | path stretch | wall [s] |\n|---|---|---|---|---|---|")
+    print(f"| {result.reso} | {result.conflicts} | {result.los} | {result.min_separation_m:.1f} | "
+          f"{result.path_stretch:.5f} | {result.wall_s:.2f} |")
+    worst = sorted(result.min_separation_per_pair_m.items(), key=lambda kv: kv[1])[:10]
+    if worst:
+        print("\nclosest pairs: " + ", ".join(f"{k} {v:.0f} m" for k, v in worst))
+
+
+def _cmd_bluesky_bench(args) -> None:
+    try:
+        from .integrations.bluesky_runner import resolve_benchmark
+    except ImportError as exc:
+        raise CliError(f"bluesky-bench: expected the optional BlueSky extra (pip install 'pncag[bluesky]'), found: {exc}") from None
+    if any(n < 2 for n in args.sizes) or args.minutes < 1:
+        raise CliError(f"--sizes, --minutes: expected at least 2 aircraft and 1 minute, found {args.sizes} and {args.minutes}")
+    rows = resolve_benchmark(args.sizes, args.minutes, progress=lambda m: print(m, file=sys.stderr, flush=True))
+    if args.json:
+        _print_json(rows)
+        return
+    print("| aircraft | reso | resolve [ms/call] | resumenav [ms/call] | conflicts | LoS | wall [s] |\n|---|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['aircraft']} | {r['reso']} | {r['resolve_ms_per_call']:.2f} | {r['resumenav_ms_per_call']:.2f} | "
+              f"{r['conflicts']} | {r['los']} | {r['wall_s']:.1f} |")
+
+
 _COMMANDS = {
+    "bluesky": _cmd_bluesky,
+    "bluesky-bench": _cmd_bluesky_bench,
     "reproduce": _cmd_reproduce,
     "simulate": _cmd_simulate,
     "optimal-n": _cmd_optimal_n,

@@ -1,0 +1,164 @@
+"""BlueSky plugin: PNCAG as a conflict-resolution method (``RESO PNCAG``).
+
+Registering it with BlueSky 1.1.1 (``pip install pncag[bluesky]``):
+
+* BlueSky 1.1.1 finds plugins in its own package and in the ``plugins``
+  folder of its working directory (``~/bluesky/plugins`` by default, or
+  ``<workdir>/plugins``); its ``plugin_path`` setting is not used. Copy
+  this file there, e.g. as ``pncag_reso.py``:
+  ``python -c "import pncag.integrations.bluesky_plugin as m; print(m.__file__)"``
+  prints where it is;
+* load it with the stack command ``PLUGINS LOAD PNCAG``, or at start-up by
+  adding ``'pncag'`` to ``enabled_plugins`` in BlueSky's settings file;
+* select it with ``RESO PNCAG`` (after ``ASAS ON``). Use
+  ``CDMETHOD CSTATEBASED``: in 1.1.1 the default ``STATEBASED`` detection
+  computes wrong bearings for about half of all pairs (its compiled
+  ``kwikqdrdist_matrix`` fills the transposed entry without adding 180 deg).
+
+``pncag bluesky SCENARIO.scn`` does all of this itself.
+
+Semantics
+---------
+* Each aircraft in conflict runs horizontal PNCAG against its most urgent
+  intruder: the one of its conflict pairs with the smallest time to closest
+  approach (ties: the nearest).
+* ``R_P`` is BlueSky's protected-zone radius with its resolution margin,
+  ``rpz * resofach`` (the larger ``rpz`` of the pair).
+* Every ``asas_dt``, :meth:`PNCAG.resolve` evaluates the PN acceleration
+  :func:`pncag.core.guidance.pncag_command` (eq. (1), normal to ``v_rel``)
+  in a local flat-earth east-north frame around the ownship, and commands
+  the velocity ``v + a asas_dt``: its track and ground speed, the speed
+  capped to the aircraft's performance limits ``[vmin, vmax]`` (calibrated
+  airspeeds, converted to true airspeed at the aircraft's altitude; BlueSky's
+  MVP compares its ground speed with them directly). BlueSky's
+  autopilot then turns and accelerates towards it within its own limits.
+  Altitude and vertical speed are left as they are. The tangent (left or
+  right) is chosen when an aircraft starts resolving and kept until it
+  resumes navigation.
+* **Resume.** BlueSky's own ``resumenav`` resumes once the pair is past its
+  closest approach and outside the zone. PNCAG resumes when the sufficient
+  conditions 1-3 of the paper hold for every intruder it was resolving
+  against (:func:`pncag.core.guidance.avoidance_complete`: ``R_T >= R_P``,
+  ``v_rel`` outside the cone and the intruder behind), so
+  :meth:`PNCAG.resumenav` overrides it; the aircraft then flies direct to
+  its next active waypoint, as in BlueSky.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import bluesky as bs
+from bluesky.tools.aero import vcas2tas
+from bluesky.traffic.asas import ConflictResolution
+
+# absolute imports: BlueSky imports this file as bluesky.plugins.<name>
+from pncag.core.geometry import avoidance_side
+from pncag.core.guidance import avoidance_complete, pncag_command
+
+__all__ = ["init_plugin", "PNCAG", "NAV_CONSTANT"]
+
+#: Navigation constant N used inside BlueSky (the library's default).
+NAV_CONSTANT = 3.0
+_EARTH_RADIUS = 6371000.0
+
+
+def init_plugin():
+    """BlueSky plugin entry point."""
+    config = {"plugin_name": "PNCAG", "plugin_type": "sim"}
+    return config
+
+
+def _relative(ownship, intruder, i: np.ndarray, j: np.ndarray):
+    """Line of sight r (east, north) [m] and v_rel = v_own - v_intruder [m/s], flat earth at the ownship."""
+    lat_i, lat_j = ownship.lat[i], intruder.lat[j]
+    east = _EARTH_RADIUS * np.radians(intruder.lon[j] - ownship.lon[i]) * np.cos(np.radians(0.5 * (lat_i + lat_j)))
+    north = _EARTH_RADIUS * np.radians(lat_j - lat_i)
+    r = np.stack([east, north], axis=-1)
+    v_rel = np.stack([ownship.gseast[i] - intruder.gseast[j], ownship.gsnorth[i] - intruder.gsnorth[j]], axis=-1)
+    return r, v_rel
+
+
+class PNCAG(ConflictResolution):
+    """Proportional-navigation collision avoidance guidance (Han & Bang, 2004) for BlueSky."""
+
+    def __init__(self):
+        super().__init__()
+        self.nav_constant = NAV_CONSTANT
+        # latched tangent of each resolving aircraft, by callsign (+1 left, -1 right). Not a traffic
+        # array: BlueSky 1.1.1 resizes every traffic array of a subclass twice when it is created with
+        # traffic present.
+        self.side = {}
+
+    def reset(self):
+        super().reset()
+        self.side.clear()
+
+    def _zone(self, conf, i, j):
+        return np.maximum(conf.rpz[i], conf.rpz[j]) * self.resofach
+
+    def resolve(self, conf, ownship, intruder):
+        """Track and speed commands for every aircraft (used where ``self.active``)."""
+        trk = np.array(ownship.ap.trk, dtype=float)
+        tas = np.array(ownship.ap.tas, dtype=float)
+        if not conf.confpairs:
+            return trk, tas, ownship.ap.vs, ownship.ap.alt
+        index = {acid: k for k, acid in enumerate(ownship.id)}  # one O(n) pass, not an O(n) search per pair
+        idx = np.array([(index.get(a, -1), index.get(b, -1)) for a, b in conf.confpairs], dtype=int).reshape(-1, 2)
+        keep = (idx[:, 0] >= 0) & (idx[:, 1] >= 0)
+        idx = idx[keep]
+        tcpa = np.asarray(conf.tcpa)[keep]
+        dist = np.asarray(conf.dist)[keep]
+        # most urgent intruder of each ownship: smallest tcpa, then smallest distance
+        order = np.lexsort((dist, tcpa, idx[:, 0]))
+        first = np.r_[True, idx[order[1:], 0] != idx[order[:-1], 0]]
+        own, intr = idx[order[first], 0], idx[order[first], 1]
+        r, v_rel = _relative(ownship, intruder, own, intr)
+        R_P = self._zone(conf, own, intr)
+        nearer = avoidance_side(r, v_rel)
+        side = np.array([self.side.setdefault(ownship.id[i], float(s)) for i, s in zip(own, nearer)])
+        dt = float(bs.settings.asas_dt)
+        cmd = pncag_command(r, v_rel, R_P, self.nav_constant, side, dt=dt)
+        v_east = ownship.gseast[own] + cmd.accel_vec[:, 0] * dt
+        v_north = ownship.gsnorth[own] + cmd.accel_vec[:, 1] * dt
+        trk[own] = np.degrees(np.arctan2(v_east, v_north)) % 360.0
+        gs = np.hypot(v_east, v_north)
+        # the performance limits are calibrated airspeeds; compare like with like (no wind: gs = tas)
+        v_lo = vcas2tas(ownship.perf.vmin[own], ownship.alt[own])
+        v_hi = vcas2tas(ownship.perf.vmax[own], ownship.alt[own])
+        tas[own] = np.clip(gs, v_lo, np.maximum(v_hi, v_lo))
+        return trk, tas, ownship.ap.vs, ownship.ap.alt
+
+    def resumenav(self, conf, ownship, intruder):
+        """Resume navigation once conditions 1-3 hold against every intruder (see the module docs).
+
+        All pairs are evaluated at once, with one callsign index per call, so
+        the cost grows with pairs + aircraft (BlueSky's own resumenav looks
+        every pair up in the callsign list: pairs x aircraft).
+        """
+        self.resopairs.update(conf.confpairs)
+        if not self.resopairs:
+            return
+        index = {acid: k for k, acid in enumerate(ownship.id)}
+        pairs = list(self.resopairs)
+        ij = np.array([(index.get(a, -1), index.get(b, -1)) for a, b in pairs], dtype=int).reshape(-1, 2)
+        i, j = ij[:, 0], ij[:, 1]
+        both = (i >= 0) & (j >= 0)
+        complete = np.ones(len(pairs), dtype=bool)
+        if both.any():
+            r, v_rel = _relative(ownship, intruder, i[both], j[both])
+            complete[both] = avoidance_complete(r, v_rel, self._zone(conf, i[both], j[both]))
+        still = {}
+        for k in range(len(pairs)):
+            if i[k] < 0:
+                continue
+            still[i[k]] = still.get(i[k], False) or not complete[k]
+        for own_i, active in still.items():
+            self.active[own_i] = active
+            if not active:
+                self.side.pop(ownship.id[own_i], None)
+                route = bs.traf.ap.route[own_i]
+                iwp = route.findact(own_i)
+                if iwp != -1:
+                    route.direct(own_i, route.wpname[iwp])
+        self.resopairs -= {p for p, done in zip(pairs, complete | (i < 0)) if done}

@@ -1,0 +1,321 @@
+"""Run a BlueSky scenario headless with a chosen conflict-resolution method.
+
+BlueSky 1.1.1 is initialised once per process with
+``bs.init(mode='sim', detached=True, workdir=<temporary folder>)``, with
+:mod:`pncag.integrations.bluesky_plugin` copied into that folder's
+``plugins`` and enabled in a settings file there; it never touches
+``~/bluesky``. Each run loads the scenario
+with ``IC``, then sets ``CDMETHOD CSTATEBASED`` (see the plugin docs for
+why), ``ASAS ON`` and ``RESO <method>``, and steps the simulation in
+fast-forward until ``duration`` seconds of simulated time, or until a
+``QUIT`` in the scenario ends the simulation.
+
+In detached mode BlueSky's ``ECHO`` goes nowhere, and a scenario line that
+is not a simulation command is silently forwarded to a GUI that is not
+there; the runner captures both and raises :class:`BlueSkyCommandError`, so
+errors in a scenario are never lost.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import shutil
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["BlueSkyCommandError", "RunResult", "run_scenario", "resolve_benchmark", "METHODS"]
+
+METHODS = ("PNCAG", "MVP", "OFF")
+#: BlueSky 1.1.1 GUI (display) commands; the sim forwards them to a GUI, and without one they do nothing.
+DISPLAY_COMMANDS = frozenset({
+    "PAN", "ZOOM", "SWRAD", "FILTERALT", "SHOWPZ", "SYMBOL", "LABEL", "COLOR", "COLOUR", "SCREENSHOT",
+    "SHOWTRAIL", "TRAILS", "MCRE", "GUI", "SSD", "SHOWWIND", "SHOWROUTE", "ATCMODE", "CALC", "HELP", "DOC",
+})
+#: Up to this many aircraft the separation is tracked at every simulation step; above it, every ``asas_dt``.
+_EVERY_STEP_UP_TO = 20
+_EARTH_RADIUS = 6371000.0
+_state: dict = {}
+
+
+class BlueSkyCommandError(ValueError):
+    """BlueSky rejected a command of the scenario (or of the runner)."""
+
+
+@dataclass
+class RunResult:
+    """What :func:`run_scenario` measured.
+
+    Attributes
+    ----------
+    reso : str
+    conflicts, los : int
+        Distinct aircraft pairs that were in conflict / lost separation.
+    min_separation_m : float
+        Smallest horizontal (great-circle) distance between any two aircraft:
+        at every simulation step up to 20 aircraft, at every ``asas_dt``
+        above that.
+    min_separation_per_pair_m : dict
+        ``"A-B"`` -> smallest horizontal distance of that pair [m].
+    path_stretch : float
+        Mean over aircraft of flown distance / straight distance between
+        its first and last positions (1 = straight).
+    wall_s : float
+    sim_s : float
+        Simulated time covered.
+    resolve_calls : int
+    resolve_s : float
+        Wall time spent in the resolution method's ``resolve``.
+    resumenav_s : float
+        Wall time spent in its ``resumenav`` (the decision to return to the route).
+    """
+
+    reso: str
+    conflicts: int
+    los: int
+    min_separation_m: float
+    min_separation_per_pair_m: dict = field(repr=False)
+    path_stretch: float
+    wall_s: float
+    sim_s: float
+    resolve_calls: int = 0
+    resolve_s: float = 0.0
+    resumenav_s: float = 0.0
+
+    def to_json(self) -> dict:
+        return {
+            "reso": self.reso,
+            "conflicts": self.conflicts,
+            "los": self.los,
+            "min_separation_m": self.min_separation_m,
+            "path_stretch": self.path_stretch,
+            "wall_s": self.wall_s,
+        }
+
+
+def _init_bluesky():
+    if _state:
+        return _state["bs"]
+    import bluesky as bs
+
+    workdir = Path(tempfile.mkdtemp(prefix="pncag-bluesky-"))
+    (workdir / "plugins").mkdir()
+    shutil.copyfile(Path(__file__).resolve().with_name("bluesky_plugin.py"), workdir / "plugins" / "pncag_reso.py")
+    cfg = workdir / "settings.cfg"
+    defaults = (Path(bs.__file__).resolve().parent / "resources" / "default.cfg").read_text()
+    cfg.write_text(defaults + "\n# pncag\nenabled_plugins = ['datafeed', 'pncag']\n")
+    bs.init(mode="sim", detached=True, workdir=str(workdir), configfile=str(cfg))
+    messages: list = []
+    real_send = bs.net.send
+
+    def send(name, data=None, *args, **kwargs):
+        if name in ("ECHO", b"ECHO") and isinstance(data, dict):
+            messages.append((data.get("text", ""), data.get("flags", 0)))
+        elif name in ("STACK", b"STACK"):
+            # a line that is no simulation command is forwarded to a GUI, which detached runs lack;
+            # display commands are harmless there, anything else is an unknown command
+            for line in str(data).split(";"):
+                word = line.strip().split(" ")[0].upper()
+                if word and word not in DISPLAY_COMMANDS:
+                    messages.append((f"Unknown command: {line.strip()}", bs.BS_CMDERR))
+        return real_send(name, data, *args, **kwargs)
+
+    bs.net.send = send
+    _state.update(bs=bs, messages=messages, workdir=workdir)
+    return bs
+
+
+def _stack(bs, *commands: str) -> None:
+    from bluesky import stack
+
+    for cmd in commands:
+        stack.stack(cmd)
+    stack.process()
+    _raise_errors(bs, "runner command")
+
+
+def _raise_errors(bs, where: str) -> None:
+    errors = [text for text, flags in _state["messages"] if flags in (bs.BS_ARGERR, bs.BS_FUNERR, bs.BS_CMDERR)]
+    _state["messages"].clear()
+    if errors:
+        raise BlueSkyCommandError(f"{where}: BlueSky rejected a command: " + " | ".join(e.replace("\n", " ") for e in errors))
+
+
+def _pair_distances(lat: np.ndarray, lon: np.ndarray) -> np.ndarray:
+    la = np.radians(lat)
+    dlat = la[:, None] - la[None, :]
+    dlon = np.radians(lon[:, None] - lon[None, :])
+    a = np.sin(dlat / 2) ** 2 + np.cos(la[:, None]) * np.cos(la[None, :]) * np.sin(dlon / 2) ** 2
+    return 2 * _EARTH_RADIUS * np.arcsin(np.sqrt(np.minimum(a, 1.0)))
+
+
+def _step_distance(lat0, lon0, lat1, lon1) -> np.ndarray:
+    """Great-circle distances between matching points [m] (haversine)."""
+    p0, p1 = np.radians(lat0), np.radians(lat1)
+    a = np.sin((p1 - p0) / 2) ** 2 + np.cos(p0) * np.cos(p1) * np.sin(np.radians(lon1 - lon0) / 2) ** 2
+    return 2 * _EARTH_RADIUS * np.arcsin(np.sqrt(np.minimum(a, 1.0)))
+
+
+def run_scenario(path: str | Path, reso: str = "PNCAG", duration: float | None = None,
+                 track_separation: bool = True) -> RunResult:
+    """Run one scenario file headless (see the module docs).
+
+    Raises
+    ------
+    FileNotFoundError
+        If the scenario does not exist.
+    ValueError
+        For an unknown method or a non-positive duration.
+    BlueSkyCommandError
+        If BlueSky rejects a command of the scenario.
+    """
+    path = Path(path)
+    reso = reso.upper()
+    if reso not in METHODS:
+        raise ValueError(f"--reso: expected one of {', '.join(METHODS)}, found {reso!r}")
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: expected a BlueSky scenario file, found no such file")
+    if duration is not None and not (math.isfinite(duration) and duration > 0):
+        raise ValueError(f"--duration: expected a time > 0 s, found {duration!r}")
+    if duration is None and "QUIT" not in path.read_text(errors="replace").upper():
+        raise ValueError(f"{path}: expected a QUIT in the scenario or a --duration, found neither")
+    # BlueSky prints its progress to standard output; keep that free for the caller's results
+    with contextlib.redirect_stdout(sys.stderr):
+        return _run(path, reso, duration, track_separation)
+
+
+def _run(path: Path, reso: str, duration: float | None, track_separation: bool) -> RunResult:
+    bs = _init_bluesky()
+    from bluesky import stack
+
+    sim, traf = bs.sim, bs.traf
+    _state["messages"].clear()
+    stack.stack(f"IC {path.resolve()}")
+    stack.process()
+    _raise_errors(bs, str(path))
+    # before the scenario's own commands run (at the first step): a new CDMETHOD resets the zone sizes
+    _stack(bs, "CDMETHOD CSTATEBASED", "ASAS ON", f"RESO {reso}", "FF")
+    sim.step()
+    _raise_errors(bs, str(path))
+
+    cr = traf.cr
+    calls = {"n": 0, "s": 0.0, "r": 0.0}
+    real_resolve = cr.resolve
+
+    def timed_resolve(conf, ownship, intruder):
+        t0 = time.perf_counter()
+        out = real_resolve(conf, ownship, intruder)
+        calls["s"] += time.perf_counter() - t0
+        calls["n"] += 1
+        return out
+
+    real_resume = cr.resumenav
+
+    def timed_resume(conf, ownship, intruder):
+        t0 = time.perf_counter()
+        out = real_resume(conf, ownship, intruder)
+        calls["r"] += time.perf_counter() - t0
+        return out
+
+    cr.resolve = timed_resolve
+    cr.resumenav = timed_resume
+    t_start = time.perf_counter()
+    sim0 = sim.simt
+    min_pair: dict = {}
+    flown: dict = {}
+    first: dict = {}
+    track_ids: list = []
+    flown_arr = np.zeros(0)
+    prev_lat = prev_lon = np.zeros(0)
+    last_sample = -math.inf
+    try:
+        while sim.state != bs.END:
+            if duration is not None and sim.simt - sim0 >= duration:
+                break
+            sim.step()
+            _raise_errors(bs, str(path))
+            ids = list(traf.id)
+            lat, lon = np.array(traf.lat), np.array(traf.lon)
+            if ids != track_ids:  # aircraft created or deleted: carry the tallies over by callsign
+                for acid, d in zip(track_ids, flown_arr):
+                    flown[acid] = d
+                track_ids = ids
+                flown_arr = np.array([flown.get(a, 0.0) for a in ids])
+                for a, la, lo in zip(ids, lat, lon):
+                    first.setdefault(a, (la, lo))
+                prev_lat, prev_lon = lat, lon
+            step_len = _step_distance(prev_lat, prev_lon, lat, lon)
+            flown_arr = flown_arr + step_len
+            prev_lat, prev_lon = lat, lon
+            sample_now = len(ids) <= _EVERY_STEP_UP_TO or (sim.simt - last_sample) >= bs.settings.asas_dt - 1e-9
+            if track_separation and len(ids) > 1 and sample_now:
+                last_sample = sim.simt
+                d = _pair_distances(lat, lon)
+                iu, ju = np.triu_indices(len(ids), 1)
+                dd = d[iu, ju]
+                close = dd < 20_000.0  # pairs farther than 20 km cannot set a record worth keeping
+                for a, b, v in zip(iu[close], ju[close], dd[close]):
+                    key = "-".join(sorted((ids[a], ids[b])))
+                    if v < min_pair.get(key, math.inf):
+                        min_pair[key] = float(v)
+    finally:
+        cr.resolve = real_resolve
+        cr.resumenav = real_resume
+    wall = time.perf_counter() - t_start
+    for acid, d in zip(track_ids, flown_arr):
+        flown[acid] = d
+    last = {a: (la, lo) for a, la, lo in zip(list(traf.id), np.array(traf.lat), np.array(traf.lon))}
+    stretches = []
+    for acid, dist in flown.items():
+        if acid not in last:
+            continue
+        straight = float(_step_distance(np.array([first[acid][0]]), np.array([first[acid][1]]),
+                                        np.array([last[acid][0]]), np.array([last[acid][1]]))[0])
+        if straight > 1.0:
+            stretches.append(dist / straight)
+    conf = traf.cd
+    return RunResult(
+        reso=reso,
+        conflicts=len(conf.confpairs_all and {tuple(sorted(p)) for p in conf.confpairs_all}),
+        los=len(conf.lospairs_all and {tuple(sorted(p)) for p in conf.lospairs_all}),
+        min_separation_m=min(min_pair.values()) if min_pair else math.inf,
+        min_separation_per_pair_m=min_pair,
+        path_stretch=float(np.mean(stretches)) if stretches else 1.0,
+        wall_s=wall,
+        sim_s=float(sim.simt - sim0),
+        resolve_calls=calls["n"],
+        resolve_s=calls["s"],
+        resumenav_s=calls["r"],
+    )
+
+
+def resolve_benchmark(sizes=(500, 2000), minutes: int = 2, methods=("PNCAG", "MVP"), progress=None) -> list[dict]:
+    """Time ``resolve`` and ``resumenav`` per call for each method and traffic size, in one process.
+
+    Each size flies :func:`pncag.integrations.bluesky_scenarios.traffic_scn`
+    (seed = size, the density of ``traffic_200``) for ``minutes`` of
+    simulated time; separation is not tracked, so the wall time is BlueSky's.
+    """
+    from .bluesky_scenarios import traffic_scn
+
+    folder = Path(tempfile.mkdtemp(prefix="pncag-bluesky-bench-"))
+    rows = []
+    for n in sizes:
+        scn = folder / f"traffic_{n}.scn"
+        scn.write_text(traffic_scn(int(n), seed=int(n), minutes=int(minutes)))
+        for reso in methods:
+            if progress:
+                progress(f"{n} aircraft, RESO {reso} ...")
+            r = run_scenario(scn, reso, track_separation=False)
+            calls = max(r.resolve_calls, 1)
+            rows.append({
+                "aircraft": int(n), "reso": reso, "resolve_calls": r.resolve_calls,
+                "resolve_ms_per_call": 1e3 * r.resolve_s / calls, "resumenav_ms_per_call": 1e3 * r.resumenav_s / calls,
+                "conflicts": r.conflicts, "los": r.los, "wall_s": r.wall_s,
+            })
+    return rows

@@ -1,0 +1,88 @@
+"""PNCAG inside BlueSky 1.1.1 (the ``bluesky`` extra, installed by ``make test``)."""
+
+import json
+import math
+
+import pytest
+
+from pncag.cli import main
+from pncag.integrations.bluesky_runner import BlueSkyCommandError, run_scenario
+from pncag.integrations.bluesky_scenarios import head_on_scn, paper_case_scn, scenario_path, traffic_scn
+
+
+@pytest.mark.parametrize("name, zone", [("case_I", 1000.0), ("case_II", 1000.0), ("case_III", 1000.0), ("head_on", 5556.0)])
+def test_pncag_resolves_paper_cases_and_head_on(name, zone):
+    r = run_scenario(scenario_path(name), "PNCAG")
+    assert r.conflicts >= 1
+    assert r.los == 0
+    assert zone <= r.min_separation_m < 1.1 * zone
+    assert r.resolve_calls > 0 and 1.0 <= r.path_stretch < 1.02
+
+
+def test_without_resolution_the_paper_case_loses_separation():
+    r = run_scenario(scenario_path("case_II"), "OFF")
+    assert r.los == 1 and r.min_separation_m < 100.0
+
+
+def test_traffic_scenario_runs_and_reports():
+    r = run_scenario(scenario_path("traffic_200"), "PNCAG")
+    assert r.conflicts > 0 and math.isfinite(r.min_separation_m) and r.sim_s == pytest.approx(600.0, abs=1.0)
+    assert len(r.min_separation_per_pair_m) > 0 and r.path_stretch >= 1.0
+
+
+def test_shipped_scenarios_are_what_the_writer_writes():
+    for name in ("I", "II", "III"):
+        assert scenario_path(f"case_{name}").read_text() == paper_case_scn(name)
+    assert scenario_path("head_on").read_text() == head_on_scn()
+    assert scenario_path("traffic_200").read_text() == traffic_scn()
+
+
+def test_plugin_is_discoverable_and_selectable():
+    import ast
+
+    from pncag.integrations import bluesky_plugin
+
+    tree = ast.parse(open(bluesky_plugin.__file__).read())
+    assert any(isinstance(n, ast.FunctionDef) and n.name == "init_plugin" for n in tree.body)
+    assert bluesky_plugin.init_plugin() == {"plugin_name": "PNCAG", "plugin_type": "sim"}
+    assert bluesky_plugin.PNCAG.__name__ == "PNCAG"  # RESO PNCAG selects it by class name
+
+
+def test_bad_command_in_scenario_is_reported(tmp_path):
+    scn = tmp_path / "bad.scn"
+    scn.write_text("00:00:00.00>CRE AC1 A320 52 4 0 FL200 250\n00:00:00.00>FLYTOTHEMOON AC1\n00:01:00.00>QUIT\n")
+    with pytest.raises(BlueSkyCommandError, match="FLYTOTHEMOON"):
+        run_scenario(scn, "PNCAG")
+
+
+def test_cli_json_and_errors(tmp_path, capsys):
+    pairs = tmp_path / "pairs.csv"
+    assert main(["bluesky", str(scenario_path("case_III")), "--json", "--pairs", str(pairs)]) == 0
+    obj = json.loads(capsys.readouterr().out)
+    lines = pairs.read_text().splitlines()
+    assert lines[0] == "pair,min_separation_m" and lines[1].startswith("OBS-OWN,")
+    assert float(lines[1].split(",")[1]) == pytest.approx(obj["min_separation_m"], abs=1e-3)
+    assert list(obj) == ["reso", "conflicts", "los", "min_separation_m", "path_stretch", "wall_s"]
+    assert obj["reso"] == "PNCAG" and obj["los"] == 0
+    assert main(["bluesky", str(tmp_path / "absent.scn")]) == 2
+    assert "no such file" in capsys.readouterr().err
+    assert main(["bluesky", str(scenario_path("case_I")), "--reso", "ORCA"]) == 2
+    assert "--reso: expected one of PNCAG, MVP, OFF, found 'ORCA'" in capsys.readouterr().err
+    bad = tmp_path / "bad.scn"
+    bad.write_text("00:00:00.00>CRE AC1 A320 52 4 0 FL200 fast\n00:01:00.00>QUIT\n")
+    assert main(["bluesky", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "BlueSky rejected a command" in err and "Traceback (most recent call last)" not in err.split("pncag: error")[-1]
+    noquit = tmp_path / "noquit.scn"
+    noquit.write_text("00:00:00.00>CRE AC1 A320 52 4 0 FL200 250\n")
+    assert main(["bluesky", str(noquit)]) == 2
+    assert "expected a QUIT in the scenario or a --duration" in capsys.readouterr().err
+
+
+def test_resolve_benchmark_reports_both_methods(capsys):
+    assert main(["bluesky-bench", "--sizes", "30", "--minutes", "1", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [(r["aircraft"], r["reso"]) for r in rows] == [(30, "PNCAG"), (30, "MVP")]
+    for r in rows:
+        assert r["resolve_calls"] > 0 and r["resolve_ms_per_call"] > 0 and r["resumenav_ms_per_call"] > 0
+    assert main(["bluesky-bench", "--sizes", "1"]) == 2
