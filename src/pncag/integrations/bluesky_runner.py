@@ -146,19 +146,16 @@ def _raise_errors(bs, where: str) -> None:
         raise BlueSkyCommandError(f"{where}: BlueSky rejected a command: " + " | ".join(e.replace("\n", " ") for e in errors))
 
 
-def _pair_distances(lat: np.ndarray, lon: np.ndarray) -> np.ndarray:
-    la = np.radians(lat)
-    dlat = la[:, None] - la[None, :]
-    dlon = np.radians(lon[:, None] - lon[None, :])
-    a = np.sin(dlat / 2) ** 2 + np.cos(la[:, None]) * np.cos(la[None, :]) * np.sin(dlon / 2) ** 2
-    return 2 * _EARTH_RADIUS * np.arcsin(np.sqrt(np.minimum(a, 1.0)))
-
-
 def _step_distance(lat0, lon0, lat1, lon1) -> np.ndarray:
     """Great-circle distances between matching points [m] (haversine)."""
     p0, p1 = np.radians(lat0), np.radians(lat1)
     a = np.sin((p1 - p0) / 2) ** 2 + np.cos(p0) * np.cos(p1) * np.sin(np.radians(lon1 - lon0) / 2) ** 2
     return 2 * _EARTH_RADIUS * np.arcsin(np.sqrt(np.minimum(a, 1.0)))
+
+
+def _pair_distances(lat: np.ndarray, lon: np.ndarray) -> np.ndarray:
+    """Matrix of great-circle distances between all aircraft [m]."""
+    return _step_distance(lat[:, None], lon[:, None], lat[None, :], lon[None, :])
 
 
 def run_scenario(path: str | Path, reso: str = "PNCAG", duration: float | None = None,
