@@ -1,14 +1,12 @@
 """The command line: outputs, JSON keys, argument errors and interrupted runs."""
 
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
-from pncag import cli
 from pncag.cli import main
 from pncag.report import JSON_KEYS
 

@@ -11,15 +11,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 from . import __version__
 from .core.gains import ConvergenceError, check_nav_constant, check_weight
-from .report import format_markdown, json_record, summary_record
+from .report import format_markdown, json_record, write_atomic
 from .reproduce import reproduce, write_outputs
 from .scenarios.cases import CASE_NAMES, paper_case
 from .scenarios.files import ScenarioError, load_scenario
@@ -205,25 +203,11 @@ class ProgressBar:
         print(("\r" if self.tty else "") + line, end="" if self.tty and pct < 100 else "\n", file=sys.stderr, flush=True)
 
 
-def _write_parquet_atomic(table, path: Path) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".parquet", dir=path.parent)
-    os.close(fd)
-    try:
-        table.to_parquet(tmp, index=False)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def _cmd_batch(args) -> None:
     from .evaluation import evaluate
 
     if args.n <= 0:
         raise CliError(f"--n: expected a number of encounters >= 1, found {args.n}")
-    if args.safety_radius <= 0:
-        raise CliError(f"--safety-radius: expected a safety radius R_P > 0 m, found {args.safety_radius:g}")
     out = args.out
     if out is not None:
         if out.suffix != ".parquet":
@@ -238,7 +222,7 @@ def _cmd_batch(args) -> None:
     ev = evaluate(args.n, args.seed, args.set, safety_radius=args.safety_radius, nav_constant=args.N, weight=args.K,
                   progress=ProgressBar(f"{args.n} {args.set}"))
     if out is not None:
-        _write_parquet_atomic(ev.table, out)
+        write_atomic(out, lambda tmp: ev.table.to_parquet(tmp, index=False))
         print(f"wrote {out}", file=sys.stderr)
     s = ev.summary
     obj = {
@@ -320,7 +304,7 @@ def _cmd_bluesky(args) -> None:
     if args.json:
         _print_json(result.to_json())
         return
-    print(f"| reso | conflicts | LoS | min separation [m] | path stretch | wall [s] |\n|---|---|---|---|---|---|")
+    print("| reso | conflicts | LoS | min separation [m] | path stretch | wall [s] |\n|---|---|---|---|---|---|")
     print(f"| {result.reso} | {result.conflicts} | {result.los} | {result.min_separation_m:.1f} | "
           f"{result.path_stretch:.5f} | {result.wall_s:.2f} |")
     worst = sorted(result.min_separation_per_pair_m.items(), key=lambda kv: kv[1])[:10]

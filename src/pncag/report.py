@@ -13,10 +13,11 @@ import math
 import os
 import tempfile
 from pathlib import Path
+from typing import Callable
 
 from .sim.encounter import EncounterResult
 
-__all__ = ["JSON_KEYS", "summary_record", "json_record", "format_markdown", "write_text_atomic", "write_figure_atomic", "write_tables"]
+__all__ = ["JSON_KEYS", "summary_record", "json_record", "format_markdown", "write_atomic", "write_text_atomic", "write_figure_atomic", "write_tables"]
 
 #: Keys of the JSON object for one encounter (``reproduce --json``, ``simulate --json``).
 JSON_KEYS = (
@@ -96,32 +97,37 @@ def format_markdown(records: list[dict]) -> str:
     return "\n".join([head, rule, *rows]) + "\n"
 
 
-def write_text_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and a rename."""
+def write_atomic(path: Path, write: Callable[[str], None]) -> None:
+    """Have ``write(tmp)`` write a temporary file beside ``path``, then rename it over ``path``.
+
+    An interrupted or failed write leaves ``path`` as it was and no
+    temporary file behind.
+    """
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+    os.close(fd)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
+        write(tmp)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` atomically (:func:`write_atomic`)."""
+
+    def write(tmp: str) -> None:
+        with open(tmp, "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+
+    write_atomic(path, write)
 
 
 def write_figure_atomic(fig, path: Path, dpi: int = 110) -> None:
-    """Save a matplotlib figure as PNG through a temporary file and a rename."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".png", dir=path.parent)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=dpi, format="png")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    """Save a matplotlib figure as PNG atomically (:func:`write_atomic`)."""
+    write_atomic(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format="png"))
 
 
 def write_tables(records: list[dict], out_dir: Path) -> list[Path]:

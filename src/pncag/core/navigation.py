@@ -31,6 +31,7 @@ from enum import Enum
 import numpy as np
 
 from .geometry import cross2, dot2, norm2, perp
+from .guidance import saturate
 
 __all__ = ["NavigationLaw", "navigation_command"]
 
@@ -49,6 +50,7 @@ def navigation_command(
     law: NavigationLaw,
     gain: float,
     max_turn_rate: float,
+    accel_limit: float | np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Acceleration that steers the ownship towards ``goal``.
 
@@ -62,6 +64,8 @@ def navigation_command(
     max_turn_rate : float
         ``omega_max`` [rad/s]; the lateral acceleration is at most
         ``|v| omega_max``.
+    accel_limit : float, ndarray or None
+        Saturation of ``|a|`` [m/s^2], as for the avoidance command.
 
     Returns
     -------
@@ -86,6 +90,5 @@ def navigation_command(
         turn = np.minimum(np.maximum(gain * lam_dot, -max_turn_rate), max_turn_rate)
     else:  # pragma: no cover - Enum is closed
         raise ValueError(f"unknown navigation law {law!r}")
-    accel = speed * turn
-    n_v = perp(v) / np.where(speed > 0.0, speed, 1.0)[..., None]
-    return accel, accel[..., None] * n_v
+    accel = saturate(speed * turn, accel_limit)
+    return accel, accel[..., None] * perp(v) / np.where(speed > 0.0, speed, 1.0)[..., None]

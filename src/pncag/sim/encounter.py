@@ -37,10 +37,9 @@ from ..core.geometry import (
     avoidance_side,
     cross2,
     norm2,
-    perp,
     segment_min_distance,
 )
-from ..core.guidance import Mode, next_mode, pncag_command, saturate
+from ..core.guidance import Mode, next_mode, pncag_command
 from ..core.navigation import navigation_command
 from .config import (
     Encounter,
@@ -244,9 +243,7 @@ def simulate_encounters(
     M = len(encounters)
     if M == 0:
         raise ValueError("encounters: expected at least one Encounter, found none")
-    for i, e in enumerate(encounters):
-        if not isinstance(e, Encounter):
-            raise TypeError(f"encounters[{i}]: expected Encounter, found {type(e).__name__}")
+    encounters = _as_sequence(encounters, M, Encounter, "encounters")
     guidances = _as_sequence(guidance or GuidanceConfig(), M, GuidanceConfig, "guidance")
     navigation = navigation or NavigationConfig()
     simulation = simulation or SimulationConfig()
@@ -290,10 +287,8 @@ def simulate_encounters(
             avoid = pncag_command(p_T - p, v - v_T, R_P, np.where(in_avoid, N, 2.0), side, dt, a_lim)
             if in_avoid.all():
                 return avoid.accel, avoid.accel_vec, np.abs(avoid.theta_dot)
-        a_nav, _ = navigation_command(p, v, goal, navigation.law, navigation.gain, navigation.max_turn_rate)
-        a_nav = saturate(a_nav, a_lim)
-        speed = norm2(v)
-        nav_vec = a_nav[:, None] * perp(v) / np.where(speed > 0.0, speed, 1.0)[:, None]
+        a_nav, nav_vec = navigation_command(p, v, goal, navigation.law, navigation.gain, navigation.max_turn_rate,
+                                            a_lim)
         if not any_avoid:
             return a_nav, nav_vec, np.zeros(M)
         a = np.where(in_avoid, avoid.accel, a_nav)

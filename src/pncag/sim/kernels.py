@@ -54,12 +54,6 @@ I_COLUMNS = 10
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _norm(x, y):
-    # pncag.core.geometry.norm2
-    return math.sqrt(x * x + y * y)
-
-
-@njit(cache=True, inline="always", error_model="numpy")
 def _wrap(x):
     w = (x + math.pi) % (2.0 * math.pi) - math.pi
     return math.pi if w == -math.pi else w

@@ -118,8 +118,6 @@ def direct_optimal_nav_constant(
         i = int(np.nanargmin(costs))
         best_n, best_j = float(grid[i]), float(costs[i])
         lo, hi = float(grid[max(i - 1, 0)]), float(grid[min(i + 1, points - 1)])
-        if lo <= 1.0:
-            lo = grid[0]
     if 0 < i < points - 1:
         x = grid[i - 1 : i + 2]
         j = costs[i - 1 : i + 2]
