@@ -4,11 +4,15 @@ Layers, bottom up:
 
 * :mod:`pncag.core` - pure numerical core: geometry, guidance law, gains,
   navigation, dynamics (SI units, radians, batched NumPy arrays);
-* :mod:`pncag.sim` - options, the encounter simulator and the closed-loop
-  gain optimiser;
-* :mod:`pncag.scenarios` - the paper's cases and TOML scenario files;
-* :mod:`pncag.report`, :mod:`pncag.plots`, :mod:`pncag.reproduce`,
-  :mod:`pncag.cli` - outputs and the command line.
+* :mod:`pncag.policies` - avoidance methods behind one interface: PNCAG
+  and the baselines (VO, ORCA, MVP, potential field);
+* :mod:`pncag.sim` - options, the encounter simulator, the closed-loop gain
+  optimiser, the batched engine and the policy simulator;
+* :mod:`pncag.scenarios` - the paper's cases, TOML scenario files, the
+  encounter generator and recorded ADS-B tracks;
+* :mod:`pncag.evaluation`, :mod:`pncag.comparison`, :mod:`pncag.report`,
+  :mod:`pncag.plots`, :mod:`pncag.reproduce`, :mod:`pncag.cli` - scoring,
+  outputs and the command line; :mod:`pncag.integrations` - BlueSky.
 """
 
 __version__ = "0.1.0"

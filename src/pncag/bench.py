@@ -17,8 +17,6 @@ second, with their ratios, in one process on one machine.
 from __future__ import annotations
 
 import math
-import os
-import platform
 import resource
 import time
 from typing import Callable
@@ -29,26 +27,13 @@ from scipy.integrate import solve_ivp
 from .core.geometry import avoidance_side
 from .core.guidance import next_mode, pncag_command
 from .core.navigation import navigation_command
+from .report import machine_description
 from .scenarios.generator import generate_encounters
 from .sim.batch import compile_engine, simulate_batch
 from .sim.config import Encounter, NavigationConfig, SimulationConfig
 from .sim.encounter import simulate_encounter
 
 __all__ = ["run_benchmark", "solve_ivp_encounter", "machine_description"]
-
-
-def machine_description() -> str:
-    """CPU model, logical CPUs and Python version."""
-    model = platform.processor() or "unknown CPU"
-    try:
-        with open("/proc/cpuinfo", encoding="ascii", errors="replace") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    model = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    return f"{model}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}"
 
 
 def solve_ivp_encounter(enc: Encounter, safety_radius: float, nav_constant: float, simulation: SimulationConfig,

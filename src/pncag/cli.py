@@ -1,4 +1,4 @@
-"""Command-line interface: ``pncag reproduce | simulate | optimal-n | batch | bench | bluesky``.
+"""Command-line interface: ``pncag reproduce | simulate | optimal-n | batch | bench | compare | bluesky``.
 
 Bad input (values, files, fields) is reported on standard error as
 ``pncag: error: ...`` with exit code 2 and no traceback; so is an
@@ -97,6 +97,22 @@ def build_parser() -> argparse.ArgumentParser:
     bbe.add_argument("--sizes", type=int, nargs="+", default=[500, 2000], help="aircraft counts (default 500 2000)")
     bbe.add_argument("--minutes", type=int, default=2, help="simulated minutes per run (default 2)")
     bbe.add_argument("--json", action="store_true", help="print a JSON list")
+
+    cmp_ = sub.add_parser("compare", help="every avoidance method on the same encounters; writes DIR/report.md")
+    cmp_.add_argument("--n", type=int, default=200, help="generated encounters (default 200)")
+    cmp_.add_argument("--seed", type=int, default=0, help="seed of the generated and recorded encounters (default 0)")
+    cmp_.add_argument("--out", type=Path, default=Path("out/compare"), metavar="DIR", help="output folder (default out/compare)")
+    cmp_.add_argument("--methods", default=None, metavar="A,B,...",
+                      help="comma-separated methods (default all: none, pncag, pncag-optimal, pncag-direct, vo, orca, mvp, apf)")
+    cmp_.add_argument("--set", choices=("conflicts", "mixed"), default="conflicts", help="generated set (default conflicts)")
+    cmp_.add_argument("--safety-radius", type=_finite, default=1000.0, metavar="M", help="R_P [m] (default 1000)")
+    cmp_.add_argument("--N", type=_finite, default=3.0, help="N of pncag (default 3)")
+    cmp_.add_argument("--K", type=_finite, default=0.75, help="K of pncag-optimal and pncag-direct (default 0.75)")
+    cmp_.add_argument("--accel-limit", type=_finite, metavar="MPS2", help="|a| limit for every method [m/s^2] (default 9.80665)")
+    cmp_.add_argument("--tracks", type=Path, metavar="FILE", help="ADS-B track file (CSV, Parquet, JSON) for the recorded set "
+                      "(default: the bundled air-tanker fixture)")
+    cmp_.add_argument("--per-track", type=int, default=8, help="recorded encounters per track (default 8)")
+    cmp_.add_argument("--json", action="store_true", help="print a JSON list, one object per method")
 
     ben = sub.add_parser("bench", help="engine vs reference loop vs solve_ivp on the same encounters")
     ben.add_argument("--n", type=int, default=100_000, help="encounters for the engine (default 100000)")
@@ -278,6 +294,49 @@ def _cmd_bench(args) -> None:
     print(f"peak RSS: {r['peak_rss_mb']:.0f} MB")
 
 
+def _cmd_compare(args) -> None:
+    from .comparison import json_summary, run_comparison, write_report
+    from .policies import METHOD_NAMES, AircraftLimits
+
+    if args.n <= 0:
+        raise CliError(f"--n: expected a number of encounters >= 1, found {args.n}")
+    if args.per_track <= 0:
+        raise CliError(f"--per-track: expected a number of encounters >= 1, found {args.per_track}")
+    methods = METHOD_NAMES if args.methods is None else tuple(m.strip() for m in args.methods.split(",") if m.strip())
+    unknown = [m for m in methods if m not in METHOD_NAMES]
+    if unknown or not methods:
+        raise CliError(f"--methods: expected names among {', '.join(METHOD_NAMES)}, found {unknown[0] if unknown else 'none'!r}")
+    if args.accel_limit is not None and args.accel_limit <= 0:
+        raise CliError(f"--accel-limit: expected an acceleration > 0 m/s^2, found {args.accel_limit:g}")
+    if args.tracks is not None and not args.tracks.is_file():
+        raise CliError(f"--tracks: expected an ADS-B track file, found no such file {args.tracks}")
+    if args.out.exists() and not args.out.is_dir():
+        raise CliError(f"--out: expected a folder, found a file {args.out}")
+    limits = AircraftLimits() if args.accel_limit is None else AircraftLimits(accel_limit=args.accel_limit)
+    try:
+        comparison = run_comparison(
+            args.n, args.seed, methods, encounter_set=args.set, safety_radius=args.safety_radius, nav_constant=args.N,
+            weight=args.K, limits=limits, tracks=args.tracks, per_track=args.per_track,
+            progress=lambda line: print(line, file=sys.stderr, flush=True),
+        )
+    except ImportError as exc:
+        raise CliError(str(exc)) from None
+    command = "pncag compare " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["compare"] else None
+    for path in write_report(comparison, args.out, command=command):
+        print(f"wrote {path}", file=sys.stderr)
+    rows = json_summary(comparison)
+    if args.json:
+        _print_json(rows)
+        return
+    print("| method | LoS rate [95 % CI] | NMAC rate | min sep p1 [m] | mean int \\|a\\| dt [m/s] | mean delay [s] |\n"
+          "|---|---|---|---|---|---|")
+    for r in rows:
+        lo, hi = r["los_rate_ci95"]
+        delay = "-" if r["delay_mean_s"] is None else f"{r['delay_mean_s']:.2f}"
+        print(f"| {r['method']} | {r['los_rate']:.2%} [{lo:.2%}, {hi:.2%}] | {r['nmac_rate']:.2%} | "
+              f"{r['min_sep_p01_m']:.1f} | {r['effort_mean']:.2f} | {delay} |")
+
+
 def _cmd_bluesky(args) -> None:
     try:
         from .integrations.bluesky_runner import METHODS, BlueSkyCommandError, run_scenario
@@ -337,6 +396,7 @@ _COMMANDS = {
     "optimal-n": _cmd_optimal_n,
     "batch": _cmd_batch,
     "bench": _cmd_bench,
+    "compare": _cmd_compare,
 }
 
 

@@ -11,7 +11,7 @@ import numpy as np
 from .core.guidance import Mode
 from .sim.encounter import EncounterResult
 
-__all__ = ["plot_encounter"]
+__all__ = ["plot_encounter", "plot_separation_distribution", "plot_effort_vs_separation", "plot_case_overlay"]
 
 
 def _pyplot():
@@ -139,3 +139,93 @@ def plot_encounter(result: EncounterResult, title: str | None = None):
     if title:
         fig.suptitle(title)
     return fig, ax
+
+
+def _method_styles(names):
+    cmap = _pyplot().get_cmap("tab10")
+    colours = [cmap(i) for i in (0, 1, 2, 3, 4, 5, 6, 8, 9)]  # no grey: it marks the intruder
+    return {m: dict(color=colours[i % len(colours)], lw=2.2 if m == "pncag" else 1.3) for i, m in enumerate(names)}
+
+
+def plot_separation_distribution(results: dict, safety_radius: float, title: str | None = None):
+    """Empirical distribution of the minimum separation, one curve per method (``results[method]`` a
+    :class:`~pncag.sim.flight.FlightResult`), with R_P and the NMAC distance marked; the right panel
+    zooms on R_P +- 5 %, where the methods that resolve differ."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
+    styles = _method_styles(results)
+    for ax in axes:
+        for m, res in results.items():
+            sep = np.sort(res.min_separation)
+            ax.step(sep, np.arange(1, len(sep) + 1) / len(sep), where="post", label=m, **styles[m])
+        ax.axvline(safety_radius, color="k", ls="--", lw=1, label="R_P")
+        ax.set_xlabel("minimum separation [m]")
+        ax.set_ylabel("fraction of encounters at or below")
+        ax.grid(alpha=0.3)
+    axes[0].axvline(152.4, color="r", ls=":", lw=1, label="NMAC")
+    axes[0].set_xlim(left=0)
+    axes[0].legend(fontsize=8, ncol=2)
+    axes[0].set_title(title or "Minimum separation")
+    axes[1].set_xlim(0.95 * safety_radius, 1.05 * safety_radius)
+    axes[1].set_title("near R_P")
+    return fig
+
+
+def plot_effort_vs_separation(results: dict, safety_radius: float):
+    """Left: ``integral |a| dt`` against the minimum separation, one colour per method, on a log scale
+    (efforts below 0.01 m/s, i.e. no manoeuvre, are drawn at 0.01). The methods that resolve all end near
+    R_P, so the right panel spreads them out: effort against the unmitigated miss distance (the minimum
+    separation of ``results["none"]``), i.e. how far each encounter had to be moved."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
+    styles = _method_styles(results)
+    base = results.get("none")
+    for m, res in results.items():
+        effort = np.maximum(res.accel_integral, 1e-2)
+        axes[0].scatter(res.min_separation, effort, s=6, alpha=0.5, color=styles[m]["color"], label=m)
+        if base is not None and m != "none":
+            axes[1].scatter(base.min_separation, effort, s=6, alpha=0.5, color=styles[m]["color"], label=m)
+    axes[0].axvline(safety_radius, color="k", ls="--", lw=1)
+    axes[0].set_xlabel("minimum separation [m]")
+    axes[0].set_title("Effort against separation")
+    axes[0].legend(fontsize=8, ncol=2, markerscale=2)
+    axes[1].set_xlabel("unmitigated miss distance [m]")
+    axes[1].set_title("Effort against the miss distance to be resolved")
+    for ax in axes:
+        ax.set_yscale("log")
+        ax.set_ylabel("integral |a| dt [m/s]")
+        ax.grid(alpha=0.3, which="both")
+    return fig
+
+
+def plot_case_overlay(results: dict, index: int, safety_radius: float, title: str | None = None):
+    """Every method's ownship path for one recorded encounter (``trajectories`` of each result), the intruder's
+    path, and the safety circle around the intruder at each method's closest approach."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.5, 6.5), constrained_layout=True)
+    styles = _method_styles(results)
+    longest = None
+    for m, res in results.items():
+        tr = res.trajectories
+        k = int(np.flatnonzero(tr["index"] == index)[0])
+        own = tr["ownship"][k] / 1000.0
+        ax.plot(own[:, 0], own[:, 1], label=f"{m} ({res.min_separation[index]:.0f} m)", **styles[m])
+        intr = tr["intruder"][k]
+        if longest is None or np.isfinite(intr[:, 0]).sum() > np.isfinite(longest[:, 0]).sum():
+            longest = intr
+    ax.plot(longest[:, 0] / 1000.0, longest[:, 1] / 1000.0, color="0.3", ls="--", lw=1.2, label="intruder")
+    res = results.get("pncag", next(iter(results.values())))
+    tr = res.trajectories
+    k = int(np.flatnonzero(tr["index"] == index)[0])
+    i_min = int(np.argmin(np.abs(tr["t"] - res.t_min_separation[index])))
+    c = tr["intruder"][k][i_min] / 1000.0
+    phi = np.linspace(0, 2 * np.pi, 200)
+    ax.plot(c[0] + safety_radius / 1000.0 * np.cos(phi), c[1] + safety_radius / 1000.0 * np.sin(phi),
+            color="0.3", lw=0.8, label="R_P at pncag's closest approach")
+    ax.set_aspect("equal")
+    ax.set_xlabel("east [km]")
+    ax.set_ylabel("north [km]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title(title or f"Encounter {index}")
+    return fig

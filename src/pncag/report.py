@@ -11,13 +11,14 @@ import csv
 import io
 import math
 import os
+import platform
 import tempfile
 from pathlib import Path
 from typing import Callable
 
 from .sim.encounter import EncounterResult
 
-__all__ = ["JSON_KEYS", "summary_record", "json_record", "format_markdown", "write_atomic", "write_text_atomic", "write_figure_atomic", "write_tables"]
+__all__ = ["JSON_KEYS", "machine_description", "summary_record", "json_record", "format_markdown", "write_atomic", "write_text_atomic", "write_figure_atomic", "write_tables"]
 
 #: Keys of the JSON object for one encounter (``reproduce --json``, ``simulate --json``).
 JSON_KEYS = (
@@ -108,11 +109,18 @@ def write_atomic(path: Path, write: Callable[[str], None]) -> None:
     os.close(fd)
     try:
         write(tmp)
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp creates 0600; give the file the usual permissions
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def write_text_atomic(path: Path, text: str) -> None:
@@ -142,3 +150,17 @@ def write_tables(records: list[dict], out_dir: Path) -> list[Path]:
     write_text_atomic(csv_path, buf.getvalue())
     write_text_atomic(md_path, format_markdown(records))
     return [csv_path, md_path]
+
+
+def machine_description() -> str:
+    """CPU model, logical CPUs and Python version."""
+    model = platform.processor() or "unknown CPU"
+    try:
+        with open("/proc/cpuinfo", encoding="ascii", errors="replace") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    model = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return f"{model}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}"

@@ -34,7 +34,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy.optimize import brentq
 
-from .geometry import wrap_angle
+from .geometry import avoidance_angle, wrap_angle
 
 __all__ = [
     "ConvergenceError",
@@ -45,6 +45,7 @@ __all__ = [
     "closed_form_optimum",
     "constant_gain_cost",
     "paper_optimal_nav_constant",
+    "paper_gain_at_entry",
     "paper_residual",
     "root_grid",
     "ROOT_GRID_POINTS",
@@ -214,3 +215,21 @@ def paper_optimal_nav_constant(
     N = float(roots[int(np.argmin(costs))])
     rhs, theta_f, mu = _rhs33(N, *args)
     return PaperOptimum(N=N, theta_f=float(wrap_angle(theta_f)), mu=mu, residual=abs(N - rhs), roots=tuple(roots))
+
+
+def paper_gain_at_entry(K: float, r, v_rel, v_T, R_P: float, side: float) -> float:
+    """N of (33)-(34) for one encounter entering avoidance.
+
+    ``r``, ``v_rel`` and ``v_T`` are 2-vectors at the moment of entry and
+    ``side`` the tangent chosen (:func:`pncag.core.geometry.avoidance_side`);
+    theta_0 is the direction of that tangent.
+    """
+    theta0 = avoidance_angle(np.asarray(r, dtype=float), R_P, side)
+    return paper_optimal_nav_constant(
+        K,
+        theta_0=float(theta0),
+        psi_rel_0=math.atan2(v_rel[1], v_rel[0]),
+        rel_speed=math.hypot(v_rel[0], v_rel[1]),
+        obstacle_speed=math.hypot(v_T[0], v_T[1]),
+        obstacle_heading=math.atan2(v_T[1], v_T[0]),
+    ).N

@@ -25,6 +25,7 @@ from ..core.gains import check_nav_constant, check_weight
 from ..core.navigation import NavigationLaw
 
 __all__ = [
+    "check_positive",
     "DEFAULT_SAFETY_RADIUS",
     "DEFAULT_NAV_CONSTANT",
     "FixedGain",
@@ -39,7 +40,8 @@ DEFAULT_SAFETY_RADIUS = 1000.0
 DEFAULT_NAV_CONSTANT = 3.0
 
 
-def _positive(name: str, value: float) -> float:
+def check_positive(name: str, value: float) -> float:
+    """``value`` as a float, or a ValueError naming ``name`` unless it is finite and > 0."""
     value = float(value)
     if not math.isfinite(value) or value <= 0.0:
         raise ValueError(f"{name}: expected a finite number > 0, found {value!r}")
@@ -97,9 +99,9 @@ class GuidanceConfig:
     accel_limit: float | None = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "safety_radius", _positive("safety_radius", self.safety_radius))
+        object.__setattr__(self, "safety_radius", check_positive("safety_radius", self.safety_radius))
         if self.accel_limit is not None:
-            object.__setattr__(self, "accel_limit", _positive("accel_limit", self.accel_limit))
+            object.__setattr__(self, "accel_limit", check_positive("accel_limit", self.accel_limit))
         if not isinstance(self.gain, (FixedGain, PaperOptimalGain)):
             raise TypeError(f"gain: expected FixedGain or PaperOptimalGain, found {type(self.gain).__name__}")
 
@@ -129,9 +131,9 @@ class NavigationConfig:
         object.__setattr__(self, "law", NavigationLaw(self.law))
         if self.gain is None:
             object.__setattr__(self, "gain", 0.2 if self.law is NavigationLaw.PURSUIT else 3.0)
-        object.__setattr__(self, "gain", _positive("gain", self.gain))
-        object.__setattr__(self, "max_turn_rate", _positive("max_turn_rate", self.max_turn_rate))
-        object.__setattr__(self, "goal_tolerance", _positive("goal_tolerance", self.goal_tolerance))
+        object.__setattr__(self, "gain", check_positive("gain", self.gain))
+        object.__setattr__(self, "max_turn_rate", check_positive("max_turn_rate", self.max_turn_rate))
+        object.__setattr__(self, "goal_tolerance", check_positive("goal_tolerance", self.goal_tolerance))
 
 
 @dataclass(frozen=True)
@@ -142,8 +144,8 @@ class SimulationConfig:
     t_max: float = 600.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "dt", _positive("dt", self.dt))
-        object.__setattr__(self, "t_max", _positive("t_max", self.t_max))
+        object.__setattr__(self, "dt", check_positive("dt", self.dt))
+        object.__setattr__(self, "t_max", check_positive("t_max", self.t_max))
         if self.dt >= self.t_max:
             raise ValueError(f"dt: expected dt < t_max = {self.t_max}, found {self.dt}")
 

@@ -31,7 +31,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..core.dynamics import pack_state, point_mass_derivative, rk4_step, unpack_state
-from ..core.gains import paper_optimal_nav_constant
+from ..core.gains import paper_gain_at_entry
 from ..core.geometry import (
     avoidance_angle,
     avoidance_side,
@@ -171,19 +171,6 @@ def _as_sequence(value, n: int, kind: type, name: str) -> list:
     return items
 
 
-def _paper_gain(weight: float, r: np.ndarray, v_rel: np.ndarray, v_T: np.ndarray, R_P: float, side: float):
-    """N of (33)-(34) and theta_0 for one encounter entering avoidance."""
-    theta0 = avoidance_angle(r, R_P, side)
-    return paper_optimal_nav_constant(
-        weight,
-        theta_0=float(theta0),
-        psi_rel_0=math.atan2(v_rel[1], v_rel[0]),
-        rel_speed=math.sqrt(v_rel[0] * v_rel[0] + v_rel[1] * v_rel[1]),
-        obstacle_speed=math.sqrt(v_T[0] * v_T[0] + v_T[1] * v_T[1]),
-        obstacle_heading=math.atan2(v_T[1], v_T[0]),
-    ).N
-
-
 def simulate_encounter(
     encounter: Encounter,
     guidance: GuidanceConfig | None = None,
@@ -310,7 +297,7 @@ def simulate_encounters(
             theta0 = avoidance_angle(r, R_P, side)
             N = np.where(entering, fixed_N, N)
             for i in np.flatnonzero(entering & np.isnan(fixed_N)):
-                N[i] = _paper_gain(weight[i], r[i], v_rel[i], v_T[i], R_P[i], side[i])
+                N[i] = paper_gain_at_entry(weight[i], r[i], v_rel[i], v_T[i], R_P[i], side[i])
             fresh = entering & np.isnan(first_N)
             first_N = np.where(fresh, N, first_N)
             xi_0 = np.where(fresh, np.remainder(theta0 - np.arctan2(v_rel[:, 1], v_rel[:, 0]) + math.pi, 2 * math.pi) - math.pi, xi_0)

@@ -1,0 +1,443 @@
+"""PNCAG against the baselines on the same encounters, scored the same way.
+
+:func:`run_comparison` flies every method of :mod:`pncag.policies` with
+:func:`pncag.sim.flight.simulate_policy` (same aircraft, same limits) on
+three encounter sets:
+
+* ``generated``: the seeded generator of :mod:`pncag.scenarios.generator`
+  (``conflicts`` by default: every encounter needs avoidance);
+* ``cases``: the paper's Cases I-III, with trajectories kept for the
+  overlays;
+* ``recorded``: ownships on collision courses with recorded ADS-B tracks
+  (:mod:`pncag.scenarios.adsb`; the bundled air-tanker fixture by default).
+
+The metrics are those of :mod:`pncag.evaluation`: loss of separation
+(below ``R_P`` by more than the relative tolerance
+:data:`~pncag.evaluation.LOS_TOLERANCE`), NMAC (below 152.4 m), minimum
+separation percentiles, ``integral |a| dt`` (effort), maximum cross-track
+deviation, and the arrival delay against the same encounter flown without
+avoidance (``none``). The compute time per decision is the wall time spent
+inside the policy divided by the number of (encounter, step) decisions; the
+vectorised methods share the cost of one call across all encounters, ORCA
+calls the RVO2 library once per encounter.
+
+:func:`write_report` writes ``report.md`` with the tables, the figures and
+a list of every metric on which some method beats PNCAG.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import pandas as pd
+
+from .core.gains import check_nav_constant, check_weight
+from .evaluation import LOS_TOLERANCE, NMAC_DISTANCE, wilson_interval
+from .policies import METHOD_NAMES, AircraftLimits, make_policy
+from .report import machine_description
+from .scenarios.adsb import bundled_tracks_path, read_tracks, recorded_encounters
+from .scenarios.cases import CASE_NAMES, paper_cases
+from .scenarios.generator import generate_encounters
+from .sim.config import SimulationConfig
+from .sim.flight import FlightResult, simulate_policy
+from .sim.intruders import ConstantVelocityIntruders
+
+__all__ = ["JSON_KEYS", "SET_NAMES", "Comparison", "run_comparison", "summarize_flight", "json_summary", "write_report"]
+
+SET_NAMES = ("generated", "cases", "recorded")
+
+#: Keys of each object of ``pncag compare --json``.
+JSON_KEYS = ("method", "los_rate", "nmac_rate", "min_sep_p01_m", "effort_mean", "delay_mean_s")
+
+
+@dataclass(frozen=True)
+class _EncounterSet:
+    name: str
+    ownship_position: np.ndarray
+    ownship_velocity: np.ndarray
+    goal: np.ndarray
+    intruders: object
+    labels: list
+    record: bool = False
+
+
+@dataclass
+class Comparison:
+    """Result of :func:`run_comparison`.
+
+    Attributes
+    ----------
+    results : dict
+        ``results[set][method]`` is the :class:`~pncag.sim.flight.FlightResult`.
+    summary : pandas.DataFrame
+        One row per (set, method), the columns of :func:`summarize_flight`.
+    table : pandas.DataFrame
+        One row per (set, method, encounter) with every metric.
+    settings : dict
+        The arguments of the run.
+    """
+
+    results: dict
+    summary: pd.DataFrame
+    table: pd.DataFrame
+    settings: dict
+    elapsed_s: float = 0.0
+    labels: dict = field(default_factory=dict)
+
+
+def _check_methods(methods) -> tuple[str, ...]:
+    methods = tuple(methods)
+    if not methods:
+        raise ValueError(f"methods: expected at least one of {', '.join(METHOD_NAMES)}, found none")
+    for m in methods:
+        if m not in METHOD_NAMES:
+            raise ValueError(f"method: expected one of {', '.join(METHOD_NAMES)}, found {m!r}")
+    if "none" not in methods:
+        methods = ("none",) + methods  # the baseline of the arrival delay
+    return tuple(dict.fromkeys(methods))
+
+
+def _sets(n, seed, encounter_set, safety_radius, tracks, per_track) -> list[_EncounterSet]:
+    g = generate_encounters(n, np.random.default_rng(seed), encounter_set, safety_radius)
+    cases = paper_cases()
+    e = [c.encounter for c in cases]
+    rec_tracks = read_tracks(tracks if tracks is not None else bundled_tracks_path())
+    rec = recorded_encounters(rec_tracks, np.random.default_rng(seed), per_track, safety_radius=safety_radius)
+    return [
+        _EncounterSet("generated", g.ownship_position, g.ownship_velocity, g.goal,
+                      ConstantVelocityIntruders(g.intruder_position, g.intruder_velocity), list(range(n))),
+        _EncounterSet(
+            "cases",
+            np.array([x.ownship_position for x in e]), np.array([x.ownship_velocity for x in e]),
+            np.array([x.goal for x in e]),
+            ConstantVelocityIntruders(np.array([x.obstacle_position for x in e]),
+                                      np.array([x.obstacle_velocity for x in e])),
+            list(CASE_NAMES), record=True,
+        ),
+        _EncounterSet("recorded", rec.ownship_position, rec.ownship_velocity, rec.goal, rec.intruders,
+                      list(rec.track)),
+    ]
+
+
+def summarize_flight(result: FlightResult, baseline: FlightResult, safety_radius: float) -> dict:
+    """Rates (95 % Wilson intervals), separation percentiles, mean effort, deviation and delay of one run."""
+    n = len(result)
+    sep = result.min_separation
+    los = sep < safety_radius * (1.0 - LOS_TOLERANCE)
+    nmac = sep < NMAC_DISTANCE
+    delay = result.arrival_time - baseline.arrival_time
+    both = np.isfinite(delay)
+    return {
+        "n": n,
+        "los_rate": float(los.mean()),
+        "los_rate_ci95": list(wilson_interval(int(los.sum()), n)),
+        "nmac_rate": float(nmac.mean()),
+        "nmac_rate_ci95": list(wilson_interval(int(nmac.sum()), n)),
+        "min_sep_p01_m": float(np.percentile(sep, 1)),
+        "min_sep_p50_m": float(np.percentile(sep, 50)),
+        "min_sep_min_m": float(sep.min()),
+        "effort_mean": float(result.accel_integral.mean()),
+        "deviation_mean_m": float(result.max_cross_track.mean()),
+        "delay_mean_s": float(delay[both].mean()) if both.any() else None,
+        "arrived_rate": float(result.arrived.mean()),
+        "time_per_decision_us": result.time_per_decision_s * 1e6,
+    }
+
+
+def run_comparison(
+    n: int = 200,
+    seed: int = 0,
+    methods=METHOD_NAMES,
+    *,
+    encounter_set: str = "conflicts",
+    safety_radius: float = 1000.0,
+    nav_constant: float = 3.0,
+    weight: float = 0.75,
+    limits: AircraftLimits | None = None,
+    tracks: str | Path | None = None,
+    per_track: int = 8,
+    simulation: SimulationConfig | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> Comparison:
+    """Fly every method on the three encounter sets (see the module docs).
+
+    ``nav_constant`` is N of ``pncag``; ``weight`` is K of ``pncag-optimal``
+    and ``pncag-direct``. ``tracks`` is a track file for the recorded set
+    (default the bundled fixture), with ``per_track`` encounters per track.
+    ``progress`` receives one line per run.
+    """
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise ValueError(f"n: expected a whole number of encounters >= 1, found {n!r}")
+    check_nav_constant(nav_constant, "nav_constant (--N)")
+    check_weight(weight, "weight (--K)")
+    methods = _check_methods(methods)
+    limits = limits or AircraftLimits()
+    simulation = simulation or SimulationConfig()
+    sets = _sets(n, seed, encounter_set, safety_radius, tracks, per_track)
+    total = len(sets) * len(methods)
+    results: dict = {s.name: {} for s in sets}
+    rows, tables = [], []
+    t_start = time.perf_counter()
+    k = 0
+    for s in sets:
+        for m in methods:
+            k += 1
+            t0 = time.perf_counter()
+            res = simulate_policy(
+                make_policy(m, nav_constant=nav_constant, weight=weight),
+                s.ownship_position, s.ownship_velocity, s.goal, s.intruders,
+                safety_radius=safety_radius, limits=limits, simulation=simulation,
+                record=list(range(len(s.goal))) if s.record else None,
+            )
+            results[s.name][m] = res
+            if progress is not None:
+                progress(f"[{k:2d}/{total}] {s.name:9s} {m:13s} {len(s.goal):6d} encounters  "
+                         f"{time.perf_counter() - t0:6.1f} s")
+        base = results[s.name]["none"]
+        for m in methods:
+            res = results[s.name][m]
+            rows.append({"set": s.name, "method": m, **summarize_flight(res, base, safety_radius)})
+            tables.append(pd.DataFrame({
+                "set": s.name, "method": m, "encounter": [str(x) for x in s.labels],
+                "min_separation_m": res.min_separation, "t_min_separation_s": res.t_min_separation,
+                "los": res.min_separation < safety_radius * (1.0 - LOS_TOLERANCE),
+                "nmac": res.min_separation < NMAC_DISTANCE,
+                "accel_integral_mps": res.accel_integral, "max_accel_mps2": res.max_accel,
+                "max_cross_track_m": res.max_cross_track, "avoidance_time_s": res.avoidance_time,
+                "avoidance_entries": res.avoidance_entries, "arrived": res.arrived,
+                "arrival_time_s": res.arrival_time, "arrival_delay_s": res.arrival_time - base.arrival_time,
+                "final_speed_mps": res.final_speed,
+            }))
+    settings = {
+        "n": int(n), "seed": int(seed), "methods": list(methods), "encounter_set": str(encounter_set),
+        "safety_radius_m": float(safety_radius), "nav_constant": float(nav_constant), "weight": float(weight),
+        "accel_limit_mps2": limits.accel_limit, "speed_band": [limits.min_speed_ratio, limits.max_speed_ratio],
+        "tracking_time_constant_s": limits.tracking_time_constant, "dt_s": simulation.dt,
+        "t_max_s": simulation.t_max, "tracks": str(tracks if tracks is not None else bundled_tracks_path().name),
+        "per_track": int(per_track), "machine": machine_description(),
+    }
+    return Comparison(results=results, summary=pd.DataFrame(rows), table=pd.concat(tables, ignore_index=True),
+                      settings=settings, elapsed_s=time.perf_counter() - t_start,
+                      labels={s.name: s.labels for s in sets})
+
+
+def _clean(x):
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def json_summary(comparison: Comparison) -> list[dict]:
+    """One object per method on the generated set: :data:`JSON_KEYS` first, then the other metrics and the
+    recorded-set rates."""
+    s = comparison.summary
+    out = []
+    for _, row in s[s["set"] == "generated"].iterrows():
+        rec = s[(s["set"] == "recorded") & (s["method"] == row["method"])].iloc[0]
+        cases = s[(s["set"] == "cases") & (s["method"] == row["method"])].iloc[0]
+        obj = {k: _clean(row[k]) for k in JSON_KEYS}
+        obj.update({
+            "los_rate_ci95": row["los_rate_ci95"], "min_sep_p50_m": row["min_sep_p50_m"],
+            "deviation_mean_m": row["deviation_mean_m"], "arrived_rate": row["arrived_rate"],
+            "time_per_decision_us": row["time_per_decision_us"],
+            "recorded_los_rate": rec["los_rate"], "recorded_min_sep_p01_m": rec["min_sep_p01_m"],
+            "cases_min_sep_m": [float(x) for x in comparison.results["cases"][row["method"]].min_separation],
+            "cases_los": int(round(cases["los_rate"] * cases["n"])),
+        })
+        out.append(obj)
+    return out
+
+
+_BETTER = {  # metric -> (higher is better?, label, format)
+    "los_rate": (False, "LoS rate", "{:.2%}"),
+    "nmac_rate": (False, "NMAC rate", "{:.2%}"),
+    "min_sep_p01_m": (True, "min separation p1", "{:.1f} m"),
+    "effort_mean": (False, "mean integral |a| dt", "{:.2f} m/s"),
+    "deviation_mean_m": (False, "mean max deviation", "{:.0f} m"),
+    "delay_mean_s": (False, "mean arrival delay", "{:.2f} s"),
+    "time_per_decision_us": (False, "compute time per decision", "{:.2f} us"),
+}
+_SAFETY = ("los_rate", "nmac_rate", "min_sep_p01_m")
+
+
+def beats_pncag(summary: pd.DataFrame, set_name: str, reference: str = "pncag", safety_radius: float = 1000.0) -> list[str]:
+    """Sentences naming each metric on which another method does better than ``reference`` on one set.
+
+    The rules, stated in the report too:
+
+    * rates (LoS, NMAC) by their point estimates, printed with their 95 %
+      intervals so that the reader sees whether the difference is
+      significant;
+    * the 1st percentile of the minimum separation only while the
+      reference's is a loss of separation, and only by more than the LoS
+      tolerance (separation beyond ``R_P`` buys nothing);
+    * effort, deviation and delay by more than 1 %, and compute time by more
+      than 20 % (timings are noisy), and only for methods whose LoS rate is
+      no higher than the reference's: flying straight through is not a
+      cheaper way of avoiding.
+    """
+    s = summary[summary["set"] == set_name].set_index("method")
+    if reference not in s.index:
+        return []
+    ref = s.loc[reference]
+    floor = safety_radius * (1.0 - LOS_TOLERANCE)
+    lines = []
+    for metric, (higher, label, fmt) in _BETTER.items():
+        r = ref[metric]
+        if r is None or (isinstance(r, float) and math.isnan(r)):
+            continue
+        for m, row in s.iterrows():
+            x = row[metric]
+            if m in (reference, "none") or x is None or (isinstance(x, float) and math.isnan(x)):
+                continue
+            if metric not in _SAFETY and row["los_rate"] > ref["los_rate"]:
+                continue
+            if metric in ("los_rate", "nmac_rate"):
+                better = x < r
+            elif metric == "min_sep_p01_m":
+                better = r < floor and x > r + safety_radius * LOS_TOLERANCE
+            elif metric == "time_per_decision_us":
+                better = x < r / 1.2
+            else:
+                better = x < r - 0.01 * abs(r)
+            if not better:
+                continue
+            text = f"{m} beats {reference} on {label}: {fmt.format(x)} against {fmt.format(r)}"
+            if metric in ("los_rate", "nmac_rate"):
+                lo, hi = row[f"{metric}_ci95"]
+                rlo, rhi = ref[f"{metric}_ci95"]
+                text += f" (95 % intervals [{lo:.2%}, {hi:.2%}] and [{rlo:.2%}, {rhi:.2%}])"
+            lines.append(text + ".")
+    return lines
+
+
+def _fmt(x, spec):
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "-"
+    return spec.format(x)
+
+
+def _set_table(summary: pd.DataFrame, set_name: str) -> str:
+    s = summary[summary["set"] == set_name]
+    head = ("| method | LoS rate [95 % CI] | NMAC rate | min sep p1 [m] | min sep p50 [m] | mean int \\|a\\| dt [m/s] "
+            "| mean max deviation [m] | mean arrival delay [s] | arrived | time per decision [us] |\n"
+            "|---|---|---|---|---|---|---|---|---|---|")
+    lines = [head]
+    for _, r in s.iterrows():
+        lo, hi = r["los_rate_ci95"]
+        lines.append(
+            f"| {r['method']} | {r['los_rate']:.2%} [{lo:.2%}, {hi:.2%}] | {r['nmac_rate']:.2%} | "
+            f"{r['min_sep_p01_m']:.1f} | {r['min_sep_p50_m']:.1f} | {r['effort_mean']:.2f} | "
+            f"{r['deviation_mean_m']:.0f} | {_fmt(r['delay_mean_s'], '{:.2f}')} | {r['arrived_rate']:.0%} | "
+            f"{r['time_per_decision_us']:.2f} |"
+        )
+    return "\n".join(lines)
+
+
+def _cases_table(comparison: Comparison) -> str:
+    names = comparison.labels["cases"]
+    lines = ["| method | " + " | ".join(f"Case {c} min sep [m]" for c in names) + " | " +
+             " | ".join(f"Case {c} int \\|a\\| dt [m/s]" for c in names) + " |",
+             "|---|" + "---|" * (2 * len(names))]
+    for m, res in comparison.results["cases"].items():
+        lines.append(f"| {m} | " + " | ".join(f"{x:.1f}" for x in res.min_separation) + " | " +
+                     " | ".join(f"{x:.2f}" for x in res.accel_integral) + " |")
+    return "\n".join(lines)
+
+
+def report_markdown(comparison: Comparison, figures: dict[str, str], command: str | None = None) -> str:
+    """The text of ``report.md``."""
+    st = comparison.settings
+    n_recorded = int(comparison.summary[comparison.summary["set"] == "recorded"]["n"].iloc[0])
+    parts = [
+        "# PNCAG compared with other methods",
+        "",
+        f"Command: `{command}`" if command else "",
+        "",
+        f"Machine: {st['machine']}. Wall time of the run: {comparison.elapsed_s:.1f} s.",
+        "",
+        "Every method flies the same point-mass aircraft: |a| at most "
+        f"{st['accel_limit_mps2']:.2f} m/s^2, commanded speeds within {st['speed_band'][0]:g}-{st['speed_band'][1]:g} "
+        f"of the initial speed, velocity commands tracked with tau = {st['tracking_time_constant_s']:g} s, "
+        f"RK4 at dt = {st['dt_s']:g} s for at most {st['t_max_s']:g} s. R_P = {st['safety_radius_m']:g} m; "
+        f"pncag uses N = {st['nav_constant']:g}, pncag-optimal and pncag-direct K = {st['weight']:g}. "
+        "LoS: minimum separation below R_P (relative tolerance 1e-4); NMAC: below 152.4 m. "
+        "The arrival delay is against the same encounter flown without avoidance (none). "
+        "The time per decision is the wall time inside the method per encounter and step.",
+        "",
+        f"## Generated encounters ({st['n']} {st['encounter_set']}, seed {st['seed']})",
+        "",
+        _set_table(comparison.summary, "generated"),
+        "",
+        f"## Recorded intruders ({n_recorded} encounters "
+        f"against ADS-B tracks from {st['tracks']}, {st['per_track']} per track)",
+        "",
+        "The intruder replays a recorded air-tanker track, so its velocity changes; "
+        "the ownship starts on a collision course with it.",
+        "",
+        _set_table(comparison.summary, "recorded"),
+        "",
+        "## The paper's Cases I-III",
+        "",
+        _cases_table(comparison),
+        "",
+        "## Where another method beats PNCAG",
+        "",
+        "Rates are compared by their point estimates (with their 95 % intervals); the 1st percentile of the "
+        "minimum separation only while PNCAG's is a loss of separation; effort, deviation and delay by more than 1 % "
+        "and compute time by more than 20 %, and these only for methods whose LoS rate is no higher than PNCAG's.",
+        "",
+    ]
+    if st["weight"] is not None and abs((1.0 + 1.0 / math.sqrt(1.0 - st["weight"])) - st["nav_constant"]) < 1e-12:
+        parts += [f"pncag-direct flies N = 1 + 1/sqrt(1 - K) = {st['nav_constant']:g} for K = {st['weight']:g}, "
+                  "the same N as pncag, so the two rows are the same run twice.", ""]
+    for set_name in ("generated", "recorded", "cases"):
+        lines = beats_pncag(comparison.summary, set_name, safety_radius=st["safety_radius_m"])
+        parts.append(f"**{set_name}**: " + (" ".join(lines) if lines else "no method beats pncag on any metric."))
+        parts.append("")
+    parts += ["## Figures", ""]
+    for title, name in figures.items():
+        parts += [f"### {title}", "", f"![{title}]({name})", ""]
+    return "\n".join(parts)
+
+
+def write_report(comparison: Comparison, out_dir: Path, command: str | None = None) -> list[Path]:
+    """Write ``report.md``, its figures (PNG) and ``encounters.parquet`` into ``out_dir``; return the paths."""
+    from .plots import plot_case_overlay, plot_effort_vs_separation, plot_separation_distribution
+    from .report import write_atomic, write_figure_atomic, write_text_atomic
+
+    import matplotlib.pyplot as plt
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    R_P = comparison.settings["safety_radius_m"]
+    written, figures = [], {}
+    for set_name in ("generated", "recorded"):
+        fig = plot_separation_distribution(comparison.results[set_name], R_P, title=f"Minimum separation, {set_name}")
+        name = f"min_separation_{set_name}.png"
+        write_figure_atomic(fig, out_dir / name)
+        plt.close(fig)
+        figures[f"Minimum separation, {set_name} encounters"] = name
+        written.append(out_dir / name)
+    fig = plot_effort_vs_separation(comparison.results["generated"], R_P)
+    write_figure_atomic(fig, out_dir / "effort_vs_separation.png")
+    plt.close(fig)
+    figures["Effort against separation, generated encounters"] = "effort_vs_separation.png"
+    written.append(out_dir / "effort_vs_separation.png")
+    for i, case in enumerate(comparison.labels["cases"]):
+        fig = plot_case_overlay(comparison.results["cases"], i, R_P, title=f"Case {case}: every method")
+        name = f"case_{case}_overlay.png"
+        write_figure_atomic(fig, out_dir / name)
+        plt.close(fig)
+        figures[f"Case {case}"] = name
+        written.append(out_dir / name)
+    write_atomic(out_dir / "encounters.parquet", lambda tmp: comparison.table.to_parquet(tmp, index=False))
+    written.append(out_dir / "encounters.parquet")
+    write_text_atomic(out_dir / "report.md", report_markdown(comparison, figures, command))
+    written.append(out_dir / "report.md")
+    return written

@@ -1,0 +1,194 @@
+"""The policy interface: how an avoidance method plugs into the simulator.
+
+A policy flies ``M`` encounters at once (arrays along the first axis). Each
+integration step, :func:`pncag.sim.flight.simulate_policy` calls
+
+``decide(t, p, v, p_T, v_T, active) -> Decision``
+
+with the ownship's and the intruder's positions and velocities (shape
+(M, 2), SI units) and the mask of encounters still running. The decision
+says which encounters the policy is *resolving* now; elsewhere the shared
+navigation law (:mod:`pncag.core.navigation`) flies the ownship to its goal.
+Where it is resolving, the command is one of two kinds
+(:attr:`Policy.commands`):
+
+* :attr:`CommandKind.VELOCITY`: ``Decision.velocity`` (M, 2), held over the
+  step. The simulator clips its speed to the aircraft's speed band and
+  tracks it with ``a = (v_cmd - v) / tau``, saturated at the acceleration
+  limit (:class:`AircraftLimits`).
+* :attr:`CommandKind.ACCELERATION`: the simulator calls
+  ``acceleration(p, v, p_T, v_T, a_nav)`` at every Runge-Kutta stage, with the
+  navigation law's acceleration ``a_nav`` for reference, and saturates the
+  result at the acceleration limit.
+
+A policy keeps whatever state it needs between steps; :meth:`Policy.reset`
+gives it the :class:`PolicyContext` of a new run. To add a method, subclass
+:class:`Policy`, set ``name`` and ``commands`` and implement ``decide`` (and
+``acceleration`` for the acceleration kind); see
+:class:`pncag.policies.velocity_obstacle.VelocityObstacle` for a short example.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from enum import Enum
+from typing import ClassVar
+
+import numpy as np
+
+from ..core.geometry import norm2
+from ..sim.config import NavigationConfig, check_positive
+
+__all__ = [
+    "STANDARD_GRAVITY",
+    "AircraftLimits",
+    "CommandKind",
+    "Decision",
+    "Policy",
+    "PolicyContext",
+    "clip_norm",
+    "clip_speed",
+]
+
+STANDARD_GRAVITY = 9.80665
+
+
+@dataclass(frozen=True)
+class AircraftLimits:
+    """Limits of the shared point-mass aircraft, the same for every method.
+
+    Attributes
+    ----------
+    accel_limit : float
+        Bound on ``|a|`` [m/s^2] for every command, in every mode. Default
+        1 g (a 45 degree banked turn).
+    min_speed_ratio, max_speed_ratio : float
+        Speed envelope, as fractions of the ownship's initial speed
+        (default 0.7 to 1.3): commanded velocities are clipped to it, and
+        at its edges the simulator removes any acceleration that would
+        leave it, for every method.
+    tracking_time_constant : float
+        ``tau`` [s] of the velocity tracker. Default 2 s.
+    """
+
+    accel_limit: float = STANDARD_GRAVITY
+    min_speed_ratio: float = 0.7
+    max_speed_ratio: float = 1.3
+    tracking_time_constant: float = 2.0
+
+    def __post_init__(self) -> None:
+        for name in ("accel_limit", "min_speed_ratio", "max_speed_ratio", "tracking_time_constant"):
+            object.__setattr__(self, name, check_positive(name, getattr(self, name)))
+        if not self.min_speed_ratio <= 1.0 <= self.max_speed_ratio:
+            raise ValueError(
+                "min_speed_ratio, max_speed_ratio: expected min <= 1 <= max, found "
+                f"{self.min_speed_ratio} and {self.max_speed_ratio}"
+            )
+
+
+class CommandKind(str, Enum):
+    """What a policy commands."""
+
+    ACCELERATION = "acceleration"
+    VELOCITY = "velocity"
+
+
+@dataclass(frozen=True)
+class PolicyContext:
+    """What a policy knows about a run before it starts.
+
+    Attributes
+    ----------
+    goal : ndarray, shape (M, 2)
+    safety_radius : ndarray, shape (M,)
+        ``R_P`` [m].
+    nominal_speed : ndarray, shape (M,)
+        The ownship's initial speed [m/s]; the preferred speed.
+    limits : AircraftLimits
+    navigation : NavigationConfig
+    dt : float
+        Decision (integration) step [s].
+    """
+
+    goal: np.ndarray
+    safety_radius: np.ndarray
+    nominal_speed: np.ndarray
+    limits: AircraftLimits
+    navigation: NavigationConfig
+    dt: float
+
+    def __len__(self) -> int:
+        return len(self.goal)
+
+    @property
+    def min_speed(self) -> np.ndarray:
+        return self.limits.min_speed_ratio * self.nominal_speed
+
+    @property
+    def max_speed(self) -> np.ndarray:
+        return self.limits.max_speed_ratio * self.nominal_speed
+
+    def preferred_velocity(self, p: np.ndarray) -> np.ndarray:
+        """Nominal speed straight at the goal, shape (M, 2); zero at the goal itself."""
+        d = self.goal - p
+        dist = norm2(d)
+        return d * (self.nominal_speed / np.where(dist > 0.0, dist, np.inf))[:, None]
+
+
+@dataclass(frozen=True)
+class Decision:
+    """One step's decision: where the policy resolves, and with what velocity (velocity kind)."""
+
+    resolving: np.ndarray
+    velocity: np.ndarray | None = None
+
+
+class Policy(ABC):
+    """Base class of an avoidance method (see the module docs).
+
+    Attributes
+    ----------
+    name : str
+        Short name, as on the command line (``pncag compare``).
+    commands : CommandKind
+    """
+
+    name: ClassVar[str]
+    commands: ClassVar[CommandKind]
+    context: PolicyContext
+
+    def reset(self, context: PolicyContext) -> None:
+        """Start a new run of ``len(context)`` encounters."""
+        self.context = context
+
+    @abstractmethod
+    def decide(
+        self, t: float, p: np.ndarray, v: np.ndarray, p_T: np.ndarray, v_T: np.ndarray, active: np.ndarray
+    ) -> Decision:
+        """The decision at the start of a step (see the module docs)."""
+
+    def acceleration(
+        self, p: np.ndarray, v: np.ndarray, p_T: np.ndarray, v_T: np.ndarray, a_nav: np.ndarray
+    ) -> np.ndarray:
+        """Acceleration command (M, 2) at one Runge-Kutta stage (acceleration kind only)."""
+        raise NotImplementedError(f"policy {self.name!r} commands velocities, not accelerations")
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}()"
+
+
+def clip_norm(a: np.ndarray, limit: float) -> np.ndarray:
+    """Scale the vectors ``a`` (M, 2) whose norm exceeds ``limit`` back onto it; others are untouched."""
+    n = norm2(a)
+    scale = np.where(n > limit, limit / np.where(n > 0.0, n, 1.0), 1.0)
+    return a * scale[:, None]
+
+
+def clip_speed(v: np.ndarray, v_min: np.ndarray, v_max: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+    """Clip the speed of ``v`` (M, 2) to ``[v_min, v_max]``; a zero ``v`` takes the direction of ``fallback``."""
+    s = norm2(v)
+    direction = np.where((s > 0.0)[:, None], v, fallback)
+    ds = norm2(direction)
+    target = np.clip(s, v_min, v_max)
+    return direction * (target / np.where(ds > 0.0, ds, 1.0))[:, None]

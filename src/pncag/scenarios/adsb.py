@@ -1,0 +1,304 @@
+"""Recorded aircraft tracks (ADS-B) and encounters against them.
+
+:func:`read_tracks` reads any table with the OpenSky / ``traffic`` column
+names: ``timestamp``, ``icao24``, ``latitude``, ``longitude`` (degrees) are
+required; ``flight_id`` and ``callsign`` are used when present. CSV, Parquet
+and JSON records (optionally gzipped) are read with pandas. Positions are
+converted to a local east-north-up frame (WGS-84, :func:`pymap3d.geodetic2enu`)
+centred on the mean position of each track (or on a given origin), on the
+ellipsoid surface: the model is horizontal, so altitude is not used.
+
+The file is checked before use, and every problem is reported with the
+file, the row (data rows counted from 1, in file order) and the column:
+
+* a missing required column, or an empty table;
+* an empty or non-finite value, a timestamp that does not parse, a
+  latitude outside [-90, 90] or a longitude outside [-180, 180];
+* within one aircraft's track (``flight_id``, else ``icao24``), a timestamp
+  that repeats or goes backwards (the file must be sorted in time);
+* a gap between reports longer than ``max_gap_s`` (default 60 s); with
+  ``split_at_gaps=True`` the track is split there instead.
+
+:func:`recorded_encounters` places an ownship on a collision course with a
+recorded track: it flies straight at constant speed through the point where
+the recorded aircraft is at a chosen time, so that without avoidance they
+would meet there. The intruder replays the track
+(:class:`pncag.sim.intruders.RecordedIntruders`), so its velocity is not
+constant: this tests PNCAG's constant-velocity assumption.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..sim.intruders import RecordedIntruders
+
+__all__ = [
+    "DEFAULT_MAX_GAP_S",
+    "REQUIRED_COLUMNS",
+    "RecordedEncounters",
+    "Track",
+    "TrackFileError",
+    "bundled_tracks_path",
+    "read_tracks",
+    "recorded_encounters",
+]
+
+REQUIRED_COLUMNS = ("timestamp", "icao24", "latitude", "longitude")
+DEFAULT_MAX_GAP_S = 60.0
+
+
+class TrackFileError(ValueError):
+    """A track file that cannot be used; the message names the file, row and column."""
+
+
+@dataclass(frozen=True)
+class Track:
+    """One aircraft's track in the local frame.
+
+    Attributes
+    ----------
+    name : str
+        ``flight_id`` (or ``icao24``), with ``#k`` appended for the k-th
+        piece after a split at a gap.
+    callsign : str
+    start : pandas.Timestamp
+        Time of the first report.
+    t : ndarray, shape (n,)
+        Seconds since ``start``, strictly increasing.
+    position : ndarray, shape (n, 2)
+        East and north [m] in the track's local frame.
+    """
+
+    name: str
+    callsign: str
+    start: pd.Timestamp
+    t: np.ndarray
+    position: np.ndarray
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1] - self.t[0])
+
+
+def bundled_tracks_path() -> Path:
+    """The fixture shipped with the package: air tankers over California, September 2020 (see its README)."""
+    return Path(__file__).resolve().parent.parent / "data" / "calfire_tankers.csv"
+
+
+def _read_table(path: Path) -> pd.DataFrame:
+    name = path.name.lower()
+    for suffix in (".gz", ".bz2", ".xz", ".zst"):
+        if name.endswith(suffix):
+            name = name[: -len(suffix)]
+    try:
+        if name.endswith(".csv"):
+            return pd.read_csv(path, dtype={"icao24": str, "flight_id": str, "callsign": str})
+        if name.endswith(".parquet"):
+            return pd.read_parquet(path)
+        if name.endswith(".json") or name.endswith(".jsonl"):
+            return pd.read_json(path, dtype={"icao24": str}, lines=name.endswith(".jsonl"))
+    except FileNotFoundError:
+        raise TrackFileError(f"{path}: no such file") from None
+    except (ValueError, OSError, UnicodeDecodeError) as exc:
+        raise TrackFileError(f"{path}: cannot be read as a table: {exc}") from None
+    raise TrackFileError(f"{path}: expected a .csv, .parquet, .json or .jsonl file (optionally .gz), found {path.name!r}")
+
+
+def _fail(path: Path, row: int, column: str, expected: str, found) -> TrackFileError:
+    return TrackFileError(f"{path}: row {row + 1}, column {column!r}: expected {expected}, found {found!r}")
+
+
+def read_tracks(
+    path,
+    *,
+    max_gap_s: float = DEFAULT_MAX_GAP_S,
+    split_at_gaps: bool = False,
+    min_reports: int = 2,
+    origin: tuple[float, float] | None = None,
+) -> list[Track]:
+    """Read and check a track file (see the module docs); one :class:`Track` per aircraft (or piece).
+
+    Parameters
+    ----------
+    path : str or Path
+    max_gap_s : float
+        Longest allowed time between consecutive reports of one aircraft [s].
+    split_at_gaps : bool
+        Split a track at longer gaps instead of rejecting the file; pieces
+        with fewer than ``min_reports`` reports are dropped.
+    origin : (latitude, longitude), optional
+        Origin of one local frame for all tracks [deg]; default a frame per
+        track, centred on its mean position.
+    """
+    import pymap3d
+
+    path = Path(path)
+    if not (isinstance(max_gap_s, (int, float)) and math.isfinite(max_gap_s) and max_gap_s > 0):
+        raise ValueError(f"max_gap_s: expected a time > 0 s, found {max_gap_s!r}")
+    if not path.is_file():
+        raise TrackFileError(f"{path}: no such file")
+    df = _read_table(path)
+    missing = [c for c in REQUIRED_COLUMNS if c not in df.columns]
+    if missing:
+        raise TrackFileError(
+            f"{path}: column {missing[0]!r} is missing: expected the columns {', '.join(REQUIRED_COLUMNS)}, "
+            f"found {', '.join(map(str, df.columns)) or 'none'}"
+        )
+    if len(df) == 0:
+        raise TrackFileError(f"{path}: expected at least {min_reports} position reports, found an empty table")
+    df = df.reset_index(drop=True)
+    for col in REQUIRED_COLUMNS:
+        empty = df[col].isna().to_numpy()
+        if empty.any():
+            raise _fail(path, int(np.argmax(empty)), col, "a value", "an empty cell")
+    stamps = pd.to_datetime(df["timestamp"], errors="coerce", utc=False)
+    bad = stamps.isna().to_numpy()
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise _fail(path, i, "timestamp", "a date and time", df["timestamp"].iloc[i])
+    for col, lo, hi in (("latitude", -90.0, 90.0), ("longitude", -180.0, 180.0)):
+        values = pd.to_numeric(df[col], errors="coerce").to_numpy(dtype=float)
+        bad = ~(np.isfinite(values) & (values >= lo) & (values <= hi))
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise _fail(path, i, col, f"degrees in [{lo:g}, {hi:g}]", df[col].iloc[i])
+    lat = df["latitude"].to_numpy(dtype=float)
+    lon = df["longitude"].to_numpy(dtype=float)
+    key = df["flight_id"].astype(str) if "flight_id" in df.columns else df["icao24"].astype(str)
+    seconds = (stamps - stamps.min()).dt.total_seconds().to_numpy()
+
+    tracks: list[Track] = []
+    for name, rows in df.groupby(key, sort=False).indices.items():
+        rows = np.sort(rows)
+        ts = seconds[rows]
+        step = np.diff(ts)
+        if np.any(step <= 0):
+            j = int(np.argmax(step <= 0))
+            what = "repeats" if step[j] == 0 else "goes back"
+            raise _fail(
+                path, int(rows[j + 1]), "timestamp",
+                f"times increasing along the track of {name} (the report before is at {stamps.iloc[rows[j]]})",
+                f"{stamps.iloc[rows[j + 1]]}, which {what}",
+            )
+        breaks = np.flatnonzero(step > max_gap_s)
+        if breaks.size and not split_at_gaps:
+            j = int(breaks[0])
+            raise _fail(
+                path, int(rows[j + 1]), "timestamp",
+                f"at most {max_gap_s:g} s after the previous report of {name}, or split_at_gaps=True",
+                f"a gap of {step[j]:g} s",
+            )
+        pieces = np.split(rows, breaks + 1)
+        callsign = str(df["callsign"].iloc[rows[0]]).strip() if "callsign" in df.columns else str(name)
+        lat0, lon0 = origin if origin is not None else (float(lat[rows].mean()), float(lon[rows].mean()))
+        east, north, _ = pymap3d.geodetic2enu(lat[rows], lon[rows], np.zeros(len(rows)), lat0, lon0, 0.0)
+        local = dict(zip(rows, np.stack([east, north], axis=1)))
+        for k, piece in enumerate(pieces):
+            if len(piece) < min_reports:
+                continue
+            label = str(name) if len(pieces) == 1 else f"{name}#{k}"
+            tracks.append(
+                Track(
+                    name=label,
+                    callsign=callsign,
+                    start=stamps.iloc[piece[0]],
+                    t=seconds[piece] - seconds[piece[0]],
+                    position=np.array([local[i] for i in piece]),
+                )
+            )
+    if not tracks:
+        raise TrackFileError(f"{path}: expected at least one track of {min_reports} or more reports, found none")
+    return tracks
+
+
+@dataclass(frozen=True)
+class RecordedEncounters:
+    """Ownships on collision courses with recorded tracks.
+
+    ``ownship_position``, ``ownship_velocity`` and ``goal`` are (M, 2);
+    ``intruders`` replays the tracks on the simulation clock; ``track`` names
+    each encounter's recorded aircraft and ``t_collision`` [s] is when the
+    unmitigated ownship would reach the recorded aircraft's position.
+    """
+
+    ownship_position: np.ndarray
+    ownship_velocity: np.ndarray
+    goal: np.ndarray
+    intruders: RecordedIntruders
+    track: list[str]
+    t_collision: np.ndarray
+    intruder_speed: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.goal)
+
+
+def recorded_encounters(
+    tracks: list[Track],
+    rng: np.random.Generator,
+    per_track: int = 8,
+    *,
+    lead_time: float = 90.0,
+    ownship_speed: tuple[float, float] = (60.0, 150.0),
+    safety_radius: float = 1000.0,
+    min_angle: float = math.radians(20.0),
+) -> RecordedEncounters:
+    """Draw ``per_track`` collision-course encounters against each usable track.
+
+    For each draw a collision time ``t_c`` is chosen uniformly in the track
+    such that the track covers ``[t_c - lead_time, t_c + 30 s]``; the
+    ownship's speed is uniform in ``ownship_speed`` [m/s] and its heading
+    differs from the recorded aircraft's course at ``t_c`` by an angle
+    uniform in ``[min_angle, pi]`` (either side). It starts ``lead_time``
+    seconds before the collision point, on that line, with its goal as far
+    beyond it. Draws starting within ``2 R_P`` of the intruder are drawn
+    again. Tracks shorter than ``lead_time + 30 s`` are skipped.
+    """
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError(f"rng: expected a numpy.random.Generator, found {type(rng).__name__}")
+    if isinstance(per_track, bool) or not isinstance(per_track, (int, np.integer)) or per_track < 1:
+        raise ValueError(f"per_track: expected a whole number >= 1, found {per_track!r}")
+    tail = 30.0
+    usable = [tr for tr in tracks if tr.duration >= lead_time + tail]
+    if not usable:
+        raise ValueError(f"tracks: expected at least one track of {lead_time + tail:g} s or more, found none")
+    starts, vels, goals, replays, names, t_cs, speeds = [], [], [], [], [], [], []
+    for tr in usable:
+        single = RecordedIntruders([(tr.t, tr.position)])
+        for _ in range(per_track):
+            for _attempt in range(100):
+                t_c = rng.uniform(tr.t[0] + lead_time, tr.t[-1] - tail)
+                speed = rng.uniform(*ownship_speed)
+                angle = rng.uniform(min_angle, math.pi) * (1.0 if rng.random() < 0.5 else -1.0)
+                p_c, v_c = single.state(t_c)
+                course = math.atan2(v_c[0, 1], v_c[0, 0]) + angle
+                v_own = speed * np.array([math.cos(course), math.sin(course)])
+                start = p_c[0] - v_own * lead_time
+                p0, _ = single.state(t_c - lead_time)
+                if np.hypot(*(p0[0] - start)) >= 2.0 * safety_radius:
+                    break
+            else:  # pragma: no cover - needs a track that never separates
+                raise ValueError(f"track {tr.name}: no collision course starting 2 R_P apart in 100 draws")
+            t0 = t_c - lead_time
+            starts.append(start)
+            vels.append(v_own)
+            goals.append(p_c[0] + v_own * lead_time)
+            replays.append((tr.t - t0, tr.position))
+            names.append(tr.name)
+            t_cs.append(lead_time)
+            speeds.append(float(np.hypot(*v_c[0])))
+    return RecordedEncounters(
+        ownship_position=np.array(starts),
+        ownship_velocity=np.array(vels),
+        goal=np.array(goals),
+        intruders=RecordedIntruders(replays),
+        track=names,
+        t_collision=np.array(t_cs),
+        intruder_speed=np.array(speeds),
+    )

@@ -1,0 +1,119 @@
+"""How the intruders move: at constant velocity, or along recorded tracks.
+
+The policy simulator (:mod:`pncag.sim.flight`) asks an intruder model for
+the positions and velocities of all ``M`` intruders at a time ``t``
+(seconds from the start of the run). Two models:
+
+* :class:`ConstantVelocityIntruders`: ``p_T(t) = p_T0 + v_T t``, the model
+  PNCAG assumes;
+* :class:`RecordedIntruders`: each intruder replays a recorded track (east,
+  north positions against time), interpolated with a shape-preserving
+  piecewise-cubic Hermite interpolant (PCHIP, :class:`scipy.interpolate.PchipInterpolator`).
+  Its position and velocity are continuous and it never overshoots between
+  reports. Before the first report and after the last the track is
+  extended at the velocity it has there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import PchipInterpolator
+
+__all__ = ["IntruderModel", "ConstantVelocityIntruders", "RecordedIntruders"]
+
+
+class IntruderModel:
+    """Interface: ``state(t) -> (positions (M, 2), velocities (M, 2))`` in m and m/s."""
+
+    def state(self, t: float) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def __len__(self) -> int:  # pragma: no cover - interface
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class ConstantVelocityIntruders(IntruderModel):
+    """Intruders at ``position`` (M, 2) [m] at t = 0 flying at ``velocity`` (M, 2) [m/s]."""
+
+    position: np.ndarray
+    velocity: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name in ("position", "velocity"):
+            arr = np.array(getattr(self, name), dtype=float)
+            if arr.ndim != 2 or arr.shape[1] != 2:
+                raise ValueError(f"intruder {name}: expected shape (M, 2), found {arr.shape}")
+            if not np.all(np.isfinite(arr)):
+                raise ValueError(f"intruder {name}: expected finite numbers, found NaN or inf")
+            object.__setattr__(self, name, arr)
+        if self.position.shape != self.velocity.shape:
+            raise ValueError(
+                f"intruder velocity: expected shape {self.position.shape} like the positions, found {self.velocity.shape}"
+            )
+
+    def __len__(self) -> int:
+        return len(self.position)
+
+    def state(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        return self.position + self.velocity * t, self.velocity
+
+
+class RecordedIntruders(IntruderModel):
+    """Intruders replaying recorded tracks.
+
+    Parameters
+    ----------
+    tracks : sequence of (times, positions)
+        For each intruder, strictly increasing times [s] (at least 2) and
+        east-north positions (n, 2) [m]; times are on the simulation clock,
+        so ``t = 0`` is the start of the run.
+
+    The PCHIP pieces of all tracks are stacked into one padded array, so
+    that :meth:`state` evaluates every intruder at once.
+    """
+
+    def __init__(self, tracks) -> None:
+        breaks, coefs = [], []
+        for i, (times, positions) in enumerate(tracks):
+            times = np.asarray(times, dtype=float)
+            positions = np.asarray(positions, dtype=float)
+            if times.ndim != 1 or len(times) < 2 or positions.shape != (len(times), 2):
+                raise ValueError(
+                    f"track {i}: expected n >= 2 times and positions of shape (n, 2), "
+                    f"found {times.shape} and {positions.shape}"
+                )
+            if not (np.all(np.isfinite(times)) and np.all(np.isfinite(positions))):
+                raise ValueError(f"track {i}: expected finite times and positions, found NaN or inf")
+            if np.any(np.diff(times) <= 0):
+                raise ValueError(f"track {i}: expected strictly increasing times")
+            spline = PchipInterpolator(times, positions, axis=0)
+            breaks.append(spline.x)
+            coefs.append(spline.c)  # (4, n - 1, 2), highest power first
+        if not breaks:
+            raise ValueError("tracks: expected at least one recorded track, found none")
+        M = len(breaks)
+        K = max(len(x) for x in breaks)
+        self._x = np.full((M, K), np.inf)
+        self._c = np.zeros((M, K - 1, 4, 2))
+        self._n = np.array([len(x) for x in breaks])
+        for i, (x, c) in enumerate(zip(breaks, coefs)):
+            self._x[i, : len(x)] = x
+            self._c[i, : len(x) - 1] = np.moveaxis(c, 0, 1)
+        self._start = self._x[:, 0]
+        self._end = np.array([x[-1] for x in breaks])
+
+    def __len__(self) -> int:
+        return len(self._x)
+
+    def state(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        tc = np.clip(t, self._start, self._end)
+        rows = np.arange(len(self._x))
+        piece = np.clip((self._x <= tc[:, None]).sum(axis=1) - 1, 0, self._n - 2)
+        s = (tc - self._x[rows, piece])[:, None]
+        c = self._c[rows, piece]  # (M, 4, 2)
+        p = ((c[:, 0] * s + c[:, 1]) * s + c[:, 2]) * s + c[:, 3]
+        v = (3.0 * c[:, 0] * s + 2.0 * c[:, 1]) * s + c[:, 2]
+        return p + v * (t - tc)[:, None], v

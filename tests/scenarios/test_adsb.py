@@ -1,0 +1,125 @@
+"""Recorded tracks: the bundled fixture, the three formats, every rejected file, and collision courses."""
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from pncag.scenarios.adsb import (
+    TrackFileError,
+    bundled_tracks_path,
+    read_tracks,
+    recorded_encounters,
+)
+from pncag.policies import make_policy
+from pncag.sim.flight import simulate_policy
+
+SHARED = Path(__file__).resolve().parents[3] / "shared" / "data" / "adsb" / "calfire.json.gz"
+
+
+@pytest.fixture(scope="module")
+def fixture_frame():
+    return pd.read_csv(bundled_tracks_path(), dtype={"icao24": str})
+
+
+def test_bundled_fixture_loads_with_its_provenance():
+    tracks = read_tracks(bundled_tracks_path())
+    assert sorted(t.callsign for t in tracks) == ["T71", "T72", "T73", "T74", "T82"]
+    assert sum(len(t.t) for t in tracks) == 216
+    readme = (bundled_tracks_path().parent / "README.md").read_text()
+    assert "d831b3439ce1c18b92e1e66789c5437aa6c7104762e628e9fd632a98471495ab" in readme
+    for t in tracks:
+        assert np.all(np.diff(t.t) > 0) and np.all(np.diff(t.t) <= 60.0)
+        # tankers fly 100-200 kt: the mean speed along the converted track is in range
+        step = np.hypot(*np.diff(t.position, axis=0).T) / np.diff(t.t)
+        assert 30.0 < np.median(step) < 110.0
+
+
+def test_enu_offsets_match_spherical_distance_and_bearing(fixture_frame):
+    """Independent check of the geodesy: ENU offsets between reports against the haversine distance and the
+    initial bearing on a sphere (accurate to about 0.5 % at these latitudes)."""
+    tracks = {t.name: t for t in read_tracks(bundled_tracks_path())}
+    for name, t in tracks.items():
+        df = fixture_frame[fixture_frame["flight_id"] == name]
+        lat, lon = np.radians(df["latitude"].to_numpy()), np.radians(df["longitude"].to_numpy())
+        dlat, dlon = np.diff(lat), np.diff(lon)
+        hav = np.sin(dlat / 2) ** 2 + np.cos(lat[:-1]) * np.cos(lat[1:]) * np.sin(dlon / 2) ** 2
+        dist = 2 * 6371008.8 * np.arcsin(np.sqrt(hav))
+        bearing = np.arctan2(np.sin(dlon) * np.cos(lat[1:]),
+                             np.cos(lat[:-1]) * np.sin(lat[1:]) - np.sin(lat[:-1]) * np.cos(lat[1:]) * np.cos(dlon))
+        step = np.diff(t.position, axis=0)
+        moved = dist > 100.0
+        np.testing.assert_allclose(np.hypot(*step.T)[moved], dist[moved], rtol=6e-3)
+        enu_bearing = np.arctan2(step[:, 0], step[:, 1])  # clockwise from north
+        diff = np.angle(np.exp(1j * (enu_bearing - bearing)))[moved]
+        assert np.max(np.abs(diff)) < np.radians(0.5)
+
+
+@pytest.mark.skipif(not SHARED.is_file(), reason="needs ../shared/data (this test uses the shared ADS-B file)")
+def test_the_whole_recorded_file_reads_when_split_at_gaps():
+    with pytest.raises(TrackFileError, match=r"calfire.json.gz: row \d+, column 'timestamp'.*gap of"):
+        read_tracks(SHARED)
+    tracks = read_tracks(SHARED, split_at_gaps=True)
+    assert len(tracks) > 100
+
+
+@pytest.mark.parametrize("fmt", ["csv", "parquet", "json", "json.gz"])
+def test_formats_read_alike(tmp_path, fixture_frame, fmt):
+    path = tmp_path / f"tracks.{fmt}"
+    if fmt == "csv":
+        fixture_frame.to_csv(path, index=False)
+    elif fmt == "parquet":
+        fixture_frame.assign(timestamp=pd.to_datetime(fixture_frame["timestamp"])).to_parquet(path)
+    else:
+        fixture_frame.assign(timestamp=pd.to_datetime(fixture_frame["timestamp"])).to_json(
+            path, orient="records", date_format="iso", compression="gzip" if fmt.endswith("gz") else None)
+    got = read_tracks(path)
+    want = read_tracks(bundled_tracks_path())
+    assert [t.name for t in got] == [t.name for t in want]
+    for a, b in zip(got, want):
+        np.testing.assert_allclose(a.t, b.t)
+        np.testing.assert_allclose(a.position, b.position, atol=1e-6)
+
+
+def _write(tmp_path, df, name="bad.csv"):
+    path = tmp_path / name
+    df.to_csv(path, index=False)
+    return path
+
+
+def test_rejections_name_the_file_row_and_column(tmp_path, fixture_frame):
+    df = fixture_frame
+    cases = [
+        (df.drop(columns=["latitude"]), r"bad.csv: column 'latitude' is missing"),
+        (df.assign(longitude=df["longitude"].where(df.index != 7)), r"bad.csv: row 8, column 'longitude': expected a value"),
+        (df.assign(latitude=df["latitude"].where(df.index != 3, 95.0)), r"row 4, column 'latitude': expected degrees in \[-90, 90\]"),
+        (df.assign(timestamp=df["timestamp"].where(df.index != 5, "yesterday")), r"row 6, column 'timestamp': expected a date and time"),
+        (pd.concat([df.iloc[:10], df.iloc[[9]], df.iloc[10:]]), r"row 11, column 'timestamp'.*which repeats"),
+        (pd.concat([df.iloc[:10], df.iloc[[12]], df.iloc[10:12], df.iloc[13:]]), r"row 12, column 'timestamp'.*which goes back"),
+        (df.drop(index=range(3, 8)), r"row 4, column 'timestamp': expected at most 60 s .* found 'a gap of"),
+        (df.iloc[:0], r"found an empty table"),
+    ]
+    for frame, pattern in cases:
+        with pytest.raises(TrackFileError, match=pattern):
+            read_tracks(_write(tmp_path, frame))
+    with pytest.raises(TrackFileError, match="no such file"):
+        read_tracks(tmp_path / "missing.csv")
+    with pytest.raises(TrackFileError, match=r"expected a \.csv, \.parquet"):
+        read_tracks(_write(tmp_path, df, "tracks.txt"))
+
+
+def test_recorded_encounters_are_collision_courses_and_reproducible():
+    tracks = read_tracks(bundled_tracks_path())
+    a = recorded_encounters(tracks, np.random.default_rng(3), per_track=4)
+    b = recorded_encounters(tracks, np.random.default_rng(3), per_track=4)
+    assert len(a) == 20
+    np.testing.assert_array_equal(a.ownship_position, b.ownship_position)
+    # flown unmitigated, the ownship meets the recorded aircraft at t_collision
+    res = simulate_policy(make_policy("none"), a.ownship_position, a.ownship_velocity, a.goal, a.intruders)
+    assert np.all(res.min_separation < 1.0)
+    np.testing.assert_allclose(res.t_min_separation, a.t_collision, atol=0.05)
+    # the intruder's velocity is not constant over the encounter
+    v0 = a.intruders.state(0.0)[1]
+    v1 = a.intruders.state(90.0)[1]
+    assert np.median(np.hypot(*(v1 - v0).T)) > 5.0

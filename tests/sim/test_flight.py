@@ -1,0 +1,125 @@
+"""The policy simulator: PNCAG equals the reference simulator, limits hold, batch equals loop, invariances."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from pncag import GuidanceConfig, PaperOptimalGain, paper_cases, simulate_encounters
+from pncag.policies import METHOD_NAMES, AircraftLimits, make_policy
+from pncag.scenarios.generator import generate_encounters
+from pncag.sim.config import Encounter, SimulationConfig
+from pncag.sim.flight import simulate_policy, speed_envelope
+from pncag.sim.intruders import ConstantVelocityIntruders, RecordedIntruders
+
+WIDE = AircraftLimits(accel_limit=1e6, min_speed_ratio=1e-6, max_speed_ratio=1e6)
+
+
+def _arrays(encounters):
+    return (np.array([e.ownship_position for e in encounters]), np.array([e.ownship_velocity for e in encounters]),
+            np.array([e.goal for e in encounters]),
+            (np.array([e.obstacle_position for e in encounters]), np.array([e.obstacle_velocity for e in encounters])))
+
+
+def _random_encounters(n, seed, which="mixed"):
+    g = generate_encounters(n, np.random.default_rng(seed), which)
+    return [Encounter(*[x[i] for x in g.states()]) for i in range(n)]
+
+
+@pytest.mark.parametrize("gain", ["fixed", "paper"])
+def test_pncag_policy_equals_the_reference_simulator(gain):
+    encounters = [c.encounter for c in paper_cases()] + _random_encounters(300 if gain == "fixed" else 60, 7)
+    if gain == "fixed":
+        ref = simulate_encounters(encounters, GuidanceConfig(accel_limit=1e6))
+        policy = make_policy("pncag")
+    else:
+        ref = simulate_encounters(encounters, GuidanceConfig(gain=PaperOptimalGain(0.75), accel_limit=1e6))
+        policy = make_policy("pncag-optimal", weight=0.75)
+    got = simulate_policy(policy, *_arrays(encounters), limits=WIDE)
+    for name in ("min_separation", "avoidance_time", "accel_integral", "max_cross_track"):
+        want = np.array([getattr(r.summary, name) for r in ref])
+        np.testing.assert_allclose(getattr(got, name), want, rtol=1e-9, atol=1e-9, err_msg=name)
+    want_arrival = np.array([np.nan if r.summary.arrival_time is None else r.summary.arrival_time for r in ref])
+    np.testing.assert_allclose(got.arrival_time, want_arrival, rtol=1e-12)
+    assert got.avoidance_entries.tolist() == [r.summary.avoidance_entries for r in ref]
+
+
+@pytest.mark.parametrize("method", METHOD_NAMES)
+def test_every_method_respects_the_acceleration_limit_and_the_speed_envelope(method):
+    encounters = [c.encounter for c in paper_cases()] + _random_encounters(12, 3, "conflicts")
+    limits = AircraftLimits(accel_limit=3.0, min_speed_ratio=0.9, max_speed_ratio=1.1)
+    got = simulate_policy(make_policy(method), *_arrays(encounters), limits=limits,
+                          simulation=SimulationConfig(t_max=300.0))
+    assert np.all(got.max_accel <= 3.0 * (1 + 1e-12))
+    speed0 = np.hypot(*np.array([e.ownship_velocity for e in encounters]).T)
+    # one RK4 step past the edge at most
+    assert np.all(got.final_speed <= 1.1 * speed0 + 3.0 * 0.1 + 1e-9)
+    assert np.all(got.final_speed >= 0.9 * speed0 - 3.0 * 0.1 - 1e-9)
+    assert got.decisions > 0 and got.decision_time_s > 0
+
+
+def test_speed_envelope_removes_only_the_leaving_component():
+    v = np.array([[130.0, 0.0], [70.0, 0.0], [100.0, 0.0], [130.0, 0.0]])
+    a = np.array([[2.0, 1.0], [-2.0, 1.0], [2.0, 1.0], [-2.0, 1.0]])
+    out = speed_envelope(v, a, np.full(4, 70.0), np.full(4, 130.0))
+    np.testing.assert_array_equal(out, [[0.0, 1.0], [0.0, 1.0], [2.0, 1.0], [-2.0, 1.0]])
+
+
+@settings(max_examples=6)
+@given(st.sampled_from(["pncag", "vo", "mvp", "apf", "orca"]), st.integers(0, 10_000))
+def test_batch_equals_loop(method, seed):
+    encounters = _random_encounters(3, seed, "conflicts")
+    sim = SimulationConfig(t_max=200.0)
+    batch = simulate_policy(make_policy(method), *_arrays(encounters), simulation=sim)
+    for i, e in enumerate(encounters):
+        one = simulate_policy(make_policy(method), *_arrays([e]), simulation=sim)
+        for name in ("min_separation", "accel_integral", "arrival_time", "max_cross_track"):
+            np.testing.assert_allclose(getattr(one, name)[0], getattr(batch, name)[i], rtol=1e-12, atol=1e-9,
+                                       err_msg=f"{method} {name} {i}")
+
+
+@settings(max_examples=8)
+@given(st.sampled_from(["pncag", "vo", "mvp", "apf"]), st.floats(-math.pi, math.pi),
+       st.tuples(st.floats(-5e4, 5e4), st.floats(-5e4, 5e4)), st.booleans())
+def test_rotation_translation_and_mirror_invariance(method, angle, shift, mirror):
+    encounters = [c.encounter for c in paper_cases()[1:]] + _random_encounters(3, 17, "conflicts")
+    moved = [e.transformed(angle, shift, mirror) for e in encounters]
+    sim = SimulationConfig(t_max=250.0)
+    a = simulate_policy(make_policy(method), *_arrays(encounters), simulation=sim)
+    b = simulate_policy(make_policy(method), *_arrays(moved), simulation=sim)
+    # head-on ties break to the right in every frame, so a mirrored Case III may turn the other way
+    # but keep the same separation and effort
+    np.testing.assert_allclose(b.min_separation, a.min_separation, rtol=1e-6, atol=1e-3)
+    np.testing.assert_allclose(b.accel_integral, a.accel_integral, rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(b.arrival_time, a.arrival_time, rtol=1e-9, atol=1e-6)
+
+
+def test_recorded_straight_track_equals_constant_velocity():
+    encounters = [c.encounter for c in paper_cases()]
+    p, v, goal, (pT, vT) = _arrays(encounters)
+    t = np.arange(0.0, 700.0, 30.0)
+    tracks = [(t, pT[i] + vT[i] * t[:, None]) for i in range(3)]
+    a = simulate_policy(make_policy("pncag"), p, v, goal, ConstantVelocityIntruders(pT, vT))
+    b = simulate_policy(make_policy("pncag"), p, v, goal, RecordedIntruders(tracks))
+    np.testing.assert_allclose(b.min_separation, a.min_separation, rtol=1e-9)
+    np.testing.assert_allclose(b.accel_integral, a.accel_integral, rtol=1e-9)
+
+
+def test_bad_input_is_named():
+    p, v, goal, intr = _arrays([c.encounter for c in paper_cases()])
+    with pytest.raises(ValueError, match=r"ownship_velocity: expected an array of shape \(3, 2\)"):
+        simulate_policy(make_policy("vo"), p, v[:2], goal, intr)
+    bad = goal.copy()
+    bad[1, 0] = np.nan
+    with pytest.raises(ValueError, match="goal: expected finite numbers.*row 1"):
+        simulate_policy(make_policy("vo"), p, v, bad, intr)
+    with pytest.raises(ValueError, match="intruders: expected 3 intruders"):
+        simulate_policy(make_policy("vo"), p, v, goal, (intr[0][:2], intr[1][:2]))
+    with pytest.raises(ValueError, match="speeds > 0"):
+        simulate_policy(make_policy("vo"), p, v * 0.0, goal, intr)
+    with pytest.raises(ValueError, match="method: expected one of"):
+        make_policy("rvo")
+    with pytest.raises(ValueError, match="accel_limit"):
+        AircraftLimits(accel_limit=0.0)

@@ -1,0 +1,126 @@
+"""The comparison: every method on the same encounters, the report, the JSON and the honesty rule."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from pncag.cli import main
+from pncag.comparison import JSON_KEYS, beats_pncag, json_summary, run_comparison, write_report
+from pncag.policies import METHOD_NAMES
+
+
+@pytest.fixture(scope="module")
+def comparison():
+    return run_comparison(16, seed=2, per_track=1)
+
+
+def test_every_method_flies_every_set(comparison):
+    s = comparison.summary
+    assert sorted(s["set"].unique()) == ["cases", "generated", "recorded"]
+    for name in ("generated", "cases", "recorded"):
+        assert s[s["set"] == name]["method"].tolist() == list(METHOD_NAMES)
+    cases = comparison.results["cases"]
+    # unmitigated, the paper's cases collide; PNCAG keeps R_P
+    assert np.all(cases["none"].min_separation < 10.0)
+    assert np.all(cases["pncag"].min_separation > 999.9)
+    # the delay is measured against the unmitigated flight of the same encounter
+    t = comparison.table
+    none = t[(t["set"] == "generated") & (t["method"] == "none")]
+    assert np.all(none["arrival_delay_s"] == 0.0)
+    assert len(t) == len(METHOD_NAMES) * (16 + 3 + 5)
+
+
+def test_json_has_the_keys_of_the_issue(comparison):
+    rows = json_summary(comparison)
+    assert [r["method"] for r in rows] == list(METHOD_NAMES)
+    for r in rows:
+        assert list(r)[: len(JSON_KEYS)] == list(JSON_KEYS)
+        assert 0.0 <= r["los_rate"] <= 1.0
+    json.dumps(rows)
+
+
+def test_report_files(comparison, tmp_path):
+    paths = write_report(comparison, tmp_path, command="pncag compare --n 16")
+    text = (tmp_path / "report.md").read_text()
+    for p in paths:
+        assert p.stat().st_size > 0
+        if p.suffix == ".png":
+            assert f"]({p.name})" in text
+    assert "## Where another method beats PNCAG" in text
+    assert text.count("| pncag |") == 3  # generated, recorded and cases tables
+    table = pd.read_parquet(tmp_path / "encounters.parquet")
+    assert len(table) == len(comparison.table)
+
+
+def test_beats_pncag_counts_cheaper_methods_only_when_they_are_as_safe():
+    rows = []
+    for method, los, effort in (("none", 1.0, 0.0), ("pncag", 0.1, 10.0), ("vo", 0.0, 12.0), ("apf", 0.5, 5.0),
+                                ("mvp", 0.1, 8.0)):
+        rows.append({"set": "generated", "method": method, "los_rate": los, "los_rate_ci95": [0.0, 1.0],
+                     "nmac_rate": 0.0, "nmac_rate_ci95": [0.0, 0.1], "min_sep_p01_m": 900.0 + 50 * (method == "vo"),
+                     "effort_mean": effort, "deviation_mean_m": 100.0, "delay_mean_s": 1.0,
+                     "time_per_decision_us": 1.0})
+    lines = beats_pncag(pd.DataFrame(rows), "generated")
+    assert any(line.startswith("vo beats pncag on LoS rate") for line in lines)
+    assert any(line.startswith("mvp beats pncag on mean integral |a| dt") for line in lines)
+    assert not any(line.startswith("apf") for line in lines)  # cheaper, but less safe
+    assert not any(line.startswith("none") for line in lines)
+    assert any(line.startswith("vo beats pncag on min separation p1: 950.0 m against 900.0 m") for line in lines)
+    # above R_P, more separation is not better
+    above = pd.DataFrame(rows).assign(min_sep_p01_m=lambda d: 1000.0 + (d["method"] == "vo"))
+    assert not any("min separation" in line for line in beats_pncag(above, "generated"))
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError, match="method: expected one of"):
+        run_comparison(4, methods=["pncag", "rvo2"])
+    with pytest.raises(ValueError, match="n: expected"):
+        run_comparison(0)
+    with pytest.raises(ValueError, match="N > 1"):
+        run_comparison(4, nav_constant=0.5)
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--methods", "pncag,bogus"], "--methods: expected names among"),
+        (["--N", "0"], "--N: expected a navigation constant N > 1"),
+        (["--N", "-2"], "--N: expected a navigation constant N > 1"),
+        (["--n", "0"], "--n: expected a number of encounters >= 1, found 0"),
+        (["--tracks", "no/such/file.csv"], "--tracks: expected an ADS-B track file"),
+        (["--K", "1.5"], "--K"),
+    ],
+)
+def test_cli_bad_input_exits_2_without_writing(tmp_path, capsys, argv, message):
+    report = tmp_path / "report.md"
+    report.write_text("earlier results\n")
+    assert main(["compare", "--out", str(tmp_path), *argv]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert report.read_text() == "earlier results\n"
+
+
+def test_cli_bad_track_file_is_named(tmp_path, capsys):
+    bad = tmp_path / "tracks.csv"
+    bad.write_text("timestamp,icao24,latitude\n2020-01-01 00:00:00,abc,1.0\n")
+    assert main(["compare", "--n", "2", "--out", str(tmp_path / "out"), "--tracks", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "tracks.csv: column 'longitude' is missing" in err
+
+
+def test_cli_json_and_progress(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "pncag", "compare", "--n", "6", "--seed", "1", "--per-track", "1",
+         "--methods", "pncag,vo,mvp", "--out", str(tmp_path), "--json"],
+        capture_output=True, text=True, check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    rows = json.loads(proc.stdout)
+    assert [r["method"] for r in rows] == ["none", "pncag", "vo", "mvp"]
+    assert all(list(r)[:6] == list(JSON_KEYS) for r in rows)
+    assert "[12/12] recorded" in proc.stderr and "wrote" in proc.stderr
+    assert (tmp_path / "report.md").is_file()
