@@ -273,7 +273,8 @@ def simulate_batch(
     F[K_.F_N] = np.nan
     F[K_.F_FIRST_N] = np.nan
     F[K_.F_XI0] = np.nan
-    F[K_.F_MIN_SEP] = np.inf
+    # the engine keeps the minimum separation squared; the samples at t = 0 count (as in the reference)
+    F[K_.F_MIN_SEP] = np.sum((ipos - pos) ** 2, axis=1)
     F[K_.F_ARRIVAL] = np.nan
     F[K_.F_RP] = R_P
     F[K_.F_N_FIXED] = N
@@ -334,7 +335,7 @@ def simulate_batch(
             "accel": rec_a[row, :n].copy(),
         }
     return BatchResult(
-        min_separation=F[K_.F_MIN_SEP].copy(),
+        min_separation=np.sqrt(F[K_.F_MIN_SEP]),
         t_min_separation=F[K_.F_T_MIN].copy(),
         avoidance_time=F[K_.F_AVOID_T].copy(),
         accel_integral=F[K_.F_A_INT].copy(),

@@ -16,9 +16,11 @@ A. mode logic (Table 1, sec. 2.2), start of avoidance episodes (tangent,
 B. the RK4 step, the command at every stage (both laws are computed and
    one selected, so the body has no branches) and the streamed metrics;
    this is the hot loop and it vectorises;
-C. the in-step closest approach to the obstacle and to the goal
-   (Newton's method only where the range rate changes sign within the
-   step), kept out of pass B because its branches stop it vectorising.
+C. the in-step closest approach where the range rate to the obstacle or
+   to the goal changes sign within the step (Newton's method on the cubic
+   Hermite path), for the few encounters pass B flagged, serially; pass B
+   handles the end points of every step (squared distances, no square
+   root), so that it stays branch free.
 
 Finished encounters take part in pass B with their results masked, until
 :mod:`pncag.sim.batch` compacts them out between chunks. Every kernel is
@@ -49,8 +51,10 @@ TAU_MOD_STAR = 35.0  # DO-365: 35 s
  F_OPX, F_OPY, F_OVX, F_OVY, F_OTX, F_OTY, F_A_SAMPLE) = range(37)
 F_COLUMNS = 37
 # integer variables
-(I_MODE, I_ACTIVE, I_ENTRIES, I_EXITS, I_HWC, I_STEPS, I_END, I_SAMPLE, I_STEP, I_REC) = range(10)
-I_COLUMNS = 10
+(I_MODE, I_ACTIVE, I_ENTRIES, I_EXITS, I_HWC, I_STEPS, I_END, I_SAMPLE, I_STEP, I_REC, I_FLAG) = range(11)
+I_COLUMNS = 11
+#: I_FLAG bits: the range rate to the obstacle (1) or to the goal (2) changes sign within the step
+FLAG_OBSTACLE, FLAG_GOAL = 1, 2
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -118,6 +122,12 @@ def _command(px, py, vx, vy, tx, ty, tvx, tvy, mode, side, N, R_P, a_lim, gx, gy
     """(ax, ay, signed a, |theta_dot|) as ``command`` in :mod:`pncag.sim.encounter`.
 
     Both laws are evaluated and one is selected by ``mode``, without branches.
+    The algebra is arranged to spend few divisions, which bound the engine's
+    speed: with ``a = N |v_rel| theta_dot`` along ``perp(v_rel)/|v_rel|``
+    the vector is ``N theta_dot perp(v_rel)``, and the navigation command
+    ``|v| turn`` along ``perp(v)/|v|`` is ``turn perp(v)``; the saturation
+    at ``a_lim`` is one common scale factor. Equal to the reference to
+    rounding.
     """
     # avoidance (1), pncag.core.guidance.pncag_command
     rx = tx - px
@@ -126,60 +136,58 @@ def _command(px, py, vx, vy, tx, ty, tvx, tvy, mode, side, N, R_P, a_lim, gx, gy
     wy = vy - tvy
     w = math.sqrt(wx * wx + wy * wy)
     R_T = math.sqrt(rx * rx + ry * ry)
-    safe_R = R_T if R_T > 0.0 else 1.0
+    inv_R = 1.0 / (R_T if R_T > 0.0 else 1.0)
     L = math.sqrt(max((R_T - R_P) * (R_T + R_P), 0.0))
-    cos_g = L / safe_R
-    sin_g = R_P / safe_R if R_T > R_P else 1.0
-    rhx = rx / safe_R
-    rhy = ry / safe_R
+    cos_g = L * inv_R
+    sin_g = R_P * inv_R if R_T > R_P else 1.0
+    rhx = rx * inv_R
+    rhy = ry * inv_R
     s_sin = side * sin_g
     ux = cos_g * rhx + s_sin * (-rhy)
     uy = cos_g * rhy + s_sin * rhx
     Lf = max(max(L, N * w * dt), LENGTH_GUARD * R_P)
     td = (wx * uy - wy * ux) / Lf
     ahead = rx * wx + ry * wy > 0.0
-    a_av = N * w * td if ahead else 0.0
-    a_av = min(max(a_av, -a_lim), a_lim)
-    sw = w if w > 0.0 else 1.0
+    k_av = N * td if ahead else 0.0  # a / |v_rel|
+    a_av = k_av * w
     # navigation, pncag.core.navigation.navigation_command
     dx = gx - px
     dy = gy - py
     speed = math.sqrt(vx * vx + vy * vy)
     c = vx * dy - vy * dx
-    d2 = dx * dx + dy * dy
-    turn_pn = nav_gain * (c / (d2 if d2 > 0.0 else 1.0))
-    dv = speed * math.sqrt(d2)
-    sin_err = c / (dv if dv > 0.0 else 1.0)
+    dlen = math.sqrt(dx * dx + dy * dy)
+    dv = speed * dlen
+    # one division gives both c / (|v| |d|) and c / |d|^2
+    inv = 1.0 / (dv * dlen if dv > 0.0 else 1.0)
+    turn_pn = nav_gain * (c * speed * inv if dlen > 0.0 else c)
+    sin_err = c * dlen * inv if dv > 0.0 else c
     behind = -omega if c < 0.0 else omega
     turn_pursuit = nav_gain * sin_err if vx * dx + vy * dy >= 0.0 else behind
     turn = turn_pn if law_pn else turn_pursuit
     turn = min(max(turn, -omega), omega)
     a_nv = speed * turn
-    a_nv = min(max(a_nv, -a_lim), a_lim)
-    ss = speed if speed > 0.0 else 1.0
     avoid = mode == 1
     a = a_av if avoid else a_nv
-    ax = a_av * (-wy / sw) if avoid else (a_nv * -vy) / ss
-    ay = a_av * (wx / sw) if avoid else (a_nv * vx) / ss
+    ex = k_av * -wy if avoid else turn * -vy
+    ey = k_av * wx if avoid else turn * vx
+    # saturation at a_lim, both laws
+    mag = abs(a)
+    scale = min(1.0, a_lim / mag) if mag > 0.0 else 1.0
     q = (abs(td) if ahead else 0.0) if avoid else 0.0
-    return ax, ay, a, q
+    return ex * scale, ey * scale, a * scale, q
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _segment(x0x, x0y, d0x, d0y, x1x, x1y, d1x, d1y, h):
-    """Closest approach over a step, as :func:`pncag.core.geometry.segment_min_distance`."""
+def _interior_min(x0x, x0y, d0x, d0y, x1x, x1y, d1x, d1y, h):
+    """Interior minimum of ``|x|`` on the cubic Hermite path over a step where ``x . x_dot`` changes sign
+    from negative to positive: ``(distance, fraction of the step)``, as in
+    :func:`pncag.core.geometry.segment_min_distance` (Newton's method from the secant guess)."""
     m0x = h * d0x
     m0y = h * d0y
     m1x = h * d1x
     m1y = h * d1y
     g0 = x0x * m0x + x0y * m0y
     g1 = x1x * m1x + x1y * m1y
-    dist0 = math.sqrt(x0x * x0x + x0y * x0y)
-    dist1 = math.sqrt(x1x * x1x + x1y * x1y)
-    end_d = min(dist0, dist1)
-    end_f = 1.0 if dist1 < dist0 else 0.0
-    if not (g0 < 0.0 and g1 > 0.0):
-        return end_d, end_f
     s = min(max(g0 / (g0 - g1), 0.0), 1.0)
     c2x = 3.0 * (x1x - x0x) - 2.0 * m0x - m1x
     c2y = 3.0 * (x1y - x0y) - 2.0 * m0y - m1y
@@ -198,14 +206,11 @@ def _segment(x0x, x0y, d0x, d0y, x1x, x1y, d1x, d1y, h):
         s = min(max(s - step, 0.0), 1.0)
     xx = x0x + s * (m0x + s * (c2x + s * c3x))
     xy = x0y + s * (m0y + s * (c2y + s * c3y))
-    d_mid = math.sqrt(xx * xx + xy * xy)
-    if d_mid <= end_d:
-        return d_mid, s
-    return end_d, end_f
+    return math.sqrt(xx * xx + xy * xy), s
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def _pass_a(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_end_t, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_end, i_sample, i_step, i_rec, n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a, k, t, h):
+def _pass_a(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_end_t, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_end, i_sample, i_step, i_rec, i_flag, n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a, k, t, h):
     """Pass A of step ``k``: mode logic, start of episodes, end of run, recording."""
     M = px.shape[0]
     for i in prange(M):
@@ -270,7 +275,7 @@ def _pass_a(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_m
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def _pass_b(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_end_t, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_end, i_sample, i_step, i_rec, n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a, k, t, h):
+def _pass_b(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_end_t, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_end, i_sample, i_step, i_rec, i_flag, n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a, k, t, h):
     """Pass B of step ``k``: RK4 step and streamed metrics, branch free."""
     M = px.shape[0]
     for i in prange(M):
@@ -346,6 +351,31 @@ def _pass_b(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_m
         f_a_int[i] = f_a_int[i] + a_int if step else f_a_int[i]
         f_theta_travel[i] = f_theta_travel[i] + travel if step else f_theta_travel[i]
         f_avoid_t[i] = f_avoid_t[i] + h if (step & (mode == 1)) else f_avoid_t[i]
+        # in-step closest approach (pncag.core.geometry.segment_min_distance), end points: the minimum
+        # separation is kept squared (sqrt is monotone, so its square root is the reference's to the bit);
+        # steps where the range rate changes sign are flagged for pass C, which adds the interior minimum
+        r1x = ntx - npx
+        r1y = nty - npy
+        g0 = rx * (h * -wx) + ry * (h * -wy)
+        g1 = r1x * (h * (wtx - nvx)) + r1y * (h * (wty - nvy))
+        R1sq = r1x * r1x + r1y * r1y
+        better = step & (R1sq < f_min_sep[i])
+        f_min_sep[i] = R1sq if better else f_min_sep[i]
+        f_t_min[i] = t + h if better else f_t_min[i]
+        e0x = p0x - gx
+        e0y = p0y - gy
+        e1x = npx - gx
+        e1y = npy - gy
+        gg0 = e0x * (h * v0x) + e0y * (h * v0y)
+        gg1 = e1x * (h * nvx) + e1y * (h * nvy)
+        G0sq = e0x * e0x + e0y * e0y
+        G1sq = e1x * e1x + e1y * e1y
+        interior_g = (gg0 < 0.0) & (gg1 > 0.0)
+        arrive = step & (~interior_g) & math.isnan(f_arrival[i]) & (min(G0sq, G1sq) <= tol * tol)
+        f_arrival[i] = (t + h if G1sq < G0sq else t) if arrive else f_arrival[i]
+        flag_o = FLAG_OBSTACLE if (g0 < 0.0) & (g1 > 0.0) else 0
+        flag_g = FLAG_GOAL if interior_g else 0
+        i_flag[i] = (flag_o + flag_g) if step else 0
         f_opx[i] = p0x
         f_opy[i] = p0y
         f_ovx[i] = v0x
@@ -361,31 +391,40 @@ def _pass_b(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_m
         i_steps[i] += 1 if step else 0
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
-def _pass_c(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_end_t, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_end, i_sample, i_step, i_rec, n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a, k, t, h):
-    """Pass C of step ``k``: in-step closest approach, recorded commands."""
-    M = px.shape[0]
-    for i in prange(M):
-        if i_rec[i] >= 0 and i_sample[i] == 1:
-            rec_a[i_rec[i], k] = f_a_sample[i]
-        if i_step[i] == 0:
-            continue
+@njit(cache=True, error_model="numpy")
+def _pass_c(flagged, px, py, vx, vy, tx, ty, tvx, f_min_sep, f_t_min, f_arrival, f_gx, f_gy, f_opx, f_opy, f_ovx, f_ovy,
+            f_otx, f_oty, i_flag, tvy, tol, t, h):
+    """Pass C of a step: the interior minima of the flagged steps only (a few per step), serially.
+
+    Kept out of pass B so that pass B stays branch free, and given the list of
+    flagged encounters so that nothing vectorises it into work for every lane.
+    """
+    for j in range(flagged.shape[0]):
+        i = flagged[j]
+        flag = i_flag[i]
         p0x, p0y, v0x, v0y, t0x, t0y = f_opx[i], f_opy[i], f_ovx[i], f_ovy[i], f_otx[i], f_oty[i]
-        d, frac = _segment(t0x - p0x, t0y - p0y, tvx[i] - v0x, tvy[i] - v0y,
-                           tx[i] - px[i], ty[i] - py[i], tvx[i] - vx[i], tvy[i] - vy[i], h)
-        if d < f_min_sep[i]:
-            f_min_sep[i] = d
-            f_t_min[i] = t + frac * h
-        gx = f_gx[i]
-        gy = f_gy[i]
-        dg, frac_g = _segment(p0x - gx, p0y - gy, v0x, v0y, px[i] - gx, py[i] - gy, vx[i], vy[i], h)
-        if math.isnan(f_arrival[i]) and dg <= tol:
-            f_arrival[i] = t + frac_g * h
+        if flag & FLAG_OBSTACLE:
+            d, frac = _interior_min(t0x - p0x, t0y - p0y, tvx[i] - v0x, tvy[i] - v0y,
+                                    tx[i] - px[i], ty[i] - py[i], tvx[i] - vx[i], tvy[i] - vy[i], h)
+            if d * d < f_min_sep[i]:
+                f_min_sep[i] = d * d
+                f_t_min[i] = t + frac * h
+        if flag & FLAG_GOAL:
+            gx = f_gx[i]
+            gy = f_gy[i]
+            x0x, x0y, x1x, x1y = p0x - gx, p0y - gy, px[i] - gx, py[i] - gy
+            dist0 = math.sqrt(x0x * x0x + x0y * x0y)
+            dist1 = math.sqrt(x1x * x1x + x1y * x1y)
+            dg, frac_g = _interior_min(x0x, x0y, v0x, v0y, x1x, x1y, vx[i], vy[i], h)
+            if dg > min(dist0, dist1):
+                dg, frac_g = min(dist0, dist1), (1.0 if dist1 < dist0 else 0.0)
+            if math.isnan(f_arrival[i]) and dg <= tol:
+                f_arrival[i] = t + frac_g * h
 
 
 @njit(cache=True, error_model="numpy")
 def advance(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_end_t, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample,
-            i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_end, i_sample, i_step, i_rec,
+            i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_end, i_sample, i_step, i_rec, i_flag,
             k_start, k_stop, n_steps, t0, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a):
     """Advance every active encounter from step ``k_start`` to ``k_stop`` (exclusive).
 
@@ -395,10 +434,16 @@ def advance(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_m
     after the last step.
     """
     t = t0
+    recorded = np.nonzero(i_rec >= 0)[0]
     for k in range(k_start, k_stop):
         h = min(dt, t_max - t)
-        _pass_a(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_end_t, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_end, i_sample, i_step, i_rec, n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a, k, t, h)
-        _pass_b(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_end_t, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_end, i_sample, i_step, i_rec, n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a, k, t, h)
-        _pass_c(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_end_t, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_end, i_sample, i_step, i_rec, n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a, k, t, h)
+        _pass_a(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_end_t, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_end, i_sample, i_step, i_rec, i_flag, n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a, k, t, h)
+        _pass_b(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_end_t, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_end, i_sample, i_step, i_rec, i_flag, n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a, k, t, h)
+        _pass_c(np.nonzero(i_flag)[0], px, py, vx, vy, tx, ty, tvx, f_min_sep, f_t_min, f_arrival, f_gx, f_gy,
+                f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, i_flag, tvy, tol, t, h)
+        for j in range(recorded.shape[0]):
+            i = recorded[j]
+            if i_sample[i] == 1:
+                rec_a[i_rec[i], k] = f_a_sample[i]
         t = t + h
     return t
