@@ -282,6 +282,8 @@ def simulate_batch(
     F[K_.F_ALIM] = a_lim
     F[K_.F_GX : K_.F_GY + 1] = gl.T
     F[K_.F_SX : K_.F_SY + 1] = pos.T
+    clen = np.hypot(gl[:, 0] - pos[:, 0], gl[:, 1] - pos[:, 1])
+    F[K_.F_INV_CLEN] = np.divide(1.0, clen, out=np.zeros(M), where=clen > 0)  # 0: the exact path handles it
     I = np.zeros((K_.I_COLUMNS, M), dtype=np.int64)
     I[K_.I_ACTIVE] = 1
     I[K_.I_REC] = -1
