@@ -15,12 +15,17 @@ A. mode logic (Table 1, sec. 2.2), start of avoidance episodes (tangent,
    N, possibly from (33)-(34)) and the end-of-run test; branchy but cheap;
 B. the RK4 step, the command at every stage (both laws are computed and
    one selected, so the body has no branches) and the streamed metrics;
-   this is the hot loop and it vectorises;
-C. the in-step closest approach where the range rate to the obstacle or
-   to the goal changes sign within the step (Newton's method on the cubic
-   Hermite path), for the few encounters pass B flagged, serially; pass B
-   handles the end points of every step (squared distances, no square
-   root), so that it stays branch free.
+   this is the hot loop and it vectorises. Its speed is set by the
+   divisions and square roots, so the stages use :func:`_command_fast`
+   (two divisions and four square roots), which assumes the ownship
+   outside the safety circle and the command below its limit; a step where
+   that does not hold is not committed but flagged;
+C. for the few encounters pass B flagged, serially: the flagged steps
+   redone exactly (:func:`_exact_step`, with :func:`_command`, the
+   reference's arithmetic), then the in-step closest approach where the
+   range rate to the obstacle or to the goal changes sign within the step
+   (Newton's method on the cubic Hermite path). Pass B handles the end
+   points of every step (squared distances, no square root).
 
 Finished encounters take part in pass B with their results masked, until
 :mod:`pncag.sim.batch` compacts them out between chunks. Every kernel is
