@@ -124,3 +124,19 @@ def test_cli_json_and_progress(tmp_path):
     assert all(list(r)[:6] == list(JSON_KEYS) for r in rows)
     assert "[12/12] recorded" in proc.stderr and "wrote" in proc.stderr
     assert (tmp_path / "report.md").is_file()
+
+
+def test_cli_gap_in_tracks_is_rejected_or_split(tmp_path, capsys):
+    from pncag.scenarios.adsb import bundled_tracks_path
+
+    df = pd.read_csv(bundled_tracks_path(), dtype={"icao24": str})
+    gappy = tmp_path / "gappy.csv"
+    df.drop(index=range(20, 26)).to_csv(gappy, index=False)
+    argv = ["compare", "--n", "2", "--per-track", "1", "--methods", "pncag", "--tracks", str(gappy)]
+    assert main([*argv, "--out", str(tmp_path / "a")]) == 2
+    err = capsys.readouterr().err
+    assert "gappy.csv: row 21, column 'timestamp'" in err and "--split-at-gaps" in err
+    assert main([*argv, "--out", str(tmp_path / "b"), "--split-at-gaps", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [r["method"] for r in rows] == ["none", "pncag"]
+    assert "(6 encounters against ADS-B tracks" in (tmp_path / "b" / "report.md").read_text()

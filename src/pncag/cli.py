@@ -112,6 +112,10 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_.add_argument("--tracks", type=Path, metavar="FILE", help="ADS-B track file (CSV, Parquet, JSON) for the recorded set "
                       "(default: the bundled air-tanker fixture)")
     cmp_.add_argument("--per-track", type=int, default=8, help="recorded encounters per track (default 8)")
+    cmp_.add_argument("--max-gap", type=_finite, default=60.0, metavar="S",
+                      help="longest time between two reports of one aircraft in --tracks [s] (default 60)")
+    cmp_.add_argument("--split-at-gaps", action="store_true",
+                      help="split the tracks at longer gaps instead of rejecting the file")
     cmp_.add_argument("--json", action="store_true", help="print a JSON list, one object per method")
 
     ben = sub.add_parser("bench", help="engine vs reference loop vs solve_ivp on the same encounters")
@@ -310,6 +314,8 @@ def _cmd_compare(args) -> None:
         raise CliError(f"--accel-limit: expected an acceleration > 0 m/s^2, found {args.accel_limit:g}")
     if args.tracks is not None and not args.tracks.is_file():
         raise CliError(f"--tracks: expected an ADS-B track file, found no such file {args.tracks}")
+    if args.max_gap <= 0:
+        raise CliError(f"--max-gap: expected a time > 0 s, found {args.max_gap:g}")
     if args.out.exists() and not args.out.is_dir():
         raise CliError(f"--out: expected a folder, found a file {args.out}")
     limits = AircraftLimits() if args.accel_limit is None else AircraftLimits(accel_limit=args.accel_limit)
@@ -317,7 +323,7 @@ def _cmd_compare(args) -> None:
         comparison = run_comparison(
             args.n, args.seed, methods, encounter_set=args.set, safety_radius=args.safety_radius, nav_constant=args.N,
             weight=args.K, limits=limits, tracks=args.tracks, per_track=args.per_track,
-            progress=lambda line: print(line, file=sys.stderr, flush=True),
+            split_at_gaps=args.split_at_gaps, max_gap_s=args.max_gap, progress=lambda line: print(line, file=sys.stderr, flush=True),
         )
     except ImportError as exc:
         raise CliError(str(exc)) from None

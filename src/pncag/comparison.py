@@ -40,7 +40,7 @@ from .core.gains import check_nav_constant, check_weight
 from .evaluation import LOS_TOLERANCE, NMAC_DISTANCE, wilson_interval
 from .policies import METHOD_NAMES, AircraftLimits, make_policy
 from .report import machine_description
-from .scenarios.adsb import bundled_tracks_path, read_tracks, recorded_encounters
+from .scenarios.adsb import DEFAULT_MAX_GAP_S, bundled_tracks_path, read_tracks, recorded_encounters
 from .scenarios.cases import CASE_NAMES, paper_cases
 from .scenarios.generator import generate_encounters
 from .sim.config import SimulationConfig
@@ -102,11 +102,12 @@ def _check_methods(methods) -> tuple[str, ...]:
     return tuple(dict.fromkeys(methods))
 
 
-def _sets(n, seed, encounter_set, safety_radius, tracks, per_track) -> list[_EncounterSet]:
+def _sets(n, seed, encounter_set, safety_radius, tracks, per_track, split_at_gaps, max_gap_s) -> list[_EncounterSet]:
     g = generate_encounters(n, np.random.default_rng(seed), encounter_set, safety_radius)
     cases = paper_cases()
     e = [c.encounter for c in cases]
-    rec_tracks = read_tracks(tracks if tracks is not None else bundled_tracks_path())
+    rec_tracks = read_tracks(tracks if tracks is not None else bundled_tracks_path(), max_gap_s=max_gap_s,
+                             split_at_gaps=split_at_gaps)
     rec = recorded_encounters(rec_tracks, np.random.default_rng(seed), per_track, safety_radius=safety_radius)
     return [
         _EncounterSet("generated", g.ownship_position, g.ownship_velocity, g.goal,
@@ -161,6 +162,8 @@ def run_comparison(
     limits: AircraftLimits | None = None,
     tracks: str | Path | None = None,
     per_track: int = 8,
+    split_at_gaps: bool = False,
+    max_gap_s: float = DEFAULT_MAX_GAP_S,
     simulation: SimulationConfig | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> Comparison:
@@ -168,7 +171,9 @@ def run_comparison(
 
     ``nav_constant`` is N of ``pncag``; ``weight`` is K of ``pncag-optimal``
     and ``pncag-direct``. ``tracks`` is a track file for the recorded set
-    (default the bundled fixture), with ``per_track`` encounters per track.
+    (default the bundled fixture), with ``per_track`` encounters per track;
+    ``split_at_gaps`` and ``max_gap_s`` are passed to
+    :func:`~pncag.scenarios.adsb.read_tracks`.
     ``progress`` receives one line per run.
     """
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
@@ -178,7 +183,7 @@ def run_comparison(
     methods = _check_methods(methods)
     limits = limits or AircraftLimits()
     simulation = simulation or SimulationConfig()
-    sets = _sets(n, seed, encounter_set, safety_radius, tracks, per_track)
+    sets = _sets(n, seed, encounter_set, safety_radius, tracks, per_track, split_at_gaps, max_gap_s)
     total = len(sets) * len(methods)
     results: dict = {s.name: {} for s in sets}
     rows, tables = [], []

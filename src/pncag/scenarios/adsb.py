@@ -191,7 +191,8 @@ def read_tracks(
             j = int(breaks[0])
             raise _fail(
                 path, int(rows[j + 1]), "timestamp",
-                f"at most {max_gap_s:g} s after the previous report of {name}, or split_at_gaps=True",
+                f"at most {max_gap_s:g} s after the previous report of {name} (or split the tracks at gaps: "
+                "split_at_gaps=True, pncag compare --split-at-gaps)",
                 f"a gap of {step[j]:g} s",
             )
         pieces = np.split(rows, breaks + 1)
