@@ -28,7 +28,7 @@ import numpy as np
 from ..core.gains import NoOptimalGainError
 from ..core.navigation import NavigationLaw
 from . import kernels as K_
-from .config import DEFAULT_NAV_CONSTANT, DEFAULT_SAFETY_RADIUS, NavigationConfig, SimulationConfig
+from .config import DEFAULT_NAV_CONSTANT, DEFAULT_SAFETY_RADIUS, NavigationConfig, SimulationConfig, check_vectors
 
 __all__ = ["BatchResult", "MemoryEstimateError", "simulate_batch", "memory_estimate", "check_memory", "compile_engine"]
 
@@ -95,18 +95,6 @@ class BatchResult:
 
     def __len__(self) -> int:
         return len(self.min_separation)
-
-
-def _vectors(name: str, value, M: int | None) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.ndim != 2 or arr.shape[1] != 2 or (M is not None and arr.shape[0] != M):
-        want = f"({M}, 2)" if M is not None else "(M, 2)"
-        raise ValueError(f"{name}: expected an array of shape {want}, found shape {arr.shape}")
-    bad = ~np.isfinite(arr).all(axis=1)
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
-        raise ValueError(f"{name}: expected finite numbers, found {arr[i].tolist()} at row {i} ({int(bad.sum())} rows)")
-    return np.ascontiguousarray(arr)
 
 
 def _per_encounter(name: str, value, M: int, check: Callable[[np.ndarray], np.ndarray], expected: str) -> np.ndarray:
@@ -229,14 +217,14 @@ def simulate_batch(
     """
     navigation = navigation or NavigationConfig()
     simulation = simulation or SimulationConfig()
-    pos = _vectors("ownship_position", ownship_position, None)
+    pos = check_vectors("ownship_position", ownship_position, None)
     M = pos.shape[0]
     if M == 0:
         raise ValueError("ownship_position: expected at least one encounter, found 0 rows")
-    vel = _vectors("ownship_velocity", ownship_velocity, M)
-    gl = _vectors("goal", goal, M)
-    ipos = _vectors("intruder_position", intruder_position, M)
-    ivel = _vectors("intruder_velocity", intruder_velocity, M)
+    vel = check_vectors("ownship_velocity", ownship_velocity, M)
+    gl = check_vectors("goal", goal, M)
+    ipos = check_vectors("intruder_position", intruder_position, M)
+    ivel = check_vectors("intruder_velocity", intruder_velocity, M)
     speed = np.hypot(vel[:, 0], vel[:, 1])
     if (speed == 0).any():
         raise ValueError(f"ownship_velocity: expected a non-zero ownship speed, found 0 at row {int(np.argmin(speed))}")

@@ -26,6 +26,7 @@ from ..core.navigation import NavigationLaw
 
 __all__ = [
     "check_positive",
+    "check_vectors",
     "DEFAULT_SAFETY_RADIUS",
     "DEFAULT_NAV_CONSTANT",
     "FixedGain",
@@ -46,6 +47,20 @@ def check_positive(name: str, value: float) -> float:
     if not math.isfinite(value) or value <= 0.0:
         raise ValueError(f"{name}: expected a finite number > 0, found {value!r}")
     return value
+
+
+def check_vectors(name: str, value, M: int | None = None) -> np.ndarray:
+    """``value`` as a contiguous float array of shape (M, 2) (any M if None), or a ValueError naming
+    ``name``, the shape expected and found, or the first row that is not finite."""
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim != 2 or arr.shape[1] != 2 or (M is not None and arr.shape[0] != M):
+        want = f"({M}, 2)" if M is not None else "(M, 2)"
+        raise ValueError(f"{name}: expected an array of shape {want}, found shape {arr.shape}")
+    bad = ~np.isfinite(arr).all(axis=1)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ValueError(f"{name}: expected finite numbers, found {arr[i].tolist()} at row {i} ({int(bad.sum())} rows)")
+    return np.ascontiguousarray(arr)
 
 
 def _vector(name: str, value) -> tuple[float, float]:

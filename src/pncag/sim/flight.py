@@ -44,7 +44,7 @@ import numpy as np
 from ..core.geometry import cross2, norm2, segment_min_distance
 from ..core.navigation import navigation_command
 from ..policies.base import AircraftLimits, CommandKind, Policy, PolicyContext, clip_norm, clip_speed
-from .config import NavigationConfig, SimulationConfig
+from .config import NavigationConfig, SimulationConfig, check_vectors
 from .intruders import ConstantVelocityIntruders, IntruderModel
 
 __all__ = ["FlightResult", "simulate_policy", "speed_envelope"]
@@ -100,17 +100,6 @@ class FlightResult:
         return self.decision_time_s / self.decisions if self.decisions else math.nan
 
 
-def _as_states(name: str, arr, M: int | None = None) -> np.ndarray:
-    arr = np.array(arr, dtype=float)
-    if arr.ndim != 2 or arr.shape[1] != 2 or (M is not None and arr.shape[0] != M):
-        want = f"({M}, 2)" if M is not None else "(M, 2)"
-        raise ValueError(f"{name}: expected an array of shape {want}, found {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        bad = int(np.flatnonzero(~np.all(np.isfinite(arr), axis=1))[0])
-        raise ValueError(f"{name}: expected finite numbers, found {arr[bad].tolist()} in row {bad}")
-    return arr
-
-
 def simulate_policy(
     policy: Policy,
     ownship_position,
@@ -145,12 +134,12 @@ def simulate_policy(
     progress : callable, optional
         Called as ``progress(step, n_steps)`` every 50 steps.
     """
-    p = _as_states("ownship_position", ownship_position)
+    p = check_vectors("ownship_position", ownship_position)
     M = len(p)
     if M == 0:
         raise ValueError("ownship_position: expected at least one encounter, found none")
-    v = _as_states("ownship_velocity", ownship_velocity, M)
-    goal = _as_states("goal", goal, M)
+    v = check_vectors("ownship_velocity", ownship_velocity, M)
+    goal = check_vectors("goal", goal, M)
     if not isinstance(intruders, IntruderModel):
         intruders = ConstantVelocityIntruders(*intruders)
     if len(intruders) != M:

@@ -21,6 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
+from .config import check_vectors
+
 __all__ = ["IntruderModel", "ConstantVelocityIntruders", "RecordedIntruders"]
 
 
@@ -42,17 +44,9 @@ class ConstantVelocityIntruders(IntruderModel):
     velocity: np.ndarray
 
     def __post_init__(self) -> None:
-        for name in ("position", "velocity"):
-            arr = np.array(getattr(self, name), dtype=float)
-            if arr.ndim != 2 or arr.shape[1] != 2:
-                raise ValueError(f"intruder {name}: expected shape (M, 2), found {arr.shape}")
-            if not np.all(np.isfinite(arr)):
-                raise ValueError(f"intruder {name}: expected finite numbers, found NaN or inf")
-            object.__setattr__(self, name, arr)
-        if self.position.shape != self.velocity.shape:
-            raise ValueError(
-                f"intruder velocity: expected shape {self.position.shape} like the positions, found {self.velocity.shape}"
-            )
+        position = np.array(check_vectors("intruder position", self.position))
+        object.__setattr__(self, "position", position)
+        object.__setattr__(self, "velocity", np.array(check_vectors("intruder velocity", self.velocity, len(position))))
 
     def __len__(self) -> int:
         return len(self.position)
