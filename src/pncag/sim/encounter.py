@@ -52,7 +52,7 @@ from .config import (
 
 _AVOID = int(Mode.AVOIDANCE)
 
-__all__ = ["EncounterSummary", "EncounterResult", "simulate_encounter", "simulate_encounters"]
+__all__ = ["EncounterSummary", "EncounterResult", "simulate_encounter", "simulate_encounters", "step_closest_approach"]
 
 
 @dataclass(frozen=True)
@@ -169,6 +169,28 @@ def _as_sequence(value, n: int, kind: type, name: str) -> list:
         if not isinstance(item, kind):
             raise TypeError(f"{name}[{i}]: expected {kind.__name__}, found {type(item).__name__}")
     return items
+
+
+def step_closest_approach(active, t, h, start, end, goal, goal_tolerance, min_sep, t_min, arrival):
+    """The separation and arrival bookkeeping of one step, shared by the simulators.
+
+    ``start`` and ``end`` are ``(p, v, p_T, v_T)`` at both ends of the step
+    (shape (M, 2) each). The minimum separation and the closest approach to
+    the goal are taken on the cubic Hermite path between them
+    (:func:`~pncag.core.geometry.segment_min_distance`). Where ``active``, a
+    smaller separation replaces ``min_sep`` with its time in ``t_min``, and
+    the first pass within ``goal_tolerance`` of the goal sets ``arrival``.
+    Returns the updated ``(min_sep, t_min, arrival)``.
+    """
+    p, v, p_T, v_T = start
+    p1, v1, p_T1, v_T1 = end
+    d, frac = segment_min_distance(p_T - p, v_T - v, p_T1 - p1, v_T1 - v1, h)
+    better = active & (d < min_sep)
+    min_sep = np.where(better, d, min_sep)
+    t_min = np.where(better, t + frac * h, t_min)
+    dg, frac_g = segment_min_distance(p - goal, v, p1 - goal, v1, h)
+    arrival = np.where(active & np.isnan(arrival) & (dg <= goal_tolerance), t + frac_g * h, arrival)
+    return min_sep, t_min, arrival
 
 
 def simulate_encounter(
@@ -333,12 +355,10 @@ def simulate_encounters(
         theta_travel += np.where(active, q[1], 0.0)
         avoid_time += np.where(active & (mode == _AVOID), h, 0.0)
         p1, v1, p_T1, v_T1 = unpack_state(y_next)
-        d, frac = segment_min_distance(p_T - p, v_T - v, p_T1 - p1, v_T1 - v1, h)
-        better = active & (d < min_sep)
-        min_sep = np.where(better, d, min_sep)
-        t_min = np.where(better, t + frac * h, t_min)
-        dg, frac_g = segment_min_distance(p - goal, v, p1 - goal, v1, h)
-        arrival = np.where(active & np.isnan(arrival) & (dg <= navigation.goal_tolerance), t + frac_g * h, arrival)
+        min_sep, t_min, arrival = step_closest_approach(
+            active, t, h, (p, v, p_T, v_T), (p1, v1, p_T1, v_T1), goal, navigation.goal_tolerance,
+            min_sep, t_min, arrival,
+        )
         y = y_next
         t = t + h
 

@@ -23,7 +23,7 @@ recorded track). Each step:
 The metrics are those of the batch engine, computed the same way as the
 reference simulator :func:`pncag.sim.encounter.simulate_encounters`: the
 minimum separation and the arrival on the cubic Hermite path between
-samples (:func:`~pncag.core.geometry.segment_min_distance`), ``integral |a| dt``
+samples (:func:`~pncag.sim.encounter.step_closest_approach`), ``integral |a| dt``
 with the RK4 weights, the largest ``|a|`` and cross-track distance at the
 samples. With :class:`~pncag.policies.pncag_law.PNCAGPolicy` and
 constant-velocity intruders it reproduces the reference simulator.
@@ -41,10 +41,11 @@ from typing import Callable
 
 import numpy as np
 
-from ..core.geometry import cross2, norm2, segment_min_distance
+from ..core.geometry import cross2, norm2
 from ..core.navigation import navigation_command
 from ..policies.base import AircraftLimits, CommandKind, Policy, PolicyContext, clip_norm, clip_speed
 from .config import NavigationConfig, SimulationConfig, check_vectors
+from .encounter import step_closest_approach
 from .intruders import ConstantVelocityIntruders, IntruderModel
 
 __all__ = ["FlightResult", "simulate_policy", "speed_envelope"]
@@ -245,12 +246,10 @@ def simulate_policy(
         max_accel = np.where(active, np.maximum(max_accel, norm2(a1)), max_accel)
         avoid_time += np.where(active & resolving, h, 0.0)
         steps += active
-        d, frac = segment_min_distance(pT - p, vT - v, pT1 - p_next, vT1 - v_next, h)
-        better = active & (d < min_sep)
-        min_sep = np.where(better, d, min_sep)
-        t_min = np.where(better, t + frac * h, t_min)
-        dg, frac_g = segment_min_distance(p - goal, v, p_next - goal, v_next, h)
-        arrival = np.where(active & np.isnan(arrival) & (dg <= navigation.goal_tolerance), t + frac_g * h, arrival)
+        min_sep, t_min, arrival = step_closest_approach(
+            active, t, h, (p, v, pT, vT), (p_next, v_next, pT1, vT1), goal, navigation.goal_tolerance,
+            min_sep, t_min, arrival,
+        )
         p = np.where(active[:, None], p_next, p)
         v = np.where(active[:, None], v_next, v)
         pT, vT = pT1, vT1
