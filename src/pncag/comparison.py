@@ -37,9 +37,9 @@ import numpy as np
 import pandas as pd
 
 from .core.gains import check_nav_constant, check_weight
-from .evaluation import LOS_TOLERANCE, NMAC_DISTANCE, wilson_interval
+from .evaluation import LOS_TOLERANCE, loss_of_separation, near_mid_air_collision, wilson_interval
 from .policies import METHOD_NAMES, AircraftLimits, make_policy
-from .report import machine_description
+from .report import finite_or_none, machine_description
 from .scenarios.adsb import DEFAULT_MAX_GAP_S, bundled_tracks_path, read_tracks, recorded_encounters
 from .scenarios.cases import CASE_NAMES, paper_cases
 from .scenarios.generator import generate_encounters
@@ -129,8 +129,8 @@ def summarize_flight(result: FlightResult, baseline: FlightResult, safety_radius
     """Rates (95 % Wilson intervals), separation percentiles, mean effort, deviation and delay of one run."""
     n = len(result)
     sep = result.min_separation
-    los = sep < safety_radius * (1.0 - LOS_TOLERANCE)
-    nmac = sep < NMAC_DISTANCE
+    los = loss_of_separation(sep, safety_radius)
+    nmac = near_mid_air_collision(sep)
     delay = result.arrival_time - baseline.arrival_time
     both = np.isfinite(delay)
     return {
@@ -210,8 +210,8 @@ def run_comparison(
             tables.append(pd.DataFrame({
                 "set": s.name, "method": m, "encounter": [str(x) for x in s.labels],
                 "min_separation_m": res.min_separation, "t_min_separation_s": res.t_min_separation,
-                "los": res.min_separation < safety_radius * (1.0 - LOS_TOLERANCE),
-                "nmac": res.min_separation < NMAC_DISTANCE,
+                "los": loss_of_separation(res.min_separation, safety_radius),
+                "nmac": near_mid_air_collision(res.min_separation),
                 "accel_integral_mps": res.accel_integral, "max_accel_mps2": res.max_accel,
                 "max_cross_track_m": res.max_cross_track, "avoidance_time_s": res.avoidance_time,
                 "avoidance_entries": res.avoidance_entries, "arrived": res.arrived,
@@ -231,12 +231,6 @@ def run_comparison(
                       labels={s.name: s.labels for s in sets})
 
 
-def _clean(x):
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
-
-
 def json_summary(comparison: Comparison) -> list[dict]:
     """One object per method on the generated set: :data:`JSON_KEYS` first, then the other metrics and the
     recorded-set rates."""
@@ -245,7 +239,7 @@ def json_summary(comparison: Comparison) -> list[dict]:
     for _, row in s[s["set"] == "generated"].iterrows():
         rec = s[(s["set"] == "recorded") & (s["method"] == row["method"])].iloc[0]
         cases = s[(s["set"] == "cases") & (s["method"] == row["method"])].iloc[0]
-        obj = {k: _clean(row[k]) for k in JSON_KEYS}
+        obj = {k: finite_or_none(row[k]) for k in JSON_KEYS}
         obj.update({
             "los_rate_ci95": row["los_rate_ci95"], "min_sep_p50_m": row["min_sep_p50_m"],
             "deviation_mean_m": row["deviation_mean_m"], "arrived_rate": row["arrived_rate"],

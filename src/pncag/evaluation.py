@@ -41,6 +41,8 @@ from .sim.config import NavigationConfig, SimulationConfig
 __all__ = [
     "LOS_TOLERANCE",
     "NMAC_DISTANCE",
+    "loss_of_separation",
+    "near_mid_air_collision",
     "Evaluation",
     "encounter_table",
     "summarize",
@@ -51,6 +53,16 @@ __all__ = [
 LOS_TOLERANCE = 1e-4
 NMAC_DISTANCE = 152.4  # 500 ft
 _Z95 = 1.959963984540054
+
+
+def loss_of_separation(min_separation: np.ndarray, safety_radius) -> np.ndarray:
+    """Minimum separation below ``R_P`` by more than :data:`LOS_TOLERANCE` (relative)."""
+    return np.asarray(min_separation) < np.asarray(safety_radius) * (1.0 - LOS_TOLERANCE)
+
+
+def near_mid_air_collision(min_separation: np.ndarray) -> np.ndarray:
+    """Horizontal minimum separation below :data:`NMAC_DISTANCE` (500 ft)."""
+    return np.asarray(min_separation) < NMAC_DISTANCE
 
 
 def wilson_interval(successes: int, n: int, z: float = _Z95) -> tuple[float, float]:
@@ -80,8 +92,8 @@ def encounter_table(
             "unmitigated_miss_m": unmitigated.min_separation,
             "min_separation_m": mitigated.min_separation,
             "t_min_separation_s": mitigated.t_min_separation,
-            "los": mitigated.min_separation < safety_radius * (1.0 - LOS_TOLERANCE),
-            "nmac": mitigated.min_separation < NMAC_DISTANCE,
+            "los": loss_of_separation(mitigated.min_separation, safety_radius),
+            "nmac": near_mid_air_collision(mitigated.min_separation),
             "well_clear_violation": mitigated.well_clear_violation,
             "avoidance_time_s": mitigated.avoidance_time,
             "accel_integral_mps": mitigated.accel_integral,

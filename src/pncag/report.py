@@ -18,7 +18,7 @@ from typing import Callable
 
 from .sim.encounter import EncounterResult
 
-__all__ = ["JSON_KEYS", "machine_description", "summary_record", "json_record", "format_markdown", "write_atomic", "write_text_atomic", "write_figure_atomic", "write_tables"]
+__all__ = ["JSON_KEYS", "finite_or_none", "machine_description", "summary_record", "json_record", "format_markdown", "write_atomic", "write_text_atomic", "write_figure_atomic", "write_tables"]
 
 #: Keys of the JSON object for one encounter (``reproduce --json``, ``simulate --json``).
 JSON_KEYS = (
@@ -49,7 +49,8 @@ _TABLE_COLUMNS = (
 )
 
 
-def _clean(x: float | None) -> float | None:
+def finite_or_none(x: float | None) -> float | None:
+    """``x``, or None where it is None or a non-finite float (JSON has no NaN)."""
     return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else x
 
 
@@ -81,7 +82,7 @@ def summary_record(case: str, result: EncounterResult) -> dict:
 
 def json_record(record: dict) -> dict:
     """Only the :data:`JSON_KEYS` of a record, with non-finite numbers as null."""
-    return {k: _clean(record[k]) for k in JSON_KEYS}
+    return {k: finite_or_none(record[k]) for k in JSON_KEYS}
 
 
 def format_markdown(records: list[dict]) -> str:
