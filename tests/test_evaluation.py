@@ -73,3 +73,10 @@ def test_bench_reports_ratios(capsys):
     for key in ("engine_steps_per_s", "loop_steps_per_s", "solve_ivp_steps_per_s", "speedup_vs_solve_ivp", "peak_rss_mb"):
         assert key in r and r[key] > 0 and math.isfinite(r[key])
     assert r["speedup_vs_solve_ivp"] == pytest.approx(r["engine_steps_per_s"] / r["solve_ivp_steps_per_s"])
+
+
+def test_progress_counts_encounters_over_both_passes():
+    calls = []
+    evaluate(40, 3, "conflicts", progress=lambda done, total: calls.append((done, total)))
+    # one call per group of tiles in each pass: the unmitigated flight, then PNCAG
+    assert calls == [(40, 80), (80, 80)]

@@ -160,7 +160,8 @@ def evaluate(
 
     The memory needed is checked before anything is generated
     (:class:`pncag.sim.batch.MemoryEstimateError`). ``progress`` receives
-    ``(done, total)`` in integration steps over both passes.
+    ``(done, total)`` in encounters over both passes (unmitigated, then
+    under PNCAG).
     """
     simulation = simulation or SimulationConfig()
     n_steps = int(math.ceil(simulation.t_max / simulation.dt - 1e-9))
@@ -177,7 +178,7 @@ def evaluate(
     unmitigated = simulate_batch(*encounters.states(), avoidance=False, progress=stage(0), **common)
     mitigated = simulate_batch(
         *encounters.states(), nav_constant=nav_constant, weight=weight, accel_limit=accel_limit,
-        progress=stage(n_steps), **common,
+        progress=stage(n), **common,
     )
     elapsed = time.perf_counter() - t0
     table = encounter_table(encounters, mitigated, unmitigated, safety_radius)

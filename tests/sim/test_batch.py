@@ -70,9 +70,22 @@ def test_paper_cases_equal_the_core(gain):
 def test_same_inputs_give_identical_results_bit_for_bit():
     gen = generate_encounters(2000, np.random.default_rng(5))
     a = simulate_batch(*gen.states())
-    b = simulate_batch(*gen.states(), chunk_steps=37)
-    for name in ("min_separation", "accel_integral", "arrival_time", "avoidance_time"):
-        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    again = simulate_batch(*gen.states())
+    # 55 tiles in one call, and 200 tiles in 4 calls: the tiling and the threads' order change nothing
+    b = simulate_batch(*gen.states(), tile_size=37)
+    calls = []
+    c = simulate_batch(*gen.states(), tile_size=10, progress=lambda done, total: calls.append((done, total)))
+    assert calls == [(640, 2000), (1280, 2000), (1920, 2000), (2000, 2000)]
+    for name in ("min_separation", "t_min_separation", "accel_integral", "arrival_time", "avoidance_time",
+                 "max_cross_track", "steps", "end_time", "nav_constant", "avoidance_entries"):
+        for other in (again, b, c):
+            np.testing.assert_array_equal(getattr(a, name), getattr(other, name), err_msg=name)
+
+
+def test_bad_tile_size_is_named():
+    gen = generate_encounters(3, np.random.default_rng(5))
+    with pytest.raises(ValueError, match="tile_size: expected an integer >= 1, found 0"):
+        simulate_batch(*gen.states(), tile_size=0)
 
 
 def test_unmitigated_flight_has_no_avoidance():

@@ -7,9 +7,12 @@ compiled with numba (:mod:`pncag.sim.kernels`). Metrics are accumulated as
 the batch runs, so memory is O(M); trajectories are kept only for the
 encounters listed in ``record``.
 
-The time loop runs in chunks of ``chunk_steps`` steps, so that long runs can
-report progress and be interrupted between chunks; inside a chunk, the
-time loop is outside and the encounters are spread over the CPU's threads.
+The encounters are split into tiles of ``tile_size`` (1024), each run from
+start to end on one thread with its arrays in the core's cache; inside a
+tile the time loop is outside and the loop over its encounters is
+vectorised. Tiles go to the compiled kernel in groups, so that long runs can
+report progress and be interrupted between groups. No result depends on the
+tile size or on the order in which the threads take the tiles.
 The compiled kernels are cached on disk (numba ``cache=True``): only the
 first run on a machine pays the compile time (:func:`compile_engine`
 measures it).
@@ -23,6 +26,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Callable
 
+import numba
 import numpy as np
 
 from ..core.gains import NoOptimalGainError
@@ -31,6 +35,11 @@ from . import kernels as K_
 from .config import DEFAULT_NAV_CONSTANT, DEFAULT_SAFETY_RADIUS, NavigationConfig, SimulationConfig, check_vectors
 
 __all__ = ["BatchResult", "MemoryEstimateError", "simulate_batch", "memory_estimate", "check_memory", "compile_engine"]
+
+#: encounters per tile: a tile's working set (about 400 bytes per encounter) stays in a core's L2 cache
+DEFAULT_TILE_SIZE = 1024
+#: tiles per compiled call; progress is reported and an interrupt taken between calls
+TILES_PER_CALL = 64
 
 
 class MemoryEstimateError(ValueError):
@@ -122,7 +131,7 @@ def _available_memory() -> int:
 
 
 def memory_estimate(n_encounters: int, n_steps: int, n_recorded: int = 0) -> int:
-    """Bytes the engine allocates for a batch (inputs, working and finished state, results, trajectories)."""
+    """Bytes the engine allocates for a batch (inputs, working state and its reordered copy, results, trajectories)."""
     per_encounter = 8 * (10 + 3 * (K_.F_COLUMNS + K_.I_COLUMNS) + 16)
     per_sample = 8 * 8 + 8 + 8
     return n_encounters * per_encounter + n_recorded * (n_steps + 1) * per_sample
@@ -170,7 +179,7 @@ def simulate_batch(
     avoidance: bool = True,
     record=None,
     progress: Callable[[int, int], None] | None = None,
-    chunk_steps: int = 250,
+    tile_size: int = DEFAULT_TILE_SIZE,
 ) -> BatchResult:
     """Simulate ``M`` encounters at once with the compiled engine.
 
@@ -193,10 +202,11 @@ def simulate_batch(
         False flies every encounter unmitigated (navigation only).
     record : sequence of int, optional
         Encounters whose trajectories are kept.
-    progress : callable(steps_done, steps_total), optional
-        Called after each chunk of time steps.
-    chunk_steps : int
-        Time steps per compiled call.
+    progress : callable(encounters_done, encounters_total), optional
+        Called after each compiled call (a group of tiles run to the end).
+    tile_size : int
+        Encounters per tile: a tile runs from start to end on one thread,
+        its arrays in the core's cache. The results do not depend on it.
 
     Returns
     -------
@@ -245,8 +255,8 @@ def simulate_batch(
     rec = np.unique(np.asarray([] if record is None else record, dtype=np.int64))
     if rec.size and (rec.min() < 0 or rec.max() >= M):
         raise ValueError(f"record: expected encounter indices in [0, {M}), found {rec.min()}..{rec.max()}")
-    if int(chunk_steps) < 1:
-        raise ValueError(f"chunk_steps: expected an integer >= 1, found {chunk_steps!r}")
+    if int(tile_size) < 1:
+        raise ValueError(f"tile_size: expected an integer >= 1, found {tile_size!r}")
 
     dt, t_max = simulation.dt, simulation.t_max
     n_steps = int(math.ceil(t_max / dt - 1e-9))
@@ -280,44 +290,46 @@ def simulate_batch(
     rec_mode = np.zeros((rec.size, n_steps + 1), dtype=np.int8)
     rec_a = np.zeros((rec.size, n_steps + 1))
 
-    # finished encounters are moved out of the working arrays between chunks
-    F_done = np.empty_like(F)
-    I_done = np.empty_like(I)
-    where = np.arange(M)  # original index of each working column
+    I[K_.I_ORIG] = np.arange(M)
     law_pn = navigation.law is NavigationLaw.PN
-    t = 0.0
-    k = 0
-    while k <= n_steps and where.size:
-        k_stop = min(k + int(chunk_steps), n_steps + 1)
-        # rows of F and I never overlap, so they are passed as separate (non-aliased) arrays
-        t = K_.advance(*F, *I, k, k_stop, n_steps, t, dt, t_max, law_pn, float(navigation.gain),
-                       float(navigation.max_turn_rate), float(navigation.goal_tolerance), bool(avoidance),
-                       rec_Y, rec_mode, rec_a)
-        k = k_stop
+    tile = int(tile_size)
+    starts = np.arange(0, M, tile, dtype=np.int64)
+    ends = np.minimum(starts + tile, M)
+    # tiles go to the compiled kernel in calls of TILES_PER_CALL (a few seconds), so that long runs
+    # report progress and can be interrupted between calls; a call runs its tiles to the end of the run
+    per_call = max(TILES_PER_CALL, 1)
+    for c in range(0, starts.size, per_call):
+        lo, hi = starts[c : c + per_call], ends[c : c + per_call]
+        # rows of F and I never overlap, so they are passed as separate (non-aliased) arrays; tiles are
+        # handed to the threads one at a time (dynamic scheduling), so a thread slowed by the machine
+        # does not hold the other back
+        chunk = numba.set_parallel_chunksize(1)
+        try:
+            K_.run_tiles(lo, hi, *F, *I, n_steps, dt, t_max, law_pn, float(navigation.gain),
+                         float(navigation.max_turn_rate), float(navigation.goal_tolerance), bool(avoidance),
+                         rec_Y, rec_mode, rec_a)
+        finally:
+            numba.set_parallel_chunksize(chunk)
         if weight is not None:
-            bad = (I[K_.I_ENTRIES] > 0) & np.isnan(F[K_.F_N])
+            span = slice(int(lo[0]), int(hi[-1]))
+            bad = (I[K_.I_ENTRIES, span] > 0) & np.isnan(F[K_.F_N, span])
             if bad.any():
-                i = int(where[np.flatnonzero(bad)[0]])
+                i = int(I[K_.I_ORIG, span][np.flatnonzero(bad)[0]])
                 raise NoOptimalGainError(
                     f"weight: eqs. (33)-(34) have no root with N > 1 (eq. (10)) for encounter {i} (K = {Kw[i]}); "
                     "give nav_constant instead or a larger K"
                 )
         if progress is not None:
-            progress(min(k, n_steps), n_steps)
-        active = I[K_.I_ACTIVE] == 1
-        if not active.all():
-            F_done[:, where[~active]] = F[:, ~active]
-            I_done[:, where[~active]] = I[:, ~active]
-            F = np.ascontiguousarray(F[:, active])
-            I = np.ascontiguousarray(I[:, active])
-            where = where[active]
-    F_done[:, where] = F
-    I_done[:, where] = I
-    F, I = F_done, I_done
+            progress(int(hi[-1]), M)
+    # the tiles moved finished encounters behind active ones: put every encounter back in its place
+    order = np.empty(M, dtype=np.int64)
+    order[I[K_.I_ORIG]] = np.arange(M)
+    F = F[:, order]
+    I = I[:, order]
 
     trajectories = {}
     for row, i in enumerate(rec):
-        n = int(I[K_.I_END, i]) + 1
+        n = int(I[K_.I_STEPS, i]) + 1  # the samples of an encounter: one more than its steps
         trajectories[int(i)] = {
             "t": _sample_times(n, dt, t_max),
             "state": rec_Y[row, :n].copy(),
@@ -340,7 +352,7 @@ def simulate_batch(
         avoidance_exits=I[K_.I_EXITS].copy(),
         well_clear_violation=I[K_.I_HWC].astype(bool),
         steps=I[K_.I_STEPS].copy(),
-        end_time=F[K_.F_END_T].copy(),
+        end_time=_sample_times(n_steps + 1, dt, t_max)[I[K_.I_STEPS]],
         trajectories=trajectories,
     )
 

@@ -6,40 +6,49 @@ engine and the reference agree to rounding.
 
 Layout: structure of arrays. Each float and integer variable of the
 encounters (the ``F_*`` and ``I_*`` constants give their order) is a
-separate contiguous array over the encounters, so the inner loops
-vectorise. :func:`advance` runs a chunk of
-time steps; the time loop is outside and each step makes three passes over
-the encounters, spread over threads with ``prange``:
+separate contiguous array over the encounters. :func:`run_tiles` splits the
+encounters into tiles of about a thousand, small enough for a core's L2
+cache, and runs the tiles in parallel (``prange``), each from the start to
+the end of the run. Inside a tile the time loop is outside, and each step
+makes two passes over the tile's encounters:
 
-A. mode logic (Table 1, sec. 2.2), start of avoidance episodes (tangent,
-   N, possibly from (33)-(34)) and the end-of-run test; branchy but cheap;
-B. the RK4 step, the command at every stage (both laws are computed and
-   one selected, so the body has no branches) and the streamed metrics;
-   this is the hot loop and it vectorises. Its speed is set by the
-   divisions and square roots, so the stages use :func:`_command_fast`
-   (two divisions and four square roots), which assumes the ownship
-   outside the safety circle and the command below its limit; a step where
-   that does not hold is not committed but flagged;
-C. for the few encounters pass B flagged, serially: the flagged steps
-   redone exactly (:func:`_exact_step`, with :func:`_command`, the
-   reference's arithmetic), then the in-step closest approach where the
-   range rate to the obstacle or to the goal changes sign within the step
-   (Newton's method on the cubic Hermite path). Pass B handles the end
-   points of every step (squared distances, no square root).
+B. the mode logic (Table 1, sec. 2.2), the end-of-run test, the RK4 step
+   with the command at every stage, and the streamed metrics, branch free,
+   so that it vectorises. Both laws are evaluated and one is selected. The
+   stages use :func:`_command_fast` (one division and two square roots,
+   which set the engine's speed); it assumes the ownship outside the safety
+   circle and the command below its limit. A step where that does not
+   hold, where the range rate to the obstacle or to the goal changes sign
+   inside the step, where an avoidance episode starts, or of a recorded
+   encounter, is not committed but flagged;
+C. for the few encounters pass B flagged, serially (:func:`_pass_c`): the
+   start of the episode (tangent, N, possibly from (33)-(34)), the step on
+   the exact path (:func:`_exact_step`, with :func:`_command`, the
+   reference's arithmetic), the recorded sample, and the in-step closest
+   approach by Newton's method on the cubic Hermite path. Pass B handles
+   the end points of every step (squared distances, no square root).
 
-Finished encounters take part in pass B with their results masked, until
-:mod:`pncag.sim.batch` compacts them out between chunks. Every kernel is
+Every 32 steps a tile moves its finished encounters behind the active ones
+(:func:`_partition`), so that they leave the loops. Every kernel is
 compiled with ``cache=True``.
+
+Three numba details keep pass B vectorised; each one, when broken, silently
+costs a factor of 4 (README, "Speed"): the lane index is unsigned (a signed
+index gets negative-index wraparound code); the prange body has no alias
+(numba drops the parfor's ``noalias`` attributes if its alias analysis finds
+any: a bool unpacked from a tuple, a local constant, and the tile's count
+assigned straight from :func:`_partition` all did, hence the int flags, the
+module constants and ``min(n, _partition(...))``); and no array is passed
+in a tuple.
 """
 
 from __future__ import annotations
 
 import math
-
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["advance", "paper_gain", "F_COLUMNS", "I_COLUMNS"]
+__all__ = ["run_tiles", "paper_gain", "F_COLUMNS", "I_COLUMNS"]
 
 TIE_TOLERANCE = 1e-9  # pncag.core.geometry.TIE_TOLERANCE
 LENGTH_GUARD = 1e-9  # pncag.core.guidance._LENGTH_GUARD
@@ -51,20 +60,22 @@ TAU_MOD_STAR = 35.0  # DO-365: 35 s
 # float variables: state, bookkeeping, parameters, scratch
 (F_PX, F_PY, F_VX, F_VY, F_TX, F_TY, F_TVX, F_TVY,
  F_SIDE, F_N, F_FIRST_N, F_XI0, F_MIN_SEP, F_T_MIN, F_AVOID_T, F_A_INT, F_THETA_TRAVEL,
- F_MAX_A, F_MAX_A_AVOID, F_MAX_XT, F_ARRIVAL, F_END_T,
- F_RP, F_N_FIXED, F_K, F_ALIM, F_GX, F_GY, F_SX, F_SY,
- F_OPX, F_OPY, F_OVX, F_OVY, F_OTX, F_OTY, F_A_SAMPLE, F_INV_CLEN) = range(38)
-F_COLUMNS = 38
+ F_MAX_A, F_MAX_A_AVOID, F_MAX_XT, F_ARRIVAL,
+ F_RP, F_N_FIXED, F_K, F_ALIM, F_GX, F_GY, F_SX, F_SY, F_A_SAMPLE, F_INV_CLEN) = range(31)
+F_COLUMNS = 31
 # integer variables
-(I_MODE, I_ACTIVE, I_ENTRIES, I_EXITS, I_HWC, I_STEPS, I_END, I_SAMPLE, I_STEP, I_REC, I_FLAG) = range(11)
-I_COLUMNS = 11
-#: I_FLAG bits: the range rate to the obstacle (1) or to the goal (2) changes sign within the step;
-#: the step needs the exact path (4): see pass B
-FLAG_OBSTACLE, FLAG_GOAL, FLAG_EXACT = 1, 2, 4
+(I_MODE, I_ACTIVE, I_ENTRIES, I_EXITS, I_HWC, I_STEPS, I_REC, I_FLAG, I_ORIG) = range(9)
+I_COLUMNS = 9
+#: I_FLAG bits, set by pass B for pass C: the range rate to the obstacle (1) or to the goal (2) changes
+#: sign within the step; the step needs the exact path (4); an avoidance episode starts (8); the sample
+#: is recorded (16)
+FLAG_OBSTACLE, FLAG_GOAL, FLAG_EXACT, FLAG_ENTRY, FLAG_RECORD = 1, 2, 4, 8, 16
 # which command pass B (fast) and pass C (exact) compile; module constants, so that numba folds them
 # (a local variable would become a Literal argument of the parfor and cost it the noalias attributes)
 _FAST_PATH = True
 _EXACT_PATH = False
+#: time steps between two partitions of a tile into active and finished encounters
+PARTITION_EVERY = 32
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -189,53 +200,58 @@ def _command(px, py, vx, vy, tx, ty, tvx, tvy, mode, side, N, R_P, a_lim, gx, gy
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _command_fast(px, py, vx, vy, tx, ty, tvx, tvy, mode, side, N, R_P, a_lim, gx, gy, law_pn, nav_gain, omega, dt):
-    """:func:`_command` for the common case, with 3 divisions fewer, and a flag where it does not apply.
+    """:func:`_command` for the common case, with one division and two square roots, and a flag where it does not apply.
 
-    It assumes the ownship outside the safety circle (``R_T > R_P``) and the
-    command below ``a_lim``. Then, with ``m = R_P``, the numerator of
-    theta_dot is ``(L (v_rel x r)_z... ) / R_T^2``: expanding
-    ``u = cos(gamma) r_hat + s sin(gamma) perp(r_hat)`` with
-    ``cos(gamma) = L / R_T`` and ``sin(gamma) = R_P / R_T`` (40),
-    ``v_rel x u = (L (w_x r_y - w_y r_x) + s R_P (w . r)) / R_T^2``, so that
-    neither ``R_T`` nor ``1 / R_T`` is needed. Returns
-    ``(ax, ay, signed a, |theta_dot|, exact_needed)``; where ``exact_needed``
-    is true (inside the circle, or saturated) the caller redoes the step
-    with :func:`_command`.
+    It assumes, in avoidance, the ownship outside the safety circle with
+    ``L > N |v_rel| dt`` (so that ``L_f = L`` in (40)), and the command below
+    ``a_lim``. Then, expanding ``u = cos(gamma) r_hat + s sin(gamma)
+    perp(r_hat)`` with ``cos(gamma) = L / R_T`` and ``sin(gamma) = R_P / R_T``
+    (40), ``theta_dot = (v_rel x u) / L = (L (w_x r_y - w_y r_x) + s R_P
+    (w . r)) / (R_T^2 L)``, and the command vector ``N theta_dot
+    perp(v_rel)`` (1) needs neither ``R_T`` nor ``|v_rel|``. The navigation
+    turn needs ``|v| |d|`` (pursuit) or ``|d|^2`` (PN) and the vector is
+    ``turn perp(v)``. So one square root (``L`` or ``|v| |d|``, chosen by
+    the mode before it is taken) and one division serve the law in force,
+    and ``|a|`` is the norm of the vector (the second square root). Returns
+    ``(ax, ay, signed a, |theta_dot|, exact_needed)``; where
+    ``exact_needed`` is 1 (inside the circle, ``L <= N |v_rel| dt``,
+    saturated, or at the goal) the caller redoes the step with
+    :func:`_command`.
     """
+    avoid = mode == 1
     rx = tx - px
     ry = ty - py
     wx = vx - tvx
     wy = vy - tvy
-    w = math.sqrt(wx * wx + wy * wy)
     R2 = rx * rx + ry * ry
-    L = math.sqrt(max(R2 - R_P * R_P, 0.0))
-    Lf = max(max(L, N * w * dt), LENGTH_GUARD * R_P)
-    dot = rx * wx + ry * wy
-    X = L * (wx * ry - wy * rx) + side * R_P * dot
-    td = X / (R2 * Lf)
-    ahead = dot > 0.0
-    k_av = N * td if ahead else 0.0
-    a_av = k_av * w
+    L2 = R2 - R_P * R_P
     dx = gx - px
     dy = gy - py
-    speed = math.sqrt(vx * vx + vy * vy)
+    v2 = vx * vx + vy * vy
+    d2 = dx * dx + dy * dy
+    S = math.sqrt(max(L2 if avoid else v2 * d2, 0.0))  # L, or |v| |d|
+    inv = 1.0 / ((R2 * S if avoid else (d2 if law_pn else S)))
+    # avoidance (1), (40)
+    dot = rx * wx + ry * wy
+    td = (S * (wx * ry - wy * rx) + side * R_P * dot) * inv
+    ahead = dot > 0.0
+    k_av = N * td if ahead else 0.0
+    # navigation, pncag.core.navigation.navigation_command
     c = vx * dy - vy * dx
-    dlen = math.sqrt(dx * dx + dy * dy)
-    dv = speed * dlen
-    inv = 1.0 / (dv * dlen if dv > 0.0 else 1.0)
-    turn_pn = nav_gain * (c * speed * inv if dlen > 0.0 else c)
-    sin_err = c * dlen * inv if dv > 0.0 else c
     behind = -omega if c < 0.0 else omega
-    turn_pursuit = nav_gain * sin_err if vx * dx + vy * dy >= 0.0 else behind
-    turn = turn_pn if law_pn else turn_pursuit
+    turn_pursuit = nav_gain * (c * inv) if vx * dx + vy * dy >= 0.0 else behind
+    turn = nav_gain * (c * inv) if law_pn else turn_pursuit
     turn = min(max(turn, -omega), omega)
-    a_nv = speed * turn
-    avoid = mode == 1
-    a = a_av if avoid else a_nv
-    ex = k_av * -wy if avoid else turn * -vy
-    ey = k_av * wx if avoid else turn * vx
+    kk = k_av if avoid else turn
+    ex = kk * -(wy if avoid else vy)
+    ey = kk * (wx if avoid else vx)
+    a2 = ex * ex + ey * ey
+    mag = math.sqrt(a2)
+    a = -mag if kk < 0.0 else mag
     q = (abs(td) if ahead else 0.0) if avoid else 0.0
-    exact = 1 if ((abs(a) > a_lim) | (avoid & (R2 <= R_P * R_P))) else 0
+    w2 = wx * wx + wy * wy
+    guard = max(N * N * w2 * dt * dt, LENGTH_GUARD * LENGTH_GUARD * R_P * R_P)
+    exact = 1 if ((a2 > a_lim * a_lim) | (avoid & (L2 <= guard)) | ((mode != 1) & (v2 * d2 <= 0.0))) else 0
     return ex, ey, a, q, exact
 
 
@@ -271,132 +287,75 @@ def _interior_min(x0x, x0y, d0x, d0y, x1x, x1y, d1x, d1y, h):
     return math.sqrt(xx * xx + xy * xy), s
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
-def _pass_a(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_end_t, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample, f_inv_clen, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_end, i_sample, i_step, i_rec, i_flag, n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a, k, t, h):
-    """Pass A of step ``k``: mode logic, start of episodes, end of run, recording."""
-    M = px.shape[0]
-    for i in prange(M):
-        if i_active[i] == 0:
-            i_sample[i] = 0
-            i_step[i] = 0
-            continue
-        R_P = f_rp[i]
-        rx = tx[i] - px[i]
-        ry = ty[i] - py[i]
-        wx = vx[i] - tvx[i]
-        wy = vy[i] - tvy[i]
-        dot = rx * wx + ry * wy
-        cr = rx * wy - ry * wx
-        w = math.sqrt(wx * wx + wy * wy)
-        R_T = math.sqrt(rx * rx + ry * ry)
-        in_cone = (dot > 0.0) and (abs(cr) < R_P * w)
-        mode = i_mode[i]
-        if mode == 1:
-            new_mode = 0 if ((R_T >= R_P) and (not in_cone) and (dot < 0.0)) else 1
-        else:
-            new_mode = 1 if (in_cone and avoidance) else 0
-        if new_mode == 1 and mode == 0:
-            tie = abs(cr) <= TIE_TOLERANCE * R_T * w
-            side = -1.0 if (tie or cr < 0.0) else 1.0
-            f_side[i] = side
-            safe_R = R_T if R_T > 0.0 else 1.0
-            gamma = math.asin(min(R_P / safe_R, 1.0)) if R_T > R_P else 0.5 * math.pi
-            theta0 = _wrap(math.atan2(ry, rx) + side * gamma)
-            if math.isnan(f_k[i]):
-                N_ep = f_n_fixed[i]
-            else:
-                N_ep = paper_gain(f_k[i], theta0, math.atan2(wy, wx), math.sqrt(wx * wx + wy * wy),
-                                  math.sqrt(tvx[i] * tvx[i] + tvy[i] * tvy[i]), math.atan2(tvy[i], tvx[i]))
-            f_n[i] = N_ep
-            if math.isnan(f_first_n[i]):
-                f_first_n[i] = N_ep
-                f_xi0[i] = (theta0 - math.atan2(wy, wx) + math.pi) % (2.0 * math.pi) - math.pi
-            i_entries[i] += 1
-        elif new_mode == 0 and mode == 1:
-            i_exits[i] += 1
-        i_mode[i] = new_mode
-        r_row = i_rec[i]
-        if r_row >= 0:
-            rec_Y[r_row, k, 0] = px[i]
-            rec_Y[r_row, k, 1] = py[i]
-            rec_Y[r_row, k, 2] = vx[i]
-            rec_Y[r_row, k, 3] = vy[i]
-            rec_Y[r_row, k, 4] = tx[i]
-            rec_Y[r_row, k, 5] = ty[i]
-            rec_Y[r_row, k, 6] = tvx[i]
-            rec_Y[r_row, k, 7] = tvy[i]
-            rec_mode[r_row, k] = new_mode
-        i_end[i] = k
-        f_end_t[i] = t
-        i_sample[i] = 1
-        if k == n_steps or not math.isnan(f_arrival[i]):
-            i_active[i] = 0
-            i_step[i] = 0
-        else:
-            i_step[i] = 1
-
-
 @njit(cache=True, inline="always", error_model="numpy")
-def _stage(fast, px, py, vx, vy, tx, ty, tvx, tvy, mode, side, N, R_P, a_lim, gx, gy, law_pn, nav_gain, omega, dt):
-    """The command at one RK4 stage: :func:`_command_fast` or :func:`_command` (then never flagged).
-
-    The flag is an int, not a bool: numba's alias analysis counts bools
-    unpacked from tuples as aliases, which costs the parfor its noalias
-    attributes and pass B its vectorisation.
-    """
-    if fast:
-        return _command_fast(px, py, vx, vy, tx, ty, tvx, tvy, mode, side, N, R_P, a_lim, gx, gy, law_pn,
-                             nav_gain, omega, dt)
+def _command_exact(px, py, vx, vy, tx, ty, tvx, tvy, mode, side, N, R_P, a_lim, gx, gy, law_pn, nav_gain, omega, dt):
+    """:func:`_command` with the flag of :func:`_command_fast`, always 0."""
     ax, ay, a, q = _command(px, py, vx, vy, tx, ty, tvx, tvy, mode, side, N, R_P, a_lim, gx, gy, law_pn,
                             nav_gain, omega, dt)
     return ax, ay, a, q, 0
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _rk4(fast, p0x, p0y, v0x, v0y, t0x, t0y, wtx, wty, mode, side, N, R_P, a_lim, gx, gy, law_pn, nav_gain, omega,
-         dt, h):
-    """One RK4 step of one encounter from ``(p0, v0, t0)``; the command held in ``mode`` (pure, scalars only).
+def _rk4_with(stage):
+    """:func:`_rk4_fast` or :func:`_rk4_exact`: the RK4 step with ``stage`` as the command at each stage.
 
-    Returns the new state, the command at the sample, ``integral |a| dt`` and
-    ``integral |theta_dot| dt`` over the step with the RK4 weights, and
-    whether the fast command reported that it does not apply at the first
-    stage and at any later stage.
+    Two functions made from one source, rather than one with a branch on a
+    constant: numba inlines both arms of such a branch before it prunes the
+    dead one, which doubled the compile time of the kernels.
     """
-    hh = 0.5 * h
-    k1x, k1y, a1, q1, x1 = _stage(fast, p0x, p0y, v0x, v0y, t0x, t0y, wtx, wty, mode, side, N, R_P, a_lim, gx, gy,
-                                  law_pn, nav_gain, omega, dt)
-    p2x = p0x + hh * v0x
-    p2y = p0y + hh * v0y
-    v2x = v0x + hh * k1x
-    v2y = v0y + hh * k1y
-    t2x = t0x + hh * wtx
-    t2y = t0y + hh * wty
-    k2x, k2y, a2, q2, x2 = _stage(fast, p2x, p2y, v2x, v2y, t2x, t2y, wtx, wty, mode, side, N, R_P, a_lim, gx, gy,
-                                  law_pn, nav_gain, omega, dt)
-    p3x = p0x + hh * v2x
-    p3y = p0y + hh * v2y
-    v3x = v0x + hh * k2x
-    v3y = v0y + hh * k2y
-    k3x, k3y, a3, q3, x3 = _stage(fast, p3x, p3y, v3x, v3y, t2x, t2y, wtx, wty, mode, side, N, R_P, a_lim, gx, gy,
-                                  law_pn, nav_gain, omega, dt)
-    p4x = p0x + h * v3x
-    p4y = p0y + h * v3y
-    v4x = v0x + h * k3x
-    v4y = v0y + h * k3y
-    t4x = t0x + h * wtx
-    t4y = t0y + h * wty
-    k4x, k4y, a4, q4, x4 = _stage(fast, p4x, p4y, v4x, v4y, t4x, t4y, wtx, wty, mode, side, N, R_P, a_lim, gx, gy,
-                                  law_pn, nav_gain, omega, dt)
-    wgt = h / 6.0
-    npx = p0x + wgt * (v0x + 2.0 * v2x + 2.0 * v3x + v4x)
-    npy = p0y + wgt * (v0y + 2.0 * v2y + 2.0 * v3y + v4y)
-    nvx = v0x + wgt * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
-    nvy = v0y + wgt * (k1y + 2.0 * k2y + 2.0 * k3y + k4y)
-    ntx = t0x + wgt * (wtx + 2.0 * wtx + 2.0 * wtx + wtx)
-    nty = t0y + wgt * (wty + 2.0 * wty + 2.0 * wty + wty)
-    a_int = wgt * (abs(a1) + 2.0 * abs(a2) + 2.0 * abs(a3) + abs(a4))
-    travel = wgt * (q1 + 2.0 * q2 + 2.0 * q3 + q4)
-    return npx, npy, nvx, nvy, ntx, nty, a1, a_int, travel, x1, x2 | x3 | x4
+
+    @njit(inline="always", error_model="numpy")
+    def rk4(p0x, p0y, v0x, v0y, t0x, t0y, wtx, wty, mode, side, N, R_P, a_lim, gx, gy, law_pn, nav_gain, omega, dt, h):
+        """One RK4 step of one encounter from ``(p0, v0, t0)``; the command held in ``mode`` (pure, scalars only).
+
+        Returns the new state, the command at the sample, ``integral |a| dt``
+        and ``integral |theta_dot| dt`` over the step with the RK4 weights,
+        and whether the command reported that it does not apply at the first
+        stage and at any later stage (ints, not bools: numba's alias analysis
+        counts bools unpacked from tuples as aliases, which costs the parfor
+        its noalias attributes and pass B its vectorisation).
+        """
+        hh = 0.5 * h
+        k1x, k1y, a1, q1, x1 = stage(p0x, p0y, v0x, v0y, t0x, t0y, wtx, wty, mode, side, N, R_P, a_lim, gx, gy,
+                                      law_pn, nav_gain, omega, dt)
+        p2x = p0x + hh * v0x
+        p2y = p0y + hh * v0y
+        v2x = v0x + hh * k1x
+        v2y = v0y + hh * k1y
+        t2x = t0x + hh * wtx
+        t2y = t0y + hh * wty
+        k2x, k2y, a2, q2, x2 = stage(p2x, p2y, v2x, v2y, t2x, t2y, wtx, wty, mode, side, N, R_P, a_lim, gx, gy,
+                                      law_pn, nav_gain, omega, dt)
+        p3x = p0x + hh * v2x
+        p3y = p0y + hh * v2y
+        v3x = v0x + hh * k2x
+        v3y = v0y + hh * k2y
+        k3x, k3y, a3, q3, x3 = stage(p3x, p3y, v3x, v3y, t2x, t2y, wtx, wty, mode, side, N, R_P, a_lim, gx, gy,
+                                      law_pn, nav_gain, omega, dt)
+        p4x = p0x + h * v3x
+        p4y = p0y + h * v3y
+        v4x = v0x + h * k3x
+        v4y = v0y + h * k3y
+        t4x = t0x + h * wtx
+        t4y = t0y + h * wty
+        k4x, k4y, a4, q4, x4 = stage(p4x, p4y, v4x, v4y, t4x, t4y, wtx, wty, mode, side, N, R_P, a_lim, gx, gy,
+                                      law_pn, nav_gain, omega, dt)
+        wgt = h / 6.0
+        npx = p0x + wgt * (v0x + 2.0 * v2x + 2.0 * v3x + v4x)
+        npy = p0y + wgt * (v0y + 2.0 * v2y + 2.0 * v3y + v4y)
+        nvx = v0x + wgt * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
+        nvy = v0y + wgt * (k1y + 2.0 * k2y + 2.0 * k3y + k4y)
+        ntx = t0x + wgt * (wtx + 2.0 * wtx + 2.0 * wtx + wtx)
+        nty = t0y + wgt * (wty + 2.0 * wty + 2.0 * wty + wty)
+        a_int = wgt * (abs(a1) + 2.0 * abs(a2) + 2.0 * abs(a3) + abs(a4))
+        travel = wgt * (q1 + 2.0 * q2 + 2.0 * q3 + q4)
+        return npx, npy, nvx, nvy, ntx, nty, a1, a_int, travel, x1, x2 | x3 | x4
+
+    return rk4
+
+
+#: the RK4 step on the fast path (:func:`_command_fast`) and on the exact path (:func:`_command`)
+_rk4_fast = _rk4_with(_command_fast)
+_rk4_exact = _rk4_with(_command_exact)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -451,18 +410,22 @@ def _end_points(p0x, p0y, v0x, v0y, t0x, t0y, wtx, wty, npx, npy, nvx, nvy, ntx,
 
 
 @njit(cache=True, error_model="numpy")
-def _exact_step(i, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample, f_inv_clen, i_mode, i_hwc, i_steps, i_sample, i_step, i_flag, dt, law_pn, nav_gain, omega, tol, t, h):
-    """Step ``k`` of encounter ``i`` on the exact path (:func:`_command`): pass B's statements, for one lane."""
+def _exact_step(i, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, i_mode, i_hwc, i_steps, i_active, i_flag, dt, law_pn, nav_gain, omega, tol, t, h):
+    """Step ``k`` of encounter ``i`` on the exact path (:func:`_command`): pass B's statements, for one lane.
+
+    Pass B flags only encounters it sampled, and has already ended the run
+    of those whose last sample this is (``i_active[i] == 0``).
+    """
     if True:
-        sample = i_sample[i] == 1
-        step = i_step[i] == 1
+        sample = True
+        step = i_active[i] == 1
         mode = i_mode[i]
         gx = f_gx[i]
         gy = f_gy[i]
         p0x, p0y, v0x, v0y, t0x, t0y = px[i], py[i], vx[i], vy[i], tx[i], ty[i]
         wtx, wty = tvx[i], tvy[i]
-        npx, npy, nvx, nvy, ntx, nty, a1, a_int, travel, x1, x_rest = _rk4(
-            _EXACT_PATH, p0x, p0y, v0x, v0y, t0x, t0y, wtx, wty, mode, f_side[i], f_n[i] if mode == 1 else 2.0, f_rp[i],
+        npx, npy, nvx, nvy, ntx, nty, a1, a_int, travel, x1, x_rest = _rk4_exact(
+            p0x, p0y, v0x, v0y, t0x, t0y, wtx, wty, mode, f_side[i], f_n[i] if mode == 1 else 2.0, f_rp[i],
             f_alim[i], gx, gy, law_pn, nav_gain, omega, dt, h)
         inv_clen = f_inv_clen[i]
         need_exact = ((x1 + (x_rest if step else 0) > 0) | (inv_clen == 0.0)) & _EXACT_PATH
@@ -489,12 +452,6 @@ def _exact_step(i, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_min_sep, f_t
         f_arrival[i] = (t + h if G1sq < G0sq else t) if arrive else f_arrival[i]
         flags = (FLAG_OBSTACLE * interior_o + FLAG_GOAL * interior_g) if step else 0
         i_flag[i] = flags + (FLAG_EXACT if (live & need_exact) else 0)
-        f_opx[i] = p0x
-        f_opy[i] = p0y
-        f_ovx[i] = v0x
-        f_ovy[i] = v0y
-        f_otx[i] = t0x
-        f_oty[i] = t0y
         px[i] = npx if step else p0x
         py[i] = npy if step else p0y
         vx[i] = nvx if step else v0x
@@ -502,127 +459,260 @@ def _exact_step(i, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_min_sep, f_t
         tx[i] = ntx if step else t0x
         ty[i] = nty if step else t0y
         i_steps[i] = i_steps[i] + (1 if step else 0)
+
+
+@njit(cache=True, error_model="numpy")
+def _start_episode(i, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_rp, f_n_fixed, f_k, i_entries):
+    """Start of an avoidance episode of encounter ``i`` (sec. 2.2): the side, the tangent (40) and N."""
+    R_P = f_rp[i]
+    rx = tx[i] - px[i]
+    ry = ty[i] - py[i]
+    wx = vx[i] - tvx[i]
+    wy = vy[i] - tvy[i]
+    cr = rx * wy - ry * wx
+    w = math.sqrt(wx * wx + wy * wy)
+    R_T = math.sqrt(rx * rx + ry * ry)
+    tie = abs(cr) <= TIE_TOLERANCE * R_T * w
+    side = -1.0 if (tie or cr < 0.0) else 1.0
+    f_side[i] = side
+    safe_R = R_T if R_T > 0.0 else 1.0
+    gamma = math.asin(min(R_P / safe_R, 1.0)) if R_T > R_P else 0.5 * math.pi
+    theta0 = _wrap(math.atan2(ry, rx) + side * gamma)
+    if math.isnan(f_k[i]):
+        N_ep = f_n_fixed[i]
+    else:
+        N_ep = paper_gain(f_k[i], theta0, math.atan2(wy, wx), w, math.sqrt(tvx[i] * tvx[i] + tvy[i] * tvy[i]),
+                          math.atan2(tvy[i], tvx[i]))
+    f_n[i] = N_ep
+    if math.isnan(f_first_n[i]):
+        f_first_n[i] = N_ep
+        f_xi0[i] = (theta0 - math.atan2(wy, wx) + math.pi) % (2.0 * math.pi) - math.pi
+    i_entries[i] += 1
+
+
+@njit(cache=True, error_model="numpy")
+def _pass_c(i, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, i_mode, i_hwc, i_steps, i_active, i_flag, dt, law_pn, nav_gain, omega, tol, t, h, f_first_n, f_xi0, f_n_fixed, f_k, i_entries, i_rec, rec_Y, rec_mode, rec_a, k):
+    """Pass C of step ``k`` for encounter ``i``, which pass B flagged.
+
+    In order: the start of an avoidance episode (:data:`FLAG_ENTRY`); the
+    step redone exactly where the fast path could not take it
+    (:data:`FLAG_EXACT`, always set with :data:`FLAG_ENTRY`); the recorded
+    sample (:data:`FLAG_RECORD`); and the interior minima where the range
+    rate to the obstacle or the goal changed sign within the step.
+    """
+    flag0 = i_flag[i]
+    # the state at the sample: pass B commits no step it flags
+    p0x, p0y, v0x, v0y, t0x, t0y = px[i], py[i], vx[i], vy[i], tx[i], ty[i]
+    if flag0 & FLAG_ENTRY:
+        _start_episode(i, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_rp, f_n_fixed, f_k,
+                       i_entries)
+    if flag0 & FLAG_EXACT:
+        _exact_step(i, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, i_mode, i_hwc, i_steps, i_active, i_flag, dt, law_pn, nav_gain, omega, tol, t, h)
+    flag = i_flag[i]
+    if flag0 & FLAG_RECORD:
+        r = i_rec[i]
+        rec_Y[r, k, 0] = p0x
+        rec_Y[r, k, 1] = p0y
+        rec_Y[r, k, 2] = v0x
+        rec_Y[r, k, 3] = v0y
+        rec_Y[r, k, 4] = t0x
+        rec_Y[r, k, 5] = t0y
+        rec_Y[r, k, 6] = tvx[i]
+        rec_Y[r, k, 7] = tvy[i]
+        rec_mode[r, k] = i_mode[i]
+        rec_a[r, k] = f_a_sample[i]
+    if flag & FLAG_OBSTACLE:
+        d, frac = _interior_min(t0x - p0x, t0y - p0y, tvx[i] - v0x, tvy[i] - v0y,
+                                tx[i] - px[i], ty[i] - py[i], tvx[i] - vx[i], tvy[i] - vy[i], h)
+        if d * d < f_min_sep[i]:
+            f_min_sep[i] = d * d
+            f_t_min[i] = t + frac * h
+    if flag & FLAG_GOAL:
+        gx = f_gx[i]
+        gy = f_gy[i]
+        x0x, x0y, x1x, x1y = p0x - gx, p0y - gy, px[i] - gx, py[i] - gy
+        dist0 = math.sqrt(x0x * x0x + x0y * x0y)
+        dist1 = math.sqrt(x1x * x1x + x1y * x1y)
+        dg, frac_g = _interior_min(x0x, x0y, v0x, v0y, x1x, x1y, vx[i], vy[i], h)
+        if dg > min(dist0, dist1):
+            dg, frac_g = min(dist0, dist1), (1.0 if dist1 < dist0 else 0.0)
+        if math.isnan(f_arrival[i]) and dg <= tol:
+            f_arrival[i] = t + frac_g * h
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _swap(x, a, b):
+    tmp = x[a]
+    x[a] = x[b]
+    x[b] = tmp
+
+
+@njit(cache=True, error_model="numpy")
+def _swap_lanes(a, b, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_rec, i_flag, i_orig):
+    """Exchange encounters ``a`` and ``b`` in every array."""
+    _swap(px, a, b)
+    _swap(py, a, b)
+    _swap(vx, a, b)
+    _swap(vy, a, b)
+    _swap(tx, a, b)
+    _swap(ty, a, b)
+    _swap(tvx, a, b)
+    _swap(tvy, a, b)
+    _swap(f_side, a, b)
+    _swap(f_n, a, b)
+    _swap(f_first_n, a, b)
+    _swap(f_xi0, a, b)
+    _swap(f_min_sep, a, b)
+    _swap(f_t_min, a, b)
+    _swap(f_avoid_t, a, b)
+    _swap(f_a_int, a, b)
+    _swap(f_theta_travel, a, b)
+    _swap(f_max_a, a, b)
+    _swap(f_max_a_avoid, a, b)
+    _swap(f_max_xt, a, b)
+    _swap(f_arrival, a, b)
+    _swap(f_rp, a, b)
+    _swap(f_n_fixed, a, b)
+    _swap(f_k, a, b)
+    _swap(f_alim, a, b)
+    _swap(f_gx, a, b)
+    _swap(f_gy, a, b)
+    _swap(f_sx, a, b)
+    _swap(f_sy, a, b)
+    _swap(f_a_sample, a, b)
+    _swap(f_inv_clen, a, b)
+    _swap(i_mode, a, b)
+    _swap(i_active, a, b)
+    _swap(i_entries, a, b)
+    _swap(i_exits, a, b)
+    _swap(i_hwc, a, b)
+    _swap(i_steps, a, b)
+    _swap(i_rec, a, b)
+    _swap(i_flag, a, b)
+    _swap(i_orig, a, b)
+
+
+@njit(cache=True, error_model="numpy")
+def _partition(lo, n, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_rec, i_flag, i_orig):
+    """Move the finished encounters of lanes ``lo .. lo + n - 1`` behind the active ones; returns how many are active.
+
+    ``i_orig`` moves with them, so that the caller can put every encounter
+    back in its place.
+    """
+    a = lo
+    b = lo + n - 1
+    while a <= b:
+        if i_active[a] == 1:
+            a += 1
+        elif i_active[b] == 0:
+            b -= 1
+        else:
+            _swap_lanes(a, b, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_rec, i_flag, i_orig)
+            a += 1
+            b -= 1
+    return a - lo
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def _pass_b(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_end_t, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample, f_inv_clen, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_end, i_sample, i_step, i_rec, i_flag, n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a, k, t, h):
-    """Pass B of step ``k``: RK4 step and streamed metrics on the fast path, branch free.
+def run_tiles(tile_lo, tile_hi, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_rec, i_flag, i_orig,
+              n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a):
+    """Run the encounters of tiles ``tile_lo[b] .. tile_hi[b] - 1`` from the start to the end of the run.
 
-    The stages use :func:`_command_fast`; where any of them reports that it
-    does not apply, nothing of the step is committed and it is flagged
-    :data:`FLAG_EXACT`: pass C redoes it with :func:`_exact_step`. The same
-    statements as :func:`_exact_step`, which cannot be shared through an
-    inlined function (numba cannot inline a call with more than 30
-    arguments, nor keep writes to arrays passed in a tuple into one).
+    The tiles run in parallel; inside a tile, the time loop is outside and
+    passes B and C (see the module docstring) are loops over the tile's
+    encounters, so that the tile stays in the core's cache and pass B
+    vectorises. Every ``PARTITION_EVERY`` steps the finished encounters are
+    moved behind the active ones (:func:`_partition`) and leave the loops.
+    Mirrors the loop of :func:`pncag.sim.encounter.simulate_encounters`;
+    every encounter's arithmetic is independent of the tiling, so results
+    are the same bit for bit whatever the tile size. ``i_rec[i]`` is the row
+    of ``rec_Y`` (shape (S, n_steps + 1, 8)) where encounter ``i``'s
+    samples are recorded, or -1.
     """
-    M = px.shape[0]
-    for i in prange(M):
-        sample = i_sample[i] == 1
-        step = i_step[i] == 1
-        mode = i_mode[i]
-        gx = f_gx[i]
-        gy = f_gy[i]
-        p0x, p0y, v0x, v0y, t0x, t0y = px[i], py[i], vx[i], vy[i], tx[i], ty[i]
-        wtx, wty = tvx[i], tvy[i]
-        npx, npy, nvx, nvy, ntx, nty, a1, a_int, travel, x1, x_rest = _rk4(
-            _FAST_PATH, p0x, p0y, v0x, v0y, t0x, t0y, wtx, wty, mode, f_side[i], f_n[i] if mode == 1 else 2.0, f_rp[i],
-            f_alim[i], gx, gy, law_pn, nav_gain, omega, dt, h)
-        inv_clen = f_inv_clen[i]
-        need_exact = ((x1 + (x_rest if step else 0) > 0) | (inv_clen == 0.0)) & _FAST_PATH
-        live = sample | step
-        keep = need_exact == False  # noqa: E712 (a branch-free not)
-        sample = sample & keep
-        step = step & keep
-        xt, hwc = _sample_metrics(_FAST_PATH, p0x, p0y, v0x, v0y, t0x, t0y, wtx, wty, gx, gy, f_sx[i], f_sy[i], inv_clen)
-        R1sq, interior_o, G0sq, G1sq, interior_g = _end_points(p0x, p0y, v0x, v0y, t0x, t0y, wtx, wty,
-                                                               npx, npy, nvx, nvy, ntx, nty, gx, gy, h)
-        aa = abs(a1)
-        f_a_sample[i] = a1 if sample else f_a_sample[i]
-        f_max_a[i] = max(f_max_a[i], aa) if sample else f_max_a[i]
-        f_max_a_avoid[i] = max(f_max_a_avoid[i], aa) if (sample & (mode == 1)) else f_max_a_avoid[i]
-        f_max_xt[i] = max(f_max_xt[i], xt) if sample else f_max_xt[i]
-        i_hwc[i] = 1 if (sample & (hwc == 1)) else i_hwc[i]
-        f_a_int[i] = f_a_int[i] + a_int if step else f_a_int[i]
-        f_theta_travel[i] = f_theta_travel[i] + travel if step else f_theta_travel[i]
-        f_avoid_t[i] = f_avoid_t[i] + h if (step & (mode == 1)) else f_avoid_t[i]
-        better = step & (R1sq < f_min_sep[i])
-        f_min_sep[i] = R1sq if better else f_min_sep[i]
-        f_t_min[i] = t + h if better else f_t_min[i]
-        arrive = step & (interior_g == 0) & math.isnan(f_arrival[i]) & (min(G0sq, G1sq) <= tol * tol)
-        f_arrival[i] = (t + h if G1sq < G0sq else t) if arrive else f_arrival[i]
-        flags = (FLAG_OBSTACLE * interior_o + FLAG_GOAL * interior_g) if step else 0
-        i_flag[i] = flags + (FLAG_EXACT if (live & need_exact) else 0)
-        f_opx[i] = p0x
-        f_opy[i] = p0y
-        f_ovx[i] = v0x
-        f_ovy[i] = v0y
-        f_otx[i] = t0x
-        f_oty[i] = t0y
-        px[i] = npx if step else p0x
-        py[i] = npy if step else p0y
-        vx[i] = nvx if step else v0x
-        vy[i] = nvy if step else v0y
-        tx[i] = ntx if step else t0x
-        ty[i] = nty if step else t0y
-        i_steps[i] = i_steps[i] + (1 if step else 0)
+    for b in prange(tile_lo.shape[0]):
+        lo = tile_lo[b]
+        n = tile_hi[b] - lo
+        t = 0.0
+        k = 0
+        while (n > 0) & (k <= n_steps):
+            h = min(dt, t_max - t)
+            # unsigned lane indices: numba then emits no negative-index wraparound, which would stop the
+            # vectoriser
+            ulo = np.uint64(lo)
+            uhi = np.uint64(lo + n)
+            # pass B: mode logic (Table 1, sec. 2.2), end of run, the RK4 step and the streamed metrics, on
+            # the fast path, branch free
+            for i in range(ulo, uhi):
+                act = i_active[i] == 1
+                mode0 = i_mode[i]
+                R_P = f_rp[i]
+                rx = tx[i] - px[i]
+                ry = ty[i] - py[i]
+                wx = vx[i] - tvx[i]
+                wy = vy[i] - tvy[i]
+                dot = rx * wx + ry * wy
+                cr = rx * wy - ry * wx
+                # in the collision cone: |cr| < R_P |v_rel| (squared); out of it and opening, outside R_P
+                in_cone = (dot > 0.0) & (cr * cr < R_P * R_P * (wx * wx + wy * wy))
+                leave = (rx * rx + ry * ry >= R_P * R_P) & (in_cone == False) & (dot < 0.0)  # noqa: E712
+                mode = (0 if leave else 1) if mode0 == 1 else (1 if (in_cone & avoidance) else 0)
+                mode = mode if act else mode0
+                entering = (mode == 1) & (mode0 == 0)
+                i_exits[i] = i_exits[i] + (1 if ((mode == 0) & (mode0 == 1)) else 0)
+                i_mode[i] = mode
+                finish = act & ((k == n_steps) | (math.isnan(f_arrival[i]) == False))  # noqa: E712
+                i_active[i] = 0 if finish else i_active[i]
+                sample = act
+                step = act & (finish == False)  # noqa: E712
+                gx = f_gx[i]
+                gy = f_gy[i]
+                p0x, p0y, v0x, v0y, t0x, t0y = px[i], py[i], vx[i], vy[i], tx[i], ty[i]
+                wtx, wty = tvx[i], tvy[i]
+                npx, npy, nvx, nvy, ntx, nty, a1, a_int, travel, x1, x_rest = _rk4_fast(
+                    p0x, p0y, v0x, v0y, t0x, t0y, wtx, wty, mode, f_side[i], f_n[i] if mode == 1 else 2.0, f_rp[i],
+                    f_alim[i], gx, gy, law_pn, nav_gain, omega, dt, h)
+                inv_clen = f_inv_clen[i]
+                R1sq, interior_o, G0sq, G1sq, interior_g = _end_points(p0x, p0y, v0x, v0y, t0x, t0y, wtx, wty,
+                                                                       npx, npy, nvx, nvy, ntx, nty, gx, gy, h)
+                # the exact path takes: a stage the fast command does not cover, a closest approach inside
+                # the step, the start of an episode, and every step of a recorded encounter
+                need_exact = (((x1 + ((x_rest + interior_o + interior_g) if step else 0)) > 0) | (inv_clen == 0.0)
+                              | entering | (i_rec[i] >= 0)) & _FAST_PATH
+                live = sample | step
+                keep = need_exact == False  # noqa: E712 (a branch-free not)
+                sample = sample & keep
+                step = step & keep
+                xt, hwc = _sample_metrics(_FAST_PATH, p0x, p0y, v0x, v0y, t0x, t0y, wtx, wty, gx, gy, f_sx[i], f_sy[i], inv_clen)
+                aa = abs(a1)
+                f_max_a[i] = max(f_max_a[i], aa) if sample else f_max_a[i]
+                f_max_a_avoid[i] = max(f_max_a_avoid[i], aa) if (sample & (mode == 1)) else f_max_a_avoid[i]
+                f_max_xt[i] = max(f_max_xt[i], xt) if sample else f_max_xt[i]
+                i_hwc[i] = 1 if (sample & (hwc == 1)) else i_hwc[i]
+                f_a_int[i] = f_a_int[i] + a_int if step else f_a_int[i]
+                f_theta_travel[i] = f_theta_travel[i] + travel if step else f_theta_travel[i]
+                f_avoid_t[i] = f_avoid_t[i] + h if (step & (mode == 1)) else f_avoid_t[i]
+                better = step & (R1sq < f_min_sep[i])
+                f_min_sep[i] = R1sq if better else f_min_sep[i]
+                f_t_min[i] = t + h if better else f_t_min[i]
+                arrive = step & (interior_g == 0) & math.isnan(f_arrival[i]) & (min(G0sq, G1sq) <= tol * tol)
+                f_arrival[i] = (t + h if G1sq < G0sq else t) if arrive else f_arrival[i]
+                i_flag[i] = ((FLAG_EXACT if (live & need_exact) else 0) + (FLAG_ENTRY if entering else 0)
+                             + (FLAG_RECORD if (act & (i_rec[i] >= 0)) else 0))
+                px[i] = npx if step else p0x
+                py[i] = npy if step else p0y
+                vx[i] = nvx if step else v0x
+                vy[i] = nvy if step else v0y
+                tx[i] = ntx if step else t0x
+                ty[i] = nty if step else t0y
+                i_steps[i] = i_steps[i] + (1 if step else 0)
+            # pass C: the encounters pass B flagged
+            for i in range(ulo, uhi):
+                if i_flag[i] != 0:
+                    _pass_c(i, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, i_mode, i_hwc, i_steps, i_active, i_flag, dt, law_pn, nav_gain, omega, tol, t, h, f_first_n, f_xi0, f_n_fixed, f_k, i_entries, i_rec, rec_Y, rec_mode, rec_a, k)
+            t = t + h
+            k += 1
+            if k % PARTITION_EVERY == 0:
+                # min(): a plain assignment from the call would count as an alias and cost pass B its
+                # vectorisation (see the module docstring); the count never exceeds n
+                n = min(n, _partition(lo, n, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_rec, i_flag, i_orig))
 
-
-@njit(cache=True, error_model="numpy")
-def _pass_c(flagged, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_end_t, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample, f_inv_clen, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_end, i_sample, i_step, i_rec, i_flag, n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a, k, t, h):
-    """Pass C of step ``k``, for the few encounters pass B flagged, serially.
-
-    First the steps the fast path could not take are redone exactly
-    (:data:`FLAG_EXACT`); then the interior minima are added where the
-    range rate to the obstacle or the goal changed sign within the step.
-    """
-    for j in range(flagged.shape[0]):
-        i = flagged[j]
-        if i_flag[i] & FLAG_EXACT:
-            _exact_step(i, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample, f_inv_clen, i_mode, i_hwc, i_steps, i_sample, i_step, i_flag, dt, law_pn, nav_gain, omega, tol, t, h)
-        flag = i_flag[i]
-        if flag == 0:
-            continue
-        p0x, p0y, v0x, v0y, t0x, t0y = f_opx[i], f_opy[i], f_ovx[i], f_ovy[i], f_otx[i], f_oty[i]
-        if flag & FLAG_OBSTACLE:
-            d, frac = _interior_min(t0x - p0x, t0y - p0y, tvx[i] - v0x, tvy[i] - v0y,
-                                    tx[i] - px[i], ty[i] - py[i], tvx[i] - vx[i], tvy[i] - vy[i], h)
-            if d * d < f_min_sep[i]:
-                f_min_sep[i] = d * d
-                f_t_min[i] = t + frac * h
-        if flag & FLAG_GOAL:
-            gx = f_gx[i]
-            gy = f_gy[i]
-            x0x, x0y, x1x, x1y = p0x - gx, p0y - gy, px[i] - gx, py[i] - gy
-            dist0 = math.sqrt(x0x * x0x + x0y * x0y)
-            dist1 = math.sqrt(x1x * x1x + x1y * x1y)
-            dg, frac_g = _interior_min(x0x, x0y, v0x, v0y, x1x, x1y, vx[i], vy[i], h)
-            if dg > min(dist0, dist1):
-                dg, frac_g = min(dist0, dist1), (1.0 if dist1 < dist0 else 0.0)
-            if math.isnan(f_arrival[i]) and dg <= tol:
-                f_arrival[i] = t + frac_g * h
-
-
-@njit(cache=True, error_model="numpy")
-def advance(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_end_t, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample, f_inv_clen,
-            i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_end, i_sample, i_step, i_rec, i_flag,
-            k_start, k_stop, n_steps, t0, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a):
-    """Advance every active encounter from step ``k_start`` to ``k_stop`` (exclusive).
-
-    Mirrors the loop of :func:`pncag.sim.encounter.simulate_encounters`.
-    ``i_rec[i]`` is the row of ``rec_Y`` (shape (S, n_steps + 1, 8))
-    where encounter ``i``'s samples are recorded, or -1. Returns the time
-    after the last step.
-    """
-    t = t0
-    recorded = np.nonzero(i_rec >= 0)[0]
-    for k in range(k_start, k_stop):
-        h = min(dt, t_max - t)
-        _pass_a(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_end_t, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample, f_inv_clen, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_end, i_sample, i_step, i_rec, i_flag, n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a, k, t, h)
-        _pass_b(px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_end_t, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample, f_inv_clen, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_end, i_sample, i_step, i_rec, i_flag, n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a, k, t, h)
-        _pass_c(np.nonzero(i_flag)[0], px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_end_t, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_opx, f_opy, f_ovx, f_ovy, f_otx, f_oty, f_a_sample, f_inv_clen, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_end, i_sample, i_step, i_rec, i_flag, n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a, k, t, h)
-        for j in range(recorded.shape[0]):
-            i = recorded[j]
-            if i_sample[i] == 1:
-                rec_a[i_rec[i], k] = f_a_sample[i]
-        t = t + h
-    return t
