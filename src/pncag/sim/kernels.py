@@ -10,22 +10,26 @@ separate contiguous array over the encounters. :func:`run_tiles` splits the
 encounters into tiles of about a thousand, small enough for a core's L2
 cache, and runs the tiles in parallel (``prange``), each from the start to
 the end of the run. Inside a tile the time loop is outside, and each step
-makes two passes over the tile's encounters:
+makes these passes over the tile's encounters:
 
-B. the mode logic (Table 1, sec. 2.2), the end-of-run test, the RK4 step
-   with the command at every stage, and the streamed metrics, branch free,
-   so that it vectorises. Both laws are evaluated and one is selected. The
-   stages use :func:`_command_fast` (one division and two square roots,
-   which set the engine's speed); it assumes the ownship outside the safety
-   circle and the command below its limit. A step where that does not
-   hold, where the range rate to the obstacle or to the goal changes sign
-   inside the step, where an avoidance episode starts, or of a recorded
-   encounter, is not committed but flagged;
+B. three loops, branch free, so that they vectorise. B1: the mode logic
+   (Table 1, sec. 2.2) and the end-of-run test; it counts the encounters
+   in each mode. B2: the RK4 step with the command at every stage, into
+   scratch columns. Where every active encounter of the tile is in one
+   mode (most steps), B2 evaluates only that law; otherwise it evaluates
+   both and selects one per encounter. The stages use the fast command
+   (:func:`_fast_command`: one division and two square roots, which set the
+   engine's speed); it assumes the ownship outside the safety circle and
+   the command below its limit. B3: the streamed metrics and the commit. A
+   step where the fast command does not hold, where the range rate to the
+   obstacle or to the goal changes sign inside the step, where an avoidance
+   episode starts, or of a recorded encounter, is not committed but
+   flagged;
 C. for the few encounters pass B flagged, serially (:func:`_pass_c`): the
    start of the episode (tangent, N, possibly from (33)-(34)), the step on
    the exact path (:func:`_exact_step`, with :func:`_command`, the
    reference's arithmetic), the recorded sample, and the in-step closest
-   approach by Newton's method on the cubic Hermite path. Pass B handles
+   approach by Newton's method on the cubic Hermite path. Pass B3 handles
    the end points of every step (squared distances, no square root).
 
 Every 32 steps a tile moves its finished encounters behind the active ones
@@ -33,7 +37,7 @@ Every 32 steps a tile moves its finished encounters behind the active ones
 compiled with ``cache=True``.
 
 Three numba details keep pass B vectorised; each one, when broken, silently
-costs a factor of 4 (README, "Speed"): the lane index is unsigned (a signed
+costs a factor of 4 (README, "Benchmark"): the lane index is unsigned (a signed
 index gets negative-index wraparound code); the prange body has no alias
 (numba drops the parfor's ``noalias`` attributes if its alias analysis finds
 any: a bool unpacked from a tuple, a local constant, and the tile's count
@@ -45,6 +49,7 @@ in a tuple.
 from __future__ import annotations
 
 import math
+
 import numpy as np
 from numba import njit, prange
 
@@ -61,15 +66,19 @@ TAU_MOD_STAR = 35.0  # DO-365: 35 s
 (F_PX, F_PY, F_VX, F_VY, F_TX, F_TY, F_TVX, F_TVY,
  F_SIDE, F_N, F_FIRST_N, F_XI0, F_MIN_SEP, F_T_MIN, F_AVOID_T, F_A_INT, F_THETA_TRAVEL,
  F_MAX_A, F_MAX_A_AVOID, F_MAX_XT, F_ARRIVAL,
- F_RP, F_N_FIXED, F_K, F_ALIM, F_GX, F_GY, F_SX, F_SY, F_A_SAMPLE, F_INV_CLEN) = range(31)
-F_COLUMNS = 31
+ F_RP, F_N_FIXED, F_K, F_ALIM, F_GX, F_GY, F_SX, F_SY, F_A_SAMPLE, F_INV_CLEN,
+ F_S_PX, F_S_PY, F_S_VX, F_S_VY, F_S_A, F_S_A_INT, F_S_TRAVEL) = range(38)
+F_COLUMNS = 38
 # integer variables
-(I_MODE, I_ACTIVE, I_ENTRIES, I_EXITS, I_HWC, I_STEPS, I_REC, I_FLAG, I_ORIG) = range(9)
-I_COLUMNS = 9
+(I_MODE, I_ACTIVE, I_ENTRIES, I_EXITS, I_HWC, I_STEPS, I_REC, I_FLAG, I_ORIG, I_S_X) = range(10)
+I_COLUMNS = 10
+# the F_S_* and I_S_X columns are scratch: the RK4 step of pass B2, read by pass B3
 #: I_FLAG bits, set by pass B for pass C: the range rate to the obstacle (1) or to the goal (2) changes
 #: sign within the step; the step needs the exact path (4); an avoidance episode starts (8); the sample
 #: is recorded (16)
 FLAG_OBSTACLE, FLAG_GOAL, FLAG_EXACT, FLAG_ENTRY, FLAG_RECORD = 1, 2, 4, 8, 16
+# I_FLAG bits from pass B1 to pass B3 only: the encounter is sampled (32), and steps (64)
+_SAMPLED, _STEPPING = 32, 64
 # which command pass B (fast) and pass C (exact) compile; module constants, so that numba folds them
 # (a local variable would become a Literal argument of the parfor and cost it the noalias attributes)
 _FAST_PATH = True
@@ -198,61 +207,77 @@ def _command(px, py, vx, vy, tx, ty, tvx, tvy, mode, side, N, R_P, a_lim, gx, gy
     return ex * scale, ey * scale, a * scale, q
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _command_fast(px, py, vx, vy, tx, ty, tvx, tvy, mode, side, N, R_P, a_lim, gx, gy, law_pn, nav_gain, omega, dt):
-    """:func:`_command` for the common case, with one division and two square roots, and a flag where it does not apply.
+#: which law :func:`_fast_command` evaluates: both, selected by the mode per encounter, or one for all
+BOTH_LAWS, AVOIDANCE_ONLY, NAVIGATION_ONLY = 0, 1, 2
 
-    It assumes, in avoidance, the ownship outside the safety circle with
-    ``L > N |v_rel| dt`` (so that ``L_f = L`` in (40)), and the command below
-    ``a_lim``. Then, expanding ``u = cos(gamma) r_hat + s sin(gamma)
-    perp(r_hat)`` with ``cos(gamma) = L / R_T`` and ``sin(gamma) = R_P / R_T``
-    (40), ``theta_dot = (v_rel x u) / L = (L (w_x r_y - w_y r_x) + s R_P
-    (w . r)) / (R_T^2 L)``, and the command vector ``N theta_dot
-    perp(v_rel)`` (1) needs neither ``R_T`` nor ``|v_rel|``. The navigation
-    turn needs ``|v| |d|`` (pursuit) or ``|d|^2`` (PN) and the vector is
-    ``turn perp(v)``. So one square root (``L`` or ``|v| |d|``, chosen by
-    the mode before it is taken) and one division serve the law in force,
-    and ``|a|`` is the norm of the vector (the second square root). Returns
-    ``(ax, ay, signed a, |theta_dot|, exact_needed)``; where
-    ``exact_needed`` is 1 (inside the circle, ``L <= N |v_rel| dt``,
-    saturated, or at the goal) the caller redoes the step with
-    :func:`_command`.
+
+def _fast_command(laws):
+    """:func:`_command_fast` for ``laws``: both laws, or, for a tile whose encounters are all in one mode, one.
+
+    ``laws`` is a constant of the compiled function, so with one law the
+    selections fold and the other law's arithmetic is not compiled in.
     """
-    avoid = mode == 1
-    rx = tx - px
-    ry = ty - py
-    wx = vx - tvx
-    wy = vy - tvy
-    R2 = rx * rx + ry * ry
-    L2 = R2 - R_P * R_P
-    dx = gx - px
-    dy = gy - py
-    v2 = vx * vx + vy * vy
-    d2 = dx * dx + dy * dy
-    S = math.sqrt(max(L2 if avoid else v2 * d2, 0.0))  # L, or |v| |d|
-    inv = 1.0 / ((R2 * S if avoid else (d2 if law_pn else S)))
-    # avoidance (1), (40)
-    dot = rx * wx + ry * wy
-    td = (S * (wx * ry - wy * rx) + side * R_P * dot) * inv
-    ahead = dot > 0.0
-    k_av = N * td if ahead else 0.0
-    # navigation, pncag.core.navigation.navigation_command
-    c = vx * dy - vy * dx
-    behind = -omega if c < 0.0 else omega
-    turn_pursuit = nav_gain * (c * inv) if vx * dx + vy * dy >= 0.0 else behind
-    turn = nav_gain * (c * inv) if law_pn else turn_pursuit
-    turn = min(max(turn, -omega), omega)
-    kk = k_av if avoid else turn
-    ex = kk * -(wy if avoid else vy)
-    ey = kk * (wx if avoid else vx)
-    a2 = ex * ex + ey * ey
-    mag = math.sqrt(a2)
-    a = -mag if kk < 0.0 else mag
-    q = (abs(td) if ahead else 0.0) if avoid else 0.0
-    w2 = wx * wx + wy * wy
-    guard = max(N * N * w2 * dt * dt, LENGTH_GUARD * LENGTH_GUARD * R_P * R_P)
-    exact = 1 if ((a2 > a_lim * a_lim) | (avoid & (L2 <= guard)) | ((mode != 1) & (v2 * d2 <= 0.0))) else 0
-    return ex, ey, a, q, exact
+
+    @njit(inline="always", error_model="numpy")
+    def command(px, py, vx, vy, tx, ty, tvx, tvy, mode, side, N, R_P, a_lim, gx, gy, law_pn, nav_gain, omega, dt):
+        """:func:`_command` for the common case, with one division and two square roots, and a flag where it does not apply.
+
+        It assumes, in avoidance, the ownship outside the safety circle with
+        ``L > N |v_rel| dt`` (so that ``L_f = L`` in (40)), and the command below
+        ``a_lim``. Then, expanding ``u = cos(gamma) r_hat + s sin(gamma)
+        perp(r_hat)`` with ``cos(gamma) = L / R_T`` and ``sin(gamma) = R_P / R_T``
+        (40), ``theta_dot = (v_rel x u) / L = (L (w_x r_y - w_y r_x) + s R_P
+        (w . r)) / (R_T^2 L)``, and the command vector ``N theta_dot
+        perp(v_rel)`` (1) needs neither ``R_T`` nor ``|v_rel|``. The navigation
+        turn needs ``|v| |d|`` (pursuit) or ``|d|^2`` (PN) and the vector is
+        ``turn perp(v)``. So one square root (``L`` or ``|v| |d|``, chosen by
+        the mode before it is taken) and one division serve the law in force,
+        and ``|a|`` is the norm of the vector (the second square root). Returns
+        ``(ax, ay, signed a, |theta_dot|, exact_needed)``; where
+        ``exact_needed`` is 1 (inside the circle, ``L <= N |v_rel| dt``,
+        saturated, or at the goal) the caller redoes the step with
+        :func:`_command`.
+        """
+        avoid = (mode == 1) if laws == BOTH_LAWS else (laws == AVOIDANCE_ONLY)
+        rx = tx - px
+        ry = ty - py
+        wx = vx - tvx
+        wy = vy - tvy
+        R2 = rx * rx + ry * ry
+        L2 = R2 - R_P * R_P
+        dx = gx - px
+        dy = gy - py
+        v2 = vx * vx + vy * vy
+        d2 = dx * dx + dy * dy
+        S = math.sqrt(max(L2 if avoid else v2 * d2, 0.0))  # L, or |v| |d|
+        inv = 1.0 / ((R2 * S if avoid else (d2 if law_pn else S)))
+        # avoidance (1), (40)
+        dot = rx * wx + ry * wy
+        td = (S * (wx * ry - wy * rx) + side * R_P * dot) * inv
+        ahead = dot > 0.0
+        k_av = N * td if ahead else 0.0
+        # navigation, pncag.core.navigation.navigation_command
+        c = vx * dy - vy * dx
+        behind = -omega if c < 0.0 else omega
+        turn_pursuit = nav_gain * (c * inv) if vx * dx + vy * dy >= 0.0 else behind
+        turn = nav_gain * (c * inv) if law_pn else turn_pursuit
+        turn = min(max(turn, -omega), omega)
+        kk = k_av if avoid else turn
+        ex = kk * -(wy if avoid else vy)
+        ey = kk * (wx if avoid else vx)
+        a2 = ex * ex + ey * ey
+        mag = math.sqrt(a2)
+        a = -mag if kk < 0.0 else mag
+        q = (abs(td) if ahead else 0.0) if avoid else 0.0
+        w2 = wx * wx + wy * wy
+        guard = max(N * N * w2 * dt * dt, LENGTH_GUARD * LENGTH_GUARD * R_P * R_P)
+        exact = 1 if ((a2 > a_lim * a_lim) | (avoid & (L2 <= guard)) | ((avoid == False) & (v2 * d2 <= 0.0))) else 0
+        return ex, ey, a, q, exact
+
+    return command
+
+
+_command_fast = _fast_command(BOTH_LAWS)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -293,6 +318,12 @@ def _command_exact(px, py, vx, vy, tx, ty, tvx, tvy, mode, side, N, R_P, a_lim, 
     ax, ay, a, q = _command(px, py, vx, vy, tx, ty, tvx, tvy, mode, side, N, R_P, a_lim, gx, gy, law_pn,
                             nav_gain, omega, dt)
     return ax, ay, a, q, 0
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _rk4_intruder(t0, w, h):
+    """One RK4 step of a constant-velocity coordinate, with the reference's arithmetic."""
+    return t0 + (h / 6.0) * (w + 2.0 * w + 2.0 * w + w)
 
 
 def _rk4_with(stage):
@@ -344,8 +375,8 @@ def _rk4_with(stage):
         npy = p0y + wgt * (v0y + 2.0 * v2y + 2.0 * v3y + v4y)
         nvx = v0x + wgt * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
         nvy = v0y + wgt * (k1y + 2.0 * k2y + 2.0 * k3y + k4y)
-        ntx = t0x + wgt * (wtx + 2.0 * wtx + 2.0 * wtx + wtx)
-        nty = t0y + wgt * (wty + 2.0 * wty + 2.0 * wty + wty)
+        ntx = _rk4_intruder(t0x, wtx, h)
+        nty = _rk4_intruder(t0y, wty, h)
         a_int = wgt * (abs(a1) + 2.0 * abs(a2) + 2.0 * abs(a3) + abs(a4))
         travel = wgt * (q1 + 2.0 * q2 + 2.0 * q3 + q4)
         return npx, npy, nvx, nvy, ntx, nty, a1, a_int, travel, x1, x2 | x3 | x4
@@ -353,9 +384,40 @@ def _rk4_with(stage):
     return rk4
 
 
-#: the RK4 step on the fast path (:func:`_command_fast`) and on the exact path (:func:`_command`)
+#: the RK4 step on the fast path (:func:`_command_fast`; one law only in the last two) and on the exact
+#: path (:func:`_command`)
 _rk4_fast = _rk4_with(_command_fast)
+_rk4_fast_avoidance = _rk4_with(_fast_command(AVOIDANCE_ONLY))
+_rk4_fast_navigation = _rk4_with(_fast_command(NAVIGATION_ONLY))
 _rk4_exact = _rk4_with(_command_exact)
+
+
+def _rk4_lane_with(rk4):
+    """Pass B2 for one encounter with ``rk4``: the RK4 step from the arrays into the scratch columns."""
+
+    @njit(inline="always", error_model="numpy")
+    def lane(i, px, py, vx, vy, tx, ty, tvx, tvy, i_mode, f_side, f_n, f_rp, f_alim, f_gx, f_gy, s_px, s_py, s_vx,
+             s_vy, s_a, s_a_int, s_travel, i_s_x, law_pn, nav_gain, omega, dt, h):
+        mode = i_mode[i]
+        npx, npy, nvx, nvy, ntx, nty, a1, a_int, travel, x1, x_rest = rk4(
+            px[i], py[i], vx[i], vy[i], tx[i], ty[i], tvx[i], tvy[i], mode, f_side[i], f_n[i] if mode == 1 else 2.0,
+            f_rp[i], f_alim[i], f_gx[i], f_gy[i], law_pn, nav_gain, omega, dt, h)
+        s_px[i] = npx
+        s_py[i] = npy
+        s_vx[i] = nvx
+        s_vy[i] = nvy
+        s_a[i] = a1
+        s_a_int[i] = a_int
+        s_travel[i] = travel
+        i_s_x[i] = x1 + 2 * x_rest
+
+    return lane
+
+
+#: pass B2 for one encounter: both laws, or the one law of a tile whose encounters are all in one mode
+_rk4_lane = _rk4_lane_with(_rk4_fast)
+_rk4_lane_avoidance = _rk4_lane_with(_rk4_fast_avoidance)
+_rk4_lane_navigation = _rk4_lane_with(_rk4_fast_navigation)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -614,12 +676,12 @@ def _partition(lo, n, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, 
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def run_tiles(tile_lo, tile_hi, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_rec, i_flag, i_orig,
+def run_tiles(tile_lo, tile_hi, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, s_px, s_py, s_vx, s_vy, s_a, s_a_int, s_travel, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_rec, i_flag, i_orig, i_s_x,
               n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a):
     """Run the encounters of tiles ``tile_lo[b] .. tile_hi[b] - 1`` from the start to the end of the run.
 
     The tiles run in parallel; inside a tile, the time loop is outside and
-    passes B and C (see the module docstring) are loops over the tile's
+    passes B1-B3 and C (see the module docstring) are loops over the tile's
     encounters, so that the tile stays in the core's cache and pass B
     vectorises. Every ``PARTITION_EVERY`` steps the finished encounters are
     moved behind the active ones (:func:`_partition`) and leave the loops.
@@ -640,8 +702,9 @@ def run_tiles(tile_lo, tile_hi, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f
             # vectoriser
             ulo = np.uint64(lo)
             uhi = np.uint64(lo + n)
-            # pass B: mode logic (Table 1, sec. 2.2), end of run, the RK4 step and the streamed metrics, on
-            # the fast path, branch free
+            # pass B1: mode logic (Table 1, sec. 2.2) and end of run, branch free
+            n_avoid = 0
+            n_nav = 0
             for i in range(ulo, uhi):
                 act = i_active[i] == 1
                 mode0 = i_mode[i]
@@ -662,15 +725,38 @@ def run_tiles(tile_lo, tile_hi, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f
                 i_mode[i] = mode
                 finish = act & ((k == n_steps) | (math.isnan(f_arrival[i]) == False))  # noqa: E712
                 i_active[i] = 0 if finish else i_active[i]
-                sample = act
                 step = act & (finish == False)  # noqa: E712
+                i_flag[i] = ((_SAMPLED if act else 0) + (_STEPPING if step else 0)
+                             + (FLAG_ENTRY if entering else 0))
+                n_avoid += 1 if (act & (mode == 1)) else 0
+                n_nav += 1 if (act & (mode == 0)) else 0
+            # pass B2: the RK4 step, with one law where every encounter of the tile is in one mode
+            if n_nav == 0:
+                for i in range(ulo, uhi):
+                    _rk4_lane_avoidance(i, px, py, vx, vy, tx, ty, tvx, tvy, i_mode, f_side, f_n, f_rp, f_alim, f_gx, f_gy, s_px, s_py, s_vx, s_vy, s_a, s_a_int, s_travel, i_s_x, law_pn, nav_gain, omega, dt, h)
+            elif n_avoid == 0:
+                for i in range(ulo, uhi):
+                    _rk4_lane_navigation(i, px, py, vx, vy, tx, ty, tvx, tvy, i_mode, f_side, f_n, f_rp, f_alim, f_gx, f_gy, s_px, s_py, s_vx, s_vy, s_a, s_a_int, s_travel, i_s_x, law_pn, nav_gain, omega, dt, h)
+            else:
+                for i in range(ulo, uhi):
+                    _rk4_lane(i, px, py, vx, vy, tx, ty, tvx, tvy, i_mode, f_side, f_n, f_rp, f_alim, f_gx, f_gy, s_px, s_py, s_vx, s_vy, s_a, s_a_int, s_travel, i_s_x, law_pn, nav_gain, omega, dt, h)
+            # pass B3: the streamed metrics and the commit, branch free
+            for i in range(ulo, uhi):
+                status = i_flag[i]
+                sample = (status & _SAMPLED) != 0
+                step = (status & _STEPPING) != 0
+                entering = (status & FLAG_ENTRY) != 0
+                act = sample
+                mode = i_mode[i]
                 gx = f_gx[i]
                 gy = f_gy[i]
                 p0x, p0y, v0x, v0y, t0x, t0y = px[i], py[i], vx[i], vy[i], tx[i], ty[i]
                 wtx, wty = tvx[i], tvy[i]
-                npx, npy, nvx, nvy, ntx, nty, a1, a_int, travel, x1, x_rest = _rk4_fast(
-                    p0x, p0y, v0x, v0y, t0x, t0y, wtx, wty, mode, f_side[i], f_n[i] if mode == 1 else 2.0, f_rp[i],
-                    f_alim[i], gx, gy, law_pn, nav_gain, omega, dt, h)
+                npx, npy, nvx, nvy = s_px[i], s_py[i], s_vx[i], s_vy[i]
+                ntx, nty = _rk4_intruder(t0x, wtx, h), _rk4_intruder(t0y, wty, h)
+                a1, a_int, travel = s_a[i], s_a_int[i], s_travel[i]
+                x1 = i_s_x[i] & 1
+                x_rest = i_s_x[i] >> 1
                 inv_clen = f_inv_clen[i]
                 R1sq, interior_o, G0sq, G1sq, interior_g = _end_points(p0x, p0y, v0x, v0y, t0x, t0y, wtx, wty,
                                                                        npx, npy, nvx, nvy, ntx, nty, gx, gy, h)
