@@ -201,7 +201,10 @@ def simulate_batch(
     avoidance : bool
         False flies every encounter unmitigated (navigation only).
     record : sequence of int, optional
-        Encounters whose trajectories are kept.
+        Encounters whose trajectories are kept. They take the exact path
+        (the reference's arithmetic) at every step, so their metrics can
+        differ from an unrecorded run's by rounding (up to about 1e-10
+        relative in ``accel_integral``).
     progress : callable(encounters_done, encounters_total), optional
         Called after each compiled call (a group of tiles run to the end).
     tile_size : int
