@@ -79,7 +79,8 @@ I_COLUMNS = 10
 FLAG_OBSTACLE, FLAG_GOAL, FLAG_EXACT, FLAG_ENTRY, FLAG_RECORD = 1, 2, 4, 8, 16
 # I_FLAG bits from pass B1 to pass B3 only: the encounter is sampled (32), and steps (64)
 _SAMPLED, _STEPPING = 32, 64
-# which command pass B (fast) and pass C (exact) compile; module constants, so that numba folds them
+# which cross-track arithmetic _sample_metrics uses in pass B3 (fast) and pass C (exact); module
+# constants, so that numba folds them
 # (a local variable would become a Literal argument of the parfor and cost it the noalias attributes)
 _FAST_PATH = True
 _EXACT_PATH = False
@@ -471,56 +472,68 @@ def _end_points(p0x, p0y, v0x, v0y, t0x, t0y, wtx, wty, npx, npy, nvx, nvy, ntx,
             e1x * e1x + e1y * e1y, 1 if (gg0 < 0.0) & (gg1 > 0.0) else 0)
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _commit_metrics(i, sample, step, mode, aa, xt, hwc, a_int, travel, R1sq, G0sq, G1sq, interior_g, t, h, tol,
+                    f_max_a, f_max_a_avoid, f_max_xt, i_hwc, f_a_int, f_theta_travel, f_avoid_t, f_min_sep, f_t_min,
+                    f_arrival):
+    """Fold one step of encounter ``i`` into its streamed metrics: the sample's (``sample``), the step's (``step``).
+
+    Branch free, for pass B3 and :func:`_exact_step`; ``R1sq``, ``G0sq``,
+    ``G1sq`` and ``interior_g`` are from :func:`_end_points`.
+    """
+    f_max_a[i] = max(f_max_a[i], aa) if sample else f_max_a[i]
+    f_max_a_avoid[i] = max(f_max_a_avoid[i], aa) if (sample & (mode == 1)) else f_max_a_avoid[i]
+    f_max_xt[i] = max(f_max_xt[i], xt) if sample else f_max_xt[i]
+    i_hwc[i] = 1 if (sample & (hwc == 1)) else i_hwc[i]
+    f_a_int[i] = f_a_int[i] + a_int if step else f_a_int[i]
+    f_theta_travel[i] = f_theta_travel[i] + travel if step else f_theta_travel[i]
+    f_avoid_t[i] = f_avoid_t[i] + h if (step & (mode == 1)) else f_avoid_t[i]
+    better = step & (R1sq < f_min_sep[i])
+    f_min_sep[i] = R1sq if better else f_min_sep[i]
+    f_t_min[i] = t + h if better else f_t_min[i]
+    arrive = step & (interior_g == 0) & math.isnan(f_arrival[i]) & (min(G0sq, G1sq) <= tol * tol)
+    f_arrival[i] = (t + h if G1sq < G0sq else t) if arrive else f_arrival[i]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _commit_state(i, step, npx, npy, nvx, nvy, ntx, nty, px, py, vx, vy, tx, ty, i_steps):
+    """Take the step of encounter ``i`` where ``step`` holds (branch free): the new state and the step count."""
+    px[i] = npx if step else px[i]
+    py[i] = npy if step else py[i]
+    vx[i] = nvx if step else vx[i]
+    vy[i] = nvy if step else vy[i]
+    tx[i] = ntx if step else tx[i]
+    ty[i] = nty if step else ty[i]
+    i_steps[i] = i_steps[i] + (1 if step else 0)
+
+
 @njit(cache=True, error_model="numpy")
 def _exact_step(i, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, i_mode, i_hwc, i_steps, i_active, i_flag, dt, law_pn, nav_gain, omega, tol, t, h):
-    """Step ``k`` of encounter ``i`` on the exact path (:func:`_command`): pass B's statements, for one lane.
+    """Step ``k`` of encounter ``i`` on the exact path (:func:`_command`), for one lane.
 
     Pass B flags only encounters it sampled, and has already ended the run
     of those whose last sample this is (``i_active[i] == 0``).
     """
-    if True:
-        sample = True
-        step = i_active[i] == 1
-        mode = i_mode[i]
-        gx = f_gx[i]
-        gy = f_gy[i]
-        p0x, p0y, v0x, v0y, t0x, t0y = px[i], py[i], vx[i], vy[i], tx[i], ty[i]
-        wtx, wty = tvx[i], tvy[i]
-        npx, npy, nvx, nvy, ntx, nty, a1, a_int, travel, x1, x_rest = _rk4_exact(
-            p0x, p0y, v0x, v0y, t0x, t0y, wtx, wty, mode, f_side[i], f_n[i] if mode == 1 else 2.0, f_rp[i],
-            f_alim[i], gx, gy, law_pn, nav_gain, omega, dt, h)
-        inv_clen = f_inv_clen[i]
-        need_exact = ((x1 + (x_rest if step else 0) > 0) | (inv_clen == 0.0)) & _EXACT_PATH
-        live = sample | step
-        keep = need_exact == False  # noqa: E712 (a branch-free not)
-        sample = sample & keep
-        step = step & keep
-        xt, hwc = _sample_metrics(_EXACT_PATH, p0x, p0y, v0x, v0y, t0x, t0y, wtx, wty, gx, gy, f_sx[i], f_sy[i], inv_clen)
-        R1sq, interior_o, G0sq, G1sq, interior_g = _end_points(p0x, p0y, v0x, v0y, t0x, t0y, wtx, wty,
-                                                               npx, npy, nvx, nvy, ntx, nty, gx, gy, h)
-        aa = abs(a1)
-        f_a_sample[i] = a1 if sample else f_a_sample[i]
-        f_max_a[i] = max(f_max_a[i], aa) if sample else f_max_a[i]
-        f_max_a_avoid[i] = max(f_max_a_avoid[i], aa) if (sample & (mode == 1)) else f_max_a_avoid[i]
-        f_max_xt[i] = max(f_max_xt[i], xt) if sample else f_max_xt[i]
-        i_hwc[i] = 1 if (sample & (hwc == 1)) else i_hwc[i]
-        f_a_int[i] = f_a_int[i] + a_int if step else f_a_int[i]
-        f_theta_travel[i] = f_theta_travel[i] + travel if step else f_theta_travel[i]
-        f_avoid_t[i] = f_avoid_t[i] + h if (step & (mode == 1)) else f_avoid_t[i]
-        better = step & (R1sq < f_min_sep[i])
-        f_min_sep[i] = R1sq if better else f_min_sep[i]
-        f_t_min[i] = t + h if better else f_t_min[i]
-        arrive = step & (interior_g == 0) & math.isnan(f_arrival[i]) & (min(G0sq, G1sq) <= tol * tol)
-        f_arrival[i] = (t + h if G1sq < G0sq else t) if arrive else f_arrival[i]
-        flags = (FLAG_OBSTACLE * interior_o + FLAG_GOAL * interior_g) if step else 0
-        i_flag[i] = flags + (FLAG_EXACT if (live & need_exact) else 0)
-        px[i] = npx if step else p0x
-        py[i] = npy if step else p0y
-        vx[i] = nvx if step else v0x
-        vy[i] = nvy if step else v0y
-        tx[i] = ntx if step else t0x
-        ty[i] = nty if step else t0y
-        i_steps[i] = i_steps[i] + (1 if step else 0)
+    sample = True
+    step = i_active[i] == 1
+    mode = i_mode[i]
+    gx = f_gx[i]
+    gy = f_gy[i]
+    p0x, p0y, v0x, v0y, t0x, t0y = px[i], py[i], vx[i], vy[i], tx[i], ty[i]
+    wtx, wty = tvx[i], tvy[i]
+    npx, npy, nvx, nvy, ntx, nty, a1, a_int, travel, x1, x_rest = _rk4_exact(
+        p0x, p0y, v0x, v0y, t0x, t0y, wtx, wty, mode, f_side[i], f_n[i] if mode == 1 else 2.0, f_rp[i],
+        f_alim[i], gx, gy, law_pn, nav_gain, omega, dt, h)
+    xt, hwc = _sample_metrics(_EXACT_PATH, p0x, p0y, v0x, v0y, t0x, t0y, wtx, wty, gx, gy, f_sx[i], f_sy[i],
+                              f_inv_clen[i])
+    R1sq, interior_o, G0sq, G1sq, interior_g = _end_points(p0x, p0y, v0x, v0y, t0x, t0y, wtx, wty,
+                                                           npx, npy, nvx, nvy, ntx, nty, gx, gy, h)
+    f_a_sample[i] = a1
+    _commit_metrics(i, sample, step, mode, abs(a1), xt, hwc, a_int, travel, R1sq, G0sq, G1sq, interior_g, t, h,
+                    tol, f_max_a, f_max_a_avoid, f_max_xt, i_hwc, f_a_int, f_theta_travel, f_avoid_t, f_min_sep,
+                    f_t_min, f_arrival)
+    i_flag[i] = (FLAG_OBSTACLE * interior_o + FLAG_GOAL * interior_g) if step else 0
+    _commit_state(i, step, npx, npy, nvx, nvy, ntx, nty, px, py, vx, vy, tx, ty, i_steps)
 
 
 @njit(cache=True, error_model="numpy")
@@ -746,7 +759,6 @@ def run_tiles(tile_lo, tile_hi, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f
                 sample = (status & _SAMPLED) != 0
                 step = (status & _STEPPING) != 0
                 entering = (status & FLAG_ENTRY) != 0
-                act = sample
                 mode = i_mode[i]
                 gx = f_gx[i]
                 gy = f_gy[i]
@@ -763,34 +775,15 @@ def run_tiles(tile_lo, tile_hi, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f
                 # the exact path takes: a stage the fast command does not cover, a closest approach inside
                 # the step, the start of an episode, and every step of a recorded encounter
                 need_exact = (((x1 + ((x_rest + interior_o + interior_g) if step else 0)) > 0) | (inv_clen == 0.0)
-                              | entering | (i_rec[i] >= 0)) & _FAST_PATH
-                live = sample | step
+                              | entering | (i_rec[i] >= 0))
                 keep = need_exact == False  # noqa: E712 (a branch-free not)
-                sample = sample & keep
-                step = step & keep
                 xt, hwc = _sample_metrics(_FAST_PATH, p0x, p0y, v0x, v0y, t0x, t0y, wtx, wty, gx, gy, f_sx[i], f_sy[i], inv_clen)
-                aa = abs(a1)
-                f_max_a[i] = max(f_max_a[i], aa) if sample else f_max_a[i]
-                f_max_a_avoid[i] = max(f_max_a_avoid[i], aa) if (sample & (mode == 1)) else f_max_a_avoid[i]
-                f_max_xt[i] = max(f_max_xt[i], xt) if sample else f_max_xt[i]
-                i_hwc[i] = 1 if (sample & (hwc == 1)) else i_hwc[i]
-                f_a_int[i] = f_a_int[i] + a_int if step else f_a_int[i]
-                f_theta_travel[i] = f_theta_travel[i] + travel if step else f_theta_travel[i]
-                f_avoid_t[i] = f_avoid_t[i] + h if (step & (mode == 1)) else f_avoid_t[i]
-                better = step & (R1sq < f_min_sep[i])
-                f_min_sep[i] = R1sq if better else f_min_sep[i]
-                f_t_min[i] = t + h if better else f_t_min[i]
-                arrive = step & (interior_g == 0) & math.isnan(f_arrival[i]) & (min(G0sq, G1sq) <= tol * tol)
-                f_arrival[i] = (t + h if G1sq < G0sq else t) if arrive else f_arrival[i]
-                i_flag[i] = ((FLAG_EXACT if (live & need_exact) else 0) + (FLAG_ENTRY if entering else 0)
-                             + (FLAG_RECORD if (act & (i_rec[i] >= 0)) else 0))
-                px[i] = npx if step else p0x
-                py[i] = npy if step else p0y
-                vx[i] = nvx if step else v0x
-                vy[i] = nvy if step else v0y
-                tx[i] = ntx if step else t0x
-                ty[i] = nty if step else t0y
-                i_steps[i] = i_steps[i] + (1 if step else 0)
+                _commit_metrics(i, sample & keep, step & keep, mode, abs(a1), xt, hwc, a_int, travel, R1sq, G0sq, G1sq,
+                                interior_g, t, h, tol, f_max_a, f_max_a_avoid, f_max_xt, i_hwc, f_a_int,
+                                f_theta_travel, f_avoid_t, f_min_sep, f_t_min, f_arrival)
+                i_flag[i] = ((FLAG_EXACT if (sample & need_exact) else 0) + (FLAG_ENTRY if entering else 0)
+                             + (FLAG_RECORD if (sample & (i_rec[i] >= 0)) else 0))
+                _commit_state(i, step & keep, npx, npy, nvx, nvy, ntx, nty, px, py, vx, vy, tx, ty, i_steps)
             # pass C: the encounters pass B flagged
             for i in range(ulo, uhi):
                 if i_flag[i] != 0:
