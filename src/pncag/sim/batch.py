@@ -300,9 +300,8 @@ def simulate_batch(
     ends = np.minimum(starts + tile, M)
     # tiles go to the compiled kernel in calls of TILES_PER_CALL (a few seconds), so that long runs
     # report progress and can be interrupted between calls; a call runs its tiles to the end of the run
-    per_call = max(TILES_PER_CALL, 1)
-    for c in range(0, starts.size, per_call):
-        lo, hi = starts[c : c + per_call], ends[c : c + per_call]
+    for c in range(0, starts.size, TILES_PER_CALL):
+        lo, hi = starts[c : c + TILES_PER_CALL], ends[c : c + TILES_PER_CALL]
         # rows of F and I never overlap, so they are passed as separate (non-aliased) arrays; tiles are
         # handed to the threads one at a time (dynamic scheduling), so a thread slowed by the machine
         # does not hold the other back
