@@ -12,7 +12,7 @@ import numpy as np
 from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 
-from pncag.sim.config import Encounter
+from pncag.model import Encounter
 
 settings.register_profile(
     "pncag",

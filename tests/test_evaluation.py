@@ -8,7 +8,8 @@ import pandas as pd
 import pytest
 
 from pncag.cli import main
-from pncag.evaluation import evaluate, wilson_interval
+from pncag.evaluation import evaluate
+from pncag.metrics import wilson_interval
 
 
 def test_wilson_interval_reference_values():

@@ -11,8 +11,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from pncag.core.gains import NoOptimalGainError
-from pncag.sim.config import FixedGain, GuidanceConfig, PaperOptimalGain, SimulationConfig
+from pncag.model import FixedGain, GuidanceConfig, PaperOptimalGain, SimulationConfig
 from pncag.sim.encounter import simulate_encounter, simulate_encounters
 
 from .conftest import conflicts
@@ -50,10 +49,7 @@ def test_fixed_gain_results_are_frame_free(enc, rot, shift, N):
 @settings(max_examples=12)
 @given(conflicts(), st.floats(-math.pi, math.pi), shifts, st.floats(0.3, 0.95))
 def test_paper_gain_results_are_frame_free(enc, rot, shift, K):
-    try:
-        results = simulate_encounters(_variants(enc, rot, shift), GuidanceConfig(gain=PaperOptimalGain(K)), simulation=SIM)
-    except NoOptimalGainError:
-        assume(False)
+    results = simulate_encounters(_variants(enc, rot, shift), GuidanceConfig(gain=PaperOptimalGain(K)), simulation=SIM)
     base = _scalars(results[0])
     assert base["N"] is not None and base["N"] > 1
     for res in results[1:]:

@@ -5,7 +5,7 @@ import math
 import pytest
 
 from pncag.core.gains import closed_form_optimum
-from pncag.reproduce import run_scenarios
+from pncag.reproduce import run_scenario, run_scenarios
 from pncag.scenarios.cases import CASE_NAMES, paper_case, paper_cases
 from pncag.sim.tuning import compare_optimal_gains
 
@@ -46,7 +46,7 @@ def test_case_I_obstacle_flies_east_and_cases_meet_at_0_10km():
 def test_head_on_cases_turn_right():
     # Cases I and III put v_rel on the LOS: the tie is broken to the right (PAPER_NOTES 10)
     for name in ("I", "III"):
-        res = paper_case(name).run()
+        res = run_scenario(paper_case(name))
         assert res.summary.xi_0 < 0  # clockwise tangent
         i = int(res.summary.t_min_separation / 0.1)
         assert res.ownship_position[i, 0] > 0  # passes east of the collision point
@@ -73,3 +73,29 @@ def test_optimal_gain_comparison_on_case_II():
     assert g.cost_direct <= g.cost_paper
     assert g.cost_closed_form <= g.cost_paper
     assert g.N_paper > g.N_direct + 0.3
+
+
+@pytest.mark.parametrize("name", CASE_NAMES)
+def test_paper_gain_of_each_case_solves_33_34_as_printed(name):
+    # N and theta_f solved jointly from the printed equations by scipy's fsolve (a method independent of
+    # the library's bracketing and Brent refinement): (33) N = 1 - mu + sqrt(K/(1-K) + (1-mu)^2), with
+    # mu = v_T cos(theta_f - psi_T) / v_rel, and (34) theta_f = (N theta_0 - psi_rel) / (N - 1)
+    from scipy.optimize import fsolve
+
+    from pncag.sim.tuning import avoidance_start
+
+    K = 0.75
+    case = paper_case(name).with_options(weight=K)
+    start = avoidance_start(case.encounter, case.guidance, case.navigation, case.simulation)
+    theta_0 = start.theta_0
+    psi_rel = theta_0 - math.remainder(theta_0 - start.psi_rel_0, 2 * math.pi)  # on theta_0's branch
+
+    def equations(x):
+        N, theta_f = x
+        mu = start.obstacle_speed * math.cos(theta_f - start.obstacle_heading) / start.rel_speed
+        return [N - (1 - mu + math.sqrt(K / (1 - K) + (1 - mu) ** 2)), theta_f * (N - 1) - (N * theta_0 - psi_rel)]
+
+    N_ind, theta_f = fsolve(equations, [closed_form_optimum(K), theta_0], xtol=1e-12)
+    assert max(abs(e) for e in equations([N_ind, theta_f])) < 1e-10
+    simulated = run_scenario(case).summary.nav_constant
+    assert simulated == pytest.approx(N_ind, rel=1e-9)

@@ -3,10 +3,12 @@
 Layers, bottom up:
 
 * :mod:`pncag.core` - pure numerical core: geometry, guidance law, gains,
-  navigation, dynamics (SI units, radians, batched NumPy arrays);
+  the supervisor (Table 1), navigation, dynamics (SI units, radians, batched NumPy arrays);
 * :mod:`pncag.policies` - avoidance methods behind one interface: PNCAG
   and the baselines (VO, ORCA, MVP, potential field);
-* :mod:`pncag.sim` - options, the encounter simulator, the closed-loop gain
+* :mod:`pncag.model` - what a run is about: encounters, intruder models,
+  options and their validation;
+* :mod:`pncag.sim` - the encounter simulator, the closed-loop gain
   optimiser, the batched engine and the policy simulator;
 * :mod:`pncag.scenarios` - the paper's cases, TOML scenario files, the
   encounter generator and recorded ADS-B tracks;
@@ -23,7 +25,8 @@ from .core.navigation import NavigationLaw
 from .scenarios.cases import paper_case, paper_cases
 from .scenarios.files import ScenarioError, load_scenario
 from .scenarios.model import Scenario
-from .sim.config import (
+from .model import (
+    DirectOptimalGain,
     Encounter,
     FixedGain,
     GuidanceConfig,
@@ -36,6 +39,7 @@ from .sim.tuning import compare_optimal_gains, direct_optimal_nav_constant
 
 __all__ = [
     "__version__",
+    "DirectOptimalGain",
     "Encounter",
     "EncounterResult",
     "EncounterSummary",

@@ -24,13 +24,14 @@ from typing import Callable
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .core.geometry import avoidance_side
-from .core.guidance import next_mode, pncag_command
+from .core.gains import FixedGain
+from .core.guidance import pncag_command
+from .core.supervisor import start_episode, transition
 from .core.navigation import navigation_command
 from .report import machine_description
 from .scenarios.generator import generate_encounters
 from .sim.batch import compile_engine, simulate_batch
-from .sim.config import Encounter, NavigationConfig, SimulationConfig
+from .model import Encounter, NavigationConfig, SimulationConfig
 from .sim.encounter import simulate_encounter
 
 __all__ = ["run_benchmark", "solve_ivp_encounter", "machine_description"]
@@ -40,17 +41,18 @@ def solve_ivp_encounter(enc: Encounter, safety_radius: float, nav_constant: floa
                         navigation: NavigationConfig) -> float:
     """Fly one encounter with ``solve_ivp``; returns the final time reached."""
     goal = np.asarray(enc.goal)
-    state = {"mode": 0, "side": -1.0}
+    state = {"mode": np.zeros(1, dtype=np.int8), "side": -1.0}
+    gain = FixedGain(nav_constant)
 
     def rhs(t, y):
         p, v, p_T = y[0:2], y[2:4], y[4:6]
         v_T = np.asarray(enc.obstacle_velocity)
         r, v_rel = p_T - p, v - v_T
-        mode = int(next_mode(state["mode"], r, v_rel, safety_radius))
-        if mode == 1 and state["mode"] == 0:
-            state["side"] = float(avoidance_side(r, v_rel))
+        mode, entering, _ = transition(state["mode"], r[None], v_rel[None], safety_radius)
+        if entering[0]:
+            state["side"] = float(start_episode(r, v_rel, v_T, safety_radius, gain).side[0])
         state["mode"] = mode
-        if mode == 1:
+        if mode[0] == 1:
             a_vec = pncag_command(r, v_rel, safety_radius, nav_constant, state["side"], simulation.dt).accel_vec
         else:
             _, a_vec = navigation_command(p, v, goal, navigation.law, navigation.gain, navigation.max_turn_rate)

@@ -18,10 +18,10 @@ from pathlib import Path
 from . import __version__
 from .core.gains import ConvergenceError, check_nav_constant, check_weight
 from .report import format_markdown, json_record, write_atomic
-from .reproduce import reproduce, write_outputs
+from .reproduce import reproduce, run_scenario, write_outputs
 from .scenarios.cases import CASE_NAMES, paper_case
 from .scenarios.files import ScenarioError, load_scenario
-from .sim.config import PaperOptimalGain
+from .model import PaperOptimalGain
 from .sim.tuning import compare_optimal_gains
 
 __all__ = ["main", "build_parser"]
@@ -156,7 +156,7 @@ def _cmd_reproduce(args) -> None:
 def _cmd_simulate(args) -> None:
     scenario = load_scenario(args.file)
     print(f"simulating {args.file} ...", file=sys.stderr, flush=True)
-    result = scenario.run()
+    result = run_scenario(scenario)
     (record,) = write_outputs([scenario.name if scenario.name else args.file.stem], [result], args.out)
     record["case"] = args.file.stem
     if args.json:

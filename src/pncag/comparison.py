@@ -13,7 +13,7 @@ three encounter sets:
 
 The metrics are those of :mod:`pncag.evaluation`: loss of separation
 (below ``R_P`` by more than the relative tolerance
-:data:`~pncag.evaluation.LOS_TOLERANCE`), NMAC (below 152.4 m), minimum
+:data:`~pncag.metrics.LOS_TOLERANCE`), NMAC (below 152.4 m), minimum
 separation percentiles, ``integral |a| dt`` (effort), maximum cross-track
 deviation, and the arrival delay against the same encounter flown without
 avoidance (``none``). The compute time per decision is the wall time spent
@@ -37,15 +37,15 @@ import numpy as np
 import pandas as pd
 
 from .core.gains import check_nav_constant, check_weight
-from .evaluation import LOS_TOLERANCE, loss_of_separation, near_mid_air_collision, wilson_interval
+from .metrics import LOS_TOLERANCE, loss_of_separation, near_mid_air_collision, wilson_interval
 from .policies import METHOD_NAMES, AircraftLimits, make_policy
 from .report import finite_or_none, machine_description
 from .scenarios.adsb import DEFAULT_MAX_GAP_S, bundled_tracks_path, read_tracks, recorded_encounters
 from .scenarios.cases import CASE_NAMES, paper_cases
 from .scenarios.generator import generate_encounters
-from .sim.config import SimulationConfig
+from .model import SimulationConfig
 from .sim.flight import FlightResult, simulate_policy
-from .sim.intruders import ConstantVelocityIntruders
+from .model.intruders import ConstantVelocityIntruders
 
 __all__ = ["JSON_KEYS", "SET_NAMES", "Comparison", "run_comparison", "summarize_flight", "json_summary", "write_report"]
 

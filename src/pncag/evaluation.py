@@ -8,18 +8,7 @@ percentiles of the minimum separation.
 
 Metric definitions
 ------------------
-* ``los`` (loss of separation): minimum separation below ``R_P`` by more
-  than :data:`LOS_TOLERANCE` (relative). PNCAG steers the relative path onto
-  the tangent of the safety circle, so a resolved encounter grazes ``R_P``
-  to within about 1e-8 ``R_P`` of discretisation error; the tolerance keeps
-  that from counting as a loss.
-* ``nmac``: horizontal separation below 500 ft (152.4 m). The vertical
-  criterion (100 ft) joins when the model becomes 3-D.
-* ``well_clear_violation``: RTCA DO-365 horizontal well clear, with
-  DMOD = HMD* = 4000 ft and modified tau* = 35 s, evaluated at every sample:
-  violated when the range is within DMOD, or when the aircraft are closing
-  with ``tau_mod = (r^2 - DMOD^2) / (r . v_rel) <= 35 s`` and the predicted
-  horizontal miss distance ``|r x v_rel| / |v_rel| <= HMD*``.
+* ``los``, ``nmac``, ``well_clear_violation``: as in :mod:`pncag.metrics`.
 * ``arrival_delay_s``: arrival time under PNCAG minus the unmitigated one.
 * ``unmitigated_miss_m``: minimum separation of the unmitigated flight.
 """
@@ -36,47 +25,15 @@ import pandas as pd
 
 from .scenarios.generator import EncounterSet, GeneratedEncounters, generate_encounters
 from .sim.batch import BatchResult, check_memory, simulate_batch
-from .sim.config import NavigationConfig, SimulationConfig
+from .metrics import loss_of_separation, near_mid_air_collision, wilson_interval
+from .model import NavigationConfig, SimulationConfig
 
 __all__ = [
-    "LOS_TOLERANCE",
-    "NMAC_DISTANCE",
-    "loss_of_separation",
-    "near_mid_air_collision",
     "Evaluation",
     "encounter_table",
     "summarize",
-    "wilson_interval",
     "evaluate",
 ]
-
-LOS_TOLERANCE = 1e-4
-NMAC_DISTANCE = 152.4  # 500 ft
-_Z95 = 1.959963984540054
-
-
-def loss_of_separation(min_separation: np.ndarray, safety_radius) -> np.ndarray:
-    """Minimum separation below ``R_P`` by more than :data:`LOS_TOLERANCE` (relative)."""
-    return np.asarray(min_separation) < np.asarray(safety_radius) * (1.0 - LOS_TOLERANCE)
-
-
-def near_mid_air_collision(min_separation: np.ndarray) -> np.ndarray:
-    """Horizontal minimum separation below :data:`NMAC_DISTANCE` (500 ft)."""
-    return np.asarray(min_separation) < NMAC_DISTANCE
-
-
-def wilson_interval(successes: int, n: int, z: float = _Z95) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion (95 % by default)."""
-    if n <= 0:
-        raise ValueError(f"n: expected at least one trial, found {n}")
-    p = successes / n
-    denom = 1.0 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    lo = 0.0 if successes == 0 else max(0.0, centre - half)
-    hi = 1.0 if successes == n else min(1.0, centre + half)
-    return lo, hi
-
 
 def encounter_table(
     encounters: GeneratedEncounters, mitigated: BatchResult, unmitigated: BatchResult, safety_radius: float

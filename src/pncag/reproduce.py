@@ -10,20 +10,25 @@ from typing import Callable
 from .report import summary_record, write_figure_atomic, write_tables
 from .scenarios.cases import paper_cases
 from .scenarios.model import Scenario
-from .sim.encounter import EncounterResult, simulate_encounters
+from .sim.encounter import EncounterResult, simulate_encounter, simulate_encounters
 
-__all__ = ["run_scenarios", "reproduce", "write_outputs"]
+__all__ = ["run_scenario", "run_scenarios", "reproduce", "write_outputs"]
 
 
 def _stderr(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
+def run_scenario(scenario: Scenario) -> EncounterResult:
+    """Simulate one scenario (:func:`pncag.sim.encounter.simulate_encounter` with its options)."""
+    return simulate_encounter(scenario.encounter, scenario.guidance, scenario.navigation, scenario.simulation)
+
+
 def run_scenarios(scenarios: list[Scenario]) -> list[EncounterResult]:
     """Simulate scenarios that share navigation and simulation options, side by side."""
     nav, sim = scenarios[0].navigation, scenarios[0].simulation
     if any(s.navigation != nav or s.simulation != sim for s in scenarios):
-        return [s.run() for s in scenarios]
+        return [run_scenario(s) for s in scenarios]
     return simulate_encounters([s.encounter for s in scenarios], [s.guidance for s in scenarios], nav, sim)
 
 

@@ -30,3 +30,14 @@ def test_at_goal_is_finite():
     for law in NavigationLaw:
         a, a_vec = navigation_command(np.zeros(2), np.array([50.0, 0.0]), np.zeros(2), law, 1.0, 0.05)
         assert np.isfinite(a) and np.all(np.isfinite(a_vec)) and norm2(a_vec) <= 2.5 + 1e-12
+
+
+@pytest.mark.parametrize("goal, sign", [((-1000.0, 10.0), 1), ((-1000.0, -10.0), -1)])
+def test_pursuit_with_the_goal_behind_turns_at_the_rate_limit_towards_it(goal, sign):
+    # the heading error exceeds 90 deg: the sine form would weaken, so the law turns at the full rate
+    omega = math.radians(3)
+    v = np.array([100.0, 0.0])
+    a, a_vec = navigation_command(np.zeros(2), v, np.array(goal), NavigationLaw.PURSUIT, 0.2, omega)
+    assert a == pytest.approx(sign * 100.0 * omega, rel=1e-15)
+    # the sine-form demand here would be far below the rate limit
+    assert 0.2 * abs(math.sin(math.atan2(goal[1], goal[0]))) * 100.0 < 0.1 * abs(a)

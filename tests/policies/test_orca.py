@@ -3,7 +3,7 @@
 import numpy as np
 
 from pncag.policies import ORCA, AircraftLimits, PolicyContext
-from pncag.sim.config import NavigationConfig
+from pncag.model import NavigationConfig
 
 
 def _context(goal, speed, R=1000.0):

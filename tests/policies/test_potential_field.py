@@ -3,7 +3,7 @@
 import numpy as np
 
 from pncag.policies import AircraftLimits, PolicyContext, PotentialField
-from pncag.sim.config import NavigationConfig
+from pncag.model import NavigationConfig
 
 
 def _apf(R=1000.0, M=1):

@@ -5,11 +5,12 @@ from pathlib import Path
 
 import pytest
 
+from pncag.reproduce import run_scenario
 from pncag.cli import main
 from pncag.core.navigation import NavigationLaw
 from pncag.scenarios.cases import paper_case
 from pncag.scenarios.files import ScenarioError, load_scenario, parse_scenario
-from pncag.sim.config import FixedGain, PaperOptimalGain
+from pncag.model import FixedGain, PaperOptimalGain
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -47,7 +48,7 @@ def test_example_case_I_file_equals_built_in_case():
     for a, b in zip(from_file.encounter.obstacle_velocity + from_file.encounter.ownship_velocity,
                     built_in.encounter.obstacle_velocity + built_in.encounter.ownship_velocity):
         assert a == pytest.approx(b, abs=1e-12)
-    assert from_file.run().summary.min_separation == pytest.approx(built_in.run().summary.min_separation, rel=1e-9)
+    assert run_scenario(from_file).summary.min_separation == pytest.approx(run_scenario(built_in).summary.min_separation, rel=1e-9)
 
 
 def test_degrees_are_converted_once():
@@ -131,7 +132,7 @@ def test_unreadable_files(tmp_path, capsys):
 
 
 def test_library_api_rejects_bad_values_by_name():
-    from pncag.sim.config import Encounter, GuidanceConfig, SimulationConfig
+    from pncag.model import Encounter, GuidanceConfig, SimulationConfig
 
     with pytest.raises(ValueError, match="safety_radius: expected a finite number > 0"):
         GuidanceConfig(safety_radius=float("nan"))

@@ -3,12 +3,11 @@
 import numpy as np
 import pytest
 
-from pncag.core.gains import NoOptimalGainError
 from pncag.scenarios.cases import paper_cases
 from pncag.scenarios.generator import generate_encounters
 from pncag.sim.batch import MemoryEstimateError, check_memory, simulate_batch
-from pncag.sim.config import Encounter, FixedGain, GuidanceConfig, PaperOptimalGain, SimulationConfig
-from pncag.sim.encounter import simulate_encounters
+from pncag.model import Encounter, FixedGain, GuidanceConfig, PaperOptimalGain, SimulationConfig
+from pncag.sim.encounter import simulate_encounter, simulate_encounters
 
 METRICS = (("min_separation", "min_separation"), ("avoidance_time", "avoidance_time"),
            ("accel_integral", "accel_integral"), ("max_accel", "max_accel"), ("max_cross_track", "max_cross_track"),
@@ -124,11 +123,15 @@ def test_memory_estimate_refuses_before_allocating():
         check_memory(10_000_000_000, 6000)
 
 
-def test_no_root_of_33_34_is_reported():
+def test_no_root_of_33_34_flies_the_direct_optimum_as_the_reference_does():
     # K = 0, a tail chase with mu ~ 4 and v_rel a hair inside the cone (xi_0 ~ 1e-9): rhs(33) = 0 < N
-    with pytest.raises(NoOptimalGainError, match="encounter 0"):
-        simulate_batch([[0.0, 0.0]], [[250.0, 0.0]], [[60000.0, 0.0]], [[20000.0, 999.99999]], [[200.0, 0.0]],
-                       weight=0.0)
+    from tests.core.test_supervisor import NO_ROOT
+
+    r = simulate_batch(*(np.array([x]) for x in NO_ROOT), weight=0.0)
+    ref = simulate_encounter(Encounter(*NO_ROOT), GuidanceConfig(gain=PaperOptimalGain(0.0)))
+    assert ref.summary.gain_fallbacks == 1
+    assert r.nav_constant[0] == ref.summary.nav_constant == 2.0  # 1 + 1/sqrt(1 - 0)
+    np.testing.assert_allclose(r.min_separation[0], ref.summary.min_separation, rtol=1e-9)
 
 
 @pytest.mark.slow

@@ -6,9 +6,10 @@ import math
 import numpy as np
 import pytest
 
+from pncag.reproduce import run_scenario
 from pncag.core.guidance import Mode
 from pncag.scenarios.cases import paper_case
-from pncag.sim.config import (
+from pncag.model import (
     Encounter,
     FixedGain,
     GuidanceConfig,
@@ -73,7 +74,7 @@ def test_theta_travel_matches_convergence_theory():
 
 
 def test_relative_speed_is_constant_in_avoidance():
-    res = paper_case("II").run()
+    res = run_scenario(paper_case("II"))
     w = np.hypot(*(res.ownship_velocity - res.obstacle_velocity).T)
     avoid = res.mode == Mode.AVOIDANCE
     np.testing.assert_allclose(w[avoid], w[0], rtol=1e-9)
@@ -142,7 +143,7 @@ def test_pn_navigation_law_reaches_goal():
 
 
 def test_time_series_shapes():
-    res = paper_case("I").run()
+    res = run_scenario(paper_case("I"))
     n = len(res.t)
     assert res.ownship_position.shape == res.obstacle_velocity.shape == (n, 2)
     assert res.mode.shape == res.accel.shape == res.theta.shape == res.psi_rel.shape == res.range.shape == (n,)
@@ -152,6 +153,6 @@ def test_time_series_shapes():
 
 def test_min_separation_is_found_between_samples():
     # the in-step minimum is never above the sampled minimum, and close to it
-    res = paper_case("III").run()
+    res = run_scenario(paper_case("III"))
     assert res.summary.min_separation <= res.range.min()
     assert res.range.min() - res.summary.min_separation < 1.0

@@ -10,9 +10,9 @@ from hypothesis import strategies as st
 from pncag import GuidanceConfig, PaperOptimalGain, paper_cases, simulate_encounters
 from pncag.policies import METHOD_NAMES, AircraftLimits, make_policy
 from pncag.scenarios.generator import generate_encounters
-from pncag.sim.config import Encounter, SimulationConfig
+from pncag.model import Encounter, SimulationConfig
 from pncag.sim.flight import simulate_policy, speed_envelope
-from pncag.sim.intruders import ConstantVelocityIntruders, RecordedIntruders
+from pncag.model import ConstantVelocityIntruders, RecordedIntruders
 
 WIDE = AircraftLimits(accel_limit=1e6, min_speed_ratio=1e-6, max_speed_ratio=1e6)
 

@@ -29,14 +29,20 @@ References
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from dataclasses import dataclass
+from typing import NamedTuple, Union
 
 import numpy as np
 from scipy.optimize import brentq
 
-from .geometry import avoidance_angle, wrap_angle
+from .geometry import wrap_angle
 
 __all__ = [
+    "DEFAULT_NAV_CONSTANT",
+    "DirectOptimalGain",
+    "FixedGain",
+    "Gain",
+    "PaperOptimalGain",
     "ConvergenceError",
     "NoOptimalGainError",
     "PaperOptimum",
@@ -45,7 +51,6 @@ __all__ = [
     "closed_form_optimum",
     "constant_gain_cost",
     "paper_optimal_nav_constant",
-    "paper_gain_at_entry",
     "paper_residual",
     "root_grid",
     "ROOT_GRID_POINTS",
@@ -83,6 +88,55 @@ def check_weight(K: float, name: str = "weight_K") -> float:
     if not math.isfinite(value) or not 0.0 <= value < 1.0:
         raise ValueError(f"{name}: expected a cost weight K in [0, 1) (eqs. (19), (33)), found {K!r}")
     return value
+
+
+#: N used when no other is given: the classic PN value. It satisfies (10), is the optimum of (19) for
+#: K = 0.75, and being above 2 it lets the command fall to zero as the relative path grazes the circle.
+DEFAULT_NAV_CONSTANT = 3.0
+
+
+@dataclass(frozen=True)
+class FixedGain:
+    """A constant navigation constant ``N > 1`` (10), the same in every avoidance episode."""
+
+    nav_constant: float = DEFAULT_NAV_CONSTANT
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "nav_constant", check_nav_constant(self.nav_constant))
+
+
+@dataclass(frozen=True)
+class PaperOptimalGain:
+    """N from the paper's optimality conditions (33)-(34) for the cost weight ``K``.
+
+    It is solved afresh at the start of each avoidance episode from the geometry at that moment, as
+    sec. 4 of the paper intends (:func:`paper_optimal_nav_constant`). Where (33)-(34) have no root with
+    ``N > 1``, the episode flies the direct optimum ``1 + 1/sqrt(1 - K)`` instead, and the episode is
+    counted as a fallback; every simulator does the same (see :mod:`pncag.core.supervisor`).
+    """
+
+    weight: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "weight", check_weight(self.weight))
+
+
+@dataclass(frozen=True)
+class DirectOptimalGain:
+    """The minimiser of the constant-N cost (19), ``N* = 1 + 1/sqrt(1 - K)`` (:func:`closed_form_optimum`)."""
+
+    weight: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "weight", check_weight(self.weight))
+
+    @property
+    def nav_constant(self) -> float:
+        return closed_form_optimum(self.weight)
+
+
+#: The choice of navigation constant, one type across the library, the CLI and the scenario files.
+Gain = Union[FixedGain, PaperOptimalGain, DirectOptimalGain]
 
 
 def closed_form_optimum(K: float) -> float:
@@ -215,21 +269,3 @@ def paper_optimal_nav_constant(
     N = float(roots[int(np.argmin(costs))])
     rhs, theta_f, mu = _rhs33(N, *args)
     return PaperOptimum(N=N, theta_f=float(wrap_angle(theta_f)), mu=mu, residual=abs(N - rhs), roots=tuple(roots))
-
-
-def paper_gain_at_entry(K: float, r, v_rel, v_T, R_P: float, side: float) -> float:
-    """N of (33)-(34) for one encounter entering avoidance.
-
-    ``r``, ``v_rel`` and ``v_T`` are 2-vectors at the moment of entry and
-    ``side`` the tangent chosen (:func:`pncag.core.geometry.avoidance_side`);
-    theta_0 is the direction of that tangent.
-    """
-    theta0 = avoidance_angle(np.asarray(r, dtype=float), R_P, side)
-    return paper_optimal_nav_constant(
-        K,
-        theta_0=float(theta0),
-        psi_rel_0=math.atan2(v_rel[1], v_rel[0]),
-        rel_speed=math.hypot(v_rel[0], v_rel[1]),
-        obstacle_speed=math.hypot(v_T[0], v_T[1]),
-        obstacle_heading=math.atan2(v_T[1], v_T[0]),
-    ).N

@@ -50,7 +50,7 @@ __all__ = [
 ]
 
 #: Relative floor on the tangent length (times R_P) that only guards 0/0.
-_LENGTH_GUARD = 1e-9
+LENGTH_GUARD = 1e-9
 
 
 class Mode(IntEnum):
@@ -114,7 +114,7 @@ def theta_dot(
     v_rel = np.asarray(v_rel, dtype=float)
     R_P = np.asarray(R_P, dtype=float)
     u = avoidance_direction(r, R_P, side)
-    L = np.maximum(np.maximum(tangent_length(norm2(r), R_P), min_length), _LENGTH_GUARD * R_P)
+    L = np.maximum(np.maximum(tangent_length(norm2(r), R_P), min_length), LENGTH_GUARD * R_P)
     # |v_rel| sin(theta - psi_rel) = v_rel x u_theta
     return cross2(v_rel, u) / L
 

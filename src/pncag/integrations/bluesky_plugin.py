@@ -53,14 +53,16 @@ from bluesky.tools.aero import vcas2tas
 from bluesky.traffic.asas import ConflictResolution
 
 # absolute imports: BlueSky imports this file as bluesky.plugins.<name>
-from pncag.core.geometry import avoidance_side
+import pymap3d
+
+from pncag.core.gains import FixedGain
 from pncag.core.guidance import avoidance_complete, pncag_command
+from pncag.core.supervisor import start_episode
 
 __all__ = ["init_plugin", "PNCAG", "NAV_CONSTANT"]
 
 #: Navigation constant N used inside BlueSky (the library's default).
 NAV_CONSTANT = 3.0
-_EARTH_RADIUS = 6371000.0
 
 
 def init_plugin():
@@ -70,13 +72,14 @@ def init_plugin():
 
 
 def _relative(ownship, intruder, i: np.ndarray, j: np.ndarray):
-    """Line of sight r (east, north) [m] and v_rel = v_own - v_intruder [m/s], flat earth at the ownship."""
-    lat_i, lat_j = ownship.lat[i], intruder.lat[j]
-    east = _EARTH_RADIUS * np.radians(intruder.lon[j] - ownship.lon[i]) * np.cos(np.radians(0.5 * (lat_i + lat_j)))
-    north = _EARTH_RADIUS * np.radians(lat_j - lat_i)
+    """Line of sight r (east, north) [m] in the ownship's local ENU frame (WGS-84, pymap3d), v_rel = v_own -
+    v_intruder and the intruder's velocity v_T [m/s]."""
+    zero = np.zeros(len(i))
+    east, north, _ = pymap3d.geodetic2enu(intruder.lat[j], intruder.lon[j], zero, ownship.lat[i], ownship.lon[i], zero)
     r = np.stack([east, north], axis=-1)
-    v_rel = np.stack([ownship.gseast[i] - intruder.gseast[j], ownship.gsnorth[i] - intruder.gsnorth[j]], axis=-1)
-    return r, v_rel
+    v_T = np.stack([intruder.gseast[j], intruder.gsnorth[j]], axis=-1)
+    v_rel = np.stack([ownship.gseast[i], ownship.gsnorth[i]], axis=-1) - v_T
+    return r, v_rel, v_T
 
 
 class PNCAG(ConflictResolution):
@@ -84,15 +87,15 @@ class PNCAG(ConflictResolution):
 
     def __init__(self):
         super().__init__()
-        self.nav_constant = NAV_CONSTANT
-        # latched tangent of each resolving aircraft, by callsign (+1 left, -1 right). Not a traffic
-        # array: BlueSky 1.1.1 resizes every traffic array of a subclass twice when it is created with
-        # traffic present.
-        self.side = {}
+        self.gain = FixedGain(NAV_CONSTANT)
+        # latched episode of each resolving aircraft, by callsign: (side +1 left / -1 right, N), from the
+        # supervisor. Not a traffic array: BlueSky 1.1.1 resizes every traffic array of a subclass twice
+        # when it is created with traffic present.
+        self.episode = {}
 
     def reset(self):
         super().reset()
-        self.side.clear()
+        self.episode.clear()
 
     def _zone(self, conf, i, j):
         return np.maximum(conf.rpz[i], conf.rpz[j]) * self.resofach
@@ -113,12 +116,16 @@ class PNCAG(ConflictResolution):
         order = np.lexsort((dist, tcpa, idx[:, 0]))
         first = np.r_[True, idx[order[1:], 0] != idx[order[:-1], 0]]
         own, intr = idx[order[first], 0], idx[order[first], 1]
-        r, v_rel = _relative(ownship, intruder, own, intr)
+        r, v_rel, v_T = _relative(ownship, intruder, own, intr)
         R_P = self._zone(conf, own, intr)
-        nearer = avoidance_side(r, v_rel)
-        side = np.array([self.side.setdefault(ownship.id[i], float(s)) for i, s in zip(own, nearer)])
+        new = np.array([ownship.id[i] not in self.episode for i in own], dtype=bool)
+        if new.any():
+            ep = start_episode(r[new], v_rel[new], v_T[new], R_P[new], self.gain)
+            for i, s, n in zip(own[new], ep.side, ep.nav_constant):
+                self.episode[ownship.id[i]] = (float(s), float(n))
+        side, N = np.array([self.episode[ownship.id[i]] for i in own]).T
         dt = float(bs.settings.asas_dt)
-        cmd = pncag_command(r, v_rel, R_P, self.nav_constant, side, dt=dt)
+        cmd = pncag_command(r, v_rel, R_P, N, side, dt=dt)
         v_east = ownship.gseast[own] + cmd.accel_vec[:, 0] * dt
         v_north = ownship.gsnorth[own] + cmd.accel_vec[:, 1] * dt
         trk[own] = np.degrees(np.arctan2(v_east, v_north)) % 360.0
@@ -146,7 +153,7 @@ class PNCAG(ConflictResolution):
         both = (i >= 0) & (j >= 0)
         complete = np.ones(len(pairs), dtype=bool)
         if both.any():
-            r, v_rel = _relative(ownship, intruder, i[both], j[both])
+            r, v_rel, _ = _relative(ownship, intruder, i[both], j[both])
             complete[both] = avoidance_complete(r, v_rel, self._zone(conf, i[both], j[both]))
         still = {}
         for k in range(len(pairs)):
@@ -156,7 +163,7 @@ class PNCAG(ConflictResolution):
         for own_i, active in still.items():
             self.active[own_i] = active
             if not active:
-                self.side.pop(ownship.id[own_i], None)
+                self.episode.pop(ownship.id[own_i], None)
                 route = bs.traf.ap.route[own_i]
                 iwp = route.findact(own_i)
                 if iwp != -1:

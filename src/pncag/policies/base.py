@@ -38,7 +38,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..core.geometry import norm2
-from ..sim.config import NavigationConfig, check_positive
+from ..model import NavigationConfig, check_positive
 
 __all__ = [
     "STANDARD_GRAVITY",

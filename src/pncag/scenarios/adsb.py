@@ -23,7 +23,7 @@ file, the row (data rows counted from 1, in file order) and the column:
 recorded track: it flies straight at constant speed through the point where
 the recorded aircraft is at a chosen time, so that without avoidance they
 would meet there. The intruder replays the track
-(:class:`pncag.sim.intruders.RecordedIntruders`), so its velocity is not
+(:class:`pncag.model.intruders.RecordedIntruders`), so its velocity is not
 constant: this tests PNCAG's constant-velocity assumption.
 """
 
@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..sim.intruders import RecordedIntruders
+from ..model.intruders import RecordedIntruders
 
 __all__ = [
     "DEFAULT_MAX_GAP_S",

@@ -7,14 +7,14 @@ heading of Case I as pi/2, but its start and target positions,
 (-10, 10) km to (10, 10) km, mean heading 0 (east); heading 0 is used
 (PAPER_NOTES 4). In all three cases the aircraft are on collision courses
 that meet at (0, 10) km. The paper gives no safety distance, so the
-default R_P = 1000 m applies (:mod:`pncag.sim.config`).
+default R_P = 1000 m applies (:mod:`pncag.model.options`).
 """
 
 from __future__ import annotations
 
 import math
 
-from ..sim.config import Encounter
+from ..model import Encounter
 from .model import Scenario
 
 __all__ = ["CASE_NAMES", "paper_case", "paper_cases"]

@@ -47,7 +47,7 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 from ..core.navigation import NavigationLaw
-from ..sim.config import (
+from ..model import (
     DEFAULT_NAV_CONSTANT,
     DEFAULT_SAFETY_RADIUS,
     Encounter,

@@ -1,11 +1,14 @@
-"""A named scenario: one encounter and the options to simulate it."""
+"""A named scenario: one encounter and the options to simulate it.
+
+A scenario is data; :func:`pncag.reproduce.run_scenario` simulates it.
+"""
 
 from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
 
-from ..sim.config import (
+from ..model import (
     Encounter,
     FixedGain,
     GuidanceConfig,
@@ -13,7 +16,6 @@ from ..sim.config import (
     PaperOptimalGain,
     SimulationConfig,
 )
-from ..sim.encounter import EncounterResult, simulate_encounter
 
 __all__ = ["Scenario"]
 
@@ -36,10 +38,6 @@ class Scenario:
     guidance: GuidanceConfig = field(default_factory=GuidanceConfig)
     navigation: NavigationConfig = field(default_factory=NavigationConfig)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
-
-    def run(self) -> EncounterResult:
-        """Simulate the scenario (:func:`pncag.sim.encounter.simulate_encounter`)."""
-        return simulate_encounter(self.encounter, self.guidance, self.navigation, self.simulation)
 
     def with_options(
         self,

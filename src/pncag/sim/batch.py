@@ -29,10 +29,9 @@ from typing import Callable
 import numba
 import numpy as np
 
-from ..core.gains import NoOptimalGainError
 from ..core.navigation import NavigationLaw
 from . import kernels as K_
-from .config import DEFAULT_NAV_CONSTANT, DEFAULT_SAFETY_RADIUS, NavigationConfig, SimulationConfig, check_vectors
+from ..model import DEFAULT_NAV_CONSTANT, DEFAULT_SAFETY_RADIUS, NavigationConfig, SimulationConfig, check_vectors
 
 __all__ = ["BatchResult", "MemoryEstimateError", "simulate_batch", "memory_estimate", "check_memory", "compile_engine"]
 
@@ -193,7 +192,8 @@ def simulate_batch(
         N > 1 (10); default 3.
     weight : float or array_like, shape (M,), optional
         K in [0, 1): N from (33)-(34) at the start of each avoidance
-        episode. Excludes ``nav_constant``.
+        episode (the direct optimum where they have no root, as in
+        :mod:`pncag.core.supervisor`). Excludes ``nav_constant``.
     accel_limit : float or array_like, shape (M,), optional
         ``|a|`` limit [m/s^2]; None or inf for none.
     navigation, simulation : optional
@@ -225,8 +225,6 @@ def simulate_batch(
     MemoryEstimateError
         If the estimated memory exceeds the memory available, before
         anything is allocated.
-    NoOptimalGainError
-        If ``weight`` is given and (33)-(34) have no root for an encounter.
     """
     navigation = navigation or NavigationConfig()
     simulation = simulation or SimulationConfig()
@@ -312,15 +310,6 @@ def simulate_batch(
                          rec_Y, rec_mode, rec_a)
         finally:
             numba.set_parallel_chunksize(chunk)
-        if weight is not None:
-            span = slice(int(lo[0]), int(hi[-1]))
-            bad = (I[K_.I_ENTRIES, span] > 0) & np.isnan(F[K_.F_N, span])
-            if bad.any():
-                i = int(I[K_.I_ORIG, span][np.flatnonzero(bad)[0]])
-                raise NoOptimalGainError(
-                    f"weight: eqs. (33)-(34) have no root with N > 1 (eq. (10)) for encounter {i} (K = {Kw[i]}); "
-                    "give nav_constant instead or a larger K"
-                )
         if progress is not None:
             progress(int(hi[-1]), M)
     # the tiles moved finished encounters behind active ones: put every encounter back in its place

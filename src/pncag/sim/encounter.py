@@ -6,10 +6,11 @@ fixed-step RK4 on the Cartesian point-mass model
 (:mod:`pncag.core.dynamics`). At the start of every step the mode logic of
 Table 1 and sec. 2.2 (:func:`pncag.core.guidance.next_mode`) decides the
 mode, which is then held over the step; the command itself is evaluated at
-every RK4 stage. When avoidance starts, the tangent (left or right) is
-chosen and latched for the episode, and with
-:class:`~pncag.sim.config.PaperOptimalGain` the navigation constant is
-computed from (33)-(34) at that moment.
+every RK4 stage. When avoidance starts, the supervisor
+(:func:`pncag.core.supervisor.start_episode`) latches the tangent (left or
+right) and the navigation constant for the episode; with
+:class:`~pncag.core.gains.PaperOptimalGain` it is computed from (33)-(34) at
+that moment.
 
 The minimum separation is found between samples, on the cubic Hermite path
 through the end points of each step (:func:`~pncag.core.geometry.segment_min_distance`);
@@ -31,7 +32,6 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..core.dynamics import pack_state, point_mass_derivative, rk4_step, unpack_state
-from ..core.gains import paper_gain_at_entry
 from ..core.geometry import (
     avoidance_angle,
     avoidance_side,
@@ -39,14 +39,13 @@ from ..core.geometry import (
     norm2,
     segment_min_distance,
 )
-from ..core.guidance import Mode, next_mode, pncag_command
+from ..core.guidance import Mode, pncag_command
 from ..core.navigation import navigation_command
-from .config import (
+from ..core.supervisor import start_episode, transition
+from ..model import (
     Encounter,
-    FixedGain,
     GuidanceConfig,
     NavigationConfig,
-    PaperOptimalGain,
     SimulationConfig,
 )
 
@@ -81,7 +80,10 @@ class EncounterSummary:
     nav_constant : float or None
         N of the first avoidance episode (None if there was none).
     weight : float or None
-        K, when N came from (33)-(34).
+        K, when N came from the cost (19): (33)-(34) or the direct optimum.
+    gain_fallbacks : int
+        Avoidance episodes in which (33)-(34) had no root and the direct optimum was flown
+        (:mod:`pncag.core.supervisor`).
     avoidance_entries, avoidance_exits : int
     theta_travel : float
         ``integral |theta_dot| dt`` over avoidance [rad]; the cost (19) of a
@@ -104,6 +106,7 @@ class EncounterSummary:
     final_speed: float
     nav_constant: float | None
     weight: float | None
+    gain_fallbacks: int
     avoidance_entries: int
     avoidance_exits: int
     theta_travel: float
@@ -208,7 +211,7 @@ def simulate_encounter(
     encounter : Encounter
         Initial states and goal.
     guidance, navigation, simulation : optional
-        Defaults as in :mod:`pncag.sim.config`.
+        Defaults as in :mod:`pncag.model.options`.
     stop_after_avoidance : bool
         End the run when the first avoidance episode ends (used by the
         closed-loop gain optimiser).
@@ -260,8 +263,8 @@ def simulate_encounters(
 
     R_P = np.array([g.safety_radius for g in guidances])
     a_lim = np.array([np.inf if g.accel_limit is None else g.accel_limit for g in guidances])
-    fixed_N = np.array([g.gain.nav_constant if isinstance(g.gain, FixedGain) else np.nan for g in guidances])
-    weight = np.array([g.gain.weight if isinstance(g.gain, PaperOptimalGain) else np.nan for g in guidances])
+    gains = [g.gain for g in guidances]
+    weight = np.array([getattr(g, "weight", np.nan) for g in gains])
     goal = np.array([e.goal for e in encounters])
     start = np.array([e.ownship_position for e in encounters])
     y = pack_state(
@@ -277,6 +280,7 @@ def simulate_encounters(
     first_N = np.full(M, np.nan)
     xi_0 = np.full(M, np.nan)
     entries = np.zeros(M, dtype=int)
+    fallbacks = np.zeros(M, dtype=int)
     exits = np.zeros(M, dtype=int)
     active = np.ones(M, dtype=bool)
     end_index = np.zeros(M, dtype=int)
@@ -311,18 +315,16 @@ def simulate_encounters(
         p, v, p_T, v_T = unpack_state(y)
         r = p_T - p
         v_rel = v - v_T
-        new_mode = np.where(active, next_mode(mode, r, v_rel, R_P), mode).astype(np.int8)
-        entering = (new_mode == _AVOID) & (mode != _AVOID)
-        leaving = (new_mode != _AVOID) & (mode == _AVOID)
+        new_mode, entering, leaving = transition(mode, r, v_rel, R_P, active)
         if entering.any():
-            side = np.where(entering, avoidance_side(r, v_rel), side)
-            theta0 = avoidance_angle(r, R_P, side)
-            N = np.where(entering, fixed_N, N)
-            for i in np.flatnonzero(entering & np.isnan(fixed_N)):
-                N[i] = paper_gain_at_entry(weight[i], r[i], v_rel[i], v_T[i], R_P[i], side[i])
-            fresh = entering & np.isnan(first_N)
-            first_N = np.where(fresh, N, first_N)
-            xi_0 = np.where(fresh, np.remainder(theta0 - np.arctan2(v_rel[:, 1], v_rel[:, 0]) + math.pi, 2 * math.pi) - math.pi, xi_0)
+            idx = np.flatnonzero(entering)
+            ep = start_episode(r[idx], v_rel[idx], v_T[idx], R_P[idx], [gains[i] for i in idx])
+            side[idx] = ep.side
+            N[idx] = ep.nav_constant
+            fallbacks[idx] += ep.fallback
+            fresh = np.isnan(first_N[idx])
+            first_N[idx[fresh]] = ep.nav_constant[fresh]
+            xi_0[idx[fresh]] = ep.xi_0[fresh]
             entries += entering
         exits += leaving
         mode = new_mode
@@ -390,6 +392,7 @@ def simulate_encounters(
             final_speed=float(norm2(vel[-1])),
             nav_constant=None if math.isnan(first_N[i]) else float(first_N[i]),
             weight=None if math.isnan(weight[i]) else float(weight[i]),
+            gain_fallbacks=int(fallbacks[i]),
             avoidance_entries=int(entries[i]),
             avoidance_exits=int(exits[i]),
             theta_travel=float(theta_travel[i]),

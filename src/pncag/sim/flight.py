@@ -4,7 +4,7 @@
 :class:`~pncag.policies.base.Policy`. The ownship is the point mass of
 :mod:`pncag.core.dynamics` (``dp/dt = v``, ``dv/dt = a``), integrated with
 fixed-step RK4; the intruders move as an
-:class:`~pncag.sim.intruders.IntruderModel` says (constant velocity, or a
+:class:`~pncag.model.intruders.IntruderModel` says (constant velocity, or a
 recorded track). Each step:
 
 1. the policy decides from the states at the start of the step;
@@ -44,9 +44,9 @@ import numpy as np
 from ..core.geometry import cross2, norm2
 from ..core.navigation import navigation_command
 from ..policies.base import AircraftLimits, CommandKind, Policy, PolicyContext, clip_norm, clip_speed
-from .config import NavigationConfig, SimulationConfig, check_vectors
+from ..model import NavigationConfig, SimulationConfig, check_vectors
 from .encounter import step_closest_approach
-from .intruders import ConstantVelocityIntruders, IntruderModel
+from ..model.intruders import ConstantVelocityIntruders, IntruderModel
 
 __all__ = ["FlightResult", "simulate_policy", "speed_envelope"]
 
@@ -129,7 +129,7 @@ def simulate_policy(
         ``R_P`` [m].
     limits : AircraftLimits, optional
     navigation, simulation : optional
-        As for the reference simulator (:mod:`pncag.sim.config`).
+        As for the reference simulator (:mod:`pncag.model.options`).
     record : sequence of int, optional
         Encounters whose trajectories to keep.
     progress : callable, optional

@@ -56,7 +56,7 @@ from numba import njit, prange
 __all__ = ["run_tiles", "paper_gain", "F_COLUMNS", "I_COLUMNS"]
 
 TIE_TOLERANCE = 1e-9  # pncag.core.geometry.TIE_TOLERANCE
-LENGTH_GUARD = 1e-9  # pncag.core.guidance._LENGTH_GUARD
+LENGTH_GUARD = 1e-9  # pncag.core.guidance.LENGTH_GUARD
 ROOT_GRID_POINTS = 4000  # pncag.core.gains.ROOT_GRID_POINTS
 DMOD = 1219.2  # DO-365: 4000 ft
 HMD_STAR = 1219.2  # DO-365: 4000 ft
@@ -105,7 +105,7 @@ def _rhs33(N, K, theta_0, xi_0, w, vT, psiT):
 def paper_gain(K, theta_0, psi_rel_0, w, vT, psiT):
     """Root of (33)-(34) of least cost, as :func:`pncag.core.gains.paper_optimal_nav_constant`.
 
-    Returns NaN when there is no root (the caller reports it).
+    Returns NaN when there is no root; :func:`_start_episode` then flies the direct optimum.
     """
     xi_0 = _wrap(theta_0 - psi_rel_0)
     mu_max = abs(vT) / w
@@ -558,6 +558,9 @@ def _start_episode(i, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, 
     else:
         N_ep = paper_gain(f_k[i], theta0, math.atan2(wy, wx), w, math.sqrt(tvx[i] * tvx[i] + tvy[i] * tvy[i]),
                           math.atan2(tvy[i], tvx[i]))
+        if math.isnan(N_ep):
+            # no root of (33)-(34): the direct optimum of (19), as pncag.core.supervisor.episode_gain
+            N_ep = 1.0 + 1.0 / math.sqrt(1.0 - f_k[i])
     f_n[i] = N_ep
     if math.isnan(f_first_n[i]):
         f_first_n[i] = N_ep

@@ -22,9 +22,9 @@ from typing import NamedTuple
 import numpy as np
 
 from ..core.gains import check_weight, closed_form_optimum, paper_optimal_nav_constant
-from ..core.geometry import avoidance_angle, avoidance_side
+from ..core.supervisor import start_episode
 from ..core.guidance import Mode
-from .config import Encounter, FixedGain, GuidanceConfig, NavigationConfig, SimulationConfig
+from ..model import Encounter, FixedGain, GuidanceConfig, NavigationConfig, SimulationConfig
 from .encounter import simulate_encounter, simulate_encounters
 
 __all__ = [
@@ -180,15 +180,15 @@ def avoidance_start(
     r = res.obstacle_position[i] - res.ownship_position[i]
     v_rel = res.ownship_velocity[i] - res.obstacle_velocity[i]
     v_T = res.obstacle_velocity[i]
-    side = float(avoidance_side(r, v_rel))
+    ep = start_episode(r, v_rel, v_T, guidance.safety_radius, FixedGain())
     return AvoidanceStart(
         t=float(res.t[i]),
-        theta_0=float(avoidance_angle(r, guidance.safety_radius, side)),
+        theta_0=float(ep.theta_0[0]),
         psi_rel_0=math.atan2(v_rel[1], v_rel[0]),
         rel_speed=math.hypot(v_rel[0], v_rel[1]),
         obstacle_speed=math.hypot(v_T[0], v_T[1]),
         obstacle_heading=math.atan2(v_T[1], v_T[0]),
-        side=side,
+        side=float(ep.side[0]),
     )
 
 

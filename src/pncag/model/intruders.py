@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
-from .config import check_vectors
+from .validate import check_vectors
 
 __all__ = ["IntruderModel", "ConstantVelocityIntruders", "RecordedIntruders"]
 

@@ -1,0 +1,102 @@
+"""The field's safety metrics, as NumPy functions of results and trajectories, and their intervals.
+
+Every simulator's result is scored here; the batch engine computes the same quantities on the fly
+(:mod:`pncag.sim.kernels`), and the test suite checks its streamed values against these functions.
+
+Definitions
+-----------
+* **Loss of separation** (``los``): minimum separation below ``R_P`` by more than
+  :data:`LOS_TOLERANCE` (relative). PNCAG steers the relative path onto the tangent of the safety
+  circle, so a resolved encounter grazes ``R_P`` to within about 1e-8 ``R_P`` of discretisation
+  error; the tolerance keeps that from counting as a loss.
+* **NMAC** (``nmac``): horizontal separation below 500 ft (:data:`NMAC_DISTANCE`, 152.4 m). The
+  vertical criterion (100 ft) joins when the model becomes 3-D.
+* **DO-365 horizontal well clear** (``well_clear_violation``): RTCA DO-365 with
+  ``DMOD = HMD* = 4000 ft`` and modified tau ``tau* = 35 s``, at every sample. It is violated when the
+  range is within DMOD, or when the aircraft are closing with
+  ``tau_mod = (r^2 - DMOD^2) / (r . v_rel) <= tau*`` and the predicted horizontal miss distance
+  ``|r x v_rel| / |v_rel| <= HMD*``.
+* **Rates** come with 95 % Wilson score intervals (:func:`wilson_interval`, from
+  :func:`scipy.stats.binomtest`).
+
+References
+----------
+.. [1] RTCA DO-365, "Minimum Operational Performance Standards for Detect and Avoid Systems", 2017:
+   the horizontal well-clear definition (DMOD, HMD*, modified tau).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.stats import binomtest
+
+__all__ = [
+    "DMOD",
+    "HMD_STAR",
+    "LOS_TOLERANCE",
+    "NMAC_DISTANCE",
+    "TAU_MOD_STAR",
+    "horizontal_well_clear_violation",
+    "loss_of_separation",
+    "near_mid_air_collision",
+    "rate_with_interval",
+    "wilson_interval",
+]
+
+LOS_TOLERANCE = 1e-4
+NMAC_DISTANCE = 152.4  # 500 ft
+DMOD = 1219.2  # DO-365: 4000 ft
+HMD_STAR = 1219.2  # DO-365: 4000 ft
+TAU_MOD_STAR = 35.0  # DO-365: 35 s
+
+
+def loss_of_separation(min_separation, safety_radius) -> np.ndarray:
+    """Minimum separation below ``R_P`` by more than :data:`LOS_TOLERANCE` (relative)."""
+    return np.asarray(min_separation) < np.asarray(safety_radius) * (1.0 - LOS_TOLERANCE)
+
+
+def near_mid_air_collision(min_separation) -> np.ndarray:
+    """Horizontal minimum separation below :data:`NMAC_DISTANCE` (500 ft)."""
+    return np.asarray(min_separation) < NMAC_DISTANCE
+
+
+def horizontal_well_clear_violation(r, v_rel) -> np.ndarray:
+    """DO-365 horizontal well clear violated, sample by sample (see the module docs).
+
+    Parameters
+    ----------
+    r : ndarray, shape (..., 2)
+        Line of sight, intruder minus ownship position [m].
+    v_rel : ndarray, shape (..., 2)
+        Relative velocity, ownship minus intruder [m/s] (so ``r . v_rel > 0`` is closing).
+
+    Returns
+    -------
+    ndarray of bool, shape (...)
+        Reduce over the sample axis with ``.any(axis=-1)`` for the per-encounter flag.
+    """
+    r = np.asarray(r, dtype=float)
+    v_rel = np.asarray(v_rel, dtype=float)
+    R2 = np.einsum("...i,...i->...", r, r)
+    dot = np.einsum("...i,...i->...", r, v_rel)
+    w2 = np.einsum("...i,...i->...", v_rel, v_rel)
+    cross = r[..., 0] * v_rel[..., 1] - r[..., 1] * v_rel[..., 0]
+    near = R2 <= DMOD * DMOD
+    # tau_mod = (R^2 - DMOD^2) / (r . v_rel) <= tau*, written without the division; HMD = |r x v_rel| / |v_rel|
+    closing = (dot > 0.0) & (R2 - DMOD * DMOD <= TAU_MOD_STAR * dot) & (cross * cross <= HMD_STAR**2 * w2)
+    return near | closing
+
+
+def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion (:meth:`scipy.stats.BinomTestResult.proportion_ci`)."""
+    if n <= 0:
+        raise ValueError(f"n: expected at least one trial, found {n}")
+    ci = binomtest(int(successes), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
+    return float(ci.low), float(ci.high)
+
+
+def rate_with_interval(flags) -> tuple[float, list[float]]:
+    """The rate of True in ``flags`` and its 95 % Wilson interval."""
+    flags = np.asarray(flags, dtype=bool)
+    k, n = int(flags.sum()), flags.size
+    return k / n, list(wilson_interval(k, n))

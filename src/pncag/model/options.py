@@ -1,0 +1,110 @@
+"""Options of a simulation (guidance, navigation, integration), as frozen dataclasses.
+
+Defaults that the paper does not give (PAPER_NOTES 5), each documented here
+and each a parameter:
+
+* safety distance ``R_P = 1000 m``;
+* navigation constant ``N = 3``, the classic PN value: it satisfies (10),
+  is the optimum of (19) for ``K = 0.75`` (``N* = 1 + 1/sqrt(1-K)``), and
+  being above 2 it lets the command fall to zero as the relative path grazes
+  the safety circle (see :func:`pncag.core.guidance.pncag_command`);
+* no acceleration limit (the paper has none);
+* heading pursuit (sine form) in navigation mode with gain 0.2 1/s and a turn-rate
+  limit of 3 deg/s (the standard-rate turn); goal tolerance 50 m;
+* RK4 step ``dt = 0.1 s`` and ``t_max = 600 s``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from ..core.gains import DEFAULT_NAV_CONSTANT, DirectOptimalGain, FixedGain, Gain, PaperOptimalGain
+from ..core.navigation import NavigationLaw
+from .validate import check_positive
+
+__all__ = [
+    "DEFAULT_NAV_CONSTANT",
+    "DEFAULT_SAFETY_RADIUS",
+    "DirectOptimalGain",
+    "FixedGain",
+    "Gain",
+    "GuidanceConfig",
+    "NavigationConfig",
+    "PaperOptimalGain",
+    "SimulationConfig",
+]
+
+DEFAULT_SAFETY_RADIUS = 1000.0
+
+
+@dataclass(frozen=True)
+class GuidanceConfig:
+    """PNCAG parameters.
+
+    Attributes
+    ----------
+    safety_radius : float
+        ``R_P`` [m].
+    gain : FixedGain, PaperOptimalGain or DirectOptimalGain
+        The navigation constant (:mod:`pncag.core.gains`).
+    accel_limit : float or None
+        Saturation of the commanded ``|a|`` [m/s^2], in both modes.
+    """
+
+    safety_radius: float = DEFAULT_SAFETY_RADIUS
+    gain: Gain = field(default_factory=FixedGain)
+    accel_limit: float | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "safety_radius", check_positive("safety_radius", self.safety_radius))
+        if self.accel_limit is not None:
+            object.__setattr__(self, "accel_limit", check_positive("accel_limit", self.accel_limit))
+        if not isinstance(self.gain, (FixedGain, PaperOptimalGain, DirectOptimalGain)):
+            raise TypeError(
+                f"gain: expected FixedGain, PaperOptimalGain or DirectOptimalGain, found {type(self.gain).__name__}"
+            )
+
+
+@dataclass(frozen=True)
+class NavigationConfig:
+    """Navigation-mode parameters (see :mod:`pncag.core.navigation`).
+
+    Attributes
+    ----------
+    law : NavigationLaw
+    gain : float or None
+        Pursuit gain [1/s] (default 0.2) or PN constant (default 3).
+    max_turn_rate : float
+        [rad/s], default 3 deg/s.
+    goal_tolerance : float
+        The run ends when the ownship passes within this distance of its
+        goal [m].
+    """
+
+    law: NavigationLaw = NavigationLaw.PURSUIT
+    gain: float | None = None
+    max_turn_rate: float = math.radians(3.0)
+    goal_tolerance: float = 50.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "law", NavigationLaw(self.law))
+        if self.gain is None:
+            object.__setattr__(self, "gain", 0.2 if self.law is NavigationLaw.PURSUIT else 3.0)
+        object.__setattr__(self, "gain", check_positive("gain", self.gain))
+        object.__setattr__(self, "max_turn_rate", check_positive("max_turn_rate", self.max_turn_rate))
+        object.__setattr__(self, "goal_tolerance", check_positive("goal_tolerance", self.goal_tolerance))
+
+
+@dataclass(frozen=True)
+class SimulationConfig:
+    """Integration step ``dt`` [s] (fixed-step RK4) and end time ``t_max`` [s]."""
+
+    dt: float = 0.1
+    t_max: float = 600.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "dt", check_positive("dt", self.dt))
+        object.__setattr__(self, "t_max", check_positive("t_max", self.t_max))
+        if self.dt >= self.t_max:
+            raise ValueError(f"dt: expected dt < t_max = {self.t_max}, found {self.dt}")

@@ -1,0 +1,47 @@
+"""Validation rules of the model, stated once.
+
+Every public constructor (the option dataclasses, :class:`~pncag.model.encounter.Encounter`, the
+batch engine, the policy simulator, the scenario files and the CLI options) checks its numbers through
+these functions, so that one rule gives one message: the name of the field or option, what was
+expected and what was found.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["check_positive", "check_vector", "check_vectors"]
+
+
+def check_positive(name: str, value: float) -> float:
+    """``value`` as a float, or a ValueError naming ``name`` unless it is finite and > 0."""
+    value = float(value)
+    if not math.isfinite(value) or value <= 0.0:
+        raise ValueError(f"{name}: expected a finite number > 0, found {value!r}")
+    return value
+
+
+def check_vectors(name: str, value, M: int | None = None) -> np.ndarray:
+    """``value`` as a contiguous float array of shape (M, 2) (any M if None), or a ValueError naming
+    ``name``, the shape expected and found, or the first row that is not finite."""
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim != 2 or arr.shape[1] != 2 or (M is not None and arr.shape[0] != M):
+        want = f"({M}, 2)" if M is not None else "(M, 2)"
+        raise ValueError(f"{name}: expected an array of shape {want}, found shape {arr.shape}")
+    bad = ~np.isfinite(arr).all(axis=1)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ValueError(f"{name}: expected finite numbers, found {arr[i].tolist()} at row {i} ({int(bad.sum())} rows)")
+    return np.ascontiguousarray(arr)
+
+
+def check_vector(name: str, value) -> tuple[float, float]:
+    """``value`` as a pair of floats, or a ValueError naming ``name`` unless it is 2 finite numbers."""
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (2,):
+        raise ValueError(f"{name}: expected a vector of 2 numbers, found shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name}: expected finite numbers, found {arr.tolist()}")
+    return (float(arr[0]), float(arr[1]))
