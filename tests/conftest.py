@@ -7,12 +7,14 @@ suite draws the same examples.
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 
 from pncag.model import Encounter
+from pncag.sim.result import COLUMNS
 
 settings.register_profile(
     "pncag",
@@ -61,3 +63,9 @@ def conflicts(draw, max_miss_ratio: float = 0.9, safety_radius: float = 1000.0):
     heading = draw(st.floats(-math.pi, math.pi))
     side = draw(st.sampled_from([1.0, -1.0]))
     return conflict_encounter(miss, t_cpa, own_speed, heading, obs_speed, rel_heading, side)
+
+
+def row(result, i: int = 0) -> SimpleNamespace:
+    """Encounter ``i`` of a SimulationResult as scalars, by field name (plus ``arrived``)."""
+    values = {name: np.asarray(getattr(result, name))[i].item() for name in COLUMNS}
+    return SimpleNamespace(**values, arrived=bool(result.arrived[i]))

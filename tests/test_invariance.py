@@ -14,14 +14,14 @@ from hypothesis import strategies as st
 from pncag.model import FixedGain, GuidanceConfig, PaperOptimalGain, SimulationConfig
 from pncag.sim.encounter import simulate_encounter, simulate_encounters
 
-from .conftest import conflicts
+from .conftest import conflicts, row
 
 SIM = SimulationConfig(dt=0.2, t_max=400.0)
 shifts = st.tuples(st.floats(-5e4, 5e4), st.floats(-5e4, 5e4))
 
 
 def _scalars(res):
-    s = res.summary
+    s = row(res)
     return {"N": s.nav_constant, "min_separation": s.min_separation, "avoidance_time": s.avoidance_time,
             "accel_integral": s.accel_integral}
 
@@ -40,9 +40,9 @@ def _variants(enc, rot, shift):
 @given(conflicts(), st.floats(-math.pi, math.pi), shifts, st.floats(2.2, 6.0))
 def test_fixed_gain_results_are_frame_free(enc, rot, shift, N):
     results = simulate_encounters(_variants(enc, rot, shift), GuidanceConfig(gain=FixedGain(N)), simulation=SIM)
-    base = _scalars(results[0])
-    assert results[0].summary.avoidance_entries >= 1
-    for res in results[1:]:
+    base = _scalars(results)
+    assert results.avoidance_entries[0] >= 1
+    for res in results.split()[1:]:
         _assert_same(base, _scalars(res))
 
 
@@ -50,9 +50,9 @@ def test_fixed_gain_results_are_frame_free(enc, rot, shift, N):
 @given(conflicts(), st.floats(-math.pi, math.pi), shifts, st.floats(0.3, 0.95))
 def test_paper_gain_results_are_frame_free(enc, rot, shift, K):
     results = simulate_encounters(_variants(enc, rot, shift), GuidanceConfig(gain=PaperOptimalGain(K)), simulation=SIM)
-    base = _scalars(results[0])
-    assert base["N"] is not None and base["N"] > 1
-    for res in results[1:]:
+    base = _scalars(results)
+    assert base["N"] > 1
+    for res in results.split()[1:]:
         _assert_same(base, _scalars(res))
 
 
@@ -60,6 +60,6 @@ def test_paper_gain_results_are_frame_free(enc, rot, shift, K):
 @given(conflicts(), st.floats(2.2, 6.0))
 def test_batch_of_one_equals_scalar_call(enc, N):
     g = GuidanceConfig(gain=FixedGain(N))
-    (batched,) = simulate_encounters([enc], [g], simulation=SIM)
+    batched = simulate_encounters([enc, enc.transformed(rotation=1.0)], [g, g], simulation=SIM).take(0)
     single = simulate_encounter(enc, g, simulation=SIM)
-    assert batched.summary == single.summary
+    assert vars(row(batched)) == vars(row(single))

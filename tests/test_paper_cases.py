@@ -9,31 +9,33 @@ from pncag.reproduce import run_scenario, run_scenarios
 from pncag.scenarios.cases import CASE_NAMES, paper_case, paper_cases
 from pncag.sim.tuning import compare_optimal_gains
 
+from .conftest import row
+
 R_P = 1000.0
 
 
 def _check_case(res):
-    s = res.summary
+    s = row(res)
     assert 0.999 * R_P <= s.min_separation <= 1.01 * R_P
     assert s.avoidance_entries == 1 and s.avoidance_exits == 1
     assert s.arrived
 
 
 def test_cases_with_default_N():
-    for res in run_scenarios(paper_cases()):
+    for res in run_scenarios(paper_cases()).split():
         _check_case(res)
-        assert res.summary.nav_constant == 3.0
+        assert res.nav_constant[0] == 3.0
 
 
 def test_cases_with_paper_optimal_N():
     results = run_scenarios([c.with_options(weight=0.75) for c in paper_cases()])
-    for res in results:
+    for res in results.split():
         _check_case(res)
-        assert res.summary.weight == 0.75 and res.summary.nav_constant > closed_form_optimum(0.75)
+        assert res.nav_constant[0] > closed_form_optimum(0.75)
 
 
 def test_case_I_obstacle_flies_east_and_cases_meet_at_0_10km():
-    # PAPER_NOTES 4: the aircraft meet at (0, 10) km if nobody manoeuvres
+    # docs/paper-notes.md, note 4: the aircraft meet at (0, 10) km if nobody manoeuvres
     for name in CASE_NAMES:
         e = paper_case(name).encounter
         t = 10_000.0 / e.ownship_velocity[1]
@@ -44,22 +46,22 @@ def test_case_I_obstacle_flies_east_and_cases_meet_at_0_10km():
 
 
 def test_head_on_cases_turn_right():
-    # Cases I and III put v_rel on the LOS: the tie is broken to the right (PAPER_NOTES 10)
+    # Cases I and III put v_rel on the LOS: the tie is broken to the right (docs/paper-notes.md, note 10)
     for name in ("I", "III"):
         res = run_scenario(paper_case(name))
-        assert res.summary.xi_0 < 0  # clockwise tangent
-        i = int(res.summary.t_min_separation / 0.1)
-        assert res.ownship_position[i, 0] > 0  # passes east of the collision point
+        assert res.xi_0[0] < 0  # clockwise tangent
+        i = int(res.t_min_separation[0] / 0.1)
+        assert res.trajectories.series(0)["p"][i, 0] > 0  # passes east of the collision point
 
 
 @pytest.mark.slow
 def test_results_converge_as_dt_shrinks():
     seps = {}
     for dt in (0.1, 0.05, 0.01):
-        for res, name in zip(run_scenarios([c.with_options(dt=dt) for c in paper_cases()]), CASE_NAMES):
-            assert res.summary.arrived, (name, dt)
-            assert res.summary.avoidance_exits == 1, (name, dt)
-            seps.setdefault(name, []).append(res.summary.min_separation)
+        for res, name in zip(run_scenarios([c.with_options(dt=dt) for c in paper_cases()]).split(), CASE_NAMES):
+            assert res.arrived[0], (name, dt)
+            assert res.avoidance_exits[0] == 1, (name, dt)
+            seps.setdefault(name, []).append(res.min_separation[0])
     for name, values in seps.items():
         assert (max(values) - min(values)) / min(values) < 1e-3, (name, values)
 
@@ -97,5 +99,5 @@ def test_paper_gain_of_each_case_solves_33_34_as_printed(name):
 
     N_ind, theta_f = fsolve(equations, [closed_form_optimum(K), theta_0], xtol=1e-12)
     assert max(abs(e) for e in equations([N_ind, theta_f])) < 1e-10
-    simulated = run_scenario(case).summary.nav_constant
+    simulated = run_scenario(case).nav_constant[0]
     assert simulated == pytest.approx(N_ind, rel=1e-9)

@@ -34,15 +34,15 @@ from .model import (
     PaperOptimalGain,
     SimulationConfig,
 )
-from .sim.encounter import EncounterResult, EncounterSummary, simulate_encounter, simulate_encounters
+from .sim.encounter import simulate_encounter, simulate_encounters
+from .sim.loop import simulate
+from .sim.result import SimulationResult, Trajectories
 from .sim.tuning import compare_optimal_gains, direct_optimal_nav_constant
 
 __all__ = [
     "__version__",
     "DirectOptimalGain",
     "Encounter",
-    "EncounterResult",
-    "EncounterSummary",
     "FixedGain",
     "GuidanceConfig",
     "Mode",
@@ -52,6 +52,8 @@ __all__ = [
     "Scenario",
     "ScenarioError",
     "SimulationConfig",
+    "SimulationResult",
+    "Trajectories",
     "closed_form_optimum",
     "compare_optimal_gains",
     "direct_optimal_nav_constant",
@@ -60,6 +62,7 @@ __all__ = [
     "paper_cases",
     "paper_optimal_nav_constant",
     "pncag_command",
+    "simulate",
     "simulate_encounter",
     "simulate_encounters",
 ]

@@ -1,7 +1,7 @@
 """Benchmark: the same encounters through three simulators.
 
 (a) the compiled batch engine (:func:`pncag.sim.batch.simulate_batch`);
-(b) the reference simulator (:func:`pncag.sim.encounter.simulate_encounter`)
+(b) the NumPy closed loop with PNCAG (:func:`pncag.sim.encounter.simulate_encounter`, one encounter at a time)
     in a Python loop, on a subset;
 (c) a straightforward per-encounter :func:`scipy.integrate.solve_ivp`
     simulation of the same model, as a user might write it: the law from
@@ -108,8 +108,8 @@ def run_benchmark(
     t0 = time.perf_counter()
     loop_steps = 0
     for i in range(loop_subset):
-        r = simulate_encounter(encounter(i), simulation=simulation, navigation=navigation)
-        loop_steps += len(r.t) - 1
+        r = simulate_encounter(encounter(i), simulation=simulation, navigation=navigation, record=False)
+        loop_steps += int(r.steps[0])
     loop_s = time.perf_counter() - t0
 
     say(f"solve_ivp: {ivp_subset} encounters ...")

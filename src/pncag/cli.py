@@ -9,19 +9,20 @@ earlier runs are never left half-written.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
-import time
 from pathlib import Path
+
+from tqdm import tqdm
 
 from . import __version__
 from .core.gains import ConvergenceError, check_nav_constant, check_weight
 from .report import format_markdown, json_record, write_atomic
-from .reproduce import reproduce, run_scenario, write_outputs
+from .reproduce import reproduce, run_scenario, scenario_weight, write_outputs
 from .scenarios.cases import CASE_NAMES, paper_case
 from .scenarios.files import ScenarioError, load_scenario
-from .model import PaperOptimalGain
 from .sim.tuning import compare_optimal_gains
 
 __all__ = ["main", "build_parser"]
@@ -157,7 +158,8 @@ def _cmd_simulate(args) -> None:
     scenario = load_scenario(args.file)
     print(f"simulating {args.file} ...", file=sys.stderr, flush=True)
     result = run_scenario(scenario)
-    (record,) = write_outputs([scenario.name if scenario.name else args.file.stem], [result], args.out)
+    named = dataclasses.replace(scenario, name=scenario.name or args.file.stem)
+    (record,) = write_outputs([named], result, args.out)
     record["case"] = args.file.stem
     if args.json:
         _print_json(json_record(record))
@@ -174,7 +176,8 @@ def _cmd_optimal_n(args) -> None:
         label = str(args.file)
     K = args.K
     if K is None:
-        K = scenario.guidance.gain.weight if isinstance(scenario.guidance.gain, PaperOptimalGain) else DEFAULT_WEIGHT
+        K = scenario_weight(scenario)
+        K = DEFAULT_WEIGHT if K is None else K
     scenario = scenario.with_options(safety_radius=args.safety_radius)
     print(f"{label}: solving (33)-(34) and minimising the closed-loop cost (19) for K = {K:g} ...", file=sys.stderr, flush=True)
     g = compare_optimal_gains(scenario.encounter, K, scenario.guidance, scenario.navigation, scenario.simulation)
@@ -202,25 +205,21 @@ def _cmd_optimal_n(args) -> None:
 
 
 class ProgressBar:
-    """A text progress bar on standard error (redrawn in place on a terminal)."""
+    """A tqdm progress bar on standard error for ``progress(done, total)`` callbacks; quiet unless standard error
+    is a terminal (logs and pipes get the command's own progress lines instead)."""
 
-    def __init__(self, label: str, width: int = 30):
+    def __init__(self, label: str, unit: str = "encounter"):
         self.label = label
-        self.width = width
-        self.tty = sys.stderr.isatty()
-        self.last = -1
-        self.t0 = time.perf_counter()
+        self.unit = unit
+        self.bar = None
 
     def __call__(self, done: int, total: int) -> None:
-        frac = done / total if total else 1.0
-        pct = int(100 * frac)
-        if pct == self.last or (not self.tty and pct % 10 and pct < 100):
-            return
-        self.last = pct
-        fill = int(self.width * frac)
-        bar = "#" * fill + "." * (self.width - fill)
-        line = f"{self.label} [{bar}] {pct:3d}% {time.perf_counter() - self.t0:6.1f} s"
-        print(("\r" if self.tty else "") + line, end="" if self.tty and pct < 100 else "\n", file=sys.stderr, flush=True)
+        if self.bar is None:
+            self.bar = tqdm(total=total, desc=self.label, unit=self.unit, file=sys.stderr,
+                            disable=not sys.stderr.isatty(), dynamic_ncols=True)
+        self.bar.update(done - self.bar.n)
+        if done >= total:
+            self.bar.close()
 
 
 def _cmd_batch(args) -> None:
@@ -410,6 +409,9 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``pncag`` console script; returns the exit code."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    import matplotlib
+
+    matplotlib.use("Agg")  # the command line writes figures to files; a library user keeps their backend
     try:
         _check_common(args)
         _COMMANDS[args.command](args)

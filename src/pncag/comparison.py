@@ -1,7 +1,7 @@
 """PNCAG against the baselines on the same encounters, scored the same way.
 
 :func:`run_comparison` flies every method of :mod:`pncag.policies` with
-:func:`pncag.sim.flight.simulate_policy` (same aircraft, same limits) on
+:func:`pncag.sim.loop.simulate` (same aircraft, same limits) on
 three encounter sets:
 
 * ``generated``: the seeded generator of :mod:`pncag.scenarios.generator`
@@ -44,7 +44,8 @@ from .scenarios.adsb import DEFAULT_MAX_GAP_S, bundled_tracks_path, read_tracks,
 from .scenarios.cases import CASE_NAMES, paper_cases
 from .scenarios.generator import generate_encounters
 from .model import SimulationConfig
-from .sim.flight import FlightResult, simulate_policy
+from .sim.loop import simulate
+from .sim.result import SimulationResult
 from .model.intruders import ConstantVelocityIntruders
 
 __all__ = ["JSON_KEYS", "SET_NAMES", "Comparison", "run_comparison", "summarize_flight", "json_summary", "write_report"]
@@ -73,7 +74,7 @@ class Comparison:
     Attributes
     ----------
     results : dict
-        ``results[set][method]`` is the :class:`~pncag.sim.flight.FlightResult`.
+        ``results[set][method]`` is the :class:`~pncag.sim.result.SimulationResult`.
     summary : pandas.DataFrame
         One row per (set, method), the columns of :func:`summarize_flight`.
     table : pandas.DataFrame
@@ -125,7 +126,7 @@ def _sets(n, seed, encounter_set, safety_radius, tracks, per_track, split_at_gap
     ]
 
 
-def summarize_flight(result: FlightResult, baseline: FlightResult, safety_radius: float) -> dict:
+def summarize_flight(result: SimulationResult, baseline: SimulationResult, safety_radius: float) -> dict:
     """Rates (95 % Wilson intervals), separation percentiles, mean effort, deviation and delay of one run."""
     n = len(result)
     sep = result.min_separation
@@ -193,7 +194,7 @@ def run_comparison(
         for m in methods:
             k += 1
             t0 = time.perf_counter()
-            res = simulate_policy(
+            res = simulate(
                 make_policy(m, nav_constant=nav_constant, weight=weight),
                 s.ownship_position, s.ownship_velocity, s.goal, s.intruders,
                 safety_radius=safety_radius, limits=limits, simulation=simulation,
@@ -207,17 +208,12 @@ def run_comparison(
         for m in methods:
             res = results[s.name][m]
             rows.append({"set": s.name, "method": m, **summarize_flight(res, base, safety_radius)})
-            tables.append(pd.DataFrame({
-                "set": s.name, "method": m, "encounter": [str(x) for x in s.labels],
-                "min_separation_m": res.min_separation, "t_min_separation_s": res.t_min_separation,
-                "los": loss_of_separation(res.min_separation, safety_radius),
-                "nmac": near_mid_air_collision(res.min_separation),
-                "accel_integral_mps": res.accel_integral, "max_accel_mps2": res.max_accel,
-                "max_cross_track_m": res.max_cross_track, "avoidance_time_s": res.avoidance_time,
-                "avoidance_entries": res.avoidance_entries, "arrived": res.arrived,
-                "arrival_time_s": res.arrival_time, "arrival_delay_s": res.arrival_time - base.arrival_time,
-                "final_speed_mps": res.final_speed,
-            }))
+            table = res.to_pandas()
+            table.insert(0, "encounter", [str(x) for x in s.labels])
+            table.insert(0, "method", m)
+            table.insert(0, "set", s.name)
+            table["arrival_delay_s"] = res.arrival_time - base.arrival_time
+            tables.append(table)
     settings = {
         "n": int(n), "seed": int(seed), "methods": list(methods), "encounter_set": str(encounter_set),
         "safety_radius_m": float(safety_radius), "nav_constant": float(nav_constant), "weight": float(weight),

@@ -24,7 +24,8 @@ import numpy as np
 import pandas as pd
 
 from .scenarios.generator import EncounterSet, GeneratedEncounters, generate_encounters
-from .sim.batch import BatchResult, check_memory, simulate_batch
+from .sim.batch import check_memory, simulate_batch
+from .sim.result import SimulationResult
 from .metrics import loss_of_separation, near_mid_air_collision, wilson_interval
 from .model import NavigationConfig, SimulationConfig
 
@@ -36,7 +37,7 @@ __all__ = [
 ]
 
 def encounter_table(
-    encounters: GeneratedEncounters, mitigated: BatchResult, unmitigated: BatchResult, safety_radius: float
+    encounters: GeneratedEncounters, mitigated: SimulationResult, unmitigated: SimulationResult, safety_radius: float
 ) -> pd.DataFrame:
     """One row per encounter: its parameters and every metric (see the module docs)."""
     return pd.DataFrame(

@@ -1,7 +1,8 @@
 """Figures in the manner of the paper's Figs. 5-7.
 
-matplotlib is imported when a function here is called, with the
-non-interactive Agg backend unless another one is already selected.
+matplotlib is imported when a function here is called, with whatever backend
+the process has (so figures show in Jupyter); only the command line selects the
+non-interactive Agg backend. Every function returns its figure and axes.
 """
 
 from __future__ import annotations
@@ -9,16 +10,11 @@ from __future__ import annotations
 import numpy as np
 
 from .core.guidance import Mode
-from .sim.encounter import EncounterResult
 
 __all__ = ["plot_encounter", "plot_separation_distribution", "plot_effort_vs_separation", "plot_case_overlay"]
 
 
 def _pyplot():
-    import matplotlib
-
-    if matplotlib.get_backend().lower() not in ("agg", "pdf", "svg", "ps", "cairo"):
-        matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     return plt
@@ -39,7 +35,7 @@ def _avoidance_spans(t: np.ndarray, mode: np.ndarray) -> list[tuple[float, float
     return spans
 
 
-def plot_encounter(result: EncounterResult, title: str | None = None):
+def plot_encounter(result, i: int = 0, title: str | None = None, weight: float | None = None, goal=None):
     """Five panels: inertial and relative trajectories, angles, command, range.
 
     * inertial trajectories of both aircraft [km], with the safety circle
@@ -52,17 +48,32 @@ def plot_encounter(result: EncounterResult, title: str | None = None):
 
     A sixth cell holds the summary numbers.
 
+    Parameters
+    ----------
+    result : SimulationResult
+        With encounter ``i`` recorded (:class:`~pncag.sim.result.SimulationResult`).
+    i : int
+        Which encounter of the result.
+    title : str, optional
+    weight : float, optional
+        K, to show beside N when N came from the cost (19).
+    goal : array_like, shape (2,), optional
+        The ownship's goal [m], marked when given.
+
     Returns
     -------
     fig, axes : matplotlib Figure and dict of Axes keyed by panel name
     """
     plt = _pyplot()
-    s = result.summary
-    R_P = result.guidance.safety_radius
-    t = result.t
-    own = result.ownship_position / 1e3
-    obs = result.obstacle_position / 1e3
-    spans = _avoidance_spans(t, result.mode)
+    tr = result.trajectories.series(i)
+    R_P = float(result.safety_radius[i])
+    t = tr["t"]
+    own = tr["p"] / 1e3
+    obs = tr["p_T"] / 1e3
+    mode = tr["mode"]
+    rec = result.record(i)
+    t_min, min_sep = rec["t_min_separation_s"], rec["min_separation_m"]
+    spans = _avoidance_spans(t, mode)
     fig, ax = plt.subplot_mosaic(
         [["traj", "rel", "text"], ["angles", "accel", "range"]], figsize=(15, 9), layout="constrained"
     )
@@ -72,11 +83,12 @@ def plot_encounter(result: EncounterResult, title: str | None = None):
     a = ax["traj"]
     a.plot(own[:, 0], own[:, 1], color="C0", label="ownship")
     a.plot(obs[:, 0], obs[:, 1], color="C3", label="obstacle")
-    i_min = int(np.argmin(np.abs(t - s.t_min_separation)))
-    p_T_min = (result.obstacle_position[0] + result.obstacle_velocity[0] * s.t_min_separation) / 1e3
-    a.plot(p_T_min[0] + cx, p_T_min[1] + cy, "k--", lw=0.8, label=f"safety circle at t = {s.t_min_separation:.1f} s")
+    i_min = int(np.argmin(np.abs(t - t_min)))
+    p_T_min = (tr["p_T"][0] + tr["v_T"][0] * t_min) / 1e3
+    a.plot(p_T_min[0] + cx, p_T_min[1] + cy, "k--", lw=0.8, label=f"safety circle at t = {t_min:.1f} s")
     a.plot(*own[i_min], "o", color="C0", ms=4)
-    a.plot(*(np.asarray(result.encounter.goal) / 1e3), "k*", ms=10, label="goal")
+    if goal is not None:
+        a.plot(*(np.asarray(goal) / 1e3), "k*", ms=10, label="goal")
     a.plot(*own[0], "s", color="C0", ms=5)
     a.plot(*obs[0], "s", color="C3", ms=5)
     a.set(xlabel="x [km]", ylabel="y [km]", title="Inertial trajectories")
@@ -84,10 +96,10 @@ def plot_encounter(result: EncounterResult, title: str | None = None):
     a.legend(fontsize=8, loc="best")
 
     a = ax["rel"]
-    rel = (result.ownship_position - result.obstacle_position) / 1e3
+    rel = (tr["p"] - tr["p_T"]) / 1e3
     a.plot(cx, cy, "k--", lw=0.8, label=f"R_P = {R_P:g} m")
     a.plot(rel[:, 0], rel[:, 1], color="0.6", lw=1, label="navigation")
-    avoid = np.where(result.mode == Mode.AVOIDANCE, 1.0, np.nan)
+    avoid = np.where(mode == Mode.AVOIDANCE, 1.0, np.nan)
     a.plot(rel[:, 0] * avoid, rel[:, 1] * avoid, color="C1", lw=2, label="avoidance")
     a.plot(0, 0, "+", color="C3")
     a.set(xlabel="x - x_T [km]", ylabel="y - y_T [km]", title="Relative trajectory", aspect="equal")
@@ -102,38 +114,39 @@ def plot_encounter(result: EncounterResult, title: str | None = None):
 
     a = ax["angles"]
     shade(a)
-    a.plot(t, np.degrees(np.unwrap(result.psi_rel)), label="psi_rel")
+    v_rel = tr["v"] - tr["v_T"]
+    a.plot(t, np.degrees(np.unwrap(np.arctan2(v_rel[:, 1], v_rel[:, 0]))), label="psi_rel")
     # theta is drawn where it steers (avoidance); elsewhere it is only the nearer tangent
-    theta_deg = np.degrees(np.unwrap(result.theta))
-    a.plot(t, np.where(result.mode == Mode.AVOIDANCE, theta_deg, np.nan), "--", label="theta (avoidance)")
+    theta_deg = np.degrees(np.unwrap(result.trajectories.theta(i, R_P)))
+    a.plot(t, np.where(mode == Mode.AVOIDANCE, theta_deg, np.nan), "--", label="theta (avoidance)")
     a.set(xlabel="t [s]", ylabel="angle [deg]", title="psi_rel and theta (avoidance shaded)")
     a.legend(fontsize=8)
 
     a = ax["accel"]
     shade(a)
-    a.plot(t, result.accel, color="C2")
+    a.plot(t, tr["accel"], color="C2")
     a.set(xlabel="t [s]", ylabel="a [m/s^2]", title="Commanded acceleration")
 
     a = ax["range"]
     shade(a)
-    a.plot(t, result.range / 1e3, color="C0")
+    a.plot(t, np.hypot(*(tr["p_T"] - tr["p"]).T) / 1e3, color="C0")
     a.axhline(R_P / 1e3, color="k", ls="--", lw=0.8, label="R_P")
-    a.plot(s.t_min_separation, s.min_separation / 1e3, "o", color="C3", ms=4, label=f"min {s.min_separation:.1f} m")
+    a.plot(t_min, min_sep / 1e3, "o", color="C3", ms=4, label=f"min {min_sep:.1f} m")
     a.set(xlabel="t [s]", ylabel="range [km]", title="Range")
     a.legend(fontsize=8)
 
     a = ax["text"]
     a.axis("off")
     lines = [
-        f"N = {s.nav_constant:.4g}" if s.nav_constant is not None else "N = - (no avoidance)",
-        f"K = {s.weight:g}" if s.weight is not None else "K = - (fixed N)",
-        f"min separation = {s.min_separation:.2f} m at t = {s.t_min_separation:.2f} s",
-        f"time in avoidance = {s.avoidance_time:.1f} s",
-        f"max |a| = {s.max_accel:.3f} m/s^2 (avoidance {s.max_avoidance_accel:.3f})",
-        f"int |a| dt = {s.accel_integral:.2f} m/s",
-        f"max cross-track = {s.max_cross_track:.0f} m",
-        f"arrival = {s.arrival_time:.1f} s" if s.arrival_time is not None else "goal not reached",
-        f"final speed = {s.final_speed:.2f} m/s",
+        f"N = {rec['nav_constant']:.4g}" if rec["nav_constant"] is not None else "N = - (no avoidance)",
+        f"K = {weight:g}" if weight is not None else "K = - (fixed N)",
+        f"min separation = {min_sep:.2f} m at t = {t_min:.2f} s",
+        f"time in avoidance = {rec['avoidance_time_s']:.1f} s",
+        f"max |a| = {rec['max_accel_mps2']:.3f} m/s^2 (avoidance {rec['max_avoidance_accel_mps2']:.3f})",
+        f"int |a| dt = {rec['accel_integral_mps']:.2f} m/s",
+        f"max cross-track = {rec['max_cross_track_m']:.0f} m",
+        f"arrival = {rec['arrival_time_s']:.1f} s" if rec["arrival_time_s"] is not None else "goal not reached",
+        f"final speed = {rec['final_speed_mps']:.2f} m/s",
     ]
     a.text(0.02, 0.95, "\n".join(lines), va="top", family="monospace", fontsize=10, transform=a.transAxes)
     if title:
@@ -149,7 +162,7 @@ def _method_styles(names):
 
 def plot_separation_distribution(results: dict, safety_radius: float, title: str | None = None):
     """Empirical distribution of the minimum separation, one curve per method (``results[method]`` a
-    :class:`~pncag.sim.flight.FlightResult`), with R_P and the NMAC distance marked; the right panel
+    :class:`~pncag.sim.result.SimulationResult`), with R_P and the NMAC distance marked; the right panel
     zooms on R_P +- 5 %, where the methods that resolve differ."""
     plt = _pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
@@ -207,18 +220,18 @@ def plot_case_overlay(results: dict, index: int, safety_radius: float, title: st
     longest = None
     for m, res in results.items():
         tr = res.trajectories
-        k = int(np.flatnonzero(tr["index"] == index)[0])
-        own = tr["ownship"][k] / 1000.0
+        k = tr.row(index)
+        own = tr.state[k, :, 0:2] / 1000.0
         ax.plot(own[:, 0], own[:, 1], label=f"{m} ({res.min_separation[index]:.0f} m)", **styles[m])
-        intr = tr["intruder"][k]
+        intr = tr.state[k, :, 4:6]
         if longest is None or np.isfinite(intr[:, 0]).sum() > np.isfinite(longest[:, 0]).sum():
             longest = intr
     ax.plot(longest[:, 0] / 1000.0, longest[:, 1] / 1000.0, color="0.3", ls="--", lw=1.2, label="intruder")
     res = results.get("pncag", next(iter(results.values())))
     tr = res.trajectories
-    k = int(np.flatnonzero(tr["index"] == index)[0])
-    i_min = int(np.argmin(np.abs(tr["t"] - res.t_min_separation[index])))
-    c = tr["intruder"][k][i_min] / 1000.0
+    k = tr.row(index)
+    i_min = int(np.argmin(np.abs(tr.t - res.t_min_separation[index])))
+    c = tr.state[k, i_min, 4:6] / 1000.0
     phi = np.linspace(0, 2 * np.pi, 200)
     ax.plot(c[0] + safety_radius / 1000.0 * np.cos(phi), c[1] + safety_radius / 1000.0 * np.sin(phi),
             color="0.3", lw=0.8, label="R_P at pncag's closest approach")

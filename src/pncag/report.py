@@ -16,7 +16,6 @@ import tempfile
 from pathlib import Path
 from typing import Callable
 
-from .sim.encounter import EncounterResult
 
 __all__ = ["JSON_KEYS", "finite_or_none", "machine_description", "summary_record", "json_record", "format_markdown", "write_atomic", "write_text_atomic", "write_figure_atomic", "write_tables"]
 
@@ -54,29 +53,32 @@ def finite_or_none(x: float | None) -> float | None:
     return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else x
 
 
-def summary_record(case: str, result: EncounterResult) -> dict:
-    """The summary of one encounter as a flat dict: :data:`JSON_KEYS` first, then extras."""
-    s = result.summary
-    R_P = result.guidance.safety_radius
+def summary_record(case: str, result, i: int = 0, weight: float | None = None) -> dict:
+    """Encounter ``i`` of a :class:`~pncag.sim.result.SimulationResult` as a flat dict: :data:`JSON_KEYS`
+    first, then extras. ``weight`` is K where N came from the cost (19)."""
+    rec = result.record(i)
+    R_P = rec["safety_radius_m"]
+    t = result.trajectories.t if result.trajectories is not None else None
     return {
         "case": case,
-        "N": s.nav_constant,
-        "K": s.weight,
-        "min_separation_m": s.min_separation,
-        "t_min_separation_s": s.t_min_separation,
-        "avoidance_time_s": s.avoidance_time,
-        "max_accel_mps2": s.max_accel,
-        "arrival_time_s": s.arrival_time,
-        "min_separation_ratio": s.min_separation / R_P,
+        "N": rec["nav_constant"],
+        "K": weight,
+        "min_separation_m": rec["min_separation_m"],
+        "t_min_separation_s": rec["t_min_separation_s"],
+        "avoidance_time_s": rec["avoidance_time_s"],
+        "max_accel_mps2": rec["max_accel_mps2"],
+        "arrival_time_s": rec["arrival_time_s"],
+        "min_separation_ratio": rec["min_separation_m"] / R_P,
         "safety_radius_m": R_P,
-        "max_avoidance_accel_mps2": s.max_avoidance_accel,
-        "accel_integral_mps": s.accel_integral,
-        "max_cross_track_m": s.max_cross_track,
-        "final_speed_mps": s.final_speed,
-        "arrived": s.arrived,
-        "avoidance_entries": s.avoidance_entries,
-        "avoidance_exits": s.avoidance_exits,
-        "dt_s": float(result.t[1] - result.t[0]) if len(result.t) > 1 else None,
+        "max_avoidance_accel_mps2": rec["max_avoidance_accel_mps2"],
+        "accel_integral_mps": rec["accel_integral_mps"],
+        "max_cross_track_m": rec["max_cross_track_m"],
+        "final_speed_mps": rec["final_speed_mps"],
+        "arrived": rec["arrived"],
+        "avoidance_entries": rec["avoidance_entries"],
+        "avoidance_exits": rec["avoidance_exits"],
+        "gain_fallbacks": rec["gain_fallbacks"],
+        "dt_s": float(t[1] - t[0]) if t is not None and len(t) > 1 else None,
     }
 
 

@@ -10,44 +10,53 @@ from typing import Callable
 from .report import summary_record, write_figure_atomic, write_tables
 from .scenarios.cases import paper_cases
 from .scenarios.model import Scenario
-from .sim.encounter import EncounterResult, simulate_encounter, simulate_encounters
+from .sim.encounter import simulate_encounter, simulate_encounters
+from .sim.result import SimulationResult
 
-__all__ = ["run_scenario", "run_scenarios", "reproduce", "write_outputs"]
+__all__ = ["run_scenario", "run_scenarios", "reproduce", "scenario_weight", "write_outputs"]
 
 
 def _stderr(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
-def run_scenario(scenario: Scenario) -> EncounterResult:
+def run_scenario(scenario: Scenario) -> SimulationResult:
     """Simulate one scenario (:func:`pncag.sim.encounter.simulate_encounter` with its options)."""
     return simulate_encounter(scenario.encounter, scenario.guidance, scenario.navigation, scenario.simulation)
 
 
-def run_scenarios(scenarios: list[Scenario]) -> list[EncounterResult]:
-    """Simulate scenarios that share navigation and simulation options, side by side."""
+def run_scenarios(scenarios: list[Scenario]) -> SimulationResult:
+    """Simulate scenarios that share navigation and simulation options side by side: one row each."""
     nav, sim = scenarios[0].navigation, scenarios[0].simulation
-    if any(s.navigation != nav or s.simulation != sim for s in scenarios):
-        return [run_scenario(s) for s in scenarios]
+    for s in scenarios[1:]:
+        if s.navigation != nav or s.simulation != sim:
+            raise ValueError(f"scenarios: expected the navigation and simulation options of {scenarios[0].name!r} "
+                             f"in every scenario, found other ones in {s.name!r}")
     return simulate_encounters([s.encounter for s in scenarios], [s.guidance for s in scenarios], nav, sim)
 
 
+def scenario_weight(scenario: Scenario) -> float | None:
+    """K of the scenario's gain, where N comes from the cost (19); None for a fixed N."""
+    return getattr(scenario.guidance.gain, "weight", None)
+
+
 def write_outputs(
-    names: list[str], results: list[EncounterResult], out_dir: Path, progress: Callable[[str], None] = _stderr
+    scenarios: list[Scenario], results: SimulationResult, out_dir: Path, progress: Callable[[str], None] = _stderr
 ) -> list[dict]:
-    """Write ``case_<name>.png`` for each result, then ``results.csv`` and ``results.md``."""
+    """Write ``case_<name>.png`` for each scenario (row of ``results``), then ``results.csv`` and ``results.md``."""
     import matplotlib.pyplot as plt
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     records = []
-    for name, res in zip(names, results):
-        fig, _ = res.plot(title=f"PNCAG, case {name}")
-        path = out_dir / f"case_{name}.png"
+    for i, sc in enumerate(scenarios):
+        K = scenario_weight(sc)
+        fig, _ = results.plot(i, title=f"PNCAG, case {sc.name}", weight=K, goal=sc.encounter.goal)
+        path = out_dir / f"case_{sc.name}.png"
         write_figure_atomic(fig, path)
         plt.close(fig)
         progress(f"wrote {path}")
-        records.append(summary_record(name, res))
+        records.append(summary_record(sc.name, results, i, weight=K))
     for path in write_tables(records, out_dir):
         progress(f"wrote {path}")
     return records
@@ -74,4 +83,4 @@ def reproduce(
     progress(f"simulating cases I, II, III (dt = {scenarios[0].simulation.dt:g} s) ...")
     results = run_scenarios(scenarios)
     progress(f"simulated in {time.perf_counter() - t0:.1f} s")
-    return write_outputs([s.name for s in scenarios], results, out_dir, progress)
+    return write_outputs(scenarios, results, out_dir, progress)

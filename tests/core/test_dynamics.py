@@ -1,4 +1,4 @@
-"""Point-mass model (35)-(38) with PAPER_NOTES 3, and the RK4 step."""
+"""Point-mass model (35)-(38) with docs/paper-notes.md, note 3, and the RK4 step."""
 
 import math
 

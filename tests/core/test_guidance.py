@@ -1,4 +1,4 @@
-"""The PN command (1), theta_dot in frame-free form (PAPER_NOTES 1-2) and the mode logic."""
+"""The PN command (1), theta_dot in frame-free form (docs/paper-notes.md, note 1-2) and the mode logic."""
 
 import math
 
@@ -58,7 +58,7 @@ def test_theta_dot_equals_finite_difference(side):
 
 @pytest.mark.parametrize("side", [1.0, -1.0])
 def test_theta_dot_equals_phi_dot_plus_gamma_dot(side):
-    # PAPER_NOTES 1: phi_dot = (r x r_dot)/R_T^2 with r_dot = -v_rel; gamma_dot = -R_P R_T_dot / (R_T L)
+    # docs/paper-notes.md, note 1: phi_dot = (r x r_dot)/R_T^2 with r_dot = -v_rel; gamma_dot = -R_P R_T_dot / (R_T L)
     r, v = _random_geometry(1000)
     R_T = norm2(r)
     r_dot = -v

@@ -21,7 +21,7 @@ from pncag.core.supervisor import episode_gain, start_episode, transition
 from pncag.model import Encounter, GuidanceConfig
 from pncag.policies import PNCAGPolicy
 from pncag.sim.encounter import simulate_encounter
-from pncag.sim.flight import simulate_policy
+from pncag.sim.loop import simulate
 
 #: K = 0, a tail chase with mu ~ 4 and v_rel a hair inside the cone (xi_0 ~ 1e-9): rhs(33) = 0 < N for
 #: every N > 1, so (33)-(34) have no root. (ownship p, v, goal, intruder p, v)
@@ -107,9 +107,9 @@ def test_unknown_gain_is_a_type_error():
 def test_reference_and_policy_fall_back_the_same_way():
     enc = Encounter(*NO_ROOT)
     ref = simulate_encounter(enc, GuidanceConfig(gain=PaperOptimalGain(0.0)))
-    assert ref.summary.gain_fallbacks == 1
-    assert ref.summary.nav_constant == closed_form_optimum(0.0)
+    assert ref.gain_fallbacks[0] == 1
+    assert ref.nav_constant[0] == closed_form_optimum(0.0)
     policy = PNCAGPolicy(PaperOptimalGain(0.0))
-    res = simulate_policy(policy, *(np.array([x]) for x in NO_ROOT[:3]), (np.array([NO_ROOT[3]]), np.array([NO_ROOT[4]])))
+    res = simulate(policy, *(np.array([x]) for x in NO_ROOT[:3]), (np.array([NO_ROOT[3]]), np.array([NO_ROOT[4]])))
     assert policy.fallbacks == 1
-    np.testing.assert_allclose(res.min_separation[0], ref.summary.min_separation, rtol=1e-9)
+    np.testing.assert_allclose(res.min_separation[0], ref.min_separation[0], rtol=1e-9)

@@ -13,7 +13,7 @@ from pncag.scenarios.adsb import (
     recorded_encounters,
 )
 from pncag.policies import make_policy
-from pncag.sim.flight import simulate_policy
+from pncag.sim.loop import simulate
 
 SHARED = Path(__file__).resolve().parents[3] / "shared" / "data" / "adsb" / "calfire.json.gz"
 
@@ -116,7 +116,7 @@ def test_recorded_encounters_are_collision_courses_and_reproducible():
     assert len(a) == 20
     np.testing.assert_array_equal(a.ownship_position, b.ownship_position)
     # flown unmitigated, the ownship meets the recorded aircraft at t_collision
-    res = simulate_policy(make_policy("none"), a.ownship_position, a.ownship_velocity, a.goal, a.intruders)
+    res = simulate(make_policy("none"), a.ownship_position, a.ownship_velocity, a.goal, a.intruders)
     assert np.all(res.min_separation < 1.0)
     np.testing.assert_allclose(res.t_min_separation, a.t_collision, atol=0.05)
     # the intruder's velocity is not constant over the encounter

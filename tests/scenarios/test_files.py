@@ -48,7 +48,7 @@ def test_example_case_I_file_equals_built_in_case():
     for a, b in zip(from_file.encounter.obstacle_velocity + from_file.encounter.ownship_velocity,
                     built_in.encounter.obstacle_velocity + built_in.encounter.ownship_velocity):
         assert a == pytest.approx(b, abs=1e-12)
-    assert run_scenario(from_file).summary.min_separation == pytest.approx(run_scenario(built_in).summary.min_separation, rel=1e-9)
+    assert run_scenario(from_file).min_separation[0] == pytest.approx(run_scenario(built_in).min_separation[0], rel=1e-9)
 
 
 def test_degrees_are_converted_once():

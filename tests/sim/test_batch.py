@@ -6,7 +6,8 @@ import pytest
 from pncag.scenarios.cases import paper_cases
 from pncag.scenarios.generator import generate_encounters
 from pncag.sim.batch import MemoryEstimateError, check_memory, simulate_batch
-from pncag.model import Encounter, FixedGain, GuidanceConfig, PaperOptimalGain, SimulationConfig
+from pncag.core.navigation import NavigationLaw
+from pncag.model import Encounter, FixedGain, GuidanceConfig, NavigationConfig, PaperOptimalGain, SimulationConfig
 from pncag.sim.encounter import simulate_encounter, simulate_encounters
 
 METRICS = (("min_separation", "min_separation"), ("avoidance_time", "avoidance_time"),
@@ -19,19 +20,14 @@ def _states(encounters):
             for name in ("ownship_position", "ownship_velocity", "goal", "obstacle_position", "obstacle_velocity")]
 
 
-def _assert_equal_to_reference(batch, refs, rel=1e-9):
-    for i, ref in enumerate(refs):
-        s = ref.summary
-        for b_name, r_name in METRICS:
-            assert getattr(batch, b_name)[i] == pytest.approx(getattr(s, r_name), rel=rel, abs=1e-9), (i, b_name)
-        assert batch.avoidance_entries[i] == s.avoidance_entries and batch.avoidance_exits[i] == s.avoidance_exits
-        assert batch.arrived[i] == s.arrived
-        if s.arrived:
-            assert batch.arrival_time[i] == pytest.approx(s.arrival_time, rel=rel)
-        if s.nav_constant is None:
-            assert np.isnan(batch.nav_constant[i])
-        else:
-            assert batch.nav_constant[i] == pytest.approx(s.nav_constant, rel=rel)
+def _assert_equal_to_reference(batch, ref, rel=1e-9):
+    for b_name, r_name in METRICS:
+        np.testing.assert_allclose(getattr(batch, b_name), getattr(ref, r_name), rtol=rel, atol=1e-9, err_msg=b_name)
+    for name in ("avoidance_entries", "avoidance_exits", "arrived", "well_clear_violation", "steps", "gain_fallbacks"):
+        np.testing.assert_array_equal(getattr(batch, name), getattr(ref, name), err_msg=name)
+    np.testing.assert_allclose(batch.arrival_time, ref.arrival_time, rtol=rel, err_msg="arrival_time")
+    np.testing.assert_allclose(batch.nav_constant, ref.nav_constant, rtol=rel, err_msg="nav_constant")
+    np.testing.assert_allclose(batch.xi_0, ref.xi_0, rtol=rel, atol=1e-12, err_msg="xi_0")
 
 
 def test_contract_on_300_random_encounters():
@@ -46,9 +42,24 @@ def test_contract_on_300_random_encounters():
     encs = [Encounter(*(tuple(a[i]) for a in gen.states())) for i in range(M)]
     guids = [GuidanceConfig(safety_radius=R_P[i], gain=FixedGain(N[i]),
                             accel_limit=None if np.isinf(a_lim[i]) else a_lim[i]) for i in range(M)]
-    refs = simulate_encounters(encs, guids, simulation=sim)
-    assert sum(r.summary.avoidance_entries > 0 for r in refs) > 50  # the sample has conflicts
-    assert sum(r.summary.avoidance_entries == 0 for r in refs) > 50  # and non-conflicts
+    refs = simulate_encounters(encs, guids, simulation=sim, record=False)
+    assert np.sum(refs.avoidance_entries > 0) > 50  # the sample has conflicts
+    assert np.sum(refs.avoidance_entries == 0) > 50  # and non-conflicts
+    _assert_equal_to_reference(batch, refs)
+
+
+def test_contract_with_pn_navigation_and_a_random_K_per_encounter():
+    rng = np.random.default_rng(301)
+    gen = generate_encounters(120, rng, "mixed")
+    M = len(gen)
+    K = rng.uniform(0.0, 0.95, M)
+    sim = SimulationConfig(dt=0.1, t_max=500.0)
+    nav = NavigationConfig(law=NavigationLaw.PN)
+    batch = simulate_batch(*gen.states(), weight=K, navigation=nav, simulation=sim)
+    encs = [Encounter(*(tuple(a[i]) for a in gen.states())) for i in range(M)]
+    refs = simulate_encounters(encs, [GuidanceConfig(gain=PaperOptimalGain(k)) for k in K], nav, sim, record=False)
+    assert np.sum(refs.avoidance_entries > 0) >= 25
+    assert np.unique(np.round(refs.nav_constant[refs.avoidance_entries > 0], 6)).size >= 20  # N differs with K
     _assert_equal_to_reference(batch, refs)
 
 
@@ -59,11 +70,12 @@ def test_paper_cases_equal_the_core(gain):
     kw = {"nav_constant": gain.nav_constant} if isinstance(gain, FixedGain) else {"weight": gain.weight}
     batch = simulate_batch(*_states([c.encounter for c in cases]), record=[0, 2], **kw)
     _assert_equal_to_reference(batch, refs, rel=1e-12)
-    traj = batch.trajectories[2]
-    np.testing.assert_allclose(traj["t"], refs[2].t, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(traj["state"][:, 0:2], refs[2].ownship_position, rtol=1e-12, atol=1e-6)
-    np.testing.assert_array_equal(traj["mode"], refs[2].mode)
-    assert 1 not in batch.trajectories  # only the asked-for subset is kept
+    got, want = batch.trajectories.series(2), refs.trajectories.series(2)
+    np.testing.assert_allclose(got["t"], want["t"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(got["p"], want["p"], rtol=1e-12, atol=1e-6)
+    np.testing.assert_array_equal(got["mode"], want["mode"])
+    np.testing.assert_allclose(got["accel"], want["accel"], rtol=1e-9, atol=1e-12)
+    assert batch.trajectories.index.tolist() == [0, 2]  # only the asked-for subset is kept
 
 
 def test_same_inputs_give_identical_results_bit_for_bit():
@@ -129,9 +141,9 @@ def test_no_root_of_33_34_flies_the_direct_optimum_as_the_reference_does():
 
     r = simulate_batch(*(np.array([x]) for x in NO_ROOT), weight=0.0)
     ref = simulate_encounter(Encounter(*NO_ROOT), GuidanceConfig(gain=PaperOptimalGain(0.0)))
-    assert ref.summary.gain_fallbacks == 1
-    assert r.nav_constant[0] == ref.summary.nav_constant == 2.0  # 1 + 1/sqrt(1 - 0)
-    np.testing.assert_allclose(r.min_separation[0], ref.summary.min_separation, rtol=1e-9)
+    assert ref.gain_fallbacks[0] == r.gain_fallbacks[0] == 1
+    assert r.nav_constant[0] == ref.nav_constant[0] == 2.0  # 1 + 1/sqrt(1 - 0)
+    np.testing.assert_allclose(r.min_separation[0], ref.min_separation[0], rtol=1e-9)
 
 
 @pytest.mark.slow

@@ -147,20 +147,25 @@ def _episode_arrays(state, K):
                 tvy=v_T[:, 1])
     f = {k: np.full(1, np.nan) for k in ("side", "n", "first_n", "xi0")}
     args = (0, *cols.values(), f["side"], f["n"], f["first_n"], f["xi0"], np.array([float(state[7])]),
-            np.array([3.0 if K is None else np.nan]), np.array([np.nan if K is None else K]), np.zeros(1, np.int64))
+            np.array([3.0 if K is None else np.nan]), np.array([np.nan if K is None else K]), np.zeros(1, np.int64),
+            np.zeros(1, np.int64))
     K_._start_episode(*args)
-    return f, args[-1]
+    return f, args[-2], args[-1]
 
 
-@pytest.mark.parametrize("name", STATES)
+NO_ROOT_STATE = ((0, 0), (250, 0), (20000, 999.99999), (200, 0), (60000, 0), -1.0, 2.0, 1000.0, math.inf, 0.1)
+
+
+@pytest.mark.parametrize("name", [*STATES, "no root of (33)-(34)"])
 @pytest.mark.parametrize("K", [None, 0.0, 0.5, 0.9])
 def test_start_episode_kernel_equals_the_supervisor(name, K):
-    state = STATES[name]
+    state = STATES.get(name, NO_ROOT_STATE)
     p, v, p_T, v_T = (np.asarray(x, dtype=float) for x in state[:4])
     gain = FixedGain(3.0) if K is None else PaperOptimalGain(K)
     ep = start_episode(p_T - p, v - v_T, v_T, state[7], gain)
-    f, entries = _episode_arrays(state, K)
+    f, entries, fallbacks = _episode_arrays(state, K)
     assert f["side"][0] == ep.side[0]
+    assert fallbacks[0] == int(ep.fallback[0])
     assert f["n"][0] == pytest.approx(ep.nav_constant[0], rel=1e-13)
     assert f["first_n"][0] == f["n"][0]
     assert f["xi0"][0] == pytest.approx(ep.xi_0[0], abs=1e-15)
@@ -174,8 +179,8 @@ def test_streamed_well_clear_equals_the_numpy_metric_on_trajectories():
     res = simulate_batch(*gen.states(), safety_radius=np.where(rec % 2 == 0, 1000.0, 1600.0), record=rec)
     flags = []
     for i in rec:
-        y = res.trajectories[int(i)]["state"]
-        flags.append(metrics.horizontal_well_clear_violation(y[:, 4:6] - y[:, 0:2], y[:, 2:4] - y[:, 6:8]).any())
+        tr = res.trajectories.series(int(i))
+        flags.append(metrics.horizontal_well_clear_violation(tr["p_T"] - tr["p"], tr["v"] - tr["v_T"]).any())
     flags = np.array(flags)
     assert 0 < flags.sum() < 200  # the sample has both outcomes, so the comparison can fail
     np.testing.assert_array_equal(res.well_clear_violation, flags)

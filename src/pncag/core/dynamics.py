@@ -11,7 +11,7 @@ metres and metres per second. The ownship obeys
     \\dot\\psi = a \\cos(\\psi_{rel} - \\psi) / v \\;(38)
 
 with ``a`` along the counter-clockwise normal of ``v_rel``. In Cartesian form
-this is just ``dv/dt = a n_rel`` (PAPER_NOTES 3), which is what is
+this is just ``dv/dt = a n_rel`` (docs/paper-notes.md, note 3), which is what is
 integrated: it has no singularity at any heading. The printed (38) lacks the
 division by ``v`` and has the opposite sign for this choice of normal;
 :func:`polar_rates` gives the corrected polar form and is tested against the
@@ -58,7 +58,7 @@ def point_mass_derivative(y: np.ndarray, accel_vec: np.ndarray) -> np.ndarray:
 
 
 def polar_rates(speed: np.ndarray, psi: np.ndarray, accel: np.ndarray, psi_rel: np.ndarray):
-    """Speed and heading rates (37)-(38), with the correction of PAPER_NOTES 3.
+    """Speed and heading rates (37)-(38), with the correction of docs/paper-notes.md, note 3.
 
     Returns ``(v_dot, psi_dot)`` with ``v_dot = -a sin(psi_rel - psi)`` (37)
     and ``psi_dot = a cos(psi_rel - psi) / v`` (38, corrected).

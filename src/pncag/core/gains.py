@@ -11,7 +11,7 @@ cost (19) is
 
 whose minimum over ``N > 1`` is :func:`closed_form_optimum`,
 ``N* = 1 + 1/sqrt(1 - K)``, whatever the obstacle's velocity
-(PAPER_NOTES 9). The paper's necessary conditions (33)-(34) give the same
+(docs/paper-notes.md, note 9). The paper's necessary conditions (33)-(34) give the same
 value only when ``mu = 0``; :func:`paper_optimal_nav_constant` solves them as
 printed. The difference comes from the costates: the velocity components
 ``v_r``, ``v_theta`` enter neither the cost (19) nor the terminal condition
@@ -231,7 +231,7 @@ def paper_optimal_nav_constant(
     -----
     Angles enter only through ``xi_0 = wrap(theta_0 - psi_rel_0)`` and
     ``theta_f - psi_T``, so a rotated scene gives the same N
-    (PAPER_NOTES 8). As ``N -> 1`` theta_f runs off to infinity and ``mu``
+    (docs/paper-notes.md, note 8). As ``N -> 1`` theta_f runs off to infinity and ``mu``
     oscillates, so there can be several roots; they are bracketed on a
     logarithmic grid of ``N - 1`` from 1e-4 to beyond the largest possible
     right-hand side, refined with Brent's method, and the one of least cost

@@ -45,7 +45,7 @@ __all__ = [
 
 #: Relative size of ``|r x v_rel| / (R_T |v_rel|)`` (the sine of the angle
 #: between v_rel and the LOS) below which the two tangents count as equally
-#: near (PAPER_NOTES 10). Scale free, so a rotated scene breaks the tie alike.
+#: near (docs/paper-notes.md, note 10). Scale free, so a rotated scene breaks the tie alike.
 TIE_TOLERANCE = 1e-9
 
 
@@ -205,7 +205,7 @@ def avoidance_side(r: np.ndarray, v_rel: np.ndarray) -> np.ndarray:
     counter-clockwise, to the left) and ``s = -1`` for ``theta = phi - gamma``
     (clockwise, to the right).
 
-    Ties (PAPER_NOTES 10): when ``v_rel`` lies on the line of sight to within
+    Ties (docs/paper-notes.md, note 10): when ``v_rel`` lies on the line of sight to within
     :data:`TIE_TOLERANCE` (relative), both tangents are equally near and
     ``s = -1`` is chosen: the relative velocity turns clockwise, so in a
     head-on encounter the ownship turns right, as the rules of the air

@@ -93,7 +93,7 @@ def theta_dot(
     This equals ``phi_dot + s gamma_dot`` with
     ``phi_dot = (r x r_dot) / R_T^2``, ``r_dot = -v_rel`` and
     ``gamma_dot = -R_P R_T_dot / (R_T sqrt(R_T^2 - R_P^2))`` for either
-    tangent ``s`` (PAPER_NOTES 1): the tangent line turns with the component
+    tangent ``s`` (docs/paper-notes.md, note 1): the tangent line turns with the component
     of ``v_rel`` normal to it, over the tangent length. It is the paper's
     eq. (2)/(43) without the division by ``R_T cos(phi)``, which is singular
     whenever the LOS lies along the frame's y axis.
@@ -155,7 +155,7 @@ def xi_dot(r: np.ndarray, v_rel: np.ndarray, R_P: np.ndarray, side: np.ndarray, 
 
     .. math:: \\dot\\xi = (1 - N) |v_{rel}| \\sin\\xi / \\sqrt{R_T^2 - R_P^2}
 
-    so ``N > 1`` (10) drives ``xi`` to 0 (PAPER_NOTES 1). The paper's
+    so ``N > 1`` (10) drives ``xi`` to 0 (docs/paper-notes.md, note 1). The paper's
     approximate (5), ``theta_dot = -(R_dot/R) tan(xi)``, agrees to first
     order in ``xi``.
     """
@@ -185,7 +185,7 @@ def pncag_command(
     so ``psi_rel_dot = a / |v_rel| = N theta_dot`` (15) and ``|v_rel|`` is
     constant while the obstacle's velocity is.
 
-    Departures from the printed law, each deliberate (PAPER_NOTES 2):
+    Departures from the printed law, each deliberate (docs/paper-notes.md, note 2):
 
     * **Grazing (0/0).** After convergence ``v_rel`` lies along the tangent
       and ``sqrt(R_T^2 - R_P^2) -> 0`` as the relative path touches the
@@ -243,7 +243,7 @@ def avoidance_complete(r: np.ndarray, v_rel: np.ndarray, R_P: np.ndarray) -> np.
     1. ``R_T >= R_P``;
     2. ``v_rel`` is outside the obstacle cone;
     3. the obstacle is behind the relative velocity: ``r . v_rel < 0``
-       (PAPER_NOTES 6: the printed test with ``atan((y_T-y)/(x_T-x))`` is
+       (docs/paper-notes.md, note 6: the printed test with ``atan((y_T-y)/(x_T-x))`` is
        ambiguous by pi; this is the same statement without angles).
 
     Condition 3 implies condition 2; both are evaluated, as printed.

@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pymap3d
 
 __all__ = ["BlueSkyCommandError", "RunResult", "run_scenario", "resolve_benchmark", "METHODS"]
 
@@ -39,7 +40,6 @@ DISPLAY_COMMANDS = frozenset({
 })
 #: Up to this many aircraft the separation is tracked at every simulation step; above it, every ``asas_dt``.
 _EVERY_STEP_UP_TO = 20
-_EARTH_RADIUS = 6371000.0
 _state: dict = {}
 
 
@@ -147,10 +147,11 @@ def _raise_errors(bs, where: str) -> None:
 
 
 def _step_distance(lat0, lon0, lat1, lon1) -> np.ndarray:
-    """Great-circle distances between matching points [m] (haversine)."""
-    p0, p1 = np.radians(lat0), np.radians(lat1)
-    a = np.sin((p1 - p0) / 2) ** 2 + np.cos(p0) * np.cos(p1) * np.sin(np.radians(lon1 - lon0) / 2) ** 2
-    return 2 * _EARTH_RADIUS * np.arcsin(np.sqrt(np.minimum(a, 1.0)))
+    """Horizontal distances between matching points [m]: the second point in the local east-north frame of the
+    first, WGS-84 (pymap3d), as the plugin measures its line of sight."""
+    zero = np.zeros(np.broadcast(lat0, lon0, lat1, lon1).shape)
+    east, north, _ = pymap3d.geodetic2enu(lat1, lon1, zero, lat0, lon0, zero)
+    return np.hypot(east, north)
 
 
 def _pair_distances(lat: np.ndarray, lon: np.ndarray) -> np.ndarray:

@@ -25,6 +25,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pymap3d
 
 from ..scenarios.cases import CASE_NAMES, paper_case
 
@@ -32,7 +33,6 @@ __all__ = ["SCENARIO_DIR", "scenario_path", "paper_case_scn", "head_on_scn", "tr
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 LAT0, LON0 = 52.0, 4.0
-_R = 6371000.0
 _KT = 0.514444
 _FT = 0.3048
 
@@ -43,9 +43,9 @@ def scenario_path(name: str) -> Path:
 
 
 def _latlon(x: float, y: float) -> tuple[float, float]:
-    lat = LAT0 + math.degrees(y / _R)
-    lon = LON0 + math.degrees(x / (_R * math.cos(math.radians(LAT0))))
-    return lat, lon
+    """Latitude and longitude [deg] of the point ``x`` east, ``y`` north [m] of (LAT0, LON0), WGS-84 (pymap3d)."""
+    lat, lon, _ = pymap3d.enu2geodetic(x, y, 0.0, LAT0, LON0, 0.0)
+    return float(lat), float(lon)
 
 
 def _cas_kt(tas: float, alt_ft: float) -> float:

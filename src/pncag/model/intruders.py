@@ -1,6 +1,6 @@
 """How the intruders move: at constant velocity, or along recorded tracks.
 
-The policy simulator (:mod:`pncag.sim.flight`) asks an intruder model for
+The closed loop (:mod:`pncag.sim.loop`) asks an intruder model for
 the positions and velocities of all ``M`` intruders at a time ``t``
 (seconds from the start of the run). Two models:
 
@@ -27,10 +27,20 @@ __all__ = ["IntruderModel", "ConstantVelocityIntruders", "RecordedIntruders"]
 
 
 class IntruderModel:
-    """Interface: ``state(t) -> (positions (M, 2), velocities (M, 2))`` in m and m/s."""
+    """Interface: ``state(t) -> (positions (M, 2), velocities (M, 2))`` in m and m/s.
+
+    :meth:`step` gives the states at the four stages of one RK4 step and at its end; by default they are
+    read from :meth:`state`, so a recorded track is followed exactly.
+    """
 
     def state(self, t: float) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - interface
         raise NotImplementedError
+
+    def step(self, p_T: np.ndarray, v_T: np.ndarray, t: float, h: float):
+        """``(stages, end)``: the (positions, velocities) at ``t, t + h/2, t + h/2, t + h``, and at ``t + h``."""
+        mid = self.state(t + 0.5 * h)
+        end = self.state(t + h)
+        return ((p_T, v_T), mid, mid, end), end
 
     def __len__(self) -> int:  # pragma: no cover - interface
         raise NotImplementedError
@@ -53,6 +63,13 @@ class ConstantVelocityIntruders(IntruderModel):
 
     def state(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         return self.position + self.velocity * t, self.velocity
+
+    def step(self, p_T: np.ndarray, v_T: np.ndarray, t: float, h: float):
+        """The intruder as part of the RK4 state, ``d p_T/dt = v_T``, ``d v_T/dt = 0``: the stages and the end
+        of the step from ``p_T`` with the RK4 arithmetic, as the compiled engine integrates it."""
+        half = p_T + 0.5 * h * v_T
+        end = p_T + (h / 6.0) * (v_T + 2.0 * v_T + 2.0 * v_T + v_T)
+        return ((p_T, v_T), (half, v_T), (half, v_T), (p_T + h * v_T, v_T)), (end, v_T)
 
 
 class RecordedIntruders(IntruderModel):

@@ -1,6 +1,6 @@
 """Options of a simulation (guidance, navigation, integration), as frozen dataclasses.
 
-Defaults that the paper does not give (PAPER_NOTES 5), each documented here
+Defaults that the paper does not give (docs/paper-notes.md, note 5), each documented here
 and each a parameter:
 
 * safety distance ``R_P = 1000 m``;

@@ -1,7 +1,7 @@
 """The policy interface: how an avoidance method plugs into the simulator.
 
 A policy flies ``M`` encounters at once (arrays along the first axis). Each
-integration step, :func:`pncag.sim.flight.simulate_policy` calls
+integration step, :func:`pncag.sim.loop.simulate` calls
 
 ``decide(t, p, v, p_T, v_T, active) -> Decision``
 
@@ -30,6 +30,7 @@ gives it the :class:`PolicyContext` of a new run. To add a method, subclass
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from enum import Enum
@@ -60,14 +61,15 @@ class AircraftLimits:
 
     Attributes
     ----------
-    accel_limit : float
-        Bound on ``|a|`` [m/s^2] for every command, in every mode. Default
-        1 g (a 45 degree banked turn).
+    accel_limit : float or tuple of float
+        Bound on ``|a|`` [m/s^2] for every command, in every mode, for all
+        encounters or one per encounter; ``inf`` for none. Default 1 g (a 45
+        degree banked turn).
     min_speed_ratio, max_speed_ratio : float
         Speed envelope, as fractions of the ownship's initial speed
         (default 0.7 to 1.3): commanded velocities are clipped to it, and
         at its edges the simulator removes any acceleration that would
-        leave it, for every method.
+        leave it, for every method. ``0`` and ``inf`` for none.
     tracking_time_constant : float
         ``tau`` [s] of the velocity tracker. Default 2 s.
     """
@@ -78,13 +80,27 @@ class AircraftLimits:
     tracking_time_constant: float = 2.0
 
     def __post_init__(self) -> None:
-        for name in ("accel_limit", "min_speed_ratio", "max_speed_ratio", "tracking_time_constant"):
-            object.__setattr__(self, name, check_positive(name, getattr(self, name)))
+        a = np.asarray(self.accel_limit, dtype=float)
+        if a.ndim > 1 or a.size == 0 or np.any(np.isnan(a) | (a <= 0.0)):
+            raise ValueError(f"accel_limit: expected a number > 0 (inf for none) or one per encounter, found {self.accel_limit!r}")
+        object.__setattr__(self, "accel_limit", float(a) if a.ndim == 0 else tuple(a.tolist()))
+        object.__setattr__(self, "tracking_time_constant", check_positive("tracking_time_constant", self.tracking_time_constant))
+        for name in ("min_speed_ratio", "max_speed_ratio"):
+            value = float(getattr(self, name))
+            if math.isnan(value) or value < 0.0:
+                raise ValueError(f"{name}: expected a number >= 0, found {value!r}")
+            object.__setattr__(self, name, value)
         if not self.min_speed_ratio <= 1.0 <= self.max_speed_ratio:
             raise ValueError(
                 "min_speed_ratio, max_speed_ratio: expected min <= 1 <= max, found "
                 f"{self.min_speed_ratio} and {self.max_speed_ratio}"
             )
+
+
+    @classmethod
+    def none(cls, accel_limit=math.inf) -> "AircraftLimits":
+        """The paper's aircraft: no speed envelope, and no acceleration limit unless one is given."""
+        return cls(accel_limit=accel_limit, min_speed_ratio=0.0, max_speed_ratio=math.inf)
 
 
 class CommandKind(str, Enum):
@@ -120,6 +136,11 @@ class PolicyContext:
 
     def __len__(self) -> int:
         return len(self.goal)
+
+    @property
+    def accel_limit(self) -> np.ndarray:
+        """``limits.accel_limit`` for each encounter, shape (M,) [m/s^2]."""
+        return np.broadcast_to(np.asarray(self.limits.accel_limit, dtype=float), (len(self),))
 
     @property
     def min_speed(self) -> np.ndarray:
@@ -173,6 +194,18 @@ class Policy(ABC):
     ) -> np.ndarray:
         """Acceleration command (M, 2) at one Runge-Kutta stage (acceleration kind only)."""
         raise NotImplementedError(f"policy {self.name!r} commands velocities, not accelerations")
+
+    def command(
+        self, p: np.ndarray, v: np.ndarray, p_T: np.ndarray, v_T: np.ndarray, a_nav: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray | None]:
+        """:meth:`acceleration` and a rate (M,) that the simulator integrates with the RK4 weights into
+        ``SimulationResult.theta_travel`` (None for none; PNCAG gives ``|theta_dot|``)."""
+        return self.acceleration(p, v, p_T, v_T, a_nav), None
+
+    def summary(self) -> dict[str, np.ndarray]:
+        """Per-encounter values of the run that only the policy knows, by :class:`~pncag.sim.result.SimulationResult`
+        field (PNCAG: ``nav_constant``, ``xi_0``, ``gain_fallbacks``). Called once at the end of a run."""
+        return {}
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}()"

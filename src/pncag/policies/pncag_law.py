@@ -43,8 +43,8 @@ class PNCAGPolicy(Policy):
 
     Parameters
     ----------
-    gain : FixedGain, PaperOptimalGain or DirectOptimalGain
-        The navigation constant (default ``FixedGain(3)``).
+    gain : FixedGain, PaperOptimalGain or DirectOptimalGain, or a list of them
+        The navigation constant (default ``FixedGain(3)``), for all encounters or one per encounter.
 
     Attributes
     ----------
@@ -55,14 +55,16 @@ class PNCAGPolicy(Policy):
 
     commands = CommandKind.ACCELERATION
 
-    def __init__(self, gain: Gain | None = None):
+    def __init__(self, gain: Gain | list[Gain] | None = None):
         gain = FixedGain() if gain is None else gain
-        if type(gain) not in _NAMES:
-            raise TypeError(
-                f"gain: expected FixedGain, PaperOptimalGain or DirectOptimalGain, found {type(gain).__name__}"
-            )
+        gains = list(gain) if isinstance(gain, (list, tuple)) else [gain]
+        for g in gains:
+            if type(g) not in _NAMES:
+                raise TypeError(
+                    f"gain: expected FixedGain, PaperOptimalGain or DirectOptimalGain, found {type(g).__name__}"
+                )
         self.gain = gain
-        self.name = _NAMES[type(gain)]
+        self.name = _NAMES[type(gains[0])] if len({type(g) for g in gains}) == 1 else "pncag-mixed"
 
     def __repr__(self) -> str:
         return f"PNCAGPolicy({self.gain!r})"
@@ -73,7 +75,11 @@ class PNCAGPolicy(Policy):
         self.mode = np.zeros(M, dtype=np.int8)
         self.side = -np.ones(M)
         self.N = np.full(M, np.nan)
-        self.fallbacks = 0
+        self.first_N = np.full(M, np.nan)
+        self.xi_0 = np.full(M, np.nan)
+        self.episode_fallbacks = np.zeros(M, dtype=int)
+        if isinstance(self.gain, (list, tuple)) and len(self.gain) != M:
+            raise ValueError(f"gain: expected one gain or {M}, one per encounter, found {len(self.gain)}")
 
     def decide(self, t, p, v, p_T, v_T, active) -> Decision:
         r = p_T - p
@@ -82,16 +88,30 @@ class PNCAGPolicy(Policy):
         new_mode, entering, _ = transition(self.mode, r, v_rel, R_P, active)
         if entering.any():
             idx = np.flatnonzero(entering)
-            ep = start_episode(r[idx], v_rel[idx], v_T[idx], np.broadcast_to(R_P, entering.shape)[idx], self.gain)
+            gains = [self.gain[i] for i in idx] if isinstance(self.gain, (list, tuple)) else self.gain
+            ep = start_episode(r[idx], v_rel[idx], v_T[idx], np.broadcast_to(R_P, entering.shape)[idx], gains)
             self.side[idx] = ep.side
             self.N[idx] = ep.nav_constant
-            self.fallbacks += int(ep.fallback.sum())
+            self.episode_fallbacks[idx] += ep.fallback
+            fresh = np.isnan(self.first_N[idx])
+            self.first_N[idx[fresh]] = ep.nav_constant[fresh]
+            self.xi_0[idx[fresh]] = ep.xi_0[fresh]
         self.mode = new_mode
         return Decision(resolving=new_mode == _AVOID)
 
+    @property
+    def fallbacks(self) -> int:
+        """Episodes of the last run that flew the direct optimum because (33)-(34) had no root."""
+        return int(self.episode_fallbacks.sum())
+
     def acceleration(self, p, v, p_T, v_T, a_nav) -> np.ndarray:
-        N = np.where(self.mode == _AVOID, self.N, 2.0)
-        return pncag_command(
-            p_T - p, v - v_T, self.context.safety_radius, N, self.side, self.context.dt,
-            self.context.limits.accel_limit,
-        ).accel_vec
+        return self.command(p, v, p_T, v_T, a_nav)[0]
+
+    def command(self, p, v, p_T, v_T, a_nav):
+        avoid = self.mode == _AVOID
+        cmd = pncag_command(p_T - p, v - v_T, self.context.safety_radius, np.where(avoid, self.N, 2.0), self.side,
+                            self.context.dt, self.context.accel_limit)
+        return cmd.accel_vec, np.where(avoid, np.abs(cmd.theta_dot), 0.0)
+
+    def summary(self) -> dict[str, np.ndarray]:
+        return {"nav_constant": self.first_N, "xi_0": self.xi_0, "gain_fallbacks": self.episode_fallbacks}

@@ -52,7 +52,7 @@ class PotentialField(Policy):
         super().reset(context)
         self.rho_0 = self.influence * context.safety_radius
         rho_s = self.rho_0 / 10.0
-        self.eta = context.limits.accel_limit * rho_s * rho_s / (1.0 / rho_s - 1.0 / self.rho_0)
+        self.eta = context.accel_limit * rho_s * rho_s / (1.0 / rho_s - 1.0 / self.rho_0)
 
     def decide(self, t, p, v, p_T, v_T, active) -> Decision:
         rho = norm2(p_T - p) - self.context.safety_radius
@@ -66,7 +66,7 @@ class PotentialField(Policy):
         safe_rho = np.where(rho > 0.0, rho, 1.0)
         mag = np.where(
             rho <= 0.0,
-            self.context.limits.accel_limit,
+            self.context.accel_limit,
             np.where(rho < self.rho_0, self.eta * (1.0 / safe_rho - 1.0 / self.rho_0) / (safe_rho * safe_rho), 0.0),
         )
         return -r / np.where(R_T > 0.0, R_T, 1.0)[:, None] * mag[:, None]

@@ -5,7 +5,7 @@ m/s (the paper gives no unit). Headings are counter-clockwise from the x
 (east) axis, so the ownship's pi/2 is north. Table 3 prints the obstacle
 heading of Case I as pi/2, but its start and target positions,
 (-10, 10) km to (10, 10) km, mean heading 0 (east); heading 0 is used
-(PAPER_NOTES 4). In all three cases the aircraft are on collision courses
+(docs/paper-notes.md, note 4). In all three cases the aircraft are on collision courses
 that meet at (0, 10) km. The paper gives no safety distance, so the
 default R_P = 1000 m applies (:mod:`pncag.model.options`).
 """

@@ -23,17 +23,18 @@ from __future__ import annotations
 import math
 import os
 import time
-from dataclasses import dataclass, field
 from typing import Callable
 
 import numba
+import psutil
 import numpy as np
 
 from ..core.navigation import NavigationLaw
 from . import kernels as K_
+from .result import SimulationResult, Trajectories
 from ..model import DEFAULT_NAV_CONSTANT, DEFAULT_SAFETY_RADIUS, NavigationConfig, SimulationConfig, check_vectors
 
-__all__ = ["BatchResult", "MemoryEstimateError", "simulate_batch", "memory_estimate", "check_memory", "compile_engine"]
+__all__ = ["MemoryEstimateError", "simulate_batch", "memory_estimate", "check_memory", "compile_engine"]
 
 #: encounters per tile: a tile's working set (about 400 bytes per encounter) stays in a core's L2 cache
 DEFAULT_TILE_SIZE = 1024
@@ -43,66 +44,6 @@ TILES_PER_CALL = 64
 
 class MemoryEstimateError(ValueError):
     """A batch whose memory estimate exceeds what the machine has available."""
-
-
-@dataclass(frozen=True)
-class BatchResult:
-    """Per-encounter results of :func:`simulate_batch` (arrays of shape (M,)).
-
-    Attributes
-    ----------
-    min_separation, t_min_separation : ndarray
-        [m], [s].
-    avoidance_time : ndarray
-        [s].
-    accel_integral : ndarray
-        ``integral |a| dt`` [m/s].
-    max_accel, max_avoidance_accel : ndarray
-        [m/s^2].
-    max_cross_track : ndarray
-        [m].
-    arrival_time : ndarray
-        [s]; NaN where the goal was not reached.
-    final_speed : ndarray
-        [m/s].
-    nav_constant : ndarray
-        N of the first avoidance episode; NaN if there was none.
-    avoidance_entries, avoidance_exits : ndarray of int
-    well_clear_violation : ndarray of bool
-        RTCA DO-365 horizontal well-clear violated at some sample.
-    steps : ndarray of int
-        Integration steps taken (the encounter-steps of the run).
-    end_time : ndarray
-        Time of the last sample [s].
-    trajectories : dict
-        For each recorded index: ``{"t", "state" (n, 8), "mode", "accel"}``.
-    """
-
-    min_separation: np.ndarray
-    t_min_separation: np.ndarray
-    avoidance_time: np.ndarray
-    accel_integral: np.ndarray
-    theta_travel: np.ndarray
-    max_accel: np.ndarray
-    max_avoidance_accel: np.ndarray
-    max_cross_track: np.ndarray
-    arrival_time: np.ndarray
-    final_speed: np.ndarray
-    nav_constant: np.ndarray
-    avoidance_entries: np.ndarray
-    avoidance_exits: np.ndarray
-    well_clear_violation: np.ndarray
-    steps: np.ndarray
-    end_time: np.ndarray
-    trajectories: dict = field(default_factory=dict, repr=False)
-
-    @property
-    def arrived(self) -> np.ndarray:
-        """Whether each encounter reached its goal."""
-        return ~np.isnan(self.arrival_time)
-
-    def __len__(self) -> int:
-        return len(self.min_separation)
 
 
 def _per_encounter(name: str, value, M: int, check: Callable[[np.ndarray], np.ndarray], expected: str) -> np.ndarray:
@@ -119,14 +60,8 @@ def _per_encounter(name: str, value, M: int, check: Callable[[np.ndarray], np.nd
 
 
 def _available_memory() -> int:
-    try:
-        with open("/proc/meminfo", encoding="ascii") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except OSError:
-        pass
-    return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    """Bytes of memory available to a new allocation without swapping (psutil, on every platform)."""
+    return int(psutil.virtual_memory().available)
 
 
 def memory_estimate(n_encounters: int, n_steps: int, n_recorded: int = 0) -> int:
@@ -179,7 +114,7 @@ def simulate_batch(
     record=None,
     progress: Callable[[int, int], None] | None = None,
     tile_size: int = DEFAULT_TILE_SIZE,
-) -> BatchResult:
+) -> SimulationResult:
     """Simulate ``M`` encounters at once with the compiled engine.
 
     Parameters
@@ -213,9 +148,9 @@ def simulate_batch(
 
     Returns
     -------
-    BatchResult
-        ``result.min_separation[i]`` equals the reference simulator's value
-        for encounter ``i`` to rounding.
+    SimulationResult
+        The one result type (:mod:`pncag.sim.result`): ``result.min_separation[i]`` equals the NumPy closed
+        loop's value for encounter ``i`` to rounding.
 
     Raises
     ------
@@ -253,7 +188,7 @@ def simulate_batch(
         "accel_limit", np.inf if accel_limit is None else accel_limit, M,
         lambda a: ~np.isnan(a) & (a > 0), "an acceleration limit > 0 m/s^2 (None for none)",
     )
-    rec = np.unique(np.asarray([] if record is None else record, dtype=np.int64))
+    rec = np.arange(M) if record is True else np.unique(np.asarray([] if record is None else record, dtype=np.int64))
     if rec.size and (rec.min() < 0 or rec.max() >= M):
         raise ValueError(f"record: expected encounter indices in [0, {M}), found {rec.min()}..{rec.max()}")
     if int(tile_size) < 1:
@@ -318,32 +253,36 @@ def simulate_batch(
     F = F[:, order]
     I = I[:, order]
 
-    trajectories = {}
-    for row, i in enumerate(rec):
-        n = int(I[K_.I_STEPS, i]) + 1  # the samples of an encounter: one more than its steps
-        trajectories[int(i)] = {
-            "t": _sample_times(n, dt, t_max),
-            "state": rec_Y[row, :n].copy(),
-            "mode": rec_mode[row, :n].copy(),
-            "accel": rec_a[row, :n].copy(),
-        }
-    return BatchResult(
+    samples = I[K_.I_STEPS, rec] + 1  # the samples of an encounter: one more than its steps
+    for row, n in enumerate(samples):
+        rec_Y[row, n:] = np.nan
+        rec_a[row, n:] = np.nan
+    trajectories = None
+    if rec.size:
+        trajectories = Trajectories(index=rec.copy(), t=_sample_times(n_steps + 1, dt, t_max), state=rec_Y,
+                                    mode=rec_mode, accel=rec_a, samples=samples)
+    return SimulationResult(
+        policy="pncag" if avoidance else "none",
+        safety_radius=F[K_.F_RP].copy(),
         min_separation=np.sqrt(F[K_.F_MIN_SEP]),
         t_min_separation=F[K_.F_T_MIN].copy(),
         avoidance_time=F[K_.F_AVOID_T].copy(),
+        avoidance_entries=I[K_.I_ENTRIES].copy(),
+        avoidance_exits=I[K_.I_EXITS].copy(),
         accel_integral=F[K_.F_A_INT].copy(),
-        theta_travel=F[K_.F_THETA_TRAVEL].copy(),
         max_accel=F[K_.F_MAX_A].copy(),
         max_avoidance_accel=F[K_.F_MAX_A_AVOID].copy(),
         max_cross_track=F[K_.F_MAX_XT].copy(),
         arrival_time=F[K_.F_ARRIVAL].copy(),
         final_speed=np.sqrt(F[K_.F_VX] * F[K_.F_VX] + F[K_.F_VY] * F[K_.F_VY]),
         nav_constant=F[K_.F_FIRST_N].copy(),
-        avoidance_entries=I[K_.I_ENTRIES].copy(),
-        avoidance_exits=I[K_.I_EXITS].copy(),
+        xi_0=F[K_.F_XI0].copy(),
+        theta_travel=F[K_.F_THETA_TRAVEL].copy(),
+        gain_fallbacks=I[K_.I_FALLBACKS].copy(),
         well_clear_violation=I[K_.I_HWC].astype(bool),
         steps=I[K_.I_STEPS].copy(),
         end_time=_sample_times(n_steps + 1, dt, t_max)[I[K_.I_STEPS]],
+        decisions=int(I[K_.I_STEPS].sum()),
         trajectories=trajectories,
     )
 

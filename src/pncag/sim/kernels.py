@@ -70,8 +70,8 @@ TAU_MOD_STAR = 35.0  # DO-365: 35 s
  F_S_PX, F_S_PY, F_S_VX, F_S_VY, F_S_A, F_S_A_INT, F_S_TRAVEL) = range(38)
 F_COLUMNS = 38
 # integer variables
-(I_MODE, I_ACTIVE, I_ENTRIES, I_EXITS, I_HWC, I_STEPS, I_REC, I_FLAG, I_ORIG, I_S_X) = range(10)
-I_COLUMNS = 10
+(I_MODE, I_ACTIVE, I_ENTRIES, I_EXITS, I_HWC, I_STEPS, I_REC, I_FLAG, I_ORIG, I_S_X, I_FALLBACKS) = range(11)
+I_COLUMNS = 11
 # the F_S_* and I_S_X columns are scratch: the RK4 step of pass B2, read by pass B3
 #: I_FLAG bits, set by pass B for pass C: the range rate to the obstacle (1) or to the goal (2) changes
 #: sign within the step; the step needs the exact path (4); an avoidance episode starts (8); the sample
@@ -537,7 +537,7 @@ def _exact_step(i, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_min_sep, f_t
 
 
 @njit(cache=True, error_model="numpy")
-def _start_episode(i, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_rp, f_n_fixed, f_k, i_entries):
+def _start_episode(i, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_rp, f_n_fixed, f_k, i_entries, i_fallbacks):
     """Start of an avoidance episode of encounter ``i`` (sec. 2.2): the side, the tangent (40) and N."""
     R_P = f_rp[i]
     rx = tx[i] - px[i]
@@ -561,6 +561,7 @@ def _start_episode(i, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, 
         if math.isnan(N_ep):
             # no root of (33)-(34): the direct optimum of (19), as pncag.core.supervisor.episode_gain
             N_ep = 1.0 + 1.0 / math.sqrt(1.0 - f_k[i])
+            i_fallbacks[i] += 1
     f_n[i] = N_ep
     if math.isnan(f_first_n[i]):
         f_first_n[i] = N_ep
@@ -569,7 +570,7 @@ def _start_episode(i, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, 
 
 
 @njit(cache=True, error_model="numpy")
-def _pass_c(i, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, i_mode, i_hwc, i_steps, i_active, i_flag, dt, law_pn, nav_gain, omega, tol, t, h, f_first_n, f_xi0, f_n_fixed, f_k, i_entries, i_rec, rec_Y, rec_mode, rec_a, k):
+def _pass_c(i, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, i_mode, i_hwc, i_steps, i_active, i_flag, dt, law_pn, nav_gain, omega, tol, t, h, f_first_n, f_xi0, f_n_fixed, f_k, i_entries, i_fallbacks, i_rec, rec_Y, rec_mode, rec_a, k):
     """Pass C of step ``k`` for encounter ``i``, which pass B flagged.
 
     In order: the start of an avoidance episode (:data:`FLAG_ENTRY`); the
@@ -583,7 +584,7 @@ def _pass_c(i, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_min_sep, f_t_min
     p0x, p0y, v0x, v0y, t0x, t0y = px[i], py[i], vx[i], vy[i], tx[i], ty[i]
     if flag0 & FLAG_ENTRY:
         _start_episode(i, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_rp, f_n_fixed, f_k,
-                       i_entries)
+                       i_entries, i_fallbacks)
     if flag0 & FLAG_EXACT:
         _exact_step(i, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, i_mode, i_hwc, i_steps, i_active, i_flag, dt, law_pn, nav_gain, omega, tol, t, h)
     flag = i_flag[i]
@@ -626,7 +627,7 @@ def _swap(x, a, b):
 
 
 @njit(cache=True, error_model="numpy")
-def _swap_lanes(a, b, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_rec, i_flag, i_orig):
+def _swap_lanes(a, b, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_rec, i_flag, i_orig, i_fallbacks):
     """Exchange encounters ``a`` and ``b`` in every array."""
     _swap(px, a, b)
     _swap(py, a, b)
@@ -662,6 +663,7 @@ def _swap_lanes(a, b, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, 
     _swap(i_mode, a, b)
     _swap(i_active, a, b)
     _swap(i_entries, a, b)
+    _swap(i_fallbacks, a, b)
     _swap(i_exits, a, b)
     _swap(i_hwc, a, b)
     _swap(i_steps, a, b)
@@ -671,7 +673,7 @@ def _swap_lanes(a, b, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, 
 
 
 @njit(cache=True, error_model="numpy")
-def _partition(lo, n, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_rec, i_flag, i_orig):
+def _partition(lo, n, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_rec, i_flag, i_orig, i_fallbacks):
     """Move the finished encounters of lanes ``lo .. lo + n - 1`` behind the active ones; returns how many are active.
 
     ``i_orig`` moves with them, so that the caller can put every encounter
@@ -685,14 +687,14 @@ def _partition(lo, n, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, 
         elif i_active[b] == 0:
             b -= 1
         else:
-            _swap_lanes(a, b, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_rec, i_flag, i_orig)
+            _swap_lanes(a, b, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_rec, i_flag, i_orig, i_fallbacks)
             a += 1
             b -= 1
     return a - lo
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def run_tiles(tile_lo, tile_hi, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, s_px, s_py, s_vx, s_vy, s_a, s_a_int, s_travel, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_rec, i_flag, i_orig, i_s_x,
+def run_tiles(tile_lo, tile_hi, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, s_px, s_py, s_vx, s_vy, s_a, s_a_int, s_travel, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_rec, i_flag, i_orig, i_s_x, i_fallbacks,
               n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a):
     """Run the encounters of tiles ``tile_lo[b] .. tile_hi[b] - 1`` from the start to the end of the run.
 
@@ -790,11 +792,11 @@ def run_tiles(tile_lo, tile_hi, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f
             # pass C: the encounters pass B flagged
             for i in range(ulo, uhi):
                 if i_flag[i] != 0:
-                    _pass_c(i, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, i_mode, i_hwc, i_steps, i_active, i_flag, dt, law_pn, nav_gain, omega, tol, t, h, f_first_n, f_xi0, f_n_fixed, f_k, i_entries, i_rec, rec_Y, rec_mode, rec_a, k)
+                    _pass_c(i, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, i_mode, i_hwc, i_steps, i_active, i_flag, dt, law_pn, nav_gain, omega, tol, t, h, f_first_n, f_xi0, f_n_fixed, f_k, i_entries, i_fallbacks, i_rec, rec_Y, rec_mode, rec_a, k)
             t = t + h
             k += 1
             if k % PARTITION_EVERY == 0:
                 # min(): a plain assignment from the call would count as an alias and cost pass B its
                 # vectorisation (see the module docstring); the count never exceeds n
-                n = min(n, _partition(lo, n, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_rec, i_flag, i_orig))
+                n = min(n, _partition(lo, n, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_rec, i_flag, i_orig, i_fallbacks))
 

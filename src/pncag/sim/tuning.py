@@ -8,7 +8,7 @@ episode is
 
 .. math:: J = \\int [K + (1-K) N^2] \\, |d\\theta| = (K + (1-K) N^2) \\int |\\dot\\theta| dt
 
-with the integral taken over avoidance (``EncounterSummary.theta_travel``).
+with the integral taken over avoidance (``SimulationResult.theta_travel``).
 Each evaluation is a simulation that stops when avoidance ends; candidate
 values of N are simulated side by side (:func:`~pncag.sim.encounter.simulate_encounters`).
 """
@@ -72,12 +72,10 @@ def closed_loop_cost(
     guidance = guidance or GuidanceConfig()
     Ns = [float(n) for n in np.atleast_1d(nav_constants)]
     configs = [dataclasses.replace(guidance, gain=FixedGain(n)) for n in Ns]
-    results = simulate_encounters([encounter] * len(Ns), configs, navigation, simulation, stop_after_avoidance=True)
-    out = np.empty(len(Ns))
-    for i, (n, res) in enumerate(zip(Ns, results)):
-        s = res.summary
-        out[i] = (K + (1.0 - K) * n * n) * s.theta_travel if s.avoidance_entries else math.nan
-    return out
+    res = simulate_encounters([encounter] * len(Ns), configs, navigation, simulation, stop_after_avoidance=True,
+                              record=False)
+    N = np.array(Ns)
+    return np.where(res.avoidance_entries > 0, (K + (1.0 - K) * N * N) * res.theta_travel, math.nan)
 
 
 def direct_optimal_nav_constant(
@@ -170,19 +168,20 @@ def avoidance_start(
     """
     guidance = guidance or GuidanceConfig()
     res = simulate_encounter(encounter, guidance, navigation, simulation, stop_after_avoidance=True)
-    idx = np.flatnonzero(res.mode == Mode.AVOIDANCE)
+    tr = res.trajectories.series(0)
+    idx = np.flatnonzero(tr["mode"] == Mode.AVOIDANCE)
     if idx.size == 0:
         raise ValueError(
             "encounter: the relative velocity never enters the obstacle cone, so avoidance never starts "
             "and (33)-(34) have no initial geometry"
         )
     i = int(idx[0])
-    r = res.obstacle_position[i] - res.ownship_position[i]
-    v_rel = res.ownship_velocity[i] - res.obstacle_velocity[i]
-    v_T = res.obstacle_velocity[i]
+    r = tr["p_T"][i] - tr["p"][i]
+    v_rel = tr["v"][i] - tr["v_T"][i]
+    v_T = tr["v_T"][i]
     ep = start_episode(r, v_rel, v_T, guidance.safety_radius, FixedGain())
     return AvoidanceStart(
-        t=float(res.t[i]),
+        t=float(tr["t"][i]),
         theta_0=float(ep.theta_0[0]),
         psi_rel_0=math.atan2(v_rel[1], v_rel[0]),
         rel_speed=math.hypot(v_rel[0], v_rel[1]),

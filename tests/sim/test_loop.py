@@ -11,7 +11,7 @@ from pncag import GuidanceConfig, PaperOptimalGain, paper_cases, simulate_encoun
 from pncag.policies import METHOD_NAMES, AircraftLimits, make_policy
 from pncag.scenarios.generator import generate_encounters
 from pncag.model import Encounter, SimulationConfig
-from pncag.sim.flight import simulate_policy, speed_envelope
+from pncag.sim.loop import simulate, speed_envelope
 from pncag.model import ConstantVelocityIntruders, RecordedIntruders
 
 WIDE = AircraftLimits(accel_limit=1e6, min_speed_ratio=1e-6, max_speed_ratio=1e6)
@@ -29,7 +29,8 @@ def _random_encounters(n, seed, which="mixed"):
 
 
 @pytest.mark.parametrize("gain", ["fixed", "paper"])
-def test_pncag_policy_equals_the_reference_simulator(gain):
+def test_pncag_with_wide_limits_equals_the_paper_aircraft(gain):
+    # limits that never bind change nothing: the envelope and the clipping are no-ops until they act
     encounters = [c.encounter for c in paper_cases()] + _random_encounters(300 if gain == "fixed" else 60, 7)
     if gain == "fixed":
         ref = simulate_encounters(encounters, GuidanceConfig(accel_limit=1e6))
@@ -37,20 +38,18 @@ def test_pncag_policy_equals_the_reference_simulator(gain):
     else:
         ref = simulate_encounters(encounters, GuidanceConfig(gain=PaperOptimalGain(0.75), accel_limit=1e6))
         policy = make_policy("pncag-optimal", weight=0.75)
-    got = simulate_policy(policy, *_arrays(encounters), limits=WIDE)
+    got = simulate(policy, *_arrays(encounters), limits=WIDE)
     for name in ("min_separation", "avoidance_time", "accel_integral", "max_cross_track"):
-        want = np.array([getattr(r.summary, name) for r in ref])
-        np.testing.assert_allclose(getattr(got, name), want, rtol=1e-9, atol=1e-9, err_msg=name)
-    want_arrival = np.array([np.nan if r.summary.arrival_time is None else r.summary.arrival_time for r in ref])
-    np.testing.assert_allclose(got.arrival_time, want_arrival, rtol=1e-12)
-    assert got.avoidance_entries.tolist() == [r.summary.avoidance_entries for r in ref]
+        np.testing.assert_allclose(getattr(got, name), getattr(ref, name), rtol=1e-9, atol=1e-9, err_msg=name)
+    np.testing.assert_allclose(got.arrival_time, ref.arrival_time, rtol=1e-12)
+    assert got.avoidance_entries.tolist() == ref.avoidance_entries.tolist()
 
 
 @pytest.mark.parametrize("method", METHOD_NAMES)
 def test_every_method_respects_the_acceleration_limit_and_the_speed_envelope(method):
     encounters = [c.encounter for c in paper_cases()] + _random_encounters(12, 3, "conflicts")
     limits = AircraftLimits(accel_limit=3.0, min_speed_ratio=0.9, max_speed_ratio=1.1)
-    got = simulate_policy(make_policy(method), *_arrays(encounters), limits=limits,
+    got = simulate(make_policy(method), *_arrays(encounters), limits=limits,
                           simulation=SimulationConfig(t_max=300.0))
     assert np.all(got.max_accel <= 3.0 * (1 + 1e-12))
     speed0 = np.hypot(*np.array([e.ownship_velocity for e in encounters]).T)
@@ -72,9 +71,9 @@ def test_speed_envelope_removes_only_the_leaving_component():
 def test_batch_equals_loop(method, seed):
     encounters = _random_encounters(3, seed, "conflicts")
     sim = SimulationConfig(t_max=200.0)
-    batch = simulate_policy(make_policy(method), *_arrays(encounters), simulation=sim)
+    batch = simulate(make_policy(method), *_arrays(encounters), limits=AircraftLimits(), simulation=sim)
     for i, e in enumerate(encounters):
-        one = simulate_policy(make_policy(method), *_arrays([e]), simulation=sim)
+        one = simulate(make_policy(method), *_arrays([e]), limits=AircraftLimits(), simulation=sim)
         for name in ("min_separation", "accel_integral", "arrival_time", "max_cross_track"):
             np.testing.assert_allclose(getattr(one, name)[0], getattr(batch, name)[i], rtol=1e-12, atol=1e-9,
                                        err_msg=f"{method} {name} {i}")
@@ -85,12 +84,15 @@ def test_batch_equals_loop(method, seed):
        st.tuples(st.floats(-5e4, 5e4), st.floats(-5e4, 5e4)), st.booleans())
 def test_rotation_translation_and_mirror_invariance(method, angle, shift, mirror):
     encounters = [c.encounter for c in paper_cases()[1:]] + _random_encounters(3, 17, "conflicts")
+    if mirror:
+        # the paper's cases are exact collision courses (zero miss distance): MVP, as BlueSky, then pushes to a
+        # fixed side of the line of sight, and PNCAG breaks a head-on tie to the right, so a mirror image turns
+        # the other way with another effort; the random conflicts have no such tie
+        encounters = encounters[2:]
     moved = [e.transformed(angle, shift, mirror) for e in encounters]
     sim = SimulationConfig(t_max=250.0)
-    a = simulate_policy(make_policy(method), *_arrays(encounters), simulation=sim)
-    b = simulate_policy(make_policy(method), *_arrays(moved), simulation=sim)
-    # head-on ties break to the right in every frame, so a mirrored Case III may turn the other way
-    # but keep the same separation and effort
+    a = simulate(make_policy(method), *_arrays(encounters), limits=AircraftLimits(), simulation=sim)
+    b = simulate(make_policy(method), *_arrays(moved), limits=AircraftLimits(), simulation=sim)
     np.testing.assert_allclose(b.min_separation, a.min_separation, rtol=1e-6, atol=1e-3)
     np.testing.assert_allclose(b.accel_integral, a.accel_integral, rtol=1e-6, atol=1e-6)
     np.testing.assert_allclose(b.arrival_time, a.arrival_time, rtol=1e-9, atol=1e-6)
@@ -101,8 +103,8 @@ def test_recorded_straight_track_equals_constant_velocity():
     p, v, goal, (pT, vT) = _arrays(encounters)
     t = np.arange(0.0, 700.0, 30.0)
     tracks = [(t, pT[i] + vT[i] * t[:, None]) for i in range(3)]
-    a = simulate_policy(make_policy("pncag"), p, v, goal, ConstantVelocityIntruders(pT, vT))
-    b = simulate_policy(make_policy("pncag"), p, v, goal, RecordedIntruders(tracks))
+    a = simulate(make_policy("pncag"), p, v, goal, ConstantVelocityIntruders(pT, vT))
+    b = simulate(make_policy("pncag"), p, v, goal, RecordedIntruders(tracks))
     np.testing.assert_allclose(b.min_separation, a.min_separation, rtol=1e-9)
     np.testing.assert_allclose(b.accel_integral, a.accel_integral, rtol=1e-9)
 
@@ -110,15 +112,15 @@ def test_recorded_straight_track_equals_constant_velocity():
 def test_bad_input_is_named():
     p, v, goal, intr = _arrays([c.encounter for c in paper_cases()])
     with pytest.raises(ValueError, match=r"ownship_velocity: expected an array of shape \(3, 2\)"):
-        simulate_policy(make_policy("vo"), p, v[:2], goal, intr)
+        simulate(make_policy("vo"), p, v[:2], goal, intr)
     bad = goal.copy()
     bad[1, 0] = np.nan
     with pytest.raises(ValueError, match="goal: expected finite numbers.*row 1"):
-        simulate_policy(make_policy("vo"), p, v, bad, intr)
+        simulate(make_policy("vo"), p, v, bad, intr)
     with pytest.raises(ValueError, match="intruders: expected 3 intruders"):
-        simulate_policy(make_policy("vo"), p, v, goal, (intr[0][:2], intr[1][:2]))
+        simulate(make_policy("vo"), p, v, goal, (intr[0][:2], intr[1][:2]))
     with pytest.raises(ValueError, match="speeds > 0"):
-        simulate_policy(make_policy("vo"), p, v * 0.0, goal, intr)
+        simulate(make_policy("vo"), p, v * 0.0, goal, intr)
     with pytest.raises(ValueError, match="method: expected one of"):
         make_policy("rvo")
     with pytest.raises(ValueError, match="accel_limit"):

@@ -1,0 +1,308 @@
+"""The NumPy closed loop: any avoidance method flying the shared point-mass aircraft.
+
+:func:`simulate` flies ``M`` encounters side by side under one :class:`~pncag.policies.base.Policy`.
+This is the one NumPy closed loop of the library: PNCAG is one policy in it
+(:class:`~pncag.policies.pncag_law.PNCAGPolicy`, which :func:`pncag.sim.encounter.simulate_encounters`
+builds from a :class:`~pncag.model.GuidanceConfig`), and it is the reference the compiled engine
+(:mod:`pncag.sim.batch`) is tested against.
+
+The ownship is the point mass of :mod:`pncag.core.dynamics` (``dp/dt = v``, ``dv/dt = a``), integrated
+with fixed-step RK4; the intruders move as an :class:`~pncag.model.IntruderModel` says (constant
+velocity, integrated in the RK4 state as (35)-(38) do; or a recorded track, followed exactly). Each step:
+
+1. the policy decides from the states at the start of the step (for PNCAG, the supervisor of Table 1:
+   :mod:`pncag.core.supervisor`);
+2. where it is resolving, its command flies the ownship: an acceleration evaluated at every RK4 stage,
+   or a velocity held over the step and tracked with ``a = (v_cmd - v) / tau`` (speed clipped to the band
+   first); elsewhere the navigation law of :mod:`pncag.core.navigation` flies it to its goal;
+3. every acceleration is saturated at the aircraft's limit, and at the edge of the speed band its
+   along-track part is removed (:func:`speed_envelope`), whichever method commands it
+   (:class:`~pncag.policies.base.AircraftLimits`; the default, ``AircraftLimits.none()``, is the paper's
+   aircraft with neither).
+
+Metrics: the minimum separation and the arrival on the cubic Hermite path between samples
+(:func:`step_closest_approach`); ``integral |a| dt`` (and, for PNCAG, the travel of theta) with the RK4
+weights; the largest ``|a|``, the cross-track distance and DO-365 well clear at the samples
+(:mod:`pncag.metrics`). The wall time spent inside the policy is measured, so methods can be compared per
+decision.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Callable
+
+import numpy as np
+
+from ..core.geometry import cross2, norm2, segment_min_distance
+from ..core.guidance import Mode
+from ..core.navigation import navigation_command
+from ..metrics import horizontal_well_clear_violation
+from ..model import NavigationConfig, SimulationConfig, check_vectors
+from ..model.intruders import ConstantVelocityIntruders, IntruderModel
+from ..policies.base import AircraftLimits, CommandKind, Policy, PolicyContext, clip_norm, clip_speed
+from .result import SimulationResult, Trajectories
+
+__all__ = ["simulate", "speed_envelope", "step_closest_approach"]
+
+_AVOID = int(Mode.AVOIDANCE)
+
+
+def speed_envelope(v: np.ndarray, a: np.ndarray, v_min: np.ndarray, v_max: np.ndarray) -> np.ndarray:
+    """Remove the along-track part of ``a`` that would take the speed out of ``[v_min, v_max]``.
+
+    At or above ``v_max`` the aircraft cannot speed up, at or below ``v_min``
+    it cannot slow down; turning is always possible.
+    """
+    speed = norm2(v)
+    u = v / np.where(speed > 0.0, speed, 1.0)[:, None]
+    a_t = a[:, 0] * u[:, 0] + a[:, 1] * u[:, 1]
+    blocked = ((speed >= v_max) & (a_t > 0.0)) | ((speed <= v_min) & (a_t < 0.0))
+    return a - np.where(blocked, a_t, 0.0)[:, None] * u
+
+
+def step_closest_approach(active, t, h, start, end, goal, goal_tolerance, min_sep, t_min, arrival):
+    """The separation and arrival bookkeeping of one step.
+
+    ``start`` and ``end`` are ``(p, v, p_T, v_T)`` at both ends of the step (shape (M, 2) each). The
+    minimum separation and the closest approach to the goal are taken on the cubic Hermite path between
+    them (:func:`~pncag.core.geometry.segment_min_distance`). Where ``active``, a smaller separation
+    replaces ``min_sep`` with its time in ``t_min``, and the first pass within ``goal_tolerance`` of the
+    goal sets ``arrival``. Returns the updated ``(min_sep, t_min, arrival)``.
+    """
+    p, v, p_T, v_T = start
+    p1, v1, p_T1, v_T1 = end
+    d, frac = segment_min_distance(p_T - p, v_T - v, p_T1 - p1, v_T1 - v1, h)
+    better = active & (d < min_sep)
+    min_sep = np.where(better, d, min_sep)
+    t_min = np.where(better, t + frac * h, t_min)
+    dg, frac_g = segment_min_distance(p - goal, v, p1 - goal, v1, h)
+    arrival = np.where(active & np.isnan(arrival) & (dg <= goal_tolerance), t + frac_g * h, arrival)
+    return min_sep, t_min, arrival
+
+
+def _signed(a_vec: np.ndarray, along: np.ndarray) -> np.ndarray:
+    """Component of ``a_vec`` along the counter-clockwise normal of ``along`` (both (M, 2))."""
+    n = norm2(along)
+    return cross2(along, a_vec) / np.where(n > 0.0, n, 1.0)
+
+
+def simulate(
+    policy: Policy,
+    ownship_position,
+    ownship_velocity,
+    goal,
+    intruders: IntruderModel | tuple,
+    *,
+    safety_radius: float | np.ndarray = 1000.0,
+    limits: AircraftLimits | None = None,
+    navigation: NavigationConfig | None = None,
+    simulation: SimulationConfig | None = None,
+    record=None,
+    progress: Callable[[int, int], None] | None = None,
+    stop_after_avoidance: bool = False,
+) -> SimulationResult:
+    """Fly ``M`` encounters under ``policy``.
+
+    Parameters
+    ----------
+    policy : Policy
+        It is reset at the start.
+    ownship_position, ownship_velocity, goal : array_like, shape (M, 2)
+        Initial ownship states [m, m/s] and goals [m]. Every speed must be > 0.
+    intruders : IntruderModel or (positions, velocities)
+        A pair of (M, 2) arrays means constant-velocity intruders.
+    safety_radius : float or ndarray (M,)
+        ``R_P`` [m].
+    limits : AircraftLimits, optional
+        Default :meth:`AircraftLimits.none` (the paper's aircraft).
+    navigation, simulation : optional
+        Defaults as in :mod:`pncag.model.options`.
+    record : True or sequence of int, optional
+        Encounters whose trajectories to keep (True for all).
+    progress : callable, optional
+        Called as ``progress(step, n_steps)`` every 50 steps.
+    stop_after_avoidance : bool
+        End each encounter when its first avoidance episode ends (used by the closed-loop gain optimiser).
+
+    Returns
+    -------
+    SimulationResult
+        ``simulate(...)`` on a batch equals a loop of single calls, row by row.
+    """
+    p = check_vectors("ownship_position", ownship_position)
+    M = len(p)
+    if M == 0:
+        raise ValueError("ownship_position: expected at least one encounter, found none")
+    v = check_vectors("ownship_velocity", ownship_velocity, M)
+    goal = check_vectors("goal", goal, M)
+    if not isinstance(intruders, IntruderModel):
+        intruders = ConstantVelocityIntruders(*intruders)
+    if len(intruders) != M:
+        raise ValueError(f"intruders: expected {M} intruders, one per ownship, found {len(intruders)}")
+    speed0 = norm2(v)
+    if np.any(speed0 <= 0.0):
+        raise ValueError(f"ownship_velocity: expected speeds > 0, found 0 in row {int(np.argmin(speed0))}")
+    R_P = np.broadcast_to(np.asarray(safety_radius, dtype=float), (M,)).copy()
+    if not np.all(np.isfinite(R_P) & (R_P > 0)):
+        raise ValueError(f"safety_radius: expected numbers > 0 m, found {R_P[~(np.isfinite(R_P) & (R_P > 0))][0]!r}")
+    limits = AircraftLimits.none() if limits is None else limits
+    a_lim = np.asarray(limits.accel_limit, dtype=float)
+    if a_lim.ndim == 1 and a_lim.size != M:
+        raise ValueError(f"limits.accel_limit: expected one number or {M}, found {a_lim.size}")
+    a_max = np.broadcast_to(a_lim, (M,)).copy()
+    navigation = navigation or NavigationConfig()
+    simulation = simulation or SimulationConfig()
+    dt = simulation.dt
+    tau = limits.tracking_time_constant
+    ctx = PolicyContext(goal=goal, safety_radius=R_P, nominal_speed=speed0, limits=limits, navigation=navigation,
+                        dt=dt)
+    policy.reset(ctx)
+    kind = policy.commands
+    v_lo, v_hi = ctx.min_speed, ctx.max_speed
+    envelope = limits.min_speed_ratio > 0.0 or math.isfinite(limits.max_speed_ratio)
+    rec = np.arange(M) if record is True else (None if record is None else np.asarray(record, dtype=int))
+
+    start = p.copy()
+    course = goal - start
+    course_len = norm2(course)
+    active = np.ones(M, dtype=bool)
+    resolving = np.zeros(M, dtype=bool)
+    min_sep = np.full(M, np.inf)
+    t_min = np.zeros(M)
+    avoid_time = np.zeros(M)
+    entries = np.zeros(M, dtype=int)
+    exits = np.zeros(M, dtype=int)
+    a_integral = np.zeros(M)
+    theta_travel = np.zeros(M)
+    max_accel = np.zeros(M)
+    max_avoid_accel = np.zeros(M)
+    max_cross = np.zeros(M)
+    well_clear = np.zeros(M, dtype=bool)
+    arrival = np.full(M, np.nan)
+    steps = np.zeros(M, dtype=int)
+    end_time = np.zeros(M)
+    decisions = 0
+    policy_time = 0.0
+    log_t, log_y, log_mode, log_a = [], [], [], []
+
+    def accel(ps: np.ndarray, vs: np.ndarray, v_cmd, pT_s, vT_s):
+        """The acceleration flown at one stage (M, 2) and the policy's integrated rate (M,) or None."""
+        nonlocal policy_time
+        _, a_nav = navigation_command(ps, vs, goal, navigation.law, navigation.gain, navigation.max_turn_rate, a_max)
+        if not np.all(np.isfinite(a_nav)):  # at zero speed: track the preferred velocity
+            a_track = (ctx.preferred_velocity(ps) - vs) / tau
+            a_nav = np.where(np.isfinite(a_nav), a_nav, a_track)
+        if not resolving.any():
+            return clip_norm(a_nav, a_max), None
+        rate = None
+        if kind is CommandKind.ACCELERATION:
+            t0 = time.perf_counter()
+            a_res, rate = policy.command(ps, vs, pT_s, vT_s, a_nav)
+            policy_time += time.perf_counter() - t0
+        else:
+            a_res = (v_cmd - vs) / tau
+        a = clip_norm(np.where(resolving[:, None], a_res, a_nav), a_max)
+        return (speed_envelope(vs, a, v_lo, v_hi) if envelope else a), rate
+
+    n_steps = int(math.ceil(simulation.t_max / dt - 1e-9))
+    t = 0.0
+    pT, vT = intruders.state(t)
+    for k in range(n_steps + 1):
+        t0 = time.perf_counter()
+        decision = policy.decide(t, p, v, pT, vT, active)
+        policy_time += time.perf_counter() - t0
+        decisions += int(active.sum())
+        now = np.asarray(decision.resolving, dtype=bool) & active
+        entries += now & ~resolving
+        exits += active & resolving & ~now
+        resolving = np.where(active, now, resolving)
+        v_cmd = None
+        if kind is CommandKind.VELOCITY:
+            v_cmd = clip_speed(np.asarray(decision.velocity, dtype=float), ctx.min_speed, ctx.max_speed, v)
+
+        # the sample: the command at the start of the step is also the first RK4 stage
+        a1, rate1 = accel(p, v, v_cmd, pT, vT)
+        a_sample = np.where(resolving, _signed(a1, v - vT), _signed(a1, v))
+        offset = p - start
+        cross = np.where(course_len > 0, np.abs(cross2(course, offset)) / np.where(course_len > 0, course_len, 1.0),
+                         norm2(offset))
+        mag = norm2(a1)
+        max_cross = np.where(active, np.maximum(max_cross, cross), max_cross)
+        max_accel = np.where(active, np.maximum(max_accel, mag), max_accel)
+        max_avoid_accel = np.where(active & resolving, np.maximum(max_avoid_accel, mag), max_avoid_accel)
+        well_clear |= active & horizontal_well_clear_violation(pT - p, v - vT)
+        end_time = np.where(active, t, end_time)
+        if rec is not None:
+            live = active[rec]
+            log_t.append(t)
+            log_y.append(np.where(live[:, None], np.concatenate([p[rec], v[rec], pT[rec], vT[rec]], axis=1), np.nan))
+            log_mode.append(np.where(live, resolving[rec], 0).astype(np.int8))
+            log_a.append(np.where(live, a_sample[rec], np.nan))
+
+        done = (k == n_steps) | ~np.isnan(arrival)
+        if stop_after_avoidance:
+            done = done | (exits > 0)
+        active = active & ~done
+        if not active.any():
+            break
+        h = min(dt, simulation.t_max - t)
+        stages, (pT1, vT1) = intruders.step(pT, vT, t, h)
+        # RK4 on (p, v) with dp/dt = v, dv/dt = a: (35)-(38) in Cartesian form
+        p2, v2 = p + 0.5 * h * v, v + 0.5 * h * a1
+        a2, rate2 = accel(p2, v2, v_cmd, *stages[1])
+        p3, v3 = p + 0.5 * h * v2, v + 0.5 * h * a2
+        a3, rate3 = accel(p3, v3, v_cmd, *stages[2])
+        p4, v4 = p + h * v3, v + h * a3
+        a4, rate4 = accel(p4, v4, v_cmd, *stages[3])
+        w = h / 6.0
+        p_next = p + w * (v + 2.0 * v2 + 2.0 * v3 + v4)
+        v_next = v + w * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+        a_integral += np.where(active, w * (norm2(a1) + 2.0 * norm2(a2) + 2.0 * norm2(a3) + norm2(a4)), 0.0)
+        if rate1 is not None:
+            theta_travel += np.where(active, w * (rate1 + 2.0 * rate2 + 2.0 * rate3 + rate4), 0.0)
+        avoid_time += np.where(active & resolving, h, 0.0)
+        steps += active
+        min_sep, t_min, arrival = step_closest_approach(
+            active, t, h, (p, v, pT, vT), (p_next, v_next, pT1, vT1), goal, navigation.goal_tolerance,
+            min_sep, t_min, arrival,
+        )
+        p = np.where(active[:, None], p_next, p)
+        v = np.where(active[:, None], v_next, v)
+        pT, vT = pT1, vT1
+        t = t + h
+        if progress is not None and k % 50 == 0:
+            progress(k, n_steps)
+
+    trajectories = None
+    if rec is not None:
+        trajectories = Trajectories(
+            index=rec, t=np.asarray(log_t), state=np.stack(log_y, axis=1), mode=np.stack(log_mode, axis=1),
+            accel=np.stack(log_a, axis=1), samples=steps[rec] + 1,
+        )
+    extra = {"nav_constant": np.full(M, np.nan), "xi_0": np.full(M, np.nan), "gain_fallbacks": np.zeros(M, dtype=int)}
+    extra.update(policy.summary())
+    return SimulationResult(
+        policy=policy.name,
+        safety_radius=R_P,
+        min_separation=min_sep,
+        t_min_separation=t_min,
+        avoidance_time=avoid_time,
+        avoidance_entries=entries,
+        avoidance_exits=exits,
+        accel_integral=a_integral,
+        max_accel=max_accel,
+        max_avoidance_accel=max_avoid_accel,
+        max_cross_track=max_cross,
+        arrival_time=arrival,
+        final_speed=norm2(v),
+        theta_travel=theta_travel,
+        well_clear_violation=well_clear,
+        steps=steps,
+        end_time=end_time,
+        decisions=decisions,
+        decision_time_s=policy_time,
+        trajectories=trajectories,
+        **extra,
+    )

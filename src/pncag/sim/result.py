@@ -1,0 +1,237 @@
+"""One result type for every simulator: per-encounter arrays, optional trajectories.
+
+:func:`pncag.sim.loop.simulate` (the NumPy closed loop, any policy), :func:`pncag.sim.encounter.simulate_encounters`
+(PNCAG in it, from :class:`~pncag.model.GuidanceConfig`) and :func:`pncag.sim.batch.simulate_batch` (the
+compiled engine) all return a :class:`SimulationResult`. A batch of one is still a batch: every field is an
+array over the encounters.
+
+The summary names of :data:`COLUMNS` are the ones that ``pncag batch``, ``pncag compare``, the reports
+and the JSON outputs use.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+
+import numpy as np
+
+from ..core.geometry import avoidance_angle, avoidance_side
+from ..core.guidance import Mode
+from ..metrics import loss_of_separation, near_mid_air_collision
+
+__all__ = ["COLUMNS", "SimulationResult", "Trajectories"]
+
+#: attribute -> column of :meth:`SimulationResult.to_pandas` (SI units in the suffix)
+COLUMNS = {
+    "min_separation": "min_separation_m",
+    "t_min_separation": "t_min_separation_s",
+    "avoidance_time": "avoidance_time_s",
+    "avoidance_entries": "avoidance_entries",
+    "avoidance_exits": "avoidance_exits",
+    "accel_integral": "accel_integral_mps",
+    "max_accel": "max_accel_mps2",
+    "max_avoidance_accel": "max_avoidance_accel_mps2",
+    "max_cross_track": "max_cross_track_m",
+    "arrival_time": "arrival_time_s",
+    "final_speed": "final_speed_mps",
+    "nav_constant": "nav_constant",
+    "xi_0": "xi_0_rad",
+    "theta_travel": "theta_travel_rad",
+    "gain_fallbacks": "gain_fallbacks",
+    "well_clear_violation": "well_clear_violation",
+    "steps": "steps",
+    "end_time": "end_time_s",
+}
+
+
+@dataclass(frozen=True)
+class Trajectories:
+    """Sampled time series of some encounters of a run.
+
+    Attributes
+    ----------
+    index : ndarray of int, shape (k,)
+        Which encounters of the run (rows of the result) these are.
+    t : ndarray, shape (n,)
+        Sample times [s], shared.
+    state : ndarray, shape (k, n, 8)
+        ``[p, v, p_T, v_T]`` at each sample (:mod:`pncag.core.dynamics`); NaN after an encounter ended.
+    mode : ndarray of int8, shape (k, n)
+        :class:`~pncag.core.guidance.Mode` from each sample on (avoidance = the policy is resolving).
+    accel : ndarray, shape (k, n)
+        Signed commanded acceleration [m/s^2]: along the counter-clockwise normal of ``v_rel`` in avoidance,
+        of ``v`` in navigation.
+    samples : ndarray of int, shape (k,)
+        Number of valid samples of each.
+    """
+
+    index: np.ndarray
+    t: np.ndarray
+    state: np.ndarray
+    mode: np.ndarray
+    accel: np.ndarray
+    samples: np.ndarray
+
+    def row(self, i: int) -> int:
+        """The row of encounter ``i`` of the run, or a KeyError naming it."""
+        hits = np.flatnonzero(self.index == i)
+        if hits.size == 0:
+            raise KeyError(f"encounter {i} was not recorded (recorded: {self.index.tolist()})")
+        return int(hits[0])
+
+    def series(self, i: int) -> dict[str, np.ndarray]:
+        """The valid samples of encounter ``i``: ``t``, ``p``, ``v``, ``p_T``, ``v_T``, ``mode``, ``accel``."""
+        j = self.row(i)
+        n = int(self.samples[j])
+        y = self.state[j, :n]
+        return {"t": self.t[:n], "p": y[:, 0:2], "v": y[:, 2:4], "p_T": y[:, 4:6], "v_T": y[:, 6:8],
+                "mode": self.mode[j, :n], "accel": self.accel[j, :n]}
+
+    def theta(self, i: int, safety_radius: float) -> np.ndarray:
+        """Direction of the collision avoidance vector at each sample [rad]: the tangent latched at the start
+        of each avoidance episode, the nearer one outside avoidance."""
+        s = self.series(i)
+        r, v_rel = s["p_T"] - s["p"], s["v"] - s["v_T"]
+        nearer = avoidance_side(r, v_rel)
+        side = nearer.copy()
+        avoid = s["mode"] == Mode.AVOIDANCE
+        for k in range(len(side)):
+            if avoid[k] and k > 0 and avoid[k - 1]:
+                side[k] = side[k - 1]
+        return avoidance_angle(r, safety_radius, side)
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Per-encounter results of one run (arrays of shape (M,)), SI units.
+
+    Attributes
+    ----------
+    policy : str
+        The method that flew the run.
+    safety_radius : ndarray
+        ``R_P`` [m].
+    min_separation, t_min_separation : ndarray
+        Minimum range [m], on the cubic Hermite path between samples, and its time [s].
+    avoidance_time : ndarray
+        Time in avoidance (the policy resolving) [s].
+    avoidance_entries, avoidance_exits : ndarray of int
+    accel_integral : ndarray
+        ``integral |a| dt`` [m/s], with the RK4 weights.
+    max_accel, max_avoidance_accel : ndarray
+        Largest ``|a|`` at the samples [m/s^2], in either mode and in avoidance only (0 without avoidance).
+    max_cross_track : ndarray
+        Largest distance from the straight line start-goal at the samples [m].
+    arrival_time : ndarray
+        When the ownship passed closest to its goal, within tolerance [s]; NaN where it did not arrive.
+    final_speed : ndarray
+        [m/s].
+    nav_constant : ndarray
+        PNCAG: N of the first avoidance episode; NaN without avoidance or for other methods.
+    xi_0 : ndarray
+        PNCAG: heading error ``theta - psi_rel`` at the first entry into avoidance [rad]; NaN otherwise.
+    theta_travel : ndarray
+        PNCAG: ``integral |theta_dot| dt`` over avoidance [rad]; the cost (19) of a constant N is
+        ``(K + (1-K) N^2) theta_travel``. 0 for other methods.
+    gain_fallbacks : ndarray of int
+        PNCAG with the paper's gain: episodes in which (33)-(34) had no root and the direct optimum was
+        flown (:mod:`pncag.core.supervisor`).
+    well_clear_violation : ndarray of bool
+        DO-365 horizontal well clear violated at some sample (:func:`pncag.metrics.horizontal_well_clear_violation`).
+    steps : ndarray of int
+        Integration steps taken.
+    end_time : ndarray
+        Time of the last sample [s].
+    decisions : int
+        (encounter, step) decisions the policy made; ``decision_time_s`` the wall time spent inside it (NaN
+        for the compiled engine, whose law is not timed apart).
+    trajectories : Trajectories or None
+        The recorded encounters, when asked for.
+    """
+
+    policy: str
+    safety_radius: np.ndarray
+    min_separation: np.ndarray
+    t_min_separation: np.ndarray
+    avoidance_time: np.ndarray
+    avoidance_entries: np.ndarray
+    avoidance_exits: np.ndarray
+    accel_integral: np.ndarray
+    max_accel: np.ndarray
+    max_avoidance_accel: np.ndarray
+    max_cross_track: np.ndarray
+    arrival_time: np.ndarray
+    final_speed: np.ndarray
+    nav_constant: np.ndarray
+    xi_0: np.ndarray
+    theta_travel: np.ndarray
+    gain_fallbacks: np.ndarray
+    well_clear_violation: np.ndarray
+    steps: np.ndarray
+    end_time: np.ndarray
+    decisions: int = 0
+    decision_time_s: float = math.nan
+    trajectories: Trajectories | None = field(default=None, repr=False)
+
+    def __len__(self) -> int:
+        return len(self.min_separation)
+
+    @property
+    def arrived(self) -> np.ndarray:
+        """Whether each encounter reached its goal."""
+        return ~np.isnan(self.arrival_time)
+
+    @property
+    def los(self) -> np.ndarray:
+        """Loss of separation (:func:`pncag.metrics.loss_of_separation`)."""
+        return loss_of_separation(self.min_separation, self.safety_radius)
+
+    @property
+    def nmac(self) -> np.ndarray:
+        """NMAC, horizontal (:func:`pncag.metrics.near_mid_air_collision`)."""
+        return near_mid_air_collision(self.min_separation)
+
+    @property
+    def time_per_decision_s(self) -> float:
+        return self.decision_time_s / self.decisions if self.decisions else math.nan
+
+    def take(self, indices) -> "SimulationResult":
+        """The encounters ``indices`` (ints, in that order) as a result of their own, with their trajectories."""
+        idx = np.atleast_1d(np.asarray(indices, dtype=int))
+        arrays = {f.name: np.asarray(getattr(self, f.name))[idx] for f in fields(self)
+                  if f.name not in ("policy", "decisions", "decision_time_s", "trajectories")}
+        tr = self.trajectories
+        if tr is not None:
+            rows = [(k, tr.row(int(i))) for k, i in enumerate(idx) if int(i) in set(tr.index.tolist())]
+            j = np.array([r for _, r in rows], dtype=int)
+            tr = Trajectories(index=np.array([k for k, _ in rows], dtype=int), t=tr.t, state=tr.state[j],
+                              mode=tr.mode[j], accel=tr.accel[j], samples=tr.samples[j]) if rows else None
+        return replace(self, trajectories=tr, **arrays)
+
+    def split(self) -> list["SimulationResult"]:
+        """One result of one encounter for each encounter."""
+        return [self.take(i) for i in range(len(self))]
+
+    def to_pandas(self):
+        """One row per encounter, with the columns of :data:`COLUMNS` plus ``arrived``, ``los`` and ``nmac``."""
+        import pandas as pd
+
+        data = {col: np.asarray(getattr(self, attr)) for attr, col in COLUMNS.items()}
+        data.update(safety_radius_m=self.safety_radius, arrived=self.arrived, los=self.los, nmac=self.nmac)
+        return pd.DataFrame(data)
+
+    def record(self, i: int = 0) -> dict:
+        """Encounter ``i`` as a flat dict of plain Python values under the :data:`COLUMNS` names (NaN as None)."""
+        out = {}
+        for attr, col in COLUMNS.items():
+            x = np.asarray(getattr(self, attr))[i].item()
+            out[col] = None if isinstance(x, float) and not math.isfinite(x) else x
+        out.update(safety_radius_m=float(self.safety_radius[i]), arrived=bool(self.arrived[i]))
+        return out
+
+    def plot(self, i: int = 0, title: str | None = None, weight: float | None = None, goal=None):
+        """The five-panel figure of encounter ``i`` (:func:`pncag.plots.plot_encounter`); it must be recorded."""
+        from ..plots import plot_encounter
+
+        return plot_encounter(self, i, title=title, weight=weight, goal=goal)
