@@ -3,21 +3,33 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test venv clean
+.PHONY: demo test test-fast docs cli-reference venv clean
 
 venv: $(STAMP)
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,bluesky,orca]'
+	$(BIN)/python -m pip install --quiet -e '.[test,docs,bluesky,orca]'
 	touch $(STAMP)
 
 demo: $(STAMP)
 	$(BIN)/pncag reproduce --out out/
 
+# the whole suite (CI), then the documentation site with --strict
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --quiet --site-dir site
+
+# the edit loop: everything that neither compiles the engine nor runs the comparisons or BlueSky
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not engine and not slow"
+
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --site-dir site
+
+cli-reference: $(STAMP)
+	$(BIN)/python -c "from pncag.cli import reference_markdown; print(reference_markdown(), end='')" > docs/cli-reference.md
 
 clean:
-	rm -rf $(VENV) out .pytest_cache .hypothesis
+	rm -rf $(VENV) out site .pytest_cache .hypothesis

@@ -69,3 +69,17 @@ def row(result, i: int = 0) -> SimpleNamespace:
     """Encounter ``i`` of a SimulationResult as scalars, by field name (plus ``arrived``)."""
     values = {name: np.asarray(getattr(result, name))[i].item() for name in COLUMNS}
     return SimpleNamespace(**values, arrived=bool(result.arrived[i]))
+
+
+#: modules whose tests compile or run the numba engine, the comparisons or BlueSky: left out of `make test-fast`
+_ENGINE_MODULES = ("sim/test_batch.py", "sim/test_kernels.py", "test_evaluation.py", "test_comparison.py",
+                   "integrations/")
+
+
+def pytest_collection_modifyitems(config, items):
+    import pytest
+
+    for item in items:
+        path = item.path.as_posix()
+        if any(f"tests/{m}" in path for m in _ENGINE_MODULES):
+            item.add_marker(pytest.mark.engine)

@@ -84,10 +84,33 @@ def test_bad_arguments_exit_2(tmp_path, capsys, args, fragment):
 
 @pytest.mark.parametrize("args", [["reproduce", "--dt", "nan"], ["reproduce", "--N", "3", "--K", "0.5"], ["optimal-n", "--case", "IV"], ["bogus"]])
 def test_argparse_errors_exit_2(capsys, args):
-    with pytest.raises(SystemExit) as info:
-        main(args)
-    assert info.value.code == 2
-    assert "Traceback" not in capsys.readouterr().err
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "error:" in err and "Traceback" not in err
+
+
+def test_main_reads_only_argv(monkeypatch, capsys):
+    monkeypatch.setattr(sys, "argv", ["pncag", "bogus", "--nothing"])
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.startswith("pncag ")
+
+
+def test_an_unexpected_exception_is_a_bug_and_keeps_its_traceback(monkeypatch):
+    from pncag.cli import reproduce as command
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("a bug")
+
+    monkeypatch.setattr(command, "reproduce", broken)
+    with pytest.raises(RuntimeError, match="a bug"):
+        main(["reproduce", "--out", "unused"])
+
+
+def test_cli_reference_in_the_docs_is_generated_from_the_parser():
+    from pncag.cli import reference_markdown
+
+    page = Path(__file__).resolve().parents[1] / "docs" / "cli-reference.md"
+    assert page.read_text() == reference_markdown(), "run `make cli-reference`"
 
 
 def test_console_script_prints_no_traceback(tmp_path):
@@ -125,3 +148,26 @@ def test_failed_or_interrupted_run_leaves_earlier_results_intact(tmp_path, capsy
     after = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
     assert set(after) == set(before)  # no temporary files left behind
     assert after["results.md"] == before["results.md"]
+
+
+def test_progress_bar_is_quiet_when_stderr_is_not_a_terminal(capsys):
+    from pncag.cli.common import ProgressBar
+
+    bar = ProgressBar("test")
+    for done in (10, 50, 100):
+        bar(done, 100)
+    assert bar.bar.disable  # tqdm, disabled: capsys is no terminal
+    assert capsys.readouterr().err == ""
+
+
+def test_plots_keep_the_backend_the_user_chose(tmp_path):
+    code = (
+        "import matplotlib; matplotlib.use('svg')\n"
+        "import pncag, pncag.plots\n"
+        "res = pncag.simulate_encounter(pncag.paper_case('I').encounter, simulation=pncag.SimulationConfig(dt=0.5))\n"
+        "res.plot(0)\n"
+        "print(matplotlib.get_backend())\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "svg"

@@ -61,8 +61,8 @@ def test_beats_pncag_counts_cheaper_methods_only_when_they_are_as_safe():
     for method, los, effort in (("none", 1.0, 0.0), ("pncag", 0.1, 10.0), ("vo", 0.0, 12.0), ("apf", 0.5, 5.0),
                                 ("mvp", 0.1, 8.0)):
         rows.append({"set": "generated", "method": method, "los_rate": los, "los_rate_ci95": [0.0, 1.0],
-                     "nmac_rate": 0.0, "nmac_rate_ci95": [0.0, 0.1], "min_sep_p01_m": 900.0 + 50 * (method == "vo"),
-                     "effort_mean": effort, "deviation_mean_m": 100.0, "delay_mean_s": 1.0,
+                     "nmac_rate": 0.0, "nmac_rate_ci95": [0.0, 0.1], "min_separation_p01_m": 900.0 + 50 * (method == "vo"),
+                     "accel_integral_mean_mps": effort, "max_cross_track_mean_m": 100.0, "arrival_delay_mean_s": 1.0,
                      "time_per_decision_us": 1.0})
     lines = beats_pncag(pd.DataFrame(rows), "generated")
     assert any(line.startswith("vo beats pncag on LoS rate") for line in lines)
@@ -71,7 +71,7 @@ def test_beats_pncag_counts_cheaper_methods_only_when_they_are_as_safe():
     assert not any(line.startswith("none") for line in lines)
     assert any(line.startswith("vo beats pncag on min separation p1: 950.0 m against 900.0 m") for line in lines)
     # above R_P, more separation is not better
-    above = pd.DataFrame(rows).assign(min_sep_p01_m=lambda d: 1000.0 + (d["method"] == "vo"))
+    above = pd.DataFrame(rows).assign(min_separation_p01_m=lambda d: 1000.0 + (d["method"] == "vo"))
     assert not any("min separation" in line for line in beats_pncag(above, "generated"))
 
 
@@ -87,10 +87,13 @@ def test_bad_arguments():
 @pytest.mark.parametrize(
     "argv, message",
     [
-        (["--methods", "pncag,bogus"], "--methods: expected names among"),
+        (["--methods", "pncag,bogus"], "--methods: method: expected one of none, pncag"),
+        (["--methods", ""], "--methods: expected names among"),
+        (["--methods", "os:path"], "--methods: method: expected 'os:path' to name a subclass of pncag.policies.Policy"),
+        (["--methods", "no_such_module_xyz:Thing"], "--methods: method: cannot load 'no_such_module_xyz:Thing'"),
         (["--N", "0"], "--N: expected a navigation constant N > 1"),
         (["--N", "-2"], "--N: expected a navigation constant N > 1"),
-        (["--n", "0"], "--n: expected a number of encounters >= 1, found 0"),
+        (["--n", "0"], "--n: expected a whole number of encounters >= 1, found 0"),
         (["--tracks", "no/such/file.csv"], "--tracks: expected an ADS-B track file"),
         (["--K", "1.5"], "--K"),
     ],
@@ -140,3 +143,25 @@ def test_cli_gap_in_tracks_is_rejected_or_split(tmp_path, capsys):
     rows = json.loads(capsys.readouterr().out)
     assert [r["method"] for r in rows] == ["none", "pncag"]
     assert "(6 encounters against ADS-B tracks" in (tmp_path / "b" / "report.md").read_text()
+
+
+@pytest.mark.engine
+@pytest.mark.parametrize("how", ["module:Class", "entry point"])
+def test_a_users_method_reaches_the_report(tmp_path, capsys, monkeypatch, how):
+    from importlib.metadata import EntryPoint
+
+    from pncag import policies
+
+    name = "tests.policies.turn_right:TurnRight"
+    if how == "entry point":
+        ep = EntryPoint(name="turn-right", value=name, group=policies.ENTRY_POINT_GROUP)
+        monkeypatch.setattr(policies, "entry_points", lambda group: [ep] if group == policies.ENTRY_POINT_GROUP else [])
+        name = "turn-right"
+    assert main(["compare", "--n", "6", "--seed", "2", "--per-track", "1", "--methods", f"pncag,{name}",
+                 "--out", str(tmp_path), "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [r["method"] for r in rows] == ["none", "pncag", name]
+    mine = rows[-1]
+    assert 0.0 <= mine["los_rate"] <= 1.0 and mine["accel_integral_mean_mps"] > 0  # it flew, and turned
+    report = (tmp_path / "report.md").read_text()
+    assert f"| {name} |" in report

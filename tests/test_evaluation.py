@@ -55,8 +55,8 @@ def test_batch_command_json_parquet_and_repeatability(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("args, fragment", [
-    (["--n", "0", "--seed", "1"], "--n: expected a number of encounters >= 1, found 0"),
-    (["--n", "-5", "--seed", "1"], "--n: expected a number of encounters >= 1, found -5"),
+    (["--n", "0", "--seed", "1"], "--n: expected a whole number of encounters >= 1, found 0"),
+    (["--n", "-5", "--seed", "1"], "--n: expected a whole number of encounters >= 1, found -5"),
     (["--n", "10", "--seed", "1", "--N", "1"], "eq. (10)"),
     (["--n", "10", "--seed", "1", "--safety-radius", "0"], "--safety-radius"),
     (["--n", "10", "--seed", "1", "--out", "x.csv"], "ending in .parquet"),

@@ -24,6 +24,7 @@ from typing import Callable
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from .core.errors import InputError
 from .core.gains import FixedGain
 from .core.guidance import pncag_command
 from .core.supervisor import start_episode, transition
@@ -87,7 +88,7 @@ def run_benchmark(
     """
     say = progress or (lambda msg: None)
     if n < max(loop_subset, ivp_subset):
-        raise ValueError(f"--n: expected at least {max(loop_subset, ivp_subset)} encounters, found {n}")
+        raise InputError(f"--n: expected at least {max(loop_subset, ivp_subset)} encounters, found {n}")
     simulation = SimulationConfig(dt=0.1, t_max=600.0)
     navigation = NavigationConfig()
     gen = generate_encounters(n, np.random.default_rng(seed))

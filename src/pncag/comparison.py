@@ -36,8 +36,10 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
+from .core.errors import InputError
+from .model.validate import check_count
 from .core.gains import check_nav_constant, check_weight
-from .metrics import LOS_TOLERANCE, loss_of_separation, near_mid_air_collision, wilson_interval
+from .metrics import LOS_TOLERANCE, summarize
 from .policies import METHOD_NAMES, AircraftLimits, make_policy
 from .report import finite_or_none, machine_description
 from .scenarios.adsb import DEFAULT_MAX_GAP_S, bundled_tracks_path, read_tracks, recorded_encounters
@@ -53,7 +55,7 @@ __all__ = ["JSON_KEYS", "SET_NAMES", "Comparison", "run_comparison", "summarize_
 SET_NAMES = ("generated", "cases", "recorded")
 
 #: Keys of each object of ``pncag compare --json``.
-JSON_KEYS = ("method", "los_rate", "nmac_rate", "min_sep_p01_m", "effort_mean", "delay_mean_s")
+JSON_KEYS = ("method", "los_rate", "nmac_rate", "min_separation_p01_m", "accel_integral_mean_mps", "arrival_delay_mean_s")
 
 
 @dataclass(frozen=True)
@@ -94,10 +96,10 @@ class Comparison:
 def _check_methods(methods) -> tuple[str, ...]:
     methods = tuple(methods)
     if not methods:
-        raise ValueError(f"methods: expected at least one of {', '.join(METHOD_NAMES)}, found none")
+        raise InputError(f"methods: expected at least one of {', '.join(METHOD_NAMES)}, found none")
     for m in methods:
         if m not in METHOD_NAMES:
-            raise ValueError(f"method: expected one of {', '.join(METHOD_NAMES)}, found {m!r}")
+            make_policy(m)  # a user's method (entry point or module:Class), or an InputError naming it
     if "none" not in methods:
         methods = ("none",) + methods  # the baseline of the arrival delay
     return tuple(dict.fromkeys(methods))
@@ -126,29 +128,12 @@ def _sets(n, seed, encounter_set, safety_radius, tracks, per_track, split_at_gap
     ]
 
 
-def summarize_flight(result: SimulationResult, baseline: SimulationResult, safety_radius: float) -> dict:
-    """Rates (95 % Wilson intervals), separation percentiles, mean effort, deviation and delay of one run."""
-    n = len(result)
-    sep = result.min_separation
-    los = loss_of_separation(sep, safety_radius)
-    nmac = near_mid_air_collision(sep)
-    delay = result.arrival_time - baseline.arrival_time
-    both = np.isfinite(delay)
-    return {
-        "n": n,
-        "los_rate": float(los.mean()),
-        "los_rate_ci95": list(wilson_interval(int(los.sum()), n)),
-        "nmac_rate": float(nmac.mean()),
-        "nmac_rate_ci95": list(wilson_interval(int(nmac.sum()), n)),
-        "min_sep_p01_m": float(np.percentile(sep, 1)),
-        "min_sep_p50_m": float(np.percentile(sep, 50)),
-        "min_sep_min_m": float(sep.min()),
-        "effort_mean": float(result.accel_integral.mean()),
-        "deviation_mean_m": float(result.max_cross_track.mean()),
-        "delay_mean_s": float(delay[both].mean()) if both.any() else None,
-        "arrived_rate": float(result.arrived.mean()),
-        "time_per_decision_us": result.time_per_decision_s * 1e6,
-    }
+def summarize_flight(result: SimulationResult, baseline: SimulationResult) -> dict:
+    """:func:`pncag.metrics.summarize` of one run, with the arrival delay against ``baseline`` (the same
+    encounters flown without avoidance) and the time per decision."""
+    table = result.to_pandas()
+    table["arrival_delay_s"] = result.arrival_time - baseline.arrival_time
+    return {**summarize(table), "time_per_decision_us": result.time_per_decision_s * 1e6}
 
 
 def run_comparison(
@@ -177,8 +162,7 @@ def run_comparison(
     :func:`~pncag.scenarios.adsb.read_tracks`.
     ``progress`` receives one line per run.
     """
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-        raise ValueError(f"n: expected a whole number of encounters >= 1, found {n!r}")
+    n = check_count("n", n)
     check_nav_constant(nav_constant, "nav_constant (--N)")
     check_weight(weight, "weight (--K)")
     methods = _check_methods(methods)
@@ -207,7 +191,7 @@ def run_comparison(
         base = results[s.name]["none"]
         for m in methods:
             res = results[s.name][m]
-            rows.append({"set": s.name, "method": m, **summarize_flight(res, base, safety_radius)})
+            rows.append({"set": s.name, "method": m, **summarize_flight(res, base)})
             table = res.to_pandas()
             table.insert(0, "encounter", [str(x) for x in s.labels])
             table.insert(0, "method", m)
@@ -228,20 +212,20 @@ def run_comparison(
 
 
 def json_summary(comparison: Comparison) -> list[dict]:
-    """One object per method on the generated set: :data:`JSON_KEYS` first, then the other metrics and the
-    recorded-set rates."""
+    """One object per method on the generated set: :data:`JSON_KEYS` first, then the rest of the summary
+    (:func:`pncag.metrics.summarize`), the recorded-set rates and the cases' separations."""
     s = comparison.summary
     out = []
     for _, row in s[s["set"] == "generated"].iterrows():
         rec = s[(s["set"] == "recorded") & (s["method"] == row["method"])].iloc[0]
         cases = s[(s["set"] == "cases") & (s["method"] == row["method"])].iloc[0]
         obj = {k: finite_or_none(row[k]) for k in JSON_KEYS}
+        # then the rest of the summary (pncag.metrics.summarize), under the names pncag batch uses
+        obj.update({k: (v if isinstance(v, list) else finite_or_none(v)) for k, v in row.items()
+                    if k not in obj and k != "set"})
         obj.update({
-            "los_rate_ci95": row["los_rate_ci95"], "min_sep_p50_m": row["min_sep_p50_m"],
-            "deviation_mean_m": row["deviation_mean_m"], "arrived_rate": row["arrived_rate"],
-            "time_per_decision_us": row["time_per_decision_us"],
-            "recorded_los_rate": rec["los_rate"], "recorded_min_sep_p01_m": rec["min_sep_p01_m"],
-            "cases_min_sep_m": [float(x) for x in comparison.results["cases"][row["method"]].min_separation],
+            "recorded_los_rate": rec["los_rate"], "recorded_min_separation_p01_m": rec["min_separation_p01_m"],
+            "cases_min_separation_m": [float(x) for x in comparison.results["cases"][row["method"]].min_separation],
             "cases_los": int(round(cases["los_rate"] * cases["n"])),
         })
         out.append(obj)
@@ -251,13 +235,13 @@ def json_summary(comparison: Comparison) -> list[dict]:
 _BETTER = {  # metric -> (higher is better?, label, format)
     "los_rate": (False, "LoS rate", "{:.2%}"),
     "nmac_rate": (False, "NMAC rate", "{:.2%}"),
-    "min_sep_p01_m": (True, "min separation p1", "{:.1f} m"),
-    "effort_mean": (False, "mean integral |a| dt", "{:.2f} m/s"),
-    "deviation_mean_m": (False, "mean max deviation", "{:.0f} m"),
-    "delay_mean_s": (False, "mean arrival delay", "{:.2f} s"),
+    "min_separation_p01_m": (True, "min separation p1", "{:.1f} m"),
+    "accel_integral_mean_mps": (False, "mean integral |a| dt", "{:.2f} m/s"),
+    "max_cross_track_mean_m": (False, "mean max deviation", "{:.0f} m"),
+    "arrival_delay_mean_s": (False, "mean arrival delay", "{:.2f} s"),
     "time_per_decision_us": (False, "compute time per decision", "{:.2f} us"),
 }
-_SAFETY = ("los_rate", "nmac_rate", "min_sep_p01_m")
+_SAFETY = ("los_rate", "nmac_rate", "min_separation_p01_m")
 
 
 def beats_pncag(summary: pd.DataFrame, set_name: str, reference: str = "pncag", safety_radius: float = 1000.0) -> list[str]:
@@ -294,7 +278,7 @@ def beats_pncag(summary: pd.DataFrame, set_name: str, reference: str = "pncag", 
                 continue
             if metric in ("los_rate", "nmac_rate"):
                 better = x < r
-            elif metric == "min_sep_p01_m":
+            elif metric == "min_separation_p01_m":
                 better = r < floor and x > r + safety_radius * LOS_TOLERANCE
             elif metric == "time_per_decision_us":
                 better = x < r / 1.2
@@ -327,8 +311,8 @@ def _set_table(summary: pd.DataFrame, set_name: str) -> str:
         lo, hi = r["los_rate_ci95"]
         lines.append(
             f"| {r['method']} | {r['los_rate']:.2%} [{lo:.2%}, {hi:.2%}] | {r['nmac_rate']:.2%} | "
-            f"{r['min_sep_p01_m']:.1f} | {r['min_sep_p50_m']:.1f} | {r['effort_mean']:.2f} | "
-            f"{r['deviation_mean_m']:.0f} | {_fmt(r['delay_mean_s'], '{:.2f}')} | {r['arrived_rate']:.0%} | "
+            f"{r['min_separation_p01_m']:.1f} | {r['min_separation_p50_m']:.1f} | {r['accel_integral_mean_mps']:.2f} | "
+            f"{r['max_cross_track_mean_m']:.0f} | {_fmt(r['arrival_delay_mean_s'], '{:.2f}')} | {r['arrived_rate']:.0%} | "
             f"{r['time_per_decision_us']:.2f} |"
         )
     return "\n".join(lines)

@@ -3,7 +3,7 @@
 Each encounter is flown twice by :func:`pncag.sim.batch.simulate_batch`:
 unmitigated (navigation only) and under PNCAG. The per-encounter metrics form
 a pandas DataFrame (:func:`encounter_table`), written as Parquet by the CLI;
-:func:`summarize` gives the rates with 95 % Wilson intervals and the
+:func:`pncag.metrics.summarize` gives the rates with 95 % Wilson intervals and the
 percentiles of the minimum separation.
 
 Metric definitions
@@ -26,13 +26,12 @@ import pandas as pd
 from .scenarios.generator import EncounterSet, GeneratedEncounters, generate_encounters
 from .sim.batch import check_memory, simulate_batch
 from .sim.result import SimulationResult
-from .metrics import loss_of_separation, near_mid_air_collision, wilson_interval
+from .metrics import loss_of_separation, near_mid_air_collision, summarize
 from .model import NavigationConfig, SimulationConfig
 
 __all__ = [
     "Evaluation",
     "encounter_table",
-    "summarize",
     "evaluate",
 ]
 
@@ -65,26 +64,6 @@ def encounter_table(
             "steps": mitigated.steps,
         }
     )
-
-
-def summarize(table: pd.DataFrame) -> dict:
-    """Rates (with 95 % Wilson intervals), separation percentiles and mean effort."""
-    n = len(table)
-    out: dict = {"n": n}
-    for key in ("los", "nmac", "well_clear_violation"):
-        k = int(table[key].sum())
-        out[f"{key}_rate"] = k / n
-        out[f"{key}_rate_ci95"] = list(wilson_interval(k, n))
-    sep = table["min_separation_m"].to_numpy()
-    for q in (1, 5, 50):
-        out[f"min_separation_p{q:02d}_m"] = float(np.percentile(sep, q))
-    out["min_separation_min_m"] = float(sep.min())
-    out["arrived_rate"] = float(table["arrived"].mean())
-    out["avoidance_time_mean_s"] = float(table["avoidance_time_s"].mean())
-    out["accel_integral_mean_mps"] = float(table["accel_integral_mps"].mean())
-    out["arrival_delay_mean_s"] = float(np.nanmean(table["arrival_delay_s"])) if table["arrived"].any() else None
-    out["repeat_avoidance_rate"] = float((table["avoidance_entries"] > 1).mean())
-    return out
 
 
 @dataclass(frozen=True)

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.stats import binomtest
+from .core.errors import InputError
 
 __all__ = [
     "DMOD",
@@ -40,6 +41,7 @@ __all__ = [
     "loss_of_separation",
     "near_mid_air_collision",
     "rate_with_interval",
+    "summarize",
     "wilson_interval",
 ]
 
@@ -90,7 +92,7 @@ def horizontal_well_clear_violation(r, v_rel) -> np.ndarray:
 def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
     """Wilson score interval of a binomial proportion (:meth:`scipy.stats.BinomTestResult.proportion_ci`)."""
     if n <= 0:
-        raise ValueError(f"n: expected at least one trial, found {n}")
+        raise InputError(f"n: expected at least one trial, found {n}")
     ci = binomtest(int(successes), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
     return float(ci.low), float(ci.high)
 
@@ -100,3 +102,33 @@ def rate_with_interval(flags) -> tuple[float, list[float]]:
     flags = np.asarray(flags, dtype=bool)
     k, n = int(flags.sum()), flags.size
     return k / n, list(wilson_interval(k, n))
+
+
+def summarize(table) -> dict:
+    """The summary of a run, under the names that ``pncag batch``, ``pncag compare`` and their JSON share.
+
+    ``table`` is :meth:`pncag.sim.result.SimulationResult.to_pandas` (with an ``arrival_delay_s`` column
+    where there is a baseline): rates with 95 % Wilson intervals (``los``, ``nmac``,
+    ``well_clear_violation``), separation percentiles, means of effort, deviation, time in avoidance and
+    arrival delay, the arrival rate and the share of encounters with more than one avoidance episode.
+    """
+    n = len(table)
+    if n == 0:
+        raise InputError("table: expected at least one encounter, found none")
+    out: dict = {"n": n}
+    for key in ("los", "nmac", "well_clear_violation"):
+        k = int(table[key].sum())
+        out[f"{key}_rate"] = k / n
+        out[f"{key}_rate_ci95"] = list(wilson_interval(k, n))
+    sep = table["min_separation_m"].to_numpy()
+    for q in (1, 5, 50):
+        out[f"min_separation_p{q:02d}_m"] = float(np.percentile(sep, q))
+    out["min_separation_min_m"] = float(sep.min())
+    out["arrived_rate"] = float(table["arrived"].mean())
+    out["avoidance_time_mean_s"] = float(table["avoidance_time_s"].mean())
+    out["accel_integral_mean_mps"] = float(table["accel_integral_mps"].mean())
+    out["max_cross_track_mean_m"] = float(table["max_cross_track_m"].mean())
+    delay = table["arrival_delay_s"].to_numpy(dtype=float) if "arrival_delay_s" in table else np.full(n, np.nan)
+    out["arrival_delay_mean_s"] = float(np.nanmean(delay)) if np.isfinite(delay).any() else None
+    out["repeat_avoidance_rate"] = float((table["avoidance_entries"] > 1).mean())
+    return out

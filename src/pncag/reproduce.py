@@ -7,6 +7,7 @@ import time
 from pathlib import Path
 from typing import Callable
 
+from .core.errors import InputError
 from .report import summary_record, write_figure_atomic, write_tables
 from .scenarios.cases import paper_cases
 from .scenarios.model import Scenario
@@ -30,7 +31,7 @@ def run_scenarios(scenarios: list[Scenario]) -> SimulationResult:
     nav, sim = scenarios[0].navigation, scenarios[0].simulation
     for s in scenarios[1:]:
         if s.navigation != nav or s.simulation != sim:
-            raise ValueError(f"scenarios: expected the navigation and simulation options of {scenarios[0].name!r} "
+            raise InputError(f"scenarios: expected the navigation and simulation options of {scenarios[0].name!r} "
                              f"in every scenario, found other ones in {s.name!r}")
     return simulate_encounters([s.encounter for s in scenarios], [s.guidance for s in scenarios], nav, sim)
 

@@ -67,7 +67,7 @@ def test_cli_json_and_errors(tmp_path, capsys):
     assert main(["bluesky", str(tmp_path / "absent.scn")]) == 2
     assert "no such file" in capsys.readouterr().err
     assert main(["bluesky", str(scenario_path("case_I")), "--reso", "ORCA"]) == 2
-    assert "--reso: expected one of PNCAG, MVP, OFF, found 'ORCA'" in capsys.readouterr().err
+    assert "argument --reso: invalid choice: 'ORCA' (choose from 'PNCAG', 'MVP', 'OFF')" in capsys.readouterr().err
     bad = tmp_path / "bad.scn"
     bad.write_text("00:00:00.00>CRE AC1 A320 52 4 0 FL200 fast\n00:01:00.00>QUIT\n")
     assert main(["bluesky", str(bad)]) == 2

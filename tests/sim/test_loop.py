@@ -66,6 +66,7 @@ def test_speed_envelope_removes_only_the_leaving_component():
     np.testing.assert_array_equal(out, [[0.0, 1.0], [0.0, 1.0], [2.0, 1.0], [-2.0, 1.0]])
 
 
+@pytest.mark.engine  # every method of the comparison: part of make test, not of make test-fast
 @settings(max_examples=6)
 @given(st.sampled_from(["pncag", "vo", "mvp", "apf", "orca"]), st.integers(0, 10_000))
 def test_batch_equals_loop(method, seed):
@@ -79,6 +80,7 @@ def test_batch_equals_loop(method, seed):
                                        err_msg=f"{method} {name} {i}")
 
 
+@pytest.mark.engine  # every method of the comparison: part of make test, not of make test-fast
 @settings(max_examples=8)
 @given(st.sampled_from(["pncag", "vo", "mvp", "apf"]), st.floats(-math.pi, math.pi),
        st.tuples(st.floats(-5e4, 5e4), st.floats(-5e4, 5e4)), st.booleans())

@@ -35,6 +35,7 @@ from typing import NamedTuple, Union
 import numpy as np
 from scipy.optimize import brentq
 
+from .errors import InputError
 from .geometry import wrap_angle
 
 __all__ = [
@@ -57,11 +58,11 @@ __all__ = [
 ]
 
 
-class ConvergenceError(ValueError):
+class ConvergenceError(InputError):
     """A navigation constant that violates the convergence condition (10)."""
 
 
-class NoOptimalGainError(ValueError):
+class NoOptimalGainError(InputError):
     """Eqs. (33)-(34) have no root with N > 1 for the given geometry."""
 
 
@@ -86,7 +87,7 @@ def check_weight(K: float, name: str = "weight_K") -> float:
     """
     value = float(K)
     if not math.isfinite(value) or not 0.0 <= value < 1.0:
-        raise ValueError(f"{name}: expected a cost weight K in [0, 1) (eqs. (19), (33)), found {K!r}")
+        raise InputError(f"{name}: expected a cost weight K in [0, 1) (eqs. (19), (33)), found {K!r}")
     return value
 
 

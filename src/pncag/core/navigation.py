@@ -30,6 +30,7 @@ from enum import Enum
 
 import numpy as np
 
+from .errors import InputError
 from .geometry import cross2, dot2, norm2, perp
 from .guidance import saturate
 
@@ -89,6 +90,6 @@ def navigation_command(
         lam_dot = cross2(v, d) / np.where(d2 > 0.0, d2, 1.0)
         turn = np.minimum(np.maximum(gain * lam_dot, -max_turn_rate), max_turn_rate)
     else:  # pragma: no cover - Enum is closed
-        raise ValueError(f"unknown navigation law {law!r}")
+        raise InputError(f"unknown navigation law {law!r}")
     accel = saturate(speed * turn, accel_limit)
     return accel, accel[..., None] * perp(v) / np.where(speed > 0.0, speed, 1.0)[..., None]

@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 import pymap3d
+from ..core.errors import InputError
 
 __all__ = ["BlueSkyCommandError", "RunResult", "run_scenario", "resolve_benchmark", "METHODS"]
 
@@ -43,7 +44,7 @@ _EVERY_STEP_UP_TO = 20
 _state: dict = {}
 
 
-class BlueSkyCommandError(ValueError):
+class BlueSkyCommandError(InputError):
     """BlueSky rejected a command of the scenario (or of the runner)."""
 
 
@@ -175,13 +176,13 @@ def run_scenario(path: str | Path, reso: str = "PNCAG", duration: float | None =
     path = Path(path)
     reso = reso.upper()
     if reso not in METHODS:
-        raise ValueError(f"--reso: expected one of {', '.join(METHODS)}, found {reso!r}")
+        raise InputError(f"--reso: expected one of {', '.join(METHODS)}, found {reso!r}")
     if not path.is_file():
         raise FileNotFoundError(f"{path}: expected a BlueSky scenario file, found no such file")
     if duration is not None and not (math.isfinite(duration) and duration > 0):
-        raise ValueError(f"--duration: expected a time > 0 s, found {duration!r}")
+        raise InputError(f"--duration: expected a time > 0 s, found {duration!r}")
     if duration is None and "QUIT" not in path.read_text(errors="replace").upper():
-        raise ValueError(f"{path}: expected a QUIT in the scenario or a --duration, found neither")
+        raise InputError(f"{path}: expected a QUIT in the scenario or a --duration, found neither")
     # BlueSky prints its progress to standard output; keep that free for the caller's results
     with contextlib.redirect_stdout(sys.stderr):
         return _run(path, reso, duration, track_separation)

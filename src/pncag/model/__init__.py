@@ -13,7 +13,7 @@ from .options import (
     PaperOptimalGain,
     SimulationConfig,
 )
-from .validate import check_positive, check_vector, check_vectors
+from .validate import check_count, check_per_encounter, check_positive, check_vector, check_vectors
 
 __all__ = [
     "ConstantVelocityIntruders",
@@ -29,6 +29,8 @@ __all__ = [
     "PaperOptimalGain",
     "RecordedIntruders",
     "SimulationConfig",
+    "check_count",
+    "check_per_encounter",
     "check_positive",
     "check_vector",
     "check_vectors",

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.errors import InputError
 from .validate import check_vector
 
 __all__ = ["Encounter"]
@@ -33,7 +34,7 @@ class Encounter:
         for name in ("ownship_position", "ownship_velocity", "goal", "obstacle_position", "obstacle_velocity"):
             object.__setattr__(self, name, check_vector(name, getattr(self, name)))
         if math.hypot(*self.ownship_velocity) == 0.0:
-            raise ValueError("ownship_velocity: expected a non-zero ownship speed, found 0")
+            raise InputError("ownship_velocity: expected a non-zero ownship speed, found 0")
 
     @classmethod
     def from_polar(

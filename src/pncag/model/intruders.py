@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
+from ..core.errors import InputError
 from .validate import check_vectors
 
 __all__ = ["IntruderModel", "ConstantVelocityIntruders", "RecordedIntruders"]
@@ -82,6 +83,8 @@ class RecordedIntruders(IntruderModel):
         east-north positions (n, 2) [m]; times are on the simulation clock,
         so ``t = 0`` is the start of the run.
 
+    Notes
+    -----
     The PCHIP pieces of all tracks are stacked into one padded array, so
     that :meth:`state` evaluates every intruder at once.
     """
@@ -92,19 +95,19 @@ class RecordedIntruders(IntruderModel):
             times = np.asarray(times, dtype=float)
             positions = np.asarray(positions, dtype=float)
             if times.ndim != 1 or len(times) < 2 or positions.shape != (len(times), 2):
-                raise ValueError(
+                raise InputError(
                     f"track {i}: expected n >= 2 times and positions of shape (n, 2), "
                     f"found {times.shape} and {positions.shape}"
                 )
             if not (np.all(np.isfinite(times)) and np.all(np.isfinite(positions))):
-                raise ValueError(f"track {i}: expected finite times and positions, found NaN or inf")
+                raise InputError(f"track {i}: expected finite times and positions, found NaN or inf")
             if np.any(np.diff(times) <= 0):
-                raise ValueError(f"track {i}: expected strictly increasing times")
+                raise InputError(f"track {i}: expected strictly increasing times")
             spline = PchipInterpolator(times, positions, axis=0)
             breaks.append(spline.x)
             coefs.append(spline.c)  # (4, n - 1, 2), highest power first
         if not breaks:
-            raise ValueError("tracks: expected at least one recorded track, found none")
+            raise InputError("tracks: expected at least one recorded track, found none")
         M = len(breaks)
         K = max(len(x) for x in breaks)
         self._x = np.full((M, K), np.inf)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from ..core.errors import InputError
 from ..core.gains import DEFAULT_NAV_CONSTANT, DirectOptimalGain, FixedGain, Gain, PaperOptimalGain
 from ..core.navigation import NavigationLaw
 from .validate import check_positive
@@ -107,4 +108,4 @@ class SimulationConfig:
         object.__setattr__(self, "dt", check_positive("dt", self.dt))
         object.__setattr__(self, "t_max", check_positive("t_max", self.t_max))
         if self.dt >= self.t_max:
-            raise ValueError(f"dt: expected dt < t_max = {self.t_max}, found {self.dt}")
+            raise InputError(f"dt: expected dt < t_max = {self.t_max}, found {self.dt}")

@@ -11,16 +11,39 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from ..core.errors import InputError
 
-__all__ = ["check_positive", "check_vector", "check_vectors"]
+__all__ = ["check_count", "check_per_encounter", "check_positive", "check_vector", "check_vectors"]
 
 
-def check_positive(name: str, value: float) -> float:
-    """``value`` as a float, or a ValueError naming ``name`` unless it is finite and > 0."""
+def check_positive(name: str, value: float, expected: str = "a finite number > 0") -> float:
+    """``value`` as a float, or an InputError naming ``name`` (and saying ``expected``) unless it is finite and > 0."""
     value = float(value)
     if not math.isfinite(value) or value <= 0.0:
-        raise ValueError(f"{name}: expected a finite number > 0, found {value!r}")
+        raise InputError(f"{name}: expected {expected}, found {value:g}")
     return value
+
+
+def check_count(name: str, value, minimum: int = 1, what: str = "encounters") -> int:
+    """``value`` as an int, or an InputError naming ``name`` unless it is a whole number >= ``minimum``."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise InputError(f"{name}: expected a whole number of {what} >= {minimum}, found {value!r}")
+    return int(value)
+
+
+def check_per_encounter(name: str, value, M: int, check, expected: str) -> np.ndarray:
+    """``value`` (a number, or one per encounter) as a float array of shape (M,), or an InputError naming
+    ``name``, the shape, or the first element for which ``check(array)`` is False and what was ``expected``."""
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full(M, float(arr))
+    if arr.shape != (M,):
+        raise InputError(f"{name}: expected a number or an array of shape ({M},), found shape {arr.shape}")
+    bad = ~check(arr)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise InputError(f"{name}: expected {expected}, found {float(arr[i])!r} at index {i}")
+    return arr
 
 
 def check_vectors(name: str, value, M: int | None = None) -> np.ndarray:
@@ -29,11 +52,11 @@ def check_vectors(name: str, value, M: int | None = None) -> np.ndarray:
     arr = np.asarray(value, dtype=float)
     if arr.ndim != 2 or arr.shape[1] != 2 or (M is not None and arr.shape[0] != M):
         want = f"({M}, 2)" if M is not None else "(M, 2)"
-        raise ValueError(f"{name}: expected an array of shape {want}, found shape {arr.shape}")
+        raise InputError(f"{name}: expected an array of shape {want}, found shape {arr.shape}")
     bad = ~np.isfinite(arr).all(axis=1)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise ValueError(f"{name}: expected finite numbers, found {arr[i].tolist()} at row {i} ({int(bad.sum())} rows)")
+        raise InputError(f"{name}: expected finite numbers, found {arr[i].tolist()} at row {i} ({int(bad.sum())} rows)")
     return np.ascontiguousarray(arr)
 
 
@@ -41,7 +64,7 @@ def check_vector(name: str, value) -> tuple[float, float]:
     """``value`` as a pair of floats, or a ValueError naming ``name`` unless it is 2 finite numbers."""
     arr = np.asarray(value, dtype=float)
     if arr.shape != (2,):
-        raise ValueError(f"{name}: expected a vector of 2 numbers, found shape {arr.shape}")
+        raise InputError(f"{name}: expected a vector of 2 numbers, found shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name}: expected finite numbers, found {arr.tolist()}")
+        raise InputError(f"{name}: expected finite numbers, found {arr.tolist()}")
     return (float(arr[0]), float(arr[1]))

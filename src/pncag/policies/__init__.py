@@ -29,6 +29,7 @@ import importlib
 from importlib.metadata import entry_points
 from typing import Callable
 
+from ..core.errors import InputError
 from ..core.gains import DirectOptimalGain, FixedGain, PaperOptimalGain
 from .base import AircraftLimits, CommandKind, Decision, Policy, PolicyContext
 from .mvp import ModifiedVoltagePotential
@@ -81,12 +82,12 @@ def _user_class(name: str) -> type:
         try:
             cls = getattr(importlib.import_module(module), attr)
         except (ImportError, AttributeError) as exc:
-            raise ValueError(f"method: cannot load {name!r} as module:Class ({exc})") from None
+            raise InputError(f"method: cannot load {name!r} as module:Class ({exc})") from None
     else:
         known = ", ".join(METHOD_NAMES + tuple(sorted(registered)))
-        raise ValueError(f"method: expected one of {known}, or module:Class, found {name!r}")
+        raise InputError(f"method: expected one of {known}, or module:Class, found {name!r}")
     if not (isinstance(cls, type) and issubclass(cls, Policy)):
-        raise ValueError(f"method: expected {name!r} to name a subclass of pncag.policies.Policy, found {cls!r}")
+        raise InputError(f"method: expected {name!r} to name a subclass of pncag.policies.Policy, found {cls!r}")
     return cls
 
 

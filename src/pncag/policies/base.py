@@ -38,6 +38,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from ..core.errors import InputError
 from ..core.geometry import norm2
 from ..model import NavigationConfig, check_positive
 
@@ -82,16 +83,16 @@ class AircraftLimits:
     def __post_init__(self) -> None:
         a = np.asarray(self.accel_limit, dtype=float)
         if a.ndim > 1 or a.size == 0 or np.any(np.isnan(a) | (a <= 0.0)):
-            raise ValueError(f"accel_limit: expected a number > 0 (inf for none) or one per encounter, found {self.accel_limit!r}")
+            raise InputError(f"accel_limit: expected a number > 0 (inf for none) or one per encounter, found {self.accel_limit!r}")
         object.__setattr__(self, "accel_limit", float(a) if a.ndim == 0 else tuple(a.tolist()))
         object.__setattr__(self, "tracking_time_constant", check_positive("tracking_time_constant", self.tracking_time_constant))
         for name in ("min_speed_ratio", "max_speed_ratio"):
             value = float(getattr(self, name))
             if math.isnan(value) or value < 0.0:
-                raise ValueError(f"{name}: expected a number >= 0, found {value!r}")
+                raise InputError(f"{name}: expected a number >= 0, found {value!r}")
             object.__setattr__(self, name, value)
         if not self.min_speed_ratio <= 1.0 <= self.max_speed_ratio:
-            raise ValueError(
+            raise InputError(
                 "min_speed_ratio, max_speed_ratio: expected min <= 1 <= max, found "
                 f"{self.min_speed_ratio} and {self.max_speed_ratio}"
             )

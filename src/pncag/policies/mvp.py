@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.errors import InputError
 from ..core.geometry import dot2, norm2
 from .base import CommandKind, Decision, Policy, clip_speed
 
@@ -81,7 +82,7 @@ class ModifiedVoltagePotential(Policy):
 
     def __init__(self, lookahead: float = 300.0):
         if not lookahead > 0:
-            raise ValueError(f"lookahead: expected a time > 0 s, found {lookahead!r}")
+            raise InputError(f"lookahead: expected a time > 0 s, found {lookahead!r}")
         self.lookahead = float(lookahead)
 
     def reset(self, context) -> None:

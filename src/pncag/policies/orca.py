@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.errors import InputError
 from .base import CommandKind, Decision, Policy
 
 __all__ = ["ORCA"]
@@ -44,7 +45,7 @@ class ORCA(Policy):
 
     def __init__(self, time_horizon: float = 120.0):
         if not time_horizon > 0:
-            raise ValueError(f"time_horizon: expected a time > 0 s, found {time_horizon!r}")
+            raise InputError(f"time_horizon: expected a time > 0 s, found {time_horizon!r}")
         self.time_horizon = float(time_horizon)
         try:
             import pyrvo  # noqa: F401

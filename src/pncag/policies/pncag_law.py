@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.errors import InputError
 from ..core.gains import DirectOptimalGain, FixedGain, Gain, PaperOptimalGain
 from ..core.guidance import Mode, pncag_command
 from ..core.supervisor import start_episode, transition
@@ -79,7 +80,7 @@ class PNCAGPolicy(Policy):
         self.xi_0 = np.full(M, np.nan)
         self.episode_fallbacks = np.zeros(M, dtype=int)
         if isinstance(self.gain, (list, tuple)) and len(self.gain) != M:
-            raise ValueError(f"gain: expected one gain or {M}, one per encounter, found {len(self.gain)}")
+            raise InputError(f"gain: expected one gain or {M}, one per encounter, found {len(self.gain)}")
 
     def decide(self, t, p, v, p_T, v_T, active) -> Decision:
         r = p_T - p

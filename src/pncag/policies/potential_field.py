@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.errors import InputError
 from ..core.geometry import norm2
 from .base import CommandKind, Decision, Policy
 
@@ -45,7 +46,7 @@ class PotentialField(Policy):
 
     def __init__(self, influence: float = 5.0):
         if not influence > 0:
-            raise ValueError(f"influence: expected a multiple of R_P > 0, found {influence!r}")
+            raise InputError(f"influence: expected a multiple of R_P > 0, found {influence!r}")
         self.influence = float(influence)
 
     def reset(self, context) -> None:

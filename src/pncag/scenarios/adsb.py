@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..core.errors import InputError
 from ..model.intruders import RecordedIntruders
 
 __all__ = [
@@ -53,7 +54,7 @@ REQUIRED_COLUMNS = ("timestamp", "icao24", "latitude", "longitude")
 DEFAULT_MAX_GAP_S = 60.0
 
 
-class TrackFileError(ValueError):
+class TrackFileError(InputError):
     """A track file that cannot be used; the message names the file, row and column."""
 
 
@@ -140,7 +141,7 @@ def read_tracks(
 
     path = Path(path)
     if not (isinstance(max_gap_s, (int, float)) and math.isfinite(max_gap_s) and max_gap_s > 0):
-        raise ValueError(f"max_gap_s: expected a time > 0 s, found {max_gap_s!r}")
+        raise InputError(f"max_gap_s: expected a time > 0 s, found {max_gap_s!r}")
     if not path.is_file():
         raise TrackFileError(f"{path}: no such file")
     df = _read_table(path)
@@ -264,11 +265,11 @@ def recorded_encounters(
     if not isinstance(rng, np.random.Generator):
         raise TypeError(f"rng: expected a numpy.random.Generator, found {type(rng).__name__}")
     if isinstance(per_track, bool) or not isinstance(per_track, (int, np.integer)) or per_track < 1:
-        raise ValueError(f"per_track: expected a whole number >= 1, found {per_track!r}")
+        raise InputError(f"per_track: expected a whole number >= 1, found {per_track!r}")
     tail = 30.0
     usable = [tr for tr in tracks if tr.duration >= lead_time + tail]
     if not usable:
-        raise ValueError(f"tracks: expected at least one track of {lead_time + tail:g} s or more, found none")
+        raise InputError(f"tracks: expected at least one track of {lead_time + tail:g} s or more, found none")
     starts, vels, goals, replays, names, t_cs, speeds = [], [], [], [], [], [], []
     for tr in usable:
         single = RecordedIntruders([(tr.t, tr.position)])
@@ -285,7 +286,7 @@ def recorded_encounters(
                 if np.hypot(*(p0[0] - start)) >= 2.0 * safety_radius:
                     break
             else:  # pragma: no cover - needs a track that never separates
-                raise ValueError(f"track {tr.name}: no collision course starting 2 R_P apart in 100 draws")
+                raise InputError(f"track {tr.name}: no collision course starting 2 R_P apart in 100 draws")
             t0 = t_c - lead_time
             starts.append(start)
             vels.append(v_own)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 
+from ..core.errors import InputError
 from ..model import Encounter
 from .model import Scenario
 
@@ -32,7 +33,7 @@ _TABLES = {
 def paper_case(name: str) -> Scenario:
     """Scenario for Case ``"I"``, ``"II"`` or ``"III"`` with default options."""
     if name not in _TABLES:
-        raise ValueError(f"case: expected one of {', '.join(CASE_NAMES)}, found {name!r}")
+        raise InputError(f"case: expected one of {', '.join(CASE_NAMES)}, found {name!r}")
     speed, obstacle_position, obstacle_speed, obstacle_heading = _TABLES[name]
     encounter = Encounter.from_polar(
         ownship_position=(0.0, 0.0),

@@ -46,6 +46,7 @@ import tomllib
 from pathlib import Path
 from typing import Any, NamedTuple
 
+from ..core.errors import InputError
 from ..core.navigation import NavigationLaw
 from ..model import (
     DEFAULT_NAV_CONSTANT,
@@ -79,7 +80,7 @@ class Problem(NamedTuple):
         return f"{self.field}: {self.message}"
 
 
-class ScenarioError(ValueError):
+class ScenarioError(InputError):
     """A scenario file that cannot be used; lists every problem found.
 
     Attributes

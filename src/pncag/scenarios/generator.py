@@ -28,6 +28,8 @@ from dataclasses import dataclass
 from enum import Enum
 
 import numpy as np
+from ..core.errors import InputError
+from ..model.validate import check_count
 
 __all__ = ["EncounterSet", "GeneratedEncounters", "generate_encounters"]
 
@@ -94,17 +96,16 @@ def generate_encounters(
     safety_radius : float
         ``R_P`` [m]; it scales the miss distances.
     """
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-        raise ValueError(f"n: expected a whole number of encounters >= 1, found {n!r}")
+    n = check_count("n", n)
     if not isinstance(rng, np.random.Generator):
         raise TypeError(f"rng: expected a numpy.random.Generator, found {type(rng).__name__}")
     try:
         encounter_set = EncounterSet(encounter_set)
     except ValueError:
         valid = ", ".join(s.value for s in EncounterSet)
-        raise ValueError(f"encounter_set: expected one of {valid}, found {encounter_set!r}") from None
+        raise InputError(f"encounter_set: expected one of {valid}, found {encounter_set!r}") from None
     if not np.isfinite(safety_radius) or safety_radius <= 0:
-        raise ValueError(f"safety_radius: expected a number > 0 m, found {safety_radius!r}")
+        raise InputError(f"safety_radius: expected a number > 0 m, found {safety_radius!r}")
     hmd_max = _HMD_SPAN[encounter_set] * safety_radius
 
     cols = list(_draw(rng, n, hmd_max))

@@ -8,6 +8,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
+from ..core.errors import InputError
 from ..model import (
     Encounter,
     FixedGain,
@@ -49,7 +50,7 @@ class Scenario:
     ) -> "Scenario":
         """A copy with some options replaced (``nav_constant`` and ``weight`` exclude each other)."""
         if nav_constant is not None and weight is not None:
-            raise ValueError("nav_constant, weight: expected at most one of them, found both")
+            raise InputError("nav_constant, weight: expected at most one of them, found both")
         guidance = self.guidance
         if safety_radius is not None:
             guidance = dataclasses.replace(guidance, safety_radius=safety_radius)

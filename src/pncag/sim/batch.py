@@ -29,10 +29,18 @@ import numba
 import psutil
 import numpy as np
 
+from ..core.errors import InputError
 from ..core.navigation import NavigationLaw
 from . import kernels as K_
 from .result import SimulationResult, Trajectories
-from ..model import DEFAULT_NAV_CONSTANT, DEFAULT_SAFETY_RADIUS, NavigationConfig, SimulationConfig, check_vectors
+from ..model import (
+    DEFAULT_NAV_CONSTANT,
+    DEFAULT_SAFETY_RADIUS,
+    NavigationConfig,
+    SimulationConfig,
+    check_per_encounter,
+    check_vectors,
+)
 
 __all__ = ["MemoryEstimateError", "simulate_batch", "memory_estimate", "check_memory", "compile_engine"]
 
@@ -42,21 +50,8 @@ DEFAULT_TILE_SIZE = 1024
 TILES_PER_CALL = 64
 
 
-class MemoryEstimateError(ValueError):
+class MemoryEstimateError(InputError):
     """A batch whose memory estimate exceeds what the machine has available."""
-
-
-def _per_encounter(name: str, value, M: int, check: Callable[[np.ndarray], np.ndarray], expected: str) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.ndim == 0:
-        arr = np.full(M, float(arr))
-    if arr.shape != (M,):
-        raise ValueError(f"{name}: expected a number or an array of shape ({M},), found shape {arr.shape}")
-    bad = ~check(arr)
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
-        raise ValueError(f"{name}: expected {expected}, found {float(arr[i])!r} at index {i}")
-    return arr
 
 
 def _available_memory() -> int:
@@ -166,33 +161,33 @@ def simulate_batch(
     pos = check_vectors("ownship_position", ownship_position, None)
     M = pos.shape[0]
     if M == 0:
-        raise ValueError("ownship_position: expected at least one encounter, found 0 rows")
+        raise InputError("ownship_position: expected at least one encounter, found 0 rows")
     vel = check_vectors("ownship_velocity", ownship_velocity, M)
     gl = check_vectors("goal", goal, M)
     ipos = check_vectors("intruder_position", intruder_position, M)
     ivel = check_vectors("intruder_velocity", intruder_velocity, M)
     speed = np.hypot(vel[:, 0], vel[:, 1])
     if (speed == 0).any():
-        raise ValueError(f"ownship_velocity: expected a non-zero ownship speed, found 0 at row {int(np.argmin(speed))}")
-    R_P = _per_encounter("safety_radius", safety_radius, M, lambda a: np.isfinite(a) & (a > 0), "a safety radius > 0 m")
+        raise InputError(f"ownship_velocity: expected a non-zero ownship speed, found 0 at row {int(np.argmin(speed))}")
+    R_P = check_per_encounter("safety_radius", safety_radius, M, lambda a: np.isfinite(a) & (a > 0), "a safety radius > 0 m")
     if nav_constant is not None and weight is not None:
-        raise ValueError("nav_constant, weight: expected at most one of them, found both")
-    N = _per_encounter(
+        raise InputError("nav_constant, weight: expected at most one of them, found both")
+    N = check_per_encounter(
         "nav_constant", DEFAULT_NAV_CONSTANT if nav_constant is None else nav_constant, M,
         lambda a: np.isfinite(a) & (a > 1), "N > 1 (convergence condition, eq. (10))",
     )
     Kw = np.full(M, np.nan)
     if weight is not None:
-        Kw = _per_encounter("weight", weight, M, lambda a: np.isfinite(a) & (a >= 0) & (a < 1), "K in [0, 1)")
-    a_lim = _per_encounter(
+        Kw = check_per_encounter("weight", weight, M, lambda a: np.isfinite(a) & (a >= 0) & (a < 1), "K in [0, 1)")
+    a_lim = check_per_encounter(
         "accel_limit", np.inf if accel_limit is None else accel_limit, M,
         lambda a: ~np.isnan(a) & (a > 0), "an acceleration limit > 0 m/s^2 (None for none)",
     )
     rec = np.arange(M) if record is True else np.unique(np.asarray([] if record is None else record, dtype=np.int64))
     if rec.size and (rec.min() < 0 or rec.max() >= M):
-        raise ValueError(f"record: expected encounter indices in [0, {M}), found {rec.min()}..{rec.max()}")
+        raise InputError(f"record: expected encounter indices in [0, {M}), found {rec.min()}..{rec.max()}")
     if int(tile_size) < 1:
-        raise ValueError(f"tile_size: expected an integer >= 1, found {tile_size!r}")
+        raise InputError(f"tile_size: expected an integer >= 1, found {tile_size!r}")
 
     dt, t_max = simulation.dt, simulation.t_max
     n_steps = int(math.ceil(t_max / dt - 1e-9))

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.errors import InputError
 from ..model import Encounter, GuidanceConfig, NavigationConfig, SimulationConfig
 from ..policies.base import AircraftLimits
 from ..policies.pncag_law import PNCAGPolicy
@@ -31,7 +32,7 @@ def _as_sequence(value, n: int, kind: type, name: str) -> list:
         return [value] * n
     items = list(value)
     if len(items) != n:
-        raise ValueError(f"{name}: expected one {kind.__name__} or {n} of them, found {len(items)}")
+        raise InputError(f"{name}: expected one {kind.__name__} or {n} of them, found {len(items)}")
     for i, item in enumerate(items):
         if not isinstance(item, kind):
             raise TypeError(f"{name}[{i}]: expected {kind.__name__}, found {type(item).__name__}")
@@ -84,7 +85,7 @@ def simulate_encounters(
     encounters = [encounters] if isinstance(encounters, Encounter) else list(encounters)
     M = len(encounters)
     if M == 0:
-        raise ValueError("encounters: expected at least one Encounter, found none")
+        raise InputError("encounters: expected at least one Encounter, found none")
     encounters = _as_sequence(encounters, M, Encounter, "encounters")
     guidances = _as_sequence(guidance or GuidanceConfig(), M, GuidanceConfig, "guidance")
     a_lim = tuple(np.inf if g.accel_limit is None else g.accel_limit for g in guidances)

@@ -35,6 +35,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..core.errors import InputError
 from ..core.geometry import cross2, norm2, segment_min_distance
 from ..core.guidance import Mode
 from ..core.navigation import navigation_command
@@ -134,23 +135,23 @@ def simulate(
     p = check_vectors("ownship_position", ownship_position)
     M = len(p)
     if M == 0:
-        raise ValueError("ownship_position: expected at least one encounter, found none")
+        raise InputError("ownship_position: expected at least one encounter, found none")
     v = check_vectors("ownship_velocity", ownship_velocity, M)
     goal = check_vectors("goal", goal, M)
     if not isinstance(intruders, IntruderModel):
         intruders = ConstantVelocityIntruders(*intruders)
     if len(intruders) != M:
-        raise ValueError(f"intruders: expected {M} intruders, one per ownship, found {len(intruders)}")
+        raise InputError(f"intruders: expected {M} intruders, one per ownship, found {len(intruders)}")
     speed0 = norm2(v)
     if np.any(speed0 <= 0.0):
-        raise ValueError(f"ownship_velocity: expected speeds > 0, found 0 in row {int(np.argmin(speed0))}")
+        raise InputError(f"ownship_velocity: expected speeds > 0, found 0 in row {int(np.argmin(speed0))}")
     R_P = np.broadcast_to(np.asarray(safety_radius, dtype=float), (M,)).copy()
     if not np.all(np.isfinite(R_P) & (R_P > 0)):
-        raise ValueError(f"safety_radius: expected numbers > 0 m, found {R_P[~(np.isfinite(R_P) & (R_P > 0))][0]!r}")
+        raise InputError(f"safety_radius: expected numbers > 0 m, found {R_P[~(np.isfinite(R_P) & (R_P > 0))][0]!r}")
     limits = AircraftLimits.none() if limits is None else limits
     a_lim = np.asarray(limits.accel_limit, dtype=float)
     if a_lim.ndim == 1 and a_lim.size != M:
-        raise ValueError(f"limits.accel_limit: expected one number or {M}, found {a_lim.size}")
+        raise InputError(f"limits.accel_limit: expected one number or {M}, found {a_lim.size}")
     a_max = np.broadcast_to(a_lim, (M,)).copy()
     navigation = navigation or NavigationConfig()
     simulation = simulation or SimulationConfig()

@@ -21,6 +21,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..core.errors import InputError
 from ..core.gains import check_weight, closed_form_optimum, paper_optimal_nav_constant
 from ..core.supervisor import start_episode
 from ..core.guidance import Mode
@@ -104,7 +105,7 @@ def direct_optimal_nav_constant(
     """
     lo, hi = (float(b) for b in bounds)
     if not 1.0 < lo < hi:
-        raise ValueError(f"bounds: expected 1 < low < high (eq. (10)), found {bounds!r}")
+        raise InputError(f"bounds: expected 1 < low < high (eq. (10)), found {bounds!r}")
     evaluations = 0
     best_n, best_j = math.nan, math.inf
     for _ in range(rounds):
@@ -112,7 +113,7 @@ def direct_optimal_nav_constant(
         costs = closed_loop_cost(encounter, K, grid, guidance, navigation, simulation)
         evaluations += points
         if np.all(np.isnan(costs)):
-            raise ValueError("encounter: never enters avoidance, so there is no cost (19) to minimise")
+            raise InputError("encounter: never enters avoidance, so there is no cost (19) to minimise")
         i = int(np.nanargmin(costs))
         best_n, best_j = float(grid[i]), float(costs[i])
         lo, hi = float(grid[max(i - 1, 0)]), float(grid[min(i + 1, points - 1)])
@@ -171,7 +172,7 @@ def avoidance_start(
     tr = res.trajectories.series(0)
     idx = np.flatnonzero(tr["mode"] == Mode.AVOIDANCE)
     if idx.size == 0:
-        raise ValueError(
+        raise InputError(
             "encounter: the relative velocity never enters the obstacle cone, so avoidance never starts "
             "and (33)-(34) have no initial geometry"
         )

@@ -1,0 +1,89 @@
+"""The command line: ``pncag COMMAND ...``, one module per command.
+
+Each command module holds ``NAME``, ``HELP``, ``add_arguments(parser)`` and ``run(args)``. Bad input (values,
+files, fields: every :class:`~pncag.core.errors.InputError`) is reported on standard error as
+``pncag: error: ...`` with exit code 2 and no traceback; so is a missing or unreadable file and an
+interrupted run. Any other exception is a bug and keeps its traceback (exit code 1). Output files are
+written atomically, so files from earlier runs are never left half-written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+from .. import __version__
+from ..core.errors import InputError
+from . import batch, bench, bluesky, bluesky_bench, common, compare, optimal_n, reproduce, simulate
+
+__all__ = ["COMMANDS", "build_parser", "console", "main", "reference_markdown"]
+
+#: The commands, in the order of ``pncag --help``.
+COMMANDS = (reproduce, simulate, optimal_n, batch, bench, compare, bluesky, bluesky_bench)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser, one sub-parser per command module."""
+    parser = argparse.ArgumentParser(
+        prog="pncag", description="Proportional-navigation collision avoidance guidance (Han & Bang, 2004)."
+    )
+    parser.add_argument("--version", action="version", version=f"pncag {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for module in COMMANDS:
+        module.add_arguments(sub.add_parser(module.NAME, help=module.HELP, description=module.HELP))
+    return parser
+
+
+def main(argv: list[str]) -> int:
+    """Run ``pncag`` with the arguments ``argv`` (without the program name); returns the exit code."""
+    argv = list(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:  # argparse has printed the usage and the error (code 2), or the help (code 0)
+        return int(exc.code or 0)
+    args.argv = argv
+    import matplotlib
+
+    matplotlib.use("Agg")  # the command line writes figures to files; a library user keeps their backend
+    run = {m.NAME: m.run for m in COMMANDS}[args.command]
+    try:
+        common.check_common(args)
+        run(args)
+    except InputError as exc:
+        print(f"pncag: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        where = f" {exc.filename}" if exc.filename else ""
+        print(f"pncag: error:{where}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("pncag: error: interrupted; files written before the interruption are complete and intact", file=sys.stderr)
+        return 2
+    return 0
+
+
+def console() -> None:
+    """The ``pncag`` console script."""
+    sys.exit(main(sys.argv[1:]))
+
+
+def reference_markdown() -> str:
+    """The CLI reference (``docs/cli-reference.md``), generated from the parsers at a fixed width of 100."""
+    old = os.environ.get("COLUMNS")
+    os.environ["COLUMNS"] = "100"
+    try:
+        parser = build_parser()
+        subs = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+        parts = ["# Command-line reference", "",
+                 "Generated from the parsers (`pncag.cli.reference_markdown`); the test suite checks that this page",
+                 "is up to date. `make cli-reference` writes it again.", "",
+                 "```text", parser.format_help().rstrip(), "```", ""]
+        for module in COMMANDS:
+            parts += [f"## pncag {module.NAME}", "", "```text", subs.choices[module.NAME].format_help().rstrip(), "```", ""]
+        return "\n".join(parts)
+    finally:
+        if old is None:
+            del os.environ["COLUMNS"]
+        else:
+            os.environ["COLUMNS"] = old

@@ -1,0 +1,33 @@
+"""``pncag bench``: the compiled engine against the NumPy loop and scipy solve_ivp on the same encounters."""
+
+from __future__ import annotations
+
+from .common import CliError, print_json, say
+
+NAME = "bench"
+HELP = "the compiled engine against the NumPy loop and scipy solve_ivp on the same encounters"
+
+
+def add_arguments(p) -> None:
+    p.add_argument("--n", type=int, default=100_000, help="encounters for the engine (default 100000)")
+    p.add_argument("--json", action="store_true", help="print a JSON object")
+
+
+def run(args) -> None:
+    from ..bench import run_benchmark
+
+    if args.n < 20:
+        raise CliError(f"--n: expected at least 20 encounters, found {args.n}")
+    # reference subsets: 20 loop and 3 solve_ivp encounters at the default --n, fewer for small runs
+    r = run_benchmark(args.n, loop_subset=max(2, min(20, args.n // 5000)), ivp_subset=max(1, min(3, args.n // 30000)),
+                      progress=lambda msg: say(msg))
+    if args.json:
+        print_json(r)
+        return
+    print(f"machine: {r['machine']}, numba threads: {r['threads']}")
+    print(f"engine compile (or cache load): {r['compile_or_load_s']:.2f} s")
+    print("| simulator | encounters | encounter-steps/s | engine speed-up |\n|---|---|---|---|")
+    print(f"| batched engine (numba) | {r['n_engine']} | {r['engine_steps_per_s']:.3g} | 1 |")
+    print(f"| reference simulator, Python loop | {r['n_loop']} | {r['loop_steps_per_s']:.3g} | {r['speedup_vs_loop']:.0f}x |")
+    print(f"| scipy solve_ivp per encounter | {r['n_solve_ivp']} | {r['solve_ivp_steps_per_s']:.3g} | {r['speedup_vs_solve_ivp']:.0f}x |")
+    print(f"peak RSS: {r['peak_rss_mb']:.0f} MB")

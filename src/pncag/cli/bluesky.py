@@ -1,0 +1,53 @@
+"""``pncag bluesky``: run a BlueSky scenario headless with PNCAG, MVP or no resolution."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .common import CliError, finite, print_json, say
+
+#: RESO methods of the runner (pncag.integrations.bluesky_runner.METHODS, which needs the bluesky extra)
+RESO = ("PNCAG", "MVP", "OFF")
+
+NAME = "bluesky"
+HELP = "run a BlueSky scenario headless with PNCAG, MVP or no resolution"
+
+
+def add_arguments(p) -> None:
+    p.add_argument("scenario", type=Path, metavar="SCENARIO.scn")
+    p.add_argument("--reso", default="PNCAG", type=str.upper, choices=RESO, help="conflict resolution (default PNCAG)")
+    p.add_argument("--duration", type=finite, metavar="S", help="simulated seconds (default: until QUIT)")
+    p.add_argument("--pairs", type=Path, metavar="FILE.csv", help="write the minimum separation of every pair")
+    p.add_argument("--json", action="store_true", help="print a JSON object")
+
+
+def run(args) -> None:
+    try:
+        from ..integrations.bluesky_runner import BlueSkyCommandError, run_scenario
+    except ImportError as exc:
+        raise CliError(f"bluesky: expected the optional BlueSky extra (pip install 'pncag[bluesky]'), found: {exc}") from None
+    reso = args.reso
+    if not args.scenario.is_file():
+        raise CliError(f"{args.scenario}: expected a BlueSky scenario file, found no such file")
+    if args.pairs is not None and not args.pairs.parent.is_dir():
+        raise CliError(f"--pairs: expected an existing folder for {args.pairs}, found no folder {args.pairs.parent}")
+    say(f"running {args.scenario} with RESO {reso} ...")
+    try:
+        result = run_scenario(args.scenario, reso, args.duration)
+    except BlueSkyCommandError as exc:
+        raise CliError(str(exc)) from None
+    if args.pairs is not None:
+        from ..report import write_text_atomic
+
+        rows = sorted(result.min_separation_per_pair_m.items(), key=lambda kv: kv[1])
+        write_text_atomic(args.pairs, "pair,min_separation_m\n" + "".join(f"{k},{v:.3f}\n" for k, v in rows))
+        say(f"wrote {args.pairs}")
+    if args.json:
+        print_json(result.to_json())
+        return
+    print("| reso | conflicts | LoS | min separation [m] | path stretch | wall [s] |\n|---|---|---|---|---|---|")
+    print(f"| {result.reso} | {result.conflicts} | {result.los} | {result.min_separation_m:.1f} | "
+          f"{result.path_stretch:.5f} | {result.wall_s:.2f} |")
+    worst = sorted(result.min_separation_per_pair_m.items(), key=lambda kv: kv[1])[:10]
+    if worst:
+        print("\nclosest pairs: " + ", ".join(f"{k} {v:.0f} m" for k, v in worst))

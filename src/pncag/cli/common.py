@@ -1,0 +1,70 @@
+"""What every command shares: the error it raises, number parsing, option checks, progress, JSON."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+from tqdm import tqdm
+
+from ..core.errors import InputError
+from ..core.gains import check_nav_constant, check_weight
+from ..model.validate import check_positive
+
+__all__ = ["CliError", "ProgressBar", "check_common", "finite", "print_json", "say"]
+
+
+class CliError(InputError):
+    """A bad option: printed as ``pncag: error: ...``, exit code 2."""
+
+
+def finite(text: str) -> float:
+    """argparse type: a finite float."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, found {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, found {text!r}")
+    return value
+
+
+def check_common(args) -> None:
+    """The options several commands share, checked by the rules of the models they feed."""
+    if getattr(args, "safety_radius", None) is not None:
+        check_positive("--safety-radius", args.safety_radius, "a safety radius R_P > 0 m")
+    if getattr(args, "dt", None) is not None:
+        check_positive("--dt", args.dt, "a time step > 0 s")
+    if getattr(args, "N", None) is not None:
+        check_nav_constant(args.N, "--N")
+    if getattr(args, "K", None) is not None:
+        check_weight(args.K, "--K")
+
+
+def say(message: str) -> None:
+    """One progress line on standard error."""
+    print(message, file=sys.stderr, flush=True)
+
+
+def print_json(obj) -> None:
+    print(json.dumps(obj, indent=2, allow_nan=False))
+
+
+class ProgressBar:
+    """A tqdm progress bar on standard error for ``progress(done, total)`` callbacks; quiet unless standard error
+    is a terminal (logs and pipes get the command's own progress lines instead)."""
+
+    def __init__(self, label: str, unit: str = "encounter"):
+        self.label = label
+        self.unit = unit
+        self.bar = None
+
+    def __call__(self, done: int, total: int) -> None:
+        if self.bar is None:
+            self.bar = tqdm(total=total, desc=self.label, unit=self.unit, file=sys.stderr,
+                            disable=not sys.stderr.isatty(), dynamic_ncols=True)
+        self.bar.update(done - self.bar.n)
+        if done >= total:
+            self.bar.close()

@@ -1,0 +1,80 @@
+"""``pncag compare``: every avoidance method on the same encounters; writes DIR/report.md."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..core.errors import InputError
+from ..model.validate import check_count, check_positive
+from .common import CliError, finite, print_json, say
+
+NAME = "compare"
+HELP = "every avoidance method on the same encounters; writes DIR/report.md"
+
+
+def add_arguments(p) -> None:
+    p.add_argument("--n", type=int, default=200, help="generated encounters (default 200)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the generated and recorded encounters (default 0)")
+    p.add_argument("--out", type=Path, default=Path("out/compare"), metavar="DIR", help="output folder (default out/compare)")
+    p.add_argument("--methods", default=None, metavar="A,B,...",
+                   help="comma-separated methods (default all: none, pncag, pncag-optimal, pncag-direct, vo, orca, mvp, "
+                        "apf); also a method registered in the entry-point group pncag.policies, or module:Class")
+    p.add_argument("--set", choices=("conflicts", "mixed"), default="conflicts", help="generated set (default conflicts)")
+    p.add_argument("--safety-radius", type=finite, default=1000.0, metavar="M", help="R_P [m] (default 1000)")
+    p.add_argument("--N", type=finite, default=3.0, help="N of pncag (default 3)")
+    p.add_argument("--K", type=finite, default=0.75, help="K of pncag-optimal and pncag-direct (default 0.75)")
+    p.add_argument("--accel-limit", type=finite, metavar="MPS2", help="|a| limit for every method [m/s^2] (default 9.80665)")
+    p.add_argument("--tracks", type=Path, metavar="FILE", help="ADS-B track file (CSV, Parquet, JSON) for the recorded set "
+                   "(default: the bundled air-tanker fixture)")
+    p.add_argument("--per-track", type=int, default=8, help="recorded encounters per track (default 8)")
+    p.add_argument("--max-gap", type=finite, default=60.0, metavar="S",
+                   help="longest time between two reports of one aircraft in --tracks [s] (default 60)")
+    p.add_argument("--split-at-gaps", action="store_true",
+                   help="split the tracks at longer gaps instead of rejecting the file")
+    p.add_argument("--json", action="store_true", help="print a JSON list, one object per method")
+
+
+def run(args) -> None:
+    from ..comparison import json_summary, run_comparison, write_report
+    from ..policies import METHOD_NAMES, AircraftLimits, make_policy
+
+    check_count("--n", args.n)
+    check_count("--per-track", args.per_track)
+    methods = METHOD_NAMES if args.methods is None else tuple(m.strip() for m in args.methods.split(",") if m.strip())
+    if not methods:
+        raise CliError(f"--methods: expected names among {', '.join(METHOD_NAMES)} (or module:Class), found {args.methods!r}")
+    for m in methods:
+        try:
+            make_policy(m)
+        except InputError as exc:
+            raise CliError(f"--methods: {exc}") from None
+    if args.accel_limit is not None:
+        check_positive("--accel-limit", args.accel_limit, "an acceleration > 0 m/s^2")
+    if args.tracks is not None and not args.tracks.is_file():
+        raise CliError(f"--tracks: expected an ADS-B track file, found no such file {args.tracks}")
+    check_positive("--max-gap", args.max_gap, "a time > 0 s")
+    if args.out.exists() and not args.out.is_dir():
+        raise CliError(f"--out: expected a folder, found a file {args.out}")
+    limits = AircraftLimits() if args.accel_limit is None else AircraftLimits(accel_limit=args.accel_limit)
+    try:
+        comparison = run_comparison(
+            args.n, args.seed, methods, encounter_set=args.set, safety_radius=args.safety_radius, nav_constant=args.N,
+            weight=args.K, limits=limits, tracks=args.tracks, per_track=args.per_track,
+            split_at_gaps=args.split_at_gaps, max_gap_s=args.max_gap, progress=say,
+        )
+    except ImportError as exc:
+        raise CliError(str(exc)) from None
+    command = "pncag " + " ".join(args.argv)
+    for path in write_report(comparison, args.out, command=command):
+        say(f"wrote {path}")
+    rows = json_summary(comparison)
+    if args.json:
+        print_json(rows)
+        return
+    print("| method | LoS rate [95 % CI] | NMAC rate | min sep p1 [m] | mean int \\|a\\| dt [m/s] | mean delay [s] |\n"
+          "|---|---|---|---|---|---|")
+    for r in rows:
+        lo, hi = r["los_rate_ci95"]
+        delay = "-" if r["arrival_delay_mean_s"] is None else f"{r['arrival_delay_mean_s']:.2f}"
+        print(f"| {r['method']} | {r['los_rate']:.2%} [{lo:.2%}, {hi:.2%}] | {r['nmac_rate']:.2%} | "
+              f"{r['min_separation_p01_m']:.1f} | {r['accel_integral_mean_mps']:.2f} | {delay} |")
