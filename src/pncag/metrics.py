@@ -28,7 +28,6 @@ References
 from __future__ import annotations
 
 import numpy as np
-from scipy.stats import binomtest
 from .core.errors import InputError
 
 __all__ = [
@@ -93,6 +92,8 @@ def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[f
     """Wilson score interval of a binomial proportion (:meth:`scipy.stats.BinomTestResult.proportion_ci`)."""
     if n <= 0:
         raise InputError(f"n: expected at least one trial, found {n}")
+    from scipy.stats import binomtest  # imported here: scipy.stats costs 20 MB, and only the summaries need it
+
     ci = binomtest(int(successes), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
     return float(ci.low), float(ci.high)
 

@@ -43,9 +43,12 @@ def main(argv: list[str]) -> int:
     except SystemExit as exc:  # argparse has printed the usage and the error (code 2), or the help (code 0)
         return int(exc.code or 0)
     args.argv = argv
-    import matplotlib
-
-    matplotlib.use("Agg")  # the command line writes figures to files; a library user keeps their backend
+    # the command line writes figures to files: a non-interactive backend, chosen without importing
+    # matplotlib for commands that draw nothing (a library user keeps their own backend)
+    if "matplotlib" in sys.modules:
+        sys.modules["matplotlib"].use("Agg")
+    else:
+        os.environ["MPLBACKEND"] = "Agg"
     run = {m.NAME: m.run for m in COMMANDS}[args.command]
     try:
         common.check_common(args)
