@@ -18,6 +18,7 @@ nav:
   - Scenario files: scenarios.md
   - Command line: cli.md
   - Command-line reference: cli-reference.md
+  - What pncag rejects: rejects.md
   - Layout: layout.md
   - API reference: api.md
   - References: references.md

@@ -165,3 +165,25 @@ def test_a_users_method_reaches_the_report(tmp_path, capsys, monkeypatch, how):
     assert 0.0 <= mine["los_rate"] <= 1.0 and mine["accel_integral_mean_mps"] > 0  # it flew, and turned
     report = (tmp_path / "report.md").read_text()
     assert f"| {name} |" in report
+
+
+def test_an_interrupted_report_leaves_the_earlier_folder_whole(tmp_path, monkeypatch):
+    out = tmp_path / "compare"
+    assert main(["compare", "--n", "4", "--seed", "3", "--per-track", "1", "--methods", "pncag,vo", "--out", str(out)]) == 0
+    (out / "notes.txt").write_text("mine\n")  # a user's file in the folder is carried over
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    from pncag import comparison
+
+    real = comparison.report_markdown
+
+    def interrupt(*args, **kwargs):  # every figure of the new run is written by now
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(comparison, "report_markdown", interrupt)
+    assert main(["compare", "--n", "5", "--seed", "4", "--per-track", "1", "--methods", "pncag,mvp", "--out", str(out)]) == 2
+    after = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert after == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["compare"]  # no temporary folder left
+    monkeypatch.setattr(comparison, "report_markdown", real)
+    assert main(["compare", "--n", "5", "--seed", "4", "--per-track", "1", "--methods", "pncag,mvp", "--out", str(out)]) == 0
+    assert (out / "notes.txt").read_text() == "mine\n" and b"mvp" in (out / "report.md").read_bytes()

@@ -37,7 +37,7 @@ import numpy as np
 import pandas as pd
 
 from .core.errors import InputError
-from .model.validate import check_count
+from .model.validate import check_count, check_seed
 from .core.gains import check_nav_constant, check_weight
 from .metrics import LOS_TOLERANCE, summarize
 from .policies import METHOD_NAMES, AircraftLimits, make_policy
@@ -163,6 +163,7 @@ def run_comparison(
     ``progress`` receives one line per run.
     """
     n = check_count("n", n)
+    seed = check_seed("seed", seed)
     check_nav_constant(nav_constant, "nav_constant (--N)")
     check_weight(weight, "weight (--K)")
     methods = _check_methods(methods)
@@ -386,37 +387,40 @@ def report_markdown(comparison: Comparison, figures: dict[str, str], command: st
 
 
 def write_report(comparison: Comparison, out_dir: Path, command: str | None = None) -> list[Path]:
-    """Write ``report.md``, its figures (PNG) and ``encounters.parquet`` into ``out_dir``; return the paths."""
+    """Write ``report.md``, its figures (PNG) and ``encounters.parquet`` into ``out_dir``; return the paths.
+
+    The files are written into a new folder that then replaces ``out_dir`` as a whole
+    (:func:`pncag.report.write_folder_atomic`): an interrupted run leaves the earlier report and its figures
+    together, as they were.
+    """
     from .plots import plot_case_overlay, plot_effort_vs_separation, plot_separation_distribution
-    from .report import write_atomic, write_figure_atomic, write_text_atomic
+    from .report import write_figure_atomic, write_folder_atomic, write_text_atomic
 
     import matplotlib.pyplot as plt
 
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     R_P = comparison.settings["safety_radius_m"]
-    written, figures = [], {}
-    for set_name in ("generated", "recorded"):
-        fig = plot_separation_distribution(comparison.results[set_name], R_P, title=f"Minimum separation, {set_name}")
-        name = f"min_separation_{set_name}.png"
-        write_figure_atomic(fig, out_dir / name)
+    names, figures = [], {}
+
+    def figure(fig, folder: Path, name: str, title: str) -> None:
+        write_figure_atomic(fig, folder / name)
         plt.close(fig)
-        figures[f"Minimum separation, {set_name} encounters"] = name
-        written.append(out_dir / name)
-    fig = plot_effort_vs_separation(comparison.results["generated"], R_P)
-    write_figure_atomic(fig, out_dir / "effort_vs_separation.png")
-    plt.close(fig)
-    figures["Effort against separation, generated encounters"] = "effort_vs_separation.png"
-    written.append(out_dir / "effort_vs_separation.png")
-    for i, case in enumerate(comparison.labels["cases"]):
-        fig = plot_case_overlay(comparison.results["cases"], i, R_P, title=f"Case {case}: every method")
-        name = f"case_{case}_overlay.png"
-        write_figure_atomic(fig, out_dir / name)
-        plt.close(fig)
-        figures[f"Case {case}"] = name
-        written.append(out_dir / name)
-    write_atomic(out_dir / "encounters.parquet", lambda tmp: comparison.table.to_parquet(tmp, index=False))
-    written.append(out_dir / "encounters.parquet")
-    write_text_atomic(out_dir / "report.md", report_markdown(comparison, figures, command))
-    written.append(out_dir / "report.md")
-    return written
+        figures[title] = name
+        names.append(name)
+
+    def fill(folder: Path) -> None:
+        for set_name in ("generated", "recorded"):
+            fig = plot_separation_distribution(comparison.results[set_name], R_P, title=f"Minimum separation, {set_name}")
+            figure(fig, folder, f"min_separation_{set_name}.png", f"Minimum separation, {set_name} encounters")
+        fig = plot_effort_vs_separation(comparison.results["generated"], R_P)
+        figure(fig, folder, "effort_vs_separation.png", "Effort against separation, generated encounters")
+        for i, case in enumerate(comparison.labels["cases"]):
+            fig = plot_case_overlay(comparison.results["cases"], i, R_P, title=f"Case {case}: every method")
+            figure(fig, folder, f"case_{case}_overlay.png", f"Case {case}")
+        comparison.table.to_parquet(folder / "encounters.parquet", index=False)
+        names.append("encounters.parquet")
+        write_text_atomic(folder / "report.md", report_markdown(comparison, figures, command))
+        names.append("report.md")
+
+    write_folder_atomic(out_dir, fill)
+    return [out_dir / name for name in names]

@@ -27,7 +27,7 @@ from .scenarios.generator import EncounterSet, GeneratedEncounters, generate_enc
 from .sim.batch import check_memory, simulate_batch
 from .sim.result import SimulationResult
 from .metrics import loss_of_separation, near_mid_air_collision, summarize
-from .model import NavigationConfig, SimulationConfig
+from .model import NavigationConfig, SimulationConfig, check_seed
 
 __all__ = [
     "Evaluation",
@@ -103,7 +103,7 @@ def evaluate(
     simulation = simulation or SimulationConfig()
     n_steps = int(math.ceil(simulation.t_max / simulation.dt - 1e-9))
     check_memory(n, n_steps, extra_bytes=n * 8 * 40)
-    encounters = generate_encounters(n, np.random.default_rng(seed), encounter_set, safety_radius)
+    encounters = generate_encounters(n, np.random.default_rng(check_seed("seed", seed)), encounter_set, safety_radius)
 
     def stage(offset: int) -> Callable[[int, int], None] | None:
         if progress is None:

@@ -50,7 +50,8 @@ def test_plugin_is_discoverable_and_selectable():
 
 def test_bad_command_in_scenario_is_reported(tmp_path):
     scn = tmp_path / "bad.scn"
-    scn.write_text("00:00:00.00>CRE AC1 A320 52 4 0 FL200 250\n00:00:00.00>FLYTOTHEMOON AC1\n00:01:00.00>QUIT\n")
+    scn.write_text("00:00:00.00>CRE AC1 A320 52 4 0 FL200 250\n00:00:00.00>CRE AC2 A320 52 4.1 180 FL200 250\n"
+                   "00:00:00.00>FLYTOTHEMOON AC1\n00:01:00.00>QUIT\n")
     with pytest.raises(BlueSkyCommandError, match="FLYTOTHEMOON"):
         run_scenario(scn, "PNCAG")
 
@@ -69,12 +70,14 @@ def test_cli_json_and_errors(tmp_path, capsys):
     assert main(["bluesky", str(scenario_path("case_I")), "--reso", "ORCA"]) == 2
     assert "argument --reso: invalid choice: 'ORCA' (choose from 'PNCAG', 'MVP', 'OFF')" in capsys.readouterr().err
     bad = tmp_path / "bad.scn"
-    bad.write_text("00:00:00.00>CRE AC1 A320 52 4 0 FL200 fast\n00:01:00.00>QUIT\n")
+    bad.write_text("00:00:00.00>CRE AC1 A320 52 4 0 FL200 250\n00:00:00.00>CRE AC2 A320 52 4.1 180 FL200 250\n"
+                   "00:00:00.00>FLYTOTHEMOON AC1\n00:01:00.00>QUIT\n")
     assert main(["bluesky", str(bad)]) == 2
     err = capsys.readouterr().err
-    assert "BlueSky rejected a command" in err and "Traceback (most recent call last)" not in err.split("pncag: error")[-1]
+    assert "BlueSky rejected a command" in err and "FLYTOTHEMOON" in err
+    assert "Traceback (most recent call last)" not in err.split("pncag: error")[-1]
     noquit = tmp_path / "noquit.scn"
-    noquit.write_text("00:00:00.00>CRE AC1 A320 52 4 0 FL200 250\n")
+    noquit.write_text("00:00:00.00>CRE AC1 A320 52 4 0 FL200 250\n00:00:00.00>CRE AC2 A320 52 4.1 180 FL200 250\n")
     assert main(["bluesky", str(noquit)]) == 2
     assert "expected a QUIT in the scenario or a --duration" in capsys.readouterr().err
 
@@ -86,3 +89,56 @@ def test_resolve_benchmark_reports_both_methods(capsys):
     for r in rows:
         assert r["resolve_calls"] > 0 and r["resolve_ms_per_call"] > 0 and r["resumenav_ms_per_call"] > 0
     assert main(["bluesky-bench", "--sizes", "1"]) == 2
+
+
+def test_a_run_leaves_no_temporary_folder_behind(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "TMPDIR": str(tmp_path)}
+    proc = subprocess.run([sys.executable, "-m", "pncag", "bluesky", str(scenario_path("case_III")), "--json"],
+                          capture_output=True, text=True, env=env, check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["los"] == 0
+    assert not list(tmp_path.glob("pncag-bluesky-*"))
+
+
+def test_pairs_file_is_not_overwritten_without_force(tmp_path, capsys):
+    pairs = tmp_path / "pairs.csv"
+    pairs.write_text("earlier\n")
+    assert main(["bluesky", str(scenario_path("case_III")), "--pairs", str(pairs)]) == 2
+    assert f"--pairs: {pairs} exists; expected a new file, or --force to overwrite it" in capsys.readouterr().err
+    assert pairs.read_text() == "earlier\n"
+    assert main(["bluesky", str(scenario_path("case_III")), "--pairs", str(pairs), "--force", "--json"]) == 0
+    assert pairs.read_text().startswith("pair,min_separation_m\n")
+
+
+@pytest.mark.parametrize("content, fragment", [
+    (bytes(range(256)) * 4, "expected a text scenario file (BlueSky .scn), found binary data at byte 128"),
+    (b"", "expected at least two aircraft (CRE commands) for a separation to measure, found 0"),
+    (b"# only a comment\n", "expected at least two aircraft (CRE commands) for a separation to measure, found 0"),
+    (b"00:00:00.00>CRE AC1 A320 52 4 0 FL200 250\n00:01:00.00>QUIT\n", "expected at least two aircraft"),
+    (b"00:00:00.00>CRE AC1 A320 95 4 0 FL200 250\n00:00:00.00>CRE AC2 A320 52 4.1 180 FL200 250\n",
+     "line 1: CRE AC1: lat: expected a number in [-90, 90], found '95'"),
+    (b"00:00:00.00>CRE AC1 A320 52 4 0 FL200 250\n00:00:00.00>CRE AC2 A320 52 190 180 FL200 250\n",
+     "line 2: CRE AC2: lon: expected a number in [-180, 180], found '190'"),
+    (b"00:00:00.00>CRE AC1 A320 52 4 0 FL200 abc\n00:00:00.00>CRE AC2 A320 52 4.1 180 FL200 250\n",
+     "line 1: CRE AC1: spd: expected a number, found 'abc'"),
+    (b"00:00:00.00>CRE AC1 XXXX9 52 4 90 FL200 250\n00:00:00.00>CRE AC2 A320 52 4.1 270 FL200 250\n",
+     "line 1: CRE AC1: expected an aircraft type of BlueSky's performance model (A320, B744, ...), found 'XXXX9'"),
+    (b"00:00:00.00>CRE AC1 A320 52 4\n", "line 1: CRE: expected acid, type, lat, lon, hdg, alt, spd, found 4 arguments"),
+])
+def test_scenario_files_bluesky_would_misread_are_refused(tmp_path, capsys, content, fragment):
+    scn = tmp_path / "bad.scn"
+    scn.write_bytes(content)
+    assert main(["bluesky", str(scn), "--duration", "60", "--json"]) == 2
+    out, err = capsys.readouterr()
+    assert f"{scn}: {fragment}" in err and "Traceback" not in err and out == ""
+
+
+def test_shipped_scenarios_pass_the_check():
+    from pncag.integrations.bluesky_runner import check_scenario_text
+
+    for name in ("case_I", "case_II", "case_III", "head_on", "traffic_200"):
+        assert "CRE" in check_scenario_text(scenario_path(name))

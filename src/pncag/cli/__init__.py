@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import sys
 
 from .. import __version__
@@ -18,6 +19,8 @@ from ..core.errors import InputError
 from . import batch, bench, bluesky, bluesky_bench, common, compare, optimal_n, reproduce, simulate
 
 __all__ = ["COMMANDS", "build_parser", "console", "main", "reference_markdown"]
+
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|nan)$", re.IGNORECASE)
 
 #: The commands, in the order of ``pncag --help``.
 COMMANDS = (reproduce, simulate, optimal_n, batch, bench, compare, bluesky, bluesky_bench)
@@ -31,7 +34,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"pncag {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for module in COMMANDS:
-        module.add_arguments(sub.add_parser(module.NAME, help=module.HELP, description=module.HELP))
+        p = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)
+        # argparse takes "-1e-9" for an option (it knows "-1" and "-.5" only), so "--safety-radius -1e-9"
+        # would fail with "expected one argument" instead of the option's own message
+        if hasattr(p, "_negative_number_matcher"):
+            p._negative_number_matcher = _NEGATIVE_NUMBER
+        module.add_arguments(p)
     return parser
 
 

@@ -18,6 +18,7 @@ def add_arguments(p) -> None:
     p.add_argument("--reso", default="PNCAG", type=str.upper, choices=RESO, help="conflict resolution (default PNCAG)")
     p.add_argument("--duration", type=finite, metavar="S", help="simulated seconds (default: until QUIT)")
     p.add_argument("--pairs", type=Path, metavar="FILE.csv", help="write the minimum separation of every pair")
+    p.add_argument("--force", action="store_true", help="overwrite an existing --pairs file")
     p.add_argument("--json", action="store_true", help="print a JSON object")
 
 
@@ -29,6 +30,8 @@ def run(args) -> None:
     reso = args.reso
     if not args.scenario.is_file():
         raise CliError(f"{args.scenario}: expected a BlueSky scenario file, found no such file")
+    if args.pairs is not None and args.pairs.exists() and not args.force:
+        raise CliError(f"--pairs: {args.pairs} exists; expected a new file, or --force to overwrite it")
     if args.pairs is not None and not args.pairs.parent.is_dir():
         raise CliError(f"--pairs: expected an existing folder for {args.pairs}, found no folder {args.pairs.parent}")
     say(f"running {args.scenario} with RESO {reso} ...")

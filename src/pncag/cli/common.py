@@ -11,7 +11,7 @@ from tqdm import tqdm
 
 from ..core.errors import InputError
 from ..core.gains import check_nav_constant, check_weight
-from ..model.validate import check_positive
+from ..model.validate import check_positive, check_seed
 
 __all__ = ["CliError", "ProgressBar", "check_common", "finite", "print_json", "say"]
 
@@ -37,6 +37,8 @@ def check_common(args) -> None:
         check_positive("--safety-radius", args.safety_radius, "a safety radius R_P > 0 m")
     if getattr(args, "dt", None) is not None:
         check_positive("--dt", args.dt, "a time step > 0 s")
+    if getattr(args, "seed", None) is not None:
+        check_seed("--seed", args.seed)
     if getattr(args, "N", None) is not None:
         check_nav_constant(args.N, "--N")
     if getattr(args, "K", None) is not None:

@@ -52,12 +52,16 @@ def run(args) -> None:
         "cost_paper": g.cost_paper,
         "cost_direct": g.cost_direct,
         "cost_closed_form": g.cost_closed_form,
+        "N_direct_on_bound": g.N_direct_on_bound,
     }
     if args.json:
         print_json(out)
         return
     print(f"{label}, K = {g.K:g}")
     print(f"  eqs. (33)-(34):   N = {g.N_paper:.6f}  theta_f = {g.theta_f:.6f} rad  mu = {g.mu:.6f}  residual = {g.residual:.1e}")
-    print(f"  closed-loop min:  N = {g.N_direct:.6f}")
+    if g.N_direct_on_bound:
+        print(f"  closed-loop min:  none inside the search range; the cost still falls at its edge N = {g.N_direct:g}")
+    else:
+        print(f"  closed-loop min:  N = {g.N_direct:.6f}")
     print(f"  1 + 1/sqrt(1-K):  N = {g.N_closed_form:.6f}")
     print(f"  closed-loop cost (19): paper {g.cost_paper:.6g}, direct {g.cost_direct:.6g}, closed form {g.cost_closed_form:.6g}")

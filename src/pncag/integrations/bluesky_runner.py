@@ -18,6 +18,7 @@ errors in a scenario are never lost.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import math
 import shutil
@@ -93,7 +94,7 @@ class RunResult:
             "reso": self.reso,
             "conflicts": self.conflicts,
             "los": self.los,
-            "min_separation_m": self.min_separation_m,
+            "min_separation_m": self.min_separation_m if math.isfinite(self.min_separation_m) else None,
             "path_stretch": self.path_stretch,
             "wall_s": self.wall_s,
         }
@@ -105,6 +106,9 @@ def _init_bluesky():
     import bluesky as bs
 
     workdir = Path(tempfile.mkdtemp(prefix="pncag-bluesky-"))
+    # BlueSky keeps working in this folder for the life of the process (it is initialised once): remove it
+    # when the process ends, so that no run leaves it behind
+    atexit.register(shutil.rmtree, workdir, ignore_errors=True)
     (workdir / "plugins").mkdir()
     shutil.copyfile(Path(__file__).resolve().with_name("bluesky_plugin.py"), workdir / "plugins" / "pncag_reso.py")
     cfg = workdir / "settings.cfg"
@@ -160,6 +164,71 @@ def _pair_distances(lat: np.ndarray, lon: np.ndarray) -> np.ndarray:
     return _step_distance(lat[:, None], lon[:, None], lat[None, :], lon[None, :])
 
 
+def _known_types() -> set[str]:
+    """Aircraft types BlueSky 1.1.1's OpenAP performance model knows: its models, their synonyms, its rotorcraft."""
+    import json
+
+    import bluesky
+    from openap import prop
+
+    folder = Path(bluesky.__file__).resolve().parent / "resources" / "performance" / "OpenAP"
+    known = {t.upper() for t in prop.available_aircraft(use_synonym=True)}
+    for line in (folder / "synonym.dat").read_text(errors="replace").splitlines():
+        key = line.split("#", 1)[0].split("=", 1)[0].strip()
+        if key:
+            known.add(key.upper())
+    rotor = folder / "rotor" / "aircraft.json"
+    if rotor.is_file():
+        known.update(k.upper() for k in json.loads(rotor.read_text()))
+    return known
+
+
+def check_scenario_text(path: Path) -> str:
+    """The text of a scenario file, or an InputError that names the file, the line and the field.
+
+    BlueSky drops an aircraft with a latitude of 95 without a word, flies an unknown type as a default one,
+    prints its own traceback for a speed of ``abc``, and reports a scenario without two aircraft as a
+    minimum separation of infinity. So before a run: the file must be UTF-8 text, each ``CRE`` must have a
+    known type, a latitude in [-90, 90], a longitude in [-180, 180] and numbers for heading and speed (the
+    altitude may be a flight level), and at least two aircraft must be created.
+    """
+    data = path.read_bytes()
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path}: expected a text scenario file (BlueSky .scn), found binary data at byte {exc.start}") from None
+    if "\0" in text:
+        raise InputError(f"{path}: expected a text scenario file (BlueSky .scn), found a NUL byte at {text.index(chr(0))}")
+    known = None
+    created = 0
+    for number, line in enumerate(text.splitlines(), start=1):
+        command = line.split("#", 1)[0].split(">", 1)[-1].strip()
+        if not command.upper().startswith("CRE ") and not command.upper().startswith("CRE,"):
+            continue
+        args = [a for a in command[3:].replace(",", " ").split() if a]
+        where = f"{path}: line {number}: CRE"
+        if len(args) < 7:
+            raise InputError(f"{where}: expected acid, type, lat, lon, hdg, alt, spd, found {len(args)} arguments")
+        acid, actype, lat, lon, hdg, alt, spd = args[:7]
+        known = _known_types() if known is None else known
+        if actype.upper() not in known:
+            raise InputError(f"{where} {acid}: expected an aircraft type of BlueSky's performance model (A320, "
+                             f"B744, ...), found {actype!r}, which BlueSky would fly as a default type")
+        for name, value, lo, hi in (("lat", lat, -90.0, 90.0), ("lon", lon, -180.0, 180.0),
+                                    ("hdg", hdg, -360.0, 360.0), ("spd", spd, 0.0, 2000.0)):
+            try:
+                x = float(value)
+            except ValueError:
+                raise InputError(f"{where} {acid}: {name}: expected a number, found {value!r}") from None
+            if not (math.isfinite(x) and lo <= x <= hi):
+                raise InputError(f"{where} {acid}: {name}: expected a number in [{lo:g}, {hi:g}], found {value!r}")
+        created += 1
+    if created < 2:
+        raise InputError(f"{path}: expected at least two aircraft (CRE commands) for a separation to measure, "
+                         f"found {created}")
+    return text
+
+
 def run_scenario(path: str | Path, reso: str = "PNCAG", duration: float | None = None,
                  track_separation: bool = True) -> RunResult:
     """Run one scenario file headless (see the module docs).
@@ -181,7 +250,8 @@ def run_scenario(path: str | Path, reso: str = "PNCAG", duration: float | None =
         raise FileNotFoundError(f"{path}: expected a BlueSky scenario file, found no such file")
     if duration is not None and not (math.isfinite(duration) and duration > 0):
         raise InputError(f"--duration: expected a time > 0 s, found {duration!r}")
-    if duration is None and "QUIT" not in path.read_text(errors="replace").upper():
+    text = check_scenario_text(path)
+    if duration is None and "QUIT" not in text.upper():
         raise InputError(f"{path}: expected a QUIT in the scenario or a --duration, found neither")
     # BlueSky prints its progress to standard output; keep that free for the caller's results
     with contextlib.redirect_stdout(sys.stderr):
@@ -303,6 +373,7 @@ def resolve_benchmark(sizes=(500, 2000), minutes: int = 2, methods=("PNCAG", "MV
     from .bluesky_scenarios import traffic_scn
 
     folder = Path(tempfile.mkdtemp(prefix="pncag-bluesky-bench-"))
+    atexit.register(shutil.rmtree, folder, ignore_errors=True)
     rows = []
     for n in sizes:
         scn = folder / f"traffic_{n}.scn"

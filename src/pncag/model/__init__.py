@@ -1,10 +1,12 @@
 """What a run is about: encounters, intruder models, options and their validation. No simulation here."""
 
-from .encounter import Encounter
+from .encounter import Encounter, geometry_problems
 from ..model.intruders import ConstantVelocityIntruders, IntruderModel, RecordedIntruders
 from .options import (
     DEFAULT_NAV_CONSTANT,
     DEFAULT_SAFETY_RADIUS,
+    MAX_DT,
+    MAX_STEPS,
     DirectOptimalGain,
     FixedGain,
     Gain,
@@ -13,12 +15,14 @@ from .options import (
     PaperOptimalGain,
     SimulationConfig,
 )
-from .validate import check_count, check_per_encounter, check_positive, check_vector, check_vectors
+from .validate import MemoryEstimateError, available_memory, check_count, check_memory_need, check_per_encounter, check_seed, check_positive, check_vector, check_vectors
 
 __all__ = [
     "ConstantVelocityIntruders",
     "DEFAULT_NAV_CONSTANT",
     "DEFAULT_SAFETY_RADIUS",
+    "MAX_DT",
+    "MAX_STEPS",
     "DirectOptimalGain",
     "Encounter",
     "FixedGain",
@@ -29,9 +33,14 @@ __all__ = [
     "PaperOptimalGain",
     "RecordedIntruders",
     "SimulationConfig",
+    "MemoryEstimateError",
+    "available_memory",
     "check_count",
+    "geometry_problems",
+    "check_memory_need",
     "check_per_encounter",
     "check_positive",
+    "check_seed",
     "check_vector",
     "check_vectors",
 ]

@@ -13,7 +13,14 @@ import numpy as np
 from ..core.errors import InputError
 from .validate import check_vector
 
-__all__ = ["Encounter"]
+__all__ = ["MAX_DISTANCE", "MAX_SPEED", "Encounter", "geometry_problems"]
+
+#: Largest speed of an aircraft or an obstacle [m/s], about Mach 3: anything faster is a unit error, and at
+#: 1e300 m/s the arithmetic overflows to inf and NaN.
+MAX_SPEED = 1000.0
+#: Largest coordinate [m]: 10,000 km, a quarter of the earth's circumference; the local plane is no model
+#: beyond that.
+MAX_DISTANCE = 1.0e7
 
 
 @dataclass(frozen=True)
@@ -35,6 +42,14 @@ class Encounter:
             object.__setattr__(self, name, check_vector(name, getattr(self, name)))
         if math.hypot(*self.ownship_velocity) == 0.0:
             raise InputError("ownship_velocity: expected a non-zero ownship speed, found 0")
+        for name in ("ownship_velocity", "obstacle_velocity"):
+            speed = math.hypot(*getattr(self, name))
+            if speed > MAX_SPEED:
+                raise InputError(f"{name}: expected a speed of at most {MAX_SPEED:g} m/s, found {speed:g} m/s")
+        for name in ("ownship_position", "goal", "obstacle_position"):
+            far = max(abs(x) for x in getattr(self, name))
+            if far > MAX_DISTANCE:
+                raise InputError(f"{name}: expected coordinates within {MAX_DISTANCE:g} m of the origin, found {far:g} m")
 
     @classmethod
     def from_polar(
@@ -76,3 +91,26 @@ class Encounter:
             pos(self.obstacle_position),
             vel(self.obstacle_velocity),
         )
+
+
+def geometry_problems(encounter: Encounter, safety_radius: float, goal_tolerance: float) -> list[tuple[str, str, str]]:
+    """What makes an encounter impossible to fly as a scenario: ``(field, expected, found)`` for each.
+
+    * the ownship starts inside the safety circle: PNCAG's cone is undefined there and the law would
+      orbit the obstacle at the acceleration limit;
+    * the goal lies within ``goal_tolerance`` of the start: the run would end at once.
+
+    The library's simulators survive both (and the tests check that); scenarios, from files or from the
+    command line, are refused.
+    """
+    out = []
+    rng = math.dist(encounter.ownship_position, encounter.obstacle_position)
+    if rng <= safety_radius:
+        out.append(("ownship.position",
+                    f"a start outside the safety circle of the obstacle (range > safety_radius = {safety_radius:g} m)",
+                    f"range {rng:g} m"))
+    to_goal = math.dist(encounter.ownship_position, encounter.goal)
+    if to_goal <= goal_tolerance:
+        out.append(("ownship.goal", f"a goal more than goal_tolerance = {goal_tolerance:g} m from the start",
+                    f"{to_goal:g} m"))
+    return out

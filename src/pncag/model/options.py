@@ -27,6 +27,8 @@ from .validate import check_positive
 __all__ = [
     "DEFAULT_NAV_CONSTANT",
     "DEFAULT_SAFETY_RADIUS",
+    "MAX_DT",
+    "MAX_STEPS",
     "DirectOptimalGain",
     "FixedGain",
     "Gain",
@@ -37,6 +39,15 @@ __all__ = [
 ]
 
 DEFAULT_SAFETY_RADIUS = 1000.0
+
+#: Largest RK4 step [s]. Mode changes are decided at the samples, and two aircraft closing at 400 m/s cross a
+#: 1000 m safety radius in 2.5 s: a coarser step can miss the entry into the obstacle cone, and at tens of
+#: seconds the step itself goes unstable (a 300 s step ends at 250 km/s).
+MAX_DT = 1.0
+#: Most RK4 steps of one run (``t_max / dt``): 10 minutes at 1 ms. From dt = 0.05 s to 0.01 s the Cases'
+#: minimum separation already moves by less than 1e-8 relative (docs/results.md); far finer steps only run
+#: for hours (dt = 1e-9 s never finished).
+MAX_STEPS = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -99,7 +110,10 @@ class NavigationConfig:
 
 @dataclass(frozen=True)
 class SimulationConfig:
-    """Integration step ``dt`` [s] (fixed-step RK4) and end time ``t_max`` [s]."""
+    """Integration step ``dt`` [s] (fixed-step RK4) and end time ``t_max`` [s].
+
+    ``dt`` is at most :data:`MAX_DT` and ``t_max / dt`` at most :data:`MAX_STEPS` (their comments say why).
+    """
 
     dt: float = 0.1
     t_max: float = 600.0
@@ -108,4 +122,10 @@ class SimulationConfig:
         object.__setattr__(self, "dt", check_positive("dt", self.dt))
         object.__setattr__(self, "t_max", check_positive("t_max", self.t_max))
         if self.dt >= self.t_max:
-            raise InputError(f"dt: expected dt < t_max = {self.t_max}, found {self.dt}")
+            raise InputError(f"dt: expected dt < t_max = {self.t_max:g} s, found {self.dt:g}")
+        if self.dt > MAX_DT:
+            raise InputError(f"dt: expected a step of at most {MAX_DT:g} s (the sampled mode logic needs several "
+                             f"samples across the safety circle), found {self.dt:g}")
+        if self.t_max / self.dt > MAX_STEPS:
+            raise InputError(f"dt: expected at most {MAX_STEPS} steps of t_max = {self.t_max:g} s (dt >= "
+                             f"{self.t_max / MAX_STEPS:g} s), found {self.dt:g} s, {self.t_max / self.dt:.3g} steps")

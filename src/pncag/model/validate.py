@@ -13,7 +13,33 @@ import math
 import numpy as np
 from ..core.errors import InputError
 
-__all__ = ["check_count", "check_per_encounter", "check_positive", "check_vector", "check_vectors"]
+__all__ = ["MemoryEstimateError", "available_memory", "check_memory_need", "check_count", "check_seed", "check_per_encounter", "check_positive", "check_vector", "check_vectors"]
+
+
+class MemoryEstimateError(InputError):
+    """A run whose memory estimate exceeds what the machine has available."""
+
+
+def available_memory() -> int:
+    """Bytes of memory available to a new allocation without swapping (psutil, on every platform)."""
+    import psutil
+
+    return int(psutil.virtual_memory().available)
+
+
+def check_memory_need(what: str, need_bytes: int, advice: str) -> int:
+    """Raise :class:`MemoryEstimateError` unless ``need_bytes`` fit in 80 % of the available memory.
+
+    Called before anything large is allocated, so that a run that cannot fit fails at once with a message
+    (``what``: the run; ``advice``: what to change) instead of numpy's allocation error or the swap.
+    """
+    have = available_memory()
+    if need_bytes > 0.8 * have:
+        raise MemoryEstimateError(
+            f"{what}: expected a memory estimate within 80 % of the {have / 2**20:.0f} MiB available, "
+            f"found {need_bytes / 2**20:.0f} MiB; {advice}"
+        )
+    return int(need_bytes)
 
 
 def check_positive(name: str, value: float, expected: str = "a finite number > 0") -> float:
@@ -28,6 +54,14 @@ def check_count(name: str, value, minimum: int = 1, what: str = "encounters") ->
     """``value`` as an int, or an InputError naming ``name`` unless it is a whole number >= ``minimum``."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
         raise InputError(f"{name}: expected a whole number of {what} >= {minimum}, found {value!r}")
+    return int(value)
+
+
+def check_seed(name: str, value) -> int:
+    """``value`` as an int, or an InputError naming ``name`` unless it is a whole number >= 0 (a seed of
+    :func:`numpy.random.default_rng`)."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise InputError(f"{name}: expected a seed, a whole number >= 0, found {value!r}")
     return int(value)
 
 

@@ -30,6 +30,7 @@ constant: this tests PNCAG's constant-velocity assumption.
 from __future__ import annotations
 
 import math
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -38,6 +39,7 @@ import pandas as pd
 
 from ..core.errors import InputError
 from ..model.intruders import RecordedIntruders
+from ..model.validate import check_count, check_memory_need
 
 __all__ = [
     "DEFAULT_MAX_GAP_S",
@@ -106,8 +108,10 @@ def _read_table(path: Path) -> pd.DataFrame:
             return pd.read_json(path, dtype={"icao24": str}, lines=name.endswith(".jsonl"))
     except FileNotFoundError:
         raise TrackFileError(f"{path}: no such file") from None
-    except (ValueError, OSError, UnicodeDecodeError) as exc:
-        raise TrackFileError(f"{path}: cannot be read as a table: {exc}") from None
+    except (ValueError, OSError, UnicodeDecodeError, EOFError, zlib.error, pd.errors.ParserError) as exc:
+        # a cut-off compressed file ends in EOFError, a corrupted one in zlib.error
+        reason = f"{type(exc).__name__}: {exc}" if isinstance(exc, (EOFError, zlib.error)) else str(exc)
+        raise TrackFileError(f"{path}: cannot be read as a table ({reason or 'truncated'})") from None
     raise TrackFileError(f"{path}: expected a .csv, .parquet, .json or .jsonl file (optionally .gz), found {path.name!r}")
 
 
@@ -264,8 +268,10 @@ def recorded_encounters(
     """
     if not isinstance(rng, np.random.Generator):
         raise TypeError(f"rng: expected a numpy.random.Generator, found {type(rng).__name__}")
-    if isinstance(per_track, bool) or not isinstance(per_track, (int, np.integer)) or per_track < 1:
-        raise InputError(f"per_track: expected a whole number >= 1, found {per_track!r}")
+    per_track = check_count("per_track", per_track)
+    # a Python loop per encounter: refuse what would not fit (or finish) before starting it
+    check_memory_need(f"{per_track} recorded encounters per track of {len(tracks)} tracks",
+                      per_track * len(tracks) * 2000, "ask for fewer encounters per track")
     tail = 30.0
     usable = [tr for tr in tracks if tr.duration >= lead_time + tail]
     if not usable:

@@ -49,6 +49,7 @@ from typing import Any, NamedTuple
 from ..core.errors import InputError
 from ..core.navigation import NavigationLaw
 from ..model import (
+    geometry_problems,
     DEFAULT_NAV_CONSTANT,
     DEFAULT_SAFETY_RADIUS,
     Encounter,
@@ -58,13 +59,16 @@ from ..model import (
     PaperOptimalGain,
     SimulationConfig,
 )
-from .model import Scenario
+from .model import Scenario, name_problem
 
 __all__ = ["Problem", "ScenarioError", "load_scenario", "parse_scenario"]
 
 _TOP_KEYS = ("name", "description", "ownship", "obstacles", "guidance", "navigation", "simulation")
 _OWNSHIP_KEYS = ("position", "goal", "velocity", "speed", "heading", "heading_deg")
 _OBSTACLE_KEYS = ("position", "velocity", "speed", "heading", "heading_deg")
+#: Encounter fields -> where they stand in a scenario file
+_FILE_FIELDS = {"ownship_position": "ownship.position", "ownship_velocity": "ownship.speed", "goal": "ownship.goal",
+                "obstacle_position": "obstacles[0].position", "obstacle_velocity": "obstacles[0].speed"}
 _GUIDANCE_KEYS = ("safety_radius", "nav_constant", "weight_K", "accel_limit")
 _NAVIGATION_KEYS = ("law", "gain", "max_turn_rate", "max_turn_rate_deg", "goal_tolerance")
 _SIMULATION_KEYS = ("dt", "t_max")
@@ -236,8 +240,9 @@ def parse_scenario(text: str, source: str = "<string>", default_name: str = "sce
     rd.unknown(doc, "", _TOP_KEYS)
 
     name = doc.get("name", default_name)
-    if not isinstance(name, str) or not name:
-        rd.expect("name", "a non-empty string", _found(name))
+    problem = name_problem(name)
+    if problem is not None:
+        rd.expect("name", problem, _found(name))
         name = default_name
     if "description" in doc and not isinstance(doc["description"], str):
         rd.expect("description", "a string", _found(doc["description"]))
@@ -309,28 +314,34 @@ def parse_scenario(text: str, source: str = "<string>", default_name: str = "sce
         dt = dt if value is None else value
         value = rd.checked(simt, "t_max", "simulation", lambda x: x > 0.0, "a time > 0 s")
         t_max = t_max if value is None else value
-        if dt >= t_max and dt > 0 and t_max > 0:
-            rd.expect("simulation.dt", f"dt < t_max = {t_max:g} s", _found(dt))
+    simulation = None
+    if dt > 0 and t_max > 0:  # (else already reported)
+        try:
+            simulation = SimulationConfig(dt=dt, t_max=t_max)
+        except InputError as exc:  # the rules of the model: dt < t_max, dt <= MAX_DT, at most MAX_STEPS steps
+            field_, _, message = str(exc).partition(": ")
+            rd.add("simulation." + field_, message)
 
-    if own_pos is not None and len(obstacles) == 1 and obstacles[0][0] is not None:
-        ox, oy = obstacles[0][0]
-        rng = math.hypot(ox - own_pos[0], oy - own_pos[1])
-        if rng <= R_P:
-            rd.expect(
-                "ownship.position",
-                f"a start outside the safety circle of obstacles[0] (range > safety_radius = {R_P:g} m)",
-                f"range {rng:g} m",
-            )
+    if not rd.problems:
+        (ob_pos, ob_vel), = obstacles
+        try:  # the model's own bounds: speeds, coordinates
+            encounter = Encounter(own_pos, own_vel, goal, ob_pos, ob_vel)
+        except InputError as exc:
+            field_, _, message = str(exc).partition(": ")
+            rd.add(_FILE_FIELDS.get(field_, field_), message)
+        else:
+            tolerance = nav_kwargs.get("goal_tolerance", NavigationConfig.goal_tolerance)
+            for field_, expected, found in geometry_problems(encounter, R_P, tolerance):
+                rd.expect(field_, expected, found)
 
     if rd.problems:
         raise ScenarioError(source, rd.problems)
-    (ob_pos, ob_vel), = obstacles
     return Scenario(
         name=name,
-        encounter=Encounter(own_pos, own_vel, goal, ob_pos, ob_vel),
+        encounter=encounter,
         guidance=GuidanceConfig(safety_radius=R_P, gain=gain, accel_limit=accel_limit),
         navigation=NavigationConfig(**nav_kwargs),
-        simulation=SimulationConfig(dt=dt, t_max=t_max),
+        simulation=simulation,
     )
 
 
@@ -354,7 +365,7 @@ def load_scenario(path: str | Path) -> Scenario:
     except OSError as exc:
         raise ScenarioError(source, [Problem("<file>", f"expected a readable scenario file, found: {exc.strerror}")]) from None
     try:
-        text = data.decode("utf-8")
+        text = data.decode("utf-8-sig")  # a byte-order mark, as some editors write, is not part of the TOML
     except UnicodeDecodeError as exc:
         raise ScenarioError(source, [Problem("<file>", f"expected UTF-8 text, found an invalid byte at offset {exc.start}")]) from None
     return parse_scenario(text, source=source, default_name=path.stem)

@@ -29,7 +29,7 @@ from enum import Enum
 
 import numpy as np
 from ..core.errors import InputError
-from ..model.validate import check_count
+from ..model.validate import check_count, check_memory_need
 
 __all__ = ["EncounterSet", "GeneratedEncounters", "generate_encounters"]
 
@@ -42,6 +42,11 @@ class EncounterSet(str, Enum):
 
 
 _HMD_SPAN = {EncounterSet.CONFLICTS: 1.0, EncounterSet.MIXED: 4.0}
+#: Encounters that start closer than 2 R_P are drawn again, at most this many times.
+MAX_REDRAWS = 100
+#: Half the longest start range the draws allow (120 s to closest approach at 250 + 250 m/s): no encounter can
+#: start 2 R_P apart for a larger R_P.
+_MAX_SAFETY_RADIUS = 0.5 * 120.0 * 500.0
 
 
 @dataclass(frozen=True)
@@ -106,10 +111,15 @@ def generate_encounters(
         raise InputError(f"encounter_set: expected one of {valid}, found {encounter_set!r}") from None
     if not np.isfinite(safety_radius) or safety_radius <= 0:
         raise InputError(f"safety_radius: expected a number > 0 m, found {safety_radius!r}")
+    if safety_radius >= _MAX_SAFETY_RADIUS:
+        raise InputError(f"safety_radius: expected R_P below {_MAX_SAFETY_RADIUS / 1000:g} km, so that encounters "
+                         f"closing within 120 s can start 2 R_P apart, found {safety_radius:g} m")
     hmd_max = _HMD_SPAN[encounter_set] * safety_radius
 
+    # the arrays below, and their redraws: about 30 doubles per encounter
+    check_memory_need(f"{n} generated encounters", n * 30 * 8, "generate fewer encounters")
     cols = list(_draw(rng, n, hmd_max))
-    while True:
+    for _ in range(MAX_REDRAWS + 1):
         v, psi, t_cpa, vT, rel, hmd, side = cols
         own_v = np.stack([v * np.cos(psi), v * np.sin(psi)], axis=1)
         int_v = np.stack([vT * np.cos(psi + rel), vT * np.sin(psi + rel)], axis=1)
@@ -122,6 +132,12 @@ def generate_encounters(
         fresh = _draw(rng, int(redo.sum()), hmd_max)
         for col, new in zip(cols, fresh):
             col[redo] = new
+    else:
+        raise InputError(
+            f"safety_radius: expected a radius at which encounters start at least 2 R_P apart (closest approach "
+            f"60-120 s ahead at the generator's speeds; R_P well below {_MAX_SAFETY_RADIUS / 1000:g} km), found "
+            f"{safety_radius:g} m: after {MAX_REDRAWS} redraws {int(redo.sum())} of {n} encounters still start closer"
+        )
     unit_n = np.stack([-w[:, 1], w[:, 0]], axis=1) / speed_rel[:, None]
     # intruder relative position at t_cpa is side * hmd * n, perpendicular to v_rel
     r0 = (side * hmd)[:, None] * unit_n + w * t_cpa[:, None]

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 
 from ..core.errors import InputError
 from ..model import (
+    geometry_problems,
     Encounter,
     FixedGain,
     GuidanceConfig,
@@ -18,7 +19,16 @@ from ..model import (
     SimulationConfig,
 )
 
-__all__ = ["Scenario"]
+__all__ = ["Scenario", "name_problem"]
+
+
+def name_problem(name) -> str | None:
+    """What a scenario name must be, if ``name`` is not that: it names the output files (``case_<name>.png``)."""
+    if not isinstance(name, str) or not name.strip():
+        return "a non-empty string"
+    if any(c in name for c in '/\\\0') or name in (".", ".."):
+        return "a name without '/', '\\' or NUL that can stand in a file name (it names the figure)"
+    return None
 
 
 @dataclass(frozen=True)
@@ -39,6 +49,15 @@ class Scenario:
     guidance: GuidanceConfig = field(default_factory=GuidanceConfig)
     navigation: NavigationConfig = field(default_factory=NavigationConfig)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
+
+    def __post_init__(self) -> None:
+        problem = name_problem(self.name)
+        if problem is not None:
+            raise InputError(f"name: expected {problem}, found {self.name!r}")
+        problems = geometry_problems(self.encounter, self.guidance.safety_radius, self.navigation.goal_tolerance)
+        if problems:
+            field_, expected, found = problems[0]
+            raise InputError(f"{field_}: expected {expected}, found {found}")
 
     def with_options(
         self,

@@ -26,7 +26,6 @@ import time
 from typing import Callable
 
 import numba
-import psutil
 import numpy as np
 
 from ..core.errors import InputError
@@ -38,6 +37,8 @@ from ..model import (
     DEFAULT_SAFETY_RADIUS,
     NavigationConfig,
     SimulationConfig,
+    MemoryEstimateError,
+    check_memory_need,
     check_per_encounter,
     check_vectors,
 )
@@ -48,15 +49,6 @@ __all__ = ["MemoryEstimateError", "simulate_batch", "memory_estimate", "check_me
 DEFAULT_TILE_SIZE = 1024
 #: tiles per compiled call; progress is reported and an interrupt taken between calls
 TILES_PER_CALL = 64
-
-
-class MemoryEstimateError(InputError):
-    """A batch whose memory estimate exceeds what the machine has available."""
-
-
-def _available_memory() -> int:
-    """Bytes of memory available to a new allocation without swapping (psutil, on every platform)."""
-    return int(psutil.virtual_memory().available)
 
 
 def memory_estimate(n_encounters: int, n_steps: int, n_recorded: int = 0) -> int:
@@ -71,15 +63,11 @@ def check_memory(n_encounters: int, n_steps: int, n_recorded: int = 0, extra_byt
 
     Returns the estimate in bytes. Called before anything is allocated.
     """
-    need = memory_estimate(n_encounters, n_steps, n_recorded) + int(extra_bytes)
-    have = _available_memory()
-    if need > 0.8 * have:
-        raise MemoryEstimateError(
-            f"batch of {n_encounters} encounters ({n_recorded} recorded, {n_steps} steps): expected a memory "
-            f"estimate within 80 % of the {have / 2**20:.0f} MiB available, found {need / 2**20:.0f} MiB; "
-            "use fewer encounters, or record fewer trajectories"
-        )
-    return need
+    return check_memory_need(
+        f"batch of {n_encounters} encounters ({n_recorded} recorded, {n_steps} steps)",
+        memory_estimate(n_encounters, n_steps, n_recorded) + int(extra_bytes),
+        "use fewer encounters, or record fewer trajectories",
+    )
 
 
 def _sample_times(n: int, dt: float, t_max: float) -> np.ndarray:

@@ -49,11 +49,15 @@ class DirectOptimum(NamedTuple):
         Closed-loop cost J at N.
     evaluations : int
         Number of closed-loop simulations.
+    on_bound : bool
+        True where the least cost lies on an end of the search range: the cost still falls there, so ``N``
+        is the edge of the range, not a minimum.
     """
 
     N: float
     cost: float
     evaluations: int
+    on_bound: bool = False
 
 
 def closed_loop_cost(
@@ -106,6 +110,7 @@ def direct_optimal_nav_constant(
     lo, hi = (float(b) for b in bounds)
     if not 1.0 < lo < hi:
         raise InputError(f"bounds: expected 1 < low < high (eq. (10)), found {bounds!r}")
+    edges = (lo, hi)
     evaluations = 0
     best_n, best_j = math.nan, math.inf
     for _ in range(rounds):
@@ -130,7 +135,7 @@ def direct_optimal_nav_constant(
                 evaluations += 1
                 if j_v <= best_j:
                     best_n, best_j = float(vertex), j_v
-    return DirectOptimum(N=best_n, cost=best_j, evaluations=evaluations)
+    return DirectOptimum(N=best_n, cost=best_j, evaluations=evaluations, on_bound=best_n in edges)
 
 
 class AvoidanceStart(NamedTuple):
@@ -202,6 +207,8 @@ class GainComparison(NamedTuple):
         Root of (33)-(34) (see :func:`pncag.core.gains.paper_optimal_nav_constant`).
     N_direct : float
         Minimiser of the closed-loop cost (:func:`direct_optimal_nav_constant`).
+    N_direct_on_bound : bool
+        True where the search found no interior minimum and ``N_direct`` is the edge of its range.
     N_closed_form : float
         ``1 + 1/sqrt(1-K)``.
     cost_paper, cost_direct, cost_closed_form : float
@@ -221,6 +228,7 @@ class GainComparison(NamedTuple):
     cost_direct: float
     cost_closed_form: float
     xi_0: float
+    N_direct_on_bound: bool = False
 
 
 def compare_optimal_gains(
@@ -251,4 +259,5 @@ def compare_optimal_gains(
         cost_direct=direct.cost,
         cost_closed_form=float(cost_cf),
         xi_0=math.remainder(start.theta_0 - start.psi_rel_0, 2 * math.pi),
+        N_direct_on_bound=direct.on_bound,
     )
