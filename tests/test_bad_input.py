@@ -54,6 +54,29 @@ CASES = [
      "after 100 redraws"),
     ("compare no methods", ["compare", "--methods", ""], 2, "--methods: expected names among"),
     ("compare unknown method", ["compare", "--methods", "pncag,rvo"], 2, "found 'rvo'"),
+    ("bluesky-bench 1e9 aircraft", ["bluesky-bench", "--sizes", "1000000000"], 2,
+     "bluesky-bench with 1000000000 aircraft: expected a memory estimate within 80 % of the"),
+    ("bluesky-bench one aircraft", ["bluesky-bench", "--sizes", "1"], 2, "expected at least 2 aircraft"),
+    ("bluesky-bench no minutes", ["bluesky-bench", "--minutes", "0"], 2, "and 1 minute"),
+    ("bluesky negative duration", ["bluesky", "x.scn", "--duration", "-5"], 2, "expected a BlueSky scenario file"),
+    ("batch negative seed", ["batch", "--n", "10", "--seed", "-1"], 2, "--seed: expected a seed, a whole number >= 0, found -1"),
+    ("compare negative seed", ["compare", "--n", "10", "--seed", "-1"], 2, "--seed: expected a seed, a whole number >= 0"),
+    ("compare per-track zero", ["compare", "--per-track", "0"], 2, "--per-track: expected a whole number of encounters >= 1"),
+    ("compare per-track huge", ["compare", "--n", "2", "--per-track", "1000000000000", "--methods", "pncag"], 2,
+     "recorded encounters per track of 5 tracks: expected a memory estimate"),
+    ("compare max-gap zero", ["compare", "--max-gap", "0"], 2, "--max-gap: expected a time > 0 s, found 0"),
+    ("compare accel-limit zero", ["compare", "--accel-limit", "0"], 2, "--accel-limit: expected an acceleration > 0 m/s^2"),
+    ("compare unknown set", ["compare", "--set", "bogus"], 2, "invalid choice: 'bogus'"),
+    ("compare K nan", ["compare", "--K", "nan"], 2, "--K: expected a finite number, found 'nan'"),
+    ("compare tracks missing", ["compare", "--tracks", "no/such.csv"], 2, "--tracks: expected an ADS-B track file"),
+    ("compare module:Class not a policy", ["compare", "--methods", "os:path"], 2, "to name a subclass of pncag.policies.Policy"),
+    ("batch n not whole", ["batch", "--n", "1.5", "--seed", "1"], 2, "invalid int value: '1.5'"),
+    ("batch out not parquet", ["batch", "--n", "10", "--seed", "1", "--out", "x.csv"], 2, "--out: expected a file name ending in .parquet"),
+    ("bench too few", ["bench", "--n", "5"], 2, "--n: expected at least 20 encounters"),
+    ("simulate missing file", ["simulate", "no/such.toml"], 2, "expected a readable scenario file, found no such file"),
+    ("optimal-n K one", ["optimal-n", "--case", "II", "--K", "1"], 2, "--K: expected a cost weight K in [0, 1)"),
+    ("reproduce R_P negative sci", ["reproduce", "--safety-radius", "-1e-9"], 2,
+     "--safety-radius: expected a safety radius R_P > 0 m, found -1e-09"),
     ("bluesky unknown reso", ["bluesky", "x.scn", "--reso", "orca"], 2, "invalid choice: 'ORCA'"),
 ]
 
@@ -61,6 +84,8 @@ CASES = [
 def _out_option(argv, tmp_path):
     """The output option of the command, pointing into ``tmp_path`` (where an earlier file waits)."""
     command = argv[0]
+    if "--out" in argv:
+        return []
     if command in ("reproduce", "simulate"):
         return ["--out", str(tmp_path)]
     if command == "compare":

@@ -187,3 +187,32 @@ def test_an_interrupted_report_leaves_the_earlier_folder_whole(tmp_path, monkeyp
     monkeypatch.setattr(comparison, "report_markdown", real)
     assert main(["compare", "--n", "5", "--seed", "4", "--per-track", "1", "--methods", "pncag,mvp", "--out", str(out)]) == 0
     assert (out / "notes.txt").read_text() == "mine\n" and b"mvp" in (out / "report.md").read_bytes()
+
+
+def test_a_winner_statement_says_whether_the_intervals_overlap():
+    rows = []
+    for method, k in (("pncag", 522), ("vo", 520), ("mvp", 400)):
+        rows.append({"set": "generated", "method": method, "n": 1000, "los_rate": k / 1000,
+                     "los_rate_ci95": list(__import__("pncag.metrics", fromlist=["x"]).wilson_interval(k, 1000)),
+                     "nmac_rate": 0.0, "nmac_rate_ci95": [0.0, 0.0038], "min_separation_p01_m": 900.0,
+                     "accel_integral_mean_mps": 20.0, "max_cross_track_mean_m": 300.0, "arrival_delay_mean_s": 1.0,
+                     "time_per_decision_us": 1.0})
+    lines = beats_pncag(pd.DataFrame(rows), "generated")
+    vo = next(line for line in lines if line.startswith("vo beats pncag on LoS"))
+    mvp = next(line for line in lines if line.startswith("mvp beats pncag on LoS"))
+    assert "which overlap: the difference is within the sampling noise" in vo
+    assert "which do not overlap" in mvp
+
+
+def test_the_report_describes_the_tracks_it_was_given(tmp_path):
+    from pncag.scenarios.adsb import bundled_tracks_path
+
+    df = pd.read_csv(bundled_tracks_path(), dtype={"icao24": str})
+    one = df[df["flight_id"] == df["flight_id"].iloc[0]]
+    path = tmp_path / "one_aircraft.csv"
+    one.to_csv(path, index=False)
+    assert main(["compare", "--n", "2", "--per-track", "2", "--methods", "pncag", "--tracks", str(path),
+                 "--out", str(tmp_path / "out")]) == 0
+    report = (tmp_path / "out" / "report.md").read_text()
+    assert f"Each intruder replays one of 1 recorded tracks of {path}" in report
+    assert "air-tanker" not in report

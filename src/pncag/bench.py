@@ -105,7 +105,7 @@ def run_benchmark(
     def encounter(i: int) -> Encounter:
         return Encounter(*(tuple(a[i]) for a in states))
 
-    say(f"reference simulator in a Python loop: {loop_subset} encounters ...")
+    say(f"NumPy closed loop, one encounter at a time: {loop_subset} encounters ...")
     t0 = time.perf_counter()
     loop_steps = 0
     for i in range(loop_subset):

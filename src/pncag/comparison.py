@@ -105,12 +105,13 @@ def _check_methods(methods) -> tuple[str, ...]:
     return tuple(dict.fromkeys(methods))
 
 
-def _sets(n, seed, encounter_set, safety_radius, tracks, per_track, split_at_gaps, max_gap_s) -> list[_EncounterSet]:
+def _sets(n, seed, encounter_set, safety_radius, tracks, per_track, split_at_gaps, max_gap_s,
+          notes=None) -> list[_EncounterSet]:
     g = generate_encounters(n, np.random.default_rng(seed), encounter_set, safety_radius)
     cases = paper_cases()
     e = [c.encounter for c in cases]
     rec_tracks = read_tracks(tracks if tracks is not None else bundled_tracks_path(), max_gap_s=max_gap_s,
-                             split_at_gaps=split_at_gaps)
+                             split_at_gaps=split_at_gaps, notes=notes)
     rec = recorded_encounters(rec_tracks, np.random.default_rng(seed), per_track, safety_radius=safety_radius)
     return [
         _EncounterSet("generated", g.ownship_position, g.ownship_velocity, g.goal,
@@ -169,7 +170,7 @@ def run_comparison(
     methods = _check_methods(methods)
     limits = limits or AircraftLimits()
     simulation = simulation or SimulationConfig()
-    sets = _sets(n, seed, encounter_set, safety_radius, tracks, per_track, split_at_gaps, max_gap_s)
+    sets = _sets(n, seed, encounter_set, safety_radius, tracks, per_track, split_at_gaps, max_gap_s, progress)
     total = len(sets) * len(methods)
     results: dict = {s.name: {} for s in sets}
     rows, tables = [], []
@@ -251,8 +252,8 @@ def beats_pncag(summary: pd.DataFrame, set_name: str, reference: str = "pncag", 
     The rules, stated in the report too:
 
     * rates (LoS, NMAC) by their point estimates, printed with their 95 %
-      intervals so that the reader sees whether the difference is
-      significant;
+      intervals and whether these overlap (a difference inside overlapping
+      intervals is within the sampling noise);
     * the 1st percentile of the minimum separation only while the
       reference's is a loss of separation, and only by more than the LoS
       tolerance (separation beyond ``R_P`` buys nothing);
@@ -291,9 +292,20 @@ def beats_pncag(summary: pd.DataFrame, set_name: str, reference: str = "pncag", 
             if metric in ("los_rate", "nmac_rate"):
                 lo, hi = row[f"{metric}_ci95"]
                 rlo, rhi = ref[f"{metric}_ci95"]
-                text += f" (95 % intervals [{lo:.2%}, {hi:.2%}] and [{rlo:.2%}, {rhi:.2%}])"
+                overlap = lo <= rhi and rlo <= hi
+                text += (f" (95 % intervals [{lo:.2%}, {hi:.2%}] and [{rlo:.2%}, {rhi:.2%}], which "
+                         + ("overlap: the difference is within the sampling noise)" if overlap else "do not overlap)"))
             lines.append(text + ".")
     return lines
+
+
+def _recorded_text(labels, source: str) -> str:
+    """What the recorded set is, from the tracks it used (not from any one data set)."""
+    names = sorted({str(x) for x in labels})
+    shown = ", ".join(names[:6]) + (", ..." if len(names) > 6 else "")
+    return (f"Each intruder replays one of {len(names)} recorded tracks of {source} ({shown}), so its velocity "
+            "changes as the recorded aircraft turned and changed speed; the ownship starts on a collision "
+            "course with it.")
 
 
 def _fmt(x, spec):
@@ -357,8 +369,7 @@ def report_markdown(comparison: Comparison, figures: dict[str, str], command: st
         f"## Recorded intruders ({n_recorded} encounters "
         f"against ADS-B tracks from {st['tracks']}, {st['per_track']} per track)",
         "",
-        "The intruder replays a recorded air-tanker track, so its velocity changes; "
-        "the ownship starts on a collision course with it.",
+        _recorded_text(comparison.labels["recorded"], st["tracks"]),
         "",
         _set_table(comparison.summary, "recorded"),
         "",

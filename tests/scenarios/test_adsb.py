@@ -95,8 +95,9 @@ def test_rejections_name_the_file_row_and_column(tmp_path, fixture_frame):
         (df.assign(longitude=df["longitude"].where(df.index != 7)), r"bad.csv: row 8, column 'longitude': expected a value"),
         (df.assign(latitude=df["latitude"].where(df.index != 3, 95.0)), r"row 4, column 'latitude': expected degrees in \[-90, 90\]"),
         (df.assign(timestamp=df["timestamp"].where(df.index != 5, "yesterday")), r"row 6, column 'timestamp': expected a date and time"),
-        (pd.concat([df.iloc[:10], df.iloc[[9]], df.iloc[10:]]), r"row 11, column 'timestamp'.*which repeats"),
-        (pd.concat([df.iloc[:10], df.iloc[[12]], df.iloc[10:12], df.iloc[13:]]), r"row 12, column 'timestamp'.*which goes back"),
+        (pd.concat([df.iloc[:10], df.iloc[[9]], df.iloc[10:]]), r"row 11, column 'timestamp'.*a duplicate of row 10"),
+        (pd.concat([df.iloc[:10], df.iloc[[9]].assign(latitude=df["latitude"].iloc[9] + 0.01), df.iloc[10:]]),
+         r"row 11, column 'timestamp'.*a contradiction of \(another position at the same time\) row 10"),
         (df.drop(index=range(3, 8)), r"row 4, column 'timestamp': expected at most 60 s .* found 'a gap of"),
         (df.iloc[:0], r"found an empty table"),
     ]
@@ -123,3 +124,41 @@ def test_recorded_encounters_are_collision_courses_and_reproducible():
     v0 = a.intruders.state(0.0)[1]
     v1 = a.intruders.state(90.0)[1]
     assert np.median(np.hypot(*(v1 - v0).T)) > 5.0
+
+
+def _same_tracks(a, b):
+    assert [t.name for t in a] == [t.name for t in b]
+    for x, y in zip(a, b):
+        np.testing.assert_allclose(x.t, y.t, atol=1e-6)
+        np.testing.assert_allclose(x.position, y.position, atol=1e-6)
+
+
+def test_reports_out_of_time_order_are_sorted_and_counted(tmp_path, fixture_frame):
+    df = fixture_frame
+    shuffled = pd.concat([df.iloc[:10], df.iloc[[12]], df.iloc[10:12], df.iloc[13:]])
+    notes = []
+    _same_tracks(read_tracks(_write(tmp_path, shuffled), notes=notes.append), read_tracks(_write(tmp_path, df)))
+    assert notes == [f"{tmp_path / 'bad.csv'}: put 3 reports back in time order within their aircraft's track"]
+    # an export grouped by flight, its blocks in the wrong order, reads the same
+    blocks = [g for _, g in df.groupby("flight_id", sort=False)][::-1]
+    _same_tracks(sorted(read_tracks(_write(tmp_path, pd.concat(blocks))), key=lambda t: t.name),
+                 sorted(read_tracks(_write(tmp_path, df)), key=lambda t: t.name))
+
+
+@pytest.mark.parametrize("unit, scale", [("s", 1), ("ms", 1_000), ("us", 1_000_000)])
+def test_epoch_timestamps_are_read_in_the_unit_their_magnitude_gives(tmp_path, fixture_frame, unit, scale):
+    df = fixture_frame
+    utc = pd.to_datetime(df["timestamp"], utc=True, format="mixed")
+    epoch = (utc - pd.Timestamp("1970-01-01", tz="UTC")) // pd.Timedelta("1s") * scale  # whole seconds, in the unit
+    notes = []
+    tracks = read_tracks(_write(tmp_path, df.assign(timestamp=epoch)), notes=notes.append)
+    names = {"s": "seconds", "ms": "milliseconds", "us": "microseconds"}
+    assert notes[0].endswith(f"numeric timestamps read as epoch {names[unit]}")
+    _same_tracks(tracks, read_tracks(_write(tmp_path, df)))
+
+
+def test_mixed_time_zone_offsets_are_converted_to_utc(tmp_path, fixture_frame):
+    df = fixture_frame
+    utc = pd.to_datetime(df["timestamp"], utc=True, format="mixed")
+    shifted = [(ts.tz_convert("Etc/GMT+7") if i % 2 else ts).isoformat() for i, ts in enumerate(utc)]
+    _same_tracks(read_tracks(_write(tmp_path, df.assign(timestamp=shifted))), read_tracks(_write(tmp_path, df)))

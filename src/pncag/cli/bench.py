@@ -28,6 +28,6 @@ def run(args) -> None:
     print(f"engine compile (or cache load): {r['compile_or_load_s']:.2f} s")
     print("| simulator | encounters | encounter-steps/s | engine speed-up |\n|---|---|---|---|")
     print(f"| batched engine (numba) | {r['n_engine']} | {r['engine_steps_per_s']:.3g} | 1 |")
-    print(f"| reference simulator, Python loop | {r['n_loop']} | {r['loop_steps_per_s']:.3g} | {r['speedup_vs_loop']:.0f}x |")
+    print(f"| NumPy closed loop, one encounter at a time | {r['n_loop']} | {r['loop_steps_per_s']:.3g} | {r['speedup_vs_loop']:.0f}x |")
     print(f"| scipy solve_ivp per encounter | {r['n_solve_ivp']} | {r['solve_ivp_steps_per_s']:.3g} | {r['speedup_vs_solve_ivp']:.0f}x |")
     print(f"peak RSS: {r['peak_rss_mb']:.0f} MB")

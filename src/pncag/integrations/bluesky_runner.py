@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 import pymap3d
 from ..core.errors import InputError
+from ..model.validate import check_memory_need
 
 __all__ = ["BlueSkyCommandError", "RunResult", "run_scenario", "resolve_benchmark", "METHODS"]
 
@@ -372,6 +373,9 @@ def resolve_benchmark(sizes=(500, 2000), minutes: int = 2, methods=("PNCAG", "MV
     """
     from .bluesky_scenarios import traffic_scn
 
+    for n in sizes:
+        # BlueSky's conflict detection holds about twenty n-by-n matrices of doubles
+        check_memory_need(f"bluesky-bench with {n} aircraft", int(n) ** 2 * 8 * 20, "use fewer aircraft")
     folder = Path(tempfile.mkdtemp(prefix="pncag-bluesky-bench-"))
     atexit.register(shutil.rmtree, folder, ignore_errors=True)
     rows = []

@@ -1,13 +1,13 @@
-"""PNCAG as a policy: the law (1) with the mode logic of Table 1, as the reference simulator flies it.
+"""PNCAG as a policy of the one NumPy closed loop (:func:`pncag.sim.loop.simulate`).
 
-The decision at the start of each step is the mode transition of
-:func:`pncag.core.guidance.next_mode`; on entering avoidance the tangent is
-chosen and latched (:func:`pncag.core.geometry.avoidance_side`) and the
-navigation constant fixed for the episode. The command
-(:func:`pncag.core.guidance.pncag_command`) is evaluated at every
-Runge-Kutta stage. With a constant-velocity intruder the policy simulator
-therefore reproduces :func:`pncag.sim.encounter.simulate_encounters`
-(tested to 1e-9).
+The decision at the start of each step is the supervisor's
+(:mod:`pncag.core.supervisor`): the mode transition of Table 1 and, on
+entering avoidance, the latched tangent and navigation constant of the
+episode. The command (:func:`pncag.core.guidance.pncag_command`) is evaluated
+at every Runge-Kutta stage, and its ``|theta_dot|`` is integrated into the
+result's ``theta_travel``. :func:`pncag.sim.encounter.simulate_encounters`
+is this policy configured by :class:`~pncag.model.GuidanceConfig`, and the
+compiled engine is tested against it.
 
 The navigation constant is one :data:`~pncag.core.gains.Gain`, as everywhere
 in the library:

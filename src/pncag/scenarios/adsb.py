@@ -33,6 +33,7 @@ import math
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import pandas as pd
@@ -126,6 +127,8 @@ def read_tracks(
     split_at_gaps: bool = False,
     min_reports: int = 2,
     origin: tuple[float, float] | None = None,
+    time_unit: str | None = None,
+    notes: Callable[[str], None] | None = None,
 ) -> list[Track]:
     """Read and check a track file (see the module docs); one :class:`Track` per aircraft (or piece).
 
@@ -140,6 +143,19 @@ def read_tracks(
     origin : (latitude, longitude), optional
         Origin of one local frame for all tracks [deg]; default a frame per
         track, centred on its mean position.
+    time_unit : {"s", "ms", "us", "ns"}, optional
+        Unit of numeric (epoch) timestamps; by default it is told from their
+        magnitude (epoch seconds of this century are about 1e9, milliseconds
+        1e12, microseconds 1e15, nanoseconds 1e18). Text timestamps may mix
+        time-zone offsets: all are converted to UTC.
+    notes : callable, optional
+        Receives one line for what the reader did that the user should know:
+        the time unit it chose, and how many reports it put back in time order.
+
+    Exports grouped by flight or callsign rather than sorted by time are
+    common: each aircraft's reports are sorted by time before any check. Two
+    reports of one aircraft at the same time are rejected (a duplicate, or a
+    contradiction where the positions differ).
     """
     import pymap3d
 
@@ -162,7 +178,17 @@ def read_tracks(
         empty = df[col].isna().to_numpy()
         if empty.any():
             raise _fail(path, int(np.argmax(empty)), col, "a value", "an empty cell")
-    stamps = pd.to_datetime(df["timestamp"], errors="coerce", utc=False)
+    raw = df["timestamp"]
+    if pd.api.types.is_numeric_dtype(raw):
+        unit = time_unit or _epoch_unit(raw.to_numpy(dtype=float))
+        if unit not in _EPOCH_UNITS:
+            raise InputError(f"time_unit: expected one of {', '.join(_EPOCH_UNITS)}, found {unit!r}")
+        stamps = pd.to_datetime(raw, unit=unit, errors="coerce", utc=True)
+        if notes is not None:
+            notes(f"{path}: numeric timestamps read as epoch {_EPOCH_UNITS[unit]}")
+    else:
+        # utc=True: a file may mix time-zone offsets (and naive times are taken as UTC)
+        stamps = pd.to_datetime(raw, errors="coerce", utc=True, format="mixed")
     bad = stamps.isna().to_numpy()
     if bad.any():
         i = int(np.argmax(bad))
@@ -179,17 +205,22 @@ def read_tracks(
     seconds = (stamps - stamps.min()).dt.total_seconds().to_numpy()
 
     tracks: list[Track] = []
+    reordered = 0
     for name, rows in df.groupby(key, sort=False).indices.items():
         rows = np.sort(rows)
+        order = np.argsort(seconds[rows], kind="stable")  # each aircraft's reports in time order
+        reordered += int(np.sum(order != np.arange(len(rows))))
+        rows = rows[order]
         ts = seconds[rows]
         step = np.diff(ts)
         if np.any(step <= 0):
             j = int(np.argmax(step <= 0))
-            what = "repeats" if step[j] == 0 else "goes back"
+            same = lat[rows[j]] == lat[rows[j + 1]] and lon[rows[j]] == lon[rows[j + 1]]
+            what = "a duplicate of" if same else "a contradiction of (another position at the same time)"
             raise _fail(
                 path, int(rows[j + 1]), "timestamp",
-                f"times increasing along the track of {name} (the report before is at {stamps.iloc[rows[j]]})",
-                f"{stamps.iloc[rows[j + 1]]}, which {what}",
+                f"one report per time along the track of {name}",
+                f"{stamps.iloc[rows[j + 1]]}, {what} row {int(rows[j]) + 1}",
             )
         breaks = np.flatnonzero(step > max_gap_s)
         if breaks.size and not split_at_gaps:
@@ -220,7 +251,21 @@ def read_tracks(
             )
     if not tracks:
         raise TrackFileError(f"{path}: expected at least one track of {min_reports} or more reports, found none")
+    if reordered and notes is not None:
+        notes(f"{path}: put {reordered} reports back in time order within their aircraft's track")
     return tracks
+
+
+_EPOCH_UNITS = {"s": "seconds", "ms": "milliseconds", "us": "microseconds", "ns": "nanoseconds"}
+
+
+def _epoch_unit(values: np.ndarray) -> str:
+    """The unit of epoch timestamps from their magnitude (this century: about 1e9 s, 1e12 ms, 1e15 us, 1e18 ns)."""
+    m = float(np.nanmedian(np.abs(values))) if values.size else 0.0
+    for unit, low in (("ns", 1e17), ("us", 1e14), ("ms", 1e11), ("s", 0.0)):
+        if m >= low:
+            return unit
+    return "s"
 
 
 @dataclass(frozen=True)

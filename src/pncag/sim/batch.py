@@ -115,7 +115,7 @@ def simulate_batch(
     accel_limit : float or array_like, shape (M,), optional
         ``|a|`` limit [m/s^2]; None or inf for none.
     navigation, simulation : optional
-        Shared options, as for the reference simulator.
+        Shared options, as for the NumPy loop (:mod:`pncag.model.options`).
     avoidance : bool
         False flies every encounter unmitigated (navigation only).
     record : sequence of int, optional
