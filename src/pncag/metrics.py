@@ -38,6 +38,7 @@ __all__ = [
     "TAU_MOD_STAR",
     "horizontal_well_clear_violation",
     "loss_of_separation",
+    "sampled_min_separation",
     "near_mid_air_collision",
     "rate_with_interval",
     "summarize",
@@ -49,6 +50,18 @@ NMAC_DISTANCE = 152.4  # 500 ft
 DMOD = 1219.2  # DO-365: 4000 ft
 HMD_STAR = 1219.2  # DO-365: 4000 ft
 TAU_MOD_STAR = 35.0  # DO-365: 35 s
+
+
+def sampled_min_separation(r) -> np.ndarray:
+    """The least range at the samples of trajectories: ``min |r|`` over the sample axis [m].
+
+    ``r`` has shape (..., n, 2) (line of sight at n samples; NaN samples, after an encounter ended, are
+    skipped). The simulators find the minimum between samples too, on the cubic Hermite path of each step, so
+    their ``min_separation`` is at most this, and close to it: feed either to :func:`loss_of_separation` and
+    :func:`near_mid_air_collision`.
+    """
+    r = np.asarray(r, dtype=float)
+    return np.nanmin(np.hypot(r[..., 0], r[..., 1]), axis=-1)
 
 
 def loss_of_separation(min_separation, safety_radius) -> np.ndarray:

@@ -184,3 +184,23 @@ def test_streamed_well_clear_equals_the_numpy_metric_on_trajectories():
     flags = np.array(flags)
     assert 0 < flags.sum() < 200  # the sample has both outcomes, so the comparison can fail
     np.testing.assert_array_equal(res.well_clear_violation, flags)
+
+
+def test_streamed_separation_metrics_agree_with_the_numpy_metrics_on_trajectories():
+    # LoS and NMAC from the engine's in-step minimum against the same metrics from the sampled trajectories.
+    # Unmitigated, the relative motion is straight: the in-step minimum is never above the sampled one, and
+    # the sampled one is at most sqrt(d^2 + (w dt / 2)^2), half a step away along the line
+    gen = generate_encounters(300, np.random.default_rng(12), "mixed")
+    res = simulate_batch(*gen.states(), record=True, avoidance=False)  # many NMACs and losses of separation
+    sampled = np.array([metrics.sampled_min_separation(s["p_T"] - s["p"])
+                        for s in (res.trajectories.series(i) for i in range(len(res)))])
+    w = np.hypot(*(gen.ownship_velocity - gen.intruder_velocity).T)
+    d = res.min_separation
+    assert np.all(d <= sampled + 1e-9)
+    assert np.all(sampled <= np.sqrt(d**2 + (w * 0.1 / 2) ** 2) + 1e-6)
+    for flags, metric, threshold in ((res.los, metrics.loss_of_separation(sampled, 1000.0), 1000.0 * (1 - metrics.LOS_TOLERANCE)),
+                                     (res.nmac, metrics.near_mid_air_collision(sampled), metrics.NMAC_DISTANCE)):
+        assert 0 < flags.sum() < len(res)  # both outcomes, so the comparison can fail
+        clear = ~((d < threshold) & (sampled >= threshold))  # where the two minima straddle the threshold
+        np.testing.assert_array_equal(flags[clear], metric[clear])
+        assert clear.sum() >= len(res) - 3

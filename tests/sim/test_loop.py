@@ -45,6 +45,7 @@ def test_pncag_with_wide_limits_equals_the_paper_aircraft(gain):
     assert got.avoidance_entries.tolist() == ref.avoidance_entries.tolist()
 
 
+@pytest.mark.engine  # every method of the comparison: part of make test, not of make test-fast
 @pytest.mark.parametrize("method", METHOD_NAMES)
 def test_every_method_respects_the_acceleration_limit_and_the_speed_envelope(method):
     encounters = [c.encounter for c in paper_cases()] + _random_encounters(12, 3, "conflicts")
