@@ -21,9 +21,9 @@ test: $(STAMP)
 	$(BIN)/python -m pytest -q
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --quiet --site-dir site
 
-# the edit loop: everything that neither compiles the engine nor runs the comparisons or BlueSky
+# the edit loop: everything that neither compiles the engine nor runs the comparisons or BlueSky, on both cores
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest -q -m "not engine and not slow"
+	$(BIN)/python -m pytest -q -n 2 -m "not engine and not slow"
 
 docs: $(STAMP)
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --site-dir site
