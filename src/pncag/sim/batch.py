@@ -21,7 +21,6 @@ measures it).
 from __future__ import annotations
 
 import math
-import os
 import time
 from typing import Callable
 
