@@ -37,18 +37,14 @@ import numpy as np
 
 from ..core.errors import InputError
 from ..core.geometry import cross2, norm2, segment_min_distance
-from ..core.guidance import Mode
 from ..core.navigation import navigation_command
 from ..metrics import horizontal_well_clear_violation
-from ..model import NavigationConfig, SimulationConfig, check_vectors
+from ..model import NavigationConfig, SimulationConfig, check_per_encounter, check_vectors
 from ..model.intruders import ConstantVelocityIntruders, IntruderModel
 from ..policies.base import AircraftLimits, CommandKind, Policy, PolicyContext, clip_norm, clip_speed
 from .result import SimulationResult, Trajectories
 
 __all__ = ["simulate", "speed_envelope", "step_closest_approach"]
-
-_AVOID = int(Mode.AVOIDANCE)
-
 
 def speed_envelope(v: np.ndarray, a: np.ndarray, v_min: np.ndarray, v_max: np.ndarray) -> np.ndarray:
     """Remove the along-track part of ``a`` that would take the speed out of ``[v_min, v_max]``.
@@ -145,9 +141,8 @@ def simulate(
     speed0 = norm2(v)
     if np.any(speed0 <= 0.0):
         raise InputError(f"ownship_velocity: expected speeds > 0, found 0 in row {int(np.argmin(speed0))}")
-    R_P = np.broadcast_to(np.asarray(safety_radius, dtype=float), (M,)).copy()
-    if not np.all(np.isfinite(R_P) & (R_P > 0)):
-        raise InputError(f"safety_radius: expected numbers > 0 m, found {R_P[~(np.isfinite(R_P) & (R_P > 0))][0]!r}")
+    R_P = check_per_encounter("safety_radius", safety_radius, M, lambda a: np.isfinite(a) & (a > 0),
+                              "a safety radius > 0 m")
     limits = AircraftLimits.none() if limits is None else limits
     a_lim = np.asarray(limits.accel_limit, dtype=float)
     if a_lim.ndim == 1 and a_lim.size != M:
