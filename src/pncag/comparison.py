@@ -106,13 +106,16 @@ def _check_methods(methods) -> tuple[str, ...]:
 
 
 def _sets(n, seed, encounter_set, safety_radius, tracks, per_track, split_at_gaps, max_gap_s,
-          notes=None) -> list[_EncounterSet]:
+          notes=None, time_unit=None) -> list[_EncounterSet]:
     g = generate_encounters(n, np.random.default_rng(seed), encounter_set, safety_radius)
     cases = paper_cases()
     e = [c.encounter for c in cases]
     rec_tracks = read_tracks(tracks if tracks is not None else bundled_tracks_path(), max_gap_s=max_gap_s,
-                             split_at_gaps=split_at_gaps, notes=notes)
-    rec = recorded_encounters(rec_tracks, np.random.default_rng(seed), per_track, safety_radius=safety_radius)
+                             split_at_gaps=split_at_gaps, notes=notes, time_unit=time_unit)
+    try:
+        rec = recorded_encounters(rec_tracks, np.random.default_rng(seed), per_track, safety_radius=safety_radius)
+    except InputError as exc:  # the tracks cannot give encounters: name their file
+        raise InputError(f"{tracks if tracks is not None else bundled_tracks_path()}: {exc}") from None
     return [
         _EncounterSet("generated", g.ownship_position, g.ownship_velocity, g.goal,
                       ConstantVelocityIntruders(g.intruder_position, g.intruder_velocity), list(range(n))),
@@ -151,6 +154,7 @@ def run_comparison(
     per_track: int = 8,
     split_at_gaps: bool = False,
     max_gap_s: float = DEFAULT_MAX_GAP_S,
+    time_unit: str | None = None,
     simulation: SimulationConfig | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> Comparison:
@@ -159,7 +163,7 @@ def run_comparison(
     ``nav_constant`` is N of ``pncag``; ``weight`` is K of ``pncag-optimal``
     and ``pncag-direct``. ``tracks`` is a track file for the recorded set
     (default the bundled fixture), with ``per_track`` encounters per track;
-    ``split_at_gaps`` and ``max_gap_s`` are passed to
+    ``split_at_gaps``, ``max_gap_s`` and ``time_unit`` (of numeric timestamps) are passed to
     :func:`~pncag.scenarios.adsb.read_tracks`.
     ``progress`` receives one line per run.
     """
@@ -170,7 +174,8 @@ def run_comparison(
     methods = _check_methods(methods)
     limits = limits or AircraftLimits()
     simulation = simulation or SimulationConfig()
-    sets = _sets(n, seed, encounter_set, safety_radius, tracks, per_track, split_at_gaps, max_gap_s, progress)
+    sets = _sets(n, seed, encounter_set, safety_radius, tracks, per_track, split_at_gaps, max_gap_s, progress,
+                 time_unit)
     total = len(sets) * len(methods)
     results: dict = {s.name: {} for s in sets}
     rows, tables = [], []

@@ -23,7 +23,7 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
-from .scenarios.generator import EncounterSet, GeneratedEncounters, generate_encounters
+from .scenarios.generator import EncounterSet, GeneratedEncounters, check_generator_options, generate_encounters
 from .sim.batch import check_memory, simulate_batch
 from .sim.result import SimulationResult
 from .metrics import loss_of_separation, near_mid_air_collision, summarize
@@ -31,6 +31,7 @@ from .model import NavigationConfig, SimulationConfig, check_seed
 
 __all__ = [
     "Evaluation",
+    "check_evaluation",
     "encounter_table",
     "evaluate",
 ]
@@ -80,6 +81,16 @@ class Evaluation:
         return self.encounter_steps / self.elapsed_s if self.elapsed_s > 0 else math.inf
 
 
+def check_evaluation(n, encounter_set, safety_radius, simulation: SimulationConfig | None = None,
+                     names=("n", "encounter_set", "safety_radius")) -> None:
+    """Raise an InputError (naming the option, by ``names``) unless :func:`evaluate` can run with these: the
+    generator's options and the memory of both passes. Nothing is drawn or compiled."""
+    simulation = simulation or SimulationConfig()
+    n, _, _ = check_generator_options(n, encounter_set, safety_radius, names)
+    n_steps = int(math.ceil(simulation.t_max / simulation.dt - 1e-9))
+    check_memory(n, n_steps, extra_bytes=n * 8 * 40)
+
+
 def evaluate(
     n: int,
     seed: int,
@@ -101,8 +112,7 @@ def evaluate(
     under PNCAG).
     """
     simulation = simulation or SimulationConfig()
-    n_steps = int(math.ceil(simulation.t_max / simulation.dt - 1e-9))
-    check_memory(n, n_steps, extra_bytes=n * 8 * 40)
+    check_evaluation(n, encounter_set, safety_radius, simulation)
     encounters = generate_encounters(n, np.random.default_rng(check_seed("seed", seed)), encounter_set, safety_radius)
 
     def stage(offset: int) -> Callable[[int, int], None] | None:

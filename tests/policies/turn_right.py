@@ -16,3 +16,12 @@ class TurnRight(Policy):
 
     def acceleration(self, p, v, p_T, v_T, a_nav):
         return 9.81 * np.stack([v[:, 1], -v[:, 0]], axis=1) / np.hypot(*v.T)[:, None]
+
+
+class Broken(TurnRight):
+    """A user's method with a bug: its command is NaN (``tests.policies.turn_right:Broken``)."""
+
+    name = "broken"
+
+    def acceleration(self, p, v, p_T, v_T, a_nav):
+        return np.full_like(v, np.nan)

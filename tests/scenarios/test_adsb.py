@@ -98,7 +98,7 @@ def test_rejections_name_the_file_row_and_column(tmp_path, fixture_frame):
         (pd.concat([df.iloc[:10], df.iloc[[9]], df.iloc[10:]]), r"row 11, column 'timestamp'.*a duplicate of row 10"),
         (pd.concat([df.iloc[:10], df.iloc[[9]].assign(latitude=df["latitude"].iloc[9] + 0.01), df.iloc[10:]]),
          r"row 11, column 'timestamp'.*a contradiction of \(another position at the same time\) row 10"),
-        (df.drop(index=range(3, 8)), r"row 4, column 'timestamp': expected at most 60 s .* found 'a gap of"),
+        (df.drop(index=range(3, 8)), r"row 4, column 'timestamp': expected at most 60 s .* found a gap of"),
         (df.iloc[:0], r"found an empty table"),
     ]
     for frame, pattern in cases:
@@ -138,7 +138,12 @@ def test_reports_out_of_time_order_are_sorted_and_counted(tmp_path, fixture_fram
     shuffled = pd.concat([df.iloc[:10], df.iloc[[12]], df.iloc[10:12], df.iloc[13:]])
     notes = []
     _same_tracks(read_tracks(_write(tmp_path, shuffled), notes=notes.append), read_tracks(_write(tmp_path, df)))
-    assert notes == [f"{tmp_path / 'bad.csv'}: put 3 reports back in time order within their aircraft's track"]
+    assert notes == [
+        # the fixture's one hop of more than 1,000 m/s (a real ADS-B position jump), kept and said
+        f"{tmp_path / 'bad.csv'}: 1 reports in 1 tracks imply more than 1000 m/s from the previous report (the first: "
+        "row 181, 1196 m/s, track T72_139); kept, as recorded",
+        f"{tmp_path / 'bad.csv'}: put 3 reports back in time order within their aircraft's track",
+    ]
     # an export grouped by flight, its blocks in the wrong order, reads the same
     blocks = [g for _, g in df.groupby("flight_id", sort=False)][::-1]
     _same_tracks(sorted(read_tracks(_write(tmp_path, pd.concat(blocks))), key=lambda t: t.name),

@@ -114,7 +114,7 @@ def test_bad_file_exits_2_with_named_field(tmp_path, capsys, description, text, 
     code = main(["simulate", str(path), "--out", str(tmp_path / "out")])
     err = capsys.readouterr().err
     assert code == 2
-    assert f"{path}: {field}: " in err
+    assert (f"{path}: {field}: " if field != "<file>" else f"{path}: expected") in err  # a problem of the whole file
     assert fragment in err
     assert "Traceback" not in err
     assert not (tmp_path / "out").exists()  # nothing written for a rejected file
@@ -122,7 +122,7 @@ def test_bad_file_exits_2_with_named_field(tmp_path, capsys, description, text, 
 
 def test_unreadable_files(tmp_path, capsys):
     assert main(["simulate", str(tmp_path / "absent.toml")]) == 2
-    assert "absent.toml: <file>: expected a readable scenario file, found no such file" in capsys.readouterr().err
+    assert "absent.toml: expected a readable scenario file, found no such file" in capsys.readouterr().err
     assert main(["simulate", str(tmp_path)]) == 2
     assert "found a directory" in capsys.readouterr().err
     binary = tmp_path / "bin.toml"

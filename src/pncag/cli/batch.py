@@ -5,7 +5,6 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..report import write_atomic
-from ..model.validate import check_count
 from .common import CliError, ProgressBar, finite, print_json, say
 
 NAME = "batch"
@@ -26,9 +25,10 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> None:
-    from ..evaluation import evaluate
+    from ..evaluation import check_evaluation
 
-    check_count("--n", args.n)
+    # every option is checked before the engine is compiled (a minute on a cold cache)
+    check_evaluation(args.n, args.set, args.safety_radius, names=("--n", "--set", "--safety-radius"))
     out = args.out
     if out is not None:
         if out.suffix != ".parquet":
@@ -37,6 +37,7 @@ def run(args) -> None:
             raise CliError(f"--out: {out} exists; expected a new file, or --force to overwrite it")
         if not out.parent.is_dir():
             raise CliError(f"--out: expected an existing folder for {out}, found no folder {out.parent}")
+    from ..evaluation import evaluate
     from ..sim.batch import compile_engine
 
     say(f"engine compiled or loaded from its cache in {compile_engine():.2f} s")

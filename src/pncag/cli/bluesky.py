@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..model.validate import check_positive
 from .common import CliError, finite, print_json, say
 
 #: RESO methods of the runner (pncag.integrations.bluesky_runner.METHODS, which needs the bluesky extra)
@@ -28,6 +29,8 @@ def run(args) -> None:
     except ImportError as exc:
         raise CliError(f"bluesky: expected the optional BlueSky extra (pip install 'pncag[bluesky]'), found: {exc}") from None
     reso = args.reso
+    if args.duration is not None:
+        check_positive("--duration", args.duration, "a time > 0 s")
     if not args.scenario.is_file():
         raise CliError(f"{args.scenario}: expected a BlueSky scenario file, found no such file")
     if args.pairs is not None and args.pairs.exists() and not args.force:

@@ -16,11 +16,10 @@ def add_arguments(p) -> None:
 
 def run(args) -> None:
     try:
-        from ..integrations.bluesky_runner import resolve_benchmark
+        from ..integrations.bluesky_runner import check_benchmark_sizes, resolve_benchmark
     except ImportError as exc:
         raise CliError(f"bluesky-bench: expected the optional BlueSky extra (pip install 'pncag[bluesky]'), found: {exc}") from None
-    if any(n < 2 for n in args.sizes) or args.minutes < 1:
-        raise CliError(f"--sizes, --minutes: expected at least 2 aircraft and 1 minute, found {args.sizes} and {args.minutes}")
+    check_benchmark_sizes(args.sizes, args.minutes, names=("--sizes", "--minutes"))
     rows = resolve_benchmark(args.sizes, args.minutes, progress=say)
     if args.json:
         print_json(rows)

@@ -6,6 +6,7 @@ from pathlib import Path
 
 from ..core.errors import InputError
 from ..model.validate import check_count, check_positive
+from ..scenarios.adsb import EPOCH_UNITS, check_per_track
 from .common import CliError, finite, print_json, say
 
 NAME = "compare"
@@ -29,6 +30,9 @@ def add_arguments(p) -> None:
     p.add_argument("--per-track", type=int, default=8, help="recorded encounters per track (default 8)")
     p.add_argument("--max-gap", type=finite, default=60.0, metavar="S",
                    help="longest time between two reports of one aircraft in --tracks [s] (default 60)")
+    p.add_argument("--time-unit", choices=tuple(EPOCH_UNITS), metavar="UNIT",
+                   help="unit of numeric timestamps in --tracks: s, ms, us or ns (default: told from their magnitude, "
+                        "and said)")
     p.add_argument("--split-at-gaps", action="store_true",
                    help="split the tracks at longer gaps instead of rejecting the file")
     p.add_argument("--json", action="store_true", help="print a JSON list, one object per method")
@@ -39,7 +43,7 @@ def run(args) -> None:
     from ..policies import METHOD_NAMES, AircraftLimits, make_policy
 
     check_count("--n", args.n)
-    check_count("--per-track", args.per_track)
+    check_per_track("--per-track", args.per_track)
     methods = METHOD_NAMES if args.methods is None else tuple(m.strip() for m in args.methods.split(",") if m.strip())
     if not methods:
         raise CliError(f"--methods: expected names among {', '.join(METHOD_NAMES)} (or module:Class), found {args.methods!r}")
@@ -60,7 +64,7 @@ def run(args) -> None:
         comparison = run_comparison(
             args.n, args.seed, methods, encounter_set=args.set, safety_radius=args.safety_radius, nav_constant=args.N,
             weight=args.K, limits=limits, tracks=args.tracks, per_track=args.per_track,
-            split_at_gaps=args.split_at_gaps, max_gap_s=args.max_gap, progress=say,
+            split_at_gaps=args.split_at_gaps, max_gap_s=args.max_gap, time_unit=args.time_unit, progress=say,
         )
     except ImportError as exc:
         raise CliError(str(exc)) from None

@@ -31,11 +31,18 @@ from pathlib import Path
 import numpy as np
 import pymap3d
 from ..core.errors import InputError
-from ..model.validate import check_memory_need
+from ..model.validate import check_count, check_memory_need
 
-__all__ = ["BlueSkyCommandError", "RunResult", "run_scenario", "resolve_benchmark", "METHODS"]
+__all__ = ["BlueSkyCommandError", "MAX_BENCH_AIRCRAFT", "MAX_BENCH_MINUTES", "RunResult", "check_benchmark_sizes",
+           "run_scenario", "resolve_benchmark", "METHODS"]
 
 METHODS = ("PNCAG", "MVP", "OFF")
+#: Largest traffic of :func:`resolve_benchmark`. BlueSky's conflict detection compares every pair of aircraft
+#: at each step (about 20 n-by-n matrices of doubles): 10,000 aircraft hold 16 GB and take minutes per
+#: simulated minute.
+MAX_BENCH_AIRCRAFT = 10_000
+#: Longest run of :func:`resolve_benchmark` [min]; the traffic scenario ends with a ``QUIT`` at mm:00.
+MAX_BENCH_MINUTES = 59
 #: BlueSky 1.1.1 GUI (display) commands; the sim forwards them to a GUI, and without one they do nothing.
 DISPLAY_COMMANDS = frozenset({
     "PAN", "ZOOM", "SWRAD", "FILTERALT", "SHOWPZ", "SYMBOL", "LABEL", "COLOR", "COLOUR", "SCREENSHOT",
@@ -184,12 +191,45 @@ def _known_types() -> set[str]:
     return known
 
 
+def _scenario_commands(path: Path, text: str):
+    """``(line number, command)`` of each timed line, read as BlueSky 1.1.1's ``readscn`` reads them, except
+    that a line it would skip without a word (a bad time stamp; fewer than 10 characters) is an InputError."""
+    pending, start = "", 0
+    for number, raw in enumerate(text.splitlines(), start=1):
+        line = raw.strip()
+        if not line or line.startswith("#"):
+            continue
+        line = pending + line
+        start = start or number
+        if line.endswith("\\"):  # continued on the next line
+            pending = line[:-1].strip() + " "
+            continue
+        pending = ""
+        body = line.split("#")[0].strip()
+        stamp, sep, command = body.partition(">")
+        parts = stamp.strip().split(":")
+        try:
+            if not sep or len(parts) < 3:
+                raise ValueError
+            int(parts[0]), int(parts[1]), float(parts[2])
+        except ValueError:
+            raise InputError(f"{path}: line {start}: expected a time stamp and a command, hh:mm:ss.ss>COMMAND, "
+                             f"found {raw.strip()[:60]!r}, which BlueSky would skip") from None
+        if len(line) < 10:
+            raise InputError(f"{path}: line {start}: expected a line of at least 10 characters, found "
+                             f"{raw.strip()!r}, which BlueSky would skip")
+        yield start, command.strip()
+        start = 0
+
+
 def check_scenario_text(path: Path) -> str:
     """The text of a scenario file, or an InputError that names the file, the line and the field.
 
     BlueSky drops an aircraft with a latitude of 95 without a word, flies an unknown type as a default one,
     prints its own traceback for a speed of ``abc``, and reports a scenario without two aircraft as a
-    minimum separation of infinity. So before a run: the file must be UTF-8 text, each ``CRE`` must have a
+    minimum separation of infinity, and skips a line with a bad time stamp (or of fewer than 10 characters)
+    without a word. So before a run: the file must be UTF-8 text, each line a time stamp and a command
+    (``hh:mm:ss.ss>COMMAND``, comments and blank lines aside), each ``CRE`` must have a
     known type, a latitude in [-90, 90], a longitude in [-180, 180] and numbers for heading and speed (the
     altitude may be a flight level), and at least two aircraft must be created.
     """
@@ -202,8 +242,7 @@ def check_scenario_text(path: Path) -> str:
         raise InputError(f"{path}: expected a text scenario file (BlueSky .scn), found a NUL byte at {text.index(chr(0))}")
     known = None
     created = 0
-    for number, line in enumerate(text.splitlines(), start=1):
-        command = line.split("#", 1)[0].split(">", 1)[-1].strip()
+    for number, command in _scenario_commands(path, text):
         if not command.upper().startswith("CRE ") and not command.upper().startswith("CRE,"):
             continue
         args = [a for a in command[3:].replace(",", " ").split() if a]
@@ -364,6 +403,18 @@ def _run(path: Path, reso: str, duration: float | None, track_separation: bool) 
     )
 
 
+def check_benchmark_sizes(sizes, minutes, names=("sizes", "minutes")) -> tuple[list[int], int]:
+    """The aircraft counts and minutes of :func:`resolve_benchmark`, or an InputError naming the bad one
+    (``names``: how the caller calls them)."""
+    if len(sizes) == 0:
+        raise InputError(f"{names[0]}: expected at least one aircraft count, found none")
+    sizes = [check_count(names[0], n, minimum=2, what="aircraft", maximum=MAX_BENCH_AIRCRAFT,
+                         why="BlueSky compares every pair of aircraft at each step") for n in sizes]
+    minutes = check_count(names[1], minutes, minimum=1, what="minutes", maximum=MAX_BENCH_MINUTES,
+                          why="the traffic scenario ends at mm:00 of the first hour")
+    return sizes, minutes
+
+
 def resolve_benchmark(sizes=(500, 2000), minutes: int = 2, methods=("PNCAG", "MVP"), progress=None) -> list[dict]:
     """Time ``resolve`` and ``resumenav`` per call for each method and traffic size, in one process.
 
@@ -373,6 +424,7 @@ def resolve_benchmark(sizes=(500, 2000), minutes: int = 2, methods=("PNCAG", "MV
     """
     from .bluesky_scenarios import traffic_scn
 
+    sizes, minutes = check_benchmark_sizes(sizes, minutes)
     for n in sizes:
         # BlueSky's conflict detection holds about twenty n-by-n matrices of doubles
         check_memory_need(f"bluesky-bench with {n} aircraft", int(n) ** 2 * 8 * 20, "use fewer aircraft")

@@ -126,6 +126,9 @@ class SimulationConfig:
         if self.dt > MAX_DT:
             raise InputError(f"dt: expected a step of at most {MAX_DT:g} s (the sampled mode logic needs several "
                              f"samples across the safety circle), found {self.dt:g}")
+        if self.t_max > MAX_STEPS * MAX_DT:
+            raise InputError(f"t_max: expected at most {MAX_STEPS * MAX_DT:g} s ({MAX_STEPS} steps of the largest "
+                             f"step, {MAX_DT:g} s), found {self.t_max:g} s")
         if self.t_max / self.dt > MAX_STEPS:
             raise InputError(f"dt: expected at most {MAX_STEPS} steps of t_max = {self.t_max:g} s (dt >= "
                              f"{self.t_max / MAX_STEPS:g} s), found {self.dt:g} s, {self.t_max / self.dt:.3g} steps")

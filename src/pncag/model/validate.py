@@ -50,10 +50,15 @@ def check_positive(name: str, value: float, expected: str = "a finite number > 0
     return value
 
 
-def check_count(name: str, value, minimum: int = 1, what: str = "encounters") -> int:
-    """``value`` as an int, or an InputError naming ``name`` unless it is a whole number >= ``minimum``."""
+def check_count(name: str, value, minimum: int = 1, what: str = "encounters", maximum: int | None = None,
+                why: str = "") -> int:
+    """``value`` as an int, or an InputError naming ``name`` unless it is a whole number >= ``minimum`` (and
+    <= ``maximum``, if given; ``why`` gives the reason of that limit in the message)."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
         raise InputError(f"{name}: expected a whole number of {what} >= {minimum}, found {value!r}")
+    if maximum is not None and value > maximum:
+        reason = f" ({why})" if why else ""
+        raise InputError(f"{name}: expected at most {maximum} {what}{reason}, found {value!r}")
     return int(value)
 
 

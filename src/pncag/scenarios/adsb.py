@@ -17,7 +17,10 @@ file, the row (data rows counted from 1, in file order) and the column:
 * within one aircraft's track (``flight_id``, else ``icao24``), a timestamp
   that repeats or goes backwards (the file must be sorted in time);
 * a gap between reports longer than ``max_gap_s`` (default 60 s); with
-  ``split_at_gaps=True`` the track is split there instead.
+  ``split_at_gaps=True`` the track is split there instead;
+* a report that implies more than :data:`MAX_HOP_SPEED` (10 km/s) from the
+  previous one. Hops above 1,000 m/s, which real exports hold (a few km
+  within a second), are kept and counted in ``notes``.
 
 :func:`recorded_encounters` places an ownship on a collision course with a
 recorded track: it flies straight at constant speed through the point where
@@ -39,22 +42,42 @@ import numpy as np
 import pandas as pd
 
 from ..core.errors import InputError
+from ..model.encounter import MAX_SPEED
 from ..model.intruders import RecordedIntruders
 from ..model.validate import check_count, check_memory_need
 
 __all__ = [
     "DEFAULT_MAX_GAP_S",
+    "EPOCH_UNITS",
+    "MAX_HOP_SPEED",
+    "MAX_PER_TRACK",
     "REQUIRED_COLUMNS",
     "RecordedEncounters",
     "Track",
     "TrackFileError",
     "bundled_tracks_path",
+    "check_per_track",
     "read_tracks",
     "recorded_encounters",
 ]
 
 REQUIRED_COLUMNS = ("timestamp", "icao24", "latitude", "longitude")
 DEFAULT_MAX_GAP_S = 60.0
+#: Units of numeric (epoch) timestamps, by the name ``time_unit`` takes.
+EPOCH_UNITS = {"s": "seconds", "ms": "milliseconds", "us": "microseconds", "ns": "nanoseconds"}
+#: Most recorded encounters drawn per track. Each is flown by the NumPy policy loop once per method, and
+#: the start times are drawn along one track, so many more draws repeat the same stretches of it.
+MAX_PER_TRACK = 1000
+#: Fastest apparent speed between two reports of one aircraft that is kept [m/s]: ten times
+#: :data:`~pncag.model.encounter.MAX_SPEED`. Real exports hold jumps of a few km within a second, which are
+#: kept and counted in the notes; beyond this, the report is refused as a wrong digit or another aircraft's.
+MAX_HOP_SPEED = 10.0 * MAX_SPEED
+
+
+def check_per_track(name: str, value) -> int:
+    """``value`` as an int, or an InputError naming ``name`` unless it is a whole number in [1, MAX_PER_TRACK]."""
+    return check_count(name, value, maximum=MAX_PER_TRACK, why="each is flown by the NumPy loop once per method, "
+                       "and more draws repeat the same stretches of a track")
 
 
 class TrackFileError(InputError):
@@ -116,8 +139,15 @@ def _read_table(path: Path) -> pd.DataFrame:
     raise TrackFileError(f"{path}: expected a .csv, .parquet, .json or .jsonl file (optionally .gz), found {path.name!r}")
 
 
-def _fail(path: Path, row: int, column: str, expected: str, found) -> TrackFileError:
-    return TrackFileError(f"{path}: row {row + 1}, column {column!r}: expected {expected}, found {found!r}")
+def _cell(value) -> str:
+    """A cell's value as the user wrote it (a NumPy scalar as a plain number), quoted if it is text."""
+    return repr(value.item() if isinstance(value, np.generic) else value)
+
+
+def _fail(path: Path, row: int, column: str, expected: str, found, quote: bool = True) -> TrackFileError:
+    """The error for one cell; ``found`` is the cell's value (quoted), or with ``quote=False`` a description."""
+    found = _cell(found) if quote else found
+    return TrackFileError(f"{path}: row {row + 1}, column {column!r}: expected {expected}, found {found}")
 
 
 def read_tracks(
@@ -160,6 +190,8 @@ def read_tracks(
     import pymap3d
 
     path = Path(path)
+    if time_unit is not None and time_unit not in EPOCH_UNITS:
+        raise InputError(f"time_unit: expected one of {', '.join(EPOCH_UNITS)}, found {time_unit!r}")
     if not (isinstance(max_gap_s, (int, float)) and math.isfinite(max_gap_s) and max_gap_s > 0):
         raise InputError(f"max_gap_s: expected a time > 0 s, found {max_gap_s!r}")
     if not path.is_file():
@@ -177,15 +209,13 @@ def read_tracks(
     for col in REQUIRED_COLUMNS:
         empty = df[col].isna().to_numpy()
         if empty.any():
-            raise _fail(path, int(np.argmax(empty)), col, "a value", "an empty cell")
+            raise _fail(path, int(np.argmax(empty)), col, "a value", "an empty cell", quote=False)
     raw = df["timestamp"]
     if pd.api.types.is_numeric_dtype(raw):
         unit = time_unit or _epoch_unit(raw.to_numpy(dtype=float))
-        if unit not in _EPOCH_UNITS:
-            raise InputError(f"time_unit: expected one of {', '.join(_EPOCH_UNITS)}, found {unit!r}")
         stamps = pd.to_datetime(raw, unit=unit, errors="coerce", utc=True)
         if notes is not None:
-            notes(f"{path}: numeric timestamps read as epoch {_EPOCH_UNITS[unit]}")
+            notes(f"{path}: numeric timestamps read as epoch {EPOCH_UNITS[unit]}")
     else:
         # utc=True: a file may mix time-zone offsets (and naive times are taken as UTC)
         stamps = pd.to_datetime(raw, errors="coerce", utc=True, format="mixed")
@@ -193,6 +223,14 @@ def read_tracks(
     if bad.any():
         i = int(np.argmax(bad))
         raise _fail(path, i, "timestamp", "a date and time", df["timestamp"].iloc[i])
+    # a date outside 1970-2100 is a unit read wrongly (epoch milliseconds taken as seconds)
+    low, high = pd.Timestamp("1970-01-01", tz="UTC"), pd.Timestamp("2100-01-01", tz="UTC")
+    bad = ((stamps < low) | (stamps >= high)).to_numpy()
+    if bad.any():
+        i = int(np.argmax(bad))
+        unit = f", read as epoch {EPOCH_UNITS[unit]} (--time-unit)" if pd.api.types.is_numeric_dtype(raw) else ""
+        raise _fail(path, i, "timestamp", f"a date from 1970 to 2100{unit}",
+                    f"{_cell(df['timestamp'].iloc[i])}, which is {stamps.iloc[i]}", quote=False)
     for col, lo, hi in (("latitude", -90.0, 90.0), ("longitude", -180.0, 180.0)):
         values = pd.to_numeric(df[col], errors="coerce").to_numpy(dtype=float)
         bad = ~(np.isfinite(values) & (values >= lo) & (values <= hi))
@@ -206,6 +244,7 @@ def read_tracks(
 
     tracks: list[Track] = []
     reordered = 0
+    jumps = []
     for name, rows in df.groupby(key, sort=False).indices.items():
         rows = np.sort(rows)
         order = np.argsort(seconds[rows], kind="stable")  # each aircraft's reports in time order
@@ -220,7 +259,7 @@ def read_tracks(
             raise _fail(
                 path, int(rows[j + 1]), "timestamp",
                 f"one report per time along the track of {name}",
-                f"{stamps.iloc[rows[j + 1]]}, {what} row {int(rows[j]) + 1}",
+                f"{stamps.iloc[rows[j + 1]]}, {what} row {int(rows[j]) + 1}", quote=False,
             )
         breaks = np.flatnonzero(step > max_gap_s)
         if breaks.size and not split_at_gaps:
@@ -229,12 +268,27 @@ def read_tracks(
                 path, int(rows[j + 1]), "timestamp",
                 f"at most {max_gap_s:g} s after the previous report of {name} (or split the tracks at gaps: "
                 "split_at_gaps=True, pncag compare --split-at-gaps)",
-                f"a gap of {step[j]:g} s",
+                f"a gap of {step[j]:g} s", quote=False,
             )
         pieces = np.split(rows, breaks + 1)
         callsign = str(df["callsign"].iloc[rows[0]]).strip() if "callsign" in df.columns else str(name)
         lat0, lon0 = origin if origin is not None else (float(lat[rows].mean()), float(lon[rows].mean()))
         east, north, _ = pymap3d.geodetic2enu(lat[rows], lon[rows], np.zeros(len(rows)), lat0, lon0, 0.0)
+        # a report no aircraft could reach from the previous one: ADS-B exports hold some (positions that
+        # jump by a few km within a second, next to plausible ones), so they are counted and said; ten times
+        # as fast is a wrong digit or another aircraft's reports, and is refused
+        hop = np.hypot(np.diff(east), np.diff(north)) / step
+        hop[breaks] = 0.0
+        if np.any(hop > MAX_HOP_SPEED):
+            j = int(np.argmax(hop > MAX_HOP_SPEED))
+            raise _fail(
+                path, int(rows[j + 1]), "latitude",
+                f"a position within {MAX_HOP_SPEED:g} m/s of the previous report of {name} (row {int(rows[j]) + 1})",
+                f"{hop[j]:.0f} m/s over {step[j]:g} s", quote=False,
+            )
+        fast = np.flatnonzero(hop > MAX_SPEED)
+        if fast.size:
+            jumps.append((int(fast.size), str(name), int(rows[fast[0] + 1]), float(hop[fast[0]])))
         local = dict(zip(rows, np.stack([east, north], axis=1)))
         for k, piece in enumerate(pieces):
             if len(piece) < min_reports:
@@ -251,12 +305,14 @@ def read_tracks(
             )
     if not tracks:
         raise TrackFileError(f"{path}: expected at least one track of {min_reports} or more reports, found none")
+    if jumps and notes is not None:
+        count, name, row, speed = jumps[0]
+        notes(f"{path}: {sum(j[0] for j in jumps)} reports in {len(jumps)} tracks imply more than {MAX_SPEED:g} m/s "
+              f"from the previous report (the first: row {row + 1}, {speed:.0f} m/s, track {name}); kept, as "
+              "recorded")
     if reordered and notes is not None:
         notes(f"{path}: put {reordered} reports back in time order within their aircraft's track")
     return tracks
-
-
-_EPOCH_UNITS = {"s": "seconds", "ms": "milliseconds", "us": "microseconds", "ns": "nanoseconds"}
 
 
 def _epoch_unit(values: np.ndarray) -> str:
@@ -313,14 +369,17 @@ def recorded_encounters(
     """
     if not isinstance(rng, np.random.Generator):
         raise TypeError(f"rng: expected a numpy.random.Generator, found {type(rng).__name__}")
-    per_track = check_count("per_track", per_track)
+    per_track = check_per_track("per_track", per_track)
     # a Python loop per encounter: refuse what would not fit (or finish) before starting it
     check_memory_need(f"{per_track} recorded encounters per track of {len(tracks)} tracks",
                       per_track * len(tracks) * 2000, "ask for fewer encounters per track")
     tail = 30.0
     usable = [tr for tr in tracks if tr.duration >= lead_time + tail]
     if not usable:
-        raise InputError(f"tracks: expected at least one track of {lead_time + tail:g} s or more, found none")
+        longest = max((tr.duration for tr in tracks), default=0.0)
+        raise InputError(f"tracks: expected at least one track of {lead_time + tail:g} s or more ({lead_time:g} s "
+                         f"before the encounter and {tail:g} s after), found none among {len(tracks)} tracks "
+                         f"(the longest lasts {longest:g} s)")
     starts, vels, goals, replays, names, t_cs, speeds = [], [], [], [], [], [], []
     for tr in usable:
         single = RecordedIntruders([(tr.t, tr.position)])

@@ -81,7 +81,8 @@ class Problem(NamedTuple):
     message: str
 
     def __str__(self) -> str:
-        return f"{self.field}: {self.message}"
+        # a problem of the whole file ("<file>") is said after the file's name alone
+        return self.message if self.field == "<file>" else f"{self.field}: {self.message}"
 
 
 class ScenarioError(InputError):
@@ -195,10 +196,11 @@ class _Reader:
         if key in table and f"{key}_deg" in table:
             self.add(f"{path}.{key}", f"expected one of {key} (rad) or {key}_deg, found both")
             return None
+        # beyond one turn an angle is a typing error (and cos/sin of 1e30 are rounding noise)
         if f"{key}_deg" in table:
-            value = self.number(table, f"{key}_deg", path)
+            value = self.checked(table, f"{key}_deg", path, lambda x: abs(x) <= 360.0, "an angle in [-360, 360] deg")
             return None if value is None else math.radians(value)
-        return self.number(table, key, path)
+        return self.checked(table, key, path, lambda x: abs(x) <= 2.0 * math.pi, "an angle in [-2 pi, 2 pi] rad")
 
     def velocity(self, table: dict, path: str) -> tuple[float, float] | None:
         """``velocity``, or ``speed`` with ``heading``/``heading_deg``."""

@@ -31,7 +31,7 @@ import numpy as np
 from ..core.errors import InputError
 from ..model.validate import check_count, check_memory_need
 
-__all__ = ["EncounterSet", "GeneratedEncounters", "generate_encounters"]
+__all__ = ["EncounterSet", "GeneratedEncounters", "check_generator_options", "generate_encounters"]
 
 
 class EncounterSet(str, Enum):
@@ -83,6 +83,25 @@ def _draw(rng: np.random.Generator, n: int, hmd_max: float):
     return v, psi, t_cpa, vT, rel, hmd, side
 
 
+def check_generator_options(n, encounter_set, safety_radius, names=("n", "encounter_set", "safety_radius")):
+    """``(n, encounter_set, safety_radius)`` checked as :func:`generate_encounters` needs them, with an
+    InputError naming the bad one (``names``: how the caller calls them), before anything is drawn."""
+    n = check_count(names[0], n)
+    try:
+        encounter_set = EncounterSet(encounter_set)
+    except ValueError:
+        valid = ", ".join(s.value for s in EncounterSet)
+        raise InputError(f"{names[1]}: expected one of {valid}, found {encounter_set!r}") from None
+    if not np.isfinite(safety_radius) or safety_radius <= 0:
+        raise InputError(f"{names[2]}: expected a number > 0 m, found {safety_radius!r}")
+    if safety_radius >= _MAX_SAFETY_RADIUS:
+        raise InputError(f"{names[2]}: expected R_P below {_MAX_SAFETY_RADIUS / 1000:g} km, so that encounters "
+                         f"closing within 120 s can start 2 R_P apart, found {safety_radius:g} m")
+    # the arrays of the draw, and their redraws: about 30 doubles per encounter
+    check_memory_need(f"{n} generated encounters", n * 30 * 8, "generate fewer encounters")
+    return n, encounter_set, float(safety_radius)
+
+
 def generate_encounters(
     n: int,
     rng: np.random.Generator,
@@ -101,23 +120,10 @@ def generate_encounters(
     safety_radius : float
         ``R_P`` [m]; it scales the miss distances.
     """
-    n = check_count("n", n)
     if not isinstance(rng, np.random.Generator):
         raise TypeError(f"rng: expected a numpy.random.Generator, found {type(rng).__name__}")
-    try:
-        encounter_set = EncounterSet(encounter_set)
-    except ValueError:
-        valid = ", ".join(s.value for s in EncounterSet)
-        raise InputError(f"encounter_set: expected one of {valid}, found {encounter_set!r}") from None
-    if not np.isfinite(safety_radius) or safety_radius <= 0:
-        raise InputError(f"safety_radius: expected a number > 0 m, found {safety_radius!r}")
-    if safety_radius >= _MAX_SAFETY_RADIUS:
-        raise InputError(f"safety_radius: expected R_P below {_MAX_SAFETY_RADIUS / 1000:g} km, so that encounters "
-                         f"closing within 120 s can start 2 R_P apart, found {safety_radius:g} m")
+    n, encounter_set, safety_radius = check_generator_options(n, encounter_set, safety_radius)
     hmd_max = _HMD_SPAN[encounter_set] * safety_radius
-
-    # the arrays below, and their redraws: about 30 doubles per encounter
-    check_memory_need(f"{n} generated encounters", n * 30 * 8, "generate fewer encounters")
     cols = list(_draw(rng, n, hmd_max))
     for _ in range(MAX_REDRAWS + 1):
         v, psi, t_cpa, vT, rel, hmd, side = cols

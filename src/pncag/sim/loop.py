@@ -199,6 +199,11 @@ def simulate(
             policy_time += time.perf_counter() - t0
         else:
             a_res = (v_cmd - vs) / tau
+        bad = resolving & ~np.all(np.isfinite(a_res), axis=1)
+        if bad.any():  # a policy's bug (a user's method): said, not flown as NaN
+            i = int(np.flatnonzero(bad)[0])
+            raise InputError(f"{type(policy).__name__}: expected a finite command, found {a_res[i].tolist()} for "
+                             f"encounter {i} at t = {t:g} s")
         a = clip_norm(np.where(resolving[:, None], a_res, a_nav), a_max)
         return (speed_envelope(vs, a, v_lo, v_hi) if envelope else a), rate
 

@@ -1,0 +1,419 @@
+"""The bad-input table: one row per input, by command.
+
+Each row gives the command line (``{d}`` stands for the test's folder), the files it reads (written into
+that folder first), the expected exit code and a fragment of the expected message on standard error.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+from .inputs import AC1, AC2, QUIT, TRACK_HEADER, TRACK_ROWS, one_aircraft, scenario, scn, second_aircraft, \
+    track_cell, tracks
+
+
+class Row(NamedTuple):
+    id: str
+    argv: tuple
+    fragment: str
+    files: dict = {}
+    code: int = 2
+    engine: bool = False  # the row compiles the batch engine
+
+
+def R(id, argv, fragment, files=None, code=2, engine=False) -> Row:
+    return Row(id, tuple(argv), fragment, files or {}, code, engine)
+
+
+TOML = "{d}/bad.toml"
+SIM = ["simulate", TOML]
+
+
+def S(id, text, fragment) -> Row:
+    """``pncag simulate`` on a scenario file; the fragment follows the file's name."""
+    return R(f"simulate {id}", SIM, f"{TOML}: {fragment}", {"bad.toml": text})
+
+
+REPRODUCE = [
+    R("reproduce R_P puts the ownship inside the circle", ["reproduce", "--safety-radius", "1e9"],
+      "ownship.position: expected a start outside the safety circle of the obstacle (range > safety_radius = 1e+09 m), "
+      "found range 14142.1 m"),
+    R("reproduce R_P just above the start range", ["reproduce", "--safety-radius", "14143"],
+      "ownship.position: expected a start outside the safety circle"),
+    R("reproduce R_P zero", ["reproduce", "--safety-radius", "0"], "--safety-radius: expected a safety radius R_P > 0 m, found 0"),
+    R("reproduce R_P negative", ["reproduce", "--safety-radius=-5"], "--safety-radius: expected a safety radius R_P > 0 m, found -5"),
+    R("reproduce R_P negative sci", ["reproduce", "--safety-radius", "-1e-9"],
+      "--safety-radius: expected a safety radius R_P > 0 m, found -1e-09"),
+    R("reproduce R_P nan", ["reproduce", "--safety-radius", "nan"], "--safety-radius: expected a finite number, found 'nan'"),
+    R("reproduce R_P -inf", ["reproduce", "--safety-radius", "-inf"], "--safety-radius: expected a finite number, found '-inf'"),
+    R("reproduce R_P text", ["reproduce", "--safety-radius", "1km"], "--safety-radius: expected a number, found '1km'"),
+    R("reproduce R_P empty", ["reproduce", "--safety-radius", ""], "--safety-radius: expected a number, found ''"),
+    R("reproduce R_P without a value", ["reproduce", "--safety-radius"], "--safety-radius: expected one argument"),
+    R("reproduce dt unstable", ["reproduce", "--dt", "300"], "dt: expected a step of at most 1 s"),
+    R("reproduce dt just above the bound", ["reproduce", "--dt", "1.5"], "dt: expected a step of at most 1 s"),
+    R("reproduce dt runaway step count", ["reproduce", "--dt", "1e-9"],
+      "dt: expected at most 1000000 steps of t_max = 600 s (dt >= 0.0006 s), found 1e-09 s"),
+    R("reproduce dt zero", ["reproduce", "--dt", "0"], "--dt: expected a time step > 0 s, found 0"),
+    R("reproduce dt negative", ["reproduce", "--dt", "-0.1"], "--dt: expected a time step > 0 s, found -0.1"),
+    R("reproduce dt inf", ["reproduce", "--dt", "inf"], "--dt: expected a finite number, found 'inf'"),
+    R("reproduce dt text", ["reproduce", "--dt", "fast"], "--dt: expected a number, found 'fast'"),
+    R("reproduce N at the convergence bound", ["reproduce", "--N", "1"], "--N: expected a navigation constant N > 1"),
+    R("reproduce N below one", ["reproduce", "--N", "0.5"], "--N: expected a navigation constant N > 1"),
+    R("reproduce N negative", ["reproduce", "--N", "-3"], "--N: expected a navigation constant N > 1"),
+    R("reproduce N nan", ["reproduce", "--N", "nan"], "--N: expected a finite number, found 'nan'"),
+    R("reproduce K one", ["reproduce", "--K", "1"], "--K: expected a cost weight K in [0, 1)"),
+    R("reproduce K negative", ["reproduce", "--K=-0.1"], "--K: expected a cost weight K in [0, 1)"),
+    R("reproduce K above one", ["reproduce", "--K", "2"], "--K: expected a cost weight K in [0, 1)"),
+    R("reproduce N and K", ["reproduce", "--N", "3", "--K", "0.5"], "not allowed with argument"),
+    R("reproduce unknown option", ["reproduce", "--cases", "I"], "unrecognized arguments: --cases I"),
+    R("reproduce out is a file", ["reproduce", "--out", "{d}/results.md"], "{d}/results.md"),
+    R("reproduce out cannot be written", ["reproduce", "--out", "/proc/pncag-cannot-write-here"],
+      "pncag: error: /proc/pncag-cannot-write-here"),
+]
+
+SIMULATE = [
+    R("simulate missing file", ["simulate", "{d}/no/such.toml"], "expected a readable scenario file, found no such file"),
+    R("simulate a folder", ["simulate", "{d}"], "expected a readable scenario file, found a directory"),
+    R("simulate no file", ["simulate"], "the following arguments are required: FILE.toml"),
+    S("not TOML", "x = = 1\n", "expected valid TOML, found a syntax error: Invalid value (at line 1, column 5)"),
+    S("binary", b"\x00\x01\x02\xff\xfe", "expected UTF-8 text, found an invalid byte at offset 3"),
+    S("latin-1", 'name = "caf\xe9"\n'.encode("latin-1"), "expected UTF-8 text, found an invalid byte at offset 11"),
+    S("empty file", "", "ownship: missing (a required table)"),
+    S("no ownship", scenario(drop=("ownship",)), "ownship: missing (a required table)"),
+    S("no obstacles", scenario(obstacles=0), "obstacles: missing (expected a list of obstacle tables, [[obstacles]])"),
+    S("two obstacles", scenario(obstacles=2), "obstacles: expected exactly 1 obstacle"),
+    S("unknown top key", scenario(top={"colour": '"red"'}), "colour: unknown key (expected one of: name, description,"),
+    S("unknown ownship key", scenario(ownship={"altitude": "100.0"}), "ownship.altitude: unknown key (expected one of: position,"),
+    S("unknown obstacle key", scenario(obstacle={"mass": "5.0"}), "obstacles[0].mass: unknown key"),
+    S("unknown guidance key", scenario(guidance={"radius": "5.0"}), "guidance.radius: unknown key (expected one of: safety_radius,"),
+    S("unknown navigation key", scenario(navigation={"laws": '"pn"'}), "navigation.laws: unknown key"),
+    S("unknown simulation key", scenario(simulation={"steps": "5"}), "simulation.steps: unknown key (expected one of: dt, t_max)"),
+    S("unknown table", scenario(sensor={"range": "5.0"}), "sensor: unknown key"),
+    S("ownship a list of tables", "[[ownship]]\nposition = [0.0, 0.0]\n", "ownship: expected a table, found a list of 1 item"),
+    S("obstacles a table", scenario(obstacles=0, extra="[obstacles]\nposition = [1.0, 1.0]\n"),
+      "obstacles: expected a list of tables ([[obstacles]]), found a table"),
+    S("guidance not a table", scenario(top={"guidance": "5"}), "guidance: expected a table, found 5"),
+    S("simulation not a table", scenario(top={"simulation": '"fast"'}), "simulation: expected a table, found string 'fast'"),
+    S("name a number", scenario(top={"name": "5"}), "name: expected a non-empty string, found 5"),
+    S("name with a slash", scenario(top={"name": '"a/b"'}), "name: expected a name without '/'"),
+    S("name dot dot", scenario(top={"name": '".."'}), "name: expected a name without '/'"),
+    S("name empty", scenario(top={"name": '""'}), "name: expected a non-empty string, found string ''"),
+    S("description a number", scenario(top={"description": "5"}), "description: expected a string, found 5"),
+    S("position missing", scenario(drop=("ownship.position",)), "ownship.position: missing (expected a list of 2 numbers)"),
+    S("goal missing", scenario(drop=("ownship.goal",)), "ownship.goal: missing (expected a list of 2 numbers)"),
+    S("ownship without velocity", scenario(drop=("ownship.speed", "ownship.heading_deg")),
+      "ownship.velocity: missing (expected velocity = [vx, vy], or speed and heading)"),
+    S("speed without heading", scenario(drop=("ownship.heading_deg",)),
+      "ownship.heading: missing (expected heading [rad] or heading_deg, with speed)"),
+    S("velocity and speed", scenario(ownship={"velocity": "[0.0, 150.0]"}),
+      "ownship.velocity: expected either velocity or speed and heading, found both"),
+    S("heading and heading_deg", scenario(ownship={"heading": "1.0"}),
+      "ownship.heading: expected one of heading (rad) or heading_deg, found both"),
+    S("position of one element", scenario(ownship={"position": "[0.0]"}),
+      "ownship.position: expected a list of 2 numbers, found a list of 1 item"),
+    S("position of four elements", scenario(ownship={"position": "[0.0, 0.0, 0.0, 0.0]"}),
+      "ownship.position: expected a list of 2 numbers, found a list of 4 items"),
+    S("position a string", scenario(ownship={"position": '"0,0"'}), "ownship.position: expected a list of 2 numbers, found string '0,0'"),
+    S("position of strings", scenario(ownship={"position": '["a", "b"]'}), "ownship.position[0]: expected a number, found string 'a'"),
+    S("position nested", scenario(ownship={"position": "[[0.0], [0.0]]"}), "ownship.position[0]: expected a number, found a list"),
+    S("position nan", scenario(ownship={"position": "[nan, 0.0]"}), "ownship.position[0]: expected a finite number, found nan"),
+    S("position inf", scenario(ownship={"position": "[inf, 0.0]"}), "ownship.position[0]: expected a finite number, found inf"),
+    S("position 1e300", scenario(ownship={"position": "[1e300, 0.0]"}),
+      "ownship.position: expected coordinates within 1e+07 m of the origin, found 1e+300 m"),
+    S("goal nan", scenario(ownship={"goal": "[0.0, nan]"}), "ownship.goal[1]: expected a finite number, found nan"),
+    S("goal at the start", scenario(ownship={"goal": "[0.0, 0.0]"}),
+      "ownship.goal: expected a goal more than goal_tolerance = 50 m from the start, found 0 m"),
+    S("goal within the tolerance", scenario(ownship={"goal": "[0.0, 10.0]"}),
+      "ownship.goal: expected a goal more than goal_tolerance = 50 m from the start, found 10 m"),
+    S("goal beyond the bound", scenario(ownship={"goal": "[0.0, 1e12]"}),
+      "ownship.goal: expected coordinates within 1e+07 m of the origin"),
+    S("speed zero", scenario(ownship={"speed": "0.0"}), "ownship.speed: expected a non-zero ownship speed, found 0"),
+    S("speed negative", scenario(ownship={"speed": "-150.0"}), "ownship.speed: expected a speed >= 0, found -150.0"),
+    S("speed nan", scenario(ownship={"speed": "nan"}), "ownship.speed: expected a finite number, found nan"),
+    S("speed inf", scenario(ownship={"speed": "inf"}), "ownship.speed: expected a finite number, found inf"),
+    S("speed 1e300", scenario(ownship={"speed": "1e300"}), "ownship.speed: expected a speed of at most 1000 m/s, found 1e+300 m/s"),
+    S("speed 5000", scenario(ownship={"speed": "5000.0"}), "ownship.speed: expected a speed of at most 1000 m/s, found 5000 m/s"),
+    S("speed a string", scenario(ownship={"speed": '"fast"'}), "ownship.speed: expected a number, found string 'fast'"),
+    S("speed a boolean", scenario(ownship={"speed": "true"}), "ownship.speed: expected a number, found boolean true"),
+    S("heading nan", scenario(ownship={"heading_deg": "nan"}), "ownship.heading_deg: expected a finite number, found nan"),
+    S("heading a string", scenario(ownship={"heading_deg": '"north"'}), "ownship.heading_deg: expected a number, found string 'north'"),
+    S("heading beyond a turn", scenario(ownship={"heading_deg": "1e30"}),
+      "ownship.heading_deg: expected an angle in [-360, 360] deg, found 1e+30"),
+    S("heading in radians beyond a turn", scenario(ownship={"heading": "7.0"}, drop=("ownship.heading_deg",)),
+      "ownship.heading: expected an angle in [-2 pi, 2 pi] rad, found 7.0"),
+    S("velocity zero", scenario(ownship={"velocity": "[0.0, 0.0]"}, drop=("ownship.speed", "ownship.heading_deg")),
+      "ownship.velocity: expected a non-zero ownship speed, found 0"),
+    S("velocity nan", scenario(ownship={"velocity": "[nan, 1.0]"}, drop=("ownship.speed", "ownship.heading_deg")),
+      "ownship.velocity[0]: expected a finite number, found nan"),
+    S("obstacle position missing", scenario(drop=("obstacles.position",)),
+      "obstacles[0].position: missing (expected a list of 2 numbers)"),
+    S("obstacle at the ownship", scenario(obstacle={"position": "[0.0, 0.0]"}),
+      "ownship.position: expected a start outside the safety circle of the obstacle (range > safety_radius = 1000 m), found range 0 m"),
+    S("obstacle within R_P", scenario(obstacle={"position": "[500.0, 0.0]"}),
+      "ownship.position: expected a start outside the safety circle of the obstacle (range > safety_radius = 1000 m), found range 500 m"),
+    S("obstacle speed negative", scenario(obstacle={"speed": "-1.0"}), "obstacles[0].speed: expected a speed >= 0, found -1.0"),
+    S("obstacle speed 1e300", scenario(obstacle={"speed": "1e300"}), "obstacles[0].speed: expected a speed of at most 1000 m/s"),
+    S("obstacle speed nan", scenario(obstacle={"speed": "nan"}), "obstacles[0].speed: expected a finite number, found nan"),
+    S("obstacle without velocity", scenario(drop=("obstacles.speed", "obstacles.heading_deg")),
+      "obstacles[0].velocity: missing (expected velocity = [vx, vy], or speed and heading)"),
+    S("obstacle beyond the bound", scenario(obstacle={"position": "[1e12, 0.0]"}),
+      "obstacles[0].position: expected coordinates within 1e+07 m of the origin, found 1e+12 m"),
+    S("R_P zero", scenario(guidance={"safety_radius": "0.0"}), "guidance.safety_radius: expected a safety radius R_P > 0 m, found 0.0"),
+    S("R_P negative", scenario(guidance={"safety_radius": "-5.0"}), "guidance.safety_radius: expected a safety radius R_P > 0 m, found -5.0"),
+    S("R_P nan", scenario(guidance={"safety_radius": "nan"}), "guidance.safety_radius: expected a finite number, found nan"),
+    S("R_P a string", scenario(guidance={"safety_radius": '"1 km"'}), "guidance.safety_radius: expected a number, found string '1 km'"),
+    S("R_P puts the ownship inside the circle", scenario(guidance={"safety_radius": "1e6"}),
+      "ownship.position: expected a start outside the safety circle of the obstacle (range > safety_radius = 1e+06 m)"),
+    S("N one", scenario(guidance={"nav_constant": "1.0"}), "guidance.nav_constant: expected N > 1 (convergence condition, eq. (10)), found 1.0"),
+    S("N nan", scenario(guidance={"nav_constant": "nan"}), "guidance.nav_constant: expected a finite number, found nan"),
+    S("N a string", scenario(guidance={"nav_constant": '"three"'}), "guidance.nav_constant: expected a number, found string 'three'"),
+    S("K one", scenario(guidance={"weight_K": "1.0"}), "guidance.weight_K: expected a cost weight K in [0, 1) (eqs. (19), (33)), found 1.0"),
+    S("K negative", scenario(guidance={"weight_K": "-0.5"}), "guidance.weight_K: expected a cost weight K in [0, 1)"),
+    S("K nan", scenario(guidance={"weight_K": "nan"}), "guidance.weight_K: expected a finite number, found nan"),
+    S("N and K", scenario(guidance={"nav_constant": "3.0", "weight_K": "0.5"}),
+      "guidance.nav_constant: expected one of nav_constant (N) or weight_K (K), found both"),
+    S("accel limit zero", scenario(guidance={"accel_limit": "0.0"}),
+      "guidance.accel_limit: expected an acceleration limit > 0 m/s^2 (omit it for none), found 0.0"),
+    S("accel limit negative", scenario(guidance={"accel_limit": "-1.0"}), "guidance.accel_limit: expected an acceleration limit > 0 m/s^2"),
+    S("accel limit nan", scenario(guidance={"accel_limit": "nan"}), "guidance.accel_limit: expected a finite number, found nan"),
+    S("law unknown", scenario(navigation={"law": '"lqr"'}), "navigation.law: expected one of 'pursuit', 'pn', found string 'lqr'"),
+    S("law a number", scenario(navigation={"law": "5"}), "navigation.law: expected one of 'pursuit', 'pn', found 5"),
+    S("navigation gain negative", scenario(navigation={"gain": "-1.0"}), "navigation.gain: expected a number > 0, found -1.0"),
+    S("navigation gain nan", scenario(navigation={"gain": "nan"}), "navigation.gain: expected a finite number, found nan"),
+    S("turn rate zero", scenario(navigation={"max_turn_rate_deg": "0.0"}), "navigation.max_turn_rate_deg: expected a turn rate > 0, found 0.0"),
+    S("turn rate twice", scenario(navigation={"max_turn_rate_deg": "3.0", "max_turn_rate": "0.05"}),
+      "navigation.max_turn_rate: expected one of max_turn_rate (rad) or max_turn_rate_deg, found both"),
+    S("goal tolerance negative", scenario(navigation={"goal_tolerance": "-1.0"}), "navigation.goal_tolerance: expected a number > 0, found -1.0"),
+    S("goal tolerance beyond the goal", scenario(navigation={"goal_tolerance": "1e6"}),
+      "ownship.goal: expected a goal more than goal_tolerance = 1e+06 m from the start, found 20000 m"),
+    S("dt zero", scenario(simulation={"dt": "0.0"}), "simulation.dt: expected a time > 0 s, found 0.0"),
+    S("dt negative", scenario(simulation={"dt": "-0.1"}), "simulation.dt: expected a time > 0 s, found -0.1"),
+    S("dt nan", scenario(simulation={"dt": "nan"}), "simulation.dt: expected a finite number, found nan"),
+    S("dt a string", scenario(simulation={"dt": '"0.1"'}), "simulation.dt: expected a number, found string '0.1'"),
+    S("dt runaway step count", scenario(simulation={"dt": "1e-9"}),
+      "simulation.dt: expected at most 1000000 steps of t_max = 600 s (dt >= 0.0006 s), found 1e-09 s, 6e+11 steps"),
+    S("dt unstable", scenario(simulation={"dt": "5.0"}), "simulation.dt: expected a step of at most 1 s"),
+    S("t_max zero", scenario(simulation={"t_max": "0.0"}), "simulation.t_max: expected a time > 0 s, found 0.0"),
+    S("t_max negative", scenario(simulation={"t_max": "-1.0"}), "simulation.t_max: expected a time > 0 s, found -1.0"),
+    S("t_max inf", scenario(simulation={"t_max": "inf"}), "simulation.t_max: expected a finite number, found inf"),
+    S("t_max beyond the step count", scenario(simulation={"t_max": "1e12"}),
+      "simulation.t_max: expected at most 1e+06 s (1000000 steps of the largest step, 1 s), found 1e+12 s"),
+    R("simulate two files", ["simulate", TOML, TOML], "unrecognized arguments", {"bad.toml": scenario()}),
+]
+
+OPTIMAL_N = [
+    R("optimal-n R_P puts the ownship inside the circle", ["optimal-n", "--case", "I", "--safety-radius", "1e9"],
+      "ownship.position: expected a start outside the safety circle"),
+    R("optimal-n R_P zero", ["optimal-n", "--case", "I", "--safety-radius", "0"], "--safety-radius: expected a safety radius R_P > 0 m"),
+    R("optimal-n R_P nan", ["optimal-n", "--case", "I", "--safety-radius", "nan"], "--safety-radius: expected a finite number"),
+    R("optimal-n unknown case", ["optimal-n", "--case", "IV"], "invalid choice: 'IV'"),
+    R("optimal-n lower-case case", ["optimal-n", "--case", "i"], "invalid choice: 'i'"),
+    R("optimal-n neither case nor file", ["optimal-n"], "one of the arguments --case FILE.toml is required"),
+    R("optimal-n case and file", ["optimal-n", "--case", "I", TOML], "not allowed with argument", {"bad.toml": scenario()}),
+    R("optimal-n K one", ["optimal-n", "--case", "II", "--K", "1"], "--K: expected a cost weight K in [0, 1)"),
+    R("optimal-n K negative", ["optimal-n", "--case", "II", "--K=-1"], "--K: expected a cost weight K in [0, 1)"),
+    R("optimal-n K nan", ["optimal-n", "--case", "II", "--K", "nan"], "--K: expected a finite number, found 'nan'"),
+    R("optimal-n K text", ["optimal-n", "--case", "II", "--K", "half"], "--K: expected a number, found 'half'"),
+    R("optimal-n missing file", ["optimal-n", "{d}/none.toml"], "expected a readable scenario file, found no such file"),
+    R("optimal-n bad file", ["optimal-n", TOML], f"{TOML}: guidance.weight_K: expected a cost weight K in [0, 1)",
+      {"bad.toml": scenario(guidance={"weight_K": "1.5"})}),
+    R("optimal-n file and R_P inside", ["optimal-n", TOML, "--safety-radius", "1e6"],
+      "ownship.position: expected a start outside the safety circle", {"bad.toml": scenario()}),
+]
+
+BATCH = [
+    R("batch 1e12 encounters", ["batch", "--n", "1000000000000", "--seed", "1"],
+      "1000000000000 generated encounters: expected a memory estimate within 80 % of the"),
+    R("batch R_P beyond the generator", ["batch", "--n", "10", "--seed", "1", "--safety-radius", "1e5"],
+      "--safety-radius: expected R_P below 30 km"),
+    R("batch R_P the redraws cannot meet", ["batch", "--n", "10", "--seed", "1", "--safety-radius", "25000"],
+      "after 100 redraws", engine=True),
+    R("batch R_P zero", ["batch", "--n", "10", "--seed", "1", "--safety-radius", "0"], "--safety-radius: expected a safety radius R_P > 0 m"),
+    R("batch R_P nan", ["batch", "--n", "10", "--seed", "1", "--safety-radius", "nan"], "--safety-radius: expected a finite number"),
+    R("batch negative seed", ["batch", "--n", "10", "--seed", "-1"], "--seed: expected a seed, a whole number >= 0, found -1"),
+    R("batch seed text", ["batch", "--n", "10", "--seed", "x"], "--seed: invalid int value: 'x'"),
+    R("batch no seed", ["batch", "--n", "10"], "the following arguments are required: --seed"),
+    R("batch no n", ["batch", "--seed", "1"], "the following arguments are required: --n"),
+    R("batch n zero", ["batch", "--n", "0", "--seed", "1"], "--n: expected a whole number of encounters >= 1, found 0"),
+    R("batch n negative", ["batch", "--n", "-5", "--seed", "1"], "--n: expected a whole number of encounters >= 1, found -5"),
+    R("batch n not whole", ["batch", "--n", "1.5", "--seed", "1"], "invalid int value: '1.5'"),
+    R("batch unknown set", ["batch", "--n", "10", "--seed", "1", "--set", "all"], "invalid choice: 'all'"),
+    R("batch N one", ["batch", "--n", "10", "--seed", "1", "--N", "1"], "--N: expected a navigation constant N > 1"),
+    R("batch K one", ["batch", "--n", "10", "--seed", "1", "--K", "1"], "--K: expected a cost weight K in [0, 1)"),
+    R("batch N and K", ["batch", "--n", "10", "--seed", "1", "--N", "3", "--K", "0.5"], "not allowed with argument"),
+    R("batch out not parquet", ["batch", "--n", "10", "--seed", "1", "--out", "{d}/x.csv"], "--out: expected a file name ending in .parquet"),
+    R("batch out exists", ["batch", "--n", "10", "--seed", "1", "--out", "{d}/old.parquet"],
+      "--out: {d}/old.parquet exists; expected a new file, or --force to overwrite it", {"old.parquet": "earlier\n"}),
+    R("batch out in no folder", ["batch", "--n", "10", "--seed", "1", "--out", "{d}/no/x.parquet"],
+      "--out: expected an existing folder for {d}/no/x.parquet, found no folder {d}/no"),
+]
+
+BENCH = [
+    R("bench 1e12 encounters", ["bench", "--n", "1000000000000"], "1000000000000 generated encounters: expected a memory estimate within 80 % of the"),
+    R("bench too few", ["bench", "--n", "5"], "--n: expected at least 20 encounters"),
+    R("bench zero", ["bench", "--n", "0"], "--n: expected at least 20 encounters, found 0"),
+    R("bench negative", ["bench", "--n", "-100"], "--n: expected at least 20 encounters, found -100"),
+    R("bench text", ["bench", "--n", "many"], "--n: invalid int value: 'many'"),
+    R("bench unknown option", ["bench", "--seed", "1"], "unrecognized arguments: --seed 1"),
+]
+
+CSV = "{d}/tracks.csv"
+CMP = ["compare", "--n", "2", "--methods", "pncag"]
+
+
+def T(id, text, fragment, name="tracks.csv", extra=()) -> Row:
+    """``pncag compare`` on a track file; the fragment follows the file's name."""
+    path = "{d}/" + name
+    return R(f"compare tracks {id}", [*CMP, "--tracks", path, *extra], f"{path}: {fragment}", {name: text})
+
+
+COMPARE = [
+    R("compare 1e12 encounters", ["compare", "--n", "1000000000000", "--methods", "none,pncag"],
+      "1000000000000 generated encounters: expected a memory estimate within 80 % of the"),
+    R("compare R_P beyond the generator", ["compare", "--n", "10", "--methods", "pncag", "--safety-radius", "1e5"],
+      "safety_radius: expected R_P below 30 km"),
+    R("compare n zero", ["compare", "--n", "0"], "--n: expected a whole number of encounters >= 1, found 0"),
+    R("compare n text", ["compare", "--n", "ten"], "--n: invalid int value: 'ten'"),
+    R("compare no methods", ["compare", "--methods", ""], "--methods: expected names among"),
+    R("compare only commas", ["compare", "--methods", ",,"], "--methods: expected names among"),
+    R("compare unknown method", ["compare", "--methods", "pncag,rvo"], "found 'rvo'"),
+    R("compare module:Class not a policy", ["compare", "--methods", "os:path"], "to name a subclass of pncag.policies.Policy"),
+    R("compare module that does not exist", ["compare", "--methods", "no_such_module_x:Policy"], "no_such_module_x"),
+    R("compare a user's method that commands NaN", ["compare", "--n", "2", "--methods", "tests.policies.turn_right:Broken"],
+      "Broken: expected a finite command, found [nan, nan] for encounter 0 at t = "),
+    R("compare negative seed", ["compare", "--n", "10", "--seed", "-1"], "--seed: expected a seed, a whole number >= 0"),
+    R("compare per-track zero", ["compare", "--per-track", "0"], "--per-track: expected a whole number of encounters >= 1"),
+    R("compare per-track beyond the limit", ["compare", "--per-track", "5000"],
+      "--per-track: expected at most 1000 encounters (each is flown by the NumPy loop once per method"),
+    R("compare per-track 1e9", ["compare", "--per-track", "1000000000"], "--per-track: expected at most 1000 encounters"),
+    R("compare max-gap zero", ["compare", "--max-gap", "0"], "--max-gap: expected a time > 0 s, found 0"),
+    R("compare max-gap nan", ["compare", "--max-gap", "nan"], "--max-gap: expected a finite number, found 'nan'"),
+    R("compare accel-limit zero", ["compare", "--accel-limit", "0"], "--accel-limit: expected an acceleration > 0 m/s^2"),
+    R("compare accel-limit negative", ["compare", "--accel-limit", "-9.8"], "--accel-limit: expected an acceleration > 0 m/s^2"),
+    R("compare unknown set", ["compare", "--set", "bogus"], "invalid choice: 'bogus'"),
+    R("compare K nan", ["compare", "--K", "nan"], "--K: expected a finite number, found 'nan'"),
+    R("compare K one", ["compare", "--K", "1"], "--K: expected a cost weight K in [0, 1)"),
+    R("compare N one", ["compare", "--N", "1"], "--N: expected a navigation constant N > 1"),
+    R("compare unknown time unit", ["compare", "--time-unit", "h"], "--time-unit: invalid choice: 'h'"),
+    R("compare tracks missing", ["compare", "--tracks", "{d}/no/such.csv"], "--tracks: expected an ADS-B track file"),
+    R("compare tracks a folder", ["compare", "--tracks", "{d}"], "--tracks: expected an ADS-B track file"),
+    R("compare out is a file", ["compare", "--out", "{d}/results.md"], "--out: expected a folder, found a file {d}/results.md"),
+    T("empty", "", "cannot be read as a table (No columns to parse from file)"),
+    T("header only", TRACK_HEADER + "\n", "expected at least 2 position reports, found an empty table"),
+    T("without latitude", tracks([",".join(r.split(",")[:2] + r.split(",")[3:]) for r in TRACK_ROWS], "timestamp,icao24,longitude"),
+      "column 'latitude' is missing: expected the columns timestamp, icao24, latitude, longitude, found timestamp, icao24, longitude"),
+    T("renamed timestamp", tracks(header="time,icao24,latitude,longitude"),
+      "column 'timestamp' is missing: expected the columns timestamp, icao24, latitude, longitude, found time,"),
+    T("semicolons", tracks([r.replace(",", ";") for r in TRACK_ROWS], TRACK_HEADER.replace(",", ";")),
+      "column 'timestamp' is missing: expected the columns timestamp, icao24, latitude, longitude, found timestamp;icao24"),
+    T("bad timestamp", track_cell(3, 0, "yesterday"), "row 4, column 'timestamp': expected a date and time, found 'yesterday'"),
+    T("empty timestamp", track_cell(3, 0, ""), "row 4, column 'timestamp': expected a value, found an empty cell"),
+    T("empty icao24", track_cell(3, 1, ""), "row 4, column 'icao24': expected a value, found an empty cell"),
+    T("latitude 95", track_cell(5, 2, "95.0"), "row 6, column 'latitude': expected degrees in [-90, 90], found 95.0"),
+    T("latitude text", track_cell(5, 2, "north"), "row 6, column 'latitude': expected degrees in [-90, 90], found 'north'"),
+    T("latitude nan", track_cell(5, 2, "nan"), "row 6, column 'latitude': expected a value, found an empty cell"),
+    T("latitude inf", track_cell(5, 2, "inf"), "row 6, column 'latitude': expected degrees in [-90, 90], found inf"),
+    T("longitude 200", track_cell(5, 3, "200.0"), "row 6, column 'longitude': expected degrees in [-180, 180], found 200.0"),
+    T("longitude -181", track_cell(5, 3, "-181.0"), "row 6, column 'longitude': expected degrees in [-180, 180], found -181.0"),
+    T("duplicate report", tracks(TRACK_ROWS[:10] + [TRACK_ROWS[9]] + TRACK_ROWS[10:]),
+      "row 11, column 'timestamp': expected one report per time along the track of a00000, found 2020-09-09 22:01:30+00:00, "
+      "a duplicate of row 10"),
+    T("contradiction", tracks(TRACK_ROWS[:10] + [TRACK_ROWS[9].replace("37.0090", "37.5000")] + TRACK_ROWS[10:]),
+      "row 11, column 'timestamp': expected one report per time along the track of a00000, found 2020-09-09 22:01:30+00:00, "
+      "a contradiction of (another position at the same time) row 10"),
+    T("gap", tracks(TRACK_ROWS[:20] + TRACK_ROWS[30:]),
+      "row 21, column 'timestamp': expected at most 60 s after the previous report of a00000 (or split the tracks at gaps"),
+    T("gap above --max-gap", tracks(), "row 2, column 'timestamp': expected at most 5 s after the previous report",
+      extra=("--max-gap", "5")),
+    T("teleport", track_cell(30, 2, "40.0"),
+      "row 31, column 'latitude': expected a position within 10000 m/s of the previous report of a00000 (row 30), "
+      "found 32966 m/s over 10 s"),
+    T("one report per aircraft", tracks([TRACK_ROWS[0], TRACK_ROWS[60]]), "expected at least one track of 2 or more reports, found none"),
+    T("tracks too short", tracks(TRACK_ROWS[:5] + TRACK_ROWS[60:65]),
+      "tracks: expected at least one track of 120 s or more (90 s before the encounter and 30 s after), found none among "
+      "2 tracks (the longest lasts 40 s)"),
+    T("binary", b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR" * 10, "cannot be read as a table ('utf-8' codec can't decode byte 0x89"),
+    T("ragged row", tracks(TRACK_ROWS[:3] + [TRACK_ROWS[3] + ",1,2,3"] + TRACK_ROWS[4:]),
+      "cannot be read as a table (Error tokenizing data. C error: Expected 4 fields in line 5, saw 7"),
+    T("short row", tracks(TRACK_ROWS[:3] + ["2020-09-09 22:00:30,a00000"] + TRACK_ROWS[4:]),
+      "row 4, column 'latitude': expected a value, found an empty cell"),
+    T("unknown suffix", tracks(), "expected a .csv, .parquet, .json or .jsonl file (optionally .gz), found 'tracks.txt'",
+      name="tracks.txt"),
+    T("JSON that is not", "{ not json", "cannot be read as a table", name="tracks.json"),
+    T("Parquet that is not", "PAR1 not parquet", "cannot be read as a table", name="tracks.parquet"),
+    T("epoch milliseconds read as seconds", one_aircraft(lambda k: 1599688800000 + 10000 * k),
+      "row 1, column 'timestamp': expected a date from 1970 to 2100, read as epoch seconds (--time-unit), found 1599688800000, which is", extra=("--time-unit", "s")),
+]
+
+SCN = "{d}/bad.scn"
+
+
+def B(id, text, fragment, extra=()) -> Row:
+    """``pncag bluesky`` on a scenario file; the fragment follows the file's name."""
+    return R(f"bluesky {id}", ["bluesky", SCN, *extra], f"{SCN}: {fragment}", {"bad.scn": text})
+
+
+BLUESKY = [
+    R("bluesky missing file", ["bluesky", "{d}/none.scn"], "{d}/none.scn: expected a BlueSky scenario file, found no such file"),
+    R("bluesky no file", ["bluesky"], "the following arguments are required: SCENARIO.scn"),
+    R("bluesky unknown reso", ["bluesky", SCN, "--reso", "orca"], "invalid choice: 'ORCA'", {"bad.scn": scn(AC1, AC2, QUIT)}),
+    R("bluesky negative duration", ["bluesky", SCN, "--duration", "-5"], "--duration: expected a time > 0 s, found -5",
+      {"bad.scn": scn(AC1, AC2, QUIT)}),
+    R("bluesky zero duration", ["bluesky", SCN, "--duration", "0"], "--duration: expected a time > 0 s, found 0",
+      {"bad.scn": scn(AC1, AC2, QUIT)}),
+    R("bluesky nan duration", ["bluesky", SCN, "--duration", "nan"], "--duration: expected a finite number, found 'nan'",
+      {"bad.scn": scn(AC1, AC2, QUIT)}),
+    R("bluesky pairs exist", ["bluesky", SCN, "--pairs", "{d}/results.md"],
+      "--pairs: {d}/results.md exists; expected a new file, or --force to overwrite it", {"bad.scn": scn(AC1, AC2, QUIT)}),
+    R("bluesky pairs in no folder", ["bluesky", SCN, "--pairs", "{d}/no/pairs.csv"],
+      "--pairs: expected an existing folder for {d}/no/pairs.csv", {"bad.scn": scn(AC1, AC2, QUIT)}),
+    B("empty", "", "expected at least two aircraft (CRE commands) for a separation to measure, found 0"),
+    B("comments only", "# nothing\n# here\n", "expected at least two aircraft (CRE commands) for a separation to measure, found 0"),
+    B("one aircraft", scn(AC1, QUIT), "expected at least two aircraft (CRE commands) for a separation to measure, found 1"),
+    B("one aircraft with --json", scn(AC1, QUIT), "expected at least two aircraft", extra=("--json",)),
+    B("binary", b"\x00\x01\xff\xfe" * 20, "expected a text scenario file (BlueSky .scn), found binary data at byte 2"),
+    B("NUL byte", scn(AC1, AC2 + "\0", QUIT), "expected a text scenario file (BlueSky .scn), found a NUL byte"),
+    B("latitude 95", second_aircraft("52.666667", "95.0"), "line 2: CRE AC2: lat: expected a number in [-90, 90], found '95.0'"),
+    B("latitude text", second_aircraft("52.666667", "north"), "line 2: CRE AC2: lat: expected a number, found 'north'"),
+    B("longitude 200", second_aircraft(" 4.0 ", " 200.0 "), "line 2: CRE AC2: lon: expected a number in [-180, 180], found '200.0'"),
+    B("heading text", second_aircraft(" 180 ", " south "), "line 2: CRE AC2: hdg: expected a number, found 'south'"),
+    B("speed abc", second_aircraft(" 280", " abc"), "line 2: CRE AC2: spd: expected a number, found 'abc'"),
+    B("speed negative", second_aircraft(" 280", " -5"), "line 2: CRE AC2: spd: expected a number in [0, 2000], found '-5'"),
+    B("speed nan", second_aircraft(" 280", " nan"), "line 2: CRE AC2: spd: expected a number in [0, 2000], found 'nan'"),
+    B("unknown type", second_aircraft("A320", "XXXX9"),
+      "line 2: CRE AC2: expected an aircraft type of BlueSky's performance model (A320, B744, ...), found 'XXXX9'"),
+    B("too few arguments", scn(AC1, "00:00:00.00>CRE AC2 A320 52.6", QUIT),
+      "line 2: CRE: expected acid, type, lat, lon, hdg, alt, spd, found 3 arguments"),
+    B("no QUIT and no duration", scn(AC1, AC2), "expected a QUIT in the scenario or a --duration, found neither"),
+    B("bad time stamp", scn(AC1, AC2, "xx:yy>HDG AC1 90", QUIT),
+      "line 3: expected a time stamp and a command, hh:mm:ss.ss>COMMAND, found 'xx:yy>HDG AC1 90', which BlueSky would skip"),
+    B("no time stamp", scn(AC1, AC2, "HDG AC1 90 and more", QUIT), "line 3: expected a time stamp and a command"),
+    B("a short line", scn(AC1, AC2, "0:0:0>HDG", QUIT), "line 3: expected a line of at least 10 characters, found '0:0:0>HDG'"),
+    B("unknown command", scn(AC1, AC2, "00:00:01.00>FROBNICATE AC1", QUIT), "BlueSky rejected a command: Unknown command: FROBNICATE"),
+]
+
+BLUESKY_BENCH = [
+    R("bluesky-bench 1e9 aircraft", ["bluesky-bench", "--sizes", "1000000000"],
+      "--sizes: expected at most 10000 aircraft (BlueSky compares every pair of aircraft at each step), found 1000000000"),
+    R("bluesky-bench above the limit", ["bluesky-bench", "--sizes", "500", "20000"], "--sizes: expected at most 10000 aircraft"),
+    R("bluesky-bench one aircraft", ["bluesky-bench", "--sizes", "1"], "--sizes: expected a whole number of aircraft >= 2, found 1"),
+    R("bluesky-bench negative", ["bluesky-bench", "--sizes", "-4"], "--sizes: expected a whole number of aircraft >= 2, found -4"),
+    R("bluesky-bench text", ["bluesky-bench", "--sizes", "many"], "--sizes: invalid int value: 'many'"),
+    R("bluesky-bench no sizes", ["bluesky-bench", "--sizes"], "--sizes: expected at least one argument"),
+    R("bluesky-bench no minutes", ["bluesky-bench", "--minutes", "0"], "--minutes: expected a whole number of minutes >= 1, found 0"),
+    R("bluesky-bench an hour", ["bluesky-bench", "--minutes", "60"], "--minutes: expected at most 59 minutes"),
+    R("bluesky-bench minutes text", ["bluesky-bench", "--minutes", "2.5"], "--minutes: invalid int value: '2.5'"),
+]
+
+TOP = [
+    R("pncag without a command", [], "the following arguments are required: COMMAND"),
+    R("pncag unknown command", ["simulat"], "invalid choice: 'simulat'"),
+    R("pncag unknown option", ["--verbose"], "the following arguments are required: COMMAND"),
+]
+
+#: Every row, by command.
+BY_COMMAND = {
+    "reproduce": REPRODUCE, "simulate": SIMULATE, "optimal-n": OPTIMAL_N, "batch": BATCH, "bench": BENCH,
+    "compare": COMPARE, "bluesky": BLUESKY, "bluesky-bench": BLUESKY_BENCH, "(none)": TOP,
+}
+ROWS = [row for rows in BY_COMMAND.values() for row in rows]
