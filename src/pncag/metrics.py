@@ -9,13 +9,16 @@ Definitions
   :data:`LOS_TOLERANCE` (relative). PNCAG steers the relative path onto the tangent of the safety
   circle, so a resolved encounter grazes ``R_P`` to within about 1e-8 ``R_P`` of discretisation
   error; the tolerance keeps that from counting as a loss.
-* **NMAC** (``nmac``): horizontal separation below 500 ft (:data:`NMAC_DISTANCE`, 152.4 m). The
-  vertical criterion (100 ft) joins when the model becomes 3-D.
-* **DO-365 horizontal well clear** (``well_clear_violation``): RTCA DO-365 with
+* **NMAC** (``nmac``): horizontal separation below 500 ft (:data:`NMAC_DISTANCE`, 152.4 m) and, in 3-D,
+  vertical separation below 100 ft (:data:`NMAC_HEIGHT`) at the same time: the 500 ft by 100 ft cylinder.
+* **Loss of separation in 3-D**: the protection cylinder (``R_P`` horizontally, ``H_P`` vertically) entered
+  by more than :data:`LOS_TOLERANCE` on both axes (:func:`cylinder_entered`).
+* **DO-365 well clear** (``well_clear_violation``): RTCA DO-365 with
   ``DMOD = HMD* = 4000 ft`` and modified tau ``tau* = 35 s``, at every sample. It is violated when the
   range is within DMOD, or when the aircraft are closing with
   ``tau_mod = (r^2 - DMOD^2) / (r . v_rel) <= tau*`` and the predicted horizontal miss distance
-  ``|r x v_rel| / |v_rel| <= HMD*``.
+  ``|r x v_rel| / |v_rel| <= HMD*``; in 3-D also the vertical separation within ``ZTHR = 450 ft``
+  (:data:`ZTHR`; DO-365 Phase 1 has no vertical time threshold, TCOA* = 0).
 * **Rates** come with 95 % Wilson score intervals (:func:`wilson_interval`, from
   :func:`scipy.stats.binomtest`).
 
@@ -35,8 +38,12 @@ __all__ = [
     "HMD_STAR",
     "LOS_TOLERANCE",
     "NMAC_DISTANCE",
+    "NMAC_HEIGHT",
     "TAU_MOD_STAR",
+    "ZTHR",
+    "cylinder_entered",
     "horizontal_well_clear_violation",
+    "well_clear_violation",
     "loss_of_separation",
     "sampled_min_separation",
     "near_mid_air_collision",
@@ -50,6 +57,8 @@ NMAC_DISTANCE = 152.4  # 500 ft
 DMOD = 1219.2  # DO-365: 4000 ft
 HMD_STAR = 1219.2  # DO-365: 4000 ft
 TAU_MOD_STAR = 35.0  # DO-365: 35 s
+NMAC_HEIGHT = 30.48  # 100 ft
+ZTHR = 137.16  # DO-365: 450 ft
 
 
 def sampled_min_separation(r) -> np.ndarray:
@@ -99,6 +108,24 @@ def horizontal_well_clear_violation(r, v_rel) -> np.ndarray:
     # tau_mod = (R^2 - DMOD^2) / (r . v_rel) <= tau*, written without the division; HMD = |r x v_rel| / |v_rel|
     closing = (dot > 0.0) & (R2 - DMOD * DMOD <= TAU_MOD_STAR * dot) & (cross * cross <= HMD_STAR**2 * w2)
     return near | closing
+
+
+def well_clear_violation(r, v_rel) -> np.ndarray:
+    """DO-365 well clear violated, sample by sample: :func:`horizontal_well_clear_violation` on the
+    horizontal components and, for 3-vectors, the vertical separation within :data:`ZTHR`."""
+    r = np.asarray(r, dtype=float)
+    v_rel = np.asarray(v_rel, dtype=float)
+    horizontal = horizontal_well_clear_violation(r[..., :2], v_rel[..., :2])
+    if r.shape[-1] == 3:
+        return horizontal & (np.abs(r[..., 2]) <= ZTHR)
+    return horizontal
+
+
+def cylinder_entered(horizontal, vertical, radius, half_height) -> np.ndarray:
+    """Whether separations ``horizontal`` and ``vertical`` [m] lie inside the cylinder of ``radius`` and
+    ``half_height``, by more than :data:`LOS_TOLERANCE` (relative) on both axes."""
+    inside_h = np.asarray(horizontal) < np.asarray(radius) * (1.0 - LOS_TOLERANCE)
+    return inside_h & (np.abs(np.asarray(vertical)) < np.asarray(half_height) * (1.0 - LOS_TOLERANCE))
 
 
 def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:

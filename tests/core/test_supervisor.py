@@ -66,6 +66,9 @@ def test_batched_episode_start_equals_a_loop(rows, R_P, K):
         for i in range(len(rows)):
             one = start_episode(r[i], v_rel[i], v_T[i], R_P, gain)
             for name in ep._fields:
+                if getattr(ep, name) is None:  # the plane's normal, in 3-D only
+                    assert getattr(one, name) is None
+                    continue
                 assert getattr(one, name)[0] == getattr(ep, name)[i], name
         np.testing.assert_array_equal(ep.theta_0, avoidance_angle(r, R_P, ep.side))
         assert np.all(np.abs(ep.xi_0) <= math.pi)

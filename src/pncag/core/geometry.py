@@ -38,6 +38,8 @@ __all__ = [
     "in_obstacle_cone",
     "closest_approach",
     "avoidance_side",
+    "dot",
+    "norm",
     "avoidance_direction",
     "avoidance_angle",
     "segment_min_distance",
@@ -70,6 +72,17 @@ def perp(a: np.ndarray) -> np.ndarray:
 def norm2(a: np.ndarray) -> np.ndarray:
     """Euclidean norm of planar vectors, shape (...), as ``sqrt(x^2 + y^2)``."""
     return np.sqrt(a[..., 0] * a[..., 0] + a[..., 1] * a[..., 1])
+
+
+def norm(a: np.ndarray) -> np.ndarray:
+    """Euclidean norm over the last axis, any dimension; for planar vectors the same numbers as :func:`norm2`."""
+    a = np.asarray(a, dtype=float)
+    return np.sqrt(np.sum(a * a, axis=-1))
+
+
+def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Dot product over the last axis, any dimension; for planar vectors the same numbers as :func:`dot2`."""
+    return np.sum(np.asarray(a, dtype=float) * np.asarray(b, dtype=float), axis=-1)
 
 
 def wrap_angle(angle: np.ndarray) -> np.ndarray:
@@ -257,7 +270,7 @@ def segment_min_distance(
 
     Parameters
     ----------
-    x0, x0_dot, x1, x1_dot : ndarray, shape (..., 2)
+    x0, x0_dot, x1, x1_dot : ndarray, shape (..., 2) or (..., 3)
         Position relative to the point of interest [m] and its rate [m/s]
         at the start and end of the step.
     h : float
@@ -273,11 +286,11 @@ def segment_min_distance(
     x0, x0_dot, x1, x1_dot = (np.asarray(a, dtype=float) for a in (x0, x0_dot, x1, x1_dot))
     m0 = h * x0_dot
     m1 = h * x1_dot
-    g0 = dot2(x0, m0)
-    g1 = dot2(x1, m1)
+    g0 = dot(x0, m0)
+    g1 = dot(x1, m1)
     interior = (g0 < 0.0) & (g1 > 0.0)
-    d0 = norm2(x0)
-    d1 = norm2(x1)
+    d0 = norm(x0)
+    d1 = norm(x1)
     if not np.any(interior):
         return np.minimum(d0, d1), np.where(d1 < d0, 1.0, 0.0)
     denom = np.where(interior, g0 - g1, -1.0)
@@ -290,13 +303,13 @@ def segment_min_distance(
         x = x0 + sv * (m0 + sv * (c2 + sv * c3))
         dx = m0 + sv * (2.0 * c2 + 3.0 * sv * c3)
         ddx = 2.0 * c2 + 6.0 * sv * c3
-        g = dot2(x, dx)
-        dg = dot2(dx, dx) + dot2(x, ddx)
+        g = dot(x, dx)
+        dg = dot(dx, dx) + dot(x, ddx)
         step = np.where(dg > 0.0, g / np.where(dg > 0.0, dg, 1.0), 0.0)
         s = np.minimum(np.maximum(s - step, 0.0), 1.0)
     sv = s[..., None]
     x_mid = x0 + sv * (m0 + sv * (c2 + sv * c3))
-    d_mid = np.where(interior, norm2(x_mid), np.inf)
+    d_mid = np.where(interior, norm(x_mid), np.inf)
     distance = np.minimum(np.minimum(d0, d1), d_mid)
     fraction = np.where(d_mid <= np.minimum(d0, d1), s, np.where(d1 < d0, 1.0, 0.0))
     return distance, fraction

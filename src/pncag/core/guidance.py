@@ -256,16 +256,18 @@ def avoidance_complete(r: np.ndarray, v_rel: np.ndarray, R_P: np.ndarray) -> np.
     return cond1 & cond2 & cond3
 
 
-def next_mode(mode: np.ndarray, r: np.ndarray, v_rel: np.ndarray, R_P: np.ndarray) -> np.ndarray:
+def next_mode(mode: np.ndarray, r: np.ndarray, v_rel: np.ndarray, R_P: np.ndarray, may_enter=True) -> np.ndarray:
     """Mode transition of Table 1 and sec. 2.2, with hysteresis.
 
     Navigation switches to avoidance when ``v_rel`` enters the obstacle
-    cone; avoidance switches back only when :func:`avoidance_complete`
-    holds. Between the two (``v_rel`` on or just outside the cone edge, the
+    cone (and ``may_enter``: the intruder is seen and the conflict is within
+    the look-ahead time, see :func:`pncag.core.supervisor.transition`);
+    avoidance switches back only when :func:`avoidance_complete` holds.
+    Between the two (``v_rel`` on or just outside the cone edge, the
     obstacle still ahead) the mode is kept, so it never chatters.
     """
     mode = np.asarray(mode)
     avoid = int(Mode.AVOIDANCE)
-    enter = in_obstacle_cone(r, v_rel, R_P)
+    enter = in_obstacle_cone(r, v_rel, R_P) & may_enter
     leave = avoidance_complete(r, v_rel, R_P)
     return np.where(mode == avoid, ~leave, enter).astype(np.int8)

@@ -75,6 +75,8 @@ def navigation_command(
     accel_vec : ndarray, shape (..., 2)
     """
     p, v, goal = (np.asarray(x, dtype=float) for x in (p, v, goal))
+    if v.shape[-1] == 3:
+        return _navigation_command3(p, v, goal, law, gain, max_turn_rate, accel_limit)
     d = goal - p
     speed = norm2(v)
     if law is NavigationLaw.PURSUIT:
@@ -93,3 +95,41 @@ def navigation_command(
         raise InputError(f"unknown navigation law {law!r}")
     accel = saturate(speed * turn, accel_limit)
     return accel, accel[..., None] * perp(v) / np.where(speed > 0.0, speed, 1.0)[..., None]
+
+
+def _navigation_command3(p, v, goal, law, gain, max_turn_rate, accel_limit):
+    """The same laws in 3-D: the velocity turns in the plane of ``v`` and the line to the goal, about
+    ``n = (v x d) / |v x d|``, at the planar rate (``|v x d|`` in place of the planar signed cross product);
+    the acceleration is along ``n x v``. With a goal exactly behind, the turn is the planar one, to the left
+    in the horizontal plane (``n = z`` made normal to ``v``). In a horizontal scene ``n = sign(c) z`` and
+    every number is the planar law's: the magnitude is the same up to the sign, which ``n`` carries.
+
+    Returns the acceleration's magnitude (>= 0, along ``n x v``) and the vector, shape (..., 3).
+    """
+    from .guidance3d import cross3, dot3, norm3
+
+    d = goal - p
+    speed = norm3(v)
+    c = cross3(v, d)
+    c_size = norm3(c)
+    if law is NavigationLaw.PURSUIT:
+        dv = speed * norm3(d)
+        sin_err = c_size / np.where(dv > 0.0, dv, 1.0)
+        ahead = dot3(v, d) >= 0.0
+        demand = np.where(ahead, gain * sin_err, max_turn_rate)
+    elif law is NavigationLaw.PN:
+        d2 = dot3(d, d)
+        demand = gain * c_size / np.where(d2 > 0.0, d2, 1.0)
+    else:  # pragma: no cover - Enum is closed
+        raise InputError(f"unknown navigation law {law!r}")
+    turn = np.minimum(demand, max_turn_rate)
+    # the axis of the turn; a goal on the line of v (ahead: no turn; behind: a left turn)
+    z = np.zeros_like(v)
+    z[..., 2] = 1.0
+    left = z - (dot3(z, v) / np.where(speed > 0.0, speed * speed, 1.0))[..., None] * v
+    left_size = norm3(left)
+    left = np.where((left_size > 0.0)[..., None], left / np.where(left_size > 0.0, left_size, 1.0)[..., None],
+                    np.array([1.0, 0.0, 0.0]))
+    n = np.where((c_size > 0.0)[..., None], c / np.where(c_size > 0.0, c_size, 1.0)[..., None], left)
+    accel = saturate(speed * turn, accel_limit)
+    return accel, accel[..., None] * cross3(n, v) / np.where(speed > 0.0, speed, 1.0)[..., None]

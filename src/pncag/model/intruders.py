@@ -55,9 +55,10 @@ class ConstantVelocityIntruders(IntruderModel):
     velocity: np.ndarray
 
     def __post_init__(self) -> None:
-        position = np.array(check_vectors("intruder position", self.position))
+        position = np.array(check_vectors("intruder position", self.position, dims=(2, 3)))
         object.__setattr__(self, "position", position)
-        object.__setattr__(self, "velocity", np.array(check_vectors("intruder velocity", self.velocity, len(position))))
+        object.__setattr__(self, "velocity", np.array(check_vectors("intruder velocity", self.velocity, len(position),
+                                                                   dims=(position.shape[1],))))
 
     def __len__(self) -> int:
         return len(self.position)
@@ -80,7 +81,7 @@ class RecordedIntruders(IntruderModel):
     ----------
     tracks : sequence of (times, positions)
         For each intruder, strictly increasing times [s] (at least 2) and
-        east-north positions (n, 2) [m]; times are on the simulation clock,
+        east-north(-up) positions (n, 2) or (n, 3) [m]; times are on the simulation clock,
         so ``t = 0`` is the start of the run.
 
     Notes
@@ -91,13 +92,15 @@ class RecordedIntruders(IntruderModel):
 
     def __init__(self, tracks) -> None:
         breaks, coefs = [], []
+        D = None
         for i, (times, positions) in enumerate(tracks):
             times = np.asarray(times, dtype=float)
             positions = np.asarray(positions, dtype=float)
-            if times.ndim != 1 or len(times) < 2 or positions.shape != (len(times), 2):
+            D = positions.shape[-1] if D is None and positions.ndim == 2 else D
+            if times.ndim != 1 or len(times) < 2 or positions.shape != (len(times), D) or D not in (2, 3):
                 raise InputError(
-                    f"track {i}: expected n >= 2 times and positions of shape (n, 2), "
-                    f"found {times.shape} and {positions.shape}"
+                    f"track {i}: expected n >= 2 times and positions of shape (n, 2) or (n, 3), the same for "
+                    f"every track, found {times.shape} and {positions.shape}"
                 )
             if not (np.all(np.isfinite(times)) and np.all(np.isfinite(positions))):
                 raise InputError(f"track {i}: expected finite times and positions, found NaN or inf")
@@ -111,7 +114,7 @@ class RecordedIntruders(IntruderModel):
         M = len(breaks)
         K = max(len(x) for x in breaks)
         self._x = np.full((M, K), np.inf)
-        self._c = np.zeros((M, K - 1, 4, 2))
+        self._c = np.zeros((M, K - 1, 4, D))
         self._n = np.array([len(x) for x in breaks])
         for i, (x, c) in enumerate(zip(breaks, coefs)):
             self._x[i, : len(x)] = x
@@ -127,7 +130,7 @@ class RecordedIntruders(IntruderModel):
         rows = np.arange(len(self._x))
         piece = np.clip((self._x <= tc[:, None]).sum(axis=1) - 1, 0, self._n - 2)
         s = (tc - self._x[rows, piece])[:, None]
-        c = self._c[rows, piece]  # (M, 4, 2)
+        c = self._c[rows, piece]  # (M, 4, D)
         p = ((c[:, 0] * s + c[:, 1]) * s + c[:, 2]) * s + c[:, 3]
         v = (3.0 * c[:, 0] * s + 2.0 * c[:, 1]) * s + c[:, 2]
         return p + v * (t - tc)[:, None], v

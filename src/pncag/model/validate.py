@@ -85,12 +85,13 @@ def check_per_encounter(name: str, value, M: int, check, expected: str) -> np.nd
     return arr
 
 
-def check_vectors(name: str, value, M: int | None = None) -> np.ndarray:
-    """``value`` as a contiguous float array of shape (M, 2) (any M if None), or a ValueError naming
-    ``name``, the shape expected and found, or the first row that is not finite."""
+def check_vectors(name: str, value, M: int | None = None, dims: tuple[int, ...] = (2,)) -> np.ndarray:
+    """``value`` as a contiguous float array of shape (M, D), D in ``dims`` (any M if None), or a ValueError
+    naming ``name``, the shape expected and found, or the first row that is not finite."""
     arr = np.asarray(value, dtype=float)
-    if arr.ndim != 2 or arr.shape[1] != 2 or (M is not None and arr.shape[0] != M):
-        want = f"({M}, 2)" if M is not None else "(M, 2)"
+    if arr.ndim != 2 or arr.shape[1] not in dims or (M is not None and arr.shape[0] != M):
+        rows = M if M is not None else "M"
+        want = " or ".join(f"({rows}, {d})" for d in dims)
         raise InputError(f"{name}: expected an array of shape {want}, found shape {arr.shape}")
     bad = ~np.isfinite(arr).all(axis=1)
     if bad.any():

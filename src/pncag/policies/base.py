@@ -39,7 +39,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..core.errors import InputError
-from ..core.geometry import norm2
+from ..core.geometry import norm
 from ..model import NavigationConfig, check_positive
 
 __all__ = [
@@ -51,6 +51,7 @@ __all__ = [
     "PolicyContext",
     "clip_norm",
     "clip_speed",
+    "vertical_limits",
 ]
 
 STANDARD_GRAVITY = 9.80665
@@ -73,12 +74,18 @@ class AircraftLimits:
         leave it, for every method. ``0`` and ``inf`` for none.
     tracking_time_constant : float
         ``tau`` [s] of the velocity tracker. Default 2 s.
+    vertical_speed_limit, vertical_accel_limit : float
+        In 3-D: bounds on ``|v_z|`` [m/s] and ``|a_z|`` [m/s^2]; ``inf`` (the default) for none. At the
+        vertical-speed bound the part of ``a_z`` that would exceed it is removed, as the speed envelope does
+        along the track. :meth:`small_uav` and :meth:`transport` give documented values.
     """
 
     accel_limit: float = STANDARD_GRAVITY
     min_speed_ratio: float = 0.7
     max_speed_ratio: float = 1.3
     tracking_time_constant: float = 2.0
+    vertical_speed_limit: float = math.inf
+    vertical_accel_limit: float = math.inf
 
     def __post_init__(self) -> None:
         a = np.asarray(self.accel_limit, dtype=float)
@@ -91,6 +98,11 @@ class AircraftLimits:
             if math.isnan(value) or value < 0.0:
                 raise InputError(f"{name}: expected a number >= 0, found {value!r}")
             object.__setattr__(self, name, value)
+        for name in ("vertical_speed_limit", "vertical_accel_limit"):
+            value = float(getattr(self, name))
+            if math.isnan(value) or value <= 0.0:
+                raise InputError(f"{name}: expected a number > 0 (inf for none), found {value!r}")
+            object.__setattr__(self, name, value)
         if not self.min_speed_ratio <= 1.0 <= self.max_speed_ratio:
             raise InputError(
                 "min_speed_ratio, max_speed_ratio: expected min <= 1 <= max, found "
@@ -102,6 +114,18 @@ class AircraftLimits:
     def none(cls, accel_limit=math.inf) -> "AircraftLimits":
         """The paper's aircraft: no speed envelope, and no acceleration limit unless one is given."""
         return cls(accel_limit=accel_limit, min_speed_ratio=0.0, max_speed_ratio=math.inf)
+
+    @classmethod
+    def small_uav(cls) -> "AircraftLimits":
+        """A small multirotor or fixed-wing UAV: 0.5 g in total, climb and descent at most 5 m/s
+        (about 1,000 fpm) with 2.5 m/s^2 (a quarter g) vertically."""
+        return cls(accel_limit=0.5 * STANDARD_GRAVITY, vertical_speed_limit=5.0, vertical_accel_limit=2.5)
+
+    @classmethod
+    def transport(cls) -> "AircraftLimits":
+        """A transport aircraft flying a resolution as TCAS II assumes its pilot does: 0.25 g vertically to
+        1,500 fpm (7.62 m/s), and 1 g in total (a 45 degree banked turn)."""
+        return cls(vertical_speed_limit=7.62, vertical_accel_limit=0.25 * STANDARD_GRAVITY)
 
 
 class CommandKind(str, Enum):
@@ -117,7 +141,7 @@ class PolicyContext:
 
     Attributes
     ----------
-    goal : ndarray, shape (M, 2)
+    goal : ndarray, shape (M, 2) or (M, 3)
     safety_radius : ndarray, shape (M,)
         ``R_P`` [m].
     nominal_speed : ndarray, shape (M,)
@@ -126,6 +150,9 @@ class PolicyContext:
     navigation : NavigationConfig
     dt : float
         Decision (integration) step [s].
+    half_height : ndarray, shape (M,), or None
+        In 3-D, the half-height ``H_P`` [m] of the protection cylinder of radius ``safety_radius``; None
+        for a sphere of that radius (and in 2-D).
     """
 
     goal: np.ndarray
@@ -134,6 +161,7 @@ class PolicyContext:
     limits: AircraftLimits
     navigation: NavigationConfig
     dt: float
+    half_height: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.goal)
@@ -154,7 +182,7 @@ class PolicyContext:
     def preferred_velocity(self, p: np.ndarray) -> np.ndarray:
         """Nominal speed straight at the goal, shape (M, 2); zero at the goal itself."""
         d = self.goal - p
-        dist = norm2(d)
+        dist = norm(d)
         return d * (self.nominal_speed / np.where(dist > 0.0, dist, np.inf))[:, None]
 
 
@@ -178,6 +206,8 @@ class Policy(ABC):
 
     name: ClassVar[str]
     commands: ClassVar[CommandKind]
+    #: The dimensions the method flies: 2 (planar) and, where it has a 3-D form, 3.
+    dimensions: ClassVar[tuple[int, ...]] = (2,)
     context: PolicyContext
 
     def reset(self, context: PolicyContext) -> None:
@@ -213,16 +243,29 @@ class Policy(ABC):
 
 
 def clip_norm(a: np.ndarray, limit: float) -> np.ndarray:
-    """Scale the vectors ``a`` (M, 2) whose norm exceeds ``limit`` back onto it; others are untouched."""
-    n = norm2(a)
+    """Scale the vectors ``a`` (M, 2) or (M, 3) whose norm exceeds ``limit`` back onto it; others are untouched."""
+    n = norm(a)
     scale = np.where(n > limit, limit / np.where(n > 0.0, n, 1.0), 1.0)
     return a * scale[:, None]
 
 
 def clip_speed(v: np.ndarray, v_min: np.ndarray, v_max: np.ndarray, fallback: np.ndarray) -> np.ndarray:
     """Clip the speed of ``v`` (M, 2) to ``[v_min, v_max]``; a zero ``v`` takes the direction of ``fallback``."""
-    s = norm2(v)
+    s = norm(v)
     direction = np.where((s > 0.0)[:, None], v, fallback)
-    ds = norm2(direction)
+    ds = norm(direction)
     target = np.clip(s, v_min, v_max)
     return direction * (target / np.where(ds > 0.0, ds, 1.0))[:, None]
+
+
+def vertical_limits(v: np.ndarray, a: np.ndarray, limits: AircraftLimits) -> np.ndarray:
+    """``a`` (M, 3) with ``|a_z|`` clipped to the vertical acceleration limit, and without the part of
+    ``a_z`` that would take ``|v_z|`` beyond the vertical speed limit (unchanged in 2-D, or without limits)."""
+    if a.shape[-1] != 3 or (math.isinf(limits.vertical_speed_limit) and math.isinf(limits.vertical_accel_limit)):
+        return a
+    az = np.clip(a[:, 2], -limits.vertical_accel_limit, limits.vertical_accel_limit)
+    vz = v[:, 2]
+    blocked = ((vz >= limits.vertical_speed_limit) & (az > 0.0)) | ((vz <= -limits.vertical_speed_limit) & (az < 0.0))
+    out = a.copy()
+    out[:, 2] = np.where(blocked, 0.0, az)
+    return out

@@ -25,27 +25,48 @@ counts those episodes.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..core.errors import InputError
 from ..core.gains import DirectOptimalGain, FixedGain, Gain, PaperOptimalGain
 from ..core.guidance import Mode, pncag_command
+from ..core.guidance3d import CYLINDER_MARGIN, ProtectionVolume, cylinder_conflict, from_sphere, pncag_command3, to_sphere
 from ..core.supervisor import start_episode, transition
-from .base import CommandKind, Decision, Policy
+from ..model.validate import check_positive
+from .base import CommandKind, Decision, Policy, clip_norm
 
-__all__ = ["PNCAGPolicy"]
+__all__ = ["PLANES", "PNCAGPolicy"]
 
 _AVOID = int(Mode.AVOIDANCE)
+#: Where the 3-D resolution may act: in any direction, or in the horizontal plane only.
+PLANES = ("any", "horizontal")
 _NAMES = {FixedGain: "pncag", PaperOptimalGain: "pncag-optimal", DirectOptimalGain: "pncag-direct"}
 
 
 class PNCAGPolicy(Policy):
-    """PNCAG with a fixed, paper-optimal or directly optimal navigation constant.
+    """PNCAG with a fixed, paper-optimal or directly optimal navigation constant, in 2-D or 3-D.
 
     Parameters
     ----------
     gain : FixedGain, PaperOptimalGain or DirectOptimalGain, or a list of them
         The navigation constant (default ``FixedGain(3)``), for all encounters or one per encounter.
+    detection_range : float
+        Range [m] within which the intruder is seen; avoidance starts only there (default: any range,
+        the paper's).
+    look_ahead : float
+        Avoidance starts only for a conflict whose straight-line closest approach is at most this many
+        seconds ahead (default: any, the paper's).
+    margin : float, optional
+        In 3-D, ``k`` of the ellipsoid the law steers around (:class:`~pncag.core.guidance3d.ProtectionVolume`):
+        default :data:`~pncag.core.guidance3d.CYLINDER_MARGIN` for a cylinder (the context's
+        ``half_height``), 1 for a sphere.
+    plane : {"any", "horizontal"}
+        In 3-D, ``"horizontal"`` confines the resolution to the horizontal plane: a conflict of the
+        cylinder (:func:`~pncag.core.guidance3d.cylinder_conflict`; of the sphere's radius and half-height
+        ``R_P`` without a cylinder) starts it, and the planar law flies the horizontal components around
+        the circle of ``R_P``, without a vertical command.
 
     Attributes
     ----------
@@ -55,8 +76,10 @@ class PNCAGPolicy(Policy):
     """
 
     commands = CommandKind.ACCELERATION
+    dimensions = (2, 3)
 
-    def __init__(self, gain: Gain | list[Gain] | None = None):
+    def __init__(self, gain: Gain | list[Gain] | None = None, *, detection_range: float = math.inf,
+                 look_ahead: float = math.inf, margin: float | None = None, plane: str = "any"):
         gain = FixedGain() if gain is None else gain
         gains = list(gain) if isinstance(gain, (list, tuple)) else [gain]
         for g in gains:
@@ -66,6 +89,16 @@ class PNCAGPolicy(Policy):
                 )
         self.gain = gain
         self.name = _NAMES[type(gains[0])] if len({type(g) for g in gains}) == 1 else "pncag-mixed"
+        self.detection_range = check_positive("detection_range", detection_range, "a range > 0 m (inf for any)") \
+            if not math.isinf(detection_range) else math.inf
+        self.look_ahead = check_positive("look_ahead", look_ahead, "a time > 0 s (inf for any)") \
+            if not math.isinf(look_ahead) else math.inf
+        if margin is not None:
+            check_positive("margin", margin, "a margin k > 0")
+        self.margin = margin
+        if plane not in PLANES:
+            raise InputError(f"plane: expected one of {', '.join(PLANES)}, found {plane!r}")
+        self.plane = plane
 
     def __repr__(self) -> str:
         return f"PNCAGPolicy({self.gain!r})"
@@ -75,23 +108,49 @@ class PNCAGPolicy(Policy):
         M = len(context)
         self.mode = np.zeros(M, dtype=np.int8)
         self.side = -np.ones(M)
+        self.normal = np.tile([0.0, 0.0, -1.0], (M, 1))
         self.N = np.full(M, np.nan)
         self.first_N = np.full(M, np.nan)
         self.xi_0 = np.full(M, np.nan)
         self.episode_fallbacks = np.zeros(M, dtype=int)
         if isinstance(self.gain, (list, tuple)) and len(self.gain) != M:
             raise InputError(f"gain: expected one gain or {M}, one per encounter, found {len(self.gain)}")
+        H = context.half_height
+        R = context.safety_radius
+        if H is None:
+            self.volume = ProtectionVolume.sphere(R)
+        else:
+            self.volume = ProtectionVolume(R, H, CYLINDER_MARGIN if self.margin is None else self.margin)
+
+    def _planar(self, x: np.ndarray) -> bool:
+        return x.shape[1] == 2 or self.plane == "horizontal"
 
     def decide(self, t, p, v, p_T, v_T, active) -> Decision:
         r = p_T - p
         v_rel = v - v_T
         R_P = self.context.safety_radius
-        new_mode, entering, _ = transition(self.mode, r, v_rel, R_P, active)
+        gate = dict(detection_range=self.detection_range, look_ahead=self.look_ahead)
+        if r.shape[1] == 3 and self.plane == "horizontal":
+            # a conflict of the cylinder starts it; the planar law resolves it in the horizontal plane
+            conflict = cylinder_conflict(r, v_rel, R_P, self.volume.half_height)
+            new_mode, entering, _ = transition(self.mode, r[:, :2], v_rel[:, :2], R_P, active, may_enter=conflict,
+                                               **gate)
+            r, v_rel, v_T = r[:, :2], v_rel[:, :2], v_T[:, :2]
+        else:
+            new_mode, entering, _ = transition(self.mode, r, v_rel, R_P, active, volume=self.volume, **gate)
         if entering.any():
             idx = np.flatnonzero(entering)
             gains = [self.gain[i] for i in idx] if isinstance(self.gain, (list, tuple)) else self.gain
-            ep = start_episode(r[idx], v_rel[idx], v_T[idx], np.broadcast_to(R_P, entering.shape)[idx], gains)
+            R_idx = np.broadcast_to(R_P, entering.shape)[idx]
+            volume = None
+            if r.shape[1] == 3:
+                H = self.volume.half_height
+                volume = ProtectionVolume(R_idx, np.broadcast_to(H, entering.shape)[idx],
+                                          np.broadcast_to(self.volume.margin, entering.shape)[idx])
+            ep = start_episode(r[idx], v_rel[idx], v_T[idx], R_idx, gains, volume)
             self.side[idx] = ep.side
+            if ep.normal is not None:
+                self.normal[idx] = ep.normal
             self.N[idx] = ep.nav_constant
             self.episode_fallbacks[idx] += ep.fallback
             fresh = np.isnan(self.first_N[idx])
@@ -110,9 +169,22 @@ class PNCAGPolicy(Policy):
 
     def command(self, p, v, p_T, v_T, a_nav):
         avoid = self.mode == _AVOID
-        cmd = pncag_command(p_T - p, v - v_T, self.context.safety_radius, np.where(avoid, self.N, 2.0), self.side,
-                            self.context.dt, self.context.accel_limit)
-        return cmd.accel_vec, np.where(avoid, np.abs(cmd.theta_dot), 0.0)
+        N = np.where(avoid, self.N, 2.0)
+        ctx = self.context
+        r, v_rel = p_T - p, v - v_T
+        if self._planar(r):
+            cmd = pncag_command(r[:, :2], v_rel[:, :2], ctx.safety_radius, N, self.side, ctx.dt, ctx.accel_limit)
+            a = cmd.accel_vec
+            if r.shape[1] == 3:
+                a = np.concatenate([a, np.zeros((len(a), 1))], axis=1)
+            return a, np.where(avoid, np.abs(cmd.theta_dot), 0.0)
+        vol = self.volume
+        sphere = np.all(np.asarray(vol.half_height) == np.asarray(vol.radius))
+        # in the sphere's frame; an ellipsoid maps the command back, and |a| is saturated there
+        cmd = pncag_command3(to_sphere(r, vol), to_sphere(v_rel, vol), vol.sphere_radius, N, self.normal, ctx.dt,
+                             ctx.accel_limit if sphere else None)
+        a = cmd.accel_vec if sphere else clip_norm(from_sphere(cmd.accel_vec, vol), ctx.accel_limit)
+        return a, np.where(avoid, np.abs(cmd.theta_dot), 0.0)
 
     def summary(self) -> dict[str, np.ndarray]:
         return {"nav_constant": self.first_N, "xi_0": self.xi_0, "gain_fallbacks": self.episode_fallbacks}

@@ -31,7 +31,8 @@ import numpy as np
 from ..core.errors import InputError
 from ..model.validate import check_count, check_memory_need
 
-__all__ = ["EncounterSet", "GeneratedEncounters", "check_generator_options", "generate_encounters"]
+__all__ = ["EncounterSet", "GeneratedEncounters", "check_generator_options", "generate_encounters",
+           "generate_encounters_3d"]
 
 
 class EncounterSet(str, Enum):
@@ -51,7 +52,8 @@ _MAX_SAFETY_RADIUS = 0.5 * 120.0 * 500.0
 
 @dataclass(frozen=True)
 class GeneratedEncounters:
-    """Arrays of shape (n, 2) for the states and (n,) for the parameters."""
+    """Arrays of shape (n, 2), or (n, 3) from :func:`generate_encounters_3d`, for the states and (n,) for the
+    parameters (``vmd`` and the vertical speeds in 3-D only)."""
 
     ownship_position: np.ndarray
     ownship_velocity: np.ndarray
@@ -63,6 +65,9 @@ class GeneratedEncounters:
     ownship_speed: np.ndarray
     intruder_speed: np.ndarray
     relative_heading: np.ndarray
+    vmd: np.ndarray | None = None
+    ownship_vertical_speed: np.ndarray | None = None
+    intruder_vertical_speed: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.hmd)
@@ -158,4 +163,59 @@ def generate_encounters(
         ownship_speed=v,
         intruder_speed=vT,
         relative_heading=rel,
+    )
+
+
+#: Largest vertical speed of the 3-D draws [m/s]: 2,000 fpm, a brisk climb or descent of a transport.
+MAX_VERTICAL_SPEED = 10.16
+
+
+def generate_encounters_3d(
+    n: int,
+    rng: np.random.Generator,
+    encounter_set: EncounterSet | str = EncounterSet.CONFLICTS,
+    safety_radius: float = 1000.0,
+    half_height: float | None = None,
+) -> GeneratedEncounters:
+    """Seeded random encounters in 3-D (z up): the planar draws of :func:`generate_encounters`, then, for
+    each, a vertical miss distance at the horizontal closest approach and a climb or descent rate of each
+    aircraft.
+
+    ============================  ==========================================
+    vertical miss distance (VMD)  set ``conflicts``: -H_P - H_P; ``mixed``: -4 H_P - 4 H_P
+    vertical speeds               -10.16 - 10.16 m/s (2,000 fpm), each aircraft
+    ============================  ==========================================
+
+    ``half_height`` is ``H_P`` [m] (default ``R_P``, a sphere). The ownship starts at the origin, the intruder
+    where it must be for a straight-line encounter with that HMD and VMD, and the goal lies on the ownship's
+    3-D course twice as far as its position at the closest approach. In a ``conflicts`` set every encounter
+    enters the cylinder of ``R_P`` and ``H_P`` unless avoided. The planar draws come first, from the same
+    ``rng``, so the horizontal geometry is the one the same seed gives in 2-D.
+    """
+    g = generate_encounters(n, rng, encounter_set, safety_radius)
+    H = float(safety_radius if half_height is None else half_height)
+    if not (np.isfinite(H) and H > 0):
+        raise InputError(f"half_height: expected a number > 0 m, found {half_height!r}")
+    span = _HMD_SPAN[EncounterSet(encounter_set)] * H
+    vmd = rng.uniform(-span, span, n)
+    vz = rng.uniform(-MAX_VERTICAL_SPEED, MAX_VERTICAL_SPEED, n)
+    vzT = rng.uniform(-MAX_VERTICAL_SPEED, MAX_VERTICAL_SPEED, n)
+    own_v = np.column_stack([g.ownship_velocity, vz])
+    int_v = np.column_stack([g.intruder_velocity, vzT])
+    # the intruder is vmd above the ownship at t_cpa: z_T(0) = vmd - (vz_T - vz) t_cpa
+    z0 = vmd - (vzT - vz) * g.t_cpa
+    return GeneratedEncounters(
+        ownship_position=np.zeros((n, 3)),
+        ownship_velocity=own_v,
+        goal=2.0 * g.t_cpa[:, None] * own_v,
+        intruder_position=np.column_stack([g.intruder_position, z0]),
+        intruder_velocity=int_v,
+        hmd=g.hmd,
+        t_cpa=g.t_cpa,
+        ownship_speed=np.sqrt(g.ownship_speed**2 + vz**2),
+        intruder_speed=np.sqrt(g.intruder_speed**2 + vzT**2),
+        relative_heading=g.relative_heading,
+        vmd=vmd,
+        ownship_vertical_speed=vz,
+        intruder_vertical_speed=vzT,
     )

@@ -36,12 +36,13 @@ from typing import Callable
 import numpy as np
 
 from ..core.errors import InputError
-from ..core.geometry import cross2, norm2, segment_min_distance
+from ..core.geometry import cross2, dot, norm, segment_min_distance
+from ..core.guidance3d import cross3, norm3
 from ..core.navigation import navigation_command
-from ..metrics import horizontal_well_clear_violation
+from ..metrics import NMAC_DISTANCE, NMAC_HEIGHT, cylinder_entered, loss_of_separation, well_clear_violation
 from ..model import NavigationConfig, SimulationConfig, check_per_encounter, check_vectors
 from ..model.intruders import ConstantVelocityIntruders, IntruderModel
-from ..policies.base import AircraftLimits, CommandKind, Policy, PolicyContext, clip_norm, clip_speed
+from ..policies.base import AircraftLimits, CommandKind, Policy, PolicyContext, clip_norm, clip_speed, vertical_limits
 from .result import SimulationResult, Trajectories
 
 __all__ = ["simulate", "speed_envelope", "step_closest_approach"]
@@ -52,9 +53,9 @@ def speed_envelope(v: np.ndarray, a: np.ndarray, v_min: np.ndarray, v_max: np.nd
     At or above ``v_max`` the aircraft cannot speed up, at or below ``v_min``
     it cannot slow down; turning is always possible.
     """
-    speed = norm2(v)
+    speed = norm(v)
     u = v / np.where(speed > 0.0, speed, 1.0)[:, None]
-    a_t = a[:, 0] * u[:, 0] + a[:, 1] * u[:, 1]
+    a_t = dot(a, u)
     blocked = ((speed >= v_max) & (a_t > 0.0)) | ((speed <= v_min) & (a_t < 0.0))
     return a - np.where(blocked, a_t, 0.0)[:, None] * u
 
@@ -80,9 +81,19 @@ def step_closest_approach(active, t, h, start, end, goal, goal_tolerance, min_se
 
 
 def _signed(a_vec: np.ndarray, along: np.ndarray) -> np.ndarray:
-    """Component of ``a_vec`` along the counter-clockwise normal of ``along`` (both (M, 2))."""
-    n = norm2(along)
-    return cross2(along, a_vec) / np.where(n > 0.0, n, 1.0)
+    """Component of ``a_vec`` along the counter-clockwise normal of ``along`` (both (M, 2)); in 3-D the size
+    of its component normal to ``along``."""
+    n = norm(along)
+    c = cross2(along, a_vec) if along.shape[1] == 2 else norm3(cross3(along, a_vec))
+    return c / np.where(n > 0.0, n, 1.0)
+
+
+def _hermite(x0, m0, x1, m1, s):
+    """The cubic Hermite interpolant of one step at fractions ``s`` (M,), with ``m = h dx/dt``."""
+    sv = np.asarray(s)[..., None]
+    c2 = 3.0 * (x1 - x0) - 2.0 * m0 - m1
+    c3 = 2.0 * (x0 - x1) + m0 + m1
+    return x0 + sv * (m0 + sv * (c2 + sv * c3))
 
 
 def simulate(
@@ -93,6 +104,7 @@ def simulate(
     intruders: IntruderModel | tuple,
     *,
     safety_radius: float | np.ndarray = 1000.0,
+    half_height: float | np.ndarray | None = None,
     limits: AircraftLimits | None = None,
     navigation: NavigationConfig | None = None,
     simulation: SimulationConfig | None = None,
@@ -106,12 +118,15 @@ def simulate(
     ----------
     policy : Policy
         It is reset at the start.
-    ownship_position, ownship_velocity, goal : array_like, shape (M, 2)
-        Initial ownship states [m, m/s] and goals [m]. Every speed must be > 0.
+    ownship_position, ownship_velocity, goal : array_like, shape (M, 2) or (M, 3)
+        Initial ownship states [m, m/s] and goals [m]; in 3-D, z is up. Every speed must be > 0.
     intruders : IntruderModel or (positions, velocities)
-        A pair of (M, 2) arrays means constant-velocity intruders.
+        A pair of (M, 2) or (M, 3) arrays means constant-velocity intruders.
     safety_radius : float or ndarray (M,)
-        ``R_P`` [m].
+        ``R_P`` [m]: the circle (2-D), the horizontal radius of the protection cylinder (3-D).
+    half_height : float or ndarray (M,), optional
+        In 3-D, ``H_P`` [m] of the protection cylinder; default: a sphere of radius ``R_P`` (the paper's
+        circle in every plane), and the cylinder of ``R_P`` and ``H_P = R_P`` for the metrics.
     limits : AircraftLimits, optional
         Default :meth:`AircraftLimits.none` (the paper's aircraft).
     navigation, simulation : optional
@@ -128,21 +143,30 @@ def simulate(
     SimulationResult
         ``simulate(...)`` on a batch equals a loop of single calls, row by row.
     """
-    p = check_vectors("ownship_position", ownship_position)
-    M = len(p)
+    p = check_vectors("ownship_position", ownship_position, dims=(2, 3))
+    M, D = p.shape
     if M == 0:
         raise InputError("ownship_position: expected at least one encounter, found none")
-    v = check_vectors("ownship_velocity", ownship_velocity, M)
-    goal = check_vectors("goal", goal, M)
+    v = check_vectors("ownship_velocity", ownship_velocity, M, dims=(D,))
+    goal = check_vectors("goal", goal, M, dims=(D,))
+    if D not in policy.dimensions:
+        raise InputError(f"{policy.name}: expected a scene in {' or '.join(f'{d}-D' for d in policy.dimensions)} "
+                         f"(the method has no {D}-D form), found a {D}-D one")
     if not isinstance(intruders, IntruderModel):
         intruders = ConstantVelocityIntruders(*intruders)
     if len(intruders) != M:
         raise InputError(f"intruders: expected {M} intruders, one per ownship, found {len(intruders)}")
-    speed0 = norm2(v)
+    speed0 = norm(v)
     if np.any(speed0 <= 0.0):
         raise InputError(f"ownship_velocity: expected speeds > 0, found 0 in row {int(np.argmin(speed0))}")
     R_P = check_per_encounter("safety_radius", safety_radius, M, lambda a: np.isfinite(a) & (a > 0),
                               "a safety radius > 0 m")
+    H_P = None
+    if half_height is not None:
+        if D != 3:
+            raise InputError("half_height: expected none in a 2-D scene (a protection cylinder is 3-D), found one")
+        H_P = check_per_encounter("half_height", half_height, M, lambda a: np.isfinite(a) & (a > 0),
+                                  "a half-height > 0 m")
     limits = AircraftLimits.none() if limits is None else limits
     a_lim = np.asarray(limits.accel_limit, dtype=float)
     if a_lim.ndim == 1 and a_lim.size != M:
@@ -153,7 +177,7 @@ def simulate(
     dt = simulation.dt
     tau = limits.tracking_time_constant
     ctx = PolicyContext(goal=goal, safety_radius=R_P, nominal_speed=speed0, limits=limits, navigation=navigation,
-                        dt=dt)
+                        dt=dt, half_height=H_P)
     policy.reset(ctx)
     kind = policy.commands
     v_lo, v_hi = ctx.min_speed, ctx.max_speed
@@ -162,7 +186,13 @@ def simulate(
 
     start = p.copy()
     course = goal - start
-    course_len = norm2(course)
+    course_len = norm(course)
+    if D == 3:  # the metrics' volumes: protection (the cylinder R_P, H_P, or the sphere R_P) and NMAC
+        H_metric = R_P if H_P is None else H_P
+        min_h = np.full(M, np.inf)
+        z_at_min = np.zeros(M)
+        cyl_los = np.zeros(M, dtype=bool)
+        cyl_nmac = np.zeros(M, dtype=bool)
     active = np.ones(M, dtype=bool)
     resolving = np.zeros(M, dtype=bool)
     min_sep = np.full(M, np.inf)
@@ -191,7 +221,7 @@ def simulate(
             a_track = (ctx.preferred_velocity(ps) - vs) / tau
             a_nav = np.where(np.isfinite(a_nav), a_nav, a_track)
         if not resolving.any():
-            return clip_norm(a_nav, a_max), None
+            return vertical_limits(vs, clip_norm(a_nav, a_max), limits), None
         rate = None
         if kind is CommandKind.ACCELERATION:
             t0 = time.perf_counter()
@@ -205,7 +235,8 @@ def simulate(
             raise InputError(f"{type(policy).__name__}: expected a finite command, found {a_res[i].tolist()} for "
                              f"encounter {i} at t = {t:g} s")
         a = clip_norm(np.where(resolving[:, None], a_res, a_nav), a_max)
-        return (speed_envelope(vs, a, v_lo, v_hi) if envelope else a), rate
+        a = speed_envelope(vs, a, v_lo, v_hi) if envelope else a
+        return vertical_limits(vs, a, limits), rate
 
     n_steps = int(math.ceil(simulation.t_max / dt - 1e-9))
     t = 0.0
@@ -227,13 +258,13 @@ def simulate(
         a1, rate1 = accel(p, v, v_cmd, pT, vT)
         a_sample = np.where(resolving, _signed(a1, v - vT), _signed(a1, v))
         offset = p - start
-        cross = np.where(course_len > 0, np.abs(cross2(course, offset)) / np.where(course_len > 0, course_len, 1.0),
-                         norm2(offset))
-        mag = norm2(a1)
+        off_line = np.abs(cross2(course, offset)) if D == 2 else norm3(cross3(course, offset))
+        cross = np.where(course_len > 0, off_line / np.where(course_len > 0, course_len, 1.0), norm(offset))
+        mag = norm(a1)
         max_cross = np.where(active, np.maximum(max_cross, cross), max_cross)
         max_accel = np.where(active, np.maximum(max_accel, mag), max_accel)
         max_avoid_accel = np.where(active & resolving, np.maximum(max_avoid_accel, mag), max_avoid_accel)
-        well_clear |= active & horizontal_well_clear_violation(pT - p, v - vT)
+        well_clear |= active & well_clear_violation(pT - p, v - vT)
         end_time = np.where(active, t, end_time)
         if rec is not None:
             live = active[rec]
@@ -260,7 +291,7 @@ def simulate(
         w = h / 6.0
         p_next = p + w * (v + 2.0 * v2 + 2.0 * v3 + v4)
         v_next = v + w * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-        a_integral += np.where(active, w * (norm2(a1) + 2.0 * norm2(a2) + 2.0 * norm2(a3) + norm2(a4)), 0.0)
+        a_integral += np.where(active, w * (norm(a1) + 2.0 * norm(a2) + 2.0 * norm(a3) + norm(a4)), 0.0)
         if rate1 is not None:
             theta_travel += np.where(active, w * (rate1 + 2.0 * rate2 + 2.0 * rate3 + rate4), 0.0)
         avoid_time += np.where(active & resolving, h, 0.0)
@@ -269,6 +300,18 @@ def simulate(
             active, t, h, (p, v, pT, vT), (p_next, v_next, pT1, vT1), goal, navigation.goal_tolerance,
             min_sep, t_min, arrival,
         )
+        if D == 3:
+            # the horizontal closest point of the step, the vertical separation then, and the cylinders
+            r0, r1, m0, m1 = pT - p, pT1 - p_next, h * (vT - v), h * (vT1 - v_next)
+            d_h, frac_h = segment_min_distance(r0[:, :2], m0[:, :2] / h, r1[:, :2], m1[:, :2] / h, h)
+            dz = _hermite(r0[:, 2:], m0[:, 2:], r1[:, 2:], m1[:, 2:], frac_h)[:, 0]
+            better_h = active & (d_h < min_h)
+            min_h = np.where(better_h, d_h, min_h)
+            z_at_min = np.where(better_h, np.abs(dz), z_at_min)
+            for hor, ver in ((d_h, dz), (norm(r1[:, :2]), r1[:, 2])):
+                if H_P is not None:  # a sphere's loss of separation is its range's, below
+                    cyl_los |= active & cylinder_entered(hor, ver, R_P, H_P)
+                cyl_nmac |= active & cylinder_entered(hor, ver, NMAC_DISTANCE, NMAC_HEIGHT)
         p = np.where(active[:, None], p_next, p)
         v = np.where(active[:, None], v_next, v)
         pT, vT = pT1, vT1
@@ -297,7 +340,7 @@ def simulate(
         max_avoidance_accel=max_avoid_accel,
         max_cross_track=max_cross,
         arrival_time=arrival,
-        final_speed=norm2(v),
+        final_speed=norm(v),
         theta_travel=theta_travel,
         well_clear_violation=well_clear,
         steps=steps,
@@ -306,4 +349,8 @@ def simulate(
         decision_time_s=policy_time,
         trajectories=trajectories,
         **extra,
+        **({} if D == 2 else dict(
+            half_height=np.asarray(H_metric, dtype=float), min_horizontal_separation=min_h,
+            vertical_separation_at_min=z_at_min, cylinder_nmac=cyl_nmac,
+            cylinder_los=cyl_los if H_P is not None else loss_of_separation(min_sep, R_P))),
     )

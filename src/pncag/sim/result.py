@@ -20,7 +20,7 @@ from ..core.geometry import avoidance_angle, avoidance_side
 from ..core.guidance import Mode
 from ..metrics import loss_of_separation, near_mid_air_collision
 
-__all__ = ["COLUMNS", "SimulationResult", "Trajectories"]
+__all__ = ["COLUMNS", "COLUMNS_3D", "SimulationResult", "Trajectories"]
 
 #: attribute -> column of :meth:`SimulationResult.to_pandas` (SI units in the suffix)
 COLUMNS = {
@@ -44,6 +44,13 @@ COLUMNS = {
     "end_time": "end_time_s",
 }
 
+#: attribute -> column of the 3-D results, added to :data:`COLUMNS` where a run is 3-D
+COLUMNS_3D = {
+    "half_height": "half_height_m",
+    "min_horizontal_separation": "min_horizontal_separation_m",
+    "vertical_separation_at_min": "vertical_separation_at_min_m",
+}
+
 
 @dataclass(frozen=True)
 class Trajectories:
@@ -55,13 +62,14 @@ class Trajectories:
         Which encounters of the run (rows of the result) these are.
     t : ndarray, shape (n,)
         Sample times [s], shared.
-    state : ndarray, shape (k, n, 8)
-        ``[p, v, p_T, v_T]`` at each sample (:mod:`pncag.core.dynamics`); NaN after an encounter ended.
+    state : ndarray, shape (k, n, 8) or (k, n, 12)
+        ``[p, v, p_T, v_T]`` at each sample (:mod:`pncag.core.dynamics`), 2 or 3 components each; NaN after
+        an encounter ended.
     mode : ndarray of int8, shape (k, n)
         :class:`~pncag.core.guidance.Mode` from each sample on (avoidance = the policy is resolving).
     accel : ndarray, shape (k, n)
-        Signed commanded acceleration [m/s^2]: along the counter-clockwise normal of ``v_rel`` in avoidance,
-        of ``v`` in navigation.
+        Commanded acceleration [m/s^2]: in 2-D its signed component along the counter-clockwise normal of
+        ``v_rel`` in avoidance, of ``v`` in navigation; in 3-D the size of its component normal to them.
     samples : ndarray of int, shape (k,)
         Number of valid samples of each.
     """
@@ -85,8 +93,14 @@ class Trajectories:
         j = self.row(i)
         n = int(self.samples[j])
         y = self.state[j, :n]
-        return {"t": self.t[:n], "p": y[:, 0:2], "v": y[:, 2:4], "p_T": y[:, 4:6], "v_T": y[:, 6:8],
-                "mode": self.mode[j, :n], "accel": self.accel[j, :n]}
+        D = self.dimensions
+        return {"t": self.t[:n], "p": y[:, 0:D], "v": y[:, D:2 * D], "p_T": y[:, 2 * D:3 * D],
+                "v_T": y[:, 3 * D:4 * D], "mode": self.mode[j, :n], "accel": self.accel[j, :n]}
+
+    @property
+    def dimensions(self) -> int:
+        """2 or 3: the state holds ``[p, v, p_T, v_T]`` of that many components each."""
+        return self.state.shape[-1] // 4
 
     def theta(self, i: int, safety_radius: float) -> np.ndarray:
         """Direction of the collision avoidance vector at each sample [rad]: the tangent latched at the start
@@ -148,6 +162,14 @@ class SimulationResult:
         for the compiled engine, whose law is not timed apart).
     trajectories : Trajectories or None
         The recorded encounters, when asked for.
+    half_height, min_horizontal_separation, vertical_separation_at_min : ndarray or None
+        In 3-D: ``H_P`` of the protection cylinder [m] (the sphere's radius ``R_P`` where none was given),
+        the least horizontal separation [m] and the vertical separation at that time [m]; ``min_separation``
+        is then the 3-D range. None in 2-D.
+    cylinder_los, cylinder_nmac : ndarray of bool or None
+        In 3-D: the protection cylinder (``R_P``, ``H_P``) and the NMAC cylinder (500 ft, 100 ft) entered
+        (:func:`pncag.metrics.cylinder_entered`), at each step's horizontal closest point and its ends;
+        :attr:`los` and :attr:`nmac` are these. None in 2-D.
     """
 
     policy: str
@@ -173,6 +195,16 @@ class SimulationResult:
     decisions: int = 0
     decision_time_s: float = math.nan
     trajectories: Trajectories | None = field(default=None, repr=False)
+    half_height: np.ndarray | None = None
+    min_horizontal_separation: np.ndarray | None = None
+    vertical_separation_at_min: np.ndarray | None = None
+    cylinder_los: np.ndarray | None = None
+    cylinder_nmac: np.ndarray | None = None
+
+    @property
+    def dimensions(self) -> int:
+        """2 for a planar run, 3 for a run in three dimensions."""
+        return 2 if self.min_horizontal_separation is None else 3
 
     def __len__(self) -> int:
         return len(self.min_separation)
@@ -184,12 +216,18 @@ class SimulationResult:
 
     @property
     def los(self) -> np.ndarray:
-        """Loss of separation (:func:`pncag.metrics.loss_of_separation`)."""
+        """Loss of separation: the circle (2-D, :func:`pncag.metrics.loss_of_separation`) or the cylinder
+        (3-D, :attr:`cylinder_los`) entered."""
+        if self.cylinder_los is not None:
+            return np.asarray(self.cylinder_los, dtype=bool)
         return loss_of_separation(self.min_separation, self.safety_radius)
 
     @property
     def nmac(self) -> np.ndarray:
-        """NMAC, horizontal (:func:`pncag.metrics.near_mid_air_collision`)."""
+        """NMAC: horizontal (2-D, :func:`pncag.metrics.near_mid_air_collision`) or the 500 ft by 100 ft
+        cylinder (3-D, :attr:`cylinder_nmac`)."""
+        if self.cylinder_nmac is not None:
+            return np.asarray(self.cylinder_nmac, dtype=bool)
         return near_mid_air_collision(self.min_separation)
 
     @property
@@ -200,7 +238,8 @@ class SimulationResult:
         """The encounters ``indices`` (ints, in that order) as a result of their own, with their trajectories."""
         idx = np.atleast_1d(np.asarray(indices, dtype=int))
         arrays = {f.name: np.asarray(getattr(self, f.name))[idx] for f in fields(self)
-                  if f.name not in ("policy", "decisions", "decision_time_s", "trajectories")}
+                  if f.name not in ("policy", "decisions", "decision_time_s", "trajectories")
+                  and getattr(self, f.name) is not None}
         tr = self.trajectories
         if tr is not None:
             rows = [(k, tr.row(int(i))) for k, i in enumerate(idx) if int(i) in set(tr.index.tolist())]
@@ -219,6 +258,8 @@ class SimulationResult:
 
         data = {col: np.asarray(getattr(self, attr)) for attr, col in COLUMNS.items()}
         data.update(safety_radius_m=self.safety_radius, arrived=self.arrived, los=self.los, nmac=self.nmac)
+        if self.dimensions == 3:
+            data.update({col: np.asarray(getattr(self, attr)) for attr, col in COLUMNS_3D.items()})
         return pd.DataFrame(data)
 
     def record(self, i: int = 0) -> dict:
@@ -228,6 +269,9 @@ class SimulationResult:
             x = np.asarray(getattr(self, attr))[i].item()
             out[col] = None if isinstance(x, float) and not math.isfinite(x) else x
         out.update(safety_radius_m=float(self.safety_radius[i]), arrived=bool(self.arrived[i]))
+        if self.dimensions == 3:
+            for attr, col in COLUMNS_3D.items():
+                out[col] = np.asarray(getattr(self, attr))[i].item()
         return out
 
     def plot(self, i: int = 0, title: str | None = None, weight: float | None = None, goal=None):
