@@ -10,6 +10,7 @@ theme:
 nav:
   - Home: index.md
   - Theory: theory.md
+  - Theory in 3-D: theory-3d.md
   - Paper notes: paper-notes.md
   - Reproduced results: results.md
   - Engine and benchmarks: engine.md

@@ -77,7 +77,8 @@ class AircraftLimits:
     vertical_speed_limit, vertical_accel_limit : float
         In 3-D: bounds on ``|v_z|`` [m/s] and ``|a_z|`` [m/s^2]; ``inf`` (the default) for none. At the
         vertical-speed bound the part of ``a_z`` that would exceed it is removed, as the speed envelope does
-        along the track. :meth:`small_uav` and :meth:`transport` give documented values.
+        along the track; as that is decided at each RK4 stage, one step may pass the bound by at most
+        ``vertical_accel_limit * dt``. :meth:`small_uav` and :meth:`transport` give documented values.
     """
 
     accel_limit: float = STANDARD_GRAVITY

@@ -182,22 +182,28 @@ def generate_encounters_3d(
     aircraft.
 
     ============================  ==========================================
-    vertical miss distance (VMD)  set ``conflicts``: -H_P - H_P; ``mixed``: -4 H_P - 4 H_P
+    vertical miss distance (VMD)  set ``conflicts``: -H_P - H_P (a sphere: within ``sqrt(R_P^2 - HMD^2)``);
+                                  ``mixed``: -4 H_P - 4 H_P
     vertical speeds               -10.16 - 10.16 m/s (2,000 fpm), each aircraft
     ============================  ==========================================
 
     ``half_height`` is ``H_P`` [m] (default ``R_P``, a sphere). The ownship starts at the origin, the intruder
     where it must be for a straight-line encounter with that HMD and VMD, and the goal lies on the ownship's
     3-D course twice as far as its position at the closest approach. In a ``conflicts`` set every encounter
-    enters the cylinder of ``R_P`` and ``H_P`` unless avoided. The planar draws come first, from the same
+    enters the protection volume (the cylinder of ``R_P`` and ``H_P``, or the sphere of ``R_P``) unless
+    avoided. The planar draws come first, from the same
     ``rng``, so the horizontal geometry is the one the same seed gives in 2-D.
     """
     g = generate_encounters(n, rng, encounter_set, safety_radius)
     H = float(safety_radius if half_height is None else half_height)
     if not (np.isfinite(H) and H > 0):
         raise InputError(f"half_height: expected a number > 0 m, found {half_height!r}")
-    span = _HMD_SPAN[EncounterSet(encounter_set)] * H
-    vmd = rng.uniform(-span, span, n)
+    encounter_set = EncounterSet(encounter_set)
+    span = _HMD_SPAN[encounter_set] * H
+    if half_height is None and encounter_set is EncounterSet.CONFLICTS:
+        # a sphere: the miss at the horizontal closest approach within R_P in 3-D
+        span = np.sqrt(np.maximum(safety_radius**2 - g.hmd**2, 0.0))
+    vmd = rng.uniform(-1.0, 1.0, n) * span
     vz = rng.uniform(-MAX_VERTICAL_SPEED, MAX_VERTICAL_SPEED, n)
     vzT = rng.uniform(-MAX_VERTICAL_SPEED, MAX_VERTICAL_SPEED, n)
     own_v = np.column_stack([g.ownship_velocity, vz])
