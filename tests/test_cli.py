@@ -25,15 +25,19 @@ def test_reproduce_writes_figures_tables_and_json(reproduced):
     out, proc = reproduced
     assert proc.returncode == 0, proc.stderr
     rows = json.loads(proc.stdout)
-    assert [r["case"] for r in rows] == ["I", "II", "III"]
+    assert [r["case"] for r in rows] == ["I", "II", "III", "I_climbing", "II_climbing", "III_climbing"]
     for r in rows:
         assert list(r) == list(JSON_KEYS)
-        assert 999.0 <= r["min_separation_m"] <= 1010.0
-    for name in ("case_I.png", "case_II.png", "case_III.png", "results.csv", "results.md"):
+        assert not r["los"] and not r["nmac"]
+    for r in rows[:3]:  # the paper's: on the circle, level
+        assert 999.0 <= r["min_separation_m"] <= 1010.0 and r["vertical_separation_at_min_m"] == 0.0
+    for r in rows[3:]:  # around the ellipsoid that contains the cylinder: sqrt(2) R_P horizontally, here
+        assert 1400.0 <= r["min_horizontal_separation_m"] <= 1420.0
+    for name in ("case_I.png", "case_II.png", "case_III.png", "case_I_climbing.png", "results.csv", "results.md"):
         assert (out / name).stat().st_size > 0
     csv_lines = (out / "results.csv").read_text().splitlines()
-    assert csv_lines[0].startswith("case,N,K,min_separation_m") and len(csv_lines) == 4
-    assert (out / "results.md").read_text().count("\n") == 5
+    assert csv_lines[0].startswith("case,N,K,min_separation_m") and len(csv_lines) == 7
+    assert (out / "results.md").read_text().count("\n") == 8
 
 
 def test_reproduce_prints_table(tmp_path, capsys):

@@ -11,7 +11,7 @@ import numpy as np
 
 from .core.guidance import Mode
 
-__all__ = ["plot_encounter", "plot_separation_distribution", "plot_effort_vs_separation", "plot_case_overlay"]
+__all__ = ["plot_encounter", "plot_encounter_3d", "plot_separation_distribution", "plot_effort_vs_separation", "plot_case_overlay"]
 
 
 def _pyplot():
@@ -147,6 +147,95 @@ def plot_encounter(result, i: int = 0, title: str | None = None, weight: float |
         f"max cross-track = {rec['max_cross_track_m']:.0f} m",
         f"arrival = {rec['arrival_time_s']:.1f} s" if rec["arrival_time_s"] is not None else "goal not reached",
         f"final speed = {rec['final_speed_mps']:.2f} m/s",
+    ]
+    a.text(0.02, 0.95, "\n".join(lines), va="top", family="monospace", fontsize=10, transform=a.transAxes)
+    if title:
+        fig.suptitle(title)
+    return fig, ax
+
+
+def plot_encounter_3d(result, i: int = 0, title: str | None = None, weight: float | None = None, goal=None):
+    """A 3-D encounter: plan and profile, the separations against time, the command and a summary.
+
+    * plan view (x, y) of both aircraft [km], avoidance drawn thick, the protection circle around the
+      intruder at the time of the least horizontal separation;
+    * profile: the altitudes against time [m], with the intruder's protection band ``z_T +- H_P``;
+    * horizontal and vertical separations against time, with ``R_P`` and ``H_P`` marked, avoidance shaded;
+    * the commanded acceleration against time;
+    * the summary numbers.
+    """
+    plt = _pyplot()
+    tr = result.trajectories.series(i)
+    R_P = float(result.safety_radius[i])
+    H_P = float(result.half_height[i])
+    t, mode = tr["t"], tr["mode"]
+    own, obs = tr["p"], tr["p_T"]
+    rec = result.record(i)
+    spans = _avoidance_spans(t, mode)
+    fig, ax = plt.subplot_mosaic([["plan", "profile", "text"], ["sep", "vsep", "accel"]], figsize=(15, 9),
+                                 layout="constrained")
+    avoid = np.where(mode == Mode.AVOIDANCE, 1.0, np.nan)
+    dh = np.hypot(*(obs - own)[:, :2].T)
+    k = int(np.nanargmin(dh))
+
+    a = ax["plan"]
+    a.plot(own[:, 0] / 1e3, own[:, 1] / 1e3, color="C0", label="ownship")
+    a.plot(own[:, 0] / 1e3 * avoid, own[:, 1] / 1e3 * avoid, color="C1", lw=2.5, label="avoidance")
+    a.plot(obs[:, 0] / 1e3, obs[:, 1] / 1e3, color="C3", label="intruder")
+    circle = np.linspace(0.0, 2.0 * np.pi, 361)
+    a.plot((obs[k, 0] + R_P * np.cos(circle)) / 1e3, (obs[k, 1] + R_P * np.sin(circle)) / 1e3, "k--", lw=0.8,
+           label=f"R_P at t = {t[k]:.1f} s")
+    if goal is not None:
+        a.plot(goal[0] / 1e3, goal[1] / 1e3, "k*", ms=10, label="goal")
+    a.set(xlabel="x [km]", ylabel="y [km]", title="Plan")
+    a.set_aspect("equal", adjustable="datalim")
+    a.legend(fontsize=8)
+
+    def shade(axis):
+        for lo, hi in spans:
+            axis.axvspan(lo, hi, color="C1", alpha=0.15, lw=0)
+
+    a = ax["profile"]
+    shade(a)
+    a.fill_between(t, obs[:, 2] - H_P, obs[:, 2] + H_P, color="C3", alpha=0.15, lw=0, label="intruder +- H_P")
+    a.plot(t, obs[:, 2], color="C3", label="intruder")
+    a.plot(t, own[:, 2], color="C0", label="ownship")
+    a.set(xlabel="t [s]", ylabel="altitude z [m]", title="Profile (avoidance shaded)")
+    a.legend(fontsize=8)
+
+    a = ax["sep"]
+    shade(a)
+    a.plot(t, dh / 1e3, color="C0", label="horizontal")
+    a.axhline(R_P / 1e3, color="k", ls="--", lw=0.8, label="R_P")
+    a.set(xlabel="t [s]", ylabel="separation [km]", title="Horizontal separation")
+    a.legend(fontsize=8)
+
+    a = ax["vsep"]
+    shade(a)
+    a.plot(t, np.abs(obs[:, 2] - own[:, 2]), color="C0", label="|z_T - z|")
+    a.axhline(H_P, color="k", ls="--", lw=0.8, label="H_P")
+    a.set(xlabel="t [s]", ylabel="separation [m]", title="Vertical separation")
+    a.legend(fontsize=8)
+
+    a = ax["accel"]
+    shade(a)
+    a.plot(t, tr["accel"], color="C2")
+    a.set(xlabel="t [s]", ylabel="|a| normal [m/s^2]", title="Commanded acceleration")
+
+    a = ax["text"]
+    a.axis("off")
+    lines = [
+        f"N = {rec['nav_constant']:.4g}" if rec["nav_constant"] is not None else "N = - (no avoidance)",
+        f"K = {weight:g}" if weight is not None else "K = - (fixed N)",
+        f"R_P = {R_P:g} m, H_P = {H_P:g} m",
+        f"min range = {rec['min_separation_m']:.2f} m at t = {rec['t_min_separation_s']:.2f} s",
+        f"min horizontal = {rec['min_horizontal_separation_m']:.2f} m",
+        f"vertical then = {rec['vertical_separation_at_min_m']:.2f} m",
+        f"LoS = {bool(result.los[i])}, NMAC = {bool(result.nmac[i])}",
+        f"time in avoidance = {rec['avoidance_time_s']:.1f} s",
+        f"max |a| = {rec['max_accel_mps2']:.3f} m/s^2",
+        f"int |a| dt = {rec['accel_integral_mps']:.2f} m/s",
+        f"arrival = {rec['arrival_time_s']:.1f} s" if rec["arrival_time_s"] is not None else "goal not reached",
     ]
     a.text(0.02, 0.95, "\n".join(lines), va="top", family="monospace", fontsize=10, transform=a.transAxes)
     if title:

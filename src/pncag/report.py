@@ -30,6 +30,10 @@ JSON_KEYS = (
     "avoidance_time_s",
     "max_accel_mps2",
     "arrival_time_s",
+    "min_horizontal_separation_m",
+    "vertical_separation_at_min_m",
+    "los",
+    "nmac",
 )
 
 _TABLE_COLUMNS = (
@@ -46,6 +50,13 @@ _TABLE_COLUMNS = (
     ("max_cross_track_m", "max cross-track [m]", "{:.0f}"),
     ("arrival_time_s", "arrival [s]", "{:.2f}"),
     ("final_speed_mps", "final speed [m/s]", "{:.2f}"),
+)
+#: Further columns of a 3-D run
+_TABLE_COLUMNS_3D = (
+    ("min_horizontal_separation_m", "min horizontal sep [m]", "{:.2f}"),
+    ("vertical_separation_at_min_m", "vertical sep then [m]", "{:.2f}"),
+    ("los", "LoS", "{}"),
+    ("nmac", "NMAC", "{}"),
 )
 
 
@@ -69,6 +80,11 @@ def summary_record(case: str, result, i: int = 0, weight: float | None = None) -
         "avoidance_time_s": rec["avoidance_time_s"],
         "max_accel_mps2": rec["max_accel_mps2"],
         "arrival_time_s": rec["arrival_time_s"],
+        # in 2-D the separation is horizontal; in 3-D the volumes are cylinders (pncag.metrics)
+        "min_horizontal_separation_m": rec.get("min_horizontal_separation_m", rec["min_separation_m"]),
+        "vertical_separation_at_min_m": rec.get("vertical_separation_at_min_m", 0.0),
+        "los": bool(result.los[i]),
+        "nmac": bool(result.nmac[i]),
         "min_separation_ratio": rec["min_separation_m"] / R_P,
         "safety_radius_m": R_P,
         "max_avoidance_accel_mps2": rec["max_avoidance_accel_mps2"],
@@ -80,6 +96,7 @@ def summary_record(case: str, result, i: int = 0, weight: float | None = None) -
         "avoidance_exits": rec["avoidance_exits"],
         "gain_fallbacks": rec["gain_fallbacks"],
         "dt_s": float(t[1] - t[0]) if t is not None and len(t) > 1 else None,
+        "dimensions": result.dimensions,
     }
 
 
@@ -90,12 +107,13 @@ def json_record(record: dict) -> dict:
 
 def format_markdown(records: list[dict]) -> str:
     """A Markdown table of the records' main columns."""
-    head = "| " + " | ".join(title for _, title, _ in _TABLE_COLUMNS) + " |"
-    rule = "|" + "|".join("---" for _ in _TABLE_COLUMNS) + "|"
+    columns = _TABLE_COLUMNS + (_TABLE_COLUMNS_3D if any(r.get("dimensions") == 3 for r in records) else ())
+    head = "| " + " | ".join(title for _, title, _ in columns) + " |"
+    rule = "|" + "|".join("---" for _ in columns) + "|"
     rows = []
     for rec in records:
         cells = []
-        for key, _, fmt in _TABLE_COLUMNS:
+        for key, _, fmt in columns:
             value = rec.get(key)
             cells.append("-" if value is None else fmt.format(value))
         rows.append("| " + " | ".join(cells) + " |")

@@ -9,7 +9,7 @@ from typing import Callable
 
 from .core.errors import InputError
 from .report import summary_record, write_figure_atomic, write_tables
-from .scenarios.cases import paper_cases
+from .scenarios.cases import paper_cases, paper_cases_3d
 from .scenarios.model import Scenario
 from .sim.encounter import simulate_encounter, simulate_encounters
 from .sim.result import SimulationResult
@@ -42,22 +42,31 @@ def scenario_weight(scenario: Scenario) -> float | None:
 
 
 def write_outputs(
-    scenarios: list[Scenario], results: SimulationResult, out_dir: Path, progress: Callable[[str], None] = _stderr
+    scenarios: list[Scenario], results: SimulationResult | list[SimulationResult], out_dir: Path,
+    progress: Callable[[str], None] = _stderr,
 ) -> list[dict]:
-    """Write ``case_<name>.png`` for each scenario (row of ``results``), then ``results.csv`` and ``results.md``."""
+    """Write ``case_<name>.png`` for each scenario, then ``results.csv`` and ``results.md``.
+
+    ``results`` holds one row per scenario, in order: one result, or several (a 2-D and a 3-D batch) whose
+    rows follow each other.
+    """
     import matplotlib.pyplot as plt
 
+    batches = [results] if isinstance(results, SimulationResult) else list(results)
+    rows = [(res, i) for res in batches for i in range(len(res))]
+    if len(rows) != len(scenarios):
+        raise InputError(f"results: expected {len(scenarios)} rows, one per scenario, found {len(rows)}")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     records = []
-    for i, sc in enumerate(scenarios):
+    for sc, (res, i) in zip(scenarios, rows):
         K = scenario_weight(sc)
-        fig, _ = results.plot(i, title=f"PNCAG, case {sc.name}", weight=K, goal=sc.encounter.goal)
+        fig, _ = res.plot(i, title=f"PNCAG, case {sc.name}", weight=K, goal=sc.encounter.goal)
         path = out_dir / f"case_{sc.name}.png"
         write_figure_atomic(fig, path)
         plt.close(fig)
         progress(f"wrote {path}")
-        records.append(summary_record(sc.name, results, i, weight=K))
+        records.append(summary_record(sc.name, res, i, weight=K))
     for path in write_tables(records, out_dir):
         progress(f"wrote {path}")
     return records
@@ -72,16 +81,16 @@ def reproduce(
     dt: float | None = None,
     progress: Callable[[str], None] = _stderr,
 ) -> list[dict]:
-    """Run Cases I-III with the given options and write figures and tables to ``out_dir``.
+    """Run Cases I-III and their 3-D variants (:func:`pncag.scenarios.cases.paper_cases_3d`) with the given
+    options and write figures and tables to ``out_dir``.
 
     Returns one summary record per case (see :func:`pncag.report.summary_record`).
     """
-    scenarios = [
-        s.with_options(safety_radius=safety_radius, nav_constant=nav_constant, weight=weight, dt=dt)
-        for s in paper_cases()
-    ]
+    options = dict(safety_radius=safety_radius, nav_constant=nav_constant, weight=weight, dt=dt)
+    flat = [s.with_options(**options) for s in paper_cases()]
+    climbing = [s.with_options(**options) for s in paper_cases_3d()]
     t0 = time.perf_counter()
-    progress(f"simulating cases I, II, III (dt = {scenarios[0].simulation.dt:g} s) ...")
-    results = run_scenarios(scenarios)
+    progress(f"simulating cases I, II, III and their 3-D variants (dt = {flat[0].simulation.dt:g} s) ...")
+    results = [run_scenarios(flat), run_scenarios(climbing)]
     progress(f"simulated in {time.perf_counter() - t0:.1f} s")
-    return write_outputs(scenarios, results, out_dir, progress)
+    return write_outputs(flat + climbing, results, out_dir, progress)

@@ -99,8 +99,8 @@ SIMULATE = [
     S("name dot dot", scenario(top={"name": '".."'}), "name: expected a name without '/'"),
     S("name empty", scenario(top={"name": '""'}), "name: expected a non-empty string, found string ''"),
     S("description a number", scenario(top={"description": "5"}), "description: expected a string, found 5"),
-    S("position missing", scenario(drop=("ownship.position",)), "ownship.position: missing (expected a list of 2 numbers)"),
-    S("goal missing", scenario(drop=("ownship.goal",)), "ownship.goal: missing (expected a list of 2 numbers)"),
+    S("position missing", scenario(drop=("ownship.position",)), "ownship.position: missing (expected a list of 2 or 3 numbers)"),
+    S("goal missing", scenario(drop=("ownship.goal",)), "ownship.goal: missing (expected a list of 2 or 3 numbers)"),
     S("ownship without velocity", scenario(drop=("ownship.speed", "ownship.heading_deg")),
       "ownship.velocity: missing (expected velocity = [vx, vy], or speed and heading)"),
     S("speed without heading", scenario(drop=("ownship.heading_deg",)),
@@ -110,10 +110,10 @@ SIMULATE = [
     S("heading and heading_deg", scenario(ownship={"heading": "1.0"}),
       "ownship.heading: expected one of heading (rad) or heading_deg, found both"),
     S("position of one element", scenario(ownship={"position": "[0.0]"}),
-      "ownship.position: expected a list of 2 numbers, found a list of 1 item"),
+      "ownship.position: expected a list of 2 numbers [x, y] or 3 [x, y, z], found a list of 1 item"),
     S("position of four elements", scenario(ownship={"position": "[0.0, 0.0, 0.0, 0.0]"}),
-      "ownship.position: expected a list of 2 numbers, found a list of 4 items"),
-    S("position a string", scenario(ownship={"position": '"0,0"'}), "ownship.position: expected a list of 2 numbers, found string '0,0'"),
+      "ownship.position: expected a list of 2 numbers [x, y] or 3 [x, y, z], found a list of 4 items"),
+    S("position a string", scenario(ownship={"position": '"0,0"'}), "ownship.position: expected a list of 2 numbers [x, y] or 3 [x, y, z], found string '0,0'"),
     S("position of strings", scenario(ownship={"position": '["a", "b"]'}), "ownship.position[0]: expected a number, found string 'a'"),
     S("position nested", scenario(ownship={"position": "[[0.0], [0.0]]"}), "ownship.position[0]: expected a number, found a list"),
     S("position nan", scenario(ownship={"position": "[nan, 0.0]"}), "ownship.position[0]: expected a finite number, found nan"),
@@ -146,7 +146,7 @@ SIMULATE = [
     S("velocity nan", scenario(ownship={"velocity": "[nan, 1.0]"}, drop=("ownship.speed", "ownship.heading_deg")),
       "ownship.velocity[0]: expected a finite number, found nan"),
     S("obstacle position missing", scenario(drop=("obstacles.position",)),
-      "obstacles[0].position: missing (expected a list of 2 numbers)"),
+      "obstacles[0].position: missing (expected a list of 2 or 3 numbers)"),
     S("obstacle at the ownship", scenario(obstacle={"position": "[0.0, 0.0]"}),
       "ownship.position: expected a start outside the safety circle of the obstacle (range > safety_radius = 1000 m), found range 0 m"),
     S("obstacle within R_P", scenario(obstacle={"position": "[500.0, 0.0]"}),
@@ -199,6 +199,42 @@ SIMULATE = [
     S("t_max beyond the step count", scenario(simulation={"t_max": "1e12"}),
       "simulation.t_max: expected at most 1e+06 s (1000000 steps of the largest step, 1 s), found 1e+12 s"),
     R("simulate two files", ["simulate", TOML, TOML], "unrecognized arguments", {"bad.toml": scenario()}),
+    # 3-D scenarios
+    S("3-D goal with a 2-D start", scenario(ownship={"goal": "[0.0, 20000.0, 100.0]"}),
+      "ownship.goal: expected a list of 2 numbers, as ownship.position has, found a list of 3 items"),
+    S("3-D obstacle in a 2-D file", scenario(obstacle={"position": "[-4700.0, 14700.0, 0.0]"}),
+      "obstacles[0].position: expected a list of 2 numbers, as ownship.position has, found a list of 3 items"),
+    S("vertical speed in a 2-D file", scenario(obstacle={"vertical_speed": "3.0"}),
+      "obstacles[0].vertical_speed: expected none in a 2-D scenario (positions of 2 numbers), found one"),
+    S("vertical speed with a velocity", scenario(
+        ownship={"position": "[0.0, 0.0, 0.0]", "goal": "[0.0, 20000.0, 0.0]", "velocity": "[0.0, 150.0, 0.0]",
+                 "vertical_speed": "2.0"}, obstacle={"position": "[-4700.0, 14700.0, 0.0]"},
+        drop=("ownship.speed", "ownship.heading_deg")),
+      "ownship.vertical_speed: expected it with speed and heading, not with velocity"),
+    S("vertical speed nan", scenario(
+        ownship={"position": "[0.0, 0.0, 0.0]", "goal": "[0.0, 20000.0, 0.0]", "vertical_speed": "nan"},
+        obstacle={"position": "[-4700.0, 14700.0, 0.0]"}), "ownship.vertical_speed: expected a finite number, found nan"),
+    S("a cylinder in a 2-D file", scenario(guidance={"vertical_half_height": "150.0"}),
+      "guidance.vertical_half_height: expected none in a 2-D scenario (a cylinder is 3-D"),
+    S("half-height zero", scenario(guidance={"vertical_half_height": "0.0"}),
+      "guidance.vertical_half_height: expected a half-height H_P > 0 m (omit it for a sphere of safety_radius), found 0.0"),
+    S("start inside the cylinder", scenario(
+        ownship={"position": "[0.0, 0.0, 0.0]", "goal": "[0.0, 20000.0, 0.0]"},
+        obstacle={"position": "[500.0, 0.0, 100.0]"}, guidance={"vertical_half_height": "150.0"}),
+      "ownship.position: expected a start outside the protection cylinder of the obstacle (horizontal range > "
+      "safety_radius = 1000 m or vertical separation > vertical_half_height = 150 m), found 500 m horizontally and "
+      "100 m vertically"),
+    S("start inside the sphere", scenario(
+        ownship={"position": "[0.0, 0.0, 0.0]", "goal": "[0.0, 20000.0, 0.0]"},
+        obstacle={"position": "[500.0, 0.0, 600.0]"}),
+      "ownship.position: expected a start outside the safety sphere of the obstacle (range > safety_radius = "
+      "1000 m), found range 781.025 m"),
+    S("detection range zero", scenario(guidance={"detection_range": "0.0"}),
+      "guidance.detection_range: expected a range > 0 m (omit it for any), found 0.0"),
+    S("look-ahead negative", scenario(guidance={"look_ahead": "-60.0"}),
+      "guidance.look_ahead: expected a time > 0 s (omit it for any), found -60.0"),
+    S("avoidance plane unknown", scenario(guidance={"avoidance_plane": '"vertical"'}),
+      "guidance.avoidance_plane: expected one of 'any', 'horizontal', found string 'vertical'"),
 ]
 
 OPTIMAL_N = [

@@ -96,7 +96,7 @@ BAD_FILES = [
     ("missing table", VALID.replace("[[obstacles]]", "[other]").replace("[other]", "").replace("position = [-10000.0, 10000.0]\nvelocity = [100.0, 0.0]", ""), "obstacles", "missing"),
     ("missing heading", _with("heading_deg = 90.0\n", ""), "ownship.heading", "missing"),
     ("wrong type", _with("speed = 100.0", 'speed = "fast"'), "ownship.speed", "expected a number, found string 'fast'"),
-    ("wrong vector length", _with("goal = [0.0, 20000.0]", "goal = [0.0, 20000.0, 5.0]"), "ownship.goal", "a list of 2 numbers, found a list of 3 items"),
+    ("wrong vector length", _with("goal = [0.0, 20000.0]", "goal = [0.0, 20000.0, 5.0]"), "ownship.goal", "a list of 2 numbers, as ownship.position has, found a list of 3 items"),
     ("boolean for number", _with("dt = 0.1", "dt = true"), "simulation.dt", "found boolean true"),
     ("both N and K", _with("nav_constant = 3.0", "nav_constant = 3.0\nweight_K = 0.5"), "guidance.nav_constant", "found both"),
     ("two obstacles", VALID + "\n[[obstacles]]\nposition = [1.0, 2.0]\nvelocity = [1.0, 0.0]\n", "obstacles", "exactly 1 obstacle"),
@@ -140,5 +140,5 @@ def test_library_api_rejects_bad_values_by_name():
         SimulationConfig(dt=10, t_max=5)
     with pytest.raises(ValueError, match="ownship_velocity: expected a non-zero ownship speed"):
         Encounter((0, 0), (0, 0), (1, 1), (5, 5), (0, 0))
-    with pytest.raises(ValueError, match=r"goal: expected a vector of 2 numbers, found shape \(3,\)"):
+    with pytest.raises(ValueError, match=r"goal: expected 2 numbers, as ownship_position has, found 3"):
         Encounter((0, 0), (1, 0), (1, 1, 1), (5, 5), (0, 0))

@@ -47,6 +47,7 @@ from .geometry import TIE_TOLERANCE, tangent_length
 from .guidance import LENGTH_GUARD, saturate
 
 __all__ = [
+    "AVOIDANCE_PLANES",
     "CYLINDER_MARGIN",
     "PNCommand3D",
     "ProtectionVolume",
@@ -64,6 +65,9 @@ __all__ = [
     "cylinder_conflict",
     "next_mode3",
 ]
+
+#: Where a 3-D resolution may act: in any direction, or in the horizontal plane only.
+AVOIDANCE_PLANES = ("any", "horizontal")
 
 #: Margin ``k`` of the ellipsoid that contains the protection cylinder: its semi-axes are ``sqrt(2) R_P``
 #: and ``sqrt(2) H_P``, and the cylinder's corner ``(R_P, H_P)`` lies on it.

@@ -1,6 +1,7 @@
 """What an encounter is: the initial states of one ownship, its goal and one intruder.
 
-Positions in metres and velocities in metres per second, as 2-vectors in an east-north (x, y) frame.
+Positions in metres and velocities in metres per second, as 2-vectors in an east-north (x, y) frame, or
+3-vectors in an east-north-up (x, y, z) frame.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ class Encounter:
     """Initial states of one ownship, its goal, and one constant-velocity obstacle.
 
     Positions in metres, velocities in metres per second, as 2-vectors in
-    an east-north (x, y) frame.
+    an east-north (x, y) frame, or all as 3-vectors (x, y, z), z up.
     """
 
     ownship_position: tuple[float, float]
@@ -38,8 +39,14 @@ class Encounter:
     obstacle_velocity: tuple[float, float]
 
     def __post_init__(self) -> None:
-        for name in ("ownship_position", "ownship_velocity", "goal", "obstacle_position", "obstacle_velocity"):
-            object.__setattr__(self, name, check_vector(name, getattr(self, name)))
+        names = ("ownship_position", "ownship_velocity", "goal", "obstacle_position", "obstacle_velocity")
+        for name in names:
+            object.__setattr__(self, name, check_vector(name, getattr(self, name), dims=(2, 3)))
+        D = len(self.ownship_position)
+        for name in names:
+            if len(getattr(self, name)) != D:
+                raise InputError(f"{name}: expected {D} numbers, as ownship_position has, found "
+                                 f"{len(getattr(self, name))}")
         if math.hypot(*self.ownship_velocity) == 0.0:
             raise InputError("ownship_velocity: expected a non-zero ownship speed, found 0")
         for name in ("ownship_velocity", "obstacle_velocity"):
@@ -50,6 +57,11 @@ class Encounter:
             far = max(abs(x) for x in getattr(self, name))
             if far > MAX_DISTANCE:
                 raise InputError(f"{name}: expected coordinates within {MAX_DISTANCE:g} m of the origin, found {far:g} m")
+
+    @property
+    def dimensions(self) -> int:
+        """2 (planar) or 3."""
+        return len(self.ownship_position)
 
     @classmethod
     def from_polar(
@@ -93,11 +105,13 @@ class Encounter:
         )
 
 
-def geometry_problems(encounter: Encounter, safety_radius: float, goal_tolerance: float) -> list[tuple[str, str, str]]:
+def geometry_problems(encounter: Encounter, safety_radius: float, goal_tolerance: float,
+                      half_height: float | None = None) -> list[tuple[str, str, str]]:
     """What makes an encounter impossible to fly as a scenario: ``(field, expected, found)`` for each.
 
-    * the ownship starts inside the safety circle: PNCAG's cone is undefined there and the law would
-      orbit the obstacle at the acceleration limit;
+    * the ownship starts inside the safety circle (3-D: the sphere of ``safety_radius``, or the cylinder
+      of ``safety_radius`` and ``half_height``): PNCAG's cone is undefined there and the law would orbit
+      the obstacle at the acceleration limit;
     * the goal lies within ``goal_tolerance`` of the start: the run would end at once.
 
     The library's simulators survive both (and the tests check that); scenarios, from files or from the
@@ -105,9 +119,18 @@ def geometry_problems(encounter: Encounter, safety_radius: float, goal_tolerance
     """
     out = []
     rng = math.dist(encounter.ownship_position, encounter.obstacle_position)
-    if rng <= safety_radius:
+    if half_height is not None and encounter.dimensions == 3:
+        dh = math.dist(encounter.ownship_position[:2], encounter.obstacle_position[:2])
+        dz = abs(encounter.ownship_position[2] - encounter.obstacle_position[2])
+        if dh <= safety_radius and dz <= half_height:
+            out.append(("ownship.position",
+                        f"a start outside the protection cylinder of the obstacle (horizontal range > safety_radius "
+                        f"= {safety_radius:g} m or vertical separation > vertical_half_height = {half_height:g} m)",
+                        f"{dh:g} m horizontally and {dz:g} m vertically"))
+    elif rng <= safety_radius:
+        circle = "circle" if encounter.dimensions == 2 else "sphere"
         out.append(("ownship.position",
-                    f"a start outside the safety circle of the obstacle (range > safety_radius = {safety_radius:g} m)",
+                    f"a start outside the safety {circle} of the obstacle (range > safety_radius = {safety_radius:g} m)",
                     f"range {rng:g} m"))
     to_goal = math.dist(encounter.ownship_position, encounter.goal)
     if to_goal <= goal_tolerance:

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 from ..core.errors import InputError
 from ..core.gains import DEFAULT_NAV_CONSTANT, DirectOptimalGain, FixedGain, Gain, PaperOptimalGain
+from ..core.guidance3d import AVOIDANCE_PLANES
 from ..core.navigation import NavigationLaw
 from .validate import check_positive
 
@@ -62,16 +63,41 @@ class GuidanceConfig:
         The navigation constant (:mod:`pncag.core.gains`).
     accel_limit : float or None
         Saturation of the commanded ``|a|`` [m/s^2], in both modes.
+    vertical_half_height : float or None
+        In 3-D, ``H_P`` [m]: the protection volume is the cylinder of ``safety_radius`` and this
+        half-height (the law steers around the ellipsoid that contains it, docs/theory-3d.md); None for
+        the sphere of ``safety_radius``.
+    detection_range, look_ahead : float
+        Avoidance starts only for an intruder within ``detection_range`` [m] whose conflict is at most
+        ``look_ahead`` [s] ahead; ``inf`` (the default, the paper's) for any.
+    avoidance_plane : {"any", "horizontal"}
+        In 3-D, where the resolution may act (:class:`~pncag.policies.pncag_law.PNCAGPolicy`).
     """
 
     safety_radius: float = DEFAULT_SAFETY_RADIUS
     gain: Gain = field(default_factory=FixedGain)
     accel_limit: float | None = None
+    vertical_half_height: float | None = None
+    detection_range: float = math.inf
+    look_ahead: float = math.inf
+    avoidance_plane: str = "any"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "safety_radius", check_positive("safety_radius", self.safety_radius))
         if self.accel_limit is not None:
             object.__setattr__(self, "accel_limit", check_positive("accel_limit", self.accel_limit))
+        if self.vertical_half_height is not None:
+            object.__setattr__(self, "vertical_half_height",
+                               check_positive("vertical_half_height", self.vertical_half_height, "a half-height > 0 m"))
+        for name, expected in (("detection_range", "a range > 0 m (inf for any)"),
+                               ("look_ahead", "a time > 0 s (inf for any)")):
+            value = float(getattr(self, name))
+            if value != math.inf:
+                value = check_positive(name, value, expected)
+            object.__setattr__(self, name, value)
+        if self.avoidance_plane not in AVOIDANCE_PLANES:
+            raise InputError(f"avoidance_plane: expected one of {', '.join(AVOIDANCE_PLANES)}, found "
+                             f"{self.avoidance_plane!r}")
         if not isinstance(self.gain, (FixedGain, PaperOptimalGain, DirectOptimalGain)):
             raise TypeError(
                 f"gain: expected FixedGain, PaperOptimalGain or DirectOptimalGain, found {type(self.gain).__name__}"

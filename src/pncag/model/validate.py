@@ -100,11 +100,13 @@ def check_vectors(name: str, value, M: int | None = None, dims: tuple[int, ...] 
     return np.ascontiguousarray(arr)
 
 
-def check_vector(name: str, value) -> tuple[float, float]:
-    """``value`` as a pair of floats, or a ValueError naming ``name`` unless it is 2 finite numbers."""
+def check_vector(name: str, value, dims: tuple[int, ...] = (2,)) -> tuple[float, ...]:
+    """``value`` as a tuple of floats, or a ValueError naming ``name`` unless it is D finite numbers, D in
+    ``dims``."""
     arr = np.asarray(value, dtype=float)
-    if arr.shape != (2,):
-        raise InputError(f"{name}: expected a vector of 2 numbers, found shape {arr.shape}")
+    if arr.ndim != 1 or arr.shape[0] not in dims:
+        want = " or ".join(str(d) for d in dims)
+        raise InputError(f"{name}: expected a vector of {want} numbers, found shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise InputError(f"{name}: expected finite numbers, found {arr.tolist()}")
-    return (float(arr[0]), float(arr[1]))
+    return tuple(float(x) for x in arr)

@@ -32,16 +32,14 @@ import numpy as np
 from ..core.errors import InputError
 from ..core.gains import DirectOptimalGain, FixedGain, Gain, PaperOptimalGain
 from ..core.guidance import Mode, pncag_command
-from ..core.guidance3d import CYLINDER_MARGIN, ProtectionVolume, cylinder_conflict, from_sphere, pncag_command3, to_sphere
+from ..core.guidance3d import AVOIDANCE_PLANES, CYLINDER_MARGIN, ProtectionVolume, cylinder_conflict, from_sphere, pncag_command3, to_sphere
 from ..core.supervisor import start_episode, transition
 from ..model.validate import check_positive
 from .base import CommandKind, Decision, Policy, clip_norm
 
-__all__ = ["PLANES", "PNCAGPolicy"]
+__all__ = ["PNCAGPolicy"]
 
 _AVOID = int(Mode.AVOIDANCE)
-#: Where the 3-D resolution may act: in any direction, or in the horizontal plane only.
-PLANES = ("any", "horizontal")
 _NAMES = {FixedGain: "pncag", PaperOptimalGain: "pncag-optimal", DirectOptimalGain: "pncag-direct"}
 
 
@@ -96,8 +94,8 @@ class PNCAGPolicy(Policy):
         if margin is not None:
             check_positive("margin", margin, "a margin k > 0")
         self.margin = margin
-        if plane not in PLANES:
-            raise InputError(f"plane: expected one of {', '.join(PLANES)}, found {plane!r}")
+        if plane not in AVOIDANCE_PLANES:
+            raise InputError(f"plane: expected one of {', '.join(AVOIDANCE_PLANES)}, found {plane!r}")
         self.plane = plane
 
     def __repr__(self) -> str:

@@ -8,6 +8,11 @@ heading of Case I as pi/2, but its start and target positions,
 (docs/paper-notes.md, note 4). In all three cases the aircraft are on collision courses
 that meet at (0, 10) km. The paper gives no safety distance, so the
 default R_P = 1000 m applies (:mod:`pncag.model.options`).
+
+**3-D variants** (:func:`paper_cases_3d`, not in the paper): the same encounters at 1,000 m, the ownship
+level and the obstacle climbing at 5 m/s through the ownship's level at the time they would meet, with a
+protection cylinder of R_P = 1000 m and H_P = 150 m (the law steers around the ellipsoid that contains it,
+docs/theory-3d.md).
 """
 
 from __future__ import annotations
@@ -15,12 +20,15 @@ from __future__ import annotations
 import math
 
 from ..core.errors import InputError
-from ..model import Encounter
+from ..model import Encounter, GuidanceConfig
 from .model import Scenario
 
-__all__ = ["CASE_NAMES", "paper_case", "paper_cases"]
+__all__ = ["CASE_NAMES", "CASE_NAMES_3D", "paper_case", "paper_case_3d", "paper_cases", "paper_cases_3d"]
 
 CASE_NAMES = ("I", "II", "III")
+CASE_NAMES_3D = tuple(f"{n}_climbing" for n in CASE_NAMES)
+#: The 3-D variants: level of the ownship [m], the obstacle's climb rate [m/s], H_P [m]
+LEVEL, CLIMB_RATE, HALF_HEIGHT = 1000.0, 5.0, 150.0
 
 #: (ownship speed, obstacle start [m], obstacle speed, obstacle heading [rad])
 _TABLES = {
@@ -50,3 +58,27 @@ def paper_case(name: str) -> Scenario:
 def paper_cases() -> list[Scenario]:
     """Cases I, II and III."""
     return [paper_case(name) for name in CASE_NAMES]
+
+
+def paper_case_3d(name: str) -> Scenario:
+    """The 3-D variant ``"I_climbing"``, ``"II_climbing"`` or ``"III_climbing"`` (see the module docs)."""
+    if name not in CASE_NAMES_3D:
+        raise InputError(f"case: expected one of {', '.join(CASE_NAMES_3D)}, found {name!r}")
+    flat = paper_case(name.removesuffix("_climbing")).encounter
+    # the time they would meet: the straight-line closest approach
+    r = [b - a for a, b in zip(flat.ownship_position, flat.obstacle_position)]
+    w = [a - b for a, b in zip(flat.ownship_velocity, flat.obstacle_velocity)]
+    t_meet = (r[0] * w[0] + r[1] * w[1]) / (w[0] ** 2 + w[1] ** 2)
+    encounter = Encounter(
+        ownship_position=(*flat.ownship_position, LEVEL),
+        ownship_velocity=(*flat.ownship_velocity, 0.0),
+        goal=(*flat.goal, LEVEL),
+        obstacle_position=(*flat.obstacle_position, LEVEL - CLIMB_RATE * t_meet),
+        obstacle_velocity=(*flat.obstacle_velocity, CLIMB_RATE),
+    )
+    return Scenario(name=name, encounter=encounter, guidance=GuidanceConfig(vertical_half_height=HALF_HEIGHT))
+
+
+def paper_cases_3d() -> list[Scenario]:
+    """The 3-D variants of Cases I, II and III."""
+    return [paper_case_3d(name) for name in CASE_NAMES_3D]

@@ -7,11 +7,12 @@ same key with a ``_deg`` suffix, converted once here)::
     name = "crossing"                 # optional; default: the file's stem
 
     [ownship]
-    position = [0.0, 0.0]             # required
+    position = [0.0, 0.0]             # required; [x, y, z] (z up) in 3-D: every vector then has 3
     goal = [0.0, 20000.0]             # required
     velocity = [0.0, 100.0]           # either velocity ...
-    # speed = 100.0                   # ... or speed and heading / heading_deg
+    # speed = 100.0                   # ... or (horizontal) speed and heading / heading_deg,
     # heading_deg = 90.0
+    # vertical_speed = 0.0            #     and in 3-D a vertical speed (default 0)
 
     [[obstacles]]                     # a list; this version simulates one
     position = [-10000.0, 10000.0]    # required
@@ -23,6 +24,10 @@ same key with a ``_deg`` suffix, converted once here)::
     nav_constant = 3.0                # N > 1 (default 3) ...
     # weight_K = 0.75                 # ... or K in [0, 1): N from (33)-(34)
     # accel_limit = 30.0              # |a| limit [m/s^2], default none
+    # vertical_half_height = 137.16   # 3-D: H_P [m] of the protection cylinder; default a sphere of R_P
+    # detection_range = 20000.0       # start avoidance only within this range [m]; default any
+    # look_ahead = 60.0               # ... and for a conflict at most this far ahead [s]; default any
+    # avoidance_plane = "any"         # 3-D: or "horizontal"
 
     [navigation]                      # optional table
     law = "pursuit"                   # or "pn"
@@ -47,6 +52,7 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 from ..core.errors import InputError
+from ..core.guidance3d import AVOIDANCE_PLANES
 from ..core.navigation import NavigationLaw
 from ..model import (
     geometry_problems,
@@ -64,12 +70,13 @@ from .model import Scenario, name_problem
 __all__ = ["Problem", "ScenarioError", "load_scenario", "parse_scenario"]
 
 _TOP_KEYS = ("name", "description", "ownship", "obstacles", "guidance", "navigation", "simulation")
-_OWNSHIP_KEYS = ("position", "goal", "velocity", "speed", "heading", "heading_deg")
-_OBSTACLE_KEYS = ("position", "velocity", "speed", "heading", "heading_deg")
+_OWNSHIP_KEYS = ("position", "goal", "velocity", "speed", "heading", "heading_deg", "vertical_speed")
+_OBSTACLE_KEYS = ("position", "velocity", "speed", "heading", "heading_deg", "vertical_speed")
 #: Encounter fields -> where they stand in a scenario file
 _FILE_FIELDS = {"ownship_position": "ownship.position", "ownship_velocity": "ownship.speed", "goal": "ownship.goal",
                 "obstacle_position": "obstacles[0].position", "obstacle_velocity": "obstacles[0].speed"}
-_GUIDANCE_KEYS = ("safety_radius", "nav_constant", "weight_K", "accel_limit")
+_GUIDANCE_KEYS = ("safety_radius", "nav_constant", "weight_K", "accel_limit", "vertical_half_height",
+                  "detection_range", "look_ahead", "avoidance_plane")
 _NAVIGATION_KEYS = ("law", "gain", "max_turn_rate", "max_turn_rate_deg", "goal_tolerance")
 _SIMULATION_KEYS = ("dt", "t_max")
 
@@ -122,6 +129,8 @@ class _Reader:
 
     def __init__(self) -> None:
         self.problems: list[Problem] = []
+        self.dimensions: int | None = None  # of the first vector read; every other one must match it
+        self.first_vector = ""
 
     def add(self, field: str, message: str) -> None:
         self.problems.append(Problem(field, message))
@@ -173,12 +182,18 @@ class _Reader:
             return None
         return value
 
-    def vector(self, table: dict, key: str, path: str, required: bool = False) -> tuple[float, float] | None:
-        field, value = self.lookup(table, key, path, required, "a list of 2 numbers")
+    def vector(self, table: dict, key: str, path: str, required: bool = False) -> tuple[float, ...] | None:
+        """A list of 2 numbers (x, y) or 3 (x, y, z); every vector of a file must have as many."""
+        field, value = self.lookup(table, key, path, required, "a list of 2 or 3 numbers")
         if value is None:
             return None
-        if not isinstance(value, list) or len(value) != 2:
-            self.expect(field, "a list of 2 numbers", _found(value))
+        if not isinstance(value, list) or len(value) not in (2, 3):
+            self.expect(field, "a list of 2 numbers [x, y] or 3 [x, y, z]", _found(value))
+            return None
+        if self.dimensions is None:
+            self.dimensions, self.first_vector = len(value), field
+        elif len(value) != self.dimensions:
+            self.expect(field, f"a list of {self.dimensions} numbers, as {self.first_vector} has", _found(value))
             return None
         out = []
         for i, item in enumerate(value):
@@ -189,7 +204,7 @@ class _Reader:
                 self.expect(f"{field}[{i}]", "a finite number", _found(item))
                 return None
             out.append(float(item))
-        return (out[0], out[1])
+        return tuple(out)
 
     def angle(self, table: dict, key: str, path: str) -> float | None:
         """An angle in radians from ``key`` or ``key_deg`` (not both)."""
@@ -205,6 +220,9 @@ class _Reader:
     def velocity(self, table: dict, path: str) -> tuple[float, float] | None:
         """``velocity``, or ``speed`` with ``heading``/``heading_deg``."""
         has_polar = any(k in table for k in ("speed", "heading", "heading_deg"))
+        if "velocity" in table and "vertical_speed" in table:
+            self.add(f"{path}.vertical_speed", "expected it with speed and heading, not with velocity (give v_z there)")
+            return None
         if "velocity" in table and has_polar:
             self.add(f"{path}.velocity", "expected either velocity or speed and heading, found both")
             return None
@@ -223,7 +241,13 @@ class _Reader:
         if speed < 0.0:
             self.expect(f"{path}.speed", "a speed >= 0", _found(speed))
             return None
-        return (speed * math.cos(heading), speed * math.sin(heading))
+        horizontal = (speed * math.cos(heading), speed * math.sin(heading))
+        vertical = self.number(table, "vertical_speed", path)
+        if self.dimensions == 3:
+            return horizontal + (0.0 if vertical is None else vertical,)
+        if vertical is not None:
+            self.add(f"{path}.vertical_speed", "expected none in a 2-D scenario (positions of 2 numbers), found one")
+        return horizontal
 
 
 def parse_scenario(text: str, source: str = "<string>", default_name: str = "scenario") -> Scenario:
@@ -255,7 +279,7 @@ def parse_scenario(text: str, source: str = "<string>", default_name: str = "sce
         own_pos = rd.vector(own, "position", "ownship", required=True)
         goal = rd.vector(own, "goal", "ownship", required=True)
         own_vel = rd.velocity(own, "ownship")
-        if own_vel is not None and math.hypot(*own_vel) == 0.0:
+        if own_vel is not None and math.hypot(*own_vel) == 0.0:  # hypot of 2 or 3 components
             rd.expect("ownship.speed" if "speed" in own else "ownship.velocity", "a non-zero ownship speed", "0")
             own_vel = None
 
@@ -275,6 +299,7 @@ def parse_scenario(text: str, source: str = "<string>", default_name: str = "sce
 
     guid = rd.table(doc, "guidance", "guidance", _GUIDANCE_KEYS, required=False)
     R_P, gain, accel_limit = DEFAULT_SAFETY_RADIUS, FixedGain(DEFAULT_NAV_CONSTANT), None
+    extra: dict[str, Any] = {}
     if guid is not None:
         value = rd.checked(guid, "safety_radius", "guidance", lambda x: x > 0.0, "a safety radius R_P > 0 m")
         R_P = R_P if value is None else value
@@ -287,6 +312,25 @@ def parse_scenario(text: str, source: str = "<string>", default_name: str = "sce
             gain = FixedGain(N) if N is not None else PaperOptimalGain(K) if K is not None else gain
         accel_limit = rd.checked(guid, "accel_limit", "guidance", lambda x: x > 0.0,
                                  "an acceleration limit > 0 m/s^2 (omit it for none)")
+        half_height = rd.checked(guid, "vertical_half_height", "guidance", lambda x: x > 0.0,
+                                 "a half-height H_P > 0 m (omit it for a sphere of safety_radius)")
+        if half_height is not None and rd.dimensions == 2:
+            rd.add("guidance.vertical_half_height", "expected none in a 2-D scenario (a cylinder is 3-D: give "
+                   "positions and velocities as [x, y, z]), found one")
+            half_height = None
+        extra["vertical_half_height"] = half_height
+        for key, expected in (("detection_range", "a range > 0 m (omit it for any)"),
+                              ("look_ahead", "a time > 0 s (omit it for any)")):
+            value = rd.checked(guid, key, "guidance", lambda x: x > 0.0, expected)
+            if value is not None:
+                extra[key] = value
+        if "avoidance_plane" in guid:
+            plane = guid["avoidance_plane"]
+            if not isinstance(plane, str) or plane not in AVOIDANCE_PLANES:
+                rd.expect("guidance.avoidance_plane", f"one of {', '.join(repr(v) for v in AVOIDANCE_PLANES)}",
+                          _found(plane))
+            else:
+                extra["avoidance_plane"] = plane
 
     nav = rd.table(doc, "navigation", "navigation", _NAVIGATION_KEYS, required=False)
     nav_kwargs: dict[str, Any] = {}
@@ -333,7 +377,8 @@ def parse_scenario(text: str, source: str = "<string>", default_name: str = "sce
             rd.add(_FILE_FIELDS.get(field_, field_), message)
         else:
             tolerance = nav_kwargs.get("goal_tolerance", NavigationConfig.goal_tolerance)
-            for field_, expected, found in geometry_problems(encounter, R_P, tolerance):
+            for field_, expected, found in geometry_problems(encounter, R_P, tolerance,
+                                                             extra.get("vertical_half_height")):
                 rd.expect(field_, expected, found)
 
     if rd.problems:
@@ -341,7 +386,7 @@ def parse_scenario(text: str, source: str = "<string>", default_name: str = "sce
     return Scenario(
         name=name,
         encounter=encounter,
-        guidance=GuidanceConfig(safety_radius=R_P, gain=gain, accel_limit=accel_limit),
+        guidance=GuidanceConfig(safety_radius=R_P, gain=gain, accel_limit=accel_limit, **extra),
         navigation=NavigationConfig(**nav_kwargs),
         simulation=simulation,
     )

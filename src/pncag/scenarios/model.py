@@ -54,7 +54,11 @@ class Scenario:
         problem = name_problem(self.name)
         if problem is not None:
             raise InputError(f"name: expected {problem}, found {self.name!r}")
-        problems = geometry_problems(self.encounter, self.guidance.safety_radius, self.navigation.goal_tolerance)
+        if self.guidance.vertical_half_height is not None and self.encounter.dimensions != 3:
+            raise InputError("guidance.vertical_half_height: expected none in a 2-D scenario (a cylinder is 3-D), "
+                             f"found {self.guidance.vertical_half_height:g}")
+        problems = geometry_problems(self.encounter, self.guidance.safety_radius, self.navigation.goal_tolerance,
+                                     self.guidance.vertical_half_height)
         if problems:
             field_, expected, found = problems[0]
             raise InputError(f"{field_}: expected {expected}, found {found}")
