@@ -175,3 +175,13 @@ def test_plots_keep_the_backend_the_user_chose(tmp_path):
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "svg"
+
+
+def test_the_3d_example_resolves_vertically_around_the_ellipsoid_of_well_clear(tmp_path, capsys):
+    assert main(["simulate", str(EXAMPLES / "descending_intruder.toml"), "--out", str(tmp_path), "--json"]) == 0
+    obj = json.loads(capsys.readouterr().out)
+    assert list(obj) == list(JSON_KEYS)
+    assert obj["min_horizontal_separation_m"] < 100.0  # it passes over the intruder's track ...
+    assert abs(obj["vertical_separation_at_min_m"] - 2**0.5 * 137.16) < 1.0  # ... sqrt(2) H_P below it
+    assert obj["los"] is False and obj["nmac"] is False
+    assert (tmp_path / "case_descending-intruder.png").stat().st_size > 0

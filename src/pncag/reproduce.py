@@ -2,19 +2,28 @@
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from pathlib import Path
 from typing import Callable
 
 from .core.errors import InputError
+from .model import GuidanceConfig, NavigationConfig, SimulationConfig
+from .policies.base import AircraftLimits
+from .policies.pncag_law import PNCAGPolicy
 from .report import summary_record, write_figure_atomic, write_tables
 from .scenarios.cases import paper_cases, paper_cases_3d
 from .scenarios.model import Scenario
 from .sim.encounter import simulate_encounter, simulate_encounters
+from .sim.loop import simulate
 from .sim.result import SimulationResult
 
-__all__ = ["run_scenario", "run_scenarios", "reproduce", "scenario_weight", "write_outputs"]
+__all__ = ["DAA_HALF_HEIGHT", "DAA_SAFETY_RADIUS", "run_daa", "run_scenario", "run_scenarios", "reproduce",
+           "scenario_weight", "write_outputs", "write_runs"]
+
+#: The protection cylinder of a DAIDALUS replay by default: DO-365 well clear, 4,000 ft by 450 ft
+DAA_SAFETY_RADIUS, DAA_HALF_HEIGHT = 1219.2, 137.16
 
 
 def _stderr(msg: str) -> None:
@@ -36,6 +45,21 @@ def run_scenarios(scenarios: list[Scenario]) -> SimulationResult:
     return simulate_encounters([s.encounter for s in scenarios], [s.guidance for s in scenarios], nav, sim)
 
 
+def run_daa(encounters, guidance: GuidanceConfig | None = None, simulation: SimulationConfig | None = None,
+            navigation: NavigationConfig | None = None) -> SimulationResult:
+    """Fly PNCAG in the encounters of a ``.daa`` file (:func:`pncag.scenarios.daidalus.daa_encounters`), one
+    per intruder, against the intruders' recorded states. ``guidance`` defaults to DO-365 well clear as the
+    protection cylinder (:data:`DAA_SAFETY_RADIUS`, :data:`DAA_HALF_HEIGHT`)."""
+    guidance = guidance or GuidanceConfig(safety_radius=DAA_SAFETY_RADIUS, vertical_half_height=DAA_HALF_HEIGHT)
+    limits = AircraftLimits.none(accel_limit=math.inf if guidance.accel_limit is None else guidance.accel_limit)
+    policy = PNCAGPolicy(guidance.gain, detection_range=guidance.detection_range, look_ahead=guidance.look_ahead,
+                         plane=guidance.avoidance_plane)
+    return simulate(policy, encounters.ownship_position, encounters.ownship_velocity, encounters.goal,
+                    encounters.intruder_model, safety_radius=guidance.safety_radius,
+                    half_height=guidance.vertical_half_height, limits=limits, navigation=navigation,
+                    simulation=simulation, record=True)
+
+
 def scenario_weight(scenario: Scenario) -> float | None:
     """K of the scenario's gain, where N comes from the cost (19); None for a fixed N."""
     return getattr(scenario.guidance.gain, "weight", None)
@@ -50,23 +74,29 @@ def write_outputs(
     ``results`` holds one row per scenario, in order: one result, or several (a 2-D and a 3-D batch) whose
     rows follow each other.
     """
-    import matplotlib.pyplot as plt
-
     batches = [results] if isinstance(results, SimulationResult) else list(results)
     rows = [(res, i) for res in batches for i in range(len(res))]
     if len(rows) != len(scenarios):
         raise InputError(f"results: expected {len(scenarios)} rows, one per scenario, found {len(rows)}")
+    entries = [(sc.name, res, i, scenario_weight(sc), sc.encounter.goal) for sc, (res, i) in zip(scenarios, rows)]
+    return write_runs(entries, out_dir, progress)
+
+
+def write_runs(entries, out_dir: Path, progress: Callable[[str], None] = _stderr) -> list[dict]:
+    """Write ``case_<name>.png`` for each ``(name, result, row, K or None, goal)``, then ``results.csv`` and
+    ``results.md``; returns one summary record per entry (:func:`pncag.report.summary_record`)."""
+    import matplotlib.pyplot as plt
+
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     records = []
-    for sc, (res, i) in zip(scenarios, rows):
-        K = scenario_weight(sc)
-        fig, _ = res.plot(i, title=f"PNCAG, case {sc.name}", weight=K, goal=sc.encounter.goal)
-        path = out_dir / f"case_{sc.name}.png"
+    for name, res, i, K, goal in entries:
+        fig, _ = res.plot(i, title=f"PNCAG, case {name}", weight=K, goal=goal)
+        path = out_dir / f"case_{name}.png"
         write_figure_atomic(fig, path)
         plt.close(fig)
         progress(f"wrote {path}")
-        records.append(summary_record(sc.name, res, i, weight=K))
+        records.append(summary_record(name, res, i, weight=K))
     for path in write_tables(records, out_dir):
         progress(f"wrote {path}")
     return records

@@ -69,3 +69,14 @@ def second_aircraft(old: str, new: str) -> str:
     """The valid two-aircraft scenario with ``old`` replaced by ``new`` in the second ``CRE``."""
     assert old in AC2
     return scn(AC1, AC2.replace(old, new), QUIT)
+
+
+#: A valid DAIDALUS file: a head-on at 10,000 ft, 250 kt each, 6 NM apart, two states each.
+DAA = """# head-on
+NAME, lat, lon, alt, trk, gs, vs, time
+[none], [deg], [deg], [ft], [deg], [knot], [fpm], [s]
+own, 37.0, -76.0, 10000, 90, 250, 0, 0
+intr, 37.0, -75.875, 10200, 270, 250, -500, 0
+own, 37.0, -75.9566, 10000, 90, 250, 0, 30
+intr, 37.0, -75.9184, 9950, 270, 250, -500, 30
+"""

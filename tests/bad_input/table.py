@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-from .inputs import AC1, AC2, QUIT, TRACK_HEADER, TRACK_ROWS, one_aircraft, scenario, scn, second_aircraft, \
+from .inputs import AC1, AC2, DAA, QUIT, TRACK_HEADER, TRACK_ROWS, one_aircraft, scenario, scn, second_aircraft, \
     track_cell, tracks
 
 
@@ -74,7 +74,7 @@ REPRODUCE = [
 SIMULATE = [
     R("simulate missing file", ["simulate", "{d}/no/such.toml"], "expected a readable scenario file, found no such file"),
     R("simulate a folder", ["simulate", "{d}"], "expected a readable scenario file, found a directory"),
-    R("simulate no file", ["simulate"], "the following arguments are required: FILE.toml"),
+    R("simulate no file", ["simulate"], "the following arguments are required: FILE"),
     S("not TOML", "x = = 1\n", "expected valid TOML, found a syntax error: Invalid value (at line 1, column 5)"),
     S("binary", b"\x00\x01\x02\xff\xfe", "expected UTF-8 text, found an invalid byte at offset 3"),
     S("latin-1", 'name = "caf\xe9"\n'.encode("latin-1"), "expected UTF-8 text, found an invalid byte at offset 11"),
@@ -233,6 +233,28 @@ SIMULATE = [
       "guidance.detection_range: expected a range > 0 m (omit it for any), found 0.0"),
     S("look-ahead negative", scenario(guidance={"look_ahead": "-60.0"}),
       "guidance.look_ahead: expected a time > 0 s (omit it for any), found -60.0"),
+    R("simulate daa unknown unit", ["simulate", "{d}/enc.daa"],
+      "{d}/enc.daa: line 3, column 'gs': expected a unit among [knot], [knots], [kn], [kts], [fpm], [ft/min], [m/s], "
+      "[mps], found [mph]", {"enc.daa": DAA.replace("[knot]", "[mph]")}),
+    R("simulate daa text in a number", ["simulate", "{d}/enc.daa"],
+      "{d}/enc.daa: line 5, column 'alt': expected a number, found 'FL102'", {"enc.daa": DAA.replace("10200", "FL102")}),
+    R("simulate daa missing column", ["simulate", "{d}/enc.daa"],
+      "{d}/enc.daa: line 2: expected the columns time, found name, lat, lon, alt, trk, gs, vs",
+      {"enc.daa": DAA.replace(", time", "").replace(", [s]", "")}),
+    R("simulate daa short line", ["simulate", "{d}/enc.daa"],
+      "{d}/enc.daa: line 6: expected 8 columns (name, lat, lon, alt, trk, gs, vs, time), found 6",
+      {"enc.daa": DAA.replace("own, 37.0, -75.9566, 10000, 90, 250, 0, 30", "own, 37.0, -75.9566, 10000, 90, 250")}),
+    R("simulate daa no intruder", ["simulate", "{d}/enc.daa"],
+      "{d}/enc.daa: expected an ownship and at least one intruder (two names), found 1: own",
+      {"enc.daa": DAA.replace("intr,", "own,").replace("own, 37.0, -75.875", "own, 37.0, -75.875")}),
+    R("simulate daa binary", ["simulate", "{d}/enc.daa"], "{d}/enc.daa: expected text, found an invalid byte at offset 0",
+      {"enc.daa": b"\xff\xfe\x00daa"}),
+    R("simulate daa half-height zero", ["simulate", "{d}/enc.daa", "--vertical-half-height", "0"],
+      "--vertical-half-height: expected a half-height > 0 m, found 0", {"enc.daa": DAA}),
+    R("simulate daa look-ahead negative", ["simulate", "{d}/enc.daa", "--look-ahead=-5"],
+      "--look-ahead: expected a time > 0 s (inf for any), found -5", {"enc.daa": DAA}),
+    R("simulate toml with a daa option", ["simulate", TOML, "--detection-range", "5000"],
+      "--detection-range: expected it with a .daa file only", {"bad.toml": scenario()}),
     S("avoidance plane unknown", scenario(guidance={"avoidance_plane": '"vertical"'}),
       "guidance.avoidance_plane: expected one of 'any', 'horizontal', found string 'vertical'"),
 ]
