@@ -7,7 +7,8 @@ import pytest
 
 from pncag.cli import main
 from pncag.integrations.bluesky_runner import BlueSkyCommandError, run_scenario
-from pncag.integrations.bluesky_scenarios import head_on_scn, paper_case_scn, scenario_path, traffic_scn
+from pncag.integrations.bluesky_scenarios import head_on_scn, paper_case_scn, scenario_path, traffic_scn, \
+    vertical_head_on_scn
 
 
 @pytest.mark.parametrize("name, zone", [("case_I", 1000.0), ("case_II", 1000.0), ("case_III", 1000.0), ("head_on", 5556.0)])
@@ -34,6 +35,7 @@ def test_shipped_scenarios_are_what_the_writer_writes():
     for name in ("I", "II", "III"):
         assert scenario_path(f"case_{name}").read_text() == paper_case_scn(name)
     assert scenario_path("head_on").read_text() == head_on_scn()
+    assert scenario_path("vertical_head_on").read_text() == vertical_head_on_scn()
     assert scenario_path("traffic_200").read_text() == traffic_scn()
 
 
@@ -63,12 +65,13 @@ def test_cli_json_and_errors(tmp_path, capsys):
     lines = pairs.read_text().splitlines()
     assert lines[0] == "pair,min_separation_m" and lines[1].startswith("OBS-OWN,")
     assert float(lines[1].split(",")[1]) == pytest.approx(obj["min_separation_m"], abs=1e-3)
-    assert list(obj) == ["reso", "conflicts", "los", "min_separation_m", "path_stretch", "wall_s"]
+    assert list(obj) == ["reso", "conflicts", "los", "min_separation_m", "vertical_separation_at_min_m",
+                         "path_stretch", "max_altitude_change_m", "wall_s"]
     assert obj["reso"] == "PNCAG" and obj["los"] == 0
     assert main(["bluesky", str(tmp_path / "absent.scn")]) == 2
     assert "no such file" in capsys.readouterr().err
     assert main(["bluesky", str(scenario_path("case_I")), "--reso", "ORCA"]) == 2
-    assert "argument --reso: invalid choice: 'ORCA' (choose from 'PNCAG', 'MVP', 'OFF')" in capsys.readouterr().err
+    assert "argument --reso: invalid choice: 'ORCA' (choose from 'PNCAG', 'PNCAG3D', 'MVP', 'OFF')" in capsys.readouterr().err
     bad = tmp_path / "bad.scn"
     bad.write_text("00:00:00.00>CRE AC1 A320 52 4 0 FL200 250\n00:00:00.00>CRE AC2 A320 52 4.1 180 FL200 250\n"
                    "00:00:00.00>FLYTOTHEMOON AC1\n00:01:00.00>QUIT\n")
@@ -142,3 +145,15 @@ def test_shipped_scenarios_pass_the_check():
 
     for name in ("case_I", "case_II", "case_III", "head_on", "traffic_200"):
         assert "CRE" in check_scenario_text(scenario_path(name))
+
+
+def test_pncag3d_resolves_vertically_where_that_is_the_better_way_and_horizontally_at_one_level():
+    vertical = run_scenario(scenario_path("vertical_head_on"), "PNCAG3D")
+    flat = run_scenario(scenario_path("vertical_head_on"), "PNCAG")
+    assert vertical.los == 0 and flat.los == 0
+    # the zone is 5 NM by 1,000 ft: a climb and a descent clear it, with no detour
+    assert vertical.vertical_separation_at_min_m > 304.8 and vertical.max_altitude_change_m > 100.0
+    assert vertical.path_stretch < 1.0001 < flat.path_stretch
+    assert flat.min_separation_m > 9000.0 and flat.max_altitude_change_m == 0.0
+    level = run_scenario(scenario_path("case_II"), "PNCAG3D")
+    assert level.los == 0 and level.max_altitude_change_m == 0.0 and level.min_separation_m >= 1000.0

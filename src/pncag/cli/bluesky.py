@@ -8,7 +8,7 @@ from ..model.validate import check_positive
 from .common import CliError, finite, print_json, say
 
 #: RESO methods of the runner (pncag.integrations.bluesky_runner.METHODS, which needs the bluesky extra)
-RESO = ("PNCAG", "MVP", "OFF")
+RESO = ("PNCAG", "PNCAG3D", "MVP", "OFF")
 
 NAME = "bluesky"
 HELP = "run a BlueSky scenario headless with PNCAG, MVP or no resolution"
@@ -51,9 +51,11 @@ def run(args) -> None:
     if args.json:
         print_json(result.to_json())
         return
-    print("| reso | conflicts | LoS | min separation [m] | path stretch | wall [s] |\n|---|---|---|---|---|---|")
+    print("| reso | conflicts | LoS | min horizontal separation [m] | vertical then [m] | path stretch | "
+          "max altitude change [m] | wall [s] |\n|---|---|---|---|---|---|---|---|")
     print(f"| {result.reso} | {result.conflicts} | {result.los} | {result.min_separation_m:.1f} | "
-          f"{result.path_stretch:.5f} | {result.wall_s:.2f} |")
+          f"{result.vertical_separation_at_min_m:.1f} | {result.path_stretch:.5f} | {result.max_altitude_change_m:.1f} | "
+          f"{result.wall_s:.2f} |")
     worst = sorted(result.min_separation_per_pair_m.items(), key=lambda kv: kv[1])[:10]
     if worst:
         print("\nclosest pairs: " + ", ".join(f"{k} {v:.0f} m" for k, v in worst))

@@ -57,9 +57,14 @@ import pymap3d
 
 from pncag.core.gains import FixedGain
 from pncag.core.guidance import avoidance_complete, pncag_command
+from pncag.core.guidance3d import ProtectionVolume, avoidance_complete3, from_sphere, pncag_command3, to_sphere
 from pncag.core.supervisor import start_episode
 
-__all__ = ["init_plugin", "PNCAG", "NAV_CONSTANT"]
+__all__ = ["init_plugin", "PNCAG", "PNCAG3D", "NAV_CONSTANT"]
+
+#: Seconds of climb or descent ahead at which PNCAG3D sets BlueSky's altitude target, refreshed every
+#: ``asas_dt``; it is the commanded vertical speed that matters, as in BlueSky's MVP.
+ALTITUDE_LEAD = 120.0
 
 #: Navigation constant N used inside BlueSky (the library's default).
 NAV_CONSTANT = 3.0
@@ -80,6 +85,27 @@ def _relative(ownship, intruder, i: np.ndarray, j: np.ndarray):
     v_T = np.stack([intruder.gseast[j], intruder.gsnorth[j]], axis=-1)
     v_rel = np.stack([ownship.gseast[i], ownship.gsnorth[i]], axis=-1) - v_T
     return r, v_rel, v_T
+
+
+def _relative3(ownship, intruder, i: np.ndarray, j: np.ndarray):
+    """As :func:`_relative`, in 3-D: east and north in the ownship's local ENU frame, up as the altitude
+    difference; velocities with their vertical speeds."""
+    r, v_rel, v_T = _relative(ownship, intruder, i, j)
+    up = intruder.alt[j] - ownship.alt[i]
+    v_T = np.column_stack([v_T, intruder.vs[j]])
+    v_rel = np.column_stack([v_rel, ownship.vs[i] - intruder.vs[j]])
+    return np.column_stack([r, up]), v_rel, v_T
+
+
+def _most_urgent(conf, ownship):
+    """Each ownship in conflict and its most urgent intruder: smallest tcpa, then smallest distance."""
+    index = {acid: k for k, acid in enumerate(ownship.id)}  # one O(n) pass, not an O(n) search per pair
+    idx = np.array([(index.get(a, -1), index.get(b, -1)) for a, b in conf.confpairs], dtype=int).reshape(-1, 2)
+    keep = (idx[:, 0] >= 0) & (idx[:, 1] >= 0)
+    idx = idx[keep]
+    order = np.lexsort((np.asarray(conf.dist)[keep], np.asarray(conf.tcpa)[keep], idx[:, 0]))
+    first = np.r_[True, idx[order[1:], 0] != idx[order[:-1], 0]]
+    return idx[order[first], 0], idx[order[first], 1]
 
 
 class PNCAG(ConflictResolution):
@@ -106,16 +132,7 @@ class PNCAG(ConflictResolution):
         tas = np.array(ownship.ap.tas, dtype=float)
         if not conf.confpairs:
             return trk, tas, ownship.ap.vs, ownship.ap.alt
-        index = {acid: k for k, acid in enumerate(ownship.id)}  # one O(n) pass, not an O(n) search per pair
-        idx = np.array([(index.get(a, -1), index.get(b, -1)) for a, b in conf.confpairs], dtype=int).reshape(-1, 2)
-        keep = (idx[:, 0] >= 0) & (idx[:, 1] >= 0)
-        idx = idx[keep]
-        tcpa = np.asarray(conf.tcpa)[keep]
-        dist = np.asarray(conf.dist)[keep]
-        # most urgent intruder of each ownship: smallest tcpa, then smallest distance
-        order = np.lexsort((dist, tcpa, idx[:, 0]))
-        first = np.r_[True, idx[order[1:], 0] != idx[order[:-1], 0]]
-        own, intr = idx[order[first], 0], idx[order[first], 1]
+        own, intr = _most_urgent(conf, ownship)
         r, v_rel, v_T = _relative(ownship, intruder, own, intr)
         R_P = self._zone(conf, own, intr)
         new = np.array([ownship.id[i] not in self.episode for i in own], dtype=bool)
@@ -136,6 +153,11 @@ class PNCAG(ConflictResolution):
         tas[own] = np.clip(gs, v_lo, np.maximum(v_hi, v_lo))
         return trk, tas, ownship.ap.vs, ownship.ap.alt
 
+    def _complete(self, conf, ownship, intruder, i, j):
+        """Conditions 1-3 of the paper for the pairs ``(i, j)``."""
+        r, v_rel, _ = _relative(ownship, intruder, i, j)
+        return avoidance_complete(r, v_rel, self._zone(conf, i, j))
+
     def resumenav(self, conf, ownship, intruder):
         """Resume navigation once conditions 1-3 hold against every intruder (see the module docs).
 
@@ -153,8 +175,7 @@ class PNCAG(ConflictResolution):
         both = (i >= 0) & (j >= 0)
         complete = np.ones(len(pairs), dtype=bool)
         if both.any():
-            r, v_rel, _ = _relative(ownship, intruder, i[both], j[both])
-            complete[both] = avoidance_complete(r, v_rel, self._zone(conf, i[both], j[both]))
+            complete[both] = self._complete(conf, ownship, intruder, i[both], j[both])
         still = {}
         for k in range(len(pairs)):
             if i[k] < 0:
@@ -169,3 +190,58 @@ class PNCAG(ConflictResolution):
                 if iwp != -1:
                     route.direct(own_i, route.wpname[iwp])
         self.resopairs -= {p for p, done in zip(pairs, complete | (i < 0)) if done}
+
+
+class PNCAG3D(PNCAG):
+    """PNCAG in 3-D for BlueSky (``RESO PNCAG3D``): the law around BlueSky's own cylinder, ``rpz`` by
+    ``hpz`` (times ``resofach`` and ``resofacv``), through the ellipsoid that contains it
+    (:mod:`pncag.core.guidance3d`). It commands track, ground speed and vertical speed (``|v_z|`` capped at
+    the aircraft's ``vsmax``: in BlueSky 1.1.1's OpenAP model ``vsmin`` is the least climb rate, and
+    clipping to ``[vsmin, vsmax]``, as BlueSky's MVP does, forces a climb) with an altitude target :data:`ALTITUDE_LEAD` seconds ahead at that
+    rate; it resumes when conditions 1-3 hold in the ellipsoid's frame for every intruder, as
+    :meth:`PNCAG.resumenav` does."""
+
+    def _volume(self, conf, i, j):
+        R = np.maximum(conf.rpz[i], conf.rpz[j]) * self.resofach
+        H = np.maximum(conf.hpz[i], conf.hpz[j]) * self.resofacv
+        return ProtectionVolume(R, H)
+
+    def resolve(self, conf, ownship, intruder):
+        trk = np.array(ownship.ap.trk, dtype=float)
+        tas = np.array(ownship.ap.tas, dtype=float)
+        vs = np.array(ownship.ap.vs, dtype=float)
+        alt = np.array(ownship.ap.alt, dtype=float)
+        if not conf.confpairs:
+            return trk, tas, vs, alt
+        own, intr = _most_urgent(conf, ownship)
+        r, v_rel, v_T = _relative3(ownship, intruder, own, intr)
+        vol = self._volume(conf, own, intr)
+        new = np.array([ownship.id[i] not in self.episode for i in own], dtype=bool)
+        if new.any():
+            sub = ProtectionVolume(vol.radius[new], vol.half_height[new], vol.margin)
+            ep = start_episode(r[new], v_rel[new], v_T[new], vol.radius[new], self.gain, sub)
+            for i, n, normal in zip(own[new], ep.nav_constant, ep.normal):
+                self.episode[ownship.id[i]] = (float(n), normal)
+        N = np.array([self.episode[ownship.id[i]][0] for i in own])
+        normal = np.array([self.episode[ownship.id[i]][1] for i in own])
+        dt = float(bs.settings.asas_dt)
+        cmd = pncag_command3(to_sphere(r, vol), to_sphere(v_rel, vol), vol.sphere_radius, N, normal, dt=dt)
+        a = from_sphere(cmd.accel_vec, vol)
+        v_east = ownship.gseast[own] + a[:, 0] * dt
+        v_north = ownship.gsnorth[own] + a[:, 1] * dt
+        trk[own] = np.degrees(np.arctan2(v_east, v_north)) % 360.0
+        v_lo = vcas2tas(ownship.perf.vmin[own], ownship.alt[own])
+        v_hi = vcas2tas(ownship.perf.vmax[own], ownship.alt[own])
+        tas[own] = np.clip(np.hypot(v_east, v_north), v_lo, np.maximum(v_hi, v_lo))
+        # OpenAP's vsmin is the least climb rate (positive), not a descent limit: cap |v_z| at vsmax both ways
+        vs_max = np.abs(ownship.perf.vsmax[own])
+        vs_cmd = np.clip(ownship.vs[own] + a[:, 2] * dt, -vs_max, vs_max)
+        vs[own] = vs_cmd
+        alt[own] = ownship.alt[own] + vs_cmd * ALTITUDE_LEAD
+        return trk, tas, vs, alt
+
+    def _complete(self, conf, ownship, intruder, i, j):
+        """Conditions 1-3 in the ellipsoid's frame."""
+        r, v_rel, _ = _relative3(ownship, intruder, i, j)
+        vol = self._volume(conf, i, j)
+        return avoidance_complete3(to_sphere(r, vol), to_sphere(v_rel, vol), vol.sphere_radius)

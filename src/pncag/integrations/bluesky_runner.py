@@ -36,7 +36,7 @@ from ..model.validate import check_count, check_memory_need
 __all__ = ["BlueSkyCommandError", "MAX_BENCH_AIRCRAFT", "MAX_BENCH_MINUTES", "RunResult", "check_benchmark_sizes",
            "run_scenario", "resolve_benchmark", "METHODS"]
 
-METHODS = ("PNCAG", "MVP", "OFF")
+METHODS = ("PNCAG", "PNCAG3D", "MVP", "OFF")
 #: Largest traffic of :func:`resolve_benchmark`. BlueSky's conflict detection compares every pair of aircraft
 #: at each step (about 20 n-by-n matrices of doubles): 10,000 aircraft hold 16 GB and take minutes per
 #: simulated minute.
@@ -72,6 +72,10 @@ class RunResult:
         above that.
     min_separation_per_pair_m : dict
         ``"A-B"`` -> smallest horizontal distance of that pair [m].
+    vertical_separation_at_min_m : float
+        The pair's altitude difference when the smallest horizontal distance was taken [m].
+    max_altitude_change_m : float
+        Largest departure of any aircraft from its first altitude [m]: a vertical resolution's cost.
     path_stretch : float
         Mean over aircraft of flown distance / straight distance between
         its first and last positions (1 = straight).
@@ -96,6 +100,8 @@ class RunResult:
     resolve_calls: int = 0
     resolve_s: float = 0.0
     resumenav_s: float = 0.0
+    vertical_separation_at_min_m: float = math.nan
+    max_altitude_change_m: float = 0.0
 
     def to_json(self) -> dict:
         return {
@@ -103,7 +109,10 @@ class RunResult:
             "conflicts": self.conflicts,
             "los": self.los,
             "min_separation_m": self.min_separation_m if math.isfinite(self.min_separation_m) else None,
+            "vertical_separation_at_min_m": (self.vertical_separation_at_min_m
+                                             if math.isfinite(self.vertical_separation_at_min_m) else None),
             "path_stretch": self.path_stretch,
+            "max_altitude_change_m": self.max_altitude_change_m,
             "wall_s": self.wall_s,
         }
 
@@ -336,6 +345,9 @@ def _run(path: Path, reso: str, duration: float | None, track_separation: bool) 
     t_start = time.perf_counter()
     sim0 = sim.simt
     min_pair: dict = {}
+    vertical_at: dict = {}
+    alt_first: dict = {}
+    alt_change = 0.0
     flown: dict = {}
     first: dict = {}
     track_ids: list = []
@@ -349,7 +361,9 @@ def _run(path: Path, reso: str, duration: float | None, track_separation: bool) 
             sim.step()
             _raise_errors(bs, str(path))
             ids = list(traf.id)
-            lat, lon = np.array(traf.lat), np.array(traf.lon)
+            lat, lon, alt = np.array(traf.lat), np.array(traf.lon), np.array(traf.alt)
+            for a, h in zip(ids, alt):
+                alt_change = max(alt_change, abs(h - alt_first.setdefault(a, h)))
             if ids != track_ids:  # aircraft created or deleted: carry the tallies over by callsign
                 for acid, d in zip(track_ids, flown_arr):
                     flown[acid] = d
@@ -372,6 +386,7 @@ def _run(path: Path, reso: str, duration: float | None, track_separation: bool) 
                     key = "-".join(sorted((ids[a], ids[b])))
                     if v < min_pair.get(key, math.inf):
                         min_pair[key] = float(v)
+                        vertical_at[key] = float(abs(alt[a] - alt[b]))
     finally:
         cr.resolve = real_resolve
         cr.resumenav = real_resume
@@ -394,6 +409,8 @@ def _run(path: Path, reso: str, duration: float | None, track_separation: bool) 
         los=len(conf.lospairs_all and {tuple(sorted(p)) for p in conf.lospairs_all}),
         min_separation_m=min(min_pair.values()) if min_pair else math.inf,
         min_separation_per_pair_m=min_pair,
+        vertical_separation_at_min_m=vertical_at[min(min_pair, key=min_pair.get)] if min_pair else math.nan,
+        max_altitude_change_m=float(alt_change),
         path_stretch=float(np.mean(stretches)) if stretches else 1.0,
         wall_s=wall,
         sim_s=float(sim.simt - sim0),

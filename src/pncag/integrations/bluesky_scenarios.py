@@ -11,6 +11,9 @@
   ``R_P = 1000 m`` (``ZONER 0.53996`` NM), looked ahead 120 s.
 * ``head_on.scn``: two A320s at FL200 and 280 kt CAS, 40 NM apart, nose to
   nose; both resolve. Zone 3 NM.
+* ``vertical_head_on.scn``: two A320s nose to nose 40 NM apart at FL200 and 20,300 ft, 280 kt CAS; zone
+  5 NM by 1,000 ft. A climb or descent of about 1,100 ft clears the zone, a turn must move 5 NM sideways:
+  the vertical resolution is the better one (``RESO PNCAG3D``).
 * ``traffic_200.scn``: 200 aircraft at FL200 with random positions in a
   400 km square, random headings and speeds of 230-300 kt CAS (seed 200),
   each flying to a waypoint 150 km ahead; default zone (5 NM) and
@@ -29,7 +32,8 @@ import pymap3d
 
 from ..scenarios.cases import CASE_NAMES, paper_case
 
-__all__ = ["SCENARIO_DIR", "scenario_path", "paper_case_scn", "head_on_scn", "traffic_scn", "write_all"]
+__all__ = ["SCENARIO_DIR", "scenario_path", "paper_case_scn", "head_on_scn", "traffic_scn", "vertical_head_on_scn",
+           "write_all"]
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 LAT0, LON0 = 52.0, 4.0
@@ -101,6 +105,22 @@ def head_on_scn() -> str:
     ]) + "\n"
 
 
+def vertical_head_on_scn() -> str:
+    """Scenario text of the head-on where a vertical resolution is the better one."""
+    lat2 = LAT0 + 40.0 / 60.0
+    return "\n".join([
+        "# pncag: head-on, two A320s 300 ft apart at FL200 and 280 kt CAS, 40 NM apart; both resolve.",
+        "# The zone is 5 NM wide and 1,000 ft high: a climb or descent of about 1,100 ft clears it, a turn",
+        "# must move 5 NM sideways",
+        f"00:00:00.00>CRE AC1 A320 {LAT0:.6f} {LON0:.6f} 0 FL200 280",
+        f"00:00:00.00>CRE AC2 A320 {lat2:.6f} {LON0:.6f} 180 20300 280",
+        "00:00:00.00>ZONER 5",
+        "00:00:00.00>ZONEDH 1000",
+        "00:00:00.00>DTLOOK 300",
+        "00:06:00.00>QUIT",
+    ]) + "\n"
+
+
 def traffic_scn(n: int = 200, seed: int = 200, minutes: int = 10) -> str:
     """Scenario text of ``n`` random aircraft at one flight level.
 
@@ -131,6 +151,7 @@ def write_all(folder: Path = SCENARIO_DIR) -> list[Path]:
     folder.mkdir(parents=True, exist_ok=True)
     texts = {f"case_{n}": paper_case_scn(n) for n in CASE_NAMES}
     texts["head_on"] = head_on_scn()
+    texts["vertical_head_on"] = vertical_head_on_scn()
     texts["traffic_200"] = traffic_scn()
     paths = []
     for name, text in texts.items():
