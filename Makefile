@@ -16,9 +16,9 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/pncag reproduce --out out/
 
-# the whole suite (CI), then the documentation site with --strict
+# the whole suite (CI) on both cores, then the documentation site with --strict
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --quiet --site-dir site
 
 # the edit loop: everything that neither compiles the engine nor runs the comparisons or BlueSky, on both cores

@@ -27,11 +27,12 @@ from .scenarios.generator import EncounterSet, GeneratedEncounters, check_genera
 from .sim.batch import check_memory, simulate_batch
 from .sim.result import SimulationResult
 from .metrics import loss_of_separation, near_mid_air_collision, summarize
-from .model import NavigationConfig, SimulationConfig, check_seed
+from .model import NavigationConfig, SimulationConfig, check_count, check_seed
 
 __all__ = [
     "Evaluation",
     "check_evaluation",
+    "fly_3d_conflicts",
     "encounter_table",
     "evaluate",
 ]
@@ -131,3 +132,48 @@ def evaluate(
     table = encounter_table(encounters, mitigated, unmitigated, safety_radius)
     steps = int(mitigated.steps.sum() + unmitigated.steps.sum())
     return Evaluation(table=table, summary=summarize(table), elapsed_s=elapsed, encounter_steps=steps)
+
+
+def fly_3d_conflicts(
+    n: int,
+    seed: int,
+    half_height: float | None = None,
+    *,
+    safety_radius: float = 1000.0,
+    chunk: int = 5000,
+    progress: Callable[[int, int], None] | None = None,
+) -> dict:
+    """Fly ``n`` generated 3-D conflicts (:func:`~pncag.scenarios.generator.generate_encounters_3d`) under
+    PNCAG with no acceleration limit, in the NumPy loop, ``chunk`` at a time; the counts of the run.
+
+    ``half_height`` is ``H_P`` of the protection cylinder (None: the sphere of ``safety_radius``). Returns
+    ``n``, ``los`` (the protection volume entered), ``nmac``, ``arrived``, the least 3-D range and the least
+    horizontal separation [m], and the unmitigated LoS count of the same encounters.
+    """
+    from .policies import PNCAGPolicy
+    from .scenarios.generator import generate_encounters_3d
+    from .sim.loop import simulate
+
+    n = check_count("n", n)
+    chunk = check_count("chunk", chunk)
+    g = generate_encounters_3d(n, np.random.default_rng(check_seed("seed", seed)), "conflicts", safety_radius,
+                               half_height)
+    P, V, G, PT, VT = g.states()
+    out = dict(n=n, los=0, nmac=0, arrived=0, unmitigated_los=0, min_range_m=math.inf,
+               min_horizontal_separation_m=math.inf)
+    for lo in range(0, n, chunk):
+        s = slice(lo, min(lo + chunk, n))
+        common = dict(safety_radius=safety_radius, half_height=half_height)
+        r = simulate(PNCAGPolicy(), P[s], V[s], G[s], (PT[s], VT[s]), **common)
+        # unmitigated: a sensor that sees nothing
+        u = simulate(PNCAGPolicy(detection_range=1.0), P[s], V[s], G[s], (PT[s], VT[s]), **common)
+        out["los"] += int(r.los.sum())
+        out["nmac"] += int(r.nmac.sum())
+        out["arrived"] += int(r.arrived.sum())
+        out["unmitigated_los"] += int(u.los.sum())
+        out["min_range_m"] = min(out["min_range_m"], float(r.min_separation.min()))
+        out["min_horizontal_separation_m"] = min(out["min_horizontal_separation_m"],
+                                                 float(r.min_horizontal_separation.min()))
+        if progress is not None:
+            progress(s.stop, n)
+    return out

@@ -190,3 +190,33 @@ def test_a_3d_result_keeps_its_fields_through_take_and_pandas():
     for col in ("min_horizontal_separation_m", "vertical_separation_at_min_m", "half_height_m", "los", "nmac"):
         assert col in table.columns
     assert dataclasses.replace(r, cylinder_los=None).los.shape == (5,)
+
+
+def test_a_3d_batch_equals_its_encounters_flown_one_by_one():
+    g = generate_encounters_3d(6, np.random.default_rng(31), "mixed", 1000.0, 200.0)
+    P, V, G, PT, VT = g.states()
+    batch = simulate(PNCAGPolicy(), P, V, G, (PT, VT), half_height=200.0)
+    for i in range(6):
+        one = simulate(PNCAGPolicy(), P[[i]], V[[i]], G[[i]], (PT[[i]], VT[[i]]), half_height=200.0)
+        for f in FIELDS + ("min_horizontal_separation", "vertical_separation_at_min", "cylinder_los", "cylinder_nmac"):
+            np.testing.assert_array_equal(np.asarray(getattr(one, f))[0], np.asarray(getattr(batch, f))[i], err_msg=f)
+
+
+def test_the_compiled_engine_refuses_3d_encounters_and_names_the_loop():
+    from pncag.core.errors import InputError
+    from pncag.sim.batch import simulate_batch
+
+    p, v, goal, pT, vT = head_on()
+    with pytest.raises(InputError, match=r"the compiled engine flies 2-D encounters; fly 3-D ones with "
+                                         r"pncag.sim.loop.simulate"):
+        simulate_batch(p, v, goal, pT, vT)
+
+
+def test_fly_3d_conflicts_counts_what_the_loop_flies():
+    from pncag.evaluation import fly_3d_conflicts
+
+    calls = []
+    out = fly_3d_conflicts(60, 3, 137.16, chunk=25, progress=lambda done, total: calls.append((done, total)))
+    assert calls == [(25, 60), (50, 60), (60, 60)]
+    assert out["n"] == 60 and out["los"] == 0 and out["arrived"] == 60
+    assert out["unmitigated_los"] == 60  # every one a conflict, unless avoided

@@ -145,6 +145,9 @@ def simulate_batch(
     """
     navigation = navigation or NavigationConfig()
     simulation = simulation or SimulationConfig()
+    if np.ndim(ownship_position) == 2 and np.shape(ownship_position)[1] == 3:
+        raise InputError("ownship_position: expected planar encounters, shape (M, 2): the compiled engine flies "
+                         "2-D encounters; fly 3-D ones with pncag.sim.loop.simulate")
     pos = check_vectors("ownship_position", ownship_position, None)
     M = pos.shape[0]
     if M == 0:
