@@ -44,7 +44,7 @@ from .policies import METHOD_NAMES, AircraftLimits, make_policy
 from .report import finite_or_none, machine_description
 from .scenarios.adsb import DEFAULT_MAX_GAP_S, bundled_tracks_path, read_tracks, recorded_encounters
 from .scenarios.cases import CASE_NAMES, paper_cases
-from .scenarios.generator import generate_encounters
+from .scenarios.generator import generate_encounters, generate_encounters_3d
 from .model import SimulationConfig
 from .sim.loop import simulate
 from .sim.result import SimulationResult
@@ -52,7 +52,9 @@ from .model.intruders import ConstantVelocityIntruders
 
 __all__ = ["JSON_KEYS", "SET_NAMES", "Comparison", "run_comparison", "summarize_flight", "json_summary", "write_report"]
 
-SET_NAMES = ("generated", "cases", "recorded")
+SET_NAMES = ("generated", "cases", "recorded", "generated_3d")
+#: The protection cylinder's half-height of the 3-D set [m] (the climbing cases' value)
+HALF_HEIGHT_3D = 150.0
 
 #: Keys of each object of ``pncag compare --json``.
 JSON_KEYS = ("method", "los_rate", "nmac_rate", "min_separation_p01_m", "accel_integral_mean_mps", "arrival_delay_mean_s")
@@ -67,6 +69,7 @@ class _EncounterSet:
     intruders: object
     labels: list
     record: bool = False
+    half_height: float | None = None
 
 
 @dataclass
@@ -108,6 +111,7 @@ def _check_methods(methods) -> tuple[str, ...]:
 def _sets(n, seed, encounter_set, safety_radius, tracks, per_track, split_at_gaps, max_gap_s,
           notes=None, time_unit=None) -> list[_EncounterSet]:
     g = generate_encounters(n, np.random.default_rng(seed), encounter_set, safety_radius)
+    g3 = generate_encounters_3d(n, np.random.default_rng(seed), encounter_set, safety_radius, HALF_HEIGHT_3D)
     cases = paper_cases()
     e = [c.encounter for c in cases]
     rec_tracks = read_tracks(tracks if tracks is not None else bundled_tracks_path(), max_gap_s=max_gap_s,
@@ -129,6 +133,9 @@ def _sets(n, seed, encounter_set, safety_radius, tracks, per_track, split_at_gap
         ),
         _EncounterSet("recorded", rec.ownship_position, rec.ownship_velocity, rec.goal, rec.intruders,
                       list(rec.track)),
+        _EncounterSet("generated_3d", g3.ownship_position, g3.ownship_velocity, g3.goal,
+                      ConstantVelocityIntruders(g3.intruder_position, g3.intruder_velocity), list(range(n)),
+                      half_height=HALF_HEIGHT_3D),
     ]
 
 
@@ -181,14 +188,21 @@ def run_comparison(
     rows, tables = [], []
     t_start = time.perf_counter()
     k = 0
+    planar = {}  # the methods without a 3-D form: not flown in the 3-D set, and said
     for s in sets:
         for m in methods:
             k += 1
+            policy = make_policy(m, nav_constant=nav_constant, weight=weight)
+            D = s.ownship_position.shape[1]
+            if D not in policy.dimensions:
+                planar[m] = policy.dimensions
+                if progress is not None:
+                    progress(f"[{k:2d}/{total}] {s.name:9s} {m:13s} not flown: the method has no {D}-D form")
+                continue
             t0 = time.perf_counter()
             res = simulate(
-                make_policy(m, nav_constant=nav_constant, weight=weight),
-                s.ownship_position, s.ownship_velocity, s.goal, s.intruders,
-                safety_radius=safety_radius, limits=limits, simulation=simulation,
+                policy, s.ownship_position, s.ownship_velocity, s.goal, s.intruders,
+                safety_radius=safety_radius, half_height=s.half_height, limits=limits, simulation=simulation,
                 record=list(range(len(s.goal))) if s.record else None,
             )
             results[s.name][m] = res
@@ -196,7 +210,7 @@ def run_comparison(
                 progress(f"[{k:2d}/{total}] {s.name:9s} {m:13s} {len(s.goal):6d} encounters  "
                          f"{time.perf_counter() - t0:6.1f} s")
         base = results[s.name]["none"]
-        for m in methods:
+        for m in results[s.name]:
             res = results[s.name][m]
             rows.append({"set": s.name, "method": m, **summarize_flight(res, base)})
             table = res.to_pandas()
@@ -212,6 +226,7 @@ def run_comparison(
         "tracking_time_constant_s": limits.tracking_time_constant, "dt_s": simulation.dt,
         "t_max_s": simulation.t_max, "tracks": str(tracks if tracks is not None else bundled_tracks_path().name),
         "per_track": int(per_track), "machine": machine_description(),
+        "half_height_3d_m": HALF_HEIGHT_3D, "planar_only": sorted(planar),
     }
     return Comparison(results=results, summary=pd.DataFrame(rows), table=pd.concat(tables, ignore_index=True),
                       settings=settings, elapsed_s=time.perf_counter() - t_start,
@@ -235,6 +250,10 @@ def json_summary(comparison: Comparison) -> list[dict]:
             "cases_min_separation_m": [float(x) for x in comparison.results["cases"][row["method"]].min_separation],
             "cases_los": int(round(cases["los_rate"] * cases["n"])),
         })
+        # the 3-D set: null for a method without a 3-D form (not flown there)
+        three = s[(s["set"] == "generated_3d") & (s["method"] == row["method"])]
+        obj.update({f"generated_3d_{k}": (finite_or_none(three.iloc[0][k]) if len(three) else None)
+                    for k in ("los_rate", "nmac_rate", "min_separation_p01_m", "accel_integral_mean_mps")})
         out.append(obj)
     return out
 
@@ -261,7 +280,8 @@ def beats_pncag(summary: pd.DataFrame, set_name: str, reference: str = "pncag", 
       intervals is within the sampling noise);
     * the 1st percentile of the minimum separation only while the
       reference's is a loss of separation, and only by more than the LoS
-      tolerance (separation beyond ``R_P`` buys nothing);
+      tolerance (separation beyond ``R_P`` buys nothing); not in a 3-D set,
+      where the 3-D range says nothing of the cylinder;
     * effort, deviation and delay by more than 1 %, and compute time by more
       than 20 % (timings are noisy), and only for methods whose LoS rate is
       no higher than the reference's: flying straight through is not a
@@ -286,7 +306,8 @@ def beats_pncag(summary: pd.DataFrame, set_name: str, reference: str = "pncag", 
             if metric in ("los_rate", "nmac_rate"):
                 better = x < r
             elif metric == "min_separation_p01_m":
-                better = r < floor and x > r + safety_radius * LOS_TOLERANCE
+                # in 3-D the range says nothing of the cylinder (a vertical miss of 200 m is clear): rates only
+                better = not set_name.endswith("_3d") and r < floor and x > r + safety_radius * LOS_TOLERANCE
             elif metric == "time_per_decision_us":
                 better = x < r / 1.2
             else:
@@ -382,6 +403,18 @@ def report_markdown(comparison: Comparison, figures: dict[str, str], command: st
         "",
         _cases_table(comparison),
         "",
+        f"## Generated encounters in 3-D ({st['n']} {st['encounter_set']}, seed {st['seed']})",
+        "",
+        f"The same horizontal draws with vertical miss distances and climb or descent rates "
+        f"(`pncag.scenarios.generator.generate_encounters_3d`), and a protection cylinder of R_P = "
+        f"{st['safety_radius_m']:g} m by H_P = {st['half_height_3d_m']:g} m: LoS is the cylinder entered, NMAC "
+        "the 500 ft by 100 ft cylinder, and the minimum separation the 3-D range. PNCAG steers around the "
+        "ellipsoid that contains the cylinder (docs/theory-3d.md). "
+        + (f"Not flown, as they have no 3-D form here: {', '.join(st['planar_only'])}."
+           if st["planar_only"] else "Every method flew it."),
+        "",
+        _set_table(comparison.summary, "generated_3d"),
+        "",
         "## Where another method beats PNCAG",
         "",
         "Rates are compared by their point estimates (with their 95 % intervals); the 1st percentile of the "
@@ -392,7 +425,7 @@ def report_markdown(comparison: Comparison, figures: dict[str, str], command: st
     if st["weight"] is not None and abs((1.0 + 1.0 / math.sqrt(1.0 - st["weight"])) - st["nav_constant"]) < 1e-12:
         parts += [f"pncag-direct flies N = 1 + 1/sqrt(1 - K) = {st['nav_constant']:g} for K = {st['weight']:g}, "
                   "the same N as pncag, so the two rows are the same run twice.", ""]
-    for set_name in ("generated", "recorded", "cases"):
+    for set_name in ("generated", "recorded", "cases", "generated_3d"):
         lines = beats_pncag(comparison.summary, set_name, safety_radius=st["safety_radius_m"])
         parts.append(f"**{set_name}**: " + (" ".join(lines) if lines else "no method beats pncag on any metric."))
         parts.append("")

@@ -14,6 +14,7 @@ class NoAvoidance(Policy):
 
     name = "none"
     commands = CommandKind.ACCELERATION
+    dimensions = (2, 3)
 
     def decide(self, t, p, v, p_T, v_T, active) -> Decision:
         return Decision(resolving=np.zeros(len(p), dtype=bool))
