@@ -67,3 +67,45 @@ def test_conflict_detection_matches_the_look_ahead():
     got = state_based_conflict(d_rel, v_rel, np.full(4, 1000.0), lookahead=300.0)
     # 1: enters the zone at 90 s; 2: at 900 s, beyond the look-ahead; 3: never; 4: diverging
     assert got.tolist() == [True, False, False, False]
+
+
+def test_equals_bluesky_mvp_in_3d_with_its_vertical_component():
+    mvp = pytest.importorskip("bluesky.traffic.asas.mvp", reason="the bluesky extra is installed by make test")
+    from pncag.policies.mvp import _entry_time, mvp_velocity_change_3d
+
+    rng = np.random.default_rng(5)
+    R, H, look = 1000.0, 150.0, 300.0
+    checked = 0
+    for qdr, dist, d_rel, v1, v2 in _conflicts(rng, 200, R):
+        vs1, vs2 = rng.uniform(-8, 8, 2) * (rng.random(2) < 0.8)  # some level, most climbing or descending
+        dz = rng.uniform(-2 * H, 2 * H)
+        d3 = np.array([*d_rel, dz])
+        v_rel = np.array([*(v2 - v1), vs2 - vs1])
+        t_cpa = -np.dot(d_rel, v_rel[:2]) / np.dot(v_rel[:2], v_rel[:2])
+        t_los = _entry_time(d3[None], v_rel[None], R, H)[0]
+        own = SimpleNamespace(gseast=np.array([v1[0]]), gsnorth=np.array([v1[1]]), vs=np.array([vs1]), alt=np.array([3000.0]))
+        intr = SimpleNamespace(gseast=np.array([v2[0]]), gsnorth=np.array([v2[1]]), vs=np.array([vs2]),
+                               alt=np.array([3000.0 + dz]))
+        conf = SimpleNamespace(rpz=np.array([R, R]), hpz=np.array([H, H]), dtlookahead=np.array([look]))
+        this = SimpleNamespace(resofach=1.0, resofacv=1.0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            dv_bs, _ = mvp.MVP.MVP(this, own, intr, conf, qdr, dist, t_cpa, t_los, 0, 0)
+        if not np.all(np.isfinite(dv_bs)):
+            continue  # BlueSky divides by a zero time to the loss of separation inside the zone
+        dv = mvp_velocity_change_3d(d3[None], v_rel[None], np.array([R]), np.array([H]), look)[0]
+        np.testing.assert_allclose(dv[:2], dv_bs[:2], rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(dv[2], 0.5 * dv_bs[2], rtol=1e-10, atol=1e-12)  # halved, as BlueSky resolves
+        checked += 1
+    assert checked > 150
+
+
+def test_mvp_resolves_generated_3d_conflicts_around_the_cylinder():
+    from pncag.policies import AircraftLimits
+    from pncag.policies.mvp import ModifiedVoltagePotential
+    from pncag.scenarios.generator import generate_encounters_3d
+    from pncag.sim.loop import simulate
+
+    g = generate_encounters_3d(120, np.random.default_rng(21), "conflicts", 1000.0, 150.0)
+    P, V, G, PT, VT = g.states()
+    r = simulate(ModifiedVoltagePotential(), P, V, G, (PT, VT), half_height=150.0, limits=AircraftLimits())
+    assert r.los.mean() < 0.05 and r.arrived.all()

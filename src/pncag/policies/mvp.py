@@ -1,4 +1,5 @@
-"""Modified Voltage Potential (Eby, 1994), horizontal, as BlueSky 1.1.1 computes it.
+"""Modified Voltage Potential (Eby, 1994), as BlueSky 1.1.1 computes it: horizontal, and in 3-D with its
+vertical component.
 
 For an intruder in conflict (predicted miss distance below the zone within
 the look-ahead time) MVP displaces the predicted closest approach to the
@@ -21,6 +22,14 @@ As in BlueSky, the resolution velocity is recomputed while the conflict is
 detected and held afterwards, until the aircraft are past the closest point
 (range opening) and outside the zone; then the navigation law resumes.
 
+**In 3-D** (:func:`mvp_velocity_change_3d`) the zone is the cylinder of ``R`` and ``H`` (the context's
+``half_height``; ``R`` for a sphere), the conflict is the state-based one of that cylinder
+(:func:`pncag.core.guidance3d.cylinder_conflict`), the horizontal change is the planar one, and the
+vertical change is BlueSky's: the intrusion ``i_V = H`` (``H - |dz|`` without vertical closure) solved in
+``t_V = |dz / dvz|`` (the time to the loss of separation where that exceeds the look-ahead, or without
+vertical closure), against the vertical closure; BlueSky halves it, as both aircraft of a pair resolve,
+and so does this ownship.
+
 Reference: M. S. Eby, "A self-organizational approach for resolving air
 traffic conflicts", Lincoln Laboratory Journal 7(2), 1994.
 """
@@ -31,9 +40,10 @@ import numpy as np
 
 from ..core.errors import InputError
 from ..core.geometry import dot2, norm2
+from ..core.guidance3d import cylinder_conflict
 from .base import CommandKind, Decision, Policy, clip_speed
 
-__all__ = ["ModifiedVoltagePotential", "mvp_velocity_change", "state_based_conflict"]
+__all__ = ["ModifiedVoltagePotential", "mvp_velocity_change", "mvp_velocity_change_3d", "state_based_conflict"]
 
 
 def state_based_conflict(d_rel: np.ndarray, v_rel: np.ndarray, R: np.ndarray, lookahead: float) -> np.ndarray:
@@ -68,6 +78,41 @@ def mvp_velocity_change(d_rel: np.ndarray, v_rel: np.ndarray, R: np.ndarray) -> 
     return d_cpa * scale[:, None]
 
 
+def _entry_time(d_rel: np.ndarray, v_rel: np.ndarray, R, H) -> np.ndarray:
+    """When the straight paths enter the cylinder of ``R`` and ``H`` (``d_rel = p_T - p``, ``v_rel = v_T - v``):
+    the later of the horizontal and the vertical entries, at least 0 (BlueSky's ``tLOS``)."""
+    a = v_rel[:, 0] ** 2 + v_rel[:, 1] ** 2
+    b = d_rel[:, 0] * v_rel[:, 0] + d_rel[:, 1] * v_rel[:, 1]
+    c = d_rel[:, 0] ** 2 + d_rel[:, 1] ** 2 - R * R
+    root = np.sqrt(np.maximum(b * b - a * c, 0.0))
+    t_h = np.where(a > 0.0, (-b - root) / np.where(a > 0.0, a, 1.0), 0.0)
+    vz = v_rel[:, 2]
+    t1, t2 = (-H - d_rel[:, 2]) / np.where(vz != 0.0, vz, 1.0), (H - d_rel[:, 2]) / np.where(vz != 0.0, vz, 1.0)
+    t_v = np.where(vz != 0.0, np.minimum(t1, t2), 0.0)
+    return np.maximum(np.maximum(t_h, t_v), 0.0)
+
+
+def mvp_velocity_change_3d(d_rel: np.ndarray, v_rel: np.ndarray, R: np.ndarray, H: np.ndarray,
+                           lookahead: float) -> np.ndarray:
+    """MVP's ``dv`` (M, 3) in 3-D, BlueSky's vertical component halved (see the module docs).
+
+    ``d_rel = p_T - p`` and ``v_rel = v_T - v``, shape (M, 3).
+    """
+    dv = np.zeros_like(d_rel)
+    dv[:, :2] = mvp_velocity_change(d_rel[:, :2], v_rel[:, :2], R)
+    t_los = _entry_time(d_rel, v_rel, R, H)
+    dz, vz = d_rel[:, 2], v_rel[:, 2]
+    closing = np.abs(vz) > 0.0
+    i_v = np.where(closing, H, H - np.abs(dz))
+    t_v = np.where(closing, np.abs(dz / np.where(closing, vz, 1.0)), t_los)
+    late = t_v > lookahead
+    t_v = np.where(late, t_los, t_v)
+    i_v = np.where(late, H, i_v)
+    t_v = np.maximum(t_v, 1e-9)
+    dv[:, 2] = 0.5 * np.where(closing, (i_v / t_v) * (-np.sign(vz)), i_v / t_v)
+    return dv
+
+
 class ModifiedVoltagePotential(Policy):
     """MVP as BlueSky uses it (see the module docs).
 
@@ -79,6 +124,7 @@ class ModifiedVoltagePotential(Policy):
 
     name = "mvp"
     commands = CommandKind.VELOCITY
+    dimensions = (2, 3)
 
     def __init__(self, lookahead: float = 300.0):
         if not lookahead > 0:
@@ -89,17 +135,27 @@ class ModifiedVoltagePotential(Policy):
         super().reset(context)
         M = len(context)
         self.active = np.zeros(M, dtype=bool)
-        self.v_res = np.zeros((M, 2))
+        self.v_res = None
 
     def decide(self, t, p, v, p_T, v_T, active) -> Decision:
         ctx = self.context
         R = ctx.safety_radius
         d_rel = p_T - p
         v_rel = v_T - v
-        conflict = state_based_conflict(d_rel, v_rel, R, self.lookahead) & active
+        if self.v_res is None:
+            self.v_res = np.zeros_like(v)
+        if p.shape[1] == 3:
+            H = R if ctx.half_height is None else ctx.half_height
+            conflict = cylinder_conflict(d_rel, -v_rel, R, H, self.lookahead) & active
+            change = (lambda: mvp_velocity_change_3d(d_rel, v_rel, R, H, self.lookahead))
+            outside = (np.hypot(d_rel[:, 0], d_rel[:, 1]) >= R) | (np.abs(d_rel[:, 2]) >= H)
+        else:
+            conflict = state_based_conflict(d_rel, v_rel, R, self.lookahead) & active
+            change = (lambda: mvp_velocity_change(d_rel, v_rel, R))
+            outside = norm2(d_rel) >= R
         if conflict.any():
-            new_v = clip_speed(v - mvp_velocity_change(d_rel, v_rel, R), ctx.min_speed, ctx.max_speed, v)
+            new_v = clip_speed(v - change(), ctx.min_speed, ctx.max_speed, v)
             self.v_res = np.where(conflict[:, None], new_v, self.v_res)
-        past = (dot2(d_rel, v_rel) > 0.0) & (norm2(d_rel) >= R)  # range opening, outside the zone
+        past = (np.sum(d_rel * v_rel, axis=1) > 0.0) & outside  # range opening, outside the zone
         self.active = conflict | (self.active & ~past & active)
         return Decision(resolving=self.active.copy(), velocity=self.v_res)
