@@ -23,12 +23,12 @@ def test_every_method_flies_every_set_and_the_3d_set_where_it_has_a_3d_form(comp
     assert sorted(s["set"].unique()) == ["cases", "generated", "generated_3d", "recorded"]
     for name in ("generated", "cases", "recorded"):
         assert s[s["set"] == name]["method"].tolist() == list(METHOD_NAMES)
-    three = ["none", "pncag", "pncag-optimal", "pncag-direct", "mvp"]
+    three = ["none", "pncag", "pncag-optimal", "pncag-direct", "vo", "mvp"]
     assert s[s["set"] == "generated_3d"]["method"].tolist() == three
     assert comparison.settings["planar_only"] == sorted(set(METHOD_NAMES) - set(three))
     r3 = comparison.results["generated_3d"]
     assert r3["none"].los.mean() == 1.0 and not r3["pncag"].los.any()  # conflicts, resolved in 3-D
-    assert r3["mvp"].los.mean() < 0.2
+    assert r3["mvp"].los.mean() < 0.2 and r3["vo"].los.mean() < 0.2
     assert r3["pncag"].dimensions == 3
     cases = comparison.results["cases"]
     # unmitigated, the paper's cases collide; PNCAG keeps R_P
@@ -47,7 +47,7 @@ def test_json_has_the_keys_of_the_issue(comparison):
     for r in rows:
         assert list(r)[: len(JSON_KEYS)] == list(JSON_KEYS)
         assert 0.0 <= r["los_rate"] <= 1.0
-        three = r["method"] in ("none", "pncag", "pncag-optimal", "pncag-direct", "mvp")
+        three = r["method"] in ("none", "pncag", "pncag-optimal", "pncag-direct", "vo", "mvp")
         assert (r["generated_3d_los_rate"] is not None) == three  # null where the method has no 3-D form
     json.dumps(rows)
 
@@ -61,7 +61,7 @@ def test_report_files(comparison, tmp_path):
             assert f"]({p.name})" in text
     assert "## Where another method beats PNCAG" in text
     assert text.count("| pncag |") == 4  # generated, recorded, cases and 3-D tables
-    assert "Not flown, as they have no 3-D form here: apf, orca, vo." in text
+    assert "Not flown, as they have no 3-D form here: apf, orca." in text
     table = pd.read_parquet(tmp_path / "encounters.parquet")
     assert len(table) == len(comparison.table)
 
@@ -135,7 +135,7 @@ def test_cli_json_and_progress(tmp_path):
     rows = json.loads(proc.stdout)
     assert [r["method"] for r in rows] == ["none", "pncag", "vo", "mvp"]
     assert all(list(r)[:6] == list(JSON_KEYS) for r in rows)
-    assert "[12/16] recorded" in proc.stderr and "[15/16] generated_3d vo            not flown: the method has no 3-D form" in proc.stderr and "wrote" in proc.stderr
+    assert "[12/16] recorded" in proc.stderr and "[16/16] generated_3d mvp" in proc.stderr and "not flown" not in proc.stderr and "[13/16] generated_3d none" in proc.stderr and "wrote" in proc.stderr
     assert (tmp_path / "report.md").is_file()
 
 

@@ -97,3 +97,36 @@ def test_head_on_edge_choice_is_on_the_cone_boundary():
     miss = abs(cross2(p_T - p, w)[0]) / norm2(w)[0]
     assert miss == np.float64(miss) and abs(miss - R_P) < 1e-6 * R_P
     assert dot2(v_cmd, v_pref)[0] > 0  # still flying forwards
+
+
+def test_in_a_horizontal_plane_the_3d_choice_is_the_planar_one():
+    from pncag.policies.velocity_obstacle import velocity_obstacle_choice, velocity_obstacle_choice_3d
+    from pncag.scenarios.generator import generate_encounters
+
+    g = generate_encounters(500, np.random.default_rng(3), "mixed", 1000.0)
+    P, V, G, PT, VT = g.states()
+    v_min = 0.7 * np.linalg.norm(V, axis=1)
+    v_max = 1.3 * np.linalg.norm(V, axis=1)
+    R = np.full(500, 1000.0)
+
+    def lift(a):
+        return np.concatenate([a, np.full((len(a), 1), 2000.0 * (a is P or a is PT))], axis=1)
+
+    flat, in_flat = velocity_obstacle_choice(P, PT, VT, V, R, v_min, v_max)
+    three, in_three = velocity_obstacle_choice_3d(lift(P), lift(PT), lift(VT) * [1, 1, 0], lift(V) * [1, 1, 0], R,
+                                                  v_min, v_max)
+    np.testing.assert_array_equal(in_three, in_flat)
+    np.testing.assert_allclose(three[:, :2], flat, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(three[:, 2], 0.0)
+
+
+def test_vo_resolves_generated_3d_conflicts_around_the_cylinder():
+    from pncag.policies import AircraftLimits
+    from pncag.policies.velocity_obstacle import VelocityObstacle
+    from pncag.scenarios.generator import generate_encounters_3d
+    from pncag.sim.loop import simulate
+
+    g = generate_encounters_3d(120, np.random.default_rng(21), "conflicts", 1000.0, 150.0)
+    P, V, G, PT, VT = g.states()
+    r = simulate(VelocityObstacle(), P, V, G, (PT, VT), half_height=150.0, limits=AircraftLimits())
+    assert not r.los.any() and r.arrived.all()
