@@ -44,6 +44,7 @@ from .policies import METHOD_NAMES, AircraftLimits, make_policy
 from .report import finite_or_none, machine_description
 from .scenarios.adsb import DEFAULT_MAX_GAP_S, bundled_tracks_path, read_tracks, recorded_encounters
 from .scenarios.cases import CASE_NAMES, paper_cases
+from .scenarios.daidalus import daa_encounters
 from .scenarios.generator import generate_encounters, generate_encounters_3d
 from .model import SimulationConfig
 from .sim.loop import simulate
@@ -52,7 +53,9 @@ from .model.intruders import ConstantVelocityIntruders
 
 __all__ = ["JSON_KEYS", "SET_NAMES", "Comparison", "run_comparison", "summarize_flight", "json_summary", "write_report"]
 
-SET_NAMES = ("generated", "cases", "recorded", "generated_3d")
+SET_NAMES = ("generated", "cases", "recorded", "generated_3d", "daa")
+#: The sets flown in 3-D, where a range says nothing of the cylinder
+THREE_D_SETS = ("generated_3d", "daa")
 #: The protection cylinder's half-height of the 3-D set [m] (the climbing cases' value)
 HALF_HEIGHT_3D = 150.0
 
@@ -109,8 +112,9 @@ def _check_methods(methods) -> tuple[str, ...]:
 
 
 def _sets(n, seed, encounter_set, safety_radius, tracks, per_track, split_at_gaps, max_gap_s,
-          notes=None, time_unit=None) -> list[_EncounterSet]:
+          notes=None, time_unit=None, daa=None) -> list[_EncounterSet]:
     g = generate_encounters(n, np.random.default_rng(seed), encounter_set, safety_radius)
+    d = None if daa is None else daa_encounters(daa)
     g3 = generate_encounters_3d(n, np.random.default_rng(seed), encounter_set, safety_radius, HALF_HEIGHT_3D)
     cases = paper_cases()
     e = [c.encounter for c in cases]
@@ -136,7 +140,10 @@ def _sets(n, seed, encounter_set, safety_radius, tracks, per_track, split_at_gap
         _EncounterSet("generated_3d", g3.ownship_position, g3.ownship_velocity, g3.goal,
                       ConstantVelocityIntruders(g3.intruder_position, g3.intruder_velocity), list(range(n)),
                       half_height=HALF_HEIGHT_3D),
-    ]
+    ] + ([] if d is None else [
+        _EncounterSet("daa", d.ownship_position, d.ownship_velocity, d.goal, d.intruder_model,
+                      [tr.name for tr in d.intruders], half_height=HALF_HEIGHT_3D),
+    ])
 
 
 def summarize_flight(result: SimulationResult, baseline: SimulationResult) -> dict:
@@ -162,6 +169,7 @@ def run_comparison(
     split_at_gaps: bool = False,
     max_gap_s: float = DEFAULT_MAX_GAP_S,
     time_unit: str | None = None,
+    daa: str | Path | None = None,
     simulation: SimulationConfig | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> Comparison:
@@ -171,7 +179,8 @@ def run_comparison(
     and ``pncag-direct``. ``tracks`` is a track file for the recorded set
     (default the bundled fixture), with ``per_track`` encounters per track;
     ``split_at_gaps``, ``max_gap_s`` and ``time_unit`` (of numeric timestamps) are passed to
-    :func:`~pncag.scenarios.adsb.read_tracks`.
+    :func:`~pncag.scenarios.adsb.read_tracks`. ``daa`` is a NASA DAIDALUS file whose encounters form a
+    further 3-D set (:func:`~pncag.scenarios.daidalus.daa_encounters`), around the 3-D set's cylinder.
     ``progress`` receives one line per run.
     """
     n = check_count("n", n)
@@ -182,7 +191,7 @@ def run_comparison(
     limits = limits or AircraftLimits()
     simulation = simulation or SimulationConfig()
     sets = _sets(n, seed, encounter_set, safety_radius, tracks, per_track, split_at_gaps, max_gap_s, progress,
-                 time_unit)
+                 time_unit, daa)
     total = len(sets) * len(methods)
     results: dict = {s.name: {} for s in sets}
     rows, tables = [], []
@@ -227,6 +236,7 @@ def run_comparison(
         "t_max_s": simulation.t_max, "tracks": str(tracks if tracks is not None else bundled_tracks_path().name),
         "per_track": int(per_track), "machine": machine_description(),
         "half_height_3d_m": HALF_HEIGHT_3D, "planar_only": sorted(planar),
+        "daa": None if daa is None else str(daa),
     }
     return Comparison(results=results, summary=pd.DataFrame(rows), table=pd.concat(tables, ignore_index=True),
                       settings=settings, elapsed_s=time.perf_counter() - t_start,
@@ -251,9 +261,12 @@ def json_summary(comparison: Comparison) -> list[dict]:
             "cases_los": int(round(cases["los_rate"] * cases["n"])),
         })
         # the 3-D set: null for a method without a 3-D form (not flown there)
-        three = s[(s["set"] == "generated_3d") & (s["method"] == row["method"])]
-        obj.update({f"generated_3d_{k}": (finite_or_none(three.iloc[0][k]) if len(three) else None)
-                    for k in ("los_rate", "nmac_rate", "min_separation_p01_m", "accel_integral_mean_mps")})
+        for set_name in ("generated_3d", "daa"):
+            if set_name == "daa" and comparison.settings.get("daa") is None:
+                continue
+            three = s[(s["set"] == set_name) & (s["method"] == row["method"])]
+            obj.update({f"{set_name}_{k}": (finite_or_none(three.iloc[0][k]) if len(three) else None)
+                        for k in ("los_rate", "nmac_rate", "min_separation_p01_m", "accel_integral_mean_mps")})
         out.append(obj)
     return out
 
@@ -307,7 +320,7 @@ def beats_pncag(summary: pd.DataFrame, set_name: str, reference: str = "pncag", 
                 better = x < r
             elif metric == "min_separation_p01_m":
                 # in 3-D the range says nothing of the cylinder (a vertical miss of 200 m is clear): rates only
-                better = not set_name.endswith("_3d") and r < floor and x > r + safety_radius * LOS_TOLERANCE
+                better = set_name not in THREE_D_SETS and r < floor and x > r + safety_radius * LOS_TOLERANCE
             elif metric == "time_per_decision_us":
                 better = x < r / 1.2
             else:
@@ -415,6 +428,18 @@ def report_markdown(comparison: Comparison, figures: dict[str, str], command: st
         "",
         _set_table(comparison.summary, "generated_3d"),
         "",
+    ]
+    if st.get("daa"):
+        parts += [
+            f"## NASA DAIDALUS encounters ({st['daa']})",
+            "",
+            f"The ownship of the file against each of its intruders ({', '.join(map(str, comparison.labels['daa']))}), "
+            "which follow their recorded states, around the same cylinder; the methods as in the 3-D set.",
+            "",
+            _set_table(comparison.summary, "daa"),
+            "",
+        ]
+    parts += [
         "## Where another method beats PNCAG",
         "",
         "Rates are compared by their point estimates (with their 95 % intervals); the 1st percentile of the "
@@ -425,7 +450,7 @@ def report_markdown(comparison: Comparison, figures: dict[str, str], command: st
     if st["weight"] is not None and abs((1.0 + 1.0 / math.sqrt(1.0 - st["weight"])) - st["nav_constant"]) < 1e-12:
         parts += [f"pncag-direct flies N = 1 + 1/sqrt(1 - K) = {st['nav_constant']:g} for K = {st['weight']:g}, "
                   "the same N as pncag, so the two rows are the same run twice.", ""]
-    for set_name in ("generated", "recorded", "cases", "generated_3d"):
+    for set_name in ("generated", "recorded", "cases", "generated_3d") + (("daa",) if st.get("daa") else ()):
         lines = beats_pncag(comparison.summary, set_name, safety_radius=st["safety_radius_m"])
         parts.append(f"**{set_name}**: " + (" ".join(lines) if lines else "no method beats pncag on any metric."))
         parts.append("")

@@ -131,3 +131,23 @@ def test_a_malformed_daa_file_is_named_with_its_line_and_column(tmp_path, capsys
     err = capsys.readouterr().err
     assert fragment in err and "Traceback" not in err
     assert (tmp_path / "out" / "results.md").read_text() == "earlier\n"
+
+
+def test_pncag_compare_flies_a_daa_file_as_a_3d_set(tmp_path, capsys):
+    path = write(tmp_path, head_on_daa())
+    out = tmp_path / "cmp"
+    assert main(["compare", "--n", "4", "--per-track", "1", "--methods", "none,pncag,vo,orca", "--daa", str(path),
+                 "--out", str(out), "--json"]) == 0
+    rows = {r["method"]: r for r in json.loads(capsys.readouterr().out)}
+    assert rows["none"]["daa_los_rate"] == 1.0 and rows["pncag"]["daa_los_rate"] == 0.0
+    assert rows["vo"]["daa_los_rate"] is not None and rows["orca"]["daa_los_rate"] is None  # orca: planar
+    text = (out / "report.md").read_text()
+    assert f"## NASA DAIDALUS encounters ({path})" in text and "(intr)" in text
+    # a malformed file: named, and the earlier report kept
+    bad = write(tmp_path, head_on_daa().replace("[knot]", "[furlong]"), "bad.daa")
+    assert main(["compare", "--n", "4", "--per-track", "1", "--methods", "pncag", "--daa", str(bad),
+                 "--out", str(out)]) == 2
+    assert f"{bad}: line 3, column 'gs': expected a unit among" in capsys.readouterr().err
+    assert (out / "report.md").read_text() == text
+    assert main(["compare", "--daa", str(tmp_path / "none.daa")]) == 2
+    assert "--daa: expected a DAIDALUS encounter file (.daa), found no such file" in capsys.readouterr().err

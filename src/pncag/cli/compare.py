@@ -35,6 +35,8 @@ def add_arguments(p) -> None:
                         "and said)")
     p.add_argument("--split-at-gaps", action="store_true",
                    help="split the tracks at longer gaps instead of rejecting the file")
+    p.add_argument("--daa", type=Path, metavar="FILE.daa",
+                   help="a NASA DAIDALUS encounter file: its encounters form a further 3-D set")
     p.add_argument("--json", action="store_true", help="print a JSON list, one object per method")
 
 
@@ -57,6 +59,8 @@ def run(args) -> None:
     if args.tracks is not None and not args.tracks.is_file():
         raise CliError(f"--tracks: expected an ADS-B track file, found no such file {args.tracks}")
     check_positive("--max-gap", args.max_gap, "a time > 0 s")
+    if args.daa is not None and not args.daa.is_file():
+        raise CliError(f"--daa: expected a DAIDALUS encounter file (.daa), found no such file {args.daa}")
     if args.out.exists() and not args.out.is_dir():
         raise CliError(f"--out: expected a folder, found a file {args.out}")
     limits = AircraftLimits() if args.accel_limit is None else AircraftLimits(accel_limit=args.accel_limit)
@@ -64,7 +68,8 @@ def run(args) -> None:
         comparison = run_comparison(
             args.n, args.seed, methods, encounter_set=args.set, safety_radius=args.safety_radius, nav_constant=args.N,
             weight=args.K, limits=limits, tracks=args.tracks, per_track=args.per_track,
-            split_at_gaps=args.split_at_gaps, max_gap_s=args.max_gap, time_unit=args.time_unit, progress=say,
+            split_at_gaps=args.split_at_gaps, max_gap_s=args.max_gap, time_unit=args.time_unit, daa=args.daa,
+            progress=say,
         )
     except ImportError as exc:
         raise CliError(str(exc)) from None
