@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import sys
 import time
 from pathlib import Path
@@ -10,13 +9,10 @@ from typing import Callable
 
 from .core.errors import InputError
 from .model import GuidanceConfig, NavigationConfig, SimulationConfig
-from .policies.base import AircraftLimits
-from .policies.pncag_law import PNCAGPolicy
 from .report import summary_record, write_figure_atomic, write_tables
 from .scenarios.cases import paper_cases, paper_cases_3d
 from .scenarios.model import Scenario
-from .sim.encounter import simulate_encounter, simulate_encounters
-from .sim.loop import simulate
+from .sim.encounter import simulate_encounter, simulate_encounters, simulate_guided
 from .sim.result import SimulationResult
 
 __all__ = ["DAA_HALF_HEIGHT", "DAA_SAFETY_RADIUS", "run_daa", "run_scenario", "run_scenarios", "reproduce",
@@ -51,13 +47,8 @@ def run_daa(encounters, guidance: GuidanceConfig | None = None, simulation: Simu
     per intruder, against the intruders' recorded states. ``guidance`` defaults to DO-365 well clear as the
     protection cylinder (:data:`DAA_SAFETY_RADIUS`, :data:`DAA_HALF_HEIGHT`)."""
     guidance = guidance or GuidanceConfig(safety_radius=DAA_SAFETY_RADIUS, vertical_half_height=DAA_HALF_HEIGHT)
-    limits = AircraftLimits.none(accel_limit=math.inf if guidance.accel_limit is None else guidance.accel_limit)
-    policy = PNCAGPolicy(guidance.gain, detection_range=guidance.detection_range, look_ahead=guidance.look_ahead,
-                         plane=guidance.avoidance_plane)
-    return simulate(policy, encounters.ownship_position, encounters.ownship_velocity, encounters.goal,
-                    encounters.intruder_model, safety_radius=guidance.safety_radius,
-                    half_height=guidance.vertical_half_height, limits=limits, navigation=navigation,
-                    simulation=simulation, record=True)
+    return simulate_guided(encounters.ownship_position, encounters.ownship_velocity, encounters.goal,
+                           encounters.intruder_model, guidance, navigation, simulation)
 
 
 def scenario_weight(scenario: Scenario) -> float | None:

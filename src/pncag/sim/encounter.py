@@ -19,12 +19,13 @@ import numpy as np
 
 from ..core.errors import InputError
 from ..model import Encounter, GuidanceConfig, NavigationConfig, SimulationConfig
+from ..model.intruders import ConstantVelocityIntruders, IntruderModel
 from ..policies.base import AircraftLimits
 from ..policies.pncag_law import PNCAGPolicy
 from .loop import simulate
 from .result import SimulationResult
 
-__all__ = ["simulate_encounter", "simulate_encounters"]
+__all__ = ["simulate_encounter", "simulate_encounters", "simulate_guided"]
 
 
 def _as_sequence(value, n: int, kind: type, name: str) -> list:
@@ -87,6 +88,29 @@ def simulate_encounters(
     if M == 0:
         raise InputError("encounters: expected at least one Encounter, found none")
     encounters = _as_sequence(encounters, M, Encounter, "encounters")
+    intruders = ConstantVelocityIntruders(np.array([e.obstacle_position for e in encounters]),
+                                          np.array([e.obstacle_velocity for e in encounters]))
+    return simulate_guided([e.ownship_position for e in encounters], [e.ownship_velocity for e in encounters],
+                           [e.goal for e in encounters], intruders, guidance, navigation, simulation,
+                           record=record, stop_after_avoidance=stop_after_avoidance)
+
+
+def simulate_guided(
+    ownship_position,
+    ownship_velocity,
+    goal,
+    intruders: IntruderModel,
+    guidance: GuidanceConfig | list[GuidanceConfig] | None = None,
+    navigation: NavigationConfig | None = None,
+    simulation: SimulationConfig | None = None,
+    *,
+    stop_after_avoidance: bool = False,
+    record: bool = True,
+) -> SimulationResult:
+    """PNCAG configured by ``guidance`` (one, or one per encounter) in the closed loop, against any intruder
+    model: the paper's aircraft, with the guidance's acceleration limit, protection volume, sensor range,
+    look-ahead and avoidance plane. :func:`simulate_encounters` is this for constant-velocity obstacles."""
+    M = len(ownship_position)
     guidances = _as_sequence(guidance or GuidanceConfig(), M, GuidanceConfig, "guidance")
     a_lim = tuple(np.inf if g.accel_limit is None else g.accel_limit for g in guidances)
     shared = {(g.detection_range, g.look_ahead, g.avoidance_plane, g.vertical_half_height is None) for g in guidances}
@@ -98,10 +122,10 @@ def simulate_encounters(
     return simulate(
         PNCAGPolicy([g.gain for g in guidances], detection_range=g0.detection_range, look_ahead=g0.look_ahead,
                     plane=g0.avoidance_plane),
-        [e.ownship_position for e in encounters],
-        [e.ownship_velocity for e in encounters],
-        [e.goal for e in encounters],
-        (np.array([e.obstacle_position for e in encounters]), np.array([e.obstacle_velocity for e in encounters])),
+        ownship_position,
+        ownship_velocity,
+        goal,
+        intruders,
         safety_radius=np.array([g.safety_radius for g in guidances]),
         half_height=half_height,
         limits=AircraftLimits.none(accel_limit=a_lim),
