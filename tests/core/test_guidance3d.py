@@ -3,7 +3,6 @@ invariance under rotation and mirroring."""
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest
@@ -21,7 +20,6 @@ from pncag.core.guidance3d import (
     cross3,
     dot3,
     from_sphere,
-    in_conflict3,
     norm3,
     pncag_command3,
     to_sphere,
@@ -171,6 +169,13 @@ def test_the_ellipsoid_with_the_margin_contains_the_cylinder_and_the_margin_one_
     assert norm3(to_sphere(corner, inner)) > inner.sphere_radius  # the inscribed one cuts the corner
     np.testing.assert_array_equal(from_sphere(to_sphere(inside_cylinder, outer), outer)[:, :2], inside_cylinder[:, :2])
     np.testing.assert_allclose(from_sphere(to_sphere(inside_cylinder, outer), outer), inside_cylinder, rtol=1e-15)
+
+
+def in_conflict3(r, v_rel, volume, **gate):
+    """Whether the supervisor starts avoidance from navigation in this 3-D state."""
+    from pncag.core.supervisor import transition
+
+    return transition(np.zeros(len(r), dtype=np.int8), r, v_rel, volume.radius, volume=volume, **gate)[1]
 
 
 def test_avoidance_starts_only_within_the_sensor_range_and_the_look_ahead():

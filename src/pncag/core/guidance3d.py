@@ -56,7 +56,6 @@ __all__ = [
     "cross3",
     "dot3",
     "from_sphere",
-    "in_conflict3",
     "in_obstacle_cone3",
     "norm3",
     "pncag_command3",
@@ -262,24 +261,6 @@ def avoidance_complete3(r: np.ndarray, v_rel: np.ndarray, radius) -> np.ndarray:
     r = np.asarray(r, dtype=float)
     v_rel = np.asarray(v_rel, dtype=float)
     return (norm3(r) >= radius) & ~in_obstacle_cone3(r, v_rel, radius) & (dot3(r, v_rel) < 0.0)
-
-
-def in_conflict3(r: np.ndarray, v_rel: np.ndarray, volume: ProtectionVolume, detection_range=math.inf,
-                 look_ahead=math.inf) -> np.ndarray:
-    """Whether avoidance starts, from the real line of sight ``r`` and relative velocity ``v_rel``.
-
-    Three conditions: the intruder is seen (``|r| <= detection_range``, the real range); in the sphere's
-    frame (:func:`to_sphere`) ``v_rel`` is in the cone; and the closest approach there is at most
-    ``look_ahead`` seconds ahead (``t_cpa = r . v_rel / |v_rel|^2``, the time of the deepest point of the
-    straight path in the ellipsoid's metric). With the defaults (an unlimited sensor, no look-ahead) this
-    is the paper's entry condition (Table 1).
-    """
-    r = np.asarray(r, dtype=float)
-    v_rel = np.asarray(v_rel, dtype=float)
-    rs, vs = to_sphere(r, volume), to_sphere(v_rel, volume)
-    w2 = dot3(vs, vs)
-    t_cpa = dot3(rs, vs) / np.where(w2 > 0.0, w2, 1.0)
-    return in_obstacle_cone3(rs, vs, volume.sphere_radius) & (norm3(r) <= detection_range) & (t_cpa <= look_ahead)
 
 
 def next_mode3(mode: np.ndarray, r: np.ndarray, v_rel: np.ndarray, radius, may_enter=True) -> np.ndarray:
