@@ -97,6 +97,18 @@ def _relative3(ownship, intruder, i: np.ndarray, j: np.ndarray):
     return np.column_stack([r, up]), v_rel, v_T
 
 
+def _track_and_speed(ownship, own, accel, dt):
+    """Track [deg] and true airspeed [m/s] of the velocity ``v + a dt`` of aircraft ``own``, the speed
+    within the performance limits."""
+    v_east = ownship.gseast[own] + accel[:, 0] * dt
+    v_north = ownship.gsnorth[own] + accel[:, 1] * dt
+    trk = np.degrees(np.arctan2(v_east, v_north)) % 360.0
+    # the performance limits are calibrated airspeeds; compare like with like (no wind: gs = tas)
+    v_lo = vcas2tas(ownship.perf.vmin[own], ownship.alt[own])
+    v_hi = vcas2tas(ownship.perf.vmax[own], ownship.alt[own])
+    return trk, np.clip(np.hypot(v_east, v_north), v_lo, np.maximum(v_hi, v_lo))
+
+
 def _most_urgent(conf, ownship):
     """Each ownship in conflict and its most urgent intruder: smallest tcpa, then smallest distance."""
     index = {acid: k for k, acid in enumerate(ownship.id)}  # one O(n) pass, not an O(n) search per pair
@@ -143,14 +155,7 @@ class PNCAG(ConflictResolution):
         side, N = np.array([self.episode[ownship.id[i]] for i in own]).T
         dt = float(bs.settings.asas_dt)
         cmd = pncag_command(r, v_rel, R_P, N, side, dt=dt)
-        v_east = ownship.gseast[own] + cmd.accel_vec[:, 0] * dt
-        v_north = ownship.gsnorth[own] + cmd.accel_vec[:, 1] * dt
-        trk[own] = np.degrees(np.arctan2(v_east, v_north)) % 360.0
-        gs = np.hypot(v_east, v_north)
-        # the performance limits are calibrated airspeeds; compare like with like (no wind: gs = tas)
-        v_lo = vcas2tas(ownship.perf.vmin[own], ownship.alt[own])
-        v_hi = vcas2tas(ownship.perf.vmax[own], ownship.alt[own])
-        tas[own] = np.clip(gs, v_lo, np.maximum(v_hi, v_lo))
+        trk[own], tas[own] = _track_and_speed(ownship, own, cmd.accel_vec, dt)
         return trk, tas, ownship.ap.vs, ownship.ap.alt
 
     def _complete(self, conf, ownship, intruder, i, j):
@@ -227,12 +232,7 @@ class PNCAG3D(PNCAG):
         dt = float(bs.settings.asas_dt)
         cmd = pncag_command3(to_sphere(r, vol), to_sphere(v_rel, vol), vol.sphere_radius, N, normal, dt=dt)
         a = from_sphere(cmd.accel_vec, vol)
-        v_east = ownship.gseast[own] + a[:, 0] * dt
-        v_north = ownship.gsnorth[own] + a[:, 1] * dt
-        trk[own] = np.degrees(np.arctan2(v_east, v_north)) % 360.0
-        v_lo = vcas2tas(ownship.perf.vmin[own], ownship.alt[own])
-        v_hi = vcas2tas(ownship.perf.vmax[own], ownship.alt[own])
-        tas[own] = np.clip(np.hypot(v_east, v_north), v_lo, np.maximum(v_hi, v_lo))
+        trk[own], tas[own] = _track_and_speed(ownship, own, a, dt)
         # OpenAP's vsmin is the least climb rate (positive), not a descent limit: cap |v_z| at vsmax both ways
         vs_max = np.abs(ownship.perf.vsmax[own])
         vs_cmd = np.clip(ownship.vs[own] + a[:, 2] * dt, -vs_max, vs_max)
