@@ -74,6 +74,10 @@ def test_bench_reports_ratios(capsys):
     for key in ("engine_steps_per_s", "loop_steps_per_s", "solve_ivp_steps_per_s", "speedup_vs_solve_ivp", "peak_rss_mb"):
         assert key in r and r[key] > 0 and math.isfinite(r[key])
     assert r["speedup_vs_solve_ivp"] == pytest.approx(r["engine_steps_per_s"] / r["solve_ivp_steps_per_s"])
+    for key in ("engine_3d_steps_per_s", "loop_3d_steps_per_s", "speedup_3d_vs_loop", "engine_3d_vs_2d"):
+        assert key in r and r[key] > 0 and math.isfinite(r[key])
+    assert r["engine_3d_vs_2d"] == pytest.approx(r["engine_3d_steps_per_s"] / r["engine_steps_per_s"])
+    assert r["engine_3d_los"] == 0  # generated 3-D conflicts, no acceleration limit
 
 
 def test_progress_counts_encounters_over_both_passes():

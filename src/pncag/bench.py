@@ -1,6 +1,8 @@
 """Benchmark: the same encounters through three simulators.
 
-(a) the compiled batch engine (:func:`pncag.sim.batch.simulate_batch`);
+(a) the compiled batch engine (:func:`pncag.sim.batch.simulate_batch`), on planar encounters and on 3-D ones
+    (:func:`~pncag.scenarios.generator.generate_encounters_3d`: the same horizontal draws with climbs, descents
+    and a vertical miss, around the DO-365 cylinder of 1,000 m by ``ZTHR``), with their ratio;
 (b) the NumPy closed loop with PNCAG (:func:`pncag.sim.encounter.simulate_encounter`, one encounter at a time)
     in a Python loop, on a subset;
 (c) a straightforward per-encounter :func:`scipy.integrate.solve_ivp`
@@ -30,7 +32,10 @@ from .core.guidance import pncag_command
 from .core.supervisor import start_episode, transition
 from .core.navigation import navigation_command
 from .report import machine_description
-from .scenarios.generator import generate_encounters
+from .metrics import ZTHR
+from .policies import PNCAGPolicy
+from .scenarios.generator import generate_encounters, generate_encounters_3d
+from .sim.loop import simulate
 from .sim.batch import compile_engine, simulate_batch
 from .model import Encounter, NavigationConfig, SimulationConfig
 from .sim.encounter import simulate_encounter
@@ -69,6 +74,10 @@ def solve_ivp_encounter(enc: Encounter, safety_radius: float, nav_constant: floa
     return float(sol.t[-1])
 
 
+#: runs of each engine; the faster of each is reported
+ENGINE_REPEATS = 2
+
+
 def _peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
@@ -83,7 +92,9 @@ def run_benchmark(
     """Run (a), (b) and (c) on the same generated conflicts; return the figures.
 
     Keys: ``engine_steps_per_s``, ``loop_steps_per_s``, ``solve_ivp_steps_per_s``,
-    ``speedup_vs_solve_ivp``, ``speedup_vs_loop``, ``peak_rss_mb``, plus the sizes,
+    ``speedup_vs_solve_ivp``, ``speedup_vs_loop``; in 3-D ``engine_3d_steps_per_s``, ``engine_3d_vs_2d`` (the
+    ratio of the two engines' rates in this run), ``loop_3d_steps_per_s``, ``speedup_3d_vs_loop`` and
+    ``engine_3d_los`` (protection volumes entered); ``peak_rss_mb``, plus the sizes,
     the compile (or cache-load) time and the machine.
     """
     say = progress or (lambda msg: None)
@@ -96,14 +107,32 @@ def run_benchmark(
 
     say("compiling (or loading the cached) engine ...")
     compile_s = compile_engine()
-    say(f"engine: {n} encounters ...")
-    t0 = time.perf_counter()
-    res = simulate_batch(*states, simulation=simulation, navigation=navigation)
-    engine_s = time.perf_counter() - t0
+    states3 = generate_encounters_3d(n, np.random.default_rng(seed), "conflicts", 1000.0, ZTHR).states()
+    # the 2-D and the 3-D engine alternately, twice each; each keeps its faster run, so that a pause of the
+    # shared machine during one run does not decide their ratio
+    engine_s = engine3_s = math.inf
+    for rep in range(ENGINE_REPEATS):
+        say(f"engine: {n} encounters (run {rep + 1} of {ENGINE_REPEATS}) ...")
+        t0 = time.perf_counter()
+        res = simulate_batch(*states, simulation=simulation, navigation=navigation)
+        engine_s = min(engine_s, time.perf_counter() - t0)
+        say(f"engine in 3-D: {n} encounters (run {rep + 1} of {ENGINE_REPEATS}) ...")
+        t0 = time.perf_counter()
+        res3 = simulate_batch(*states3, half_height=ZTHR, simulation=simulation, navigation=navigation)
+        engine3_s = min(engine3_s, time.perf_counter() - t0)
     engine_steps = int(res.steps.sum())
+    engine3_steps = int(res3.steps.sum())
 
     def encounter(i: int) -> Encounter:
         return Encounter(*(tuple(a[i]) for a in states))
+
+    say(f"NumPy closed loop in 3-D, side by side: {loop_subset} encounters ...")
+    t0 = time.perf_counter()
+    loop3 = simulate(PNCAGPolicy(), *(a[:loop_subset] for a in states3[:3]),
+                     tuple(a[:loop_subset] for a in states3[3:]), half_height=ZTHR, simulation=simulation,
+                     navigation=navigation)
+    loop3_s = time.perf_counter() - t0
+    loop3_rate = int(loop3.steps.sum()) / loop3_s
 
     say(f"NumPy closed loop, one encounter at a time: {loop_subset} encounters ...")
     t0 = time.perf_counter()
@@ -121,6 +150,7 @@ def run_benchmark(
     ivp_steps = int(res.steps[:ivp_subset].sum())
 
     engine_rate = engine_steps / engine_s
+    engine3_rate = engine3_steps / engine3_s
     loop_rate = loop_steps / loop_s
     ivp_rate = ivp_steps / ivp_s
     return {
@@ -129,6 +159,11 @@ def run_benchmark(
         "solve_ivp_steps_per_s": ivp_rate,
         "speedup_vs_solve_ivp": engine_rate / ivp_rate,
         "speedup_vs_loop": engine_rate / loop_rate,
+        "engine_3d_steps_per_s": engine3_rate,
+        "engine_3d_vs_2d": engine3_rate / engine_rate,
+        "loop_3d_steps_per_s": loop3_rate,
+        "speedup_3d_vs_loop": engine3_rate / loop3_rate,
+        "engine_3d_los": int(res3.los.sum()),
         "peak_rss_mb": _peak_rss_mb(),
         "n_engine": n,
         "n_loop": loop_subset,

@@ -140,11 +140,13 @@ def fly_3d_conflicts(
     half_height: float | None = None,
     *,
     safety_radius: float = 1000.0,
-    chunk: int = 5000,
+    chunk: int = 100_000,
+    engine: bool = True,
     progress: Callable[[int, int], None] | None = None,
 ) -> dict:
     """Fly ``n`` generated 3-D conflicts (:func:`~pncag.scenarios.generator.generate_encounters_3d`) under
-    PNCAG with no acceleration limit, in the NumPy loop, ``chunk`` at a time; the counts of the run.
+    PNCAG with no acceleration limit, ``chunk`` at a time, on the compiled engine (or, ``engine=False``, in
+    the NumPy loop); the counts of the run.
 
     ``half_height`` is ``H_P`` of the protection cylinder (None: the sphere of ``safety_radius``). Returns
     ``n``, ``los`` (the protection volume entered), ``nmac``, ``arrived``, the least 3-D range and the least
@@ -152,6 +154,7 @@ def fly_3d_conflicts(
     """
     from .policies import PNCAGPolicy
     from .scenarios.generator import generate_encounters_3d
+    from .sim.batch import simulate_batch
     from .sim.loop import simulate
 
     n = check_count("n", n)
@@ -164,9 +167,13 @@ def fly_3d_conflicts(
     for lo in range(0, n, chunk):
         s = slice(lo, min(lo + chunk, n))
         common = dict(safety_radius=safety_radius, half_height=half_height)
-        r = simulate(PNCAGPolicy(), P[s], V[s], G[s], (PT[s], VT[s]), **common)
-        # unmitigated: a sensor that sees nothing
-        u = simulate(PNCAGPolicy(detection_range=1.0), P[s], V[s], G[s], (PT[s], VT[s]), **common)
+        if engine:
+            r = simulate_batch(P[s], V[s], G[s], PT[s], VT[s], **common)
+            u = simulate_batch(P[s], V[s], G[s], PT[s], VT[s], avoidance=False, **common)
+        else:
+            r = simulate(PNCAGPolicy(), P[s], V[s], G[s], (PT[s], VT[s]), **common)
+            # unmitigated: a sensor that sees nothing
+            u = simulate(PNCAGPolicy(detection_range=1.0), P[s], V[s], G[s], (PT[s], VT[s]), **common)
         out["los"] += int(r.los.sum())
         out["nmac"] += int(r.nmac.sum())
         out["arrived"] += int(r.arrived.sum())

@@ -255,8 +255,8 @@ SIMULATE = [
       "--look-ahead: expected a time > 0 s (inf for any), found -5", {"enc.daa": DAA}),
     R("simulate toml with a daa option", ["simulate", TOML, "--detection-range", "5000"],
       "--detection-range: expected it with a .daa file only", {"bad.toml": scenario()}),
-    S("avoidance plane unknown", scenario(guidance={"avoidance_plane": '"vertical"'}),
-      "guidance.avoidance_plane: expected one of 'any', 'horizontal', found string 'vertical'"),
+    S("avoidance plane unknown", scenario(guidance={"avoidance_plane": '"diagonal"'}),
+      "guidance.avoidance_plane: expected one of 'any', 'horizontal', 'vertical', found string 'diagonal'"),
 ]
 
 OPTIMAL_N = [

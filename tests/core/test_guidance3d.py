@@ -4,6 +4,8 @@ invariance under rotation and mirroring."""
 from __future__ import annotations
 
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -198,3 +200,68 @@ def test_avoidance_is_complete_only_outside_behind_and_out_of_the_cone():
     r = np.array([[-3000.0, 500.0, 100.0], [3000.0, 500.0, 100.0], [-500.0, 0.0, 0.0]])
     v = np.array([[100.0, 0.0, 0.0], [100.0, 0.0, 0.0], [100.0, 0.0, 0.0]])
     np.testing.assert_array_equal(avoidance_complete3(r, v, 1000.0), [True, False, False])
+
+
+# ---- the vertical-only law ----
+
+from pncag.core.guidance3d import horizontal_window, vertical_command, vertical_deficit, vertical_sense  # noqa: E402
+
+
+def _vertical_case(r_z=0.0, w_z=0.0):
+    """A head-on 20 km apart closing at 200 m/s horizontally: the circle of 1 km is entered at 95 s, left at
+    105 s."""
+    return np.array([[20_000.0, 0.0, r_z]]), np.array([[200.0, 0.0, w_z]])
+
+
+def test_horizontal_window_is_the_circle_crossing():
+    r, w = _vertical_case()
+    t_in, t_out = horizontal_window(r, w, 1000.0)
+    assert t_in[0] == pytest.approx(95.0) and t_out[0] == pytest.approx(105.0)
+    t_in, t_out = horizontal_window(np.array([[20_000.0, 1500.0, 0.0]]), w, 1000.0)  # a miss of 1.5 km
+    assert t_in[0] > t_out[0]
+
+
+def test_vertical_deficit_is_the_change_of_vertical_speed_needed():
+    r, w = _vertical_case(r_z=0.0)
+    # passing 100 m above at the entry (95 s) and the exit (105 s): v_rel,z must grow by 100/95 m/s
+    d, t_go = vertical_deficit(r, w, 1000.0, 100.0, 1.0)
+    assert d[0] == pytest.approx(100.0 / 95.0) and t_go[0] == pytest.approx(95.0)
+    # with that vertical speed the window is clear: no deficit
+    r2, w2 = _vertical_case(r_z=0.0, w_z=100.0 / 95.0 + 1e-9)
+    assert vertical_deficit(r2, w2, 1000.0, 100.0, 1.0)[0][0] == 0.0
+    # an intruder 300 m below already passes under: nothing to do for a climb
+    r3, w3 = _vertical_case(r_z=-300.0)
+    assert vertical_deficit(r3, w3, 1000.0, 100.0, 1.0)[0][0] == 0.0
+
+
+def test_vertical_sense_takes_the_smaller_change_and_ties_to_the_climb():
+    r, w = _vertical_case(r_z=0.0)
+    assert vertical_sense(r, w, 1000.0, 100.0)[0] == 1.0  # a tie: climb
+    r_above, _ = _vertical_case(r_z=40.0)  # the intruder 40 m above: descend
+    assert vertical_sense(r_above, w, 1000.0, 100.0)[0] == -1.0
+    r_below, _ = _vertical_case(r_z=-40.0)
+    assert vertical_sense(r_below, w, 1000.0, 100.0)[0] == 1.0
+
+
+def test_vertical_command_is_pn_on_the_deficit_and_saturates():
+    r, w = _vertical_case()
+    cmd = vertical_command(r, w, 1000.0, 100.0, 3.0, 1.0, dt=0.1)
+    assert cmd.accel_z[0] == pytest.approx(3.0 * (100.0 / 95.0) / 95.0)
+    assert vertical_command(r, w, 1000.0, 100.0, 3.0, 1.0, dt=0.1, accel_limit=0.01).accel_z[0] == 0.01
+    down = vertical_command(r, w, 1000.0, 100.0, 3.0, -1.0, dt=0.1)
+    assert down.accel_z[0] == pytest.approx(-cmd.accel_z[0])
+
+
+@given(angle=st.floats(-math.pi, math.pi), mirror=st.booleans())
+def test_vertical_law_is_invariant_under_horizontal_rotation_and_mirror(angle, mirror):
+    r, w = np.array([[14_000.0, 3000.0, 25.0]]), np.array([[180.0, 38.0, 1.5]])  # a miss of 43 m
+    c, s = math.cos(angle), math.sin(angle)
+    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    if mirror:
+        rot = rot @ np.diag([1.0, -1.0, 1.0])
+    base = vertical_command(r, w, 1000.0, 150.0, 3.0, vertical_sense(r, w, 1000.0, 150.0), dt=0.1)
+    # r and v_rel are differences: a translation of the scene leaves them as they are
+    r2, w2 = r @ rot.T, w @ rot.T
+    turned = vertical_command(r2, w2, 1000.0, 150.0, 3.0, vertical_sense(r2, w2, 1000.0, 150.0), dt=0.1)
+    assert turned.accel_z[0] == pytest.approx(base.accel_z[0], rel=1e-9, abs=1e-15)
+    assert base.accel_z[0] != 0.0  # a conflict: the law acts

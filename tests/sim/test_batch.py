@@ -109,9 +109,10 @@ def test_unmitigated_flight_has_no_avoidance():
 @pytest.mark.parametrize(
     "change, match",
     [
-        ({"ownship_position": np.zeros((3, 3))}, r"ownship_position: expected planar encounters, shape \(M, 2\): the "
-                                                 r"compiled engine flies 2-D encounters"),
-        ({"ownship_position": np.zeros((3, 4))}, r"ownship_position: expected an array of shape \(M, 2\), found shape \(3, 4\)"),
+        ({"ownship_position": np.ones((3, 3))}, r"ownship_velocity: expected an array of shape \(3, 3\), found shape "
+                                                r"\(3, 2\)"),
+        ({"ownship_position": np.zeros((3, 4))}, r"ownship_position: expected an array of shape \(M, 2\) or \(M, 3\), "
+                                                 r"found shape \(3, 4\)"),
         ({"goal": np.zeros((2, 2))}, r"goal: expected an array of shape \(3, 2\), found shape \(2, 2\)"),
         ({"intruder_velocity": np.array([[1.0, 0], [np.nan, 0], [1.0, 0]])}, r"intruder_velocity: expected finite numbers, found \[nan, 0.0\] at row 1"),
         ({"ownship_velocity": np.zeros((3, 2))}, "non-zero ownship speed"),

@@ -173,11 +173,32 @@ def test_a_sphere_encounter_is_invariant_under_rotation_translation_and_mirrorin
 
 def test_a_planar_method_refuses_a_3d_scene():
     from pncag.core.errors import InputError
-    from pncag.policies import make_policy
+    from pncag.policies.base import CommandKind, Decision, Policy
+
+    class Planar(Policy):  # a user's method with no 3-D form
+        name = "mine"
+        commands = CommandKind.VELOCITY
+
+        def decide(self, t, p, v, p_T, v_T, active):
+            return Decision(resolving=np.zeros(len(p), dtype=bool), velocity=v)
 
     p, v, goal, pT, vT = head_on()
-    with pytest.raises(InputError, match=r"orca: expected a scene in 2-D \(the method has no 3-D form\), found a 3-D one"):
-        simulate(make_policy("orca"), p, v, goal, (pT, vT))
+    with pytest.raises(InputError, match=r"mine: expected a scene in 2-D \(the method has no 3-D form\), found a 3-D one"):
+        simulate(Planar(), p, v, goal, (pT, vT))
+
+
+@pytest.mark.parametrize("method", ["orca", "apf", "vo", "mvp"])
+def test_every_baseline_flies_3d_conflicts(method):
+    from pncag.policies import make_policy
+
+    g = generate_encounters_3d(40, np.random.default_rng(8), "conflicts", 1000.0, 150.0)
+    P, V, G, PT, VT = g.states()
+    limits = AircraftLimits()
+    r = simulate(make_policy(method), P, V, G, (PT, VT), half_height=150.0, limits=limits)
+    u = simulate(make_policy("none"), P, V, G, (PT, VT), half_height=150.0, limits=limits)
+    assert r.dimensions == 3 and u.los.all()  # every one a conflict unflown
+    assert r.los.sum() < u.los.sum()  # the method resolves some of them in 3-D
+    assert np.isfinite(r.accel_integral).all() and (r.avoidance_entries > 0).any()
 
 
 def test_a_3d_result_keeps_its_fields_through_take_and_pandas():
@@ -202,21 +223,72 @@ def test_a_3d_batch_equals_its_encounters_flown_one_by_one():
             np.testing.assert_array_equal(np.asarray(getattr(one, f))[0], np.asarray(getattr(batch, f))[i], err_msg=f)
 
 
-def test_the_compiled_engine_refuses_3d_encounters_and_names_the_loop():
-    from pncag.core.errors import InputError
+def test_the_compiled_engine_flies_the_3d_head_on_as_the_loop_does():
     from pncag.sim.batch import simulate_batch
 
     p, v, goal, pT, vT = head_on()
-    with pytest.raises(InputError, match=r"the compiled engine flies 2-D encounters; fly 3-D ones with "
-                                         r"pncag.sim.loop.simulate"):
-        simulate_batch(p, v, goal, pT, vT)
+    engine = simulate_batch(p, v, goal, pT, vT)
+    loop = simulate(PNCAGPolicy(), p, v, goal, (pT, vT))
+    assert engine.dimensions == 3 and engine.avoidance_entries[0] >= 1
+    np.testing.assert_allclose(engine.min_separation, loop.min_separation, rtol=1e-9)
+    np.testing.assert_allclose(engine.accel_integral, loop.accel_integral, rtol=1e-9)
 
 
 def test_fly_3d_conflicts_counts_what_the_loop_flies():
     from pncag.evaluation import fly_3d_conflicts
 
     calls = []
-    out = fly_3d_conflicts(60, 3, 137.16, chunk=25, progress=lambda done, total: calls.append((done, total)))
+    out = fly_3d_conflicts(60, 3, 137.16, chunk=25, engine=False,
+                           progress=lambda done, total: calls.append((done, total)))
     assert calls == [(25, 60), (50, 60), (60, 60)]
     assert out["n"] == 60 and out["los"] == 0 and out["arrived"] == 60
     assert out["unmitigated_los"] == 60  # every one a conflict, unless avoided
+    # the compiled engine counts the same
+    on_engine = fly_3d_conflicts(60, 3, 137.16, chunk=25)
+    assert {k: on_engine[k] for k in ("los", "nmac", "arrived", "unmitigated_los")} == \
+        {k: out[k] for k in ("los", "nmac", "arrived", "unmitigated_los")}
+    assert on_engine["min_range_m"] == pytest.approx(out["min_range_m"], rel=1e-9)
+
+
+@settings(max_examples=5, deadline=None)
+@given(angle=st.floats(-3.14, 3.14), shift=st.tuples(st.floats(-1e4, 1e4), st.floats(-1e4, 1e4), st.floats(-500, 500)),
+       mirror=st.booleans())
+def test_vertical_resolution_is_invariant_under_rotation_translation_and_mirror(angle, shift, mirror):
+    p, v, goal, pT, vT = head_on(30000.0)
+    pT = pT + np.array([[0.0, 300.0, 40.0]])  # a near head-on, the intruder a little above
+    c, s = np.cos(angle), np.sin(angle)
+    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ (np.diag([1.0, -1.0, 1.0]) if mirror else np.eye(3))
+    d = np.array([shift])
+    kw = dict(half_height=137.16)
+    base = simulate(PNCAGPolicy(plane="vertical"), p, v, goal, (pT, vT), **kw)
+    moved = simulate(PNCAGPolicy(plane="vertical"), p @ rot.T + d, v @ rot.T, goal @ rot.T + d,
+                     (pT @ rot.T + d, vT @ rot.T), **kw)
+    assert base.avoidance_entries[0] == 1 and not base.los[0]
+    for name in ("min_separation", "min_horizontal_separation", "vertical_separation_at_min", "accel_integral"):
+        np.testing.assert_allclose(getattr(moved, name), getattr(base, name), rtol=1e-6, atol=1e-6, err_msg=name)
+
+
+def test_vertical_resolution_changes_only_the_vertical_speed_and_clears_the_cylinder():
+    p, v, goal, pT, vT = head_on(30000.0)
+    r = simulate(PNCAGPolicy(plane="vertical"), p, v, goal, (pT, vT), half_height=137.16, record=True)
+    s = r.trajectories.series(0)
+    avoiding = s["mode"] == 1
+    assert avoiding.any() and not r.los[0]
+    # during the episode the horizontal velocity is held: heading and ground speed
+    vh = s["v"][avoiding][:, :2]
+    np.testing.assert_allclose(vh, np.broadcast_to(vh[0], vh.shape), atol=1e-9)
+    # the head-on at one level is a tie: the climb, to k H_P above at the horizontal closest approach
+    assert s["p"][avoiding][-1, 2] > 1000.0
+    # over the window where the horizontal separation is below R_P, the least vertical one is k H_P: it
+    # grazes the aim at the window's ends
+    rel = s["p_T"] - s["p"]
+    window = np.hypot(rel[:, 0], rel[:, 1]) < 1000.0
+    assert np.abs(rel[window, 2]).min() == pytest.approx(CYLINDER_MARGIN * 137.16, rel=2e-3)
+
+
+def test_vertical_resolution_refuses_the_papers_gain():
+    from pncag.core.errors import InputError
+
+    p, v, goal, pT, vT = head_on(30000.0)
+    with pytest.raises(InputError, match="gain: expected FixedGain or DirectOptimalGain with plane='vertical'"):
+        simulate(PNCAGPolicy(PaperOptimalGain(0.5), plane="vertical"), p, v, goal, (pT, vT), half_height=137.16)

@@ -30,4 +30,10 @@ def run(args) -> None:
     print(f"| batched engine (numba) | {r['n_engine']} | {r['engine_steps_per_s']:.3g} | 1 |")
     print(f"| NumPy closed loop, one encounter at a time | {r['n_loop']} | {r['loop_steps_per_s']:.3g} | {r['speedup_vs_loop']:.0f}x |")
     print(f"| scipy solve_ivp per encounter | {r['n_solve_ivp']} | {r['solve_ivp_steps_per_s']:.3g} | {r['speedup_vs_solve_ivp']:.0f}x |")
+    print()
+    print("| 3-D (cylinder 1000 m x 137.16 m) | encounters | encounter-steps/s | engine speed-up |\n|---|---|---|---|")
+    print(f"| batched engine (numba), 3-D | {r['n_engine']} | {r['engine_3d_steps_per_s']:.3g} | 1 |")
+    print(f"| NumPy closed loop, 3-D, side by side | {r['n_loop']} | {r['loop_3d_steps_per_s']:.3g} | {r['speedup_3d_vs_loop']:.0f}x |")
+    print(f"3-D engine / 2-D engine, this run: {r['engine_3d_vs_2d']:.2f}; protection volumes entered in 3-D: "
+          f"{r['engine_3d_los']} of {r['n_engine']}")
     print(f"peak RSS: {r['peak_rss_mb']:.0f} MB")

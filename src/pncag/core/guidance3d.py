@@ -62,15 +62,26 @@ __all__ = [
     "to_sphere",
     "avoidance_complete3",
     "cylinder_conflict",
+    "horizontal_window",
     "next_mode3",
+    "VerticalCommand",
+    "vertical_command",
+    "vertical_complete",
+    "vertical_conflict",
+    "vertical_deficit",
+    "vertical_sense",
 ]
 
-#: Where a 3-D resolution may act: in any direction, or in the horizontal plane only.
-AVOIDANCE_PLANES = ("any", "horizontal")
+#: Where a 3-D resolution may act: in any direction, in the horizontal plane only, or in the vertical only
+#: (a change of vertical speed, with heading and ground speed held).
+AVOIDANCE_PLANES = ("any", "horizontal", "vertical")
 
 #: Margin ``k`` of the ellipsoid that contains the protection cylinder: its semi-axes are ``sqrt(2) R_P``
 #: and ``sqrt(2) H_P``, and the cylinder's corner ``(R_P, H_P)`` lies on it.
 CYLINDER_MARGIN = math.sqrt(2.0)
+
+#: Floor [s] of the times of a vertical resolution, against the exact 0/0 on the circle.
+TIME_GUARD = 1e-9
 
 _Z = np.array([0.0, 0.0, 1.0])
 
@@ -304,3 +315,110 @@ def cylinder_conflict(r: np.ndarray, v_rel: np.ndarray, radius, half_height, loo
     start = np.maximum(np.maximum(t_in, tv_in), 0.0)
     end = np.minimum(np.minimum(t_out, tv_out), look_ahead)
     return start < end
+
+
+class VerticalCommand(NamedTuple):
+    """The vertical-only command (batched).
+
+    Attributes
+    ----------
+    accel_z : ndarray
+        Vertical acceleration [m/s^2], after saturation; the horizontal command is zero.
+    rate_deficit : ndarray
+        The change of relative vertical speed still needed [m/s] (0 where the path is safe).
+    t_go : ndarray
+        Time to the window's entry [s] (floored at ``N dt``), inf where there is no horizontal conflict
+        ahead.
+    """
+
+    accel_z: np.ndarray
+    rate_deficit: np.ndarray
+    t_go: np.ndarray
+
+
+def horizontal_window(r: np.ndarray, v_rel: np.ndarray, radius) -> tuple[np.ndarray, np.ndarray]:
+    """Times ``(t_in, t_out)`` [s] at which the straight horizontal relative path enters and leaves the circle
+    of ``radius`` around the intruder (``t_in > t_out`` where it does not cross it)."""
+    r = np.asarray(r, dtype=float)
+    v_rel = np.asarray(v_rel, dtype=float)
+    a = v_rel[..., 0] ** 2 + v_rel[..., 1] ** 2
+    b = r[..., 0] * v_rel[..., 0] + r[..., 1] * v_rel[..., 1]
+    c = r[..., 0] ** 2 + r[..., 1] ** 2 - np.asarray(radius, dtype=float) ** 2
+    disc = b * b - a * c
+    root = np.sqrt(np.maximum(disc, 0.0))
+    crossing = (a > 0.0) & (disc > 0.0)
+    safe_a = np.where(a > 0.0, a, 1.0)
+    return np.where(crossing, (b - root) / safe_a, np.inf), np.where(crossing, (b + root) / safe_a, -np.inf)
+
+
+def vertical_deficit(r: np.ndarray, v_rel: np.ndarray, radius, half_height, sense, t_floor=0.0):
+    """The change of vertical speed a vertical resolution still needs, and the time left for it:
+    ``(deficit, t_go)``.
+
+    With both aircraft's horizontal velocities held, the horizontal relative path is straight and inside the
+    circle of ``radius`` between ``t_in`` and ``t_out`` (:func:`horizontal_window`, both floored at
+    ``t_floor``, and at :data:`TIME_GUARD` against the exact 0/0 on the circle). Passing above (``sense = +1``) needs the relative altitude ``z = r_z - v_rel,z t`` at
+    most ``-half_height`` over that window, below (``-1``) at least ``+half_height``. ``z`` is linear in
+    ``t``, so the window is safe when both its ends are: end ``j`` needs ``v_rel,z`` to change by
+    ``(z(t_j) - target) / t_j``, and ``deficit`` is the larger need (signed as the change, 0 where both are
+    met or the window is behind). ``t_go`` is the time to the window's entry, by which the change must be
+    made (inf where there is no window ahead).
+    """
+    r = np.asarray(r, dtype=float)
+    v_rel = np.asarray(v_rel, dtype=float)
+    sense = np.asarray(sense, dtype=float)
+    t_in, t_out = horizontal_window(r, v_rel, radius)
+    t_floor = max(float(np.max(t_floor)), TIME_GUARD) if np.ndim(t_floor) == 0 else np.maximum(t_floor, TIME_GUARD)
+    ahead = (t_out > t_floor) & (t_in <= t_out)
+    t1 = np.where(ahead, np.maximum(t_in, t_floor), 1.0)
+    t2 = np.where(ahead, np.maximum(t_out, t_floor), 1.0)
+    target = -sense * np.asarray(half_height, dtype=float)
+    # a positive change of v_rel,z lowers z: the need at each end, as a change of v_rel,z
+    d1 = (r[..., 2] - v_rel[..., 2] * t1 - target) / t1
+    d2 = (r[..., 2] - v_rel[..., 2] * t2 - target) / t2
+    need = np.where(sense * d2 > sense * d1, d2, d1)
+    unsafe = ahead & (sense * need > 0.0)
+    return np.where(unsafe, need, 0.0), np.where(ahead, t1, np.inf)
+
+
+def vertical_sense(r: np.ndarray, v_rel: np.ndarray, radius, half_height, t_floor=0.0) -> np.ndarray:
+    """The sense of a vertical resolution: +1 to pass above the intruder, -1 below; the one that needs the
+    smaller change of vertical speed (:func:`vertical_deficit`), a tie to the climb."""
+    up, _ = vertical_deficit(r, v_rel, radius, half_height, 1.0, t_floor)
+    down, _ = vertical_deficit(r, v_rel, radius, half_height, -1.0, t_floor)
+    return np.where(np.abs(down) < np.abs(up), -1.0, 1.0)
+
+
+def vertical_command(r: np.ndarray, v_rel: np.ndarray, radius, half_height, N, sense, dt: float = 0.0,
+                     accel_limit=None) -> VerticalCommand:
+    """PN confined to the vertical: ``a_z = N deficit / t_go`` toward the top (``sense = +1``) or the
+    bottom (``-1``) of the cylinder of ``radius`` and ``half_height`` around the intruder.
+
+    This is proportional navigation in its zero-effort-miss form, ``a = N ZEM / t_go^2``, with the miss
+    ``ZEM = deficit * t_go`` at the entry into the horizontal circle (:func:`vertical_deficit`). For
+    ``N > 1`` the deficit decays as ``t_go^(N - 1)`` and is null at the entry, from where the relative path
+    clears the top or the bottom of the cylinder over the whole window, grazing it at its binding end, as
+    the planar law grazes the circle. ``t_go`` is floored at ``N dt``, so that one step of the discrete law
+    removes at most the whole deficit (the planar law's floor of the tangent length); the command is zero
+    once the deficit is met, so that the vertical speed reached is held.
+    """
+    N = np.asarray(N, dtype=float)
+    deficit, t_go = vertical_deficit(r, v_rel, radius, half_height, sense, N * dt)
+    t = np.where(np.isfinite(t_go), t_go, 1.0)
+    a_z = saturate(N * deficit / t, accel_limit)
+    return VerticalCommand(accel_z=a_z, rate_deficit=deficit, t_go=t_go)
+
+
+def vertical_conflict(r: np.ndarray, v_rel: np.ndarray, radius, half_height) -> np.ndarray:
+    """Where a vertical resolution starts: the straight paths enter the cylinder (:func:`cylinder_conflict`)."""
+    return cylinder_conflict(r, v_rel, radius, half_height)
+
+
+def vertical_complete(r: np.ndarray, v_rel: np.ndarray, radius) -> np.ndarray:
+    """Where a vertical resolution ends: the horizontal closest approach has passed (``r_h . v_rel,h < 0``)
+    outside the circle of ``radius``: the sufficient conditions of sec. 2.2 on the horizontal plane, where
+    the paths are straight."""
+    r = np.asarray(r, dtype=float)
+    v_rel = np.asarray(v_rel, dtype=float)
+    behind = r[..., 0] * v_rel[..., 0] + r[..., 1] * v_rel[..., 1] < 0.0
+    return behind & (r[..., 0] ** 2 + r[..., 1] ** 2 >= np.asarray(radius, dtype=float) ** 2)

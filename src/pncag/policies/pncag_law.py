@@ -32,8 +32,10 @@ import numpy as np
 from ..core.errors import InputError
 from ..core.gains import DirectOptimalGain, FixedGain, Gain, PaperOptimalGain
 from ..core.guidance import Mode, pncag_command
-from ..core.guidance3d import AVOIDANCE_PLANES, CYLINDER_MARGIN, ProtectionVolume, cylinder_conflict, from_sphere, pncag_command3, to_sphere
-from ..core.supervisor import start_episode, transition
+from ..core.guidance3d import (AVOIDANCE_PLANES, CYLINDER_MARGIN, ProtectionVolume, cylinder_conflict, from_sphere,
+                               norm3, pncag_command3, to_sphere, vertical_command, vertical_complete,
+                               vertical_conflict, vertical_sense)
+from ..core.supervisor import conflict_gate, start_episode, transition
 from ..model.validate import check_positive
 from .base import CommandKind, Decision, Policy, clip_norm
 
@@ -60,11 +62,16 @@ class PNCAGPolicy(Policy):
         In 3-D, ``k`` of the ellipsoid the law steers around (:class:`~pncag.core.guidance3d.ProtectionVolume`):
         default :data:`~pncag.core.guidance3d.CYLINDER_MARGIN` for a cylinder (the context's
         ``half_height``), 1 for a sphere.
-    plane : {"any", "horizontal"}
+    plane : {"any", "horizontal", "vertical"}
         In 3-D, ``"horizontal"`` confines the resolution to the horizontal plane: a conflict of the
         cylinder (:func:`~pncag.core.guidance3d.cylinder_conflict`; of the sphere's radius and half-height
         ``R_P`` without a cylinder) starts it, and the planar law flies the horizontal components around
-        the circle of ``R_P``, without a vertical command.
+        the circle of ``R_P``, without a vertical command. ``"vertical"`` confines it to the vertical: the
+        same conflict starts it, heading and ground speed are held, and PN in its zero-effort-miss form
+        flies the ownship over or under the cylinder of ``R_P`` and ``k H_P``
+        (:func:`~pncag.core.guidance3d.vertical_command`, the sense latched at the start, ``k`` the
+        margin); it ends once the horizontal closest approach has passed. It takes a fixed or a directly
+        optimal N: (33)-(34) are the planar law's.
 
     Attributes
     ----------
@@ -113,12 +120,42 @@ class PNCAGPolicy(Policy):
         self.episode_fallbacks = np.zeros(M, dtype=int)
         if isinstance(self.gain, (list, tuple)) and len(self.gain) != M:
             raise InputError(f"gain: expected one gain or {M}, one per encounter, found {len(self.gain)}")
+        if self.plane == "vertical":
+            gains = list(self.gain) if isinstance(self.gain, (list, tuple)) else [self.gain] * M
+            if any(isinstance(g, PaperOptimalGain) for g in gains):
+                raise InputError("gain: expected FixedGain or DirectOptimalGain with plane='vertical' "
+                                 "((33)-(34) are the planar law's), found PaperOptimalGain")
+            self.N_fixed = np.array([g.nav_constant for g in gains], dtype=float)
         H = context.half_height
         R = context.safety_radius
         if H is None:
             self.volume = ProtectionVolume.sphere(R)
         else:
             self.volume = ProtectionVolume(R, H, CYLINDER_MARGIN if self.margin is None else self.margin)
+
+    def _vertical_height(self):
+        """The half-height the vertical law aims at: ``k H_P`` (``k`` the margin; ``H_P = R_P`` for a sphere)."""
+        return np.asarray(self.volume.margin, dtype=float) * np.asarray(self.volume.half_height, dtype=float)
+
+    def _decide_vertical(self, r, v_rel, active):
+        R_P = self.context.safety_radius
+        H = self._vertical_height()
+        seen = conflict_gate(r, v_rel, self.detection_range, self.look_ahead)
+        enter = vertical_conflict(r, v_rel, R_P, H) & seen
+        leave = vertical_complete(r, v_rel, R_P)
+        new_mode = np.where(active, np.where(self.mode == _AVOID, ~leave, enter), self.mode == _AVOID)
+        new_mode = new_mode.astype(np.int8)
+        entering = (new_mode == _AVOID) & (self.mode != _AVOID)
+        if entering.any():
+            idx = np.flatnonzero(entering)
+            Hb = np.broadcast_to(H, entering.shape)[idx]
+            self.side[idx] = vertical_sense(r[idx], v_rel[idx], np.broadcast_to(R_P, entering.shape)[idx], Hb,
+                                            self.context.dt * self.N_fixed[idx])
+            self.N[idx] = self.N_fixed[idx]
+            fresh = np.isnan(self.first_N[idx])
+            self.first_N[idx[fresh]] = self.N_fixed[idx[fresh]]
+        self.mode = new_mode
+        return Decision(resolving=new_mode == _AVOID)
 
     def _planar(self, x: np.ndarray) -> bool:
         return x.shape[1] == 2 or self.plane == "horizontal"
@@ -128,6 +165,8 @@ class PNCAGPolicy(Policy):
         v_rel = v - v_T
         R_P = self.context.safety_radius
         gate = dict(detection_range=self.detection_range, look_ahead=self.look_ahead)
+        if r.shape[1] == 3 and self.plane == "vertical":
+            return self._decide_vertical(r, v_rel, active)
         if r.shape[1] == 3 and self.plane == "horizontal":
             # a conflict of the cylinder starts it; the planar law resolves it in the horizontal plane
             conflict = cylinder_conflict(r, v_rel, R_P, self.volume.half_height)
@@ -170,6 +209,15 @@ class PNCAGPolicy(Policy):
         N = np.where(avoid, self.N, 2.0)
         ctx = self.context
         r, v_rel = p_T - p, v - v_T
+        if r.shape[1] == 3 and self.plane == "vertical":
+            cmd = vertical_command(r, v_rel, ctx.safety_radius, self._vertical_height(), N, self.side, ctx.dt,
+                                   ctx.accel_limit)
+            a = np.zeros_like(r)
+            a[:, 2] = cmd.accel_z
+            w = norm3(v_rel)
+            # the rate of the aim point's line of sight, as |a| = N |v_rel| theta_dot
+            rate = np.abs(cmd.accel_z) / (N * np.where(w > 0.0, w, 1.0))
+            return a, np.where(avoid, rate, 0.0)
         if self._planar(r):
             cmd = pncag_command(r[:, :2], v_rel[:, :2], ctx.safety_radius, N, self.side, ctx.dt, ctx.accel_limit)
             a = cmd.accel_vec

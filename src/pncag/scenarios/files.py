@@ -27,7 +27,7 @@ same key with a ``_deg`` suffix, converted once here)::
     # vertical_half_height = 137.16   # 3-D: H_P [m] of the protection cylinder; default a sphere of R_P
     # detection_range = 20000.0       # start avoidance only within this range [m]; default any
     # look_ahead = 60.0               # ... and for a conflict at most this far ahead [s]; default any
-    # avoidance_plane = "any"         # 3-D: or "horizontal"
+    # avoidance_plane = "any"         # 3-D: or "horizontal", or "vertical"
 
     [navigation]                      # optional table
     law = "pursuit"                   # or "pn"

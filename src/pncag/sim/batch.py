@@ -28,6 +28,7 @@ import numba
 import numpy as np
 
 from ..core.errors import InputError
+from ..metrics import loss_of_separation
 from ..core.navigation import NavigationLaw
 from . import kernels as K_
 from .result import SimulationResult, Trajectories
@@ -48,6 +49,8 @@ __all__ = ["MemoryEstimateError", "simulate_batch", "memory_estimate", "check_me
 DEFAULT_TILE_SIZE = 1024
 #: tiles per compiled call; progress is reported and an interrupt taken between calls
 TILES_PER_CALL = 64
+#: encounters per tile of the 3-D engine (a row of state is 37 numbers)
+DEFAULT_TILE_SIZE_3D = 1024
 
 
 def memory_estimate(n_encounters: int, n_steps: int, n_recorded: int = 0) -> int:
@@ -96,13 +99,22 @@ def simulate_batch(
     record=None,
     progress: Callable[[int, int], None] | None = None,
     tile_size: int = DEFAULT_TILE_SIZE,
+    detection_range: float = math.inf,
+    look_ahead: float = math.inf,
+    half_height=None,
+    margin: float | None = None,
+    avoidance_plane: str = "any",
+    vertical_speed_limit: float = math.inf,
+    vertical_accel_limit: float = math.inf,
 ) -> SimulationResult:
-    """Simulate ``M`` encounters at once with the compiled engine.
+    """Simulate ``M`` encounters at once with the compiled engine, in 2-D or 3-D.
 
     Parameters
     ----------
-    ownship_position, ownship_velocity, goal, intruder_position, intruder_velocity : array_like, shape (M, 2)
-        Initial states [m, m/s] and goals [m].
+    ownship_position, ownship_velocity, goal, intruder_position, intruder_velocity : array_like, shape (M, 2) or (M, 3)
+        Initial states [m, m/s] and goals [m]; in 3-D z is up, and the engine is the 3-D closed loop
+        (:mod:`pncag.sim.kernels3d`): :func:`pncag.sim.loop.simulate` with
+        :class:`~pncag.policies.pncag_law.PNCAGPolicy`.
     safety_radius : float or array_like, shape (M,)
         ``R_P`` [m].
     nav_constant : float or array_like, shape (M,), optional
@@ -127,6 +139,22 @@ def simulate_batch(
     tile_size : int
         Encounters per tile: a tile runs from start to end on one thread,
         its arrays in the core's cache. The results do not depend on it.
+    detection_range, look_ahead : float
+        Avoidance starts only where the intruder is within ``detection_range`` [m] and the conflict's
+        closest approach within ``look_ahead`` [s] (:func:`pncag.core.supervisor.conflict_gate`); default
+        any.
+    half_height : float or array_like, shape (M,), optional
+        3-D only: ``H_P`` [m] of the protection cylinder of radius ``safety_radius``; default the sphere of
+        ``safety_radius`` (:class:`~pncag.core.guidance3d.ProtectionVolume`).
+    margin : float, optional
+        3-D only: ``k`` of the ellipsoid the law steers around (default ``sqrt(2)`` for a cylinder, 1 for
+        the sphere).
+    avoidance_plane : {"any", "horizontal", "vertical"}
+        3-D only: ``"horizontal"`` confines the resolution to the horizontal plane, ``"vertical"`` to the
+        vertical (:class:`~pncag.policies.pncag_law.PNCAGPolicy`); both run on the engine's exact path.
+    vertical_speed_limit, vertical_accel_limit : float
+        3-D only: bounds on ``|v_z|`` [m/s] and ``|a_z|`` [m/s^2]
+        (:class:`~pncag.policies.base.AircraftLimits`); default none.
 
     Returns
     -------
@@ -145,18 +173,24 @@ def simulate_batch(
     """
     navigation = navigation or NavigationConfig()
     simulation = simulation or SimulationConfig()
-    if np.ndim(ownship_position) == 2 and np.shape(ownship_position)[1] == 3:
-        raise InputError("ownship_position: expected planar encounters, shape (M, 2): the compiled engine flies "
-                         "2-D encounters; fly 3-D ones with pncag.sim.loop.simulate")
-    pos = check_vectors("ownship_position", ownship_position, None)
-    M = pos.shape[0]
+    pos = check_vectors("ownship_position", ownship_position, None, dims=(2, 3))
+    M, D = pos.shape
     if M == 0:
         raise InputError("ownship_position: expected at least one encounter, found 0 rows")
-    vel = check_vectors("ownship_velocity", ownship_velocity, M)
-    gl = check_vectors("goal", goal, M)
-    ipos = check_vectors("intruder_position", intruder_position, M)
-    ivel = check_vectors("intruder_velocity", intruder_velocity, M)
-    speed = np.hypot(vel[:, 0], vel[:, 1])
+    vel = check_vectors("ownship_velocity", ownship_velocity, M, dims=(D,))
+    gl = check_vectors("goal", goal, M, dims=(D,))
+    ipos = check_vectors("intruder_position", intruder_position, M, dims=(D,))
+    ivel = check_vectors("intruder_velocity", intruder_velocity, M, dims=(D,))
+    gate = _check_gate(detection_range, look_ahead)
+    if D == 2:
+        for name, value, default in (("half_height", half_height, None), ("margin", margin, None),
+                                     ("avoidance_plane", avoidance_plane, "any"),
+                                     ("vertical_speed_limit", vertical_speed_limit, math.inf),
+                                     ("vertical_accel_limit", vertical_accel_limit, math.inf)):
+            if value != default:
+                raise InputError(f"{name}: expected it only in a 3-D batch (shape (M, 3)), found {value!r} with "
+                                 "planar encounters")
+    speed = np.sqrt(np.sum(vel * vel, axis=1))
     if (speed == 0).any():
         raise InputError(f"ownship_velocity: expected a non-zero ownship speed, found 0 at row {int(np.argmin(speed))}")
     R_P = check_per_encounter("safety_radius", safety_radius, M, lambda a: np.isfinite(a) & (a > 0), "a safety radius > 0 m")
@@ -182,6 +216,10 @@ def simulate_batch(
     dt, t_max = simulation.dt, simulation.t_max
     n_steps = int(math.ceil(t_max / dt - 1e-9))
     check_memory(M, n_steps, rec.size)
+    if D == 3:
+        return _simulate_3d(pos, vel, gl, ipos, ivel, R_P, N, Kw, a_lim, rec, navigation, simulation, avoidance,
+                            gate, half_height, margin, avoidance_plane, vertical_speed_limit, vertical_accel_limit,
+                            progress)
 
     F = np.zeros((K_.F_COLUMNS, M))
     F[K_.F_PX : K_.F_PY + 1] = pos.T
@@ -227,7 +265,7 @@ def simulate_batch(
         try:
             K_.run_tiles(lo, hi, *F, *I, n_steps, dt, t_max, law_pn, float(navigation.gain),
                          float(navigation.max_turn_rate), float(navigation.goal_tolerance), bool(avoidance),
-                         rec_Y, rec_mode, rec_a)
+                         gate[0] * gate[0], gate[1], rec_Y, rec_mode, rec_a)
         finally:
             numba.set_parallel_chunksize(chunk)
         if progress is not None:
@@ -272,6 +310,165 @@ def simulate_batch(
     )
 
 
+def _check_gate(detection_range, look_ahead) -> tuple[float, float]:
+    """``(detection_range, look_ahead)`` as floats > 0 (inf for any), or an InputError naming the bad one."""
+    out = []
+    for name, value, unit in (("detection_range", detection_range, "a range > 0 m"),
+                              ("look_ahead", look_ahead, "a time > 0 s")):
+        try:
+            x = float(value)
+        except (TypeError, ValueError):
+            raise InputError(f"{name}: expected {unit} (inf for any), found {value!r}") from None
+        if math.isnan(x) or x <= 0.0:
+            raise InputError(f"{name}: expected {unit} (inf for any), found {value!r}")
+        out.append(x)
+    return out[0], out[1]
+
+
+def _simulate_3d(pos, vel, gl, ipos, ivel, R_P, N, Kw, a_lim, rec, navigation, simulation, avoidance, gate,
+                 half_height, margin, plane, vz_limit, az_limit, progress, exact_only=False) -> SimulationResult:
+    """The 3-D engine (:mod:`pncag.sim.kernels3d`) on checked inputs; see :func:`simulate_batch`."""
+    from . import kernels3d as K3
+    from ..core.guidance3d import AVOIDANCE_PLANES, CYLINDER_MARGIN
+
+    M = pos.shape[0]
+    if plane not in AVOIDANCE_PLANES:
+        raise InputError(f"avoidance_plane: expected one of {', '.join(AVOIDANCE_PLANES)}, found {plane!r}")
+    if plane == "vertical" and not np.all(np.isnan(Kw)):
+        raise InputError("weight: expected none with avoidance_plane='vertical' ((33)-(34) are the planar "
+                         "law's; give nav_constant), found one")
+    cylinder = half_height is not None
+    H = R_P.copy()
+    if cylinder:
+        H = check_per_encounter("half_height", half_height, M, lambda a: np.isfinite(a) & (a > 0),
+                                "a half-height > 0 m")
+    k = 1.0 if not cylinder else CYLINDER_MARGIN
+    if margin is not None:
+        k = check_per_encounter("margin", margin, 1, lambda a: np.isfinite(a) & (a > 0), "a margin k > 0")[0]
+    vz_lim = float(vz_limit)
+    az_lim = float(az_limit)
+    for name, value in (("vertical_speed_limit", vz_lim), ("vertical_accel_limit", az_lim)):
+        if math.isnan(value) or value <= 0.0:
+            raise InputError(f"{name}: expected a number > 0 (inf for none), found {value!r}")
+    inp = np.empty((M, K3.IN_COLUMNS))
+    inp[:, K3.IN_PX : K3.IN_PZ + 1] = pos
+    inp[:, K3.IN_VX : K3.IN_VZ + 1] = vel
+    inp[:, K3.IN_GX : K3.IN_GZ + 1] = gl
+    inp[:, K3.IN_TX : K3.IN_TZ + 1] = ipos
+    inp[:, K3.IN_TVX : K3.IN_TVZ + 1] = ivel
+    inp[:, K3.IN_RP] = R_P
+    inp[:, K3.IN_HP] = H
+    inp[:, K3.IN_MARGIN] = k
+    inp[:, K3.IN_N] = N
+    inp[:, K3.IN_K] = Kw
+    inp[:, K3.IN_ALIM] = a_lim
+    # tiles of encounters of similar length (the straight-line time to the goal), so that a tile's
+    # encounters end at about the same time; every result is put back in its place below
+    course = np.sqrt(np.sum((gl - pos) ** 2, axis=1))
+    order = np.argsort(course / np.sqrt(np.sum(vel * vel, axis=1)), kind="stable")
+    inp = np.ascontiguousarray(inp[order])
+    S = np.zeros((M, K3.S_COLUMNS))
+    S[:, K3.S_PX : K3.S_PZ + 1] = inp[:, K3.IN_PX : K3.IN_PZ + 1]
+    S[:, K3.S_VX : K3.S_VZ + 1] = inp[:, K3.IN_VX : K3.IN_VZ + 1]
+    S[:, K3.S_TX : K3.S_TZ + 1] = inp[:, K3.IN_TX : K3.IN_TZ + 1]
+    S[:, K3.S_SIDE] = -1.0
+    S[:, K3.S_LZ] = -1.0
+    S[:, K3.S_N] = np.nan
+    S[:, K3.S_FIRST_N] = np.nan
+    S[:, K3.S_XI0] = np.nan
+    S[:, K3.S_MIN_SEP2] = np.inf
+    S[:, K3.S_MIN_H2] = np.inf
+    S[:, K3.S_ARRIVAL] = np.nan
+    Si = np.zeros((M, K3.SI_COLUMNS), dtype=np.int64)
+    Si[:, K3.SI_ACTIVE] = 1
+    # the same state as a structure of arrays for the vectorised passes (rows of F and I), and the
+    # inputs they read (rows of G)
+    F = np.ascontiguousarray(S.T)
+    I = np.ascontiguousarray(Si.T)
+    R_o, H_o = inp[:, K3.IN_RP], inp[:, K3.IN_HP]
+    course_o = course[order]
+    G = np.stack([inp[:, K3.IN_GX], inp[:, K3.IN_GY], inp[:, K3.IN_GZ], inp[:, K3.IN_TVX], inp[:, K3.IN_TVY],
+                  inp[:, K3.IN_TVZ], R_o, H_o, inp[:, K3.IN_MARGIN] * R_o, R_o / H_o, H_o / R_o, inp[:, K3.IN_ALIM],
+                  np.divide(1.0, course_o, out=np.zeros(M), where=course_o > 0), inp[:, K3.IN_PX],
+                  inp[:, K3.IN_PY], inp[:, K3.IN_PZ]])
+    dt, t_max = simulation.dt, simulation.t_max
+    n_steps = int(math.ceil(t_max / dt - 1e-9))
+    rec_row = np.full(M, -1, dtype=np.int64)
+    rec_row[rec] = np.arange(rec.size)
+    rec_row = rec_row[order]
+    X = np.zeros((3, M), dtype=np.int64)  # scratch (the flag for pass C), the recorded row, the lane's origin
+    X[1] = rec_row
+    X[2] = np.arange(M)
+    rec_Y = np.zeros((rec.size, n_steps + 1, 12))
+    rec_mode = np.zeros((rec.size, n_steps + 1), dtype=np.int8)
+    rec_a = np.zeros((rec.size, n_steps + 1))
+    law_pn = navigation.law is NavigationLaw.PN
+    plane_code = AVOIDANCE_PLANES.index(plane)  # kernels3d.PLANE_ANY, PLANE_HORIZONTAL, PLANE_VERTICAL
+    tile = DEFAULT_TILE_SIZE_3D
+    starts = np.arange(0, M, tile, dtype=np.int64)
+    ends = np.minimum(starts + tile, M)
+    for c in range(0, starts.size, TILES_PER_CALL):
+        lo, hi = starts[c : c + TILES_PER_CALL], ends[c : c + TILES_PER_CALL]
+        chunk = numba.set_parallel_chunksize(1)
+        try:
+            K3.run_3d(lo, hi, np.zeros(lo.size, dtype=np.int64), inp, S, Si, *F, *I, *G, *X, t_max,
+                      bool(exact_only or plane_code != K3.PLANE_ANY),
+                      gate[0] * gate[0], n_steps, dt, law_pn, float(navigation.gain),
+                      float(navigation.max_turn_rate), float(navigation.goal_tolerance), bool(avoidance), gate[0],
+                      gate[1], plane_code, cylinder, vz_lim, az_lim, rec_Y, rec_mode, rec_a)
+        finally:
+            numba.set_parallel_chunksize(chunk)
+        if progress is not None:
+            progress(int(hi[-1]), M)
+    # the tiles sorted their lanes (X[2]: where each lane came from), and the encounters were sorted
+    # (order): put every one back in its place
+    S = np.empty((M, K3.S_COLUMNS))
+    Si = np.empty((M, K3.SI_COLUMNS), dtype=np.int64)
+    S[order[X[2]]] = F.T
+    Si[order[X[2]]] = I.T
+    steps = Si[:, K3.SI_STEPS].copy()
+    samples = steps[rec] + 1
+    for row, n in enumerate(samples):
+        rec_Y[row, n:] = np.nan
+        rec_a[row, n:] = np.nan
+    trajectories = None
+    if rec.size:
+        trajectories = Trajectories(index=rec.copy(), t=_sample_times(n_steps + 1, dt, t_max), state=rec_Y,
+                                    mode=rec_mode, accel=rec_a, samples=samples)
+    min_sep = np.sqrt(S[:, K3.S_MIN_SEP2])
+    los = Si[:, K3.SI_CYL_LOS].astype(bool) if cylinder else loss_of_separation(min_sep, R_P)
+    vx, vy, vz = S[:, K3.S_VX], S[:, K3.S_VY], S[:, K3.S_VZ]
+    return SimulationResult(
+        policy="pncag" if avoidance else "none",
+        safety_radius=R_P.copy(),
+        min_separation=min_sep,
+        t_min_separation=S[:, K3.S_T_MIN].copy(),
+        avoidance_time=S[:, K3.S_AVOID_T].copy(),
+        avoidance_entries=Si[:, K3.SI_ENTRIES].copy(),
+        avoidance_exits=Si[:, K3.SI_EXITS].copy(),
+        accel_integral=S[:, K3.S_A_INT].copy(),
+        max_accel=S[:, K3.S_MAX_A].copy(),
+        max_avoidance_accel=S[:, K3.S_MAX_A_AVOID].copy(),
+        max_cross_track=S[:, K3.S_MAX_XT].copy(),
+        arrival_time=S[:, K3.S_ARRIVAL].copy(),
+        final_speed=np.sqrt(vx * vx + vy * vy + vz * vz),
+        nav_constant=S[:, K3.S_FIRST_N].copy(),
+        xi_0=S[:, K3.S_XI0].copy(),
+        theta_travel=S[:, K3.S_TRAVEL].copy(),
+        gain_fallbacks=Si[:, K3.SI_FALLBACKS].copy(),
+        well_clear_violation=Si[:, K3.SI_HWC].astype(bool),
+        steps=steps,
+        end_time=S[:, K3.S_END_T].copy(),
+        decisions=int(steps.sum()),
+        trajectories=trajectories,
+        half_height=H.copy(),
+        min_horizontal_separation=np.sqrt(S[:, K3.S_MIN_H2]),
+        vertical_separation_at_min=S[:, K3.S_Z_AT_MIN].copy(),
+        cylinder_los=los,
+        cylinder_nmac=Si[:, K3.SI_CYL_NMAC].astype(bool),
+    )
+
+
 def compile_engine() -> float:
     """Run the engine once on a tiny batch; returns the seconds it took.
 
@@ -283,4 +480,6 @@ def compile_engine() -> float:
                    simulation=SimulationConfig(dt=0.5, t_max=5.0))
     simulate_batch([[0.0, 0.0]], [[0.0, 100.0]], [[0.0, 5000.0]], [[-2000.0, 2500.0]], [[100.0, 0.0]],
                    weight=0.5, simulation=SimulationConfig(dt=0.5, t_max=5.0))
+    simulate_batch([[0.0, 0.0, 0.0]], [[0.0, 100.0, 0.0]], [[0.0, 5000.0, 0.0]], [[-2000.0, 2500.0, 50.0]],
+                   [[100.0, 0.0, -1.0]], half_height=100.0, simulation=SimulationConfig(dt=0.5, t_max=5.0))
     return time.perf_counter() - t0

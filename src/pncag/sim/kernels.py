@@ -695,7 +695,7 @@ def _partition(lo, n, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, 
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def run_tiles(tile_lo, tile_hi, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_first_n, f_xi0, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_n_fixed, f_k, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, s_px, s_py, s_vx, s_vy, s_a, s_a_int, s_travel, i_mode, i_active, i_entries, i_exits, i_hwc, i_steps, i_rec, i_flag, i_orig, i_s_x, i_fallbacks,
-              n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, rec_Y, rec_mode, rec_a):
+              n_steps, dt, t_max, law_pn, nav_gain, omega, tol, avoidance, detection2, look_ahead, rec_Y, rec_mode, rec_a):
     """Run the encounters of tiles ``tile_lo[b] .. tile_hi[b] - 1`` from the start to the end of the run.
 
     The tiles run in parallel; inside a tile, the time loop is outside and
@@ -707,7 +707,8 @@ def run_tiles(tile_lo, tile_hi, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f
     every encounter's arithmetic is independent of the tiling, so results
     are the same bit for bit whatever the tile size. ``i_rec[i]`` is the row
     of ``rec_Y`` (shape (S, n_steps + 1, 8)) where encounter ``i``'s
-    samples are recorded, or -1.
+    samples are recorded, or -1. ``detection2`` is the detection range squared [m^2] and ``look_ahead``
+    the look-ahead time [s] (inf for any).
     """
     for b in prange(tile_lo.shape[0]):
         lo = tile_lo[b]
@@ -734,9 +735,13 @@ def run_tiles(tile_lo, tile_hi, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f
                 dot = rx * wx + ry * wy
                 cr = rx * wy - ry * wx
                 # in the collision cone: |cr| < R_P |v_rel| (squared); out of it and opening, outside R_P
-                in_cone = (dot > 0.0) & (cr * cr < R_P * R_P * (wx * wx + wy * wy))
+                w2 = wx * wx + wy * wy
+                in_cone = (dot > 0.0) & (cr * cr < R_P * R_P * w2)
+                # pncag.core.supervisor.conflict_gate: the intruder within the detection range (squared) and
+                # the closest approach within the look-ahead time (inf * w2 is inf, as w2 > 0 in the cone)
+                seen = (rx * rx + ry * ry <= detection2) & (dot <= look_ahead * w2)
                 leave = (rx * rx + ry * ry >= R_P * R_P) & (in_cone == False) & (dot < 0.0)  # noqa: E712
-                mode = (0 if leave else 1) if mode0 == 1 else (1 if (in_cone & avoidance) else 0)
+                mode = (0 if leave else 1) if mode0 == 1 else (1 if (in_cone & avoidance & seen) else 0)
                 mode = mode if act else mode0
                 entering = (mode == 1) & (mode0 == 0)
                 i_exits[i] = i_exits[i] + (1 if ((mode == 0) & (mode0 == 1)) else 0)
