@@ -23,7 +23,7 @@ def test_every_method_flies_every_set_and_the_3d_set_where_it_has_a_3d_form(comp
     assert sorted(s["set"].unique()) == ["cases", "generated", "generated_3d", "recorded"]
     for name in ("generated", "cases", "recorded"):
         assert s[s["set"] == name]["method"].tolist() == list(METHOD_NAMES)
-    three = ["none", "pncag", "pncag-optimal", "pncag-direct", "vo", "mvp"]
+    three = list(METHOD_NAMES)  # every built-in method has a 3-D form
     assert s[s["set"] == "generated_3d"]["method"].tolist() == three
     assert comparison.settings["planar_only"] == sorted(set(METHOD_NAMES) - set(three))
     r3 = comparison.results["generated_3d"]
@@ -47,8 +47,7 @@ def test_json_has_the_keys_of_the_issue(comparison):
     for r in rows:
         assert list(r)[: len(JSON_KEYS)] == list(JSON_KEYS)
         assert 0.0 <= r["los_rate"] <= 1.0
-        three = r["method"] in ("none", "pncag", "pncag-optimal", "pncag-direct", "vo", "mvp")
-        assert (r["generated_3d_los_rate"] is not None) == three  # null where the method has no 3-D form
+        assert r["generated_3d_los_rate"] is not None  # every built-in method has a 3-D form
     json.dumps(rows)
 
 
@@ -61,7 +60,7 @@ def test_report_files(comparison, tmp_path):
             assert f"]({p.name})" in text
     assert "## Where another method beats PNCAG" in text
     assert text.count("| pncag |") == 4  # generated, recorded, cases and 3-D tables
-    assert "Not flown, as they have no 3-D form here: apf, orca." in text
+    assert "Every method flew it." in text
     table = pd.read_parquet(tmp_path / "encounters.parquet")
     assert len(table) == len(comparison.table)
 

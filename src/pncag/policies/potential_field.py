@@ -16,6 +16,14 @@ The gain ``eta`` is set so that the repulsion alone reaches the
 acceleration limit at ``rho = rho_0 / 10``. Inside the disc (``rho <= 0``)
 the repulsion is the full acceleration limit, straight away.
 
+In 3-D the disc is the protection volume: the ellipsoid that contains the cylinder of ``R_P`` and
+``H_P``, of semi-axes ``k R_P`` and ``k H_P`` with ``k = sqrt(2)`` (the one PNCAG, VO and ORCA steer
+around; the sphere of ``R_P`` without a cylinder), and ``rho = |S r| - k R_P`` with
+``S = diag(1, 1, R_P / H_P)``, the distance in the frame where that ellipsoid is the sphere of ``k R_P``
+(:func:`pncag.core.guidance3d.to_sphere`); ``rho_0`` is the planar one. The
+force is the gradient of the same potential in real coordinates, ``-grad U = -(dU/drho) S^2 r / |S r|``: it
+pushes along the ellipsoid's normal, so mostly vertically when the intruder is near in altitude.
+
 Reference: O. Khatib, "Real-time obstacle avoidance for manipulators and
 mobile robots", Int. J. Robotics Research 5(1), 1986.
 """
@@ -25,7 +33,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.errors import InputError
-from ..core.geometry import norm2
+from ..core.geometry import norm
+from ..core.guidance3d import CYLINDER_MARGIN
 from .base import CommandKind, Decision, Policy
 
 __all__ = ["PotentialField"]
@@ -43,6 +52,7 @@ class PotentialField(Policy):
 
     name = "apf"
     commands = CommandKind.ACCELERATION
+    dimensions = (2, 3)
 
     def __init__(self, influence: float = 5.0):
         if not influence > 0:
@@ -54,23 +64,38 @@ class PotentialField(Policy):
         self.rho_0 = self.influence * context.safety_radius
         rho_s = self.rho_0 / 10.0
         self.eta = context.accel_limit * rho_s * rho_s / (1.0 / rho_s - 1.0 / self.rho_0)
+        H = context.half_height
+        self.scale = None if H is None else np.asarray(context.safety_radius, dtype=float) / np.asarray(H, dtype=float)
+        k = 1.0 if H is None else CYLINDER_MARGIN
+        self.radius = k * np.asarray(context.safety_radius, dtype=float)  # of the sphere in S's frame
+
+    def _scaled(self, r: np.ndarray) -> np.ndarray:
+        """``S r``: in 3-D the vertical axis scaled by R_P / H_P (unchanged in 2-D or for a sphere)."""
+        if r.shape[1] == 2 or self.scale is None:
+            return r
+        out = r.copy()
+        out[:, 2] = r[:, 2] * self.scale
+        return out
 
     def decide(self, t, p, v, p_T, v_T, active) -> Decision:
-        rho = norm2(p_T - p) - self.context.safety_radius
+        rho = norm(self._scaled(p_T - p)) - self.radius
         return Decision(resolving=(rho < self.rho_0) & active)
 
     def repulsion(self, p: np.ndarray, p_T: np.ndarray) -> np.ndarray:
-        """``-grad U`` (M, 2) [m/s^2]."""
+        """``-grad U`` (M, 2) or (M, 3) [m/s^2]."""
         r = p_T - p
-        R_T = norm2(r)
-        rho = R_T - self.context.safety_radius
+        sr = self._scaled(r)
+        R_T = norm(sr)
+        rho = R_T - self.radius
         safe_rho = np.where(rho > 0.0, rho, 1.0)
         mag = np.where(
             rho <= 0.0,
             self.context.accel_limit,
             np.where(rho < self.rho_0, self.eta * (1.0 / safe_rho - 1.0 / self.rho_0) / (safe_rho * safe_rho), 0.0),
         )
-        return -r / np.where(R_T > 0.0, R_T, 1.0)[:, None] * mag[:, None]
+        # along the gradient of rho: S^2 r / |S r| (r / |r| in 2-D), of length 1 in the sphere's frame
+        direction = self._scaled(sr) / np.where(R_T > 0.0, R_T, 1.0)[:, None]
+        return -direction * mag[:, None]
 
     def acceleration(self, p, v, p_T, v_T, a_nav) -> np.ndarray:
         return a_nav + self.repulsion(p, p_T)
