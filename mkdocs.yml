@@ -17,6 +17,7 @@ nav:
   - Comparison: comparison.md
   - BlueSky: bluesky.md
   - Scenario files: scenarios.md
+  - Encounter models: encounter-model.md
   - Command line: cli.md
   - Command-line reference: cli-reference.md
   - What pncag rejects: rejects.md

@@ -1,0 +1,299 @@
+"""Statistical encounter models in MIT Lincoln Laboratory's Bayesian-network format, read and sampled.
+
+A model file (``cor_v1.txt`` of the correlated encounter model, bundled in ``pncag/data``, and any file
+of the same format) has sections that start with a line ``# name``:
+
+* ``labels_initial``: the names of the initial network's variables, quoted and comma-separated;
+* ``G_initial``: the adjacency matrix, one row per line (row ``i``, column ``j`` = 1: ``i`` is a parent
+  of ``j``);
+* ``r_initial``: the number of bins of each variable;
+* ``N_initial``: the sufficient statistics, every variable's table in one row: variable by variable, each
+  table an ``r_i`` by ``q_i`` array in column-major order (``q_i`` the number of configurations of its
+  parents, the first parent varying fastest);
+* ``labels_transition``, ``G_transition``, ``r_transition``, ``N_transition``: the same for the dynamic
+  network (its tables only for the variables at t+1, which come after the initial ones);
+* ``boundaries``: the bin edges of each initial variable, a line each; ``*`` for a categorical variable;
+* ``resample_rates``: how often each dynamic variable is resampled.
+
+This module reads a file into :class:`EncounterModel` (every malformed section named with its line), and
+samples the initial network (:func:`sample_initial`) in topological order: each variable from its table's
+column for its parents' sampled bins, with the Dirichlet posterior's predictive distribution, weights
+``N + alpha``. The prior ``alpha`` is a choice (:data:`PRIORS`): ``"zero"`` (the default, as the
+reference's running code paths use), ``"uniform"`` (1 in every cell) or ``"bdeu"`` (``1 / (r_i q_i)``, the
+BDeu prior of equivalent sample size 1). Where a column has no counts and the prior adds none, the bin is
+drawn uniformly, and :attr:`InitialSample.empty_rows` counts those draws. :func:`dediscretize` draws a
+value uniformly within each sampled bin's edges, as the reference does. The units stay the file's (feet,
+knots, ft/min, deg/s, nautical miles); the encounter construction converts them to SI.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..core.errors import InputError
+
+__all__ = ["BayesianNetwork", "EncounterModel", "InitialSample", "ModelFileError", "PRIORS", "bundled_model",
+           "dediscretize", "read_model", "sample_initial", "topological_order"]
+
+#: The Dirichlet priors :func:`sample_initial` offers.
+PRIORS = ("zero", "uniform", "bdeu")
+
+_SECTIONS = ("labels_initial", "G_initial", "r_initial", "N_initial", "labels_transition", "G_transition",
+             "r_transition", "N_transition", "boundaries", "resample_rates")
+_REQUIRED = ("labels_initial", "G_initial", "r_initial", "N_initial")
+
+
+class ModelFileError(InputError):
+    """A malformed model file: the message names the file, the line, the section, what was expected and
+    what was found."""
+
+
+@dataclass(frozen=True)
+class BayesianNetwork:
+    """A discrete Bayesian network: ``labels`` (n), adjacency ``G`` (n, n) of bool (``G[i, j]``: ``i`` is a
+    parent of ``j``), bins ``r`` (n), and ``N[i]`` the counts of variable ``i``, shape (``r_i``, ``q_i``),
+    column ``j`` the parents' configuration ``j`` (first parent fastest); None for a variable the network
+    does not model (the dynamic network's variables at t)."""
+
+    labels: tuple[str, ...]
+    G: np.ndarray
+    r: np.ndarray
+    N: tuple[np.ndarray | None, ...]
+
+    @property
+    def parents(self) -> list[np.ndarray]:
+        """The parents of each variable, in increasing index order (the order of the configuration index)."""
+        return [np.flatnonzero(self.G[:, i]) for i in range(len(self.labels))]
+
+
+@dataclass(frozen=True)
+class EncounterModel:
+    """A model file's contents (see the module docs); ``boundaries[i]`` is None for a categorical variable."""
+
+    path: str
+    initial: BayesianNetwork
+    transition: BayesianNetwork | None
+    boundaries: tuple[np.ndarray | None, ...]
+    resample_rates: np.ndarray | None
+
+
+@dataclass(frozen=True)
+class InitialSample:
+    """Samples of the initial network: ``bins`` (n, variables), 0-based, and how many draws came from a
+    column with no weight (drawn uniformly)."""
+
+    bins: np.ndarray
+    empty_rows: int
+
+
+def bundled_model() -> Path:
+    """The path of the bundled correlated encounter model ``cor_v1.txt`` (MIT LL, BSD-2-Clause)."""
+    return Path(__file__).resolve().parents[1] / "data" / "encounter-models" / "cor_v1.txt"
+
+
+def _numbers(path, lineno: int, section: str, text: str, what: str) -> np.ndarray:
+    try:
+        return np.array([float(x) for x in text.split()], dtype=float)
+    except ValueError:
+        bad = next(x for x in text.split() if not re.fullmatch(r"[-+0-9.eE]+|inf|nan", x))
+        raise ModelFileError(f"{path}: line {lineno}, section {section}: expected {what}, found {bad!r}") from None
+
+
+def _labels(path, lineno, section, text) -> tuple[str, ...]:
+    labels = tuple(x.strip().strip('"') for x in text.split(","))
+    if not labels or any(not x for x in labels):
+        raise ModelFileError(f"{path}: line {lineno}, section {section}: expected comma-separated quoted names, "
+                             f"found {text.strip()[:60]!r}")
+    return labels
+
+
+def read_model(path) -> EncounterModel:
+    """Read a model file of the Lincoln Laboratory format; a :class:`ModelFileError` names its line and
+    section where it is malformed."""
+    path = Path(path)
+    try:
+        lines = path.read_text(encoding="utf-8-sig").splitlines()
+    except OSError as exc:
+        raise ModelFileError(f"{path}: expected a readable model file, found {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise ModelFileError(f"{path}: expected a text model file, found bytes that are not UTF-8") from None
+    heads = [(k, ln.strip()[1:].strip()) for k, ln in enumerate(lines) if ln.strip().startswith("#")]
+    if not heads:
+        raise ModelFileError(f"{path}: line 1: expected a section line '# labels_initial', found "
+                             f"{(lines[0][:40] if lines else 'an empty file')!r}")
+    body: dict[str, tuple[int, list[str]]] = {}
+    for n, (k, name) in enumerate(heads):
+        if name not in _SECTIONS:
+            raise ModelFileError(f"{path}: line {k + 1}: expected a section among {', '.join(_SECTIONS)}, "
+                                 f"found '# {name}'")
+        if name in body:
+            raise ModelFileError(f"{path}: line {k + 1}, section {name}: expected it once, found it again")
+        end = heads[n + 1][0] if n + 1 < len(heads) else len(lines)
+        body[name] = (k + 2, [ln for ln in lines[k + 1:end] if ln.strip()])
+    for name in _REQUIRED:
+        if name not in body:
+            raise ModelFileError(f"{path}: section {name}: expected it, found none")
+
+    def one_line(name):
+        start, rows = body[name]
+        if not rows:
+            raise ModelFileError(f"{path}: line {start}, section {name}: expected a line of values, found none")
+        return start, rows[0]
+
+    def network(suffix, first_modelled):
+        ln, text = one_line(f"labels_{suffix}")
+        labels = _labels(path, ln, f"labels_{suffix}", text)
+        n = len(labels)
+        start, rows = body[f"G_{suffix}"]
+        if len(rows) < n:
+            raise ModelFileError(f"{path}: line {start + len(rows)}, section G_{suffix}: expected {n} rows (one per "
+                                 f"variable), found {len(rows)}")
+        G = np.zeros((n, n), dtype=bool)
+        for i in range(n):
+            row = _numbers(path, start + i, f"G_{suffix}", rows[i], "0 or 1")
+            if row.size != n or not np.all(np.isin(row, (0.0, 1.0))):
+                raise ModelFileError(f"{path}: line {start + i}, section G_{suffix}: expected {n} values of 0 or 1, "
+                                     f"found {rows[i].strip()[:60]!r}")
+            G[i] = row == 1.0
+        if np.any(np.diag(G)):
+            i = int(np.flatnonzero(np.diag(G))[0])
+            raise ModelFileError(f"{path}: line {start + i}, section G_{suffix}: expected no variable its own parent, "
+                                 f"found {labels[i]}")
+        topological_order(BayesianNetwork(labels=labels, G=G, r=np.ones(n, dtype=np.int64), N=()),
+                          f"{path}: line {start}, section G_{suffix}")
+        ln, text = one_line(f"r_{suffix}")
+        r = _numbers(path, ln, f"r_{suffix}", text, "bin counts")
+        if r.size != n or np.any(r < 1) or np.any(r != np.round(r)):
+            raise ModelFileError(f"{path}: line {ln}, section r_{suffix}: expected {n} whole numbers >= 1, found "
+                                 f"{text.strip()[:60]!r}")
+        r = r.astype(np.int64)
+        ln, text = one_line(f"N_{suffix}")
+        counts = _numbers(path, ln, f"N_{suffix}", text, "counts")
+        sizes = [int(r[i] * np.prod(r[G[:, i]])) if i >= first_modelled else 0 for i in range(n)]
+        if counts.size != sum(sizes):
+            raise ModelFileError(f"{path}: line {ln}, section N_{suffix}: expected {sum(sizes)} counts (the tables of "
+                                 f"r and G), found {counts.size}")
+        if np.any(~np.isfinite(counts)) or np.any(counts < 0):
+            raise ModelFileError(f"{path}: line {ln}, section N_{suffix}: expected counts >= 0, found "
+                                 f"{counts[~(np.isfinite(counts) & (counts >= 0))][0]!r}")
+        tables, at = [], 0
+        for i in range(n):
+            if i < first_modelled:
+                tables.append(None)
+                continue
+            q = int(np.prod(r[G[:, i]]))
+            tables.append(counts[at:at + sizes[i]].reshape((int(r[i]), q), order="F"))
+            at += sizes[i]
+        return BayesianNetwork(labels=labels, G=G, r=r, N=tuple(tables))
+
+    initial = network("initial", 0)
+    transition = None
+    if "labels_transition" in body:
+        for name in ("G_transition", "r_transition", "N_transition"):
+            if name not in body:
+                raise ModelFileError(f"{path}: section {name}: expected it with labels_transition, found none")
+        transition = network("transition", len(initial.labels))
+    boundaries: list[np.ndarray | None] = []
+    if "boundaries" in body:
+        start, rows = body["boundaries"]
+        n = len(initial.labels)
+        if len(rows) < n:
+            raise ModelFileError(f"{path}: line {start + len(rows)}, section boundaries: expected {n} lines (one per "
+                                 f"initial variable), found {len(rows)}")
+        for i in range(n):
+            if rows[i].strip() == "*":
+                boundaries.append(None)
+                continue
+            edges = _numbers(path, start + i, "boundaries", rows[i], "bin edges or *")
+            if edges.size != initial.r[i] + 1 or np.any(np.diff(edges) <= 0):
+                raise ModelFileError(f"{path}: line {start + i}, section boundaries: expected {initial.r[i] + 1} "
+                                     f"increasing edges for {initial.labels[i]} ({initial.r[i]} bins), found "
+                                     f"{rows[i].strip()[:60]!r}")
+            boundaries.append(edges)
+    rates = None
+    if "resample_rates" in body:
+        ln, text = one_line("resample_rates")
+        rates = _numbers(path, ln, "resample_rates", text, "rates")
+    return EncounterModel(path=str(path), initial=initial, transition=transition, boundaries=tuple(boundaries),
+                          resample_rates=rates)
+
+
+def topological_order(net: BayesianNetwork, where: str = "G") -> list[int]:
+    """The variables of ``net`` in an order where every parent comes before its children (Kahn's
+    algorithm, the lowest index first among the ready ones); a :class:`ModelFileError` for a cycle."""
+    n = len(net.labels)
+    indegree = net.G.sum(axis=0).astype(int)
+    ready = [i for i in range(n) if indegree[i] == 0]
+    order = []
+    while ready:
+        i = min(ready)
+        ready.remove(i)
+        order.append(i)
+        for j in np.flatnonzero(net.G[i]):
+            indegree[j] -= 1
+            if indegree[j] == 0:
+                ready.append(int(j))
+    if len(order) != n:
+        stuck = [net.labels[i] for i in range(n) if i not in order]
+        raise ModelFileError(f"{where}: expected an acyclic graph, found a cycle through {', '.join(stuck)}")
+    return order
+
+
+def _alpha(net: BayesianNetwork, i: int, prior: str) -> float:
+    if prior == "zero":
+        return 0.0
+    if prior == "uniform":
+        return 1.0
+    return 1.0 / (float(net.r[i]) * float(net.N[i].shape[1]))
+
+
+def sample_initial(model: EncounterModel, n: int, rng: np.random.Generator, prior: str = "zero") -> InitialSample:
+    """``n`` samples of the initial network, bins 0-based (see the module docs for the prior)."""
+    if prior not in PRIORS:
+        raise InputError(f"prior: expected one of {', '.join(PRIORS)}, found {prior!r}")
+    if isinstance(n, bool) or int(n) != n or n < 1:
+        raise InputError(f"n: expected a whole number of samples >= 1, found {n!r}")
+    net = model.initial
+    n = int(n)
+    bins = np.zeros((n, len(net.labels)), dtype=np.int64)
+    empty = 0
+    parents = net.parents
+    for i in topological_order(net):
+        pa = parents[i]
+        # the parents' configuration, first parent fastest (column-major, as the file's tables)
+        config = np.zeros(n, dtype=np.int64)
+        stride = 1
+        for p in pa:
+            config += bins[:, p] * stride
+            stride *= int(net.r[p])
+        weights = net.N[i] + _alpha(net, i, prior)  # (r_i, q_i)
+        totals = weights.sum(axis=0)
+        blank = totals[config] <= 0.0
+        empty += int(blank.sum())
+        cdf = np.cumsum(weights, axis=0) / np.where(totals > 0.0, totals, 1.0)
+        u = rng.random(n)
+        drawn = (u[None, :] >= cdf[:, config]).sum(axis=0)
+        drawn = np.minimum(drawn, int(net.r[i]) - 1)
+        bins[:, i] = np.where(blank, rng.integers(0, int(net.r[i]), n), drawn)
+    return InitialSample(bins=bins, empty_rows=empty)
+
+
+def dediscretize(bins: np.ndarray, model: EncounterModel, rng: np.random.Generator) -> np.ndarray:
+    """Values within each sampled bin: uniform between its edges (``boundaries``); a categorical variable
+    keeps its bin (1-based, as the model's categories are numbered). Units are the file's."""
+    bins = np.asarray(bins)
+    out = np.empty(bins.shape, dtype=float)
+    if len(model.boundaries) != bins.shape[1]:
+        raise InputError(f"{model.path}: section boundaries: expected edges for the {bins.shape[1]} initial "
+                         f"variables to de-discretise, found {len(model.boundaries)}")
+    for i, edges in enumerate(model.boundaries):
+        if edges is None:
+            out[:, i] = bins[:, i] + 1
+        else:
+            a, b = edges[bins[:, i]], edges[bins[:, i] + 1]
+            out[:, i] = a + (b - a) * rng.random(len(bins))
+    return out
