@@ -140,7 +140,8 @@ def test_pncag_compare_flies_a_daa_file_as_a_3d_set(tmp_path, capsys):
                  "--out", str(out), "--json"]) == 0
     rows = {r["method"]: r for r in json.loads(capsys.readouterr().out)}
     assert rows["none"]["daa_los_rate"] == 1.0 and rows["pncag"]["daa_los_rate"] == 0.0
-    assert rows["vo"]["daa_los_rate"] is not None and rows["orca"]["daa_los_rate"] is None  # orca: planar
+    # ORCA flies it in 3-D too, through RVO2-3D
+    assert rows["vo"]["daa_los_rate"] == 0.0 and rows["orca"]["daa_los_rate"] is not None
     text = (out / "report.md").read_text()
     assert f"## NASA DAIDALUS encounters ({path})" in text and "(intr)" in text
     # a malformed file: named, and the earlier report kept
