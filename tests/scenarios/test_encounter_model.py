@@ -137,3 +137,53 @@ def test_a_cycle_and_a_missing_file_are_named(tmp_path):
         read_model(_corrupt(tmp_path, cycle))
     with pytest.raises(ModelFileError, match="expected a readable model file"):
         read_model(tmp_path / "none.txt")
+
+
+def test_the_dynamic_networks_transitions_match_its_counts(model):
+    """In the Markov reading each variable at t+1 follows its table's column for its parents' current bins:
+    one chi-square test over every (variable, parent configuration) drawn at least 50 times, pooled over
+    the steps."""
+    from pncag.scenarios.encounter_model import sample_dynamic, temporal_map
+
+    net = model.transition
+    pairs = temporal_map(model)
+    assert [model.transition.labels[k] for _, k in pairs] == [r"\dot h_1(t+1)", r"\dot h_2(t+1)",
+                                                                r"\dot \psi_1(t+1)", r"\dot \psi_2(t+1)"]
+    init = sample_initial(model, 20_000, np.random.default_rng(5))
+    dyn = sample_dynamic(model, init, 30, np.random.default_rng(6))
+    assert dyn.bins.shape == (20_000, 31, 4) and np.array_equal(dyn.bins[:, 0], init.bins[:, list(dyn.variables)])
+    n_init = len(model.initial.labels)
+    statistic, dof, tables = 0.0, 0, 0
+    for col, (i, k) in enumerate(pairs):
+        configs, draws = [], []
+        for t in range(1, 31):
+            x = np.zeros((len(init.bins), len(net.labels)), dtype=np.int64)
+            x[:, :n_init] = init.bins
+            x[:, list(dyn.variables)] = dyn.bins[:, t - 1]  # the values at t
+            x[:, [kk for _, kk in pairs]] = dyn.bins[:, t]  # those at t+1 (a parent at t+1 is drawn first)
+            config = np.zeros(len(x), dtype=np.int64)
+            stride = 1
+            for p in net.parents[k]:
+                config += x[:, p] * stride
+                stride *= int(net.r[p])
+            configs.append(config)
+            draws.append(dyn.bins[:, t, col])
+        config, draw = np.concatenate(configs), np.concatenate(draws)
+        for j in np.unique(config):
+            rows = config == j
+            column = net.N[k][:, j]
+            if rows.sum() < 50 or column.sum() == 0:
+                continue
+            expected = column / column.sum() * rows.sum()
+            observed = np.bincount(draw[rows], minlength=net.r[k]).astype(float)
+            big = expected >= 5.0
+            obs = np.append(observed[big], observed[~big].sum())
+            exp = np.append(expected[big], expected[~big].sum())
+            keep = exp > 0
+            if keep.sum() < 2:
+                continue
+            statistic += float(((obs[keep] - exp[keep]) ** 2 / exp[keep]).sum())
+            dof += int(keep.sum()) - 1
+            tables += 1
+    assert tables > 20
+    assert stats.chi2.sf(statistic, dof) > ALPHA, (statistic, dof, tables)

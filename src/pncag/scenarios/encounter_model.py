@@ -21,7 +21,9 @@ column for its parents' sampled bins, with the Dirichlet posterior's predictive 
 ``N + alpha``. The prior ``alpha`` is a choice (:data:`PRIORS`): ``"zero"`` (the default, as the
 reference's running code paths use), ``"uniform"`` (1 in every cell) or ``"bdeu"`` (``1 / (r_i q_i)``, the
 BDeu prior of equivalent sample size 1). Where a column has no counts and the prior adds none, the bin is
-drawn uniformly, and :attr:`InitialSample.empty_rows` counts those draws. :func:`dediscretize` draws a
+drawn uniformly, and :attr:`InitialSample.empty_rows` counts those draws. :func:`sample_dynamic` then runs
+the dynamic network second by second, in its Markov reading: at every step each variable at t+1 is drawn
+from its table's column for its parents' current bins, and becomes the variable at t. :func:`dediscretize` draws a
 value uniformly within each sampled bin's edges, as the reference does. The units stay the file's (feet,
 knots, ft/min, deg/s, nautical miles); the encounter construction converts them to SI.
 """
@@ -36,8 +38,9 @@ import numpy as np
 
 from ..core.errors import InputError
 
-__all__ = ["BayesianNetwork", "EncounterModel", "InitialSample", "ModelFileError", "PRIORS", "bundled_model",
-           "dediscretize", "read_model", "sample_initial", "topological_order"]
+__all__ = ["BayesianNetwork", "DynamicSample", "EncounterModel", "InitialSample", "ModelFileError", "PRIORS",
+           "bundled_model", "dediscretize", "read_model", "sample_dynamic", "sample_initial", "temporal_map",
+           "topological_order"]
 
 #: The Dirichlet priors :func:`sample_initial` offers.
 PRIORS = ("zero", "uniform", "bdeu")
@@ -297,3 +300,94 @@ def dediscretize(bins: np.ndarray, model: EncounterModel, rng: np.random.Generat
             a, b = edges[bins[:, i]], edges[bins[:, i] + 1]
             out[:, i] = a + (b - a) * rng.random(len(bins))
     return out
+
+
+@dataclass(frozen=True)
+class DynamicSample:
+    """The dynamic variables over time: ``bins`` (n, steps + 1, k), 0-based, column ``j`` the initial
+    network's variable ``variables[j]`` (``labels[j]``); time 0 is the initial sample."""
+
+    bins: np.ndarray
+    variables: tuple[int, ...]
+    labels: tuple[str, ...]
+    empty_rows: int
+
+
+def temporal_map(model: EncounterModel) -> list[tuple[int, int]]:
+    """Pairs ``(i, k)``: the dynamic network's variable ``k`` (a label ending ``(t+1)``) is the next value of
+    variable ``i`` (the same name ending ``(t)``), an initial variable."""
+    if model.transition is None:
+        raise InputError(f"{model.path}: expected a dynamic network (section labels_transition), found none")
+    labels = model.transition.labels
+    for i, name in enumerate(model.initial.labels):
+        if i >= len(labels) or labels[i] not in (name, name + "(t)"):
+            raise ModelFileError(f"{model.path}: section labels_transition: expected {name!r} (or {name + '(t)'!r}) "
+                                 f"as variable {i + 1}, as in labels_initial, found "
+                                 f"{labels[i] if i < len(labels) else 'none'!r}")
+    pairs = []
+    for k, name in enumerate(labels):
+        if name.endswith("(t+1)"):
+            now = name[: -len("(t+1)")] + "(t)"
+            if now not in labels:
+                raise ModelFileError(f"{model.path}: section labels_transition: expected {now!r} for {name!r}, "
+                                     "found none")
+            pairs.append((labels.index(now), k))
+    if not pairs:
+        raise ModelFileError(f"{model.path}: section labels_transition: expected variables at t+1, found none")
+    return pairs
+
+
+def sample_dynamic(model: EncounterModel, initial: InitialSample, steps: int, rng: np.random.Generator,
+                   prior: str = "zero") -> DynamicSample:
+    """``steps`` one-second transitions of the dynamic network from ``initial``, in the Markov reading.
+
+    The dynamic network's first variables are the initial network's (its tables absent), those ending
+    ``(t)`` the dynamic variables' current bins, those ending ``(t+1)`` their next ones
+    (:func:`temporal_map`). At every step each variable at t+1 is drawn, in topological order, from its
+    table's column for its parents' current bins (weights ``N + alpha``, the prior as
+    :func:`sample_initial`'s), then the values at t+1 become those at t. This recomputes the parents'
+    configuration at every step. (The reference ``dbn_sample.m``, where no variable at t+1 has another as
+    a parent, computes it once from the initial state and draws every step from that row; that is not a
+    Markov chain, and is not done here.) The resample rates of the file are not used here.
+    """
+    if prior not in PRIORS:
+        raise InputError(f"prior: expected one of {', '.join(PRIORS)}, found {prior!r}")
+    if isinstance(steps, bool) or int(steps) != steps or steps < 0:
+        raise InputError(f"steps: expected a whole number of seconds >= 0, found {steps!r}")
+    net = model.transition
+    pairs = temporal_map(model)
+    n_init = len(model.initial.labels)
+    if initial.bins.shape[1] != n_init:
+        raise InputError(f"initial: expected samples of the {n_init} initial variables, found "
+                         f"{initial.bins.shape[1]}")
+    n = len(initial.bins)
+    x = np.zeros((n, len(net.labels)), dtype=np.int64)
+    x[:, :n_init] = initial.bins
+    order = [k for k in topological_order(net) if k >= n_init]
+    parents = net.parents
+    cdfs, blanks = {}, {}
+    for k in order:
+        weights = net.N[k] + _alpha(net, k, prior)
+        totals = weights.sum(axis=0)
+        cdfs[k] = np.cumsum(weights, axis=0) / np.where(totals > 0.0, totals, 1.0)
+        blanks[k] = totals <= 0.0
+    out = np.zeros((n, int(steps) + 1, len(pairs)), dtype=np.int64)
+    out[:, 0] = x[:, [i for i, _ in pairs]]
+    empty = 0
+    for t in range(1, int(steps) + 1):
+        for k in order:
+            config = np.zeros(n, dtype=np.int64)
+            stride = 1
+            for p in parents[k]:
+                config += x[:, p] * stride
+                stride *= int(net.r[p])
+            u = rng.random(n)
+            drawn = np.minimum((u[None, :] >= cdfs[k][:, config]).sum(axis=0), int(net.r[k]) - 1)
+            blank = blanks[k][config]
+            empty += int(blank.sum())
+            x[:, k] = np.where(blank, rng.integers(0, int(net.r[k]), n), drawn)
+        for i, k in pairs:
+            x[:, i] = x[:, k]
+        out[:, t] = x[:, [i for i, _ in pairs]]
+    return DynamicSample(bins=out, variables=tuple(i for i, _ in pairs),
+                         labels=tuple(model.initial.labels[i] for i, _ in pairs), empty_rows=empty)
