@@ -59,18 +59,18 @@ LANE_BODY = textwrap.dedent("""\
         lx, ly, lz = f_lx[i], f_ly[i], f_lz[i]
         # the decision (_decide, branch free, on squares; in the frame where the ellipsoid is a sphere): an
         # episode that starts or ends goes to pass C, which decides again and starts it
-        dsc = scale
-        drx, dry, drz_real = tx - px, ty - py, tz - pz
-        drz = drz_real * dsc
-        dwx, dwy, dwz = vx - tvx, vy - tvy, (vz - tvz) * dsc
-        ddot = drx * dwx + dry * dwy + drz * dwz
-        dw2 = dwx * dwx + dwy * dwy + dwz * dwz
-        dcx = dry * dwz - drz * dwy
-        dcy = drz * dwx - drx * dwz
-        dcz = drx * dwy - dry * dwx
+        rx, ry, rz = tx - px, ty - py, tz - pz
+        wx, wy, wz = vx - tvx, vy - tvy, vz - tvz
+        R0sq = rx * rx + ry * ry + rz * rz
+        rzs, wzs = rz * scale, wz * scale
+        ddot = rx * wx + ry * wy + rzs * wzs
+        dw2 = wx * wx + wy * wy + wzs * wzs
+        dcx = ry * wzs - rzs * wy
+        dcy = rzs * wx - rx * wzs
+        dcz = rx * wy - ry * wx
         cone = (ddot > 0.0) & (dcx * dcx + dcy * dcy + dcz * dcz < R_law * R_law * dw2)
-        seen = (drx * drx + dry * dry + drz_real * drz_real <= detection2) & (ddot <= look_ahead * dw2)
-        leave = ((drx * drx + dry * dry + drz * drz >= R_law * R_law) & (cone == False)  # noqa: E712
+        seen = (R0sq <= detection2) & (ddot <= look_ahead * dw2)
+        leave = ((rx * rx + ry * ry + rzs * rzs >= R_law * R_law) & (cone == False)  # noqa: E712
                  & (ddot < 0.0))
         new_mode = (0 if leave else 1) if LAW_MODE == 1 else (1 if (cone & avoidance & seen) else 0)
         hh = 0.5 * h
@@ -113,8 +113,6 @@ LANE_BODY = textwrap.dedent("""\
         qz = ccx * oy - ccy * ox
         # the cross-track distance, squared: its square root is taken only where it is the largest yet
         xt2 = (qx * qx + qy * qy + qz * qz) * (g_inv_clen[i] * g_inv_clen[i])
-        rx, ry, rz = tx - px, ty - py, tz - pz
-        wx, wy, wz = vx - tvx, vy - tvy, vz - tvz
         R2h = rx * rx + ry * ry
         hdot = rx * wx + ry * wy
         hcr = rx * wy - ry * wx
@@ -155,7 +153,6 @@ LANE_BODY = textwrap.dedent("""\
         f_travel[i] = f_travel[i] + w6 * (q1 + 2.0 * q2 + 2.0 * q3 + q4) if ok else f_travel[i]
         f_avoid_t[i] = f_avoid_t[i] + h if (ok & resolving) else f_avoid_t[i]
         i_steps[i] = i_steps[i] + (1 if ok else 0)
-        R0sq = rx * rx + ry * ry + rz * rz
         R1sq = r1x * r1x + r1y * r1y + r1z * r1z
         dmin = min(R0sq, R1sq)
         better = ok & (dmin < f_min_sep2[i])

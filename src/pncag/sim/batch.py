@@ -82,6 +82,19 @@ def _sample_times(n: int, dt: float, t_max: float) -> np.ndarray:
     return times
 
 
+def _trajectories(rec, steps, rec_Y, rec_mode, rec_a, n_steps, dt, t_max) -> Trajectories | None:
+    """The recorded encounters' time series (None for none), NaN after each one's last sample: an
+    encounter has one more sample than its ``steps``."""
+    if not rec.size:
+        return None
+    samples = steps + 1
+    for row, n in enumerate(samples):
+        rec_Y[row, n:] = np.nan
+        rec_a[row, n:] = np.nan
+    return Trajectories(index=rec.copy(), t=_sample_times(n_steps + 1, dt, t_max), state=rec_Y, mode=rec_mode,
+                        accel=rec_a, samples=samples)
+
+
 def simulate_batch(
     ownship_position,
     ownship_velocity,
@@ -276,14 +289,7 @@ def simulate_batch(
     F = F[:, order]
     I = I[:, order]
 
-    samples = I[K_.I_STEPS, rec] + 1  # the samples of an encounter: one more than its steps
-    for row, n in enumerate(samples):
-        rec_Y[row, n:] = np.nan
-        rec_a[row, n:] = np.nan
-    trajectories = None
-    if rec.size:
-        trajectories = Trajectories(index=rec.copy(), t=_sample_times(n_steps + 1, dt, t_max), state=rec_Y,
-                                    mode=rec_mode, accel=rec_a, samples=samples)
+    trajectories = _trajectories(rec, I[K_.I_STEPS, rec], rec_Y, rec_mode, rec_a, n_steps, dt, t_max)
     return SimulationResult(
         policy="pncag" if avoidance else "none",
         safety_radius=F[K_.F_RP].copy(),
@@ -427,14 +433,7 @@ def _simulate_3d(pos, vel, gl, ipos, ivel, R_P, N, Kw, a_lim, rec, navigation, s
     S[order[X[2]]] = F.T
     Si[order[X[2]]] = I.T
     steps = Si[:, K3.SI_STEPS].copy()
-    samples = steps[rec] + 1
-    for row, n in enumerate(samples):
-        rec_Y[row, n:] = np.nan
-        rec_a[row, n:] = np.nan
-    trajectories = None
-    if rec.size:
-        trajectories = Trajectories(index=rec.copy(), t=_sample_times(n_steps + 1, dt, t_max), state=rec_Y,
-                                    mode=rec_mode, accel=rec_a, samples=samples)
+    trajectories = _trajectories(rec, steps[rec], rec_Y, rec_mode, rec_a, n_steps, dt, t_max)
     min_sep = np.sqrt(S[:, K3.S_MIN_SEP2])
     los = Si[:, K3.SI_CYL_LOS].astype(bool) if cylinder else loss_of_separation(min_sep, R_P)
     vx, vy, vz = S[:, K3.S_VX], S[:, K3.S_VY], S[:, K3.S_VZ]
