@@ -13,6 +13,29 @@ from pncag.scenarios.encounter_model import (ModelFileError, bundled_model, dedi
 ALPHA = 0.001
 
 
+def _configuration(x, parents, r):
+    """The parents' configuration of each row of bins, first parent fastest (written here, not taken from the
+    module under test)."""
+    config = np.zeros(len(x), dtype=np.int64)
+    stride = 1
+    for p in parents:
+        config += x[:, p] * stride
+        stride *= int(r[p])
+    return config
+
+
+def _pooled_chi_square(observed, expected):
+    """The chi-square statistic and degrees of freedom of one table, its cells of expectation under 5 pooled
+    into one; None where fewer than two cells remain."""
+    big = expected >= 5.0
+    obs = np.append(observed[big], observed[~big].sum())
+    exp = np.append(expected[big], expected[~big].sum())
+    keep = exp > 0
+    if keep.sum() < 2:
+        return None
+    return float(((obs[keep] - exp[keep]) ** 2 / exp[keep]).sum()), int(keep.sum()) - 1
+
+
 @pytest.fixture(scope="module")
 def model():
     return read_model(bundled_model())
@@ -52,11 +75,7 @@ def test_every_conditional_table_matches_its_counts(model):
     s = sample_initial(model, 200_000, np.random.default_rng(2024))
     statistic, dof, tables = 0.0, 0, 0
     for i, pa in enumerate(net.parents):
-        config = np.zeros(len(s.bins), dtype=np.int64)
-        stride = 1
-        for p in pa:
-            config += s.bins[:, p] * stride
-            stride *= int(net.r[p])
+        config = _configuration(s.bins, pa, net.r)
         for j in np.unique(config):
             rows = config == j
             n_j = int(rows.sum())
@@ -66,14 +85,11 @@ def test_every_conditional_table_matches_its_counts(model):
             expected = column / column.sum() * n_j
             observed = np.bincount(s.bins[rows, i], minlength=net.r[i]).astype(float)
             assert observed[expected == 0].sum() == 0  # a bin with no counts is never drawn (prior zero)
-            big = expected >= 5.0
-            obs = np.append(observed[big], observed[~big].sum())
-            exp = np.append(expected[big], expected[~big].sum())
-            keep = exp > 0
-            if keep.sum() < 2:
+            one = _pooled_chi_square(observed, expected)
+            if one is None:
                 continue
-            statistic += float(((obs[keep] - exp[keep]) ** 2 / exp[keep]).sum())
-            dof += int(keep.sum()) - 1
+            statistic += one[0]
+            dof += one[1]
             tables += 1
     assert tables > 100
     assert stats.chi2.sf(statistic, dof) > ALPHA, (statistic, dof)
@@ -161,12 +177,7 @@ def test_the_dynamic_networks_transitions_match_its_counts(model):
             x[:, :n_init] = init.bins
             x[:, list(dyn.variables)] = dyn.bins[:, t - 1]  # the values at t
             x[:, [kk for _, kk in pairs]] = dyn.bins[:, t]  # those at t+1 (a parent at t+1 is drawn first)
-            config = np.zeros(len(x), dtype=np.int64)
-            stride = 1
-            for p in net.parents[k]:
-                config += x[:, p] * stride
-                stride *= int(net.r[p])
-            configs.append(config)
+            configs.append(_configuration(x, net.parents[k], net.r))
             draws.append(dyn.bins[:, t, col])
         config, draw = np.concatenate(configs), np.concatenate(draws)
         for j in np.unique(config):
@@ -176,14 +187,11 @@ def test_the_dynamic_networks_transitions_match_its_counts(model):
                 continue
             expected = column / column.sum() * rows.sum()
             observed = np.bincount(draw[rows], minlength=net.r[k]).astype(float)
-            big = expected >= 5.0
-            obs = np.append(observed[big], observed[~big].sum())
-            exp = np.append(expected[big], expected[~big].sum())
-            keep = exp > 0
-            if keep.sum() < 2:
+            one = _pooled_chi_square(observed, expected)
+            if one is None:
                 continue
-            statistic += float(((obs[keep] - exp[keep]) ** 2 / exp[keep]).sum())
-            dof += int(keep.sum()) - 1
+            statistic += one[0]
+            dof += one[1]
             tables += 1
     assert tables > 20
     assert stats.chi2.sf(statistic, dof) > ALPHA, (statistic, dof, tables)

@@ -254,10 +254,43 @@ def _alpha(net: BayesianNetwork, i: int, prior: str) -> float:
     return 1.0 / (float(net.r[i]) * float(net.N[i].shape[1]))
 
 
-def sample_initial(model: EncounterModel, n: int, rng: np.random.Generator, prior: str = "zero") -> InitialSample:
-    """``n`` samples of the initial network, bins 0-based (see the module docs for the prior)."""
+def _check_prior(prior: str) -> None:
     if prior not in PRIORS:
         raise InputError(f"prior: expected one of {', '.join(PRIORS)}, found {prior!r}")
+
+
+def _predictive(net: BayesianNetwork, i: int, prior: str) -> tuple[np.ndarray, np.ndarray]:
+    """The cumulative predictive weights of variable ``i``, column by parent configuration, normalised
+    (shape (``r_i``, ``q_i``)), and which columns have no weight."""
+    weights = net.N[i] + _alpha(net, i, prior)
+    totals = weights.sum(axis=0)
+    return np.cumsum(weights, axis=0) / np.where(totals > 0.0, totals, 1.0), totals <= 0.0
+
+
+def _configuration(x: np.ndarray, parents: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """The parents' configuration of each row of bins ``x``: first parent fastest (column-major, as the
+    file's tables)."""
+    config = np.zeros(len(x), dtype=np.int64)
+    stride = 1
+    for p in parents:
+        config += x[:, p] * stride
+        stride *= int(r[p])
+    return config
+
+
+def _draw(cdf: np.ndarray, blank: np.ndarray, config: np.ndarray, bins: int, rng: np.random.Generator):
+    """One bin per row from the column ``config`` of ``cdf``; uniform where that column has no weight.
+    Returns the bins and how many were drawn uniformly."""
+    n = len(config)
+    u = rng.random(n)
+    drawn = np.minimum((u[None, :] >= cdf[:, config]).sum(axis=0), bins - 1)
+    empty = blank[config]
+    return np.where(empty, rng.integers(0, bins, n), drawn), int(empty.sum())
+
+
+def sample_initial(model: EncounterModel, n: int, rng: np.random.Generator, prior: str = "zero") -> InitialSample:
+    """``n`` samples of the initial network, bins 0-based (see the module docs for the prior)."""
+    _check_prior(prior)
     if isinstance(n, bool) or int(n) != n or n < 1:
         raise InputError(f"n: expected a whole number of samples >= 1, found {n!r}")
     net = model.initial
@@ -266,22 +299,9 @@ def sample_initial(model: EncounterModel, n: int, rng: np.random.Generator, prio
     empty = 0
     parents = net.parents
     for i in topological_order(net):
-        pa = parents[i]
-        # the parents' configuration, first parent fastest (column-major, as the file's tables)
-        config = np.zeros(n, dtype=np.int64)
-        stride = 1
-        for p in pa:
-            config += bins[:, p] * stride
-            stride *= int(net.r[p])
-        weights = net.N[i] + _alpha(net, i, prior)  # (r_i, q_i)
-        totals = weights.sum(axis=0)
-        blank = totals[config] <= 0.0
-        empty += int(blank.sum())
-        cdf = np.cumsum(weights, axis=0) / np.where(totals > 0.0, totals, 1.0)
-        u = rng.random(n)
-        drawn = (u[None, :] >= cdf[:, config]).sum(axis=0)
-        drawn = np.minimum(drawn, int(net.r[i]) - 1)
-        bins[:, i] = np.where(blank, rng.integers(0, int(net.r[i]), n), drawn)
+        cdf, blank = _predictive(net, i, prior)
+        bins[:, i], k = _draw(cdf, blank, _configuration(bins, parents[i], net.r), int(net.r[i]), rng)
+        empty += k
     return InitialSample(bins=bins, empty_rows=empty)
 
 
@@ -350,8 +370,7 @@ def sample_dynamic(model: EncounterModel, initial: InitialSample, steps: int, rn
     a parent, computes it once from the initial state and draws every step from that row; that is not a
     Markov chain, and is not done here.) The resample rates of the file are not used here.
     """
-    if prior not in PRIORS:
-        raise InputError(f"prior: expected one of {', '.join(PRIORS)}, found {prior!r}")
+    _check_prior(prior)
     if isinstance(steps, bool) or int(steps) != steps or steps < 0:
         raise InputError(f"steps: expected a whole number of seconds >= 0, found {steps!r}")
     net = model.transition
@@ -365,29 +384,18 @@ def sample_dynamic(model: EncounterModel, initial: InitialSample, steps: int, rn
     x[:, :n_init] = initial.bins
     order = [k for k in topological_order(net) if k >= n_init]
     parents = net.parents
-    cdfs, blanks = {}, {}
-    for k in order:
-        weights = net.N[k] + _alpha(net, k, prior)
-        totals = weights.sum(axis=0)
-        cdfs[k] = np.cumsum(weights, axis=0) / np.where(totals > 0.0, totals, 1.0)
-        blanks[k] = totals <= 0.0
+    tables = {k: _predictive(net, k, prior) for k in order}
+    now = [i for i, _ in pairs]
     out = np.zeros((n, int(steps) + 1, len(pairs)), dtype=np.int64)
-    out[:, 0] = x[:, [i for i, _ in pairs]]
+    out[:, 0] = x[:, now]
     empty = 0
     for t in range(1, int(steps) + 1):
         for k in order:
-            config = np.zeros(n, dtype=np.int64)
-            stride = 1
-            for p in parents[k]:
-                config += x[:, p] * stride
-                stride *= int(net.r[p])
-            u = rng.random(n)
-            drawn = np.minimum((u[None, :] >= cdfs[k][:, config]).sum(axis=0), int(net.r[k]) - 1)
-            blank = blanks[k][config]
-            empty += int(blank.sum())
-            x[:, k] = np.where(blank, rng.integers(0, int(net.r[k]), n), drawn)
+            cdf, blank = tables[k]
+            x[:, k], drawn_uniformly = _draw(cdf, blank, _configuration(x, parents[k], net.r), int(net.r[k]), rng)
+            empty += drawn_uniformly
         for i, k in pairs:
             x[:, i] = x[:, k]
-        out[:, t] = x[:, [i for i, _ in pairs]]
-    return DynamicSample(bins=out, variables=tuple(i for i, _ in pairs),
+        out[:, t] = x[:, now]
+    return DynamicSample(bins=out, variables=tuple(now),
                          labels=tuple(model.initial.labels[i] for i, _ in pairs), empty_rows=empty)
