@@ -73,6 +73,15 @@ LANE_BODY = textwrap.dedent("""\
         leave = ((rx * rx + ry * ry + rzs * rzs >= R_law * R_law) & (cone == False)  # noqa: E712
                  & (ddot < 0.0))
         new_mode = (0 if leave else 1) if LAW_MODE == 1 else (1 if (cone & avoidance & seen) else 0)
+        if LAW_MODE == 1:
+            # the plane follows the geometry (avoidance_normal off a tie, which pass C takes)
+            dsz = math.sqrt(dcx * dcx + dcy * dcy + dcz * dcz)
+            dd = dsz if dsz > 0.0 else 1.0
+            nlx, nly, nlz = dcx / dd, dcy / dd, dcz / dd
+            flip = nlx * lx + nly * ly + nlz * lz < 0.0
+            lx = -nlx if flip else nlx
+            ly = -nly if flip else nly
+            lz = -nlz if flip else nlz
         hh = 0.5 * h
         a1x, a1y, a1z, m1, q1, x1 = accel(px, py, pz, vx, vy, vz, tx, ty, tz, tvx, tvy, tvz, gx, gy, gz, mode, R_law,
                                           inv_scale, scale, N, lx, ly, lz, a_lim, law_pn, nav_gain, omega, dt,
@@ -187,6 +196,9 @@ LANE_BODY = textwrap.dedent("""\
         f_tx[i] = ntx if ok else tx
         f_ty[i] = nty if ok else ty
         f_tz[i] = ntz if ok else tz
+        f_lx[i] = lx if ok else f_lx[i]
+        f_ly[i] = ly if ok else f_ly[i]
+        f_lz[i] = lz if ok else f_lz[i]
 
 """)
 

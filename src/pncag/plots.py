@@ -11,7 +11,8 @@ import numpy as np
 
 from .core.guidance import Mode
 
-__all__ = ["plot_encounter", "plot_encounter_3d", "plot_separation_distribution", "plot_effort_vs_separation", "plot_case_overlay"]
+__all__ = ["plot_campaign_effort", "plot_campaign_ratios", "plot_campaign_separation", "plot_case_overlay",
+           "plot_effort_vs_separation", "plot_encounter", "plot_encounter_3d", "plot_separation_distribution"]
 
 
 def _pyplot():
@@ -331,3 +332,71 @@ def plot_case_overlay(results: dict, index: int, safety_radius: float, title: st
     ax.legend(fontsize=7)
     ax.set_title(title or f"Encounter {index}")
     return fig
+
+
+def plot_campaign_ratios(summary: list[dict]):
+    """The risk ratio and the LoWC ratio of each method and surveillance, with their 95 % intervals (a
+    campaign's :func:`pncag.campaign.summarize_campaign`)."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    labels = [f"{r['method']}\n{r['surveillance']}" for r in summary]
+    y = np.arange(len(summary))
+    for ax, key, title in ((axes[0], "risk_ratio", "Risk ratio (NMAC)"), (axes[1], "lowc_ratio", "LoWC ratio")):
+        for k, r in enumerate(summary):
+            v = r[key]
+            lo, hi = r[f"{key}_ci95"]
+            if v is None:
+                continue
+            hi_plot = hi if hi is not None and np.isfinite(hi) else v
+            ax.errorbar([v], [k], xerr=[[v - (lo or 0.0)], [hi_plot - v]], fmt="o", capsize=3,
+                        color="C0" if r["surveillance"] == "perfect" else "C3")
+        ax.axvline(1.0, color="0.5", lw=0.8, ls="--")
+        ax.set_yticks(y)
+        ax.set_yticklabels(labels, fontsize=7)
+        ax.set_xlabel(title + " [95 % CI]")
+        ax.invert_yaxis()
+        ax.grid(alpha=0.3)
+    axes[0].set_title("blue: perfect surveillance, red: noisy", fontsize=9)
+    fig.tight_layout()
+    return fig, axes
+
+
+def plot_campaign_effort(summary: list[dict]):
+    """Mean effort against the LoWC ratio, one point per method and surveillance."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    for r in summary:
+        if r["lowc_ratio"] is None:
+            continue
+        marker = "o" if r["surveillance"] == "perfect" else "s"
+        ax.plot(r["lowc_ratio"], r["effort_mean"], marker, ms=7, label=f"{r['method']} ({r['surveillance']})")
+    ax.set_xlabel("LoWC ratio")
+    ax.set_ylabel("mean extra integral |a| dt [m/s]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig, ax
+
+
+def plot_campaign_separation(table, nmac_distance: float = 152.4):
+    """The distribution of the least horizontal separation in the encounters that were NMACs unequipped,
+    per method and surveillance."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    base = table[table["nmac_unequipped"]]
+    for (method, surv), g in base.groupby(["method", "surveillance"], sort=False):
+        x = np.sort(g["min_horizontal_separation_m"].to_numpy())
+        if len(x):
+            ax.step(x, np.arange(1, len(x) + 1) / len(x), where="post", label=f"{method} ({surv})")
+    first = base.drop_duplicates("encounter")
+    if len(first):
+        x = np.sort(first["min_h_unequipped_m"].to_numpy())
+        ax.step(x, np.arange(1, len(x) + 1) / len(x), where="post", color="k", ls="--", label="unequipped")
+    ax.axvline(nmac_distance, color="0.5", lw=0.8)
+    ax.set_xscale("symlog", linthresh=10.0)
+    ax.set_xlabel("least horizontal separation [m]")
+    ax.set_ylabel("fraction of the unequipped NMACs")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig, ax

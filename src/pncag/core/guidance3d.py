@@ -56,6 +56,7 @@ __all__ = [
     "cross3",
     "dot3",
     "from_sphere",
+    "inflated_margin",
     "in_obstacle_cone3",
     "norm3",
     "pncag_command3",
@@ -79,6 +80,19 @@ AVOIDANCE_PLANES = ("any", "horizontal", "vertical")
 #: Margin ``k`` of the ellipsoid that contains the protection cylinder: its semi-axes are ``sqrt(2) R_P``
 #: and ``sqrt(2) H_P``, and the cylinder's corner ``(R_P, H_P)`` lies on it.
 CYLINDER_MARGIN = math.sqrt(2.0)
+
+
+
+def inflated_margin(radius: float, half_height: float, delta_h: float, delta_v: float) -> float:
+    """The margin ``k`` of the smallest ellipsoid of the law's shape (semi-axes ``k R_P``, ``k H_P``) that
+    contains the cylinder inflated by ``delta_h`` horizontally and ``delta_v`` vertically [m]:
+    ``k = sqrt((1 + delta_h / R_P)^2 + (1 + delta_v / H_P)^2)``, its corner on the ellipsoid.
+    Zero inflation gives :data:`CYLINDER_MARGIN`."""
+    if not (radius > 0 and half_height > 0 and delta_h >= 0 and delta_v >= 0):
+        raise ValueError(f"expected R_P, H_P > 0 and inflations >= 0, found {radius}, {half_height}, {delta_h}, "
+                         f"{delta_v}")
+    return math.hypot(1.0 + delta_h / radius, 1.0 + delta_v / half_height)
+
 
 #: Floor [s] of the times of a vertical resolution, against the exact 0/0 on the circle.
 TIME_GUARD = 1e-9

@@ -16,6 +16,13 @@ both are bounded by a turn-rate limit ``omega_max``:
   the goal, ``a = N_g |v| lambda_dot``; the classic missile law. From a
   heading error above 90 degrees it may circle, so pursuit is the default.
 
+An aircraft that has a trajectory of its own (an encounter model's,
+:mod:`pncag.scenarios.model_encounters`) follows it instead, by
+:func:`track_command`: ``a = a_ref + 2 omega (v_ref - v) + omega^2 (p_ref - p)``,
+the reference's acceleration and a critically damped feedback on its errors.
+On the reference it flies the reference exactly; after an avoidance it
+returns to it, with a time constant ``1 / omega``.
+
 Pure, batched functions in SI units and radians.
 
 References
@@ -34,7 +41,10 @@ from .errors import InputError
 from .geometry import cross2, dot2, norm2, perp
 from .guidance import saturate
 
-__all__ = ["NavigationLaw", "navigation_command"]
+__all__ = ["NavigationLaw", "TRACK_OMEGA", "navigation_command", "track_command"]
+
+#: The return to the reference trajectory [rad/s]: a 10 s time constant.
+TRACK_OMEGA = 0.1
 
 
 class NavigationLaw(str, Enum):
@@ -133,3 +143,8 @@ def _navigation_command3(p, v, goal, law, gain, max_turn_rate, accel_limit):
     n = np.where((c_size > 0.0)[..., None], c / np.where(c_size > 0.0, c_size, 1.0)[..., None], left)
     accel = saturate(speed * turn, accel_limit)
     return accel, accel[..., None] * cross3(n, v) / np.where(speed > 0.0, speed, 1.0)[..., None]
+
+
+def track_command(p, v, p_ref, v_ref, a_ref, omega: float = TRACK_OMEGA) -> np.ndarray:
+    """The acceleration that follows a reference trajectory (see the module docs), shape (..., D)."""
+    return a_ref + (2.0 * omega) * (v_ref - v) + (omega * omega) * (p_ref - p)

@@ -1,7 +1,13 @@
 """What a run is about: encounters, intruder models, options and their validation. No simulation here."""
 
 from .encounter import Encounter, geometry_problems
-from ..model.intruders import ConstantVelocityIntruders, IntruderModel, RecordedIntruders
+from ..model.intruders import (
+    ConstantVelocityIntruders,
+    IntruderModel,
+    RecordedIntruders,
+    SampledTrajectories,
+    TrackedIntruders,
+)
 from .options import (
     DEFAULT_NAV_CONSTANT,
     DEFAULT_SAFETY_RADIUS,
@@ -32,6 +38,8 @@ __all__ = [
     "NavigationConfig",
     "PaperOptimalGain",
     "RecordedIntruders",
+    "SampledTrajectories",
+    "TrackedIntruders",
     "SimulationConfig",
     "MemoryEstimateError",
     "available_memory",

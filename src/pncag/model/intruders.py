@@ -6,6 +6,12 @@ the positions and velocities of all ``M`` intruders at a time ``t``
 
 * :class:`ConstantVelocityIntruders`: ``p_T(t) = p_T0 + v_T t``, the model
   PNCAG assumes;
+* :class:`SampledTrajectories`: positions and velocities at whole steps of a clock (an encounter model's
+  trajectories, :mod:`pncag.scenarios.model_encounters`), the cubic Hermite interpolant of both between
+  them; its acceleration is linear within a step, so RK4 follows it exactly;
+* :class:`TrackedIntruders`: what a tracker reports (:mod:`pncag.model.surveillance`): estimates of
+  position and velocity at report times, each available after a latency, extrapolated at constant
+  velocity until the next;
 * :class:`RecordedIntruders`: each intruder replays a recorded track (east,
   north positions against time), interpolated with a shape-preserving
   piecewise-cubic Hermite interpolant (PCHIP, :class:`scipy.interpolate.PchipInterpolator`).
@@ -16,6 +22,7 @@ the positions and velocities of all ``M`` intruders at a time ``t``
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,7 +31,8 @@ from scipy.interpolate import PchipInterpolator
 from ..core.errors import InputError
 from .validate import check_vectors
 
-__all__ = ["IntruderModel", "ConstantVelocityIntruders", "RecordedIntruders"]
+__all__ = ["IntruderModel", "ConstantVelocityIntruders", "RecordedIntruders", "SampledTrajectories",
+           "TrackedIntruders"]
 
 
 class IntruderModel:
@@ -134,3 +142,87 @@ class RecordedIntruders(IntruderModel):
         p = ((c[:, 0] * s + c[:, 1]) * s + c[:, 2]) * s + c[:, 3]
         v = (3.0 * c[:, 0] * s + 2.0 * c[:, 1]) * s + c[:, 2]
         return p + v * (t - tc)[:, None], v
+
+
+class SampledTrajectories(IntruderModel):
+    """Trajectories given by positions ``p`` and velocities ``v`` (M, K, D) at times ``t0 + k * step``.
+
+    Between two samples the path is the cubic Hermite interpolant of both ends' positions and velocities;
+    before the first sample and after the last it continues at constant velocity.
+    :meth:`kinematics` gives the acceleration too (linear within a step).
+    """
+
+    def __init__(self, p, v, step: float = 1.0, t0: float = 0.0) -> None:
+        p = np.asarray(p, dtype=float)
+        v = np.asarray(v, dtype=float)
+        if p.ndim != 3 or p.shape != v.shape or p.shape[1] < 2 or p.shape[2] not in (2, 3):
+            raise InputError(f"trajectories: expected positions and velocities of the same shape (M, K >= 2, 2 or 3), "
+                             f"found {p.shape} and {v.shape}")
+        if not (np.all(np.isfinite(p)) and np.all(np.isfinite(v))):
+            raise InputError("trajectories: expected finite positions and velocities, found NaN or inf")
+        if not (math.isfinite(step) and step > 0):
+            raise InputError(f"trajectories: expected a step > 0 s, found {step!r}")
+        self.p, self.v, self.step_s, self.t0 = p, v, float(step), float(t0)
+
+    def __len__(self) -> int:
+        return len(self.p)
+
+    def kinematics(self, t: float, within: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Positions, velocities and accelerations at ``t``, each (M, D).
+
+        ``within`` picks the piece by another time: the end of an integration step takes the step's piece,
+        as the acceleration jumps at a sample (the path and its velocity do not).
+        """
+        K = self.p.shape[1]
+        h = self.step_s
+        x = (t - self.t0) / h
+        if x < 0.0 or x > K - 1:  # outside the samples: constant velocity from the nearer end
+            j, ds = (0, x) if x < 0.0 else (K - 1, x - (K - 1))
+            vel = self.v[:, j]
+            return self.p[:, j] + vel * (ds * h), vel, np.zeros_like(vel)
+        xk = x if within is None else (within - self.t0) / h
+        k = int(min(max(math.floor(xk + 1e-9), 0), K - 2))
+        s = x - k
+        p0, p1 = self.p[:, k], self.p[:, k + 1]
+        m0, m1 = h * self.v[:, k], h * self.v[:, k + 1]
+        c2 = 3.0 * (p1 - p0) - 2.0 * m0 - m1
+        c3 = 2.0 * (p0 - p1) + m0 + m1
+        pos = p0 + s * (m0 + s * (c2 + s * c3))
+        vel = (m0 + s * (2.0 * c2 + 3.0 * s * c3)) / h
+        acc = (2.0 * c2 + 6.0 * s * c3) / (h * h)
+        return pos, vel, acc
+
+    def state(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        pos, vel, _ = self.kinematics(t)
+        return pos, vel
+
+
+class TrackedIntruders(IntruderModel):
+    """A tracker's estimates as the avoidance method sees them.
+
+    ``p``, ``v`` (M, K, D): the estimates at the report times ``k * period`` (k = 0 .. K-1), each known
+    from ``k * period + latency`` on and extrapolated at its velocity: at time ``t`` the method sees
+    ``p[k] + v[k] (t - k period)`` with the latest ``k`` known by ``t`` (the first estimate before that).
+    """
+
+    def __init__(self, p, v, period: float, latency: float = 0.0) -> None:
+        p = np.asarray(p, dtype=float)
+        v = np.asarray(v, dtype=float)
+        if p.ndim != 3 or p.shape != v.shape or p.shape[2] not in (2, 3):
+            raise InputError(f"tracks: expected estimates of the same shape (M, K, 2 or 3), found {p.shape} and "
+                             f"{v.shape}")
+        if not (math.isfinite(period) and period > 0 and math.isfinite(latency) and latency >= 0):
+            raise InputError(f"tracks: expected a period > 0 s and a latency >= 0 s, found {period!r}, {latency!r}")
+        self.p, self.v, self.period, self.latency = p, v, float(period), float(latency)
+
+    def __len__(self) -> int:
+        return len(self.p)
+
+    def report(self, t: float) -> int:
+        """The index of the latest estimate known at ``t``."""
+        k = math.floor((t - self.latency) / self.period + 1e-9)
+        return int(min(max(k, 0), self.p.shape[1] - 1))
+
+    def state(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        k = self.report(t)
+        return self.p[:, k] + self.v[:, k] * (t - k * self.period), self.v[:, k]

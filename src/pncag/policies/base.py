@@ -154,6 +154,8 @@ class PolicyContext:
     half_height : ndarray, shape (M,), or None
         In 3-D, the half-height ``H_P`` [m] of the protection cylinder of radius ``safety_radius``; None
         for a sphere of that radius (and in 2-D).
+    reference : SampledTrajectories or None
+        The ownship's own trajectory, where it has one: its velocity is then the preferred velocity.
     """
 
     goal: np.ndarray
@@ -163,6 +165,7 @@ class PolicyContext:
     navigation: NavigationConfig
     dt: float
     half_height: np.ndarray | None = None
+    reference: object | None = None
 
     def __len__(self) -> int:
         return len(self.goal)
@@ -180,8 +183,11 @@ class PolicyContext:
     def max_speed(self) -> np.ndarray:
         return self.limits.max_speed_ratio * self.nominal_speed
 
-    def preferred_velocity(self, p: np.ndarray) -> np.ndarray:
-        """Nominal speed straight at the goal, shape (M, 2); zero at the goal itself."""
+    def preferred_velocity(self, p: np.ndarray, t: float | None = None) -> np.ndarray:
+        """Nominal speed straight at the goal, shape (M, 2); zero at the goal itself. With a
+        ``reference`` trajectory and a time ``t``: the reference's velocity then."""
+        if self.reference is not None and t is not None:
+            return self.reference.state(t)[1]
         d = self.goal - p
         dist = norm(d)
         return d * (self.nominal_speed / np.where(dist > 0.0, dist, np.inf))[:, None]

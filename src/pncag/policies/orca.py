@@ -105,8 +105,8 @@ class ORCA(Policy):
             self._sims.append(sim)
         self.v_cmd = np.zeros((M, 3))
 
-    def _decide_3d(self, p, v, p_T, v_T, active) -> Decision:
-        v_pref = self.context.preferred_velocity(p)
+    def _decide_3d(self, t, p, v, p_T, v_T, active) -> Decision:
+        v_pref = self.context.preferred_velocity(p, t)
         k = self.scale
 
         def s(x, i):
@@ -131,8 +131,8 @@ class ORCA(Policy):
 
     def decide(self, t, p, v, p_T, v_T, active) -> Decision:
         if self.three_d:
-            return self._decide_3d(p, v, p_T, v_T, active)
-        v_pref = self.context.preferred_velocity(p)
+            return self._decide_3d(t, p, v, p_T, v_T, active)
+        v_pref = self.context.preferred_velocity(p, t)
         r = p_T - p
         out = self.v_cmd
         for i in np.flatnonzero(active):

@@ -32,7 +32,8 @@ import numpy as np
 from ..core.errors import InputError
 from ..core.gains import DirectOptimalGain, FixedGain, Gain, PaperOptimalGain
 from ..core.guidance import Mode, pncag_command
-from ..core.guidance3d import (AVOIDANCE_PLANES, CYLINDER_MARGIN, ProtectionVolume, cylinder_conflict, from_sphere,
+from ..core.guidance3d import (AVOIDANCE_PLANES, CYLINDER_MARGIN, ProtectionVolume, avoidance_normal, cylinder_conflict,
+                               from_sphere,
                                norm3, pncag_command3, to_sphere, vertical_command, vertical_complete,
                                vertical_conflict, vertical_sense)
 from ..core.supervisor import conflict_gate, start_episode, transition
@@ -175,6 +176,12 @@ class PNCAGPolicy(Policy):
             r, v_rel, v_T = r[:, :2], v_rel[:, :2], v_T[:, :2]
         else:
             new_mode, entering, _ = transition(self.mode, r, v_rel, R_P, active, volume=self.volume, **gate)
+            # the plane of a running episode follows the geometry: its normal is r x v_rel now, on the side
+            # of the last step's normal (pncag.core.guidance3d.avoidance_normal)
+            going = (self.mode == _AVOID) & (new_mode == _AVOID)
+            if r.shape[1] == 3 and going.any():
+                n = avoidance_normal(to_sphere(r, self.volume), to_sphere(v_rel, self.volume), self.normal)
+                self.normal = np.where(going[:, None], n, self.normal)
         if entering.any():
             idx = np.flatnonzero(entering)
             gains = [self.gain[i] for i in idx] if isinstance(self.gain, (list, tuple)) else self.gain

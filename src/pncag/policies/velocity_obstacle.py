@@ -189,7 +189,7 @@ class VelocityObstacle(Policy):
 
     def decide(self, t, p, v, p_T, v_T, active) -> Decision:
         ctx = self.context
-        args = (p, p_T, v_T, ctx.preferred_velocity(p), ctx.safety_radius, ctx.min_speed, ctx.max_speed)
+        args = (p, p_T, v_T, ctx.preferred_velocity(p, t), ctx.safety_radius, ctx.min_speed, ctx.max_speed)
         if p.shape[1] == 3:
             v_cmd, in_cone = velocity_obstacle_choice_3d(*args, ctx.half_height)
         else:

@@ -39,7 +39,7 @@ import numpy as np
 from ..core.errors import InputError
 
 __all__ = ["BayesianNetwork", "DynamicSample", "EncounterModel", "InitialSample", "ModelFileError", "PRIORS",
-           "bundled_model", "dediscretize", "read_model", "sample_dynamic", "sample_initial", "temporal_map",
+           "bundled_model", "dediscretize", "dynamic_values", "read_model", "sample_dynamic", "sample_initial", "temporal_map",
            "topological_order"]
 
 #: The Dirichlet priors :func:`sample_initial` offers.
@@ -368,7 +368,8 @@ def sample_dynamic(model: EncounterModel, initial: InitialSample, steps: int, rn
     :func:`sample_initial`'s), then the values at t+1 become those at t. This recomputes the parents'
     configuration at every step. (The reference ``dbn_sample.m``, where no variable at t+1 has another as
     a parent, computes it once from the initial state and draws every step from that row; that is not a
-    Markov chain, and is not done here.) The resample rates of the file are not used here.
+    Markov chain, and is not done here.) The values within the bins, with the file's resample rates, are
+    :func:`dynamic_values`'s.
     """
     _check_prior(prior)
     if isinstance(steps, bool) or int(steps) != steps or steps < 0:
@@ -399,3 +400,41 @@ def sample_dynamic(model: EncounterModel, initial: InitialSample, steps: int, rn
         out[:, t] = x[:, now]
     return DynamicSample(bins=out, variables=tuple(now),
                          labels=tuple(model.initial.labels[i] for i, _ in pairs), empty_rows=empty)
+
+
+def dynamic_values(model: EncounterModel, initial_values: np.ndarray, dynamic: DynamicSample,
+                   rng: np.random.Generator) -> np.ndarray:
+    """The dynamic variables' values over time (n, steps + 1, k), in the file's units, from their bins.
+
+    At time 0 a variable has its initial value (``initial_values``, :func:`dediscretize`'s). At every later
+    second it keeps its value unless its bin changes, or a resampling event occurs: with probability
+    ``resample_rates[i]`` per second (the file's rate for variable ``i``), a new value is drawn uniformly
+    within its current bin. A change of bin always draws a new value within the new bin. This is the
+    reference's ``resample_events.m``: it holds a value within a bin instead of drawing a new one every
+    second, which would make the rates jitter. A rate of 0 (or no ``resample_rates`` section) holds the
+    value until the bin changes.
+    """
+    initial_values = np.asarray(initial_values, dtype=float)
+    n, steps1, k = dynamic.bins.shape
+    if initial_values.shape != (n, len(model.initial.labels)):
+        raise InputError(f"initial_values: expected shape {(n, len(model.initial.labels))}, found "
+                         f"{initial_values.shape}")
+    rates = np.zeros(len(model.initial.labels)) if model.resample_rates is None else model.resample_rates
+    out = np.empty((n, steps1, k))
+    for j, i in enumerate(dynamic.variables):
+        edges = model.boundaries[i]
+        if edges is None:
+            raise InputError(f"{model.path}: section boundaries: expected bin edges for the dynamic variable "
+                             f"{model.initial.labels[i]!r}, found '*' (categorical)")
+        value = initial_values[:, i].copy()
+        out[:, 0, j] = value
+        rate = float(rates[i]) if i < len(rates) else 0.0
+        for t in range(1, steps1):
+            b = dynamic.bins[:, t, j]
+            event = rng.random(n) < rate
+            u = rng.random(n)
+            new = (b != dynamic.bins[:, t - 1, j]) | event
+            lo, hi = edges[b], edges[b + 1]
+            value = np.where(new, lo + (hi - lo) * u, value)
+            out[:, t, j] = value
+    return out

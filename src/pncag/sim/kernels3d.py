@@ -514,6 +514,10 @@ def exact_step(i, k, t, h, inp, S, Si, n_steps, dt, law_pn, nav_gain, omega, tol
             S[i, S_XI0] = xi_ep
     elif new_mode == 0 and mode == 1:
         Si[i, SI_EXITS] += 1
+    elif new_mode == 1 and plane != PLANE_VERTICAL and plane != PLANE_HORIZONTAL:
+        # a running episode's plane follows the geometry, on the side of the last step's normal
+        lx, ly, lz = avoidance_normal(rx, ry, rz * scale, wx, wy, wz * scale, lx, ly, lz, True)
+        S[i, S_LX], S[i, S_LY], S[i, S_LZ] = lx, ly, lz
     mode = new_mode
     Si[i, SI_MODE] = mode
     resolving = mode == 1
@@ -989,6 +993,15 @@ def run_3d(tile_lo, tile_hi, counts, inp, S, Si, f_px, f_py, f_pz, f_vx, f_vy, f
                     leave = ((rx * rx + ry * ry + rzs * rzs >= R_law * R_law) & (cone == False)  # noqa: E712
                              & (ddot < 0.0))
                     new_mode = (0 if leave else 1) if 1 == 1 else (1 if (cone & avoidance & seen) else 0)
+                    if 1 == 1:
+                        # the plane follows the geometry (avoidance_normal off a tie, which pass C takes)
+                        dsz = math.sqrt(dcx * dcx + dcy * dcy + dcz * dcz)
+                        dd = dsz if dsz > 0.0 else 1.0
+                        nlx, nly, nlz = dcx / dd, dcy / dd, dcz / dd
+                        flip = nlx * lx + nly * ly + nlz * lz < 0.0
+                        lx = -nlx if flip else nlx
+                        ly = -nly if flip else nly
+                        lz = -nlz if flip else nlz
                     hh = 0.5 * h
                     a1x, a1y, a1z, m1, q1, x1 = _accel_avoidance(px, py, pz, vx, vy, vz, tx, ty, tz, tvx, tvy, tvz, gx, gy, gz, mode, R_law,
                                                       inv_scale, scale, N, lx, ly, lz, a_lim, law_pn, nav_gain, omega, dt,
@@ -1103,6 +1116,9 @@ def run_3d(tile_lo, tile_hi, counts, inp, S, Si, f_px, f_py, f_pz, f_vx, f_vy, f
                     f_tx[i] = ntx if ok else tx
                     f_ty[i] = nty if ok else ty
                     f_tz[i] = ntz if ok else tz
+                    f_lx[i] = lx if ok else f_lx[i]
+                    f_ly[i] = ly if ok else f_ly[i]
+                    f_lz[i] = lz if ok else f_lz[i]
 
 
                 for i in range(umid, uhi):
@@ -1132,6 +1148,15 @@ def run_3d(tile_lo, tile_hi, counts, inp, S, Si, f_px, f_py, f_pz, f_vx, f_vy, f
                     leave = ((rx * rx + ry * ry + rzs * rzs >= R_law * R_law) & (cone == False)  # noqa: E712
                              & (ddot < 0.0))
                     new_mode = (0 if leave else 1) if 0 == 1 else (1 if (cone & avoidance & seen) else 0)
+                    if 0 == 1:
+                        # the plane follows the geometry (avoidance_normal off a tie, which pass C takes)
+                        dsz = math.sqrt(dcx * dcx + dcy * dcy + dcz * dcz)
+                        dd = dsz if dsz > 0.0 else 1.0
+                        nlx, nly, nlz = dcx / dd, dcy / dd, dcz / dd
+                        flip = nlx * lx + nly * ly + nlz * lz < 0.0
+                        lx = -nlx if flip else nlx
+                        ly = -nly if flip else nly
+                        lz = -nlz if flip else nlz
                     hh = 0.5 * h
                     a1x, a1y, a1z, m1, q1, x1 = _accel_navigation(px, py, pz, vx, vy, vz, tx, ty, tz, tvx, tvy, tvz, gx, gy, gz, mode, R_law,
                                                       inv_scale, scale, N, lx, ly, lz, a_lim, law_pn, nav_gain, omega, dt,
@@ -1246,6 +1271,9 @@ def run_3d(tile_lo, tile_hi, counts, inp, S, Si, f_px, f_py, f_pz, f_vx, f_vy, f
                     f_tx[i] = ntx if ok else tx
                     f_ty[i] = nty if ok else ty
                     f_tz[i] = ntz if ok else tz
+                    f_lx[i] = lx if ok else f_lx[i]
+                    f_ly[i] = ly if ok else f_ly[i]
+                    f_lz[i] = lz if ok else f_lz[i]
 
 
             flagged = 0

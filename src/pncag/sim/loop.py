@@ -38,10 +38,10 @@ import numpy as np
 from ..core.errors import InputError
 from ..core.geometry import cross2, dot, norm, segment_min_distance
 from ..core.guidance3d import cross3, norm3
-from ..core.navigation import navigation_command
+from ..core.navigation import navigation_command, track_command
 from ..metrics import NMAC_DISTANCE, NMAC_HEIGHT, cylinder_entered, loss_of_separation, well_clear_violation
 from ..model import NavigationConfig, SimulationConfig, check_per_encounter, check_vectors
-from ..model.intruders import ConstantVelocityIntruders, IntruderModel
+from ..model.intruders import ConstantVelocityIntruders, IntruderModel, SampledTrajectories
 from ..policies.base import AircraftLimits, CommandKind, Policy, PolicyContext, clip_norm, clip_speed, vertical_limits
 from .result import SimulationResult, Trajectories
 
@@ -111,6 +111,8 @@ def simulate(
     record=None,
     progress: Callable[[int, int], None] | None = None,
     stop_after_avoidance: bool = False,
+    reference: SampledTrajectories | None = None,
+    perceived: IntruderModel | None = None,
 ) -> SimulationResult:
     """Fly ``M`` encounters under ``policy``.
 
@@ -137,6 +139,14 @@ def simulate(
         Called as ``progress(step, n_steps)`` every 50 steps.
     stop_after_avoidance : bool
         End each encounter when its first avoidance episode ends (used by the closed-loop gain optimiser).
+    reference : SampledTrajectories, optional
+        The ownship's own trajectory (an encounter model's). Out of avoidance the ownship follows it
+        (:func:`~pncag.core.navigation.track_command`) instead of flying to ``goal``, and it is the
+        policies' preferred velocity. The ownship should start on it (``reference.state(0)``). There is no
+        arrival then: every run lasts ``t_max``.
+    perceived : IntruderModel, optional
+        What the policy sees of the intruders (a tracker's estimates, :class:`~pncag.model.TrackedIntruders`);
+        default: ``intruders`` themselves, perfect surveillance. The metrics always use ``intruders``.
 
     Returns
     -------
@@ -176,8 +186,11 @@ def simulate(
     simulation = simulation or SimulationConfig()
     dt = simulation.dt
     tau = limits.tracking_time_constant
+    for name, model in (("reference", reference), ("perceived", perceived)):
+        if model is not None and len(model) != M:
+            raise InputError(f"{name}: expected {M} trajectories, one per ownship, found {len(model)}")
     ctx = PolicyContext(goal=goal, safety_radius=R_P, nominal_speed=speed0, limits=limits, navigation=navigation,
-                        dt=dt, half_height=H_P)
+                        dt=dt, half_height=H_P, reference=reference)
     policy.reset(ctx)
     kind = policy.commands
     v_lo, v_hi = ctx.min_speed, ctx.max_speed
@@ -213,12 +226,16 @@ def simulate(
     policy_time = 0.0
     log_t, log_y, log_mode, log_a = [], [], [], []
 
-    def accel(ps: np.ndarray, vs: np.ndarray, v_cmd, pT_s, vT_s):
+    def accel(ps: np.ndarray, vs: np.ndarray, v_cmd, pT_s, vT_s, ref_s=None):
         """The acceleration flown at one stage (M, 2) and the policy's integrated rate (M,) or None."""
         nonlocal policy_time
-        _, a_nav = navigation_command(ps, vs, goal, navigation.law, navigation.gain, navigation.max_turn_rate, a_max)
+        if ref_s is None:
+            _, a_nav = navigation_command(ps, vs, goal, navigation.law, navigation.gain, navigation.max_turn_rate,
+                                          a_max)
+        else:
+            a_nav = track_command(ps, vs, *ref_s)
         if not np.all(np.isfinite(a_nav)):  # at zero speed: track the preferred velocity
-            a_track = (ctx.preferred_velocity(ps) - vs) / tau
+            a_track = (ctx.preferred_velocity(ps) - vs) / tau  # not reached with a reference
             a_nav = np.where(np.isfinite(a_nav), a_nav, a_track)
         if not resolving.any():
             return vertical_limits(vs, clip_norm(a_nav, a_max), limits), None
@@ -239,11 +256,16 @@ def simulate(
         return vertical_limits(vs, a, limits), rate
 
     n_steps = int(math.ceil(simulation.t_max / dt - 1e-9))
+    # with a trajectory of its own the ownship has no goal to arrive at: every run lasts t_max
+    goal_tolerance = -math.inf if reference is not None else navigation.goal_tolerance
     t = 0.0
     pT, vT = intruders.state(t)
+    seen = perceived or intruders
     for k in range(n_steps + 1):
+        pS, vS = (pT, vT) if perceived is None else perceived.state(t)
+        ref0 = None if reference is None else reference.kinematics(t)
         t0 = time.perf_counter()
-        decision = policy.decide(t, p, v, pT, vT, active)
+        decision = policy.decide(t, p, v, pS, vS, active)
         policy_time += time.perf_counter() - t0
         decisions += int(active.sum())
         now = np.asarray(decision.resolving, dtype=bool) & active
@@ -255,8 +277,8 @@ def simulate(
             v_cmd = clip_speed(np.asarray(decision.velocity, dtype=float), ctx.min_speed, ctx.max_speed, v)
 
         # the sample: the command at the start of the step is also the first RK4 stage
-        a1, rate1 = accel(p, v, v_cmd, pT, vT)
-        a_sample = np.where(resolving, _signed(a1, v - vT), _signed(a1, v))
+        a1, rate1 = accel(p, v, v_cmd, pS, vS, ref0)
+        a_sample = np.where(resolving, _signed(a1, v - vS), _signed(a1, v))
         offset = p - start
         off_line = np.abs(cross2(course, offset)) if D == 2 else norm3(cross3(course, offset))
         cross = np.where(course_len > 0, off_line / np.where(course_len > 0, course_len, 1.0), norm(offset))
@@ -281,13 +303,19 @@ def simulate(
             break
         h = min(dt, simulation.t_max - t)
         stages, (pT1, vT1) = intruders.step(pT, vT, t, h)
+        if perceived is not None:
+            stages = seen.step(pS, vS, t, h)[0]
+        refs = (None,) * 3
+        if reference is not None:
+            mid_ref = reference.kinematics(t + 0.5 * h)
+            refs = (mid_ref, mid_ref, reference.kinematics(t + h, within=t + 0.5 * h))
         # RK4 on (p, v) with dp/dt = v, dv/dt = a: (35)-(38) in Cartesian form
         p2, v2 = p + 0.5 * h * v, v + 0.5 * h * a1
-        a2, rate2 = accel(p2, v2, v_cmd, *stages[1])
+        a2, rate2 = accel(p2, v2, v_cmd, *stages[1], refs[0])
         p3, v3 = p + 0.5 * h * v2, v + 0.5 * h * a2
-        a3, rate3 = accel(p3, v3, v_cmd, *stages[2])
+        a3, rate3 = accel(p3, v3, v_cmd, *stages[2], refs[1])
         p4, v4 = p + h * v3, v + h * a3
-        a4, rate4 = accel(p4, v4, v_cmd, *stages[3])
+        a4, rate4 = accel(p4, v4, v_cmd, *stages[3], refs[2])
         w = h / 6.0
         p_next = p + w * (v + 2.0 * v2 + 2.0 * v3 + v4)
         v_next = v + w * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
@@ -297,7 +325,7 @@ def simulate(
         avoid_time += np.where(active & resolving, h, 0.0)
         steps += active
         min_sep, t_min, arrival = step_closest_approach(
-            active, t, h, (p, v, pT, vT), (p_next, v_next, pT1, vT1), goal, navigation.goal_tolerance,
+            active, t, h, (p, v, pT, vT), (p_next, v_next, pT1, vT1), goal, goal_tolerance,
             min_sep, t_min, arrival,
         )
         if D == 3:
@@ -341,6 +369,7 @@ def simulate(
         max_cross_track=max_cross,
         arrival_time=arrival,
         final_speed=norm(v),
+        final_position=p.copy(),
         theta_travel=theta_travel,
         well_clear_violation=well_clear,
         steps=steps,

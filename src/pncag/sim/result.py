@@ -166,6 +166,9 @@ class SimulationResult:
         In 3-D: ``H_P`` of the protection cylinder [m] (the sphere's radius ``R_P`` where none was given),
         the least horizontal separation [m] and the vertical separation at that time [m]; ``min_separation``
         is then the 3-D range. None in 2-D.
+    final_position : ndarray, shape (M, D), or None
+        The ownship's position at the end of each run [m] (the NumPy loop and the engine on sampled
+        trajectories give it).
     cylinder_los, cylinder_nmac : ndarray of bool or None
         In 3-D: the protection cylinder (``R_P``, ``H_P``) and the NMAC cylinder (500 ft, 100 ft) entered
         (:func:`pncag.metrics.cylinder_entered`), at each step's horizontal closest point and its ends;
@@ -200,6 +203,7 @@ class SimulationResult:
     vertical_separation_at_min: np.ndarray | None = None
     cylinder_los: np.ndarray | None = None
     cylinder_nmac: np.ndarray | None = None
+    final_position: np.ndarray | None = None
 
     @property
     def dimensions(self) -> int:

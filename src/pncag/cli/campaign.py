@@ -1,0 +1,83 @@
+"""``pncag campaign``: every method on the same encounter-model encounters, unequipped and equipped; the risk
+ratio, the LoWC ratio, induced NMACs and the effort. Writes DIR/results.parquet, DIR/report.md."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..model.validate import check_seed
+from .common import CliError, ProgressBar, finite, print_json, say
+from .encounters import check_model
+
+NAME = "campaign"
+HELP = "risk ratio, LoWC ratio and induced risk of each method on an encounter model; writes DIR/report.md"
+
+
+def add_arguments(p) -> None:
+    from ..campaign import DEFAULT_METHODS
+
+    p.add_argument("--model", type=Path, metavar="PATH",
+                   help="model file in MIT Lincoln Laboratory's format (default: the bundled cor_v1.txt)")
+    p.add_argument("--n", type=int, required=True, help="encounters")
+    p.add_argument("--seed", type=int, default=0, help="seed; encounter i draws from (seed, i) alone (default 0)")
+    p.add_argument("--methods", default=",".join(DEFAULT_METHODS), metavar="A,B,...",
+                   help=f"comma-separated methods (default {','.join(DEFAULT_METHODS)}; also orca, apf, module:Class)")
+    p.add_argument("--surveillance", default="perfect", metavar="KIND[,KIND]",
+                   help="perfect, adsb or radar, or several comma-separated on the same encounters (default perfect)")
+    p.add_argument("--out", type=Path, default=Path("out/campaign"), metavar="DIR", help="output folder (default out/campaign)")
+    p.add_argument("--chunk", type=int, default=5000, help="encounters sampled and flown at once (default 5000)")
+    p.add_argument("--accel-limit", type=finite, default=None, metavar="MPS2",
+                   help="the ownship's |a| limit [m/s^2] (default 0.25 g; its own trajectory's largest where larger)")
+    p.add_argument("--N", type=finite, default=3.0, help="N of pncag and pncag-margin (default 3)")
+    p.add_argument("--K", type=finite, default=0.75, help="K of pncag-optimal (default 0.75)")
+    p.add_argument("--json", action="store_true", help="print a JSON list, one object per method and surveillance")
+
+
+def run(args) -> None:
+    from ..campaign import JSON_KEYS, CampaignConfig, run_campaign, summarize_campaign, summary_table, write_campaign
+    from ..core.errors import InputError
+
+    check_seed("--seed", args.seed)
+    if args.out.exists() and not args.out.is_dir():
+        raise CliError(f"--out: expected a folder, found a file {args.out}")
+    methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
+    survs = tuple(s.strip() for s in args.surveillance.split(",") if s.strip())
+    extra = {} if args.accel_limit is None else {"accel_limit": args.accel_limit}
+    try:
+        cfg = CampaignConfig(model=str(check_model(args.model)), n=args.n, seed=args.seed, methods=methods,
+                             surveillance=survs, chunk=args.chunk, nav_constant=args.N, weight=args.K, **extra)
+    except InputError as exc:
+        name, _, rest = str(exc).partition(":")
+        option = {"nav_constant": "N", "weight": "K"}.get(name, name.replace("_", "-"))
+        raise CliError(f"--{option}:{rest}") from None
+    for m in cfg.methods:
+        if ":" in m:
+            from ..policies import make_policy
+
+            try:
+                make_policy(m)
+            except InputError as exc:
+                raise CliError(f"--methods: {exc}") from None
+    from ..scenarios.encounter_model import read_model
+
+    read_model(cfg.model)  # a malformed model is named before anything is flown
+    say(f"campaign: {cfg.n} encounters of {cfg.model}, methods {', '.join(cfg.methods)}, surveillance "
+        f"{', '.join(cfg.surveillance)}")
+    bar = ProgressBar("campaign", unit="run")
+    try:
+        campaign = run_campaign(cfg, progress=bar)
+    except ImportError as exc:
+        raise CliError(str(exc)) from None
+    finally:
+        if bar.bar is not None:
+            bar.bar.close()
+    command = "pncag " + " ".join(args.argv)
+    for path in write_campaign(campaign, args.out, command=command):
+        say(f"wrote {path}")
+    summary = summarize_campaign(campaign.table, seed=cfg.seed)
+    tp = campaign.throughput["encounters_per_s"]
+    say("throughput [encounters/s]: " + ", ".join(f"{k} {v}" for k, v in tp.items()))
+    if args.json:
+        print_json([{k: r[k] for k in JSON_KEYS} for r in summary])
+        return
+    print(summary_table(summary))

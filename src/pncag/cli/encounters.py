@@ -1,0 +1,59 @@
+"""``pncag encounters``: sample an encounter model's encounters into a Parquet file."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..model.validate import check_seed
+from .common import CliError, ProgressBar, print_json, say
+
+NAME = "encounters"
+HELP = "sample encounters (both aircraft's 3-D trajectories) from an encounter model into FILE.parquet"
+
+#: at most this many encounters in one file
+MAX_ENCOUNTERS = 10_000_000
+
+
+def add_arguments(p) -> None:
+    p.add_argument("--model", type=Path, metavar="PATH",
+                   help="model file in MIT Lincoln Laboratory's format (default: the bundled cor_v1.txt)")
+    p.add_argument("--n", type=int, required=True, help="encounters")
+    p.add_argument("--seed", type=int, default=0, help="seed; encounter i draws from (seed, i) alone (default 0)")
+    p.add_argument("--out", type=Path, required=True, metavar="FILE.parquet", help="output file")
+    p.add_argument("--duration", type=int, default=90, metavar="S", help="seconds of flight (default 90)")
+    p.add_argument("--tca", type=int, default=60, metavar="S", help="time of closest approach [s] (default 60)")
+    p.add_argument("--prior", choices=("zero", "uniform", "bdeu"), default="zero",
+                   help="Dirichlet prior of the sampling (default zero)")
+    p.add_argument("--json", action="store_true", help="print a JSON summary")
+
+
+def check_model(path):
+    from ..scenarios.encounter_model import bundled_model
+
+    model = bundled_model() if path is None else path
+    if not Path(model).is_file():
+        raise CliError(f"--model: expected an encounter model file, found no such file {model}")
+    return model
+
+
+def run(args) -> None:
+    from ..scenarios.encounter_model import read_model
+    from ..scenarios.model_encounters import write_encounters
+
+    if isinstance(args.n, bool) or not 1 <= args.n <= MAX_ENCOUNTERS:
+        raise CliError(f"--n: expected a number of encounters in [1, {MAX_ENCOUNTERS:,}], found {args.n}")
+    check_seed("--seed", args.seed)
+    if args.out.suffix.lower() != ".parquet":
+        raise CliError(f"--out: expected a file name ending .parquet, found {args.out}")
+    if args.out.is_dir():
+        raise CliError(f"--out: expected a file, found a folder {args.out}")
+    if not args.out.parent.exists():
+        raise CliError(f"--out: expected an existing folder for the file, found no folder {args.out.parent}")
+    model = read_model(check_model(args.model))
+    summary = write_encounters(model, args.n, args.seed, args.out, duration=args.duration, t_ca=args.tca,
+                               prior=args.prior, progress=ProgressBar("encounters"))
+    summary.update(file=str(args.out), model=str(model.path), seed=args.seed)
+    say(f"wrote {args.out}: {summary['encounters']} encounters, {summary['nmac_at_tca']} inside the NMAC cylinder "
+        f"at the closest approach")
+    if args.json:
+        print_json(summary)

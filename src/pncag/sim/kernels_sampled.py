@@ -1,0 +1,300 @@
+"""numba kernel of the engine on sampled trajectories (see :mod:`pncag.sim.sampled`).
+
+The compiled copy of :func:`pncag.sim.loop.simulate` with PNCAG
+(:class:`~pncag.policies.pncag_law.PNCAGPolicy`) in 3-D where
+
+* the intruder flies a trajectory given at whole steps (:class:`~pncag.model.SampledTrajectories`);
+* the ownship follows its own trajectory out of avoidance (``reference``, by
+  :func:`~pncag.core.navigation.track_command`);
+* the law sees the intruder through a tracker's estimates (``perceived``,
+  :class:`~pncag.model.TrackedIntruders`) or perfectly.
+
+It is built from the mirror functions of :mod:`pncag.sim.kernels3d` (the decision, the avoidance normal,
+the gains, the command, the separations), which ``tests/sim/test_engine_3d.py`` compares one by one with
+the NumPy functions they mirror; the functions here mirror the intruder models and the tracking law, and
+``tests/sim/test_sampled_engine.py`` compares whole runs with the loop. Each encounter runs from start to
+end on one thread (``prange`` over the encounters): the trajectories differ in every lane, so there is
+no common step to vectorise across them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .kernels3d import (
+    NMAC_DISTANCE,
+    NMAC_HEIGHT,
+    PLANE_HORIZONTAL,
+    PLANE_VERTICAL,
+    TIE_TOLERANCE,
+    _cross,
+    _decide,
+    _entered,
+    _norm,
+    accel3,
+    avoidance_normal,
+    planar_gain,
+    plane_gain,
+    segment_min,
+    vertical_sense,
+    well_clear,
+)
+
+__all__ = ["run_sampled", "F_COLUMNS", "I_COLUMNS", "hermite", "tracked", "track_accel"]
+
+# float results of an encounter
+(F_MIN_SEP, F_T_MIN, F_AVOID_T, F_A_INT, F_MAX_A, F_MAX_A_AVOID, F_MAX_XT, F_ARRIVAL, F_SPEED, F_FIRST_N,
+ F_XI0, F_TRAVEL, F_END_T, F_MIN_H, F_Z_AT_MIN, F_PX, F_PY, F_PZ) = range(18)
+F_COLUMNS = 18
+# integer results
+(I_ENTRIES, I_EXITS, I_HWC, I_STEPS, I_FALLBACKS, I_CYL_LOS, I_CYL_NMAC) = range(7)
+I_COLUMNS = 7
+
+
+@njit(cache=True, error_model="numpy")
+def hermite(P, V, i, t, step, within):
+    """:meth:`pncag.model.SampledTrajectories.kinematics` of trajectory ``i`` at ``t`` (``t0 = 0``), its
+    piece picked by ``within``: position, velocity and acceleration, 9 numbers."""
+    K = P.shape[1]
+    h = step
+    x = (t - 0.0) / h
+    if x < 0.0 or x > K - 1:
+        j = 0 if x < 0.0 else K - 1
+        ds = x if x < 0.0 else x - (K - 1)
+        vx, vy, vz = V[i, j, 0], V[i, j, 1], V[i, j, 2]
+        return (P[i, j, 0] + vx * (ds * h), P[i, j, 1] + vy * (ds * h), P[i, j, 2] + vz * (ds * h),
+                vx, vy, vz, 0.0, 0.0, 0.0)
+    xk = (within - 0.0) / h
+    k = int(min(max(math.floor(xk + 1e-9), 0), K - 2))
+    s = x - k
+    out = np.empty(9)
+    for d in range(3):
+        p0, p1 = P[i, k, d], P[i, k + 1, d]
+        m0, m1 = h * V[i, k, d], h * V[i, k + 1, d]
+        c2 = 3.0 * (p1 - p0) - 2.0 * m0 - m1
+        c3 = 2.0 * (p0 - p1) + m0 + m1
+        out[d] = p0 + s * (m0 + s * (c2 + s * c3))
+        out[3 + d] = (m0 + s * (2.0 * c2 + 3.0 * s * c3)) / h
+        out[6 + d] = (2.0 * c2 + 6.0 * s * c3) / (h * h)
+    return out[0], out[1], out[2], out[3], out[4], out[5], out[6], out[7], out[8]
+
+
+@njit(cache=True, error_model="numpy")
+def tracked(P, V, i, t, period, latency):
+    """:meth:`pncag.model.TrackedIntruders.state` of intruder ``i`` at ``t``: position and velocity."""
+    K = P.shape[1]
+    k = int(min(max(math.floor((t - latency) / period + 1e-9), 0), K - 1))
+    dt = t - k * period
+    return (P[i, k, 0] + V[i, k, 0] * dt, P[i, k, 1] + V[i, k, 1] * dt, P[i, k, 2] + V[i, k, 2] * dt,
+            V[i, k, 0], V[i, k, 1], V[i, k, 2])
+
+
+@njit(cache=True, error_model="numpy")
+def track_accel(px, py, pz, vx, vy, vz, rpx, rpy, rpz, rvx, rvy, rvz, rax, ray, raz, omega, a_lim, vz_lim, az_lim):
+    """Out of avoidance: :func:`~pncag.core.navigation.track_command`, saturated at ``a_lim``
+    (:func:`~pncag.policies.base.clip_norm`) and the vertical limits
+    (:func:`~pncag.policies.base.vertical_limits`)."""
+    w2, w1 = omega * omega, 2.0 * omega
+    ax = rax + w1 * (rvx - vx) + w2 * (rpx - px)
+    ay = ray + w1 * (rvy - vy) + w2 * (rpy - py)
+    az = raz + w1 * (rvz - vz) + w2 * (rpz - pz)
+    n = _norm(ax, ay, az)
+    if n > a_lim:
+        c = a_lim / n
+        ax, ay, az = ax * c, ay * c, az * c
+    if vz_lim < math.inf or az_lim < math.inf:
+        az = min(max(az, -az_lim), az_lim)
+        if (vz >= vz_lim and az > 0.0) or (vz <= -vz_lim and az < 0.0):
+            az = 0.0
+    return ax, ay, az
+
+
+@njit(cache=True, error_model="numpy")
+def _stage(px, py, pz, vx, vy, vz, sx, sy, sz, svx, svy, svz, ref, resolving, plane, sphere, R_P, R_law, scale, N,
+           side, lx, ly, lz, a_lim, dt, vz_lim, az_lim, H_vert, omega):
+    """The acceleration of one RK4 stage and the rate into ``theta_travel`` (the loop's ``accel``)."""
+    if resolving:
+        return accel3(px, py, pz, vx, vy, vz, sx, sy, sz, svx, svy, svz, 0.0, 0.0, 0.0, True, plane, sphere, R_P,
+                      R_law, scale, N, side, lx, ly, lz, a_lim, False, 0.0, 0.0, dt, vz_lim, az_lim, H_vert)
+    ax, ay, az = track_accel(px, py, pz, vx, vy, vz, ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ref[6],
+                             ref[7], ref[8], omega, a_lim, vz_lim, az_lim)
+    return ax, ay, az, 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracked, par, n_steps, dt, t_max,
+         step, tol, avoidance, detection_range, look_ahead, plane, cylinder, vz_lim, az_lim, omega, F, I):
+    R_P, H_law, margin, N_fixed, K, a_lim = par[i, 0], par[i, 1], par[i, 2], par[i, 3], par[i, 4], par[i, 5]
+    scale = R_P / H_law
+    R_law = margin * R_P
+    sphere = H_law == R_P
+    H_vert = margin * H_law
+    last = own_P.shape[1] - 1
+    gx, gy, gz = own_P[i, last, 0], own_P[i, last, 1], own_P[i, last, 2]
+    sx0, sy0, sz0 = own_P[i, 0, 0], own_P[i, 0, 1], own_P[i, 0, 2]
+    px, py, pz = sx0, sy0, sz0
+    vx, vy, vz = own_V[i, 0, 0], own_V[i, 0, 1], own_V[i, 0, 2]
+    mode = 0
+    side, lx, ly, lz, N_ep = 0.0, 0.0, 0.0, 0.0, 2.0
+    min_sep2, t_min, avoid_t, a_int, travel = math.inf, 0.0, 0.0, 0.0, 0.0
+    max_a, max_a_avoid, max_xt, arrival, end_t = 0.0, 0.0, 0.0, math.nan, 0.0
+    first_N, xi0, min_h2, z_at_min = math.nan, math.nan, math.inf, 0.0
+    entries, exits, hwc, steps, fallbacks, cyl_los, cyl_nmac = 0, 0, 0, 0, 0, 0, 0
+    cx, cy, cz = gx - sx0, gy - sy0, gz - sz0
+    course_len = _norm(cx, cy, cz)
+    t = 0.0
+    for k in range(n_steps + 1):
+        tr = hermite(int_P, int_V, i, t, step, t)
+        tx, ty, tz, tvx, tvy, tvz = tr[0], tr[1], tr[2], tr[3], tr[4], tr[5]
+        if is_tracked:
+            sx, sy, sz, svx, svy, svz = tracked(trk_P, trk_V, i, t, period, latency)
+        else:
+            sx, sy, sz, svx, svy, svz = tx, ty, tz, tvx, tvy, tvz
+        ref0 = hermite(own_P, own_V, i, t, step, t)
+        # the decision, on what the law sees
+        rx, ry, rz = sx - px, sy - py, sz - pz
+        wx, wy, wz = vx - svx, vy - svy, vz - svz
+        new_mode = _decide(mode, rx, ry, rz, wx, wy, wz, R_P, H_law, R_law, scale, avoidance, detection_range,
+                           look_ahead, plane, H_vert)
+        if new_mode == 1 and mode == 0:
+            entries += 1
+            if plane == PLANE_VERTICAL:
+                side = vertical_sense(rx, ry, rz, wx, wy, wz, R_P, H_vert, dt * N_fixed)
+                N_paper, xi_ep = math.nan, math.nan
+            elif plane == PLANE_HORIZONTAL:
+                c = rx * wy - ry * wx
+                tie = abs(c) <= TIE_TOLERANCE * math.sqrt(rx * rx + ry * ry) * math.sqrt(wx * wx + wy * wy)
+                side = -1.0 if (tie or c < 0.0) else 1.0
+                N_paper, xi_ep = planar_gain(K, rx, ry, wx, wy, svx, svy, R_P, side)
+            else:
+                lx, ly, lz = avoidance_normal(rx, ry, rz * scale, wx, wy, wz * scale, 0.0, 0.0, 0.0, False)
+                N_paper, xi_ep = plane_gain(K, rx, ry, rz * scale, wx, wy, wz * scale, svx, svy, svz * scale,
+                                            lx, ly, lz, R_law)
+            if math.isnan(K):
+                N_ep = N_fixed
+            elif math.isnan(N_paper):
+                N_ep = 1.0 + 1.0 / math.sqrt(1.0 - K)
+                fallbacks += 1
+            else:
+                N_ep = N_paper
+            if math.isnan(first_N):
+                first_N = N_ep
+                xi0 = xi_ep
+        elif new_mode == 0 and mode == 1:
+            exits += 1
+        elif new_mode == 1 and plane != PLANE_VERTICAL and plane != PLANE_HORIZONTAL:
+            lx, ly, lz = avoidance_normal(rx, ry, rz * scale, wx, wy, wz * scale, lx, ly, lz, True)
+        mode = new_mode
+        resolving = mode == 1
+        N = N_ep if resolving else 2.0
+        a1x, a1y, a1z, q1 = _stage(px, py, pz, vx, vy, vz, sx, sy, sz, svx, svy, svz, ref0, resolving, plane,
+                                   sphere, R_P, R_law, scale, N, side, lx, ly, lz, a_lim, dt, vz_lim, az_lim,
+                                   H_vert, omega)
+        ox, oy, oz = px - sx0, py - sy0, pz - sz0
+        if course_len > 0.0:
+            qx, qy, qz = _cross(cx, cy, cz, ox, oy, oz)
+            cross = _norm(qx, qy, qz) / course_len
+        else:
+            cross = _norm(ox, oy, oz)
+        mag1 = _norm(a1x, a1y, a1z)
+        max_xt = max(max_xt, cross)
+        max_a = max(max_a, mag1)
+        if resolving:
+            max_a_avoid = max(max_a_avoid, mag1)
+        # well clear, on the truth
+        if well_clear(tx - px, ty - py, tz - pz, vx - tvx, vy - tvy, vz - tvz):
+            hwc = 1
+        end_t = t
+        if k == n_steps or not math.isnan(arrival):
+            break
+        h = min(dt, t_max - t)
+        tm = t + 0.5 * h
+        te = t + h
+        if is_tracked:
+            mx, my, mz, mvx, mvy, mvz = tracked(trk_P, trk_V, i, tm, period, latency)
+            ex, ey, ez, evx, evy, evz = tracked(trk_P, trk_V, i, te, period, latency)
+        else:
+            tmid = hermite(int_P, int_V, i, tm, step, tm)
+            tend = hermite(int_P, int_V, i, te, step, te)
+            mx, my, mz, mvx, mvy, mvz = tmid[0], tmid[1], tmid[2], tmid[3], tmid[4], tmid[5]
+            ex, ey, ez, evx, evy, evz = tend[0], tend[1], tend[2], tend[3], tend[4], tend[5]
+        ref_m = hermite(own_P, own_V, i, tm, step, tm)
+        ref_e = hermite(own_P, own_V, i, te, step, tm)
+        p2x, p2y, p2z = px + 0.5 * h * vx, py + 0.5 * h * vy, pz + 0.5 * h * vz
+        v2x, v2y, v2z = vx + 0.5 * h * a1x, vy + 0.5 * h * a1y, vz + 0.5 * h * a1z
+        a2x, a2y, a2z, q2 = _stage(p2x, p2y, p2z, v2x, v2y, v2z, mx, my, mz, mvx, mvy, mvz, ref_m, resolving,
+                                   plane, sphere, R_P, R_law, scale, N, side, lx, ly, lz, a_lim, dt, vz_lim,
+                                   az_lim, H_vert, omega)
+        p3x, p3y, p3z = px + 0.5 * h * v2x, py + 0.5 * h * v2y, pz + 0.5 * h * v2z
+        v3x, v3y, v3z = vx + 0.5 * h * a2x, vy + 0.5 * h * a2y, vz + 0.5 * h * a2z
+        a3x, a3y, a3z, q3 = _stage(p3x, p3y, p3z, v3x, v3y, v3z, mx, my, mz, mvx, mvy, mvz, ref_m, resolving,
+                                   plane, sphere, R_P, R_law, scale, N, side, lx, ly, lz, a_lim, dt, vz_lim,
+                                   az_lim, H_vert, omega)
+        p4x, p4y, p4z = px + h * v3x, py + h * v3y, pz + h * v3z
+        v4x, v4y, v4z = vx + h * a3x, vy + h * a3y, vz + h * a3z
+        a4x, a4y, a4z, q4 = _stage(p4x, p4y, p4z, v4x, v4y, v4z, ex, ey, ez, evx, evy, evz, ref_e, resolving,
+                                   plane, sphere, R_P, R_law, scale, N, side, lx, ly, lz, a_lim, dt, vz_lim,
+                                   az_lim, H_vert, omega)
+        w6 = h / 6.0
+        npx = px + w6 * (vx + 2.0 * v2x + 2.0 * v3x + v4x)
+        npy = py + w6 * (vy + 2.0 * v2y + 2.0 * v3y + v4y)
+        npz = pz + w6 * (vz + 2.0 * v2z + 2.0 * v3z + v4z)
+        nvx = vx + w6 * (a1x + 2.0 * a2x + 2.0 * a3x + a4x)
+        nvy = vy + w6 * (a1y + 2.0 * a2y + 2.0 * a3y + a4y)
+        nvz = vz + w6 * (a1z + 2.0 * a2z + 2.0 * a3z + a4z)
+        a_int += w6 * (mag1 + 2.0 * _norm(a2x, a2y, a2z) + 2.0 * _norm(a3x, a3y, a3z) + _norm(a4x, a4y, a4z))
+        travel += w6 * (q1 + 2.0 * q2 + 2.0 * q3 + q4)
+        if resolving:
+            avoid_t += h
+        steps += 1
+        # the truth at the end of the step
+        te_ = hermite(int_P, int_V, i, te, step, te)
+        ntx, nty, ntz, ntvx, ntvy, ntvz = te_[0], te_[1], te_[2], te_[3], te_[4], te_[5]
+        r0x, r0y, r0z = tx - px, ty - py, tz - pz
+        r1x, r1y, r1z = ntx - npx, nty - npy, ntz - npz
+        d, frac = segment_min(r0x, r0y, r0z, tvx - vx, tvy - vy, tvz - vz, r1x, r1y, r1z, ntvx - nvx, ntvy - nvy,
+                              ntvz - nvz, h)
+        if d * d < min_sep2:
+            min_sep2 = d * d
+            t_min = t + frac * h
+        dg, frac_g = segment_min(px - gx, py - gy, pz - gz, vx, vy, vz, npx - gx, npy - gy, npz - gz, nvx, nvy,
+                                 nvz, h)
+        if math.isnan(arrival) and dg <= tol:
+            arrival = t + frac_g * h
+        m0x, m0y, m0z = h * (tvx - vx), h * (tvy - vy), h * (tvz - vz)
+        m1x, m1y, m1z = h * (ntvx - nvx), h * (ntvy - nvy), h * (ntvz - nvz)
+        d_h, frac_h = segment_min(r0x, r0y, 0.0, m0x / h, m0y / h, 0.0, r1x, r1y, 0.0, m1x / h, m1y / h, 0.0, h)
+        c2 = 3.0 * (r1z - r0z) - 2.0 * m0z - m1z
+        c3 = 2.0 * (r0z - r1z) + m0z + m1z
+        dz = r0z + frac_h * (m0z + frac_h * (c2 + frac_h * c3))
+        if d_h * d_h < min_h2:
+            min_h2 = d_h * d_h
+            z_at_min = abs(dz)
+        h_end = math.sqrt(r1x * r1x + r1y * r1y)
+        if cylinder and (_entered(d_h, dz, R_P, H_law) or _entered(h_end, r1z, R_P, H_law)):
+            cyl_los = 1
+        if _entered(d_h, dz, NMAC_DISTANCE, NMAC_HEIGHT) or _entered(h_end, r1z, NMAC_DISTANCE, NMAC_HEIGHT):
+            cyl_nmac = 1
+        px, py, pz, vx, vy, vz = npx, npy, npz, nvx, nvy, nvz
+        t = t + h
+    F[i, F_MIN_SEP] = math.sqrt(min_sep2)
+    F[i, F_T_MIN], F[i, F_AVOID_T], F[i, F_A_INT], F[i, F_MAX_A] = t_min, avoid_t, a_int, max_a
+    F[i, F_MAX_A_AVOID], F[i, F_MAX_XT], F[i, F_ARRIVAL] = max_a_avoid, max_xt, arrival
+    F[i, F_SPEED] = _norm(vx, vy, vz)
+    F[i, F_FIRST_N], F[i, F_XI0], F[i, F_TRAVEL], F[i, F_END_T] = first_N, xi0, travel, end_t
+    F[i, F_MIN_H], F[i, F_Z_AT_MIN] = math.sqrt(min_h2), z_at_min
+    F[i, F_PX], F[i, F_PY], F[i, F_PZ] = px, py, pz
+    I[i, I_ENTRIES], I[i, I_EXITS], I[i, I_HWC], I[i, I_STEPS] = entries, exits, hwc, steps
+    I[i, I_FALLBACKS], I[i, I_CYL_LOS], I[i, I_CYL_NMAC] = fallbacks, cyl_los, cyl_nmac
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def run_sampled(own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracked, par, n_steps, dt, t_max,
+                step, tol, avoidance, detection_range, look_ahead, plane, cylinder, vz_lim, az_lim, omega, F, I):
+    """Fly every encounter (rows of ``par``: R_P, the law's H, margin, N, K, acceleration limit) to the end."""
+    for i in prange(par.shape[0]):
+        _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracked, par, n_steps, dt, t_max,
+             step, tol, avoidance, detection_range, look_ahead, plane, cylinder, vz_lim, az_lim, omega, F, I)

@@ -1,0 +1,153 @@
+"""The compiled engine on sampled trajectories: PNCAG against manoeuvring intruders, seen through a tracker.
+
+:func:`simulate_sampled` flies ``M`` encounters in 3-D where both aircraft have trajectories of their own
+(an encounter model's, :mod:`pncag.scenarios.model_encounters`): the intruder flies its trajectory, the
+ownship follows its own until PNCAG acts, and returns to it after. The law sees the intruder perfectly or
+through a tracker's estimates (:mod:`pncag.model.surveillance`). It is the numba copy
+(:mod:`pncag.sim.kernels_sampled`) of :func:`pncag.sim.loop.simulate` with
+:class:`~pncag.policies.pncag_law.PNCAGPolicy`, ``reference`` and ``perceived``; its results equal the
+loop's to rounding (``tests/sim/test_sampled_engine.py``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..core.errors import InputError
+from ..core.guidance3d import AVOIDANCE_PLANES, CYLINDER_MARGIN
+from ..core.navigation import TRACK_OMEGA
+from ..metrics import loss_of_separation
+from ..model import NavigationConfig, SimulationConfig, check_per_encounter
+from ..model.intruders import SampledTrajectories, TrackedIntruders
+from .result import SimulationResult
+
+__all__ = ["simulate_sampled"]
+
+
+def simulate_sampled(
+    reference: SampledTrajectories,
+    intruders: SampledTrajectories,
+    perceived: TrackedIntruders | None = None,
+    *,
+    safety_radius=1219.2,
+    half_height=None,
+    nav_constant=None,
+    weight=None,
+    margin: float | None = None,
+    accel_limit=None,
+    avoidance: bool = True,
+    detection_range: float = math.inf,
+    look_ahead: float = math.inf,
+    avoidance_plane: str = "any",
+    vertical_speed_limit: float = math.inf,
+    vertical_accel_limit: float = math.inf,
+    navigation: NavigationConfig | None = None,
+    simulation: SimulationConfig | None = None,
+) -> SimulationResult:
+    """Fly PNCAG on ``M`` pairs of sampled trajectories (see the module docs).
+
+    Parameters
+    ----------
+    reference, intruders : SampledTrajectories
+        The ownship's own trajectory (it starts on it) and the intruder's, (M, K, 3), the same clock step.
+    perceived : TrackedIntruders, optional
+        What the law sees; default the truth (``intruders``).
+    safety_radius, half_height : float or (M,)
+        The protection cylinder [m] (a sphere of ``safety_radius`` without ``half_height``).
+    nav_constant, weight, margin, accel_limit, detection_range, look_ahead, avoidance_plane,
+    vertical_speed_limit, vertical_accel_limit
+        As for :func:`pncag.sim.batch.simulate_batch`.
+    avoidance : bool
+        False flies every encounter unmitigated: both aircraft on their trajectories.
+    navigation, simulation : optional
+        ``simulation.dt`` and ``t_max``: every run lasts ``t_max`` (the ownship has no goal to arrive at).
+    """
+    from . import kernels_sampled as KS
+    from .batch import _check_gate
+
+    for name, tr in (("reference", reference), ("intruders", intruders)):
+        if not isinstance(tr, SampledTrajectories) or tr.p.shape[2] != 3:
+            raise InputError(f"{name}: expected SampledTrajectories in 3-D, found {type(tr).__name__}")
+    if reference.p.shape != intruders.p.shape or reference.step_s != intruders.step_s or reference.t0 != 0.0 \
+            or intruders.t0 != 0.0:
+        raise InputError(f"reference, intruders: expected trajectories of the same shape and clock from t = 0, "
+                         f"found {reference.p.shape} and {intruders.p.shape}")
+    M = len(reference)
+    if perceived is not None and (not isinstance(perceived, TrackedIntruders) or len(perceived) != M
+                                  or perceived.p.shape[2] != 3):
+        raise InputError(f"perceived: expected TrackedIntruders of {M} intruders in 3-D, found "
+                         f"{type(perceived).__name__}")
+    navigation = navigation or NavigationConfig()
+    simulation = simulation or SimulationConfig()
+    R_P = check_per_encounter("safety_radius", safety_radius, M, lambda a: np.isfinite(a) & (a > 0),
+                              "a safety radius > 0 m")
+    cylinder = half_height is not None
+    H = R_P.copy() if not cylinder else check_per_encounter(
+        "half_height", half_height, M, lambda a: np.isfinite(a) & (a > 0), "a half-height > 0 m")
+    k = 1.0 if not cylinder else CYLINDER_MARGIN
+    if margin is not None:
+        k = check_per_encounter("margin", margin, 1, lambda a: np.isfinite(a) & (a > 0), "a margin k > 0")[0]
+    if nav_constant is not None and weight is not None:
+        raise InputError("nav_constant, weight: expected at most one of them, found both")
+    N = check_per_encounter("nav_constant", 3.0 if nav_constant is None else nav_constant, M,
+                            lambda a: np.isfinite(a) & (a > 1), "N > 1 (convergence condition, eq. (10))")
+    Kw = np.full(M, np.nan) if weight is None else check_per_encounter(
+        "weight", weight, M, lambda a: np.isfinite(a) & (a >= 0) & (a < 1), "K in [0, 1)")
+    a_lim = check_per_encounter("accel_limit", np.inf if accel_limit is None else accel_limit, M,
+                                lambda a: ~np.isnan(a) & (a > 0), "an acceleration limit > 0 m/s^2 (None for none)")
+    if avoidance_plane not in AVOIDANCE_PLANES:
+        raise InputError(f"avoidance_plane: expected one of {', '.join(AVOIDANCE_PLANES)}, found {avoidance_plane!r}")
+    if avoidance_plane == "vertical" and weight is not None:
+        raise InputError("weight: expected none with avoidance_plane='vertical', found one")
+    gate = _check_gate(detection_range, look_ahead)
+    for name, value in (("vertical_speed_limit", vertical_speed_limit), ("vertical_accel_limit", vertical_accel_limit)):
+        if math.isnan(float(value)) or float(value) <= 0.0:
+            raise InputError(f"{name}: expected a number > 0 (inf for none), found {value!r}")
+    par = np.ascontiguousarray(np.stack([R_P, H, np.full(M, k), N, Kw, a_lim], axis=1))
+    dt, t_max = simulation.dt, simulation.t_max
+    n_steps = int(math.ceil(t_max / dt - 1e-9))
+    F = np.zeros((M, KS.F_COLUMNS))
+    I = np.zeros((M, KS.I_COLUMNS), dtype=np.int64)
+    if perceived is None:
+        trk_p = trk_v = np.zeros((1, 1, 3))
+        period, latency = 1.0, 0.0
+    else:
+        trk_p, trk_v = np.ascontiguousarray(perceived.p), np.ascontiguousarray(perceived.v)
+        period, latency = perceived.period, perceived.latency
+    KS.run_sampled(np.ascontiguousarray(reference.p), np.ascontiguousarray(reference.v),
+                   np.ascontiguousarray(intruders.p), np.ascontiguousarray(intruders.v), trk_p, trk_v,
+                   float(period), float(latency), perceived is not None, par, n_steps, float(dt), float(t_max),
+                   float(reference.step_s), -math.inf, bool(avoidance), gate[0], gate[1],
+                   AVOIDANCE_PLANES.index(avoidance_plane), cylinder, float(vertical_speed_limit),
+                   float(vertical_accel_limit), TRACK_OMEGA, F, I)
+    return SimulationResult(
+        policy="pncag" if avoidance else "nominal",
+        safety_radius=R_P,
+        min_separation=F[:, KS.F_MIN_SEP],
+        t_min_separation=F[:, KS.F_T_MIN],
+        avoidance_time=F[:, KS.F_AVOID_T],
+        avoidance_entries=I[:, KS.I_ENTRIES],
+        avoidance_exits=I[:, KS.I_EXITS],
+        accel_integral=F[:, KS.F_A_INT],
+        max_accel=F[:, KS.F_MAX_A],
+        max_avoidance_accel=F[:, KS.F_MAX_A_AVOID],
+        max_cross_track=F[:, KS.F_MAX_XT],
+        arrival_time=F[:, KS.F_ARRIVAL],
+        final_speed=F[:, KS.F_SPEED],
+        nav_constant=F[:, KS.F_FIRST_N],
+        xi_0=F[:, KS.F_XI0],
+        theta_travel=F[:, KS.F_TRAVEL],
+        gain_fallbacks=I[:, KS.I_FALLBACKS],
+        well_clear_violation=I[:, KS.I_HWC].astype(bool),
+        steps=I[:, KS.I_STEPS],
+        end_time=F[:, KS.F_END_T],
+        decisions=int(I[:, KS.I_STEPS].sum() + M),
+        half_height=H,
+        min_horizontal_separation=F[:, KS.F_MIN_H],
+        vertical_separation_at_min=F[:, KS.F_Z_AT_MIN],
+        cylinder_nmac=I[:, KS.I_CYL_NMAC].astype(bool),
+        cylinder_los=I[:, KS.I_CYL_LOS].astype(bool) if cylinder else loss_of_separation(F[:, KS.F_MIN_SEP], R_P),
+        final_position=F[:, KS.F_PX:KS.F_PZ + 1].copy(),
+    )

@@ -1,0 +1,127 @@
+"""Encounters built from the encounter model (pncag.scenarios.model_encounters)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from pncag.core.errors import InputError
+from pncag.model import SampledTrajectories
+from pncag.scenarios.encounter_model import (bundled_model, dediscretize, dynamic_values, read_model, sample_dynamic,
+                                             sample_initial)
+from pncag.scenarios.model_encounters import (KNOT, EncounterStreams, build_encounters, read_encounters,
+                                              write_encounters)
+
+#: The significance level of the statistical tests, chosen before the samples were drawn.
+ALPHA = 0.001
+
+
+@pytest.fixture(scope="module")
+def model():
+    return read_model(bundled_model())
+
+
+@pytest.fixture(scope="module")
+def enc(model):
+    return build_encounters(model, 2000, 11)
+
+
+def test_the_sampled_miss_distances_hold_at_the_closest_approach(enc):
+    k = int(enc.t_ca)
+    d = enc.intruder_p[:, k] - enc.own_p[:, k]
+    w = enc.intruder_v[:, k, :2] - enc.own_v[:, k, :2]
+    h = np.hypot(d[:, 0], d[:, 1])
+    np.testing.assert_allclose(h, enc.hmd, rtol=1e-9, atol=1e-6)
+    np.testing.assert_allclose(np.abs(d[:, 2]), enc.vmd, rtol=1e-9, atol=1e-6)
+    # the horizontal range is stationary there: no range rate
+    rate = np.sum(d[:, :2] * w, axis=1) / np.maximum(h, 1.0)
+    assert np.abs(rate).max() < 1e-8 * np.abs(w).max()
+    # and it is the closest approach of the whole encounter, on a 0.01 s grid, where tca_is_global says so
+    own, intr = SampledTrajectories(enc.own_p, enc.own_v), SampledTrajectories(enc.intruder_p, enc.intruder_v)
+    least = np.full(len(enc), np.inf)
+    for t in np.arange(0.0, enc.t[-1] + 1e-9, 0.01):
+        p, _ = own.state(t)
+        q, _ = intr.state(t)
+        least = np.minimum(least, np.hypot(*(q - p)[:, :2].T))
+    closer = least < enc.hmd - 1.0
+    clear = np.abs(least - (enc.hmd - 1.0)) > 0.5  # away from the 1 m threshold, where the grids may differ
+    np.testing.assert_array_equal(enc.tca_is_global[clear], ~closer[clear])
+    assert enc.tca_is_global.mean() > 0.9
+
+
+def test_the_approach_angle_and_the_speeds_are_the_sampled_ones(enc):
+    k = int(enc.t_ca)
+    psi1 = np.arctan2(enc.own_v[:, k, 0], enc.own_v[:, k, 1])
+    psi2 = np.arctan2(enc.intruder_v[:, k, 0], enc.intruder_v[:, k, 1])
+    diff = np.angle(np.exp(1j * (psi2 - psi1 - enc.variables[r"\beta"])))
+    moving = (np.hypot(*enc.own_v[:, k, :2].T) > 1.0) & (np.hypot(*enc.intruder_v[:, k, :2].T) > 1.0)
+    assert np.abs(diff[moving]).max() < 1e-9
+    v1 = enc.variables["v_1"]
+    assert (v1 >= 50 * KNOT - 1e-9).all() and (v1 <= 600 * KNOT + 1e-9).all()
+    climb_ok = v1 > np.abs(enc.own_v[:, 0, 2])
+    np.testing.assert_allclose(np.linalg.norm(enc.own_v[climb_ok, 0], axis=1), v1[climb_ok], rtol=1e-12)
+
+
+def test_an_encounter_is_the_same_whatever_else_is_sampled_with_it(model):
+    whole = build_encounters(model, 40, 5)
+    part = build_encounters(model, 15, 5, first_index=25)
+    np.testing.assert_array_equal(part.own_p, whole.own_p[25:])
+    np.testing.assert_array_equal(part.intruder_v, whole.intruder_v[25:])
+    other = build_encounters(model, 15, 6, first_index=25)
+    assert not np.array_equal(other.hmd, part.hmd)
+
+
+def test_the_resample_rates_are_the_files(model):
+    """Within an unchanged bin a dynamic variable's value is redrawn with the file's probability per second:
+    a binomial test per variable."""
+    n, steps = 4000, 60
+    rng = EncounterStreams(3, np.arange(n))
+    initial = sample_initial(model, n, rng)
+    values = dediscretize(initial.bins, model, rng)
+    dyn = sample_dynamic(model, initial, steps, rng)
+    vals = dynamic_values(model, values, dyn, rng)
+    for j, i in enumerate(dyn.variables):
+        same_bin = dyn.bins[:, 1:, j] == dyn.bins[:, :-1, j]
+        changed = vals[:, 1:, j] != vals[:, :-1, j]
+        k, trials = int(changed[same_bin].sum()), int(same_bin.sum())
+        rate = float(model.resample_rates[i])
+        assert stats.binomtest(k, trials, rate).pvalue > ALPHA, (model.initial.labels[i], k / trials, rate)
+        # a change of bin always draws a new value inside the new bin
+        edges = model.boundaries[i]
+        b = dyn.bins[:, :, j]
+        assert np.all((vals[:, :, j] >= edges[b]) & (vals[:, :, j] <= edges[b + 1]))
+
+
+def test_a_model_without_the_geometry_is_refused_by_name(tmp_path):
+    text = bundled_model().read_text().replace('"hmd"', '"miss"', 1)
+    path = tmp_path / "no_hmd.txt"
+    path.write_text(text)
+    with pytest.raises(InputError, match=r"no_hmd.txt: section labels_initial: .*found none named hmd"):
+        build_encounters(read_model(path), 5, 0)
+
+
+@pytest.mark.parametrize("kw, fragment", [
+    (dict(n=0, seed=0), "n: expected a whole number of encounters >= 1"),
+    (dict(n=3, seed=-1), "seed: expected a whole number >= 0"),
+    (dict(n=3, seed=0, duration=1), "duration: expected a whole number of seconds in [2, 3600]"),
+    (dict(n=3, seed=0, t_ca=90), "t_ca: expected a whole number of seconds in [1, duration - 1 = 89]"),
+    (dict(n=3, seed=0, duration=math.nan), "duration: expected"),
+])
+def test_bad_options_are_named(model, kw, fragment):
+    with pytest.raises(InputError, match=fragment.replace("[", r"\[").replace("]", r"\]")):
+        build_encounters(model, **kw)
+
+
+def test_the_parquet_file_holds_the_encounters_written_in_chunks(model, tmp_path):
+    path = tmp_path / "e.parquet"
+    summary = write_encounters(model, 70, 8, path, chunk=32)
+    back = read_encounters(path)
+    direct = build_encounters(model, 70, 8)
+    assert summary["encounters"] == 70
+    np.testing.assert_array_equal(back.own_p, direct.own_p)
+    np.testing.assert_array_equal(back.intruder_p, direct.intruder_p)
+    np.testing.assert_array_equal(back.hmd, direct.hmd)
+    assert summary["nmac_at_tca"] == int(np.sum((direct.hmd < 152.4) & (direct.vmd < 30.48)))

@@ -1,0 +1,146 @@
+"""The engine on sampled trajectories (pncag.sim.sampled) against the NumPy loop, and the law against
+manoeuvring intruders."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from pncag.core.gains import FixedGain, PaperOptimalGain
+from pncag.core.navigation import TRACK_OMEGA, track_command
+from pncag.model import SampledTrajectories, SimulationConfig, TrackedIntruders
+from pncag.model.surveillance import Surveillance, track
+from pncag.policies.base import AircraftLimits, clip_norm, vertical_limits
+from pncag.policies.pncag_law import PNCAGPolicy
+from pncag.scenarios.encounter_model import bundled_model, read_model
+from pncag.scenarios.model_encounters import build_encounters
+from pncag.sim import kernels_sampled as KS
+from pncag.sim.loop import simulate
+from pncag.sim.sampled import simulate_sampled
+
+pytestmark = pytest.mark.engine
+
+SIM = SimulationConfig(dt=0.1, t_max=90.0)
+FLOATS = ("min_separation", "t_min_separation", "avoidance_time", "accel_integral", "max_accel", "max_avoidance_accel",
+          "max_cross_track", "final_speed", "theta_travel", "min_horizontal_separation", "vertical_separation_at_min",
+          "final_position", "nav_constant", "end_time")
+COUNTS = ("avoidance_entries", "avoidance_exits", "steps", "gain_fallbacks", "cylinder_los", "cylinder_nmac",
+          "well_clear_violation")
+
+
+@pytest.fixture(scope="module")
+def encounters():
+    e = build_encounters(read_model(bundled_model()), 400, 21)
+    return e.subset(np.argsort(e.hmd)[:50])  # the closest: most are conflicts
+
+
+def _compare(r, L):
+    for f in FLOATS:
+        a, b = np.asarray(getattr(r, f), float), np.asarray(getattr(L, f), float)
+        assert np.array_equal(np.isnan(a), np.isnan(b)), f
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9, equal_nan=True, err_msg=f)
+    for f in COUNTS:
+        np.testing.assert_array_equal(getattr(r, f), getattr(L, f), err_msg=f)
+
+
+CONFIGS = {
+    "cylinder, N = 3, perfect": (dict(half_height=137.16), lambda: PNCAGPolicy(FixedGain(3.0)), None),
+    "cylinder, the paper's N, ADS-B": (dict(half_height=137.16, weight=0.75),
+                                      lambda: PNCAGPolicy(PaperOptimalGain(0.75)), "adsb"),
+    "cylinder, margin, radar": (dict(half_height=137.16, margin=1.6), lambda: PNCAGPolicy(margin=1.6), "radar"),
+    "sphere, perfect": (dict(), lambda: PNCAGPolicy(), None),
+    "horizontal plane, ADS-B": (dict(half_height=137.16, avoidance_plane="horizontal"),
+                                lambda: PNCAGPolicy(plane="horizontal"), "adsb"),
+    "vertical plane, perfect": (dict(half_height=137.16, avoidance_plane="vertical", nav_constant=4.0),
+                                lambda: PNCAGPolicy(FixedGain(4.0), plane="vertical"), None),
+}
+
+
+@pytest.mark.parametrize("name", list(CONFIGS))
+def test_the_engine_equals_the_loop(encounters, name):
+    kw, policy, surv = CONFIGS[name]
+    e = encounters
+    own, intr = SampledTrajectories(e.own_p, e.own_v), SampledTrajectories(e.intruder_p, e.intruder_v)
+    perceived = None if surv is None else track(intr, Surveillance.named(surv), 90.0, 2, e.index, own)
+    a_lim = 3.0
+    r = simulate_sampled(own, intr, perceived, accel_limit=a_lim, simulation=SIM, safety_radius=1219.2, **kw)
+    H = kw.get("half_height")
+    L = simulate(policy(), e.own_p[:, 0], e.own_v[:, 0], e.own_p[:, -1], intr, safety_radius=1219.2, half_height=H,
+                 limits=AircraftLimits.none(a_lim), simulation=SIM, reference=own, perceived=perceived)
+    _compare(r, L)
+    assert r.avoidance_entries.sum() > 10  # the configuration resolved conflicts
+
+
+def test_unequipped_both_aircraft_fly_their_trajectories(encounters):
+    e = encounters
+    own, intr = SampledTrajectories(e.own_p, e.own_v), SampledTrajectories(e.intruder_p, e.intruder_v)
+    r = simulate_sampled(own, intr, None, avoidance=False, accel_limit=np.inf, simulation=SIM, half_height=137.16)
+    np.testing.assert_allclose(r.final_position, e.own_p[:, -1], atol=1e-6)
+    assert r.avoidance_time.sum() == 0.0
+    # its least horizontal separation is at most the sampled hmd, and equal where t_ca is the closest
+    assert np.all(r.min_horizontal_separation <= e.hmd + 1e-6)
+    glob = e.tca_is_global
+    np.testing.assert_allclose(r.min_horizontal_separation[glob], e.hmd[glob], rtol=1e-6, atol=1e-3)
+
+
+def test_the_plane_follows_a_manoeuvring_intruder():
+    """Six cor_v1 encounters (seed 1) that PNCAG turned into NMACs while each episode kept its first plane's
+    normal: the intruder's manoeuvres swung the miss direction past 90 degrees and the law crossed the cone.
+    With the normal following the geometry step by step none of them is an NMAC."""
+    e = build_encounters(read_model(bundled_model()), 1500, 1).subset([0, 306, 763, 1204, 1426, 1491])
+    own, intr = SampledTrajectories(e.own_p, e.own_v), SampledTrajectories(e.intruder_p, e.intruder_v)
+    un = simulate_sampled(own, intr, None, avoidance=False, simulation=SIM, half_height=137.16)
+    r = simulate_sampled(own, intr, None, accel_limit=0.25 * 9.80665, simulation=SIM, half_height=137.16)
+    assert not un.nmac.any()
+    assert not r.nmac.any()
+    assert (r.avoidance_entries > 0).all()
+
+
+@settings(max_examples=25, deadline=None)
+@given(t=st.floats(-3.0, 95.0), i=st.integers(0, 4))
+def test_the_kernels_mirror_the_intruder_models(encounters, t, i):
+    e = encounters
+    tr = SampledTrajectories(e.intruder_p[:5], e.intruder_v[:5])
+    got = KS.hermite(tr.p, tr.v, i, t, 1.0, t - 0.05)
+    p, v, a = tr.kinematics(t, within=t - 0.05)
+    np.testing.assert_allclose(got, np.concatenate([p[i], v[i], a[i]]), rtol=1e-12, atol=1e-9)
+    tk = TrackedIntruders(e.intruder_p[:5, ::2], e.intruder_v[:5, ::2], period=2.0, latency=0.6)
+    got = KS.tracked(tk.p, tk.v, i, t, 2.0, 0.6)
+    p, v = tk.state(t)
+    np.testing.assert_allclose(got, np.concatenate([p[i], v[i]]), rtol=1e-12, atol=1e-9)
+
+
+@settings(max_examples=40, deadline=None)
+@given(x=st.lists(st.floats(-200.0, 200.0), min_size=15, max_size=15), a_lim=st.floats(0.5, 20.0),
+       vz_lim=st.sampled_from([math.inf, 5.0]))
+def test_the_tracking_law_mirrors_the_loop(x, a_lim, vz_lim):
+    p, v, rp, rv, ra = (np.array(x[3 * k: 3 * k + 3])[None, :] for k in range(5))
+    limits = AircraftLimits.none(a_lim) if math.isinf(vz_lim) else AircraftLimits(
+        accel_limit=a_lim, min_speed_ratio=0.0, max_speed_ratio=math.inf, vertical_speed_limit=vz_lim,
+        vertical_accel_limit=2.0)
+    want = vertical_limits(v, clip_norm(track_command(p, v, rp, rv, ra), a_lim), limits)[0]
+    got = KS.track_accel(*p[0], *v[0], *rp[0], *rv[0], *ra[0], TRACK_OMEGA, a_lim, limits.vertical_speed_limit,
+                         limits.vertical_accel_limit)
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+
+
+@settings(max_examples=6, deadline=None)
+@given(shift=st.tuples(st.floats(-5e4, 5e4), st.floats(-5e4, 5e4), st.floats(-3e3, 3e3)),
+       rows=st.lists(st.integers(0, 49), min_size=1, max_size=8, unique=True))
+def test_a_batch_equals_its_rows_and_a_translation_changes_nothing(encounters, shift, rows):
+    e = encounters
+    own, intr = SampledTrajectories(e.own_p, e.own_v), SampledTrajectories(e.intruder_p, e.intruder_v)
+    whole = simulate_sampled(own, intr, None, accel_limit=3.0, simulation=SIM, half_height=137.16)
+    c = np.array(shift)
+    sub = e.subset(rows)
+    moved = simulate_sampled(SampledTrajectories(sub.own_p + c, sub.own_v),
+                             SampledTrajectories(sub.intruder_p + c, sub.intruder_v), None, accel_limit=3.0,
+                             simulation=SIM, half_height=137.16)
+    np.testing.assert_array_equal(moved.avoidance_entries, whole.avoidance_entries[rows])
+    np.testing.assert_allclose(moved.min_separation, whole.min_separation[rows], rtol=1e-6, atol=1e-3)
+    np.testing.assert_allclose(moved.accel_integral, whole.accel_integral[rows], rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(moved.final_position - c, whole.final_position[rows], rtol=1e-9, atol=1e-4)
