@@ -18,6 +18,7 @@ nav:
   - BlueSky: bluesky.md
   - Scenario files: scenarios.md
   - Encounter models: encounter-model.md
+  - Safety campaigns: campaign.md
   - Command line: cli.md
   - Command-line reference: cli-reference.md
   - What pncag rejects: rejects.md

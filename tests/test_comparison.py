@@ -225,3 +225,34 @@ def test_the_report_describes_the_tracks_it_was_given(tmp_path):
     report = (tmp_path / "out" / "report.md").read_text()
     assert f"Each intruder replays one of 1 recorded tracks of {path}" in report
     assert "air-tanker" not in report
+
+
+def test_every_method_sees_the_same_tracked_states(monkeypatch):
+    """With --surveillance adsb every method flies against the one tracker output: the tracks are made once
+    per set (the same object for every method), and the run is repeatable."""
+    import pncag.comparison as C
+
+    seen = []
+    real = C.simulate
+
+    def spy(policy, *args, perceived=None, **kw):
+        seen.append(perceived)
+        return real(policy, *args, perceived=perceived, **kw)
+
+    monkeypatch.setattr(C, "simulate", spy)
+    from pncag.model import SimulationConfig
+
+    short = SimulationConfig(dt=0.1, t_max=150.0)
+    a = run_comparison(6, seed=3, methods=("pncag", "mvp"), per_track=1, surveillance="adsb", simulation=short)
+    by_set = {}
+    for p in seen:
+        assert p is not None
+        by_set.setdefault(id(p), 0)
+        by_set[id(p)] += 1
+    assert set(by_set.values()) == {3}  # none, pncag and mvp: one track object per set
+    b = run_comparison(6, seed=3, methods=("pncag", "mvp"), per_track=1, surveillance="adsb", simulation=short)
+    pd.testing.assert_frame_equal(a.table, b.table)
+    perfect = run_comparison(6, seed=3, methods=("pncag",), per_track=1, simulation=short)
+    g = a.table[(a.table.set == "generated") & (a.table.method == "pncag")]["min_separation_m"].to_numpy()
+    g0 = perfect.table[(perfect.table.set == "generated") & (perfect.table.method == "pncag")]["min_separation_m"].to_numpy()
+    assert not np.allclose(g, g0) and a.settings["surveillance"] == "adsb"

@@ -78,6 +78,10 @@ def test_bench_reports_ratios(capsys):
         assert key in r and r[key] > 0 and math.isfinite(r[key])
     assert r["engine_3d_vs_2d"] == pytest.approx(r["engine_3d_steps_per_s"] / r["engine_steps_per_s"])
     assert r["engine_3d_los"] == 0  # generated 3-D conflicts, no acceleration limit
+    for key in ("model_engine_encounters_per_s", "model_loop_encounters_per_s", "speedup_model_vs_loop"):
+        assert key in r and r[key] > 0 and math.isfinite(r[key])
+    assert r["speedup_model_vs_loop"] == pytest.approx(r["model_engine_encounters_per_s"]
+                                                       / r["model_loop_encounters_per_s"])
 
 
 def test_progress_counts_encounters_over_both_passes():

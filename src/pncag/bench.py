@@ -5,6 +5,9 @@
     and a vertical miss, around the DO-365 cylinder of 1,000 m by ``ZTHR``), with their ratio;
 (b) the NumPy closed loop with PNCAG (:func:`pncag.sim.encounter.simulate_encounter`, one encounter at a time)
     in a Python loop, on a subset;
+(d) on encounters of the bundled encounter model (manoeuvring intruders, ADS-B tracks), the engine on sampled
+    trajectories (:func:`pncag.sim.sampled.simulate_sampled`) against the NumPy loop with the same
+    ``reference`` and ``perceived`` (side by side), in encounters per second;
 (c) a straightforward per-encounter :func:`scipy.integrate.solve_ivp`
     simulation of the same model, as a user might write it: the law from
     :mod:`pncag.core` inside the right-hand side, the mode switched there,
@@ -78,6 +81,37 @@ def solve_ivp_encounter(enc: Encounter, safety_radius: float, nav_constant: floa
 ENGINE_REPEATS = 2
 
 
+def _sampled_benchmark(n: int, loop_n: int, seed: int) -> dict:
+    """(d): PNCAG on ``n`` encounters of cor_v1 seen through ADS-B, on the engine and (the first ``loop_n``)
+    on the NumPy loop; both fly 90 s at dt = 0.1 s."""
+    from .model.intruders import SampledTrajectories
+    from .model.surveillance import Surveillance, track
+    from .policies.base import AircraftLimits
+    from .scenarios.encounter_model import bundled_model, read_model
+    from .scenarios.model_encounters import build_encounters
+    from .sim.sampled import simulate_sampled
+
+    enc = build_encounters(read_model(bundled_model()), n, seed)
+    own, intr = SampledTrajectories(enc.own_p, enc.own_v), SampledTrajectories(enc.intruder_p, enc.intruder_v)
+    seen = track(intr, Surveillance.named("adsb"), 90.0, seed, enc.index, own)
+    sim = SimulationConfig(dt=0.1, t_max=90.0)
+    a_lim = 0.25 * 9.80665
+    kw = dict(safety_radius=1219.2, half_height=ZTHR)
+    t0 = time.perf_counter()
+    simulate_sampled(own, intr, seen, accel_limit=a_lim, simulation=sim, **kw)
+    engine_s = time.perf_counter() - t0
+    sub = enc.subset(np.arange(loop_n))
+    own_s, intr_s = SampledTrajectories(sub.own_p, sub.own_v), SampledTrajectories(sub.intruder_p, sub.intruder_v)
+    seen_s = type(seen)(seen.p[:loop_n], seen.v[:loop_n], seen.period, seen.latency)
+    t0 = time.perf_counter()
+    simulate(PNCAGPolicy(), sub.own_p[:, 0], sub.own_v[:, 0], sub.own_p[:, -1], intr_s, limits=AircraftLimits.none(a_lim),
+             simulation=sim, reference=own_s, perceived=seen_s, **kw)
+    loop_s = time.perf_counter() - t0
+    engine_rate, loop_rate = n / engine_s, loop_n / loop_s
+    return {"model_engine_encounters_per_s": engine_rate, "model_loop_encounters_per_s": loop_rate,
+            "speedup_model_vs_loop": engine_rate / loop_rate, "n_model_engine": n, "n_model_loop": loop_n}
+
+
 def _peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
@@ -94,7 +128,8 @@ def run_benchmark(
     Keys: ``engine_steps_per_s``, ``loop_steps_per_s``, ``solve_ivp_steps_per_s``,
     ``speedup_vs_solve_ivp``, ``speedup_vs_loop``; in 3-D ``engine_3d_steps_per_s``, ``engine_3d_vs_2d`` (the
     ratio of the two engines' rates in this run), ``loop_3d_steps_per_s``, ``speedup_3d_vs_loop`` and
-    ``engine_3d_los`` (protection volumes entered); ``peak_rss_mb``, plus the sizes,
+    ``engine_3d_los`` (protection volumes entered); on the encounter model ``model_engine_encounters_per_s``,
+    ``model_loop_encounters_per_s`` and ``speedup_model_vs_loop``; ``peak_rss_mb``, plus the sizes,
     the compile (or cache-load) time and the machine.
     """
     say = progress or (lambda msg: None)
@@ -149,6 +184,11 @@ def run_benchmark(
     ivp_s = time.perf_counter() - t0
     ivp_steps = int(res.steps[:ivp_subset].sum())
 
+    model_n = min(n, 20_000)
+    model_loop_n = max(2, min(500, model_n // 20))
+    say(f"encounter model: {model_n} encounters on the engine, {model_loop_n} on the NumPy loop ...")
+    sampled = _sampled_benchmark(model_n, model_loop_n, seed)
+
     engine_rate = engine_steps / engine_s
     engine3_rate = engine3_steps / engine3_s
     loop_rate = loop_steps / loop_s
@@ -164,6 +204,7 @@ def run_benchmark(
         "loop_3d_steps_per_s": loop3_rate,
         "speedup_3d_vs_loop": engine3_rate / loop3_rate,
         "engine_3d_los": int(res3.los.sum()),
+        **sampled,
         "peak_rss_mb": _peak_rss_mb(),
         "n_engine": n,
         "n_loop": loop_subset,

@@ -40,7 +40,7 @@ import pandas as pd
 from .core.errors import InputError
 from .core.guidance3d import inflated_margin
 from .metrics import DMOD, ZTHR
-from .model import SimulationConfig
+from .model import SimulationConfig, check_memory_need
 from .model.intruders import SampledTrajectories
 from .model.surveillance import SURVEILLANCE, Surveillance, track, track_uncertainty
 from .risk import event_ratio
@@ -188,6 +188,15 @@ def _fly(method, cfg, enc, own, intr, perceived, a_lim, sim, margin_k):
                     simulation=sim, reference=own, perceived=perceived, **common)
 
 
+def memory_estimate(cfg: CampaignConfig) -> int:
+    """Bytes a campaign holds at its peak: a chunk's trajectories, tracks and random streams (about 24
+    arrays of ``duration + 1`` samples of 3 doubles per encounter, and 64 doubles of stream), and the
+    per-encounter table (about 200 bytes a row)."""
+    per_encounter = 24 * (int(cfg.duration) + 1) * 3 * 8 + 64 * 8
+    rows = cfg.n * len(cfg.methods) * len(cfg.surveillance)
+    return int(min(cfg.chunk, cfg.n) * per_encounter + rows * 200)
+
+
 def run_campaign(cfg: CampaignConfig, progress=None) -> Campaign:
     """Fly the campaign (see the module docs). ``progress(runs_done, runs_total)`` is called after each
     method of each chunk, counting (encounter, method, surveillance) runs and the unequipped ones."""
@@ -196,6 +205,8 @@ def run_campaign(cfg: CampaignConfig, progress=None) -> Campaign:
     from .sim.sampled import simulate_sampled
 
     start_time = time.perf_counter()
+    check_memory_need("campaign", memory_estimate(cfg),
+                      "give a smaller --chunk, or fewer encounters, methods or surveillance kinds")
     model = read_model(cfg.model)
     survs = {kind: Surveillance.named(kind) for kind in cfg.surveillance}
     margins = {kind: robust_margin(s, cfg.safety_radius, cfg.half_height) for kind, s in survs.items()}

@@ -50,6 +50,7 @@ from .model import SimulationConfig
 from .sim.loop import simulate
 from .sim.result import SimulationResult
 from .model.intruders import ConstantVelocityIntruders
+from .model.surveillance import Surveillance, track
 
 __all__ = ["JSON_KEYS", "SET_NAMES", "Comparison", "run_comparison", "summarize_flight", "json_summary", "write_report"]
 
@@ -171,6 +172,7 @@ def run_comparison(
     time_unit: str | None = None,
     daa: str | Path | None = None,
     simulation: SimulationConfig | None = None,
+    surveillance: str = "perfect",
     progress: Callable[[str], None] | None = None,
 ) -> Comparison:
     """Fly every method on the three encounter sets (see the module docs).
@@ -181,7 +183,9 @@ def run_comparison(
     ``split_at_gaps``, ``max_gap_s`` and ``time_unit`` (of numeric timestamps) are passed to
     :func:`~pncag.scenarios.adsb.read_tracks`. ``daa`` is a NASA DAIDALUS file whose encounters form a
     further 3-D set (:func:`~pncag.scenarios.daidalus.daa_encounters`), around the 3-D set's cylinder.
-    ``progress`` receives one line per run.
+    ``surveillance`` (``perfect``, ``adsb`` or ``radar``, :mod:`pncag.model.surveillance`): what every
+    method sees of the intruders, in every set; the same tracked states for every method, drawn with the
+    seed. ``progress`` receives one line per run.
     """
     n = check_count("n", n)
     seed = check_seed("seed", seed)
@@ -192,6 +196,11 @@ def run_comparison(
     simulation = simulation or SimulationConfig()
     sets = _sets(n, seed, encounter_set, safety_radius, tracks, per_track, split_at_gaps, max_gap_s, progress,
                  time_unit, daa)
+    surv = Surveillance.named(surveillance)
+    seen = {}
+    for s in sets:  # the radar sits on the ownship's nominal path: straight at its initial velocity
+        own = ConstantVelocityIntruders(s.ownship_position, s.ownship_velocity)
+        seen[s.name] = track(s.intruders, surv, simulation.t_max, seed, np.arange(len(s.goal)), own)
     total = len(sets) * len(methods)
     results: dict = {s.name: {} for s in sets}
     rows, tables = [], []
@@ -212,7 +221,7 @@ def run_comparison(
             res = simulate(
                 policy, s.ownship_position, s.ownship_velocity, s.goal, s.intruders,
                 safety_radius=safety_radius, half_height=s.half_height, limits=limits, simulation=simulation,
-                record=list(range(len(s.goal))) if s.record else None,
+                record=list(range(len(s.goal))) if s.record else None, perceived=seen[s.name],
             )
             results[s.name][m] = res
             if progress is not None:
@@ -236,7 +245,7 @@ def run_comparison(
         "t_max_s": simulation.t_max, "tracks": str(tracks if tracks is not None else bundled_tracks_path().name),
         "per_track": int(per_track), "machine": machine_description(),
         "half_height_3d_m": HALF_HEIGHT_3D, "planar_only": sorted(planar),
-        "daa": None if daa is None else str(daa),
+        "daa": None if daa is None else str(daa), "surveillance": surv.kind,
     }
     return Comparison(results=results, summary=pd.DataFrame(rows), table=pd.concat(tables, ignore_index=True),
                       settings=settings, elapsed_s=time.perf_counter() - t_start,
@@ -391,6 +400,10 @@ def report_markdown(comparison: Comparison, figures: dict[str, str], command: st
         f"Command: `{command}`" if command else "",
         "",
         f"Machine: {st['machine']}. Wall time of the run: {comparison.elapsed_s:.1f} s.",
+        "",
+        f"Surveillance: {st['surveillance']}"
+        + ("" if st["surveillance"] == "perfect" else " (every method sees the same tracked states, "
+           "pncag.model.surveillance)") + ".",
         "",
         "Every method flies the same point-mass aircraft: |a| at most "
         f"{st['accel_limit_mps2']:.2f} m/s^2, commanded speeds within {st['speed_band'][0]:g}-{st['speed_band'][1]:g} "

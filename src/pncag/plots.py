@@ -397,6 +397,9 @@ def plot_campaign_separation(table, nmac_distance: float = 152.4):
     ax.set_xlabel("least horizontal separation [m]")
     ax.set_ylabel("fraction of the unequipped NMACs")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    if len(first):
+        ax.legend(fontsize=7)
+    else:
+        ax.text(0.5, 0.5, "no NMAC unequipped", transform=ax.transAxes, ha="center")
     fig.tight_layout()
     return fig, ax

@@ -467,6 +467,74 @@ BLUESKY_BENCH = [
     R("bluesky-bench minutes text", ["bluesky-bench", "--minutes", "2.5"], "--minutes: invalid int value: '2.5'"),
 ]
 
+def _model(replace_from: str, replace_to: str) -> str:
+    """The bundled cor_v1.txt with one piece of text replaced."""
+    from pncag.scenarios.encounter_model import bundled_model
+
+    text = bundled_model().read_text()
+    assert replace_from in text
+    return text.replace(replace_from, replace_to, 1)
+
+
+MODEL = "{d}/model.txt"
+ENC = ["encounters", "--n", "5", "--out", "{d}/e.parquet"]
+CAMP = ["campaign", "--n", "5", "--methods", "pncag"]
+
+ENCOUNTERS = [
+    R("encounters n zero", ["encounters", "--n", "0", "--out", "{d}/e.parquet"],
+      "--n: expected a number of encounters in [1, 10,000,000], found 0"),
+    R("encounters 1e12", ["encounters", "--n", "1000000000000", "--out", "{d}/e.parquet"],
+      "--n: expected a number of encounters in [1, 10,000,000]"),
+    R("encounters n text", ["encounters", "--n", "many", "--out", "{d}/e.parquet"], "--n: invalid int value: 'many'"),
+    R("encounters no n", ["encounters", "--out", "{d}/e.parquet"], "the following arguments are required: --n"),
+    R("encounters negative seed", [*ENC, "--seed", "-3"], "--seed: expected"),
+    R("encounters not parquet", ["encounters", "--n", "5", "--out", "{d}/e.csv"],
+      "--out: expected a file name ending .parquet, found {d}/e.csv"),
+    R("encounters out in a missing folder", ["encounters", "--n", "5", "--out", "{d}/nowhere/e.parquet"],
+      "--out: expected an existing folder for the file, found no folder {d}/nowhere"),
+    R("encounters missing model", [*ENC, "--model", "{d}/none.txt"],
+      "--model: expected an encounter model file, found no such file {d}/none.txt"),
+    R("encounters tca at the end", [*ENC, "--tca", "90"], "t_ca: expected a whole number of seconds in [1, duration - 1 = 89]"),
+    R("encounters duration one second", [*ENC, "--duration", "1"], "duration: expected a whole number of seconds in [2, 3600]"),
+    R("encounters unknown prior", [*ENC, "--prior", "flat"], "--prior: invalid choice: 'flat'"),
+    R("encounters model missing a section", [*ENC, "--model", MODEL], "section",
+      {"model.txt": _model("# r_initial", "# r_initiale")}),
+    R("encounters model with a cyclic graph", [*ENC, "--model", MODEL], "G_initial",
+      {"model.txt": _model("# G_initial\n0 0 0 0 1 1", "# G_initial\n0 1 0 0 1 1")}),
+    R("encounters model with negative counts", [*ENC, "--model", MODEL], "N_initial",
+      {"model.txt": _model("# N_initial\n", "# N_initial\n-5 ")}),
+    R("encounters model without hmd", [*ENC, "--model", MODEL], "found none named hmd",
+      {"model.txt": _model('"hmd"', '"miss"')}),
+]
+
+CAMPAIGN = [
+    R("campaign n zero", ["campaign", "--n", "0"], "--n: expected a whole number of encounters in [1, 1e8], found 0"),
+    R("campaign n above 1e8", ["campaign", "--n", "1000000000"], "--n: expected a whole number of encounters in [1, 1e8]"),
+    R("campaign no n", ["campaign"], "the following arguments are required: --n"),
+    R("campaign unknown surveillance", [*CAMP, "--surveillance", "lidar"],
+      "--surveillance: expected one of perfect, adsb, radar, found 'lidar'"),
+    R("campaign surveillance twice", [*CAMP, "--surveillance", "adsb,adsb"], "--surveillance: expected each of"),
+    R("campaign unknown method", ["campaign", "--n", "5", "--methods", "pncag,rvo"],
+      "--methods: expected names from pncag, pncag-optimal, pncag-margin, mvp, vo, orca, apf or module:Class, found 'rvo'"),
+    R("campaign no method", ["campaign", "--n", "5", "--methods", ","], "--methods: expected at least one method"),
+    R("campaign method twice", ["campaign", "--n", "5", "--methods", "vo,vo"], "--methods: expected each method once"),
+    R("campaign a module that is not there", ["campaign", "--n", "5", "--methods", "nosuch:Policy"],
+      "--methods: method: cannot load 'nosuch:Policy'"),
+    R("campaign chunk zero", [*CAMP, "--chunk", "0"], "--chunk: expected a whole number of encounters in [1, 100000]"),
+    R("campaign N at the bound", [*CAMP, "--N", "1"], "--N: expected a navigation constant N > 1"),
+    R("campaign K one", [*CAMP, "--K", "1"], "--K: expected a cost weight K in [0, 1)"),
+    R("campaign accel zero", [*CAMP, "--accel-limit", "0"], "--accel-limit: expected a number > 0, found 0"),
+    R("campaign accel nan", [*CAMP, "--accel-limit", "nan"], "--accel-limit: expected a finite number, found 'nan'"),
+    R("campaign negative seed", [*CAMP, "--seed", "-1"], "--seed: expected"),
+    R("campaign missing model", [*CAMP, "--model", "{d}/none.txt"],
+      "--model: expected an encounter model file, found no such file {d}/none.txt"),
+    R("campaign model missing a section", [*CAMP, "--model", MODEL], "section",
+      {"model.txt": _model("# r_initial", "# r_initiale")}),
+    R("campaign model with bad edges", [*CAMP, "--model", MODEL], "boundaries",
+      {"model.txt": _model("0 30 60 90", "0 90 60 30")}),
+    R("campaign out is a file", [*CAMP, "--out", "{d}/results.md"], "--out: expected a folder, found a file {d}/results.md"),
+]
+
 TOP = [
     R("pncag without a command", [], "the following arguments are required: COMMAND"),
     R("pncag unknown command", ["simulat"], "invalid choice: 'simulat'"),
@@ -476,6 +544,6 @@ TOP = [
 #: Every row, by command.
 BY_COMMAND = {
     "reproduce": REPRODUCE, "simulate": SIMULATE, "optimal-n": OPTIMAL_N, "batch": BATCH, "bench": BENCH,
-    "compare": COMPARE, "bluesky": BLUESKY, "bluesky-bench": BLUESKY_BENCH, "(none)": TOP,
+    "compare": COMPARE, "encounters": ENCOUNTERS, "campaign": CAMPAIGN, "bluesky": BLUESKY, "bluesky-bench": BLUESKY_BENCH, "(none)": TOP,
 }
 ROWS = [row for rows in BY_COMMAND.values() for row in rows]

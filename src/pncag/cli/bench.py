@@ -36,4 +36,9 @@ def run(args) -> None:
     print(f"| NumPy closed loop, 3-D, side by side | {r['n_loop']} | {r['loop_3d_steps_per_s']:.3g} | {r['speedup_3d_vs_loop']:.0f}x |")
     print(f"3-D engine / 2-D engine, this run: {r['engine_3d_vs_2d']:.2f}; protection volumes entered in 3-D: "
           f"{r['engine_3d_los']} of {r['n_engine']}")
+    print()
+    print("| encounter model (cor_v1, ADS-B tracks) | encounters | encounters/s | engine speed-up |\n|---|---|---|---|")
+    print(f"| engine on sampled trajectories | {r['n_model_engine']} | {r['model_engine_encounters_per_s']:.3g} | 1 |")
+    print(f"| NumPy closed loop, side by side | {r['n_model_loop']} | {r['model_loop_encounters_per_s']:.3g} | "
+          f"{r['speedup_model_vs_loop']:.0f}x |")
     print(f"peak RSS: {r['peak_rss_mb']:.0f} MB")

@@ -3,6 +3,8 @@ ratio, the LoWC ratio, induced NMACs and the effort. Writes DIR/results.parquet,
 
 from __future__ import annotations
 
+import sys
+import time
 from pathlib import Path
 
 from ..model.validate import check_seed
@@ -31,6 +33,8 @@ def add_arguments(p) -> None:
     p.add_argument("--N", type=finite, default=3.0, help="N of pncag and pncag-margin (default 3)")
     p.add_argument("--K", type=finite, default=0.75, help="K of pncag-optimal (default 0.75)")
     p.add_argument("--json", action="store_true", help="print a JSON list, one object per method and surveillance")
+    p.epilog = ("A run counts one encounter flown by one method with one surveillance, or unequipped. The progress "
+                "bar shows runs; without a terminal a line every 30 s.")
 
 
 def run(args) -> None:
@@ -64,8 +68,18 @@ def run(args) -> None:
     say(f"campaign: {cfg.n} encounters of {cfg.model}, methods {', '.join(cfg.methods)}, surveillance "
         f"{', '.join(cfg.surveillance)}")
     bar = ProgressBar("campaign", unit="run")
+    clock = {"start": time.perf_counter(), "said": time.perf_counter()}
+
+    def progress(done: int, total: int) -> None:
+        bar(done, total)
+        now = time.perf_counter()
+        if not sys.stderr.isatty() and (now - clock["said"] >= 30.0 or done == total):
+            clock["said"] = now
+            rate = done / max(now - clock["start"], 1e-9)
+            say(f"campaign: {done:,} of {total:,} runs ({rate:,.0f} runs/s)")
+
     try:
-        campaign = run_campaign(cfg, progress=bar)
+        campaign = run_campaign(cfg, progress=progress)
     except ImportError as exc:
         raise CliError(str(exc)) from None
     finally:

@@ -37,6 +37,9 @@ def add_arguments(p) -> None:
                    help="split the tracks at longer gaps instead of rejecting the file")
     p.add_argument("--daa", type=Path, metavar="FILE.daa",
                    help="a NASA DAIDALUS encounter file: its encounters form a further 3-D set")
+    p.add_argument("--surveillance", choices=("perfect", "adsb", "radar"), default="perfect",
+                   help="what every method sees of the intruders: the truth, or a tracker's estimates from ADS-B "
+                        "or an airborne radar (default perfect)")
     p.add_argument("--json", action="store_true", help="print a JSON list, one object per method")
 
 
@@ -69,7 +72,7 @@ def run(args) -> None:
             args.n, args.seed, methods, encounter_set=args.set, safety_radius=args.safety_radius, nav_constant=args.N,
             weight=args.K, limits=limits, tracks=args.tracks, per_track=args.per_track,
             split_at_gaps=args.split_at_gaps, max_gap_s=args.max_gap, time_unit=args.time_unit, daa=args.daa,
-            progress=say,
+            surveillance=args.surveillance, progress=say,
         )
     except ImportError as exc:
         raise CliError(str(exc)) from None

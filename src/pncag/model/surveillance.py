@@ -48,7 +48,7 @@ from filterpy.common import Q_discrete_white_noise
 from filterpy.kalman import KalmanFilter
 
 from ..core.errors import InputError
-from .intruders import SampledTrajectories, TrackedIntruders
+from .intruders import IntruderModel, TrackedIntruders
 
 __all__ = ["SURVEILLANCE", "Surveillance", "adsb_sigmas", "measurement_noise", "track", "track_uncertainty"]
 
@@ -150,22 +150,28 @@ def adsb_gains(s: Surveillance, reports: int) -> list[np.ndarray]:
     return gains
 
 
-def _reports(truth: SampledTrajectories, s: Surveillance, duration: float):
+def _reports(truth, s: Surveillance, duration: float):
+    """The true states at the report times, in 3-D (a planar model at z = 0)."""
     K = int(math.floor(duration / s.period + 1e-9)) + 1
     times = np.arange(K) * s.period
     states = [truth.state(t) for t in times]
-    return times, np.stack([p for p, _ in states], axis=1), np.stack([v for _, v in states], axis=1)
+    P, V = np.stack([p for p, _ in states], axis=1), np.stack([v for _, v in states], axis=1)
+    if P.shape[-1] == 2:
+        P, V = (np.concatenate([x, np.zeros(x.shape[:-1] + (1,))], axis=-1) for x in (P, V))
+    return times, P, V
 
 
-def track(truth: SampledTrajectories, s: Surveillance, duration: float, seed: int, indices,
-          ownship: SampledTrajectories | None = None) -> TrackedIntruders | None:
-    """The tracker's estimates of ``truth`` (3-D) over ``[0, duration]`` (see the module docs).
+def track(truth: IntruderModel, s: Surveillance, duration: float, seed: int, indices,
+          ownship: IntruderModel | None = None) -> TrackedIntruders | None:
+    """The tracker's estimates of ``truth`` (any intruder model, 2-D or 3-D) over ``[0, duration]`` (see
+    the module docs); a planar scene is tracked at zero altitude and its estimates are planar.
 
-    ``indices`` are the encounters' indices (their noise streams'); ``ownship`` (its nominal trajectory)
-    is the radar's position.
+    ``indices`` are the encounters' indices (their noise streams'); ``ownship`` (its nominal trajectory, as
+    an intruder model) is the radar's position.
     """
     if s.kind == "perfect":
         return None
+    planar = truth.state(0.0)[0].shape[-1] == 2
     times, P, V = _reports(truth, s, duration)
     M, K, _ = P.shape
     indices = np.asarray(indices, dtype=np.int64)
@@ -188,7 +194,7 @@ def track(truth: SampledTrajectories, s: Surveillance, duration: float, seed: in
     else:
         if ownship is None:
             raise InputError("radar: expected the ownship's trajectory (the radar's position), found none")
-        O = np.stack([ownship.state(t)[0] for t in times], axis=1)
+        O = _reports(ownship, s, duration)[1]
         rel = P - O
         rng_ = np.linalg.norm(rel, axis=2)
         az = np.arctan2(rel[..., 0], rel[..., 1])
@@ -228,9 +234,8 @@ def track(truth: SampledTrajectories, s: Surveillance, duration: float, seed: in
                 if seen[i, k]:  # out of range, the track coasts
                     kf.update(Zp[i, k], R=Rs[i, k])
                 X[i, k] = kf.x
-    est_p = X[..., [0, 2, 4]]
-    est_v = X[..., [1, 3, 5]]
-    return TrackedIntruders(est_p, est_v, s.period, s.latency)
+    axes = [0, 2] if planar else [0, 2, 4]
+    return TrackedIntruders(X[..., axes], X[..., [a + 1 for a in axes]], s.period, s.latency)
 
 
 def track_uncertainty(s: Surveillance, reports: int = 60) -> dict:

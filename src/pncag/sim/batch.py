@@ -481,4 +481,12 @@ def compile_engine() -> float:
                    weight=0.5, simulation=SimulationConfig(dt=0.5, t_max=5.0))
     simulate_batch([[0.0, 0.0, 0.0]], [[0.0, 100.0, 0.0]], [[0.0, 5000.0, 0.0]], [[-2000.0, 2500.0, 50.0]],
                    [[100.0, 0.0, -1.0]], half_height=100.0, simulation=SimulationConfig(dt=0.5, t_max=5.0))
+    from ..model.intruders import SampledTrajectories
+    from .sampled import simulate_sampled
+
+    t = np.arange(6.0)[None, :, None]
+    own = SampledTrajectories(np.array([0.0, 100.0, 0.0]) * t, np.tile([0.0, 100.0, 0.0], (1, 6, 1)))
+    intr = SampledTrajectories(np.array([-2000.0, 2500.0, 50.0]) + np.array([100.0, 0.0, -1.0]) * t,
+                               np.tile([100.0, 0.0, -1.0], (1, 6, 1)))
+    simulate_sampled(own, intr, half_height=100.0, simulation=SimulationConfig(dt=0.5, t_max=5.0))
     return time.perf_counter() - t0

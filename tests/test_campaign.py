@@ -1,0 +1,108 @@
+"""pncag campaign and pncag encounters (pncag.campaign, pncag.cli)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from pncag.campaign import JSON_KEYS, CampaignConfig, robust_margin, run_campaign, shortfalls, summarize_campaign
+from pncag.cli import main
+from pncag.core.guidance3d import CYLINDER_MARGIN
+from pncag.model.surveillance import Surveillance
+from pncag.scenarios.encounter_model import bundled_model
+
+pytestmark = pytest.mark.engine
+
+
+@pytest.fixture(scope="module")
+def campaign():
+    cfg = CampaignConfig(model=str(bundled_model()), n=160, seed=4, methods=("pncag", "pncag-margin", "mvp"),
+                         surveillance=("perfect", "adsb"), chunk=70)
+    calls = []
+    c = run_campaign(cfg, progress=lambda done, total: calls.append((done, total)))
+    return c, calls
+
+
+def test_every_method_flies_the_same_encounters(campaign):
+    c, calls = campaign
+    t = c.table
+    assert len(t) == 160 * 3 * 2
+    by = t.groupby(["method", "surveillance"])
+    assert by.size().eq(160).all()
+    # the unequipped flags are the same rows for every method and surveillance
+    ref = t[(t.method == "pncag") & (t.surveillance == "perfect")].set_index("encounter")
+    for (_, _), g in by:
+        g = g.set_index("encounter")
+        pd.testing.assert_series_equal(g["nmac_unequipped"], ref["nmac_unequipped"])
+        pd.testing.assert_series_equal(g["lowc_unequipped"], ref["lowc_unequipped"])
+    # progress counted every run, in order, to the total
+    assert calls[-1][0] == calls[-1][1] == 160 * (3 * 2 + 1)
+    assert all(a[0] < b[0] for a, b in zip(calls, calls[1:]))
+
+
+def test_the_summary_has_the_json_keys_and_consistent_counts(campaign):
+    c, _ = campaign
+    summary = summarize_campaign(c.table)
+    assert len(summary) == 6
+    for r in summary:
+        assert set(JSON_KEYS) <= set(r)
+        g = c.table[(c.table.method == r["method"]) & (c.table.surveillance == r["surveillance"])]
+        assert r["nmac_equipped"] == int(g["nmac"].sum())
+        assert r["induced_nmac"] == int((g["nmac"] & ~g["nmac_unequipped"]).sum())
+        assert r["effort_mean"] == pytest.approx(g["effort_mps"].mean())
+        if r["nmac_unequipped"]:
+            assert r["risk_ratio"] == pytest.approx(r["nmac_equipped"] / r["nmac_unequipped"])
+        lo, hi = r["lowc_ratio_ci95"]
+        assert lo <= r["lowc_ratio"] <= hi
+    assert any(r["effort_mean"] > 0 for r in summary)
+
+
+def test_the_robust_margin_grows_with_the_uncertainty():
+    k0, dh0, dv0 = robust_margin(Surveillance.named("perfect"), 1219.2, 137.16)
+    k1, dh1, dv1 = robust_margin(Surveillance.named("adsb"), 1219.2, 137.16)
+    k2, _, _ = robust_margin(Surveillance.named("radar"), 1219.2, 137.16)
+    assert CYLINDER_MARGIN < k0 < k1 < k2
+    assert 0 < dh0 < dh1 and 0 < dv0 < dv1
+
+
+def test_the_report_says_where_another_method_does_better():
+    rows = [dict(method="pncag", surveillance="adsb", risk_ratio=0.1, lowc_ratio=0.7, induced_nmac=2, effort_mean=40.0),
+            dict(method="mvp", surveillance="adsb", risk_ratio=0.2, lowc_ratio=0.5, induced_nmac=0, effort_mean=30.0)]
+    text = " ".join(shortfalls(rows))
+    assert "mvp beats pncag on the LoWC ratio" in text and "mvp induces fewer NMACs" in text
+    assert "mvp spends less effort" in text and "on the risk ratio" not in text
+
+
+def test_the_command_writes_the_table_the_report_and_the_json(tmp_path, capsys):
+    out = tmp_path / "camp"
+    code = main(["campaign", "--n", "60", "--seed", "2", "--methods", "pncag,vo", "--surveillance", "adsb",
+                 "--out", str(out), "--json"])
+    assert code == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [r["method"] for r in rows] == ["pncag", "vo"]
+    assert all(list(r) == list(JSON_KEYS) for r in rows)
+    table = pd.read_parquet(out / "results.parquet")
+    assert len(table) == 120 and set(table.surveillance) == {"adsb"}
+    report = (out / "report.md").read_text()
+    assert "| pncag | adsb |" in report and "## Where PNCAG falls short" in report
+    for name in ("ratios.png", "effort.png", "separation_nmac.png", "summary.json"):
+        assert (out / name).stat().st_size > 0
+    # a later failing run leaves these files as they were
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    bad = tmp_path / "bad.txt"
+    bad.write_text(bundled_model().read_text().replace("# r_initial", "# r_initiale", 1))
+    assert main(["campaign", "--n", "10", "--model", str(bad), "--out", str(out)]) == 2
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+
+
+def test_pncag_encounters_writes_the_file(tmp_path, capsys):
+    path = tmp_path / "e.parquet"
+    assert main(["encounters", "--n", "25", "--seed", "3", "--out", str(path), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["encounters"] == 25 and summary["file"] == str(path)
+    t = pd.read_parquet(path)
+    assert len(t) == 25 and len(t["own_x"].iloc[0]) == 91
+    assert np.all(t["hmd_m"] >= 0)
