@@ -106,3 +106,17 @@ def test_pncag_encounters_writes_the_file(tmp_path, capsys):
     t = pd.read_parquet(path)
     assert len(t) == 25 and len(t["own_x"].iloc[0]) == 91
     assert np.all(t["hmd_m"] >= 0)
+
+
+def test_weights_in_the_table_weight_the_ratios(campaign):
+    c, _ = campaign
+    t = c.table.copy()
+    plain = {(r["method"], r["surveillance"]): r for r in summarize_campaign(t)}
+    t["weight"] = np.where(t["hmd_m"] < 1000.0, 3.0, 1.0)
+    weighted = summarize_campaign(t)
+    for r in weighted:
+        g = t[(t.method == r["method"]) & (t.surveillance == r["surveillance"])]
+        if r["lowc_unequipped"]:
+            want = (g["weight"] * g["lowc"]).sum() / (g["weight"] * g["lowc_unequipped"]).sum()
+            assert r["lowc_ratio"] == pytest.approx(want)
+        assert r["nmac_equipped"] == plain[(r["method"], r["surveillance"])]["nmac_equipped"]

@@ -232,7 +232,8 @@ def run_campaign(cfg: CampaignConfig, progress=None) -> Campaign:
         if progress is not None:
             progress(done, total)
         base = pd.DataFrame({
-            "encounter": enc.index, "hmd_m": enc.hmd, "vmd_m": enc.vmd, "tca_is_global": enc.tca_is_global,
+            "encounter": enc.index, "weight": 1.0, "hmd_m": enc.hmd, "vmd_m": enc.vmd,
+            "tca_is_global": enc.tca_is_global,
             "nmac_unequipped": un.nmac, "lowc_unequipped": un.well_clear_violation, "los_unequipped": un.los,
             "min_h_unequipped_m": un.min_horizontal_separation,
         })
@@ -271,11 +272,14 @@ def run_campaign(cfg: CampaignConfig, progress=None) -> Campaign:
 
 def summarize_campaign(table: pd.DataFrame, seed: int = 0) -> list[dict]:
     """One record per method (and surveillance): the counts, the ratios with their 95 % intervals, induced
-    NMACs, the effort and the delay. The keys of :data:`JSON_KEYS` first."""
+    NMACs, the effort and the delay. The keys of :data:`JSON_KEYS` first. A ``weight`` column weights the
+    ratios (the model's samples all weigh 1; a table re-weighted by the user keeps its weights, and its
+    intervals become a paired bootstrap's, :mod:`pncag.risk`); the counts are unweighted."""
     out = []
     for (method, surveillance), g in table.groupby(["method", "surveillance"], sort=False):
-        rr = event_ratio(g["nmac"].to_numpy(), g["nmac_unequipped"].to_numpy(), seed=seed)
-        lr = event_ratio(g["lowc"].to_numpy(), g["lowc_unequipped"].to_numpy(), seed=seed)
+        w = g["weight"].to_numpy() if "weight" in g else None
+        rr = event_ratio(g["nmac"].to_numpy(), g["nmac_unequipped"].to_numpy(), weights=w, seed=seed)
+        lr = event_ratio(g["lowc"].to_numpy(), g["lowc_unequipped"].to_numpy(), weights=w, seed=seed)
         rec = {"method": method, "surveillance": surveillance, "encounters": int(len(g)),
                "nmac_unequipped": int(g["nmac_unequipped"].sum()), "nmac_equipped": int(g["nmac"].sum()),
                **rr.as_dict("risk_ratio"), **lr.as_dict("lowc_ratio"), "induced_nmac": int(rr.induced),

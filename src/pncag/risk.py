@@ -81,16 +81,24 @@ def ratio_interval(equipped, unequipped, weights=None, seed: int = 0) -> tuple[t
         lo_e, hi_e = clopper_pearson(ke, n, 0.975)
         lo_u, hi_u = clopper_pearson(ku, n, 0.975)
         return (lo_e / hi_u, hi_e / lo_u if lo_u > 0 else math.inf), "Clopper-Pearson 97.5 % each (Bonferroni)"
+    import warnings
+
     from scipy.stats import bootstrap
 
     w = np.asarray(weights, dtype=float)
+    if not np.sum(w * u) > 0:
+        return (math.nan, math.nan), "none: no event unequipped"
+    if not np.sum(w * e) > 0:
+        return (0.0, 0.0), "paired bootstrap, percentile (collapsed: no event equipped)"
 
     def stat(ee, uu, ww, axis=-1):
         den = np.sum(ww * uu, axis=axis)
         return np.sum(ww * ee, axis=axis) / np.where(den > 0, den, np.nan)
 
-    res = bootstrap((e.astype(float), u.astype(float), w), stat, paired=True, vectorized=True, n_resamples=9999,
-                    method="percentile", random_state=np.random.default_rng(seed), batch=200)
+    with warnings.catch_warnings():  # scipy warns of degenerate resamples; the interval says for itself
+        warnings.simplefilter("ignore", RuntimeWarning)
+        res = bootstrap((e.astype(float), u.astype(float), w), stat, paired=True, vectorized=True,
+                        n_resamples=9999, method="percentile", random_state=np.random.default_rng(seed), batch=200)
     return (float(res.confidence_interval.low), float(res.confidence_interval.high)), "paired bootstrap, percentile"
 
 

@@ -125,3 +125,52 @@ def test_the_parquet_file_holds_the_encounters_written_in_chunks(model, tmp_path
     np.testing.assert_array_equal(back.intruder_p, direct.intruder_p)
     np.testing.assert_array_equal(back.hmd, direct.hmd)
     assert summary["nmac_at_tca"] == int(np.sum((direct.hmd < 152.4) & (direct.vmd < 30.48)))
+
+
+def _write_model(path, rng):
+    """A small model of the same format but not cor_v1: other variables' order, other bins, one parent."""
+    names = ["hmd", r"\beta", "vmd", "v_2", "v_1", r"\dot v_1", r"\dot v_2", r"\dot h_1", r"\dot h_2",
+             r"\dot \psi_1", r"\dot \psi_2"]
+    edges = {"hmd": [0, 0.1, 0.5, 1], r"\beta": [0, 90, 180, 270, 360], "vmd": [0, 200, 1000],
+             "v_1": [80, 150, 250], "v_2": [80, 150, 250], r"\dot v_1": [-1, 0, 1], r"\dot v_2": [-1, 0, 1],
+             r"\dot h_1": [-1000, -100, 100, 1000], r"\dot h_2": [-1000, -100, 100, 1000],
+             r"\dot \psi_1": [-2, -0.2, 0.2, 2], r"\dot \psi_2": [-2, -0.2, 0.2, 2]}
+    r = [len(edges[x]) - 1 for x in names]
+    n = len(names)
+    G = np.zeros((n, n), int)
+    G[1, 0] = 1  # beta is hmd's parent
+    tables = []
+    for j in range(n):
+        q = int(np.prod([r[i] for i in range(n) if G[i, j]])) if G[:, j].any() else 1
+        tables.append(rng.integers(1, 50, r[j] * q))
+    dyn = [7, 8, 9, 10]
+    labels_t = [x + "(t)" if i in dyn else x for i, x in enumerate(names)] + [names[i] + "(t+1)" for i in dyn]
+    m = len(labels_t)
+    Gt = np.zeros((m, m), int)
+    for k, i in enumerate(dyn):
+        Gt[i, n + k] = 1
+    rt = r + [r[i] for i in dyn]
+    Nt = [rng.integers(1, 50, rt[n + k] * r[i]) for k, i in enumerate(dyn)]
+    quote = ", ".join(f'"{x}"' for x in names)
+    lines = ["# labels_initial", quote, "# G_initial", *(" ".join(map(str, row)) for row in G),
+             "# r_initial", " ".join(map(str, r)), "# N_initial", " ".join(str(x) for t in tables for x in t),
+             "# labels_transition", ", ".join(f'"{x}"' for x in labels_t), "# G_transition",
+             *(" ".join(map(str, row)) for row in Gt), "# r_transition", " ".join(map(str, rt)),
+             "# N_transition", " ".join(str(x) for t in Nt for x in t), "# boundaries",
+             *(" ".join(map(str, edges[x])) for x in names), "# resample_rates",
+             " ".join("0.1" if i in dyn else "0" for i in range(n))]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def test_any_model_of_the_format_gives_encounters(tmp_path):
+    path = tmp_path / "small.txt"
+    _write_model(path, np.random.default_rng(7))
+    m = read_model(path)
+    enc = build_encounters(m, 300, 2)
+    k = int(enc.t_ca)
+    d = enc.intruder_p[:, k] - enc.own_p[:, k]
+    np.testing.assert_allclose(np.hypot(d[:, 0], d[:, 1]), enc.hmd, rtol=1e-9, atol=1e-6)
+    np.testing.assert_allclose(np.abs(d[:, 2]), enc.vmd, rtol=1e-9, atol=1e-6)
+    assert enc.hmd.max() <= 1852.0 + 1e-9 and enc.vmd.max() <= 1000 * 0.3048 + 1e-9
+    # without an altitude layer the ownship is at zero altitude at t_ca
+    np.testing.assert_allclose(enc.own_p[:, k, 2], 0.0, atol=1e-9)
