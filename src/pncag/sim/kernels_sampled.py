@@ -70,16 +70,20 @@ def hermite(P, V, i, t, step, within):
     xk = (within - 0.0) / h
     k = int(min(max(math.floor(xk + 1e-9), 0), K - 2))
     s = x - k
-    out = np.empty(9)
-    for d in range(3):
-        p0, p1 = P[i, k, d], P[i, k + 1, d]
-        m0, m1 = h * V[i, k, d], h * V[i, k + 1, d]
-        c2 = 3.0 * (p1 - p0) - 2.0 * m0 - m1
-        c3 = 2.0 * (p0 - p1) + m0 + m1
-        out[d] = p0 + s * (m0 + s * (c2 + s * c3))
-        out[3 + d] = (m0 + s * (2.0 * c2 + 3.0 * s * c3)) / h
-        out[6 + d] = (2.0 * c2 + 6.0 * s * c3) / (h * h)
-    return out[0], out[1], out[2], out[3], out[4], out[5], out[6], out[7], out[8]
+    px, vx, ax = _cubic(P[i, k, 0], P[i, k + 1, 0], V[i, k, 0], V[i, k + 1, 0], s, h)
+    py, vy, ay = _cubic(P[i, k, 1], P[i, k + 1, 1], V[i, k, 1], V[i, k + 1, 1], s, h)
+    pz, vz, az = _cubic(P[i, k, 2], P[i, k + 1, 2], V[i, k, 2], V[i, k + 1, 2], s, h)
+    return px, py, pz, vx, vy, vz, ax, ay, az
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _cubic(p0, p1, v0, v1, s, h):
+    """One axis of the Hermite piece at fraction ``s``: position, velocity, acceleration."""
+    m0, m1 = h * v0, h * v1
+    c2 = 3.0 * (p1 - p0) - 2.0 * m0 - m1
+    c3 = 2.0 * (p0 - p1) + m0 + m1
+    return (p0 + s * (m0 + s * (c2 + s * c3)), (m0 + s * (2.0 * c2 + 3.0 * s * c3)) / h,
+            (2.0 * c2 + 6.0 * s * c3) / (h * h))
 
 
 @njit(cache=True, error_model="numpy")
