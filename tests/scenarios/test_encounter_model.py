@@ -65,7 +65,9 @@ def test_a_root_variables_sampled_marginal_matches_its_counts(model):
     s = sample_initial(model, 100_000, np.random.default_rng(13))
     observed = np.bincount(s.bins[:, i], minlength=net.r[i])
     expected = net.N[i][:, 0] / net.N[i].sum() * len(s.bins)
-    assert stats.chisquare(observed, expected).pvalue > ALPHA
+    test = stats.chisquare(observed, expected)
+    print(f"L: chi2 = {test.statistic:.2f}, {len(observed) - 1} dof, p = {test.pvalue:.3f}")
+    assert test.pvalue > ALPHA
 
 
 def test_every_conditional_table_matches_its_counts(model):
@@ -92,6 +94,7 @@ def test_every_conditional_table_matches_its_counts(model):
             dof += one[1]
             tables += 1
     assert tables > 100
+    print(f"initial tables: chi2 = {statistic:.1f}, {dof} dof, {tables} tables, p = {stats.chi2.sf(statistic, dof):.3f}")
     assert stats.chi2.sf(statistic, dof) > ALPHA, (statistic, dof)
 
 
@@ -194,4 +197,5 @@ def test_the_dynamic_networks_transitions_match_its_counts(model):
             dof += one[1]
             tables += 1
     assert tables > 20
+    print(f"dynamic tables: chi2 = {statistic:.1f}, {dof} dof, {tables} tables, p = {stats.chi2.sf(statistic, dof):.3f}")
     assert stats.chi2.sf(statistic, dof) > ALPHA, (statistic, dof, tables)

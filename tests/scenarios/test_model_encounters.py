@@ -88,7 +88,10 @@ def test_the_resample_rates_are_the_files(model):
         changed = vals[:, 1:, j] != vals[:, :-1, j]
         k, trials = int(changed[same_bin].sum()), int(same_bin.sum())
         rate = float(model.resample_rates[i])
-        assert stats.binomtest(k, trials, rate).pvalue > ALPHA, (model.initial.labels[i], k / trials, rate)
+        p = stats.binomtest(k, trials, rate).pvalue
+        print(f"{model.initial.labels[i]}: {k} redraws in {trials} seconds in one bin, {k / trials:.4f} against "
+              f"{rate:.4f}, p = {p:.3f}")
+        assert p > ALPHA, (model.initial.labels[i], k / trials, rate)
         # a change of bin always draws a new value inside the new bin
         edges = model.boundaries[i]
         b = dyn.bins[:, :, j]
