@@ -157,3 +157,28 @@ def test_pncag3d_resolves_vertically_where_that_is_the_better_way_and_horizontal
     assert flat.min_separation_m > 9000.0 and flat.max_altitude_change_m == 0.0
     level = run_scenario(scenario_path("case_II"), "PNCAG3D")
     assert level.los == 0 and level.max_altitude_change_m == 0.0 and level.min_separation_m >= 1000.0
+
+
+PAIR = "00:00:00.00>CRE AC1 A320 52 4 90 FL200 250\n00:00:00.00>CRE AC2 A320 52 4.5 270 FL200 250\n"
+
+
+@pytest.mark.parametrize("line, reso, fragment", [
+    ("00:00:00.00>RESO PNCAG\n", "MVP", "line 3: RESO PNCAG: the scenario sets its own resolution method, which "
+                                        "would override --reso MVP"),
+    ("00:00:00.00>RESO,OFF\n", "PNCAG", "line 3: RESO OFF: the scenario sets its own resolution method"),
+    ("00:00:00.00>ASAS OFF\n", "MVP", "line 3: ASAS OFF: the scenario turns conflict detection off"),
+])
+def test_a_resolution_line_of_the_scenario_does_not_override_the_flag(tmp_path, capsys, line, reso, fragment):
+    scn = tmp_path / "own_reso.scn"
+    scn.write_text(PAIR + line + "00:05:00.00>QUIT\n")
+    assert main(["bluesky", str(scn), "--reso", reso, "--json"]) == 2
+    out, err = capsys.readouterr()
+    assert f"{scn}: {fragment}" in err and "Traceback" not in err and out == ""
+
+
+def test_a_resolution_line_that_agrees_with_the_flag_is_flown(tmp_path, capsys):
+    scn = tmp_path / "same_reso.scn"
+    scn.write_text(PAIR + "00:00:00.00>RESO MVP\n00:05:00.00>QUIT\n")
+    assert main(["bluesky", str(scn), "--reso", "MVP", "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert r["reso"] == "MVP"

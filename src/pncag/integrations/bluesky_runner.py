@@ -34,7 +34,7 @@ from ..core.errors import InputError
 from ..model.validate import check_count, check_memory_need
 
 __all__ = ["BlueSkyCommandError", "MAX_BENCH_AIRCRAFT", "MAX_BENCH_MINUTES", "RunResult", "check_benchmark_sizes",
-           "run_scenario", "resolve_benchmark", "METHODS"]
+           "run_scenario", "resolve_benchmark", "check_resolution_lines", "METHODS"]
 
 METHODS = ("PNCAG", "PNCAG3D", "MVP", "OFF")
 #: Largest traffic of :func:`resolve_benchmark`. BlueSky's conflict detection compares every pair of aircraft
@@ -278,6 +278,27 @@ def check_scenario_text(path: Path) -> str:
     return text
 
 
+def check_resolution_lines(path: Path, text: str, reso: str) -> None:
+    """Refuse a scenario whose own ``RESO`` (or ``ASAS OFF``) would override the method asked for.
+
+    BlueSky runs the scenario's commands after the runner's, so a ``RESO PNCAG`` line in a scenario run with
+    ``--reso MVP`` would fly PNCAG and report it as MVP. A ``RESO`` line naming the method asked for (or
+    ``ASAS ON``) is accepted; any other is an InputError naming its line.
+    """
+    for number, command in _scenario_commands(path, text):
+        words = command.replace(",", " ").split()
+        if not words:
+            continue
+        head = words[0].upper()
+        arg = words[1].upper() if len(words) > 1 else ""
+        if head == "RESO" and arg and arg != reso:
+            raise InputError(f"{path}: line {number}: RESO {words[1]}: the scenario sets its own resolution method, "
+                             f"which would override --reso {reso} (expected RESO {reso} or no RESO line)")
+        if head == "ASAS" and arg == "OFF" and reso != "OFF":
+            raise InputError(f"{path}: line {number}: ASAS OFF: the scenario turns conflict detection off, which "
+                             f"would override --reso {reso} (expected --reso OFF, or no ASAS OFF line)")
+
+
 def run_scenario(path: str | Path, reso: str = "PNCAG", duration: float | None = None,
                  track_separation: bool = True) -> RunResult:
     """Run one scenario file headless (see the module docs).
@@ -300,6 +321,7 @@ def run_scenario(path: str | Path, reso: str = "PNCAG", duration: float | None =
     if duration is not None and not (math.isfinite(duration) and duration > 0):
         raise InputError(f"--duration: expected a time > 0 s, found {duration!r}")
     text = check_scenario_text(path)
+    check_resolution_lines(path, text, reso)
     if duration is None and "QUIT" not in text.upper():
         raise InputError(f"{path}: expected a QUIT in the scenario or a --duration, found neither")
     # BlueSky prints its progress to standard output; keep that free for the caller's results
