@@ -452,6 +452,10 @@ BLUESKY = [
     B("no time stamp", scn(AC1, AC2, "HDG AC1 90 and more", QUIT), "line 3: expected a time stamp and a command"),
     B("a short line", scn(AC1, AC2, "0:0:0>HDG", QUIT), "line 3: expected a line of at least 10 characters, found '0:0:0>HDG'"),
     B("unknown command", scn(AC1, AC2, "00:00:01.00>FROBNICATE AC1", QUIT), "BlueSky rejected a command: Unknown command: FROBNICATE"),
+    B("its own RESO against the flag", scn(AC1, AC2, "00:00:00.00>RESO MVP", QUIT),
+      "line 3: RESO MVP: the scenario sets its own resolution method, which would override --reso PNCAG"),
+    B("ASAS OFF against the flag", scn(AC1, AC2, "00:00:00.00>ASAS OFF", QUIT),
+      "line 3: ASAS OFF: the scenario turns conflict detection off, which would override --reso PNCAG"),
 ]
 
 BLUESKY_BENCH = [
