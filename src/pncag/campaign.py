@@ -25,6 +25,7 @@ The methods (:data:`CAMPAIGN_METHODS`):
 * ``pncag``: PNCAG at N = 3;
 * ``pncag-optimal``: N from the paper's (33)-(34) at the weight K (0.75);
 * ``pncag-margin``: PNCAG at N = 3 with the robust margin (:func:`robust_margin`);
+* ``pncag-horizontal``: PNCAG at N = 3 resolving in the horizontal plane only (``avoidance_plane``);
 * ``mvp``, ``vo``, ``orca``, ``apf``, and any ``module:Class`` policy, on the loop.
 """
 
@@ -49,9 +50,9 @@ __all__ = ["CAMPAIGN_METHODS", "DEFAULT_METHODS", "JSON_KEYS", "Campaign", "Camp
            "run_campaign", "shortfalls", "summarize_campaign", "summary_table", "write_campaign"]
 
 G0 = 9.80665
-CAMPAIGN_METHODS = ("pncag", "pncag-optimal", "pncag-margin", "mvp", "vo", "orca", "apf")
+CAMPAIGN_METHODS = ("pncag", "pncag-optimal", "pncag-margin", "pncag-horizontal", "mvp", "vo", "orca", "apf")
 DEFAULT_METHODS = ("pncag", "pncag-optimal", "pncag-margin", "mvp", "vo")
-ENGINE_METHODS = ("pncag", "pncag-optimal", "pncag-margin")
+ENGINE_METHODS = ("pncag", "pncag-optimal", "pncag-margin", "pncag-horizontal")
 #: the keys of each method's object in ``pncag campaign --json``
 JSON_KEYS = ("method", "surveillance", "encounters", "nmac_unequipped", "nmac_equipped", "risk_ratio",
              "risk_ratio_ci95", "lowc_ratio", "lowc_ratio_ci95", "induced_nmac", "effort_mean")
@@ -178,6 +179,8 @@ def _fly(method, cfg, enc, own, intr, perceived, a_lim, sim, margin_k):
         kw = dict(nav_constant=cfg.nav_constant) if method != "pncag-optimal" else dict(weight=cfg.weight)
         if method == "pncag-margin":
             kw["margin"] = margin_k
+        if method == "pncag-horizontal":
+            kw["avoidance_plane"] = "horizontal"
         return simulate_sampled(own, intr, perceived, accel_limit=a_lim, simulation=sim, **common, **kw)
     from .policies import make_policy
     from .policies.base import AircraftLimits

@@ -519,7 +519,8 @@ CAMPAIGN = [
       "--surveillance: expected one of perfect, adsb, radar, found 'lidar'"),
     R("campaign surveillance twice", [*CAMP, "--surveillance", "adsb,adsb"], "--surveillance: expected each of"),
     R("campaign unknown method", ["campaign", "--n", "5", "--methods", "pncag,rvo"],
-      "--methods: expected names from pncag, pncag-optimal, pncag-margin, mvp, vo, orca, apf or module:Class, found 'rvo'"),
+      "--methods: expected names from pncag, pncag-optimal, pncag-margin, pncag-horizontal, mvp, vo, orca, apf or "
+      "module:Class, found 'rvo'"),
     R("campaign no method", ["campaign", "--n", "5", "--methods", ","], "--methods: expected at least one method"),
     R("campaign method twice", ["campaign", "--n", "5", "--methods", "vo,vo"], "--methods: expected each method once"),
     R("campaign a module that is not there", ["campaign", "--n", "5", "--methods", "nosuch:Policy"],

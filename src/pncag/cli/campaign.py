@@ -23,7 +23,8 @@ def add_arguments(p) -> None:
     p.add_argument("--n", type=int, required=True, help="encounters")
     p.add_argument("--seed", type=int, default=0, help="seed; encounter i draws from (seed, i) alone (default 0)")
     p.add_argument("--methods", default=",".join(DEFAULT_METHODS), metavar="A,B,...",
-                   help=f"comma-separated methods (default {','.join(DEFAULT_METHODS)}; also orca, apf, module:Class)")
+                   help=f"comma-separated methods (default {','.join(DEFAULT_METHODS)}; also pncag-horizontal, orca, apf, "
+                        "module:Class)")
     p.add_argument("--surveillance", default="perfect", metavar="KIND[,KIND]",
                    help="perfect, adsb or radar, or several comma-separated on the same encounters (default perfect)")
     p.add_argument("--out", type=Path, default=Path("out/campaign"), metavar="DIR", help="output folder (default out/campaign)")
