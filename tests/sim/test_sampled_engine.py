@@ -144,3 +144,28 @@ def test_a_batch_equals_its_rows_and_a_translation_changes_nothing(encounters, s
     np.testing.assert_allclose(moved.min_separation, whole.min_separation[rows], rtol=1e-6, atol=1e-3)
     np.testing.assert_allclose(moved.accel_integral, whole.accel_integral[rows], rtol=1e-6, atol=1e-6)
     np.testing.assert_allclose(moved.final_position - c, whole.final_position[rows], rtol=1e-9, atol=1e-4)
+
+
+@settings(max_examples=6, deadline=None)
+@given(angle=st.floats(-math.pi, math.pi), mirror=st.booleans(),
+       rows=st.lists(st.integers(0, 49), min_size=1, max_size=6, unique=True))
+def test_a_rotation_about_the_vertical_or_a_mirror_changes_nothing(encounters, angle, mirror, rows):
+    """The law is frame-free: turning every trajectory about the vertical axis, or mirroring it in a
+    vertical plane, turns the run with it (away from the exact ties, which the right-turn rule breaks)."""
+    e = encounters.subset(rows)
+    c, s = math.cos(angle), math.sin(angle)
+    T = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    if mirror:
+        T = T @ np.diag([-1.0, 1.0, 1.0])
+
+    def fly(P1, V1, P2, V2):
+        return simulate_sampled(SampledTrajectories(P1, V1), SampledTrajectories(P2, V2), None, accel_limit=3.0,
+                                simulation=SIM, half_height=137.16)
+
+    base = fly(e.own_p, e.own_v, e.intruder_p, e.intruder_v)
+    moved = fly(e.own_p @ T.T, e.own_v @ T.T, e.intruder_p @ T.T, e.intruder_v @ T.T)
+    np.testing.assert_array_equal(moved.avoidance_entries, base.avoidance_entries)
+    np.testing.assert_array_equal(moved.nmac, base.nmac)
+    np.testing.assert_allclose(moved.min_separation, base.min_separation, rtol=1e-6, atol=1e-3)
+    np.testing.assert_allclose(moved.accel_integral, base.accel_integral, rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(moved.final_position, base.final_position @ T.T, rtol=1e-9, atol=1e-3)
