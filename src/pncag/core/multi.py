@@ -1,0 +1,129 @@
+"""PNCAG against several intruders at once, in the plane: which cone to steer around, and on which side.
+
+The paper's law avoids one obstacle: it steers the relative velocity ``v_rel = v - v_T`` onto the nearer
+tangent of the obstacle's cone (the collision avoidance vector). With ``K`` intruders, each has its own
+cone, in its own relative velocity. In the ownship's velocity space the cone of intruder ``k`` is the
+velocity obstacle ``VO_k = {v : v - v_Tk in cone_k}``, and the ownship is clear of every intruder where
+its velocity lies outside all of them.
+
+The choice made here (:func:`choose_avoidance`):
+
+1. **The most urgent intruder** ``j`` is, among those whose cone holds the relative velocity, the one the
+   ownship would reach first: the smallest time to its protection circle on the straight paths
+   (:func:`time_to_circle`), the range breaking a tie.
+2. **Its two tangents** give two target velocities of the ownship. PNCAG's command is normal to
+   ``v_rel``, so it turns ``v_rel`` at constant length: the target on side ``s`` is
+   ``v_s = v_Tj + |v - v_Tj| u_s``, ``u_s`` the unit tangent direction (:func:`avoidance_direction`).
+3. **A side clear of every other cone** is taken: ``v_s - v_Tk`` outside ``cone_k`` for every ``k != j``
+   (:func:`penetration`: how far inside, as a miss-distance deficit). Where both sides are clear, the
+   nearer one, as with one intruder (:func:`avoidance_side`); where one is, that one.
+4. **The fallback**, where neither side clears every cone: the side whose deepest penetration of the other
+   cones is smaller (the nearer side on a tie), and the choice is flagged so that it can be counted.
+
+With one intruder this is the planar law's choice exactly: the most urgent is that intruder and the
+nearer side is clear of the empty set of other cones. Pure, batched functions in SI units.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from .geometry import avoidance_direction, avoidance_side, cross2, dot2, norm2
+
+__all__ = ["MultiChoice", "choose_avoidance", "penetration", "time_to_circle"]
+
+
+class MultiChoice(NamedTuple):
+    """The choice of :func:`choose_avoidance`: the intruder ``index`` (M,) (-1 where no cone holds the
+    relative velocity), its ``side`` (M,) (+1 left, -1 right, as :func:`avoidance_side`), whether the
+    ``fallback`` was taken (M,), and the chosen target's deepest penetration of the other cones (M,) [m]."""
+
+    index: np.ndarray
+    side: np.ndarray
+    fallback: np.ndarray
+    worst: np.ndarray
+
+
+def penetration(r: np.ndarray, w: np.ndarray, R) -> np.ndarray:
+    """How far the straight relative path ``r + w t`` (``r = p_T - p``, ``w = v - v_T``, shape (..., 2))
+    passes inside the circle of radius ``R``: ``R - miss`` where the intruder is ahead (``r . w > 0``) and
+    the miss distance ``|r x w| / |w|`` is below ``R``; 0 elsewhere. Inside the circle already: ``R``."""
+    r = np.asarray(r, dtype=float)
+    w = np.asarray(w, dtype=float)
+    R = np.asarray(R, dtype=float)
+    speed = norm2(w)
+    miss = np.abs(cross2(r, w)) / np.where(speed > 0.0, speed, 1.0)
+    ahead = dot2(r, w) > 0.0
+    inside = norm2(r) < R
+    return np.where(inside, R, np.where(ahead & (speed > 0.0), np.maximum(R - miss, 0.0), 0.0))
+
+
+def time_to_circle(r: np.ndarray, w: np.ndarray, R) -> np.ndarray:
+    """When the straight relative path enters the circle of radius ``R`` [s]: the smaller root of
+    ``|r - w t| = R`` with ``r = p_T - p``, ``w = v - v_T``; 0 inside; inf where it never does."""
+    r = np.asarray(r, dtype=float)
+    w = np.asarray(w, dtype=float)
+    R = np.asarray(R, dtype=float)
+    a = dot2(w, w)
+    b = dot2(r, w)
+    c = dot2(r, r) - R * R
+    disc = b * b - a * c
+    hits = (a > 0.0) & (b > 0.0) & (disc >= 0.0)
+    t = (b - np.sqrt(np.maximum(disc, 0.0))) / np.where(a > 0.0, a, 1.0)
+    return np.where(c <= 0.0, 0.0, np.where(hits, np.maximum(t, 0.0), np.inf))
+
+
+def choose_avoidance(r: np.ndarray, v: np.ndarray, v_T: np.ndarray, R, active=None) -> MultiChoice:
+    """The intruder to steer around and the side (see the module docs).
+
+    Parameters
+    ----------
+    r : ndarray, shape (M, K, 2)
+        Intruder positions relative to the ownship, ``p_Tk - p`` [m].
+    v : ndarray, shape (M, 2)
+        Ownship velocity [m/s].
+    v_T : ndarray, shape (M, K, 2)
+        Intruder velocities [m/s].
+    R : float or ndarray, shape (M, K)
+        Protection radii [m].
+    active : ndarray of bool, shape (M, K), optional
+        The intruders the ownship knows of (within its sensor's range; padding slots False). Default all.
+    """
+    r = np.asarray(r, dtype=float)
+    v = np.asarray(v, dtype=float)
+    v_T = np.asarray(v_T, dtype=float)
+    M, K, _ = r.shape
+    R = np.broadcast_to(np.asarray(R, dtype=float), (M, K))
+    active = np.ones((M, K), dtype=bool) if active is None else np.asarray(active, dtype=bool)
+    w = v[:, None, :] - v_T
+    deficit = penetration(r, w, R)
+    conflict = active & (deficit > 0.0)
+    t_hit = np.where(conflict, time_to_circle(r, w, R), np.inf)
+    rng_ = np.where(conflict, norm2(r), np.inf)
+    # the most urgent: the earliest entry, then the nearest (lexicographic), then the lowest index
+    order = np.lexsort((np.arange(K)[None, :].repeat(M, 0), rng_, t_hit), axis=1)
+    j = order[:, 0]
+    rows = np.arange(M)
+    any_conflict = conflict[rows, j]
+    rj, wj, vTj, Rj = r[rows, j], w[rows, j], v_T[rows, j], R[rows, j]
+    nearer = avoidance_side(rj, wj)
+    speed = norm2(wj)[:, None]
+    worst = {}
+    for s in (1.0, -1.0):
+        side = np.full(M, s)
+        target = vTj + speed * avoidance_direction(rj, Rj, side)  # the ownship's velocity on side s
+        d = penetration(r, target[:, None, :] - v_T, R)
+        others = active & (np.arange(K)[None, :] != j[:, None])
+        worst[s] = np.where(others, d, 0.0).max(axis=1) if K > 1 else np.zeros(M)
+    near_worst = np.where(nearer > 0, worst[1.0], worst[-1.0])
+    far_worst = np.where(nearer > 0, worst[-1.0], worst[1.0])
+    near_clear = near_worst <= 0.0
+    far_clear = far_worst <= 0.0
+    take_far = (~near_clear & far_clear) | (~near_clear & ~far_clear & (far_worst < near_worst))
+    side = np.where(take_far, -nearer, nearer)
+    fallback = any_conflict & ~near_clear & ~far_clear
+    chosen_worst = np.where(take_far, far_worst, near_worst)
+    return MultiChoice(index=np.where(any_conflict, j, -1), side=np.where(any_conflict, side, nearer),
+                       fallback=fallback, worst=np.where(any_conflict, chosen_worst, 0.0))
