@@ -128,6 +128,13 @@ class CampaignConfig:
                                  f"found {m!r}")
         if isinstance(self.chunk, bool) or int(self.chunk) != self.chunk or not 1 <= self.chunk <= 100_000:
             raise InputError(f"chunk: expected a whole number of encounters in [1, 100000], found {self.chunk!r}")
+        if not (math.isfinite(self.duration) and self.duration == int(self.duration) and 2 <= self.duration <= 3600):
+            raise InputError(f"duration: expected a whole number of seconds in [2, 3600], found {self.duration!r}")
+        if not (math.isfinite(self.t_ca) and self.t_ca == int(self.t_ca) and 1 <= self.t_ca <= self.duration - 1):
+            raise InputError(f"t_ca: expected a whole number of seconds in [1, duration - 1 = {self.duration - 1:g}], "
+                             f"found {self.t_ca!r}")
+        if self.prior not in ("zero", "uniform", "bdeu"):
+            raise InputError(f"prior: expected one of zero, uniform, bdeu, found {self.prior!r}")
         if not (0 < self.dt <= 1.0 and abs(round(1.0 / self.dt) * self.dt - 1.0) < 1e-12):
             raise InputError(f"dt: expected a step in (0, 1] s that divides 1 s, found {self.dt!r}")
         for name in ("safety_radius", "half_height", "accel_limit"):

@@ -537,6 +537,9 @@ CAMPAIGN = [
       {"model.txt": _model("# r_initial", "# r_initiale")}),
     R("campaign model with bad edges", [*CAMP, "--model", MODEL], "boundaries",
       {"model.txt": _model("0 30 60 90", "0 90 60 30")}),
+    R("campaign tca at the end", [*CAMP, "--tca", "90"], "--tca: expected a whole number of seconds in [1, duration - 1 = 89]"),
+    R("campaign one second", [*CAMP, "--duration", "1"], "--duration: expected a whole number of seconds in [2, 3600]"),
+    R("campaign unknown prior", [*CAMP, "--prior", "flat"], "--prior: invalid choice: 'flat'"),
     R("campaign out is a file", [*CAMP, "--out", "{d}/results.md"], "--out: expected a folder, found a file {d}/results.md"),
 ]
 

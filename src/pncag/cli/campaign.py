@@ -29,6 +29,10 @@ def add_arguments(p) -> None:
                    help="perfect, adsb or radar, or several comma-separated on the same encounters (default perfect)")
     p.add_argument("--out", type=Path, default=Path("out/campaign"), metavar="DIR", help="output folder (default out/campaign)")
     p.add_argument("--chunk", type=int, default=5000, help="encounters sampled and flown at once (default 5000)")
+    p.add_argument("--duration", type=int, default=90, metavar="S", help="seconds of flight (default 90)")
+    p.add_argument("--tca", type=int, default=60, metavar="S", help="time of closest approach [s] (default 60)")
+    p.add_argument("--prior", choices=("zero", "uniform", "bdeu"), default="zero",
+                   help="Dirichlet prior of the sampling (default zero)")
     p.add_argument("--accel-limit", type=finite, default=None, metavar="MPS2",
                    help="the ownship's |a| limit [m/s^2] (default 0.25 g; its own trajectory's largest where larger)")
     p.add_argument("--N", type=finite, default=3.0, help="N of pncag and pncag-margin (default 3)")
@@ -50,10 +54,11 @@ def run(args) -> None:
     extra = {} if args.accel_limit is None else {"accel_limit": args.accel_limit}
     try:
         cfg = CampaignConfig(model=str(check_model(args.model)), n=args.n, seed=args.seed, methods=methods,
-                             surveillance=survs, chunk=args.chunk, nav_constant=args.N, weight=args.K, **extra)
+                             surveillance=survs, chunk=args.chunk, nav_constant=args.N, weight=args.K,
+                             duration=float(args.duration), t_ca=float(args.tca), prior=args.prior, **extra)
     except InputError as exc:
         name, _, rest = str(exc).partition(":")
-        option = {"nav_constant": "N", "weight": "K"}.get(name, name.replace("_", "-"))
+        option = {"nav_constant": "N", "weight": "K", "t_ca": "tca"}.get(name, name.replace("_", "-"))
         raise CliError(f"--{option}:{rest}") from None
     for m in cfg.methods:
         if ":" in m:
