@@ -120,3 +120,50 @@ def test_weights_in_the_table_weight_the_ratios(campaign):
             want = (g["weight"] * g["lowc"]).sum() / (g["weight"] * g["lowc_unequipped"]).sum()
             assert r["lowc_ratio"] == pytest.approx(want)
         assert r["nmac_equipped"] == plain[(r["method"], r["surveillance"])]["nmac_equipped"]
+
+
+def test_an_interrupted_campaign_leaves_the_earlier_results_whole(tmp_path, monkeypatch, capsys):
+    out = tmp_path / "camp"
+    assert main(["campaign", "--n", "20", "--seed", "1", "--methods", "pncag", "--out", str(out)]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    import pncag.campaign as C
+
+    calls = {"n": 0}
+    real = C._fly
+
+    def interrupt_in_the_second_chunk(*args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(C, "_fly", interrupt_in_the_second_chunk)
+    assert main(["campaign", "--n", "40", "--seed", "2", "--chunk", "20", "--methods", "pncag", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "interrupted" in err and "Traceback" not in err
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["camp"]
+
+
+def test_an_interrupted_encounters_file_is_not_left_half_written(tmp_path, monkeypatch, capsys):
+    path = tmp_path / "e.parquet"
+    assert main(["encounters", "--n", "10", "--seed", "1", "--out", str(path)]) == 0
+    before = path.read_bytes()
+    import pncag.scenarios.model_encounters as ME
+
+    real = ME.build_encounters
+    calls = {"n": 0}
+
+    def interrupt(*args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(ME, "build_encounters", interrupt)
+    from pncag.scenarios.encounter_model import bundled_model, read_model
+
+    with pytest.raises(KeyboardInterrupt):
+        ME.write_encounters(read_model(bundled_model()), 30, 2, path, chunk=10)
+    assert path.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["e.parquet"]
