@@ -456,6 +456,53 @@ def _decide(mode, rx, ry, rz, wx, wy, wz, R_P, H_law, R_law, scale, avoidance, d
     return next_mode(mode, rx, ry, rz * scale, wx, wy, wz * scale, R_law, may)
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _episode_start(plane, K, N_fixed, rx, ry, rz, wx, wy, wz, tvx, tvy, tvz, R_P, H_vert, R_law, scale, dt, side,
+                   lx, ly, lz):
+    """The start of an episode (:meth:`~pncag.policies.pncag_law.PNCAGPolicy.decide` with
+    :func:`pncag.core.supervisor.start_episode`): the side or sense, the plane's normal, N (the fixed one,
+    or (33)-(34) at K, the direct optimum where they have no root) and xi_0. Returns ``(side, lx, ly, lz,
+    N, xi_0, fallback)``; what a plane does not set is returned as given."""
+    if plane == PLANE_VERTICAL:
+        side = vertical_sense(rx, ry, rz, wx, wy, wz, R_P, H_vert, dt * N_fixed)
+        N_paper, xi_ep = math.nan, math.nan
+    elif plane == PLANE_HORIZONTAL:
+        c = rx * wy - ry * wx
+        tie = abs(c) <= TIE_TOLERANCE * math.sqrt(rx * rx + ry * ry) * math.sqrt(wx * wx + wy * wy)
+        side = -1.0 if (tie or c < 0.0) else 1.0
+        N_paper, xi_ep = planar_gain(K, rx, ry, wx, wy, tvx, tvy, R_P, side)
+    else:
+        lx, ly, lz = avoidance_normal(rx, ry, rz * scale, wx, wy, wz * scale, 0.0, 0.0, 0.0, False)
+        N_paper, xi_ep = plane_gain(K, rx, ry, rz * scale, wx, wy, wz * scale, tvx, tvy, tvz * scale, lx, ly, lz,
+                                    R_law)
+    fallback = 0
+    if math.isnan(K):
+        N_ep = N_fixed
+    elif math.isnan(N_paper):
+        # no root of (33)-(34): the direct optimum (pncag.core.supervisor.episode_gain)
+        N_ep = 1.0 + 1.0 / math.sqrt(1.0 - K)
+        fallback = 1
+    else:
+        N_ep = N_paper
+    return side, lx, ly, lz, N_ep, xi_ep, fallback
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _separations(r0x, r0y, r0z, u0x, u0y, u0z, r1x, r1y, r1z, u1x, u1y, u1z, h):
+    """The separations of one step from the intruder's relative position ``r`` and its rate ``u`` at both
+    ends (:func:`pncag.sim.loop.step_closest_approach` and the loop's 3-D bookkeeping): the least range and
+    its fraction of the step, the least horizontal range, the vertical separation then, and the horizontal
+    range at the end."""
+    d, frac = segment_min(r0x, r0y, r0z, u0x, u0y, u0z, r1x, r1y, r1z, u1x, u1y, u1z, h)
+    m0x, m0y, m0z = h * u0x, h * u0y, h * u0z
+    m1x, m1y, m1z = h * u1x, h * u1y, h * u1z
+    d_h, frac_h = segment_min(r0x, r0y, 0.0, m0x / h, m0y / h, 0.0, r1x, r1y, 0.0, m1x / h, m1y / h, 0.0, h)
+    c2 = 3.0 * (r1z - r0z) - 2.0 * m0z - m1z
+    c3 = 2.0 * (r0z - r1z) + m0z + m1z
+    dz = r0z + frac_h * (m0z + frac_h * (c2 + frac_h * c3))
+    return d, frac, d_h, dz, math.sqrt(r1x * r1x + r1y * r1y)
+
+
 @njit(cache=True, error_model="numpy")
 def exact_step(i, k, t, h, inp, S, Si, n_steps, dt, law_pn, nav_gain, omega, tol, avoidance, detection_range,
                look_ahead, plane, cylinder, vz_lim, az_lim, rec_row, rec_Y, rec_mode, rec_a):
@@ -486,26 +533,10 @@ def exact_step(i, k, t, h, inp, S, Si, n_steps, dt, law_pn, nav_gain, omega, tol
                        look_ahead, plane, H_vert)
     if new_mode == 1 and mode == 0:
         Si[i, SI_ENTRIES] += 1
-        if plane == PLANE_VERTICAL:
-            side = vertical_sense(rx, ry, rz, wx, wy, wz, R_P, H_vert, dt * inp[i, IN_N])
-            N_paper, xi_ep = math.nan, math.nan
-        elif plane == PLANE_HORIZONTAL:
-            c = rx * wy - ry * wx
-            tie = abs(c) <= TIE_TOLERANCE * math.sqrt(rx * rx + ry * ry) * math.sqrt(wx * wx + wy * wy)
-            side = -1.0 if (tie or c < 0.0) else 1.0
-            N_paper, xi_ep = planar_gain(K, rx, ry, wx, wy, tvx, tvy, R_P, side)
-        else:
-            lx, ly, lz = avoidance_normal(rx, ry, rz * scale, wx, wy, wz * scale, 0.0, 0.0, 0.0, False)
-            N_paper, xi_ep = plane_gain(K, rx, ry, rz * scale, wx, wy, wz * scale, tvx, tvy, tvz * scale,
-                                        lx, ly, lz, R_law)
-        if math.isnan(K):
-            N_ep = inp[i, IN_N]
-        elif math.isnan(N_paper):
-            # no root of (33)-(34): the direct optimum (pncag.core.supervisor.episode_gain)
-            N_ep = 1.0 + 1.0 / math.sqrt(1.0 - K)
-            Si[i, SI_FALLBACKS] += 1
-        else:
-            N_ep = N_paper
+        side, lx, ly, lz, N_ep, xi_ep, fallback = _episode_start(plane, K, inp[i, IN_N], rx, ry, rz, wx, wy, wz, tvx,
+                                                                 tvy, tvz, R_P, H_vert, R_law, scale, dt, side, lx,
+                                                                 ly, lz)
+        Si[i, SI_FALLBACKS] += fallback
         S[i, S_N] = N_ep
         S[i, S_SIDE] = side
         S[i, S_LX], S[i, S_LY], S[i, S_LZ] = lx, ly, lz
@@ -595,8 +626,8 @@ def exact_step(i, k, t, h, inp, S, Si, n_steps, dt, law_pn, nav_gain, omega, tol
     Si[i, SI_STEPS] += 1
     # pncag.sim.loop.step_closest_approach: the separation and the arrival on the Hermite path
     r1x, r1y, r1z = ntx - npx, nty - npy, ntz - npz
-    d, frac = segment_min(rx, ry, rz, tvx - vx, tvy - vy, tvz - vz, r1x, r1y, r1z, tvx - nvx, tvy - nvy,
-                          tvz - nvz, h)
+    d, frac, d_h, dz, h_end = _separations(rx, ry, rz, tvx - vx, tvy - vy, tvz - vz, r1x, r1y, r1z, tvx - nvx,
+                                           tvy - nvy, tvz - nvz, h)
     if d * d < S[i, S_MIN_SEP2]:
         S[i, S_MIN_SEP2] = d * d
         S[i, S_T_MIN] = t + frac * h
@@ -604,16 +635,9 @@ def exact_step(i, k, t, h, inp, S, Si, n_steps, dt, law_pn, nav_gain, omega, tol
     if math.isnan(S[i, S_ARRIVAL]) and dg <= tol:
         S[i, S_ARRIVAL] = t + frac_g * h
     # the horizontal closest point of the step, the vertical separation then, and the cylinders
-    m0x, m0y, m0z = h * (tvx - vx), h * (tvy - vy), h * (tvz - vz)
-    m1x, m1y, m1z = h * (tvx - nvx), h * (tvy - nvy), h * (tvz - nvz)
-    d_h, frac_h = segment_min(rx, ry, 0.0, m0x / h, m0y / h, 0.0, r1x, r1y, 0.0, m1x / h, m1y / h, 0.0, h)
-    c2 = 3.0 * (r1z - rz) - 2.0 * m0z - m1z
-    c3 = 2.0 * (rz - r1z) + m0z + m1z
-    dz = rz + frac_h * (m0z + frac_h * (c2 + frac_h * c3))
     if d_h * d_h < S[i, S_MIN_H2]:
         S[i, S_MIN_H2] = d_h * d_h
         S[i, S_Z_AT_MIN] = abs(dz)
-    h_end = math.sqrt(r1x * r1x + r1y * r1y)
     if cylinder and (_entered(d_h, dz, R_P, H_law) or _entered(h_end, r1z, R_P, H_law)):
         Si[i, SI_CYL_LOS] = 1
     if _entered(d_h, dz, NMAC_DISTANCE, NMAC_HEIGHT) or _entered(h_end, r1z, NMAC_DISTANCE, NMAC_HEIGHT):

@@ -29,17 +29,15 @@ from .kernels3d import (
     NMAC_HEIGHT,
     PLANE_HORIZONTAL,
     PLANE_VERTICAL,
-    TIE_TOLERANCE,
     _cross,
     _decide,
     _entered,
+    _episode_start,
     _norm,
+    _separations,
     accel3,
     avoidance_normal,
-    planar_gain,
-    plane_gain,
     segment_min,
-    vertical_sense,
     well_clear,
 )
 
@@ -165,25 +163,10 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
                            look_ahead, plane, H_vert)
         if new_mode == 1 and mode == 0:
             entries += 1
-            if plane == PLANE_VERTICAL:
-                side = vertical_sense(rx, ry, rz, wx, wy, wz, R_P, H_vert, dt * N_fixed)
-                N_paper, xi_ep = math.nan, math.nan
-            elif plane == PLANE_HORIZONTAL:
-                c = rx * wy - ry * wx
-                tie = abs(c) <= TIE_TOLERANCE * math.sqrt(rx * rx + ry * ry) * math.sqrt(wx * wx + wy * wy)
-                side = -1.0 if (tie or c < 0.0) else 1.0
-                N_paper, xi_ep = planar_gain(K, rx, ry, wx, wy, svx, svy, R_P, side)
-            else:
-                lx, ly, lz = avoidance_normal(rx, ry, rz * scale, wx, wy, wz * scale, 0.0, 0.0, 0.0, False)
-                N_paper, xi_ep = plane_gain(K, rx, ry, rz * scale, wx, wy, wz * scale, svx, svy, svz * scale,
-                                            lx, ly, lz, R_law)
-            if math.isnan(K):
-                N_ep = N_fixed
-            elif math.isnan(N_paper):
-                N_ep = 1.0 + 1.0 / math.sqrt(1.0 - K)
-                fallbacks += 1
-            else:
-                N_ep = N_paper
+            side, lx, ly, lz, N_ep, xi_ep, fallback = _episode_start(plane, K, N_fixed, rx, ry, rz, wx, wy, wz, svx,
+                                                                     svy, svz, R_P, H_vert, R_law, scale, dt, side,
+                                                                     lx, ly, lz)
+            fallbacks += fallback
             if math.isnan(first_N):
                 first_N = N_ep
                 xi0 = xi_ep
@@ -259,8 +242,8 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
         ntx, nty, ntz, ntvx, ntvy, ntvz = te_[0], te_[1], te_[2], te_[3], te_[4], te_[5]
         r0x, r0y, r0z = tx - px, ty - py, tz - pz
         r1x, r1y, r1z = ntx - npx, nty - npy, ntz - npz
-        d, frac = segment_min(r0x, r0y, r0z, tvx - vx, tvy - vy, tvz - vz, r1x, r1y, r1z, ntvx - nvx, ntvy - nvy,
-                              ntvz - nvz, h)
+        d, frac, d_h, dz, h_end = _separations(r0x, r0y, r0z, tvx - vx, tvy - vy, tvz - vz, r1x, r1y, r1z,
+                                               ntvx - nvx, ntvy - nvy, ntvz - nvz, h)
         if d * d < min_sep2:
             min_sep2 = d * d
             t_min = t + frac * h
@@ -268,16 +251,9 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
                                  nvz, h)
         if math.isnan(arrival) and dg <= tol:
             arrival = t + frac_g * h
-        m0x, m0y, m0z = h * (tvx - vx), h * (tvy - vy), h * (tvz - vz)
-        m1x, m1y, m1z = h * (ntvx - nvx), h * (ntvy - nvy), h * (ntvz - nvz)
-        d_h, frac_h = segment_min(r0x, r0y, 0.0, m0x / h, m0y / h, 0.0, r1x, r1y, 0.0, m1x / h, m1y / h, 0.0, h)
-        c2 = 3.0 * (r1z - r0z) - 2.0 * m0z - m1z
-        c3 = 2.0 * (r0z - r1z) + m0z + m1z
-        dz = r0z + frac_h * (m0z + frac_h * (c2 + frac_h * c3))
         if d_h * d_h < min_h2:
             min_h2 = d_h * d_h
             z_at_min = abs(dz)
-        h_end = math.sqrt(r1x * r1x + r1y * r1y)
         if cylinder and (_entered(d_h, dz, R_P, H_law) or _entered(h_end, r1z, R_P, H_law)):
             cyl_los = 1
         if _entered(d_h, dz, NMAC_DISTANCE, NMAC_HEIGHT) or _entered(h_end, r1z, NMAC_DISTANCE, NMAC_HEIGHT):
