@@ -36,6 +36,29 @@ def _pooled_chi_square(observed, expected):
     return float(((obs[keep] - exp[keep]) ** 2 / exp[keep]).sum()), int(keep.sum()) - 1
 
 
+def _tables_chi_square(config, draws, table, bins, zero_bins_never_drawn=False):
+    """The pooled chi-square statistic, degrees of freedom and number of tables of one variable's draws
+    against its table's columns, one per parent configuration drawn at least 50 times (of some counts)."""
+    statistic, dof, tables = 0.0, 0, 0
+    for j in np.unique(config):
+        rows = config == j
+        n_j = int(rows.sum())
+        column = table[:, j]
+        if n_j < 50 or column.sum() == 0:
+            continue
+        expected = column / column.sum() * n_j
+        observed = np.bincount(draws[rows], minlength=bins).astype(float)
+        if zero_bins_never_drawn:
+            assert observed[expected == 0].sum() == 0  # a bin with no counts is never drawn (prior zero)
+        one = _pooled_chi_square(observed, expected)
+        if one is None:
+            continue
+        statistic += one[0]
+        dof += one[1]
+        tables += 1
+    return statistic, dof, tables
+
+
 @pytest.fixture(scope="module")
 def model():
     return read_model(bundled_model())
@@ -77,22 +100,9 @@ def test_every_conditional_table_matches_its_counts(model):
     s = sample_initial(model, 200_000, np.random.default_rng(2024))
     statistic, dof, tables = 0.0, 0, 0
     for i, pa in enumerate(net.parents):
-        config = _configuration(s.bins, pa, net.r)
-        for j in np.unique(config):
-            rows = config == j
-            n_j = int(rows.sum())
-            column = net.N[i][:, j]
-            if n_j < 50 or column.sum() == 0:
-                continue
-            expected = column / column.sum() * n_j
-            observed = np.bincount(s.bins[rows, i], minlength=net.r[i]).astype(float)
-            assert observed[expected == 0].sum() == 0  # a bin with no counts is never drawn (prior zero)
-            one = _pooled_chi_square(observed, expected)
-            if one is None:
-                continue
-            statistic += one[0]
-            dof += one[1]
-            tables += 1
+        one = _tables_chi_square(_configuration(s.bins, pa, net.r), s.bins[:, i], net.N[i], net.r[i],
+                                 zero_bins_never_drawn=True)
+        statistic, dof, tables = statistic + one[0], dof + one[1], tables + one[2]
     assert tables > 100
     print(f"initial tables: chi2 = {statistic:.1f}, {dof} dof, {tables} tables, p = {stats.chi2.sf(statistic, dof):.3f}")
     assert stats.chi2.sf(statistic, dof) > ALPHA, (statistic, dof)
@@ -182,20 +192,8 @@ def test_the_dynamic_networks_transitions_match_its_counts(model):
             x[:, [kk for _, kk in pairs]] = dyn.bins[:, t]  # those at t+1 (a parent at t+1 is drawn first)
             configs.append(_configuration(x, net.parents[k], net.r))
             draws.append(dyn.bins[:, t, col])
-        config, draw = np.concatenate(configs), np.concatenate(draws)
-        for j in np.unique(config):
-            rows = config == j
-            column = net.N[k][:, j]
-            if rows.sum() < 50 or column.sum() == 0:
-                continue
-            expected = column / column.sum() * rows.sum()
-            observed = np.bincount(draw[rows], minlength=net.r[k]).astype(float)
-            one = _pooled_chi_square(observed, expected)
-            if one is None:
-                continue
-            statistic += one[0]
-            dof += one[1]
-            tables += 1
+        one = _tables_chi_square(np.concatenate(configs), np.concatenate(draws), net.N[k], net.r[k])
+        statistic, dof, tables = statistic + one[0], dof + one[1], tables + one[2]
     assert tables > 20
     print(f"dynamic tables: chi2 = {statistic:.1f}, {dof} dof, {tables} tables, p = {stats.chi2.sf(statistic, dof):.3f}")
     assert stats.chi2.sf(statistic, dof) > ALPHA, (statistic, dof, tables)
