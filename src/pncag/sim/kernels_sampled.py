@@ -148,9 +148,10 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
     cx, cy, cz = gx - sx0, gy - sy0, gz - sz0
     course_len = _norm(cx, cy, cz)
     t = 0.0
+    # the intruder's true state, carried from the end of each step to the start of the next
+    tr = hermite(int_P, int_V, i, t, step, t)
+    tx, ty, tz, tvx, tvy, tvz = tr[0], tr[1], tr[2], tr[3], tr[4], tr[5]
     for k in range(n_steps + 1):
-        tr = hermite(int_P, int_V, i, t, step, t)
-        tx, ty, tz, tvx, tvy, tvz = tr[0], tr[1], tr[2], tr[3], tr[4], tr[5]
         if is_tracked:
             sx, sy, sz, svx, svy, svz = tracked(trk_P, trk_V, i, t, period, latency)
         else:
@@ -200,14 +201,16 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
         h = min(dt, t_max - t)
         tm = t + 0.5 * h
         te = t + h
+        # the truth at the end of the step: the last stage where the law sees the truth, and the metrics
+        te_ = hermite(int_P, int_V, i, te, step, te)
+        ntx, nty, ntz, ntvx, ntvy, ntvz = te_[0], te_[1], te_[2], te_[3], te_[4], te_[5]
         if is_tracked:
             mx, my, mz, mvx, mvy, mvz = tracked(trk_P, trk_V, i, tm, period, latency)
             ex, ey, ez, evx, evy, evz = tracked(trk_P, trk_V, i, te, period, latency)
         else:
             tmid = hermite(int_P, int_V, i, tm, step, tm)
-            tend = hermite(int_P, int_V, i, te, step, te)
             mx, my, mz, mvx, mvy, mvz = tmid[0], tmid[1], tmid[2], tmid[3], tmid[4], tmid[5]
-            ex, ey, ez, evx, evy, evz = tend[0], tend[1], tend[2], tend[3], tend[4], tend[5]
+            ex, ey, ez, evx, evy, evz = ntx, nty, ntz, ntvx, ntvy, ntvz
         ref_m = hermite(own_P, own_V, i, tm, step, tm)
         ref_e = hermite(own_P, own_V, i, te, step, tm)
         p2x, p2y, p2z = px + 0.5 * h * vx, py + 0.5 * h * vy, pz + 0.5 * h * vz
@@ -237,9 +240,6 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
         if resolving:
             avoid_t += h
         steps += 1
-        # the truth at the end of the step
-        te_ = hermite(int_P, int_V, i, te, step, te)
-        ntx, nty, ntz, ntvx, ntvy, ntvz = te_[0], te_[1], te_[2], te_[3], te_[4], te_[5]
         r0x, r0y, r0z = tx - px, ty - py, tz - pz
         r1x, r1y, r1z = ntx - npx, nty - npy, ntz - npz
         d, frac, d_h, dz, h_end = _separations(r0x, r0y, r0z, tvx - vx, tvy - vy, tvz - vz, r1x, r1y, r1z,
@@ -259,6 +259,7 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
         if _entered(d_h, dz, NMAC_DISTANCE, NMAC_HEIGHT) or _entered(h_end, r1z, NMAC_DISTANCE, NMAC_HEIGHT):
             cyl_nmac = 1
         px, py, pz, vx, vy, vz = npx, npy, npz, nvx, nvy, nvz
+        tx, ty, tz, tvx, tvy, tvz = ntx, nty, ntz, ntvx, ntvy, ntvz
         t = t + h
     F[i, F_MIN_SEP] = math.sqrt(min_sep2)
     F[i, F_T_MIN], F[i, F_AVOID_T], F[i, F_A_INT], F[i, F_MAX_A] = t_min, avoid_t, a_int, max_a
