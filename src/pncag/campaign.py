@@ -162,10 +162,7 @@ class Campaign:
 def _max_accel(tr: SampledTrajectories) -> np.ndarray:
     """The largest acceleration of each trajectory's Hermite pieces (at their ends, where it is largest)."""
     h = tr.step_s
-    p0, p1 = tr.p[:, :-1], tr.p[:, 1:]
-    m0, m1 = h * tr.v[:, :-1], h * tr.v[:, 1:]
-    c2 = 3.0 * (p1 - p0) - 2.0 * m0 - m1
-    c3 = 2.0 * (p0 - p1) + m0 + m1
+    _, _, c2, c3 = tr.pieces()
     a0 = np.linalg.norm(2.0 * c2, axis=2) / h ** 2
     a1 = np.linalg.norm(2.0 * c2 + 6.0 * c3, axis=2) / h ** 2
     return np.maximum(a0.max(axis=1), a1.max(axis=1))
@@ -207,9 +204,10 @@ def memory_estimate(cfg: CampaignConfig) -> int:
     return int(min(cfg.chunk, cfg.n) * per_encounter + rows * 200)
 
 
-def run_campaign(cfg: CampaignConfig, progress=None) -> Campaign:
+def run_campaign(cfg: CampaignConfig, progress=None, model=None) -> Campaign:
     """Fly the campaign (see the module docs). ``progress(runs_done, runs_total)`` is called after each
-    method of each chunk, counting (encounter, method, surveillance) runs and the unequipped ones."""
+    method of each chunk, counting (encounter, method, surveillance) runs and the unequipped ones.
+    ``model`` is ``cfg.model`` already read (:func:`~pncag.scenarios.encounter_model.read_model`), if it is."""
     from .scenarios.encounter_model import read_model
     from .scenarios.model_encounters import build_encounters
     from .sim.sampled import simulate_sampled
@@ -217,7 +215,7 @@ def run_campaign(cfg: CampaignConfig, progress=None) -> Campaign:
     start_time = time.perf_counter()
     check_memory_need("campaign", memory_estimate(cfg),
                       "give a smaller --chunk, or fewer encounters, methods or surveillance kinds")
-    model = read_model(cfg.model)
+    model = read_model(cfg.model) if model is None else model
     survs = {kind: Surveillance.named(kind) for kind in cfg.surveillance}
     margins = {kind: robust_margin(s, cfg.safety_radius, cfg.half_height) for kind, s in survs.items()}
     sim = SimulationConfig(dt=cfg.dt, t_max=cfg.duration)
@@ -294,7 +292,6 @@ def summarize_campaign(table: pd.DataFrame, seed: int = 0) -> list[dict]:
                "nmac_unequipped": int(g["nmac_unequipped"].sum()), "nmac_equipped": int(g["nmac"].sum()),
                **rr.as_dict("risk_ratio"), **lr.as_dict("lowc_ratio"), "induced_nmac": int(rr.induced),
                "effort_mean": float(g["effort_mps"].mean())}
-        n = len(g)
         rec.update({
             "resolved_nmac": int(rr.resolved), "lowc_unequipped": int(g["lowc_unequipped"].sum()),
             "lowc_equipped": int(g["lowc"].sum()), "induced_lowc": int(lr.induced),
@@ -303,7 +300,6 @@ def summarize_campaign(table: pd.DataFrame, seed: int = 0) -> list[dict]:
             "delay_mean_s": float(g["delay_s"].mean()), "delay_ci95": _mean_ci(g["delay_s"].to_numpy()),
             "alerted": float((g["avoidance_entries"] > 0).mean()), "interval": rr.method,
         })
-        assert n == rec["encounters"]
         out.append(rec)
     return out
 
@@ -319,8 +315,6 @@ def _mean_ci(x: np.ndarray) -> list[float]:
     return [float(x.mean() - half), float(x.mean() + half)]
 
 
-def config_record(cfg: CampaignConfig) -> dict:
-    return asdict(cfg)
 
 
 def _fmt_ratio(r: dict, key: str) -> str:
@@ -446,7 +440,7 @@ def write_campaign(campaign: Campaign, out_dir, command: str | None = None) -> l
             names.append(name)
         campaign.table.to_parquet(folder / "results.parquet", index=False)
         names.append("results.parquet")
-        payload = {"config": config_record(campaign.config), "margins": campaign.margins,
+        payload = {"config": asdict(campaign.config), "margins": campaign.margins,
                    "throughput": campaign.throughput, "elapsed_s": campaign.elapsed_s, "methods": summary}
         write_text_atomic(folder / "summary.json", json.dumps(payload, indent=2, allow_nan=False, default=str))
         names.append("summary.json")

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .core.guidance import Mode
+from .metrics import NMAC_DISTANCE
 
 __all__ = ["plot_campaign_effort", "plot_campaign_ratios", "plot_campaign_separation", "plot_case_overlay",
            "plot_effort_vs_separation", "plot_encounter", "plot_encounter_3d", "plot_separation_distribution"]
@@ -265,7 +266,7 @@ def plot_separation_distribution(results: dict, safety_radius: float, title: str
         ax.set_xlabel("minimum separation [m]")
         ax.set_ylabel("fraction of encounters at or below")
         ax.grid(alpha=0.3)
-    axes[0].axvline(152.4, color="r", ls=":", lw=1, label="NMAC")
+    axes[0].axvline(NMAC_DISTANCE, color="r", ls=":", lw=1, label="NMAC")
     axes[0].set_xlim(left=0)
     axes[0].legend(fontsize=8, ncol=2)
     axes[0].set_title(title or "Minimum separation")
@@ -378,7 +379,7 @@ def plot_campaign_effort(summary: list[dict]):
     return fig, ax
 
 
-def plot_campaign_separation(table, nmac_distance: float = 152.4):
+def plot_campaign_separation(table, nmac_distance: float = NMAC_DISTANCE):
     """The distribution of the least horizontal separation in the encounters that were NMACs unequipped,
     per method and surveillance."""
     plt = _pyplot()

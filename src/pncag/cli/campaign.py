@@ -70,7 +70,7 @@ def run(args) -> None:
                 raise CliError(f"--methods: {exc}") from None
     from ..scenarios.encounter_model import read_model
 
-    read_model(cfg.model)  # a malformed model is named before anything is flown
+    model = read_model(cfg.model)  # a malformed model is named before anything is flown
     say(f"campaign: {cfg.n} encounters of {cfg.model}, methods {', '.join(cfg.methods)}, surveillance "
         f"{', '.join(cfg.surveillance)}")
     bar = ProgressBar("campaign", unit="run")
@@ -85,7 +85,7 @@ def run(args) -> None:
             say(f"campaign: {done:,} of {total:,} runs ({rate:,.0f} runs/s)")
 
     try:
-        campaign = run_campaign(cfg, progress=progress)
+        campaign = run_campaign(cfg, progress=progress, model=model)
     except ImportError as exc:
         raise CliError(str(exc)) from None
     finally:

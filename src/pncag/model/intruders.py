@@ -167,6 +167,14 @@ class SampledTrajectories(IntruderModel):
     def __len__(self) -> int:
         return len(self.p)
 
+    def pieces(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Every piece's cubic ``x(s) = x0 + s (m0 + s (c2 + s c3))`` in the step's fraction ``s``:
+        ``(x0, m0, c2, c3)``, each (M, K - 1, D), ``m0`` the velocity times the step."""
+        h = self.step_s
+        p0, p1 = self.p[:, :-1], self.p[:, 1:]
+        m0, m1 = h * self.v[:, :-1], h * self.v[:, 1:]
+        return p0, m0, 3.0 * (p1 - p0) - 2.0 * m0 - m1, 2.0 * (p0 - p1) + m0 + m1
+
     def kinematics(self, t: float, within: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Positions, velocities and accelerations at ``t``, each (M, D).
 

@@ -100,15 +100,6 @@ class Surveillance:
             return cls("radar", period=1.0, latency=0.2, detection_range=12000.0)
         return cls(kind)
 
-    @property
-    def position_sigma(self) -> float:
-        """The horizontal position error's standard deviation per axis [m] (ADS-B; the radar's at 5 km)."""
-        if self.kind == "adsb":
-            return adsb_sigmas(self.nacp, self.nacv)[0]
-        if self.kind == "radar":
-            return max(self.range_sigma, 5000.0 * self.azimuth_sigma)
-        return 0.0
-
 
 def adsb_sigmas(nacp: int, nacv: int) -> tuple[float, float, float, float]:
     """Per-axis standard deviations from the categories: horizontal position, altitude (the 25 ft

@@ -52,6 +52,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..core.errors import InputError
+from ..metrics import NMAC_DISTANCE, NMAC_HEIGHT
+from ..model.intruders import SampledTrajectories
 from .encounter_model import (
     EncounterModel,
     dediscretize,
@@ -173,10 +175,8 @@ def horizontal_range(own_p, own_v, intruder_p, intruder_v, t, fine: int = 10):
     """The horizontal range on the Hermite paths at ``fine`` points per second: (times, ranges (n, K))."""
     h = np.diff(t)[0]
     s = np.arange(fine) / fine
-    r0, r1 = intruder_p[:, :-1, :2] - own_p[:, :-1, :2], intruder_p[:, 1:, :2] - own_p[:, 1:, :2]
-    m0, m1 = h * (intruder_v[:, :-1, :2] - own_v[:, :-1, :2]), h * (intruder_v[:, 1:, :2] - own_v[:, 1:, :2])
-    c2 = 3.0 * (r1 - r0) - 2.0 * m0 - m1
-    c3 = 2.0 * (r0 - r1) + m0 + m1
+    rel = SampledTrajectories((intruder_p - own_p)[..., :2], (intruder_v - own_v)[..., :2], step=float(h))
+    r0, m0, c2, c3 = rel.pieces()
     sv = s[None, None, :, None]
     pts = r0[:, :, None] + sv * (m0[:, :, None] + sv * (c2[:, :, None] + sv * c3[:, :, None]))
     d = np.hypot(pts[..., 0], pts[..., 1]).reshape(len(own_p), -1)
@@ -349,7 +349,7 @@ def write_encounters(model: EncounterModel, n: int, seed: int, path, *, chunk: i
                     summary.update(duration_s=float(enc.t[-1]), t_ca_s=enc.t_ca, columns=table.column_names)
                 writer.write_table(table)
                 summary["encounters"] += len(enc)
-                summary["nmac_at_tca"] += int(np.sum((enc.hmd < 152.4) & (enc.vmd < 30.48)))
+                summary["nmac_at_tca"] += int(np.sum((enc.hmd < NMAC_DISTANCE) & (enc.vmd < NMAC_HEIGHT)))
                 summary["tca_is_global"] += int(enc.tca_is_global.sum())
                 summary["side_flipped"] += int(enc.side_flipped.sum())
                 if progress is not None:

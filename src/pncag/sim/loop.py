@@ -260,7 +260,6 @@ def simulate(
     goal_tolerance = -math.inf if reference is not None else navigation.goal_tolerance
     t = 0.0
     pT, vT = intruders.state(t)
-    seen = perceived or intruders
     for k in range(n_steps + 1):
         pS, vS = (pT, vT) if perceived is None else perceived.state(t)
         ref0 = None if reference is None else reference.kinematics(t)
@@ -304,7 +303,7 @@ def simulate(
         h = min(dt, simulation.t_max - t)
         stages, (pT1, vT1) = intruders.step(pT, vT, t, h)
         if perceived is not None:
-            stages = seen.step(pS, vS, t, h)[0]
+            stages = perceived.step(pS, vS, t, h)[0]
         refs = (None,) * 3
         if reference is not None:
             mid_ref = reference.kinematics(t + 0.5 * h)
