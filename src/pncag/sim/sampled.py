@@ -16,10 +16,10 @@ import math
 import numpy as np
 
 from ..core.errors import InputError
-from ..core.guidance3d import AVOIDANCE_PLANES, CYLINDER_MARGIN
+from ..core.guidance3d import AVOIDANCE_PLANES
 from ..core.navigation import TRACK_OMEGA
 from ..metrics import loss_of_separation
-from ..model import NavigationConfig, SimulationConfig, check_per_encounter
+from ..model import SimulationConfig
 from ..model.intruders import SampledTrajectories, TrackedIntruders
 from .result import SimulationResult
 
@@ -43,7 +43,6 @@ def simulate_sampled(
     avoidance_plane: str = "any",
     vertical_speed_limit: float = math.inf,
     vertical_accel_limit: float = math.inf,
-    navigation: NavigationConfig | None = None,
     simulation: SimulationConfig | None = None,
 ) -> SimulationResult:
     """Fly PNCAG on ``M`` pairs of sampled trajectories (see the module docs).
@@ -61,11 +60,12 @@ def simulate_sampled(
         As for :func:`pncag.sim.batch.simulate_batch`.
     avoidance : bool
         False flies every encounter unmitigated: both aircraft on their trajectories.
-    navigation, simulation : optional
-        ``simulation.dt`` and ``t_max``: every run lasts ``t_max`` (the ownship has no goal to arrive at).
+    simulation : optional
+        ``dt`` and ``t_max``: every run lasts ``t_max`` (the ownship has no goal to arrive at, and follows
+        its reference instead of a navigation law).
     """
     from . import kernels_sampled as KS
-    from .batch import _check_gate
+    from .batch import _check_gate, check_law, check_volume_3d
 
     for name, tr in (("reference", reference), ("intruders", intruders)):
         if not isinstance(tr, SampledTrajectories) or tr.p.shape[2] != 3:
@@ -79,32 +79,11 @@ def simulate_sampled(
                                   or perceived.p.shape[2] != 3):
         raise InputError(f"perceived: expected TrackedIntruders of {M} intruders in 3-D, found "
                          f"{type(perceived).__name__}")
-    navigation = navigation or NavigationConfig()
     simulation = simulation or SimulationConfig()
-    R_P = check_per_encounter("safety_radius", safety_radius, M, lambda a: np.isfinite(a) & (a > 0),
-                              "a safety radius > 0 m")
-    cylinder = half_height is not None
-    H = R_P.copy() if not cylinder else check_per_encounter(
-        "half_height", half_height, M, lambda a: np.isfinite(a) & (a > 0), "a half-height > 0 m")
-    k = 1.0 if not cylinder else CYLINDER_MARGIN
-    if margin is not None:
-        k = check_per_encounter("margin", margin, 1, lambda a: np.isfinite(a) & (a > 0), "a margin k > 0")[0]
-    if nav_constant is not None and weight is not None:
-        raise InputError("nav_constant, weight: expected at most one of them, found both")
-    N = check_per_encounter("nav_constant", 3.0 if nav_constant is None else nav_constant, M,
-                            lambda a: np.isfinite(a) & (a > 1), "N > 1 (convergence condition, eq. (10))")
-    Kw = np.full(M, np.nan) if weight is None else check_per_encounter(
-        "weight", weight, M, lambda a: np.isfinite(a) & (a >= 0) & (a < 1), "K in [0, 1)")
-    a_lim = check_per_encounter("accel_limit", np.inf if accel_limit is None else accel_limit, M,
-                                lambda a: ~np.isnan(a) & (a > 0), "an acceleration limit > 0 m/s^2 (None for none)")
-    if avoidance_plane not in AVOIDANCE_PLANES:
-        raise InputError(f"avoidance_plane: expected one of {', '.join(AVOIDANCE_PLANES)}, found {avoidance_plane!r}")
-    if avoidance_plane == "vertical" and weight is not None:
-        raise InputError("weight: expected none with avoidance_plane='vertical', found one")
+    R_P, N, Kw, a_lim = check_law(M, safety_radius, nav_constant, weight, accel_limit)
+    cylinder, H, k, vz_lim, az_lim = check_volume_3d(M, R_P, half_height, margin, avoidance_plane, Kw,
+                                                     vertical_speed_limit, vertical_accel_limit)
     gate = _check_gate(detection_range, look_ahead)
-    for name, value in (("vertical_speed_limit", vertical_speed_limit), ("vertical_accel_limit", vertical_accel_limit)):
-        if math.isnan(float(value)) or float(value) <= 0.0:
-            raise InputError(f"{name}: expected a number > 0 (inf for none), found {value!r}")
     par = np.ascontiguousarray(np.stack([R_P, H, np.full(M, k), N, Kw, a_lim], axis=1))
     dt, t_max = simulation.dt, simulation.t_max
     n_steps = int(math.ceil(t_max / dt - 1e-9))
@@ -120,8 +99,7 @@ def simulate_sampled(
                    np.ascontiguousarray(intruders.p), np.ascontiguousarray(intruders.v), trk_p, trk_v,
                    float(period), float(latency), perceived is not None, par, n_steps, float(dt), float(t_max),
                    float(reference.step_s), -math.inf, bool(avoidance), gate[0], gate[1],
-                   AVOIDANCE_PLANES.index(avoidance_plane), cylinder, float(vertical_speed_limit),
-                   float(vertical_accel_limit), TRACK_OMEGA, F, I)
+                   AVOIDANCE_PLANES.index(avoidance_plane), cylinder, vz_lim, az_lim, TRACK_OMEGA, F, I)
     return SimulationResult(
         policy="pncag" if avoidance else "nominal",
         safety_radius=R_P,
