@@ -9,7 +9,7 @@ from pathlib import Path
 
 from ..model.validate import check_seed
 from .common import CliError, ProgressBar, finite, print_json, say
-from .encounters import check_model
+from .encounters import add_model_arguments, check_model
 
 NAME = "campaign"
 HELP = "risk ratio, LoWC ratio and induced risk of each method on an encounter model; writes DIR/report.md"
@@ -18,10 +18,7 @@ HELP = "risk ratio, LoWC ratio and induced risk of each method on an encounter m
 def add_arguments(p) -> None:
     from ..campaign import DEFAULT_METHODS
 
-    p.add_argument("--model", type=Path, metavar="PATH",
-                   help="model file in MIT Lincoln Laboratory's format (default: the bundled cor_v1.txt)")
-    p.add_argument("--n", type=int, required=True, help="encounters")
-    p.add_argument("--seed", type=int, default=0, help="seed; encounter i draws from (seed, i) alone (default 0)")
+    add_model_arguments(p)
     p.add_argument("--methods", default=",".join(DEFAULT_METHODS), metavar="A,B,...",
                    help=f"comma-separated methods (default {','.join(DEFAULT_METHODS)}; also pncag-horizontal, orca, apf, "
                         "module:Class)")
@@ -29,10 +26,6 @@ def add_arguments(p) -> None:
                    help="perfect, adsb or radar, or several comma-separated on the same encounters (default perfect)")
     p.add_argument("--out", type=Path, default=Path("out/campaign"), metavar="DIR", help="output folder (default out/campaign)")
     p.add_argument("--chunk", type=int, default=5000, help="encounters sampled and flown at once (default 5000)")
-    p.add_argument("--duration", type=int, default=90, metavar="S", help="seconds of flight (default 90)")
-    p.add_argument("--tca", type=int, default=60, metavar="S", help="time of closest approach [s] (default 60)")
-    p.add_argument("--prior", choices=("zero", "uniform", "bdeu"), default="zero",
-                   help="Dirichlet prior of the sampling (default zero)")
     p.add_argument("--accel-limit", type=finite, default=None, metavar="MPS2",
                    help="the ownship's |a| limit [m/s^2] (default 0.25 g; its own trajectory's largest where larger)")
     p.add_argument("--N", type=finite, default=3.0, help="N of pncag and pncag-margin (default 3)")
