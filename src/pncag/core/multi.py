@@ -1,4 +1,4 @@
-"""PNCAG against several intruders at once, in the plane: which cone to steer around, and on which side.
+"""PNCAG against several intruders at once: which cone to steer around, and on which side.
 
 The paper's law avoids one obstacle: it steers the relative velocity ``v_rel = v - v_T`` onto the nearer
 tangent of the obstacle's cone (the collision avoidance vector). With ``K`` intruders, each has its own
@@ -21,7 +21,16 @@ The choice made here (:func:`choose_avoidance`):
    cones is smaller (the nearer side on a tie), and the choice is flagged so that it can be counted.
 
 With one intruder this is the planar law's choice exactly: the most urgent is that intruder and the
-nearer side is clear of the empty set of other cones. Pure, batched functions in SI units.
+nearer side is clear of the empty set of other cones.
+
+**In 3-D** (vectors of 3 components, in the frame where the protection volume is a sphere:
+:func:`~pncag.core.guidance3d.to_sphere`) the cone's generators form a circle, and the single law flies the
+one in the plane of ``r`` and ``v_rel``, the avoidance plane of normal ``n``
+(:func:`~pncag.core.guidance3d.avoidance_normal`). The two sides are the two generators of that plane:
+``n`` (the nearer, ``side = +1``) and ``-n`` (``side = -1``, the far one), each
+:func:`~pncag.core.guidance3d.avoidance_direction3`; the rest is the same.
+
+Pure, batched functions in SI units.
 """
 
 from __future__ import annotations
@@ -30,7 +39,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .geometry import avoidance_direction, avoidance_side, cross2, dot2, norm2
+from .geometry import avoidance_direction, avoidance_side, cross2, dot, norm
+from .guidance3d import avoidance_direction3, avoidance_normal, cross3, norm3
 
 __all__ = ["MultiChoice", "choose_avoidance", "penetration", "time_to_circle"]
 
@@ -47,16 +57,17 @@ class MultiChoice(NamedTuple):
 
 
 def penetration(r: np.ndarray, w: np.ndarray, R) -> np.ndarray:
-    """How far the straight relative path ``r + w t`` (``r = p_T - p``, ``w = v - v_T``, shape (..., 2))
+    """How far the straight relative path ``r - w t`` (``r = p_T - p``, ``w = v - v_T``, shape (..., 2) or (..., 3))
     passes inside the circle of radius ``R``: ``R - miss`` where the intruder is ahead (``r . w > 0``) and
     the miss distance ``|r x w| / |w|`` is below ``R``; 0 elsewhere. Inside the circle already: ``R``."""
     r = np.asarray(r, dtype=float)
     w = np.asarray(w, dtype=float)
     R = np.asarray(R, dtype=float)
-    speed = norm2(w)
-    miss = np.abs(cross2(r, w)) / np.where(speed > 0.0, speed, 1.0)
-    ahead = dot2(r, w) > 0.0
-    inside = norm2(r) < R
+    speed = norm(w)
+    c = np.abs(cross2(r, w)) if r.shape[-1] == 2 else norm3(cross3(r, w))
+    miss = c / np.where(speed > 0.0, speed, 1.0)
+    ahead = dot(r, w) > 0.0
+    inside = norm(r) < R
     return np.where(inside, R, np.where(ahead & (speed > 0.0), np.maximum(R - miss, 0.0), 0.0))
 
 
@@ -66,9 +77,9 @@ def time_to_circle(r: np.ndarray, w: np.ndarray, R) -> np.ndarray:
     r = np.asarray(r, dtype=float)
     w = np.asarray(w, dtype=float)
     R = np.asarray(R, dtype=float)
-    a = dot2(w, w)
-    b = dot2(r, w)
-    c = dot2(r, r) - R * R
+    a = dot(w, w)
+    b = dot(r, w)
+    c = dot(r, r) - R * R
     disc = b * b - a * c
     hits = (a > 0.0) & (b > 0.0) & (disc >= 0.0)
     t = (b - np.sqrt(np.maximum(disc, 0.0))) / np.where(a > 0.0, a, 1.0)
@@ -80,40 +91,52 @@ def choose_avoidance(r: np.ndarray, v: np.ndarray, v_T: np.ndarray, R, active=No
 
     Parameters
     ----------
-    r : ndarray, shape (M, K, 2)
-        Intruder positions relative to the ownship, ``p_Tk - p`` [m].
-    v : ndarray, shape (M, 2)
+    r : ndarray, shape (M, K, D), D = 2 or 3
+        Intruder positions relative to the ownship, ``p_Tk - p`` [m]; in 3-D in the sphere's frame.
+    v : ndarray, shape (M, D)
         Ownship velocity [m/s].
-    v_T : ndarray, shape (M, K, 2)
+    v_T : ndarray, shape (M, K, D)
         Intruder velocities [m/s].
     R : float or ndarray, shape (M, K)
         Protection radii [m].
     active : ndarray of bool, shape (M, K), optional
         The intruders the ownship knows of (within its sensor's range; padding slots False). Default all.
+
+    Returns
+    -------
+    MultiChoice
+        In 2-D ``side`` is the tangent (+1 left, -1 right); in 3-D it multiplies the nearer avoidance
+        plane's normal ``n`` of the chosen intruder (+1: ``n``, the single law's; -1: ``-n``).
     """
     r = np.asarray(r, dtype=float)
     v = np.asarray(v, dtype=float)
     v_T = np.asarray(v_T, dtype=float)
-    M, K, _ = r.shape
+    M, K, D = r.shape
     R = np.broadcast_to(np.asarray(R, dtype=float), (M, K))
     active = np.ones((M, K), dtype=bool) if active is None else np.asarray(active, dtype=bool)
     w = v[:, None, :] - v_T
     deficit = penetration(r, w, R)
     conflict = active & (deficit > 0.0)
     t_hit = np.where(conflict, time_to_circle(r, w, R), np.inf)
-    rng_ = np.where(conflict, norm2(r), np.inf)
+    rng_ = np.where(conflict, norm(r), np.inf)
     # the most urgent: the earliest entry, then the nearest (lexicographic), then the lowest index
     order = np.lexsort((np.arange(K)[None, :].repeat(M, 0), rng_, t_hit), axis=1)
     j = order[:, 0]
     rows = np.arange(M)
     any_conflict = conflict[rows, j]
     rj, wj, vTj, Rj = r[rows, j], w[rows, j], v_T[rows, j], R[rows, j]
-    nearer = avoidance_side(rj, wj)
-    speed = norm2(wj)[:, None]
+    if D == 2:
+        nearer = avoidance_side(rj, wj)
+        direction = lambda side: avoidance_direction(rj, Rj, side)  # noqa: E731
+    else:
+        nearer = np.ones(M)
+        n = avoidance_normal(rj, wj)
+        direction = lambda side: avoidance_direction3(rj, Rj, side[:, None] * n)  # noqa: E731
+    speed = norm(wj)[:, None]
     worst = {}
     for s in (1.0, -1.0):
         side = np.full(M, s)
-        target = vTj + speed * avoidance_direction(rj, Rj, side)  # the ownship's velocity on side s
+        target = vTj + speed * direction(side)  # the ownship's velocity on side s
         d = penetration(r, target[:, None, :] - v_T, R)
         others = active & (np.arange(K)[None, :] != j[:, None])
         worst[s] = np.where(others, d, 0.0).max(axis=1) if K > 1 else np.zeros(M)

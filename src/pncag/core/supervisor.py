@@ -169,7 +169,7 @@ def episode_gain(gain: Gain, r, v_rel, v_T, R_P: float, side: float) -> tuple[fl
         return closed_form_optimum(gain.weight), True
 
 
-def start_episode(r, v_rel, v_T, R_P, gains, volume: ProtectionVolume | None = None) -> Episode:
+def start_episode(r, v_rel, v_T, R_P, gains, volume: ProtectionVolume | None = None, side=None) -> Episode:
     """Start avoidance episodes: side, theta_0, xi_0 and N for each row.
 
     Parameters
@@ -181,6 +181,10 @@ def start_episode(r, v_rel, v_T, R_P, gains, volume: ProtectionVolume | None = N
         One for all rows, or one per row.
     volume : ProtectionVolume, optional
         In 3-D, the protection volume (default the sphere of ``R_P``).
+    side : ndarray, shape (M,), optional
+        The side chosen by another rule (several intruders: :func:`pncag.core.multi.choose_avoidance`):
+        in 2-D the tangent, +1 or -1, instead of the nearer one; in 3-D a factor of the avoidance plane's
+        normal (-1 flies the far generator of the plane). Default: the nearer side, the single law's.
 
     In 3-D the episode latches the normal ``n`` of the avoidance plane, and (33)-(34) are solved in that
     plane: the vectors (in the sphere's frame) are expressed in the plane's axes ``e1`` (east made normal
@@ -198,11 +202,13 @@ def start_episode(r, v_rel, v_T, R_P, gains, volume: ProtectionVolume | None = N
         r, v_rel, v_T = (to_sphere(x, volume) for x in (r, v_rel, v_T))
         R_P = volume.sphere_radius
         normal = avoidance_normal(r, v_rel)
+        if side is not None:
+            normal = normal * np.asarray(side, dtype=float).reshape(M, 1)
         e1, e2, up = plane_axes(normal)
         r, v_rel, v_T = (np.stack([dot3(x, e1), dot3(x, e2)], axis=-1) for x in (r, v_rel, v_T))
         side = np.where(up, 1.0, -1.0)
     else:
-        side = avoidance_side(r, v_rel)
+        side = avoidance_side(r, v_rel) if side is None else np.asarray(side, dtype=float).reshape(M)
     R_P = np.broadcast_to(np.asarray(R_P, dtype=float), (M,))
     per_row = list(gains) if isinstance(gains, (list, tuple)) else [gains] * M
     theta_0 = avoidance_angle(r, R_P, side)

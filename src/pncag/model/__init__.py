@@ -4,6 +4,7 @@ from .encounter import Encounter, geometry_problems
 from ..model.intruders import (
     ConstantVelocityIntruders,
     IntruderModel,
+    OtherAircraft,
     RecordedIntruders,
     SampledTrajectories,
     TrackedIntruders,
@@ -36,6 +37,7 @@ __all__ = [
     "GuidanceConfig",
     "IntruderModel",
     "NavigationConfig",
+    "OtherAircraft",
     "PaperOptimalGain",
     "RecordedIntruders",
     "SampledTrajectories",

@@ -12,6 +12,8 @@ the positions and velocities of all ``M`` intruders at a time ``t``
 * :class:`TrackedIntruders`: what a tracker reports (:mod:`pncag.model.surveillance`): estimates of
   position and velocity at report times, each available after a latency, extrapolated at constant
   velocity until the next;
+* :class:`OtherAircraft`: a scene of aircraft that are each other's intruders, each flying under the
+  method (the multi-agent case: :func:`pncag.scenarios.geometries`);
 * :class:`RecordedIntruders`: each intruder replays a recorded track (east,
   north positions against time), interpolated with a shape-preserving
   piecewise-cubic Hermite interpolant (PCHIP, :class:`scipy.interpolate.PchipInterpolator`).
@@ -31,8 +33,8 @@ from scipy.interpolate import PchipInterpolator
 from ..core.errors import InputError
 from .validate import check_vectors
 
-__all__ = ["IntruderModel", "ConstantVelocityIntruders", "RecordedIntruders", "SampledTrajectories",
-           "TrackedIntruders"]
+__all__ = ["IntruderModel", "ConstantVelocityIntruders", "OtherAircraft", "RecordedIntruders",
+           "SampledTrajectories", "TrackedIntruders"]
 
 
 class IntruderModel:
@@ -57,12 +59,33 @@ class IntruderModel:
 
 @dataclass(frozen=True)
 class ConstantVelocityIntruders(IntruderModel):
-    """Intruders at ``position`` (M, 2) [m] at t = 0 flying at ``velocity`` (M, 2) [m/s]."""
+    """Intruders at ``position`` (M, D) [m] at t = 0 flying at ``velocity`` (M, D) [m/s].
+
+    Several intruders per ownship: ``position`` and ``velocity`` of shape (M, K, D). A slot whose position
+    is NaN (all its components) is absent: padding where the ownships have fewer than ``K`` intruders.
+    """
 
     position: np.ndarray
     velocity: np.ndarray
 
     def __post_init__(self) -> None:
+        pos = np.asarray(self.position, dtype=float)
+        if pos.ndim == 3:
+            vel = np.asarray(self.velocity, dtype=float)
+            if pos.shape[2] not in (2, 3) or vel.shape != pos.shape:
+                raise InputError(f"intruder position, intruder velocity: expected two arrays of one shape (M, K, 2) "
+                                 f"or (M, K, 3), found {pos.shape} and {vel.shape}")
+            absent = np.all(np.isnan(pos), axis=2)
+            for name, arr in (("intruder position", pos), ("intruder velocity", vel)):
+                bad = ~absent & ~np.all(np.isfinite(arr), axis=2)
+                if bad.any():
+                    i, k = (int(x[0]) for x in np.nonzero(bad))
+                    raise InputError(f"{name}: expected finite numbers (or a position all NaN for an absent "
+                                     f"intruder), found {arr[i, k].tolist()} at ownship {i}, intruder {k}")
+            vel = np.where(absent[..., None], np.nan, vel)
+            object.__setattr__(self, "position", pos.copy())
+            object.__setattr__(self, "velocity", vel)
+            return
         position = np.array(check_vectors("intruder position", self.position, dims=(2, 3)))
         object.__setattr__(self, "position", position)
         object.__setattr__(self, "velocity", np.array(check_vectors("intruder velocity", self.velocity, len(position),
@@ -234,3 +257,47 @@ class TrackedIntruders(IntruderModel):
     def state(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         k = self.report(t)
         return self.p[:, k] + self.v[:, k] * (t - k * self.period), self.v[:, k]
+
+
+class OtherAircraft(IntruderModel):
+    """A scene: the intruders of each ownship are other ownships of the same run.
+
+    Intruder ``k`` of ownship ``i`` is ownship ``others[i, k]`` (-1: no intruder in that slot). The closed
+    loop integrates every aircraft at once, so each RK4 stage sees the others' states at that stage; an
+    aircraft that has arrived at its goal leaves the scene (its slots become absent, NaN).
+
+    Parameters
+    ----------
+    others : array_like of int, shape (M, K)
+        Default (:meth:`all_pairs`): every other aircraft.
+    """
+
+    def __init__(self, others) -> None:
+        others = np.asarray(others)
+        if others.ndim != 2 or not np.issubdtype(others.dtype, np.integer):
+            raise InputError(f"others: expected integers of shape (M, K), found {others.dtype} of shape {others.shape}")
+        M = len(others)
+        if np.any((others < -1) | (others >= M)) or np.any(others == np.arange(M)[:, None]):
+            raise InputError(f"others: expected indices of other aircraft in [0, {M}) (or -1), and none its own")
+        self.others = others.astype(np.int64)
+
+    @classmethod
+    def all_pairs(cls, M: int) -> "OtherAircraft":
+        """Each of ``M`` aircraft against the ``M - 1`` others, in index order."""
+        if M < 2:
+            raise InputError(f"aircraft: expected at least 2 in a scene, found {M}")
+        idx = np.arange(M)
+        return cls(np.array([np.delete(idx, i) for i in idx]))
+
+    def __len__(self) -> int:
+        return len(self.others)
+
+    def gather(self, p: np.ndarray, v: np.ndarray, present: np.ndarray):
+        """The intruders' positions and velocities (M, K, D) from the ownships' ``p``, ``v`` (M, D): NaN where
+        the slot is empty or the aircraft is not ``present``."""
+        j = np.maximum(self.others, 0)
+        gone = (self.others < 0) | ~present[j]
+        return np.where(gone[..., None], np.nan, p[j]), np.where(gone[..., None], np.nan, v[j])
+
+    def state(self, t: float):  # pragma: no cover - the loop gathers instead
+        raise InputError("OtherAircraft: the intruders are the loop's own aircraft; simulate() gathers them")

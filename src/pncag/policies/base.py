@@ -21,6 +21,10 @@ Where it is resolving, the command is one of two kinds
   navigation law's acceleration ``a_nav`` for reference, and saturates the
   result at the acceleration limit.
 
+With several intruders per ownship (``K`` of them, or a scene of aircraft that are each other's
+intruders), a policy whose :attr:`Policy.multi` is True gets ``p_T`` and ``v_T`` of shape (M, K, D); an
+absent intruder (padding, or an aircraft that has left the scene) is all NaN.
+
 A policy keeps whatever state it needs between steps; :meth:`Policy.reset`
 gives it the :class:`PolicyContext` of a new run. To add a method, subclass
 :class:`Policy`, set ``name`` and ``commands`` and implement ``decide`` (and
@@ -51,6 +55,7 @@ __all__ = [
     "PolicyContext",
     "clip_norm",
     "clip_speed",
+    "fill_absent",
     "vertical_limits",
 ]
 
@@ -215,6 +220,9 @@ class Policy(ABC):
     commands: ClassVar[CommandKind]
     #: The dimensions the method flies: 2 (planar) and, where it has a 3-D form, 3.
     dimensions: ClassVar[tuple[int, ...]] = (2,)
+    #: Whether it has a multi-intruder form: ``decide`` and ``command`` then take intruder arrays of shape
+    #: (M, K, D) where a run has several intruders per ownship (an absent one all NaN).
+    multi: ClassVar[bool] = False
     context: PolicyContext
 
     def reset(self, context: PolicyContext) -> None:
@@ -247,6 +255,21 @@ class Policy(ABC):
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}()"
+
+
+#: Where an absent intruder is put by :func:`fill_absent`: this far [m] east of the ownship, at its velocity
+ABSENT_DISTANCE = 1e12
+
+
+def fill_absent(p: np.ndarray, v: np.ndarray, p_T: np.ndarray, v_T: np.ndarray):
+    """Intruders (M, K, D) with the absent slots (all NaN) replaced by a point :data:`ABSENT_DISTANCE` east
+    of the ownship moving with it (never in conflict, no repulsion), and the mask of the present ones (M, K)."""
+    present = np.all(np.isfinite(p_T), axis=2)
+    far = np.zeros_like(p_T)
+    far[..., 0] = ABSENT_DISTANCE
+    p_T = np.where(present[..., None], p_T, far + p[:, None])
+    v_T = np.where(present[..., None], v_T, v[:, None])
+    return p_T, v_T, present
 
 
 def clip_norm(a: np.ndarray, limit: float) -> np.ndarray:

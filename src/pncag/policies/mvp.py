@@ -41,7 +41,7 @@ import numpy as np
 from ..core.errors import InputError
 from ..core.geometry import dot2, norm2
 from ..core.guidance3d import cylinder_conflict
-from .base import CommandKind, Decision, Policy, clip_speed
+from .base import CommandKind, Decision, Policy, clip_speed, fill_absent
 
 __all__ = ["ModifiedVoltagePotential", "mvp_velocity_change", "mvp_velocity_change_3d", "state_based_conflict"]
 
@@ -125,6 +125,7 @@ class ModifiedVoltagePotential(Policy):
     name = "mvp"
     commands = CommandKind.VELOCITY
     dimensions = (2, 3)
+    multi = True
 
     def __init__(self, lookahead: float = 300.0):
         if not lookahead > 0:
@@ -133,29 +134,38 @@ class ModifiedVoltagePotential(Policy):
 
     def reset(self, context) -> None:
         super().reset(context)
-        M = len(context)
-        self.active = np.zeros(M, dtype=bool)
+        self.pairs = None
         self.v_res = None
 
     def decide(self, t, p, v, p_T, v_T, active) -> Decision:
+        """Each pair in conflict adds its MVP change, as BlueSky sums them (one intruder: ``K = 1``); an
+        ownship resolves until every pair it resolved is past: range opening, outside the zone."""
         ctx = self.context
-        R = ctx.safety_radius
-        d_rel = p_T - p
-        v_rel = v_T - v
+        if p_T.ndim == 2:
+            p_T, v_T = p_T[:, None], v_T[:, None]
+        M, K, D = p_T.shape
+        p_T, v_T, present = fill_absent(p, v, p_T, v_T)
+        R = np.repeat(np.broadcast_to(ctx.safety_radius, (M,)), K)
+        d_rel = (p_T - p[:, None]).reshape(M * K, D)
+        v_rel = (v_T - v[:, None]).reshape(M * K, D)
         if self.v_res is None:
             self.v_res = np.zeros_like(v)
-        if p.shape[1] == 3:
-            H = R if ctx.half_height is None else ctx.half_height
-            conflict = cylinder_conflict(d_rel, -v_rel, R, H, self.lookahead) & active
+            self.pairs = np.zeros((M, K), dtype=bool)
+        if D == 3:
+            H = R if ctx.half_height is None else np.repeat(np.broadcast_to(ctx.half_height, (M,)), K)
+            conflict = cylinder_conflict(d_rel, -v_rel, R, H, self.lookahead)
             change = (lambda: mvp_velocity_change_3d(d_rel, v_rel, R, H, self.lookahead))
             outside = (np.hypot(d_rel[:, 0], d_rel[:, 1]) >= R) | (np.abs(d_rel[:, 2]) >= H)
         else:
-            conflict = state_based_conflict(d_rel, v_rel, R, self.lookahead) & active
+            conflict = state_based_conflict(d_rel, v_rel, R, self.lookahead)
             change = (lambda: mvp_velocity_change(d_rel, v_rel, R))
             outside = norm2(d_rel) >= R
+        conflict = conflict.reshape(M, K) & present & active[:, None]
         if conflict.any():
-            new_v = clip_speed(v - change(), ctx.min_speed, ctx.max_speed, v)
-            self.v_res = np.where(conflict[:, None], new_v, self.v_res)
-        past = (np.sum(d_rel * v_rel, axis=1) > 0.0) & outside  # range opening, outside the zone
-        self.active = conflict | (self.active & ~past & active)
-        return Decision(resolving=self.active.copy(), velocity=self.v_res)
+            dv = np.where(conflict[..., None], change().reshape(M, K, D), 0.0)
+            total = dv[:, 0] if K == 1 else dv.sum(axis=1)
+            new_v = clip_speed(v - total, ctx.min_speed, ctx.max_speed, v)
+            self.v_res = np.where(conflict.any(axis=1)[:, None], new_v, self.v_res)
+        past = ((np.sum(d_rel * v_rel, axis=1) > 0.0) & outside).reshape(M, K) | ~present
+        self.pairs = conflict | (self.pairs & ~past & active[:, None])
+        return Decision(resolving=self.pairs.any(axis=1), velocity=self.v_res)

@@ -15,6 +15,7 @@ class NoAvoidance(Policy):
     name = "none"
     commands = CommandKind.ACCELERATION
     dimensions = (2, 3)
+    multi = True
 
     def decide(self, t, p, v, p_T, v_T, active) -> Decision:
         return Decision(resolving=np.zeros(len(p), dtype=bool))

@@ -36,7 +36,7 @@ import numpy as np
 
 from ..core.errors import InputError
 from ..core.guidance3d import CYLINDER_MARGIN
-from .base import CommandKind, Decision, Policy
+from .base import CommandKind, Decision, Policy, fill_absent
 
 __all__ = ["ORCA"]
 
@@ -54,6 +54,7 @@ class ORCA(Policy):
     name = "orca"
     commands = CommandKind.VELOCITY
     dimensions = (2, 3)
+    multi = True
 
     def __init__(self, time_horizon: float = 120.0):
         if not time_horizon > 0:
@@ -67,86 +68,91 @@ class ORCA(Policy):
     def reset(self, context) -> None:
         super().reset(context)
         self.three_d = context.goal.shape[1] == 3
+        self._sims = None  # built at the first decision, when the number of intruders is known
+        self.v_cmd = np.zeros((len(context), context.goal.shape[1]))
+
+    def _build(self, K: int) -> None:
+        """One RVO2 simulator per ownship: agent 0 the ownship, agents 1..K its intruders."""
+        context = self.context
+        M = len(context)
+        self._sims = []
         if self.three_d:
-            self._reset_3d(context)
+            try:
+                from rvo23d import PyRVOSimulator
+            except ImportError as exc:  # pragma: no cover - in the orca extra
+                raise ImportError("method 'orca' in 3-D needs RVO2-3D: pip install 'pncag[orca]'") from exc
+            R = np.broadcast_to(np.asarray(context.safety_radius, dtype=float), (M,))
+            H = R if context.half_height is None else np.broadcast_to(np.asarray(context.half_height, dtype=float), (M,))
+            self.scale = R / H
+            k = 1.0 if context.half_height is None else CYLINDER_MARGIN
+            for i in range(M):
+                sim = PyRVOSimulator(float(context.dt), 1e7, K, self.time_horizon, 0.5 * k * float(R[i]),
+                                     float(context.max_speed[i]))
+                for a in range(K + 1):
+                    sim.addAgent((0.0, 0.0, 0.0))
+                for a in range(1, K + 1):
+                    sim.setAgentMaxSpeed(a, 1e6)
+                self._sims.append(sim)
             return
         from pyrvo import RVOSimulator, Vector2
 
-        self._sims = []
-        for i in range(len(context)):
+        for i in range(M):
             radius = 0.5 * float(context.safety_radius[i])
             vmax = float(context.max_speed[i])
-            sim = RVOSimulator(
-                float(context.dt), 1e7, 1, self.time_horizon, self.time_horizon, radius, vmax, Vector2(0.0, 0.0)
-            )
-            sim.add_agent((0.0, 0.0))
-            sim.add_agent((0.0, 0.0))
-            sim.set_agent_max_speed(1, 1e6)
+            sim = RVOSimulator(float(context.dt), 1e7, K, self.time_horizon, self.time_horizon, radius, vmax,
+                               Vector2(0.0, 0.0))
+            for a in range(K + 1):
+                sim.add_agent((0.0, 0.0))
+            for a in range(1, K + 1):
+                sim.set_agent_max_speed(a, 1e6)
             self._sims.append(sim)
-        self.v_cmd = np.zeros((len(context), 2))
-
-    def _reset_3d(self, context) -> None:
-        try:
-            from rvo23d import PyRVOSimulator
-        except ImportError as exc:  # pragma: no cover - in the orca extra
-            raise ImportError("method 'orca' in 3-D needs RVO2-3D: pip install 'pncag[orca]'") from exc
-        M = len(context)
-        R = np.broadcast_to(np.asarray(context.safety_radius, dtype=float), (M,))
-        H = R if context.half_height is None else np.broadcast_to(np.asarray(context.half_height, dtype=float), (M,))
-        self.scale = R / H
-        k = 1.0 if context.half_height is None else CYLINDER_MARGIN
-        self._sims = []
-        for i in range(M):
-            sim = PyRVOSimulator(float(context.dt), 1e7, 1, self.time_horizon, 0.5 * k * float(R[i]),
-                                 float(context.max_speed[i]))
-            sim.addAgent((0.0, 0.0, 0.0))
-            sim.addAgent((0.0, 0.0, 0.0))
-            sim.setAgentMaxSpeed(1, 1e6)
-            self._sims.append(sim)
-        self.v_cmd = np.zeros((M, 3))
-
-    def _decide_3d(self, t, p, v, p_T, v_T, active) -> Decision:
-        v_pref = self.context.preferred_velocity(p, t)
-        k = self.scale
-
-        def s(x, i):
-            return (float(x[i, 0]), float(x[i, 1]), float(x[i, 2] * k[i]))
-
-        r = p_T - p
-        out = self.v_cmd
-        for i in np.flatnonzero(active):
-            sim = self._sims[i]
-            sim.setAgentPosition(0, (0.0, 0.0, 0.0))
-            sim.setAgentPosition(1, s(r, i))
-            sim.setAgentVelocity(0, s(v, i))
-            sim.setAgentVelocity(1, s(v_T, i))
-            sim.setAgentPrefVelocity(0, s(v_pref, i))
-            sim.setAgentPrefVelocity(1, s(v_T, i))
-            sim.doStep()
-            new = sim.getAgentVelocity(0)
-            out[i] = (new[0], new[1], new[2] / k[i])
-        dev = np.sqrt(np.sum((out - v_pref) ** 2, axis=1))
-        resolving = active & (dev > 1e-3 * self.context.nominal_speed)
-        return Decision(resolving=resolving, velocity=out.copy())
 
     def decide(self, t, p, v, p_T, v_T, active) -> Decision:
-        if self.three_d:
-            return self._decide_3d(t, p, v, p_T, v_T, active)
+        """Each ownship's simulator is set to the scene relative to it (intruders at their velocities, which
+        are also their preferred ones) and stepped once; its new velocity is the command. Absent intruders
+        are put far away."""
+        if p_T.ndim == 2:
+            p_T, v_T = p_T[:, None], v_T[:, None]
+        p_T, v_T, _ = fill_absent(p, v, p_T, v_T)
+        K = p_T.shape[1]
+        if self._sims is None:
+            self._build(K)
         v_pref = self.context.preferred_velocity(p, t)
-        r = p_T - p
+        r = p_T - p[:, None]
         out = self.v_cmd
-        for i in np.flatnonzero(active):
-            sim = self._sims[i]
-            sim.set_agent_position(0, (0.0, 0.0))
-            sim.set_agent_position(1, (float(r[i, 0]), float(r[i, 1])))
-            sim.set_agent_velocity(0, (float(v[i, 0]), float(v[i, 1])))
-            sim.set_agent_velocity(1, (float(v_T[i, 0]), float(v_T[i, 1])))
-            sim.set_agent_pref_velocity(0, (float(v_pref[i, 0]), float(v_pref[i, 1])))
-            sim.set_agent_pref_velocity(1, (float(v_T[i, 0]), float(v_T[i, 1])))
-            sim.do_step()
-            new = sim.get_agent_velocity(0)
-            out[i, 0] = new.x
-            out[i, 1] = new.y
-        dev = np.hypot(out[:, 0] - v_pref[:, 0], out[:, 1] - v_pref[:, 1])
+        if self.three_d:
+            k = self.scale
+
+            def s(x, i):
+                return (float(x[0]), float(x[1]), float(x[2] * k[i]))
+
+            for i in np.flatnonzero(active):
+                sim = self._sims[i]
+                sim.setAgentPosition(0, (0.0, 0.0, 0.0))
+                sim.setAgentVelocity(0, s(v[i], i))
+                sim.setAgentPrefVelocity(0, s(v_pref[i], i))
+                for a in range(K):
+                    sim.setAgentPosition(a + 1, s(r[i, a], i))
+                    sim.setAgentVelocity(a + 1, s(v_T[i, a], i))
+                    sim.setAgentPrefVelocity(a + 1, s(v_T[i, a], i))
+                sim.doStep()
+                new = sim.getAgentVelocity(0)
+                out[i] = (new[0], new[1], new[2] / k[i])
+            dev = np.sqrt(np.sum((out - v_pref) ** 2, axis=1))
+        else:
+            for i in np.flatnonzero(active):
+                sim = self._sims[i]
+                sim.set_agent_position(0, (0.0, 0.0))
+                sim.set_agent_velocity(0, (float(v[i, 0]), float(v[i, 1])))
+                sim.set_agent_pref_velocity(0, (float(v_pref[i, 0]), float(v_pref[i, 1])))
+                for a in range(K):
+                    sim.set_agent_position(a + 1, (float(r[i, a, 0]), float(r[i, a, 1])))
+                    sim.set_agent_velocity(a + 1, (float(v_T[i, a, 0]), float(v_T[i, a, 1])))
+                    sim.set_agent_pref_velocity(a + 1, (float(v_T[i, a, 0]), float(v_T[i, a, 1])))
+                sim.do_step()
+                new = sim.get_agent_velocity(0)
+                out[i, 0] = new.x
+                out[i, 1] = new.y
+            dev = np.hypot(out[:, 0] - v_pref[:, 0], out[:, 1] - v_pref[:, 1])
         resolving = active & (dev > 1e-3 * self.context.nominal_speed)
         return Decision(resolving=resolving, velocity=out.copy())

@@ -21,6 +21,19 @@ in the library:
 Where (33)-(34) have no root the episode flies the direct optimum, as in
 every simulator (:mod:`pncag.core.supervisor`); :attr:`PNCAGPolicy.fallbacks`
 counts those episodes.
+
+**Several intruders** (``p_T`` of shape (M, K, D): a run with ``K`` intruders per ownship, or a scene
+of aircraft). Every known intruder (present, and within the detection range) has its cone; the pair
+transition of Table 1 is evaluated for each. Avoidance starts when any cone holds the relative velocity
+(within the gate); :func:`pncag.core.multi.choose_avoidance` picks the target, the most urgent of
+those, and its side (in 3-D the generator) clear of the other cones, or the fallback that penetrates them
+least (counted in ``multi_fallbacks``). The command is the single law's against the target. The target
+is chosen again when it is resolved (conditions 1-3 hold against it), leaves the scene, or another known
+intruder in conflict would be reached sooner. Avoidance ends when conditions 1-3 hold against the target
+and no known intruder's cone holds the relative velocity (conditions 1-2 against every other). It does
+not wait for condition 3 against an intruder that is not in conflict: that would hold avoidance as long
+as any aircraft is ahead, which in traffic is always. With one intruder (``K = 1``) every decision is the
+single law's, bit for bit.
 """
 
 from __future__ import annotations
@@ -36,9 +49,10 @@ from ..core.guidance3d import (AVOIDANCE_PLANES, CYLINDER_MARGIN, ProtectionVolu
                                from_sphere,
                                norm3, pncag_command3, to_sphere, vertical_command, vertical_complete,
                                vertical_conflict, vertical_sense)
+from ..core.multi import choose_avoidance, time_to_circle
 from ..core.supervisor import conflict_gate, start_episode, transition
 from ..model.validate import check_positive
-from .base import CommandKind, Decision, Policy, clip_norm
+from .base import ABSENT_DISTANCE, CommandKind, Decision, Policy, clip_norm, fill_absent
 
 __all__ = ["PNCAGPolicy"]
 
@@ -83,6 +97,7 @@ class PNCAGPolicy(Policy):
 
     commands = CommandKind.ACCELERATION
     dimensions = (2, 3)
+    multi = True
 
     def __init__(self, gain: Gain | list[Gain] | None = None, *, detection_range: float = math.inf,
                  look_ahead: float = math.inf, margin: float | None = None, plane: str = "any"):
@@ -119,6 +134,9 @@ class PNCAGPolicy(Policy):
         self.first_N = np.full(M, np.nan)
         self.xi_0 = np.full(M, np.nan)
         self.episode_fallbacks = np.zeros(M, dtype=int)
+        self.target = -np.ones(M, dtype=int)
+        self.multi_fallbacks = np.zeros(M, dtype=int)
+        self.multi_run = False
         if isinstance(self.gain, (list, tuple)) and len(self.gain) != M:
             raise InputError(f"gain: expected one gain or {M}, one per encounter, found {len(self.gain)}")
         if self.plane == "vertical":
@@ -159,9 +177,94 @@ class PNCAGPolicy(Policy):
         return Decision(resolving=new_mode == _AVOID)
 
     def _planar(self, x: np.ndarray) -> bool:
-        return x.shape[1] == 2 or self.plane == "horizontal"
+        return x.shape[-1] == 2 or self.plane == "horizontal"
+
+    def _start(self, idx, r, v_rel, v_T, side=None):
+        """Start (or restart on a new target) the episodes of rows ``idx`` on the given geometry (idx, D)."""
+        gains = [self.gain[i] for i in idx] if isinstance(self.gain, (list, tuple)) else self.gain
+        R_idx = np.broadcast_to(self.context.safety_radius, (len(self.mode),))[idx]
+        volume = None
+        if r.shape[-1] == 3:
+            M = len(self.mode)
+            volume = ProtectionVolume(R_idx, np.broadcast_to(self.volume.half_height, (M,))[idx],
+                                      np.broadcast_to(self.volume.margin, (M,))[idx])
+        ep = start_episode(r, v_rel, v_T, R_idx, gains, volume, side=side)
+        self.side[idx] = ep.side
+        if ep.normal is not None:
+            self.normal[idx] = ep.normal
+        self.N[idx] = ep.nav_constant
+        self.episode_fallbacks[idx] += ep.fallback
+        fresh = np.isnan(self.first_N[idx])
+        self.first_N[idx[fresh]] = ep.nav_constant[fresh]
+        self.xi_0[idx[fresh]] = ep.xi_0[fresh]
+
+    def _decide_multi(self, p, v, p_T, v_T, active) -> Decision:
+        M, K, D = p_T.shape
+        if D == 3 and self.plane == "vertical":
+            raise InputError("plane: expected 'any' or 'horizontal' with several intruders (the vertical law "
+                             "resolves one), found 'vertical'")
+        self.multi_run = True
+        p_T, v_T, present = fill_absent(p, v, p_T, v_T)
+        r = p_T - p[:, None]
+        v_rel = v[:, None] - v_T
+        R_P = np.broadcast_to(self.context.safety_radius, (M,))
+        flat = lambda x: x.reshape(M * K, *x.shape[2:])  # noqa: E731
+        Rf = np.repeat(R_P, K)
+        gate = dict(detection_range=self.detection_range, look_ahead=self.look_ahead)
+        planar = self._planar(r)
+        if D == 3 and planar:
+            H = np.repeat(np.broadcast_to(self.volume.half_height, (M,)), K)
+            may = cylinder_conflict(flat(r), flat(v_rel), Rf, H)
+            rp, wp, vTp, vp = r[..., :2], v_rel[..., :2], v_T[..., :2], v[:, :2]
+            volume = None
+        else:
+            may = True
+            rp, wp, vTp, vp = r, v_rel, v_T, v
+            volume = None if D == 2 else ProtectionVolume(
+                Rf, np.repeat(np.broadcast_to(self.volume.half_height, (M,)), K),
+                np.repeat(np.broadcast_to(self.volume.margin, (M,)), K))
+        nav = np.zeros(M * K, dtype=np.int8)
+        _, enter, _ = transition(nav, flat(rp), flat(wp), Rf, True, volume=volume, may_enter=may, **gate)
+        _, _, leave = transition(nav + _AVOID, flat(rp), flat(wp), Rf, True, volume=volume, **gate)
+        enter = enter.reshape(M, K) & present
+        leave = leave.reshape(M, K) | ~present
+        # the choice, in the sphere's frame in 3-D (any plane)
+        if D == 3 and not planar:
+            vol = self.volume
+            pairs = ProtectionVolume(*(np.asarray(f, dtype=float).reshape(-1, 1) if np.ndim(f) else f for f in vol))
+            cr, cvT, cv = to_sphere(rp, pairs), to_sphere(vTp, pairs), to_sphere(vp, vol)
+            cR = np.broadcast_to(np.asarray(pairs.sphere_radius, dtype=float), (M, K))
+        else:
+            cr, cv, cvT, cR = rp, vp, vTp, np.broadcast_to(R_P[:, None], (M, K))
+        known = present & conflict_gate(cr, cv[:, None] - cvT, r_real=r, **gate)
+        t_hit = np.where(enter, time_to_circle(cr, cv[:, None] - cvT, cR), np.inf)
+        rows = np.arange(M)
+        j = np.maximum(self.target, 0)
+        avoiding = (self.mode == _AVOID) & active
+        lost = avoiding & (leave[rows, j] | (t_hit < t_hit[rows, j][:, None]).any(axis=1))
+        exit_ = avoiding & leave[rows, j] & ~enter.any(axis=1)
+        choose = active & enter.any(axis=1) & ((self.mode != _AVOID) | (lost & ~exit_))
+        if choose.any():
+            idx = np.flatnonzero(choose)
+            c = choose_avoidance(cr[idx], cv[idx], cvT[idx], cR[idx], known[idx])
+            jj = np.where(c.index >= 0, c.index, np.argmax(enter[idx], axis=1))
+            self.multi_fallbacks[idx] += c.fallback
+            self.target[idx] = jj
+            self._start(idx, rp[idx, jj], wp[idx, jj], vTp[idx, jj], side=c.side)
+        keep = avoiding & ~exit_ & ~choose
+        if D == 3 and not planar and keep.any():
+            jk = np.maximum(self.target, 0)
+            n = avoidance_normal(to_sphere(r[rows, jk], self.volume), to_sphere(v_rel[rows, jk], self.volume),
+                                 self.normal)
+            self.normal = np.where(keep[:, None], n, self.normal)
+        new_mode = np.where(active, np.where(choose | keep, _AVOID, 0), self.mode).astype(np.int8)
+        self.target = np.where(new_mode == _AVOID, self.target, -1)
+        self.mode = new_mode
+        return Decision(resolving=new_mode == _AVOID)
 
     def decide(self, t, p, v, p_T, v_T, active) -> Decision:
+        if p_T.ndim == 3:
+            return self._decide_multi(p, v, p_T, v_T, active)
         r = p_T - p
         v_rel = v - v_T
         R_P = self.context.safety_radius
@@ -215,6 +318,16 @@ class PNCAGPolicy(Policy):
         avoid = self.mode == _AVOID
         N = np.where(avoid, self.N, 2.0)
         ctx = self.context
+        if p_T.ndim == 3:  # against the target; an absent one (it left the scene this step): no command
+            j = np.maximum(self.target, 0)
+            rows = np.arange(len(p))
+            p_T, v_T = p_T[rows, j], v_T[rows, j]
+            gone = ~np.all(np.isfinite(p_T), axis=1)
+            avoid = avoid & ~gone
+            p_T = np.where(gone[:, None], p + ABSENT_DISTANCE, p_T)
+            v_T = np.where(gone[:, None], v, v_T)
+            a, rate = self.command(p, v, p_T, v_T, a_nav)
+            return np.where(avoid[:, None], a, 0.0), np.where(avoid, rate, 0.0)
         r, v_rel = p_T - p, v - v_T
         if r.shape[1] == 3 and self.plane == "vertical":
             cmd = vertical_command(r, v_rel, ctx.safety_radius, self._vertical_height(), N, self.side, ctx.dt,
@@ -240,4 +353,7 @@ class PNCAGPolicy(Policy):
         return a, np.where(avoid, np.abs(cmd.theta_dot), 0.0)
 
     def summary(self) -> dict[str, np.ndarray]:
-        return {"nav_constant": self.first_N, "xi_0": self.xi_0, "gain_fallbacks": self.episode_fallbacks}
+        out = {"nav_constant": self.first_N, "xi_0": self.xi_0, "gain_fallbacks": self.episode_fallbacks}
+        if self.multi_run:
+            out["multi_fallbacks"] = self.multi_fallbacks
+        return out

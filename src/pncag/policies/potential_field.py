@@ -35,7 +35,7 @@ import numpy as np
 from ..core.errors import InputError
 from ..core.geometry import norm
 from ..core.guidance3d import CYLINDER_MARGIN
-from .base import CommandKind, Decision, Policy
+from .base import CommandKind, Decision, Policy, fill_absent
 
 __all__ = ["PotentialField"]
 
@@ -53,6 +53,7 @@ class PotentialField(Policy):
     name = "apf"
     commands = CommandKind.ACCELERATION
     dimensions = (2, 3)
+    multi = True
 
     def __init__(self, influence: float = 5.0):
         if not influence > 0:
@@ -71,31 +72,46 @@ class PotentialField(Policy):
 
     def _scaled(self, r: np.ndarray) -> np.ndarray:
         """``S r``: in 3-D the vertical axis scaled by R_P / H_P (unchanged in 2-D or for a sphere)."""
-        if r.shape[1] == 2 or self.scale is None:
+        if r.shape[-1] == 2 or self.scale is None:
             return r
         out = r.copy()
-        out[:, 2] = r[:, 2] * self.scale
+        scale = self.scale if r.ndim == 2 else np.asarray(self.scale)[..., None]
+        out[..., 2] = r[..., 2] * scale
         return out
 
+    def _pairs(self, p, v, p_T, v_T):
+        """The intruders with the intruder axis (M, K, D), absent ones far away, and the radius per pair."""
+        if p_T.ndim == 2:
+            return p_T[:, None], np.asarray(self.radius)[..., None]
+        p_T, _, _ = fill_absent(p, v, p_T, v_T)
+        return p_T, np.asarray(self.radius)[..., None]
+
     def decide(self, t, p, v, p_T, v_T, active) -> Decision:
-        rho = norm(self._scaled(p_T - p)) - self.radius
-        return Decision(resolving=(rho < self.rho_0) & active)
+        p_T, radius = self._pairs(p, v, p_T, v_T)
+        rho = norm(self._scaled(p_T - p[:, None])) - radius
+        return Decision(resolving=np.any(rho < np.asarray(self.rho_0)[..., None], axis=1) & active)
 
     def repulsion(self, p: np.ndarray, p_T: np.ndarray) -> np.ndarray:
-        """``-grad U`` (M, 2) or (M, 3) [m/s^2]."""
-        r = p_T - p
+        """``-grad U`` (M, 2) or (M, 3) [m/s^2], summed over the intruders where ``p_T`` is (M, K, D)."""
+        single = p_T.ndim == 2
+        if not single:
+            p_T, _, _ = fill_absent(p, np.zeros_like(p), p_T, np.zeros_like(p_T))
+        r = p_T[:, None] - p[:, None] if single else p_T - p[:, None]
         sr = self._scaled(r)
         R_T = norm(sr)
-        rho = R_T - self.radius
+        col = lambda x: np.asarray(x)[..., None] if np.ndim(x) else x  # noqa: E731 - per ownship -> per pair
+        rho = R_T - col(self.radius)
+        rho_0, eta = col(self.rho_0), col(self.eta)
         safe_rho = np.where(rho > 0.0, rho, 1.0)
         mag = np.where(
             rho <= 0.0,
-            self.context.accel_limit,
-            np.where(rho < self.rho_0, self.eta * (1.0 / safe_rho - 1.0 / self.rho_0) / (safe_rho * safe_rho), 0.0),
+            col(self.context.accel_limit),
+            np.where(rho < rho_0, eta * (1.0 / safe_rho - 1.0 / rho_0) / (safe_rho * safe_rho), 0.0),
         )
         # along the gradient of rho: S^2 r / |S r| (r / |r| in 2-D), of length 1 in the sphere's frame
-        direction = self._scaled(sr) / np.where(R_T > 0.0, R_T, 1.0)[:, None]
-        return -direction * mag[:, None]
+        direction = self._scaled(sr) / np.where(R_T > 0.0, R_T, 1.0)[..., None]
+        push = -direction * mag[..., None]
+        return push[:, 0] if single else push.sum(axis=1)
 
     def acceleration(self, p, v, p_T, v_T, a_nav) -> np.ndarray:
         return a_nav + self.repulsion(p, p_T)

@@ -34,12 +34,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.geometry import avoidance_direction, cross2, dot2, in_obstacle_cone, norm2
+from ..core.geometry import avoidance_direction, cross2, dot2, in_obstacle_cone, norm, norm2
 from ..core.guidance3d import (ProtectionVolume, avoidance_direction3, avoidance_normal, cross3, dot3, from_sphere,
                                in_obstacle_cone3, norm3, to_sphere)
 from .base import CommandKind, Decision, Policy
 
-__all__ = ["VelocityObstacle", "strictly_inside_cone", "velocity_obstacle_choice", "velocity_obstacle_choice_3d"]
+__all__ = ["VelocityObstacle", "strictly_inside_cone", "velocity_obstacle_choice", "velocity_obstacle_choice_3d",
+           "velocity_obstacle_choice_multi"]
 
 #: Relative slack on the speed band and the cone edge when testing candidates:
 #: the edge points lie on the boundary, which rounding must not move inside.
@@ -66,73 +67,32 @@ def _edge_candidates(v_T, u, v_pref, v_min, v_max):
     return v_T[:, None, :] + s[..., None] * u[:, None, :], s
 
 
-def velocity_obstacle_choice(p, p_T, v_T, v_pref, R_P, v_min, v_max):
-    """Velocity nearest ``v_pref`` outside the cone and within the speed band (module docs).
-
-    All arrays along the first axis (M encounters). Returns ``(v_cmd, in_cone)``
-    where ``in_cone`` says whether ``v_pref`` was inside the velocity obstacle.
-    """
-    r = p_T - p
-    in_cone = in_obstacle_cone(r, v_pref - v_T, R_P)
-    cands = [v_pref[:, None, :]]
-    edge_points = []
+def _edges_2d(r, v_T, v_pref, R_P, v_min, v_max):
+    """The candidates on one intruder's two cone edges (M, 12, 2), the edge projections (side -1, +1) and
+    the test of whether velocities (M, C, 2) lie strictly inside its cone (M, C)."""
+    cands, projections = [], []
     for side in (-1.0, 1.0):
         u = avoidance_direction(r, R_P, np.full(len(r), side))
-        pts, s = _edge_candidates(v_T, u, v_pref, v_min, v_max)
+        pts, _ = _edge_candidates(v_T, u, v_pref, v_min, v_max)
         cands.append(pts)
-        edge_points.append((pts[:, 0, :], s[:, 0]))
-    speed_pref = norm2(v_pref)
-    unit_pref = v_pref / np.where(speed_pref > 0.0, speed_pref, 1.0)[:, None]
-    for speed in (v_min, v_max):
-        cands.append((unit_pref * speed[:, None])[:, None, :])
-    cand = np.concatenate(cands, axis=1)  # (M, K, 2)
-    K = cand.shape[1]
-    rel = cand - v_T[:, None, :]
-    speed = norm2(cand)
-    with np.errstate(invalid="ignore"):
-        outside = ~strictly_inside_cone(np.repeat(r[:, None, :], K, 1), rel, np.asarray(R_P)[:, None])
-        in_band = (speed >= v_min[:, None] * (1 - _SLACK)) & (speed <= v_max[:, None] * (1 + _SLACK))
-    feasible = outside & in_band & np.all(np.isfinite(cand), axis=2)
-    dist = np.where(feasible, norm2(cand - v_pref[:, None, :]), np.inf)
-    best = np.argmin(dist, axis=1)
-    v_cmd = cand[np.arange(len(r)), best]
-    # no feasible velocity in the band: nearest edge projection
-    none_ok = ~np.isfinite(dist[np.arange(len(r)), best])
-    if none_ok.any():
-        (pa, _), (pb, _) = edge_points
-        da, db = norm2(pa - v_pref), norm2(pb - v_pref)
-        v_cmd = np.where(none_ok[:, None], np.where((da <= db)[:, None], pa, pb), v_cmd)
-    # inside the disc: straight away from the intruder
-    R_T = norm2(r)
-    inside = R_T <= R_P
-    if inside.any():
-        away = -r / np.where(R_T > 0.0, R_T, 1.0)[:, None] * speed_pref[:, None]
-        v_cmd = np.where(inside[:, None], away, v_cmd)
-        in_cone = in_cone | inside
-    return v_cmd, in_cone
+        projections.append(pts[:, 0, :])
+
+    def inside(cand):
+        C = cand.shape[1]
+        return strictly_inside_cone(np.repeat(r[:, None, :], C, 1), cand - v_T[:, None, :], np.asarray(R_P)[:, None])
+
+    return np.concatenate(cands, axis=1), projections, inside
 
 
-def velocity_obstacle_choice_3d(p, p_T, v_T, v_pref, R_P, v_min, v_max, half_height=None):
-    """:func:`velocity_obstacle_choice` in 3-D, against the ellipsoid PNCAG steers around
-    (:class:`~pncag.core.guidance3d.ProtectionVolume`: the one that contains the cylinder of ``R_P`` and
-    ``half_height``, or the sphere of ``R_P``).
-
-    In the sphere's frame the velocity obstacle is the cone of the sphere with its apex at ``v_T``. The
-    point of its surface nearest the preferred velocity lies in the plane of ``r`` and ``v_pref - v_T``, so
-    the candidates are those of the planar choice on that plane's two generators (the projection, the apex,
-    the crossings of the speed band, measured in the real frame), and the preferred direction at the band's
-    speeds. With the speed band active the true nearest point may leave that plane; this choice does not
-    look for it. In a horizontal plane with a sphere it is the planar choice.
-    """
-    vol = ProtectionVolume.sphere(R_P) if half_height is None else ProtectionVolume(R_P, half_height)
+def _edges_3d(r_real, v_T, v_pref, vol, v_min, v_max):
+    """:func:`_edges_2d` in 3-D: the candidates on the two generators of the plane of ``r`` and
+    ``v_pref - v_T`` in the sphere's frame (side +1: the normal ``n``, then -1)."""
     R = vol.sphere_radius
-    r = to_sphere(p_T - p, vol)
+    r = to_sphere(r_real, vol)
     vTs = to_sphere(v_T, vol)
     w = to_sphere(v_pref, vol) - vTs
-    in_cone = in_obstacle_cone3(r, w, R)
     n = avoidance_normal(r, w)
-    cands = [v_pref[:, None, :]]
-    edges = []
+    cands, projections = [], []
     for sign in (1.0, -1.0):
         u = avoidance_direction3(r, R, sign * n)
         a = from_sphere(u, vol)  # the generator's direction in the real frame
@@ -147,36 +107,118 @@ def velocity_obstacle_choice_3d(p, p_T, v_T, v_pref, R_P, v_min, v_max, half_hei
         sarr = np.stack(ss, axis=1)
         pts = v_T[:, None, :] + sarr[..., None] * a[:, None, :]
         cands.append(pts)
-        edges.append(pts[:, 0, :])
-    speed_pref = norm3(v_pref)
+        projections.append(pts[:, 0, :])
+    scale = np.broadcast_to(vol.vertical_scale(), (len(r),))
+    R_k = np.broadcast_to(np.asarray(R, dtype=float), (len(r),))[:, None]
+
+    def inside(cand):
+        C = cand.shape[1]
+        rel = np.concatenate([cand[..., :2], cand[..., 2:] * scale[:, None, None]], axis=-1) - vTs[:, None, :]
+        rr = np.repeat(r[:, None, :], C, 1)
+        with np.errstate(invalid="ignore"):
+            return (dot3(rr, rel) > 0.0) & (norm3(cross3(rr, rel)) < R_k * (1.0 - _SLACK) * norm3(rel))
+
+    return np.concatenate(cands, axis=1), projections, inside
+
+
+def velocity_obstacle_choice_multi(p, p_T, v_T, v_pref, R_P, v_min, v_max, half_height=None):
+    """The velocity nearest ``v_pref`` outside the union of the intruders' velocity obstacles, within the
+    speed band; ``p_T`` and ``v_T`` of shape (M, K, D) (an all-NaN slot is absent).
+
+    The candidates are those of every intruder's edges (the single choice's, :func:`velocity_obstacle_choice`
+    and :func:`velocity_obstacle_choice_3d`), and one is feasible when it lies inside none of the cones.
+    Where none is, the edge projection inside the fewest other cones, the nearest among those; inside an
+    intruder's disc (volume), the preferred speed straight away from the nearest such intruder. With one
+    intruder this is the single choice, number for number. Returns ``(v_cmd, in_cone)``.
+    """
+    M, K, D = p_T.shape
+    present = np.all(np.isfinite(p_T), axis=2)
+    far = np.zeros_like(p_T)
+    far[..., 0] = 1e12
+    p_T = np.where(present[..., None], p_T, far + p[:, None])
+    v_T = np.where(present[..., None], v_T, 0.0)
+    vol = None
+    if D == 3:
+        vol = ProtectionVolume.sphere(R_P) if half_height is None else ProtectionVolume(R_P, half_height)
+    cands = [v_pref[:, None, :]]
+    projections, tests, in_cone = [], [], np.zeros(M, dtype=bool)
+    for k in range(K):
+        r = p_T[:, k] - p
+        if D == 2:
+            pts, proj, inside = _edges_2d(r, v_T[:, k], v_pref, R_P, v_min, v_max)
+            in_cone |= present[:, k] & in_obstacle_cone(r, v_pref - v_T[:, k], R_P)
+        else:
+            pts, proj, inside = _edges_3d(r, v_T[:, k], v_pref, vol, v_min, v_max)
+            in_cone |= present[:, k] & in_obstacle_cone3(to_sphere(r, vol), to_sphere(v_pref - v_T[:, k], vol),
+                                                         vol.sphere_radius)
+        cands.append(pts)
+        projections += [(k, x) for x in proj]
+        tests.append(inside)
+    speed_pref = norm(v_pref)
     unit_pref = v_pref / np.where(speed_pref > 0.0, speed_pref, 1.0)[:, None]
     for speed in (v_min, v_max):
         cands.append((unit_pref * speed[:, None])[:, None, :])
-    cand = np.concatenate(cands, axis=1)  # (M, K, 3)
-    K = cand.shape[1]
-    scale = np.broadcast_to(vol.vertical_scale(), (len(r),))
-    rel = np.concatenate([cand[..., :2], cand[..., 2:] * scale[:, None, None]], axis=-1) - vTs[:, None, :]
-    speed = norm3(cand)
-    rr = np.repeat(r[:, None, :], K, 1)
+    cand = np.concatenate(cands, axis=1)  # (M, C, D)
+    speed = norm(cand)
+    inside_any = np.zeros(cand.shape[:2], dtype=bool)
+    for k, inside in enumerate(tests):
+        inside_any |= present[:, k:k + 1] & inside(cand)
     with np.errstate(invalid="ignore"):
-        R_k = np.broadcast_to(np.asarray(R, dtype=float), (len(r),))[:, None]
-        inside = (dot3(rr, rel) > 0.0) & (norm3(cross3(rr, rel)) < R_k * (1.0 - _SLACK) * norm3(rel))
         in_band = (speed >= v_min[:, None] * (1 - _SLACK)) & (speed <= v_max[:, None] * (1 + _SLACK))
-    feasible = ~inside & in_band & np.all(np.isfinite(cand), axis=2)
-    dist = np.where(feasible, norm3(cand - v_pref[:, None, :]), np.inf)
-    rows = np.arange(len(r))
+    feasible = ~inside_any & in_band & np.all(np.isfinite(cand), axis=2)
+    dist = np.where(feasible, norm(cand - v_pref[:, None, :]), np.inf)
+    rows = np.arange(M)
     best = np.argmin(dist, axis=1)
     v_cmd = cand[rows, best]
     none_ok = ~np.isfinite(dist[rows, best])
-    if none_ok.any():
-        da, db = norm3(edges[0] - v_pref), norm3(edges[1] - v_pref)
-        v_cmd = np.where(none_ok[:, None], np.where((da <= db)[:, None], edges[0], edges[1]), v_cmd)
-    inside_volume = norm3(r) <= R
-    if inside_volume.any():
-        away = -(p_T - p) / np.where(norm3(p_T - p) > 0.0, norm3(p_T - p), 1.0)[:, None] * speed_pref[:, None]
-        v_cmd = np.where(inside_volume[:, None], away, v_cmd)
-        in_cone = in_cone | inside_volume
+    if none_ok.any():  # the edge projection inside the fewest other cones, then the nearest
+        proj = np.stack([x for _, x in projections], axis=1)  # (M, 2K, D)
+        count = np.zeros(proj.shape[:2])
+        for k, inside in enumerate(tests):
+            own = np.array([kk == k for kk, _ in projections])
+            count += np.where(own[None, :], 0, present[:, k:k + 1] & inside(proj))
+        ok = np.array([present[:, kk] for kk, _ in projections]).T
+        score = np.where(ok, count * 1e30 + norm(proj - v_pref[:, None, :]), np.inf)
+        v_cmd = np.where(none_ok[:, None], proj[rows, np.argmin(score, axis=1)], v_cmd)
+    # inside a disc (the volume): straight away from the nearest such intruder
+    rr = p_T - p[:, None]
+    R_T = norm(rr) if D == 2 else norm(to_sphere(rr, ProtectionVolume(*(np.asarray(f, dtype=float)[..., None]
+                                                                         if np.ndim(f) else f for f in vol))))
+    radius = np.asarray(R_P if D == 2 else vol.sphere_radius, dtype=float)
+    within = present & (R_T <= (radius[:, None] if radius.ndim else radius))
+    if within.any():
+        k_near = np.argmin(np.where(within, norm(rr), np.inf), axis=1)
+        d = rr[rows, k_near]
+        size = norm(d)
+        away = -d / np.where(size > 0.0, size, 1.0)[:, None] * speed_pref[:, None]
+        hit = within.any(axis=1)
+        v_cmd = np.where(hit[:, None], away, v_cmd)
+        in_cone = in_cone | hit
     return v_cmd, in_cone
+
+
+def velocity_obstacle_choice(p, p_T, v_T, v_pref, R_P, v_min, v_max):
+    """Velocity nearest ``v_pref`` outside the cone and within the speed band (module docs).
+
+    All arrays along the first axis (M encounters). Returns ``(v_cmd, in_cone)``
+    where ``in_cone`` says whether ``v_pref`` was inside the velocity obstacle.
+    """
+    return velocity_obstacle_choice_multi(p, p_T[:, None], v_T[:, None], v_pref, R_P, v_min, v_max)
+
+
+def velocity_obstacle_choice_3d(p, p_T, v_T, v_pref, R_P, v_min, v_max, half_height=None):
+    """:func:`velocity_obstacle_choice` in 3-D, against the ellipsoid PNCAG steers around
+    (:class:`~pncag.core.guidance3d.ProtectionVolume`: the one that contains the cylinder of ``R_P`` and
+    ``half_height``, or the sphere of ``R_P``).
+
+    In the sphere's frame the velocity obstacle is the cone of the sphere with its apex at ``v_T``. The
+    point of its surface nearest the preferred velocity lies in the plane of ``r`` and ``v_pref - v_T``, so
+    the candidates are those of the planar choice on that plane's two generators (the projection, the apex,
+    the crossings of the speed band, measured in the real frame), and the preferred direction at the band's
+    speeds. With the speed band active the true nearest point may leave that plane; this choice does not
+    look for it. In a horizontal plane with a sphere it is the planar choice.
+    """
+    return velocity_obstacle_choice_multi(p, p_T[:, None], v_T[:, None], v_pref, R_P, v_min, v_max, half_height)
 
 
 class VelocityObstacle(Policy):
@@ -186,12 +228,13 @@ class VelocityObstacle(Policy):
     name = "vo"
     commands = CommandKind.VELOCITY
     dimensions = (2, 3)
+    multi = True
 
     def decide(self, t, p, v, p_T, v_T, active) -> Decision:
         ctx = self.context
-        args = (p, p_T, v_T, ctx.preferred_velocity(p, t), ctx.safety_radius, ctx.min_speed, ctx.max_speed)
-        if p.shape[1] == 3:
-            v_cmd, in_cone = velocity_obstacle_choice_3d(*args, ctx.half_height)
-        else:
-            v_cmd, in_cone = velocity_obstacle_choice(*args)
+        if p_T.ndim == 2:
+            p_T, v_T = p_T[:, None], v_T[:, None]
+        v_cmd, in_cone = velocity_obstacle_choice_multi(p, p_T, v_T, ctx.preferred_velocity(p, t), ctx.safety_radius,
+                                                        ctx.min_speed, ctx.max_speed,
+                                                        ctx.half_height if p.shape[1] == 3 else None)
         return Decision(resolving=in_cone & active, velocity=v_cmd)

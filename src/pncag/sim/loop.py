@@ -39,9 +39,10 @@ from ..core.errors import InputError
 from ..core.geometry import cross2, dot, norm, segment_min_distance
 from ..core.guidance3d import cross3, norm3
 from ..core.navigation import navigation_command, track_command
-from ..metrics import NMAC_DISTANCE, NMAC_HEIGHT, cylinder_entered, loss_of_separation, well_clear_violation
+from ..metrics import (NMAC_DISTANCE, NMAC_HEIGHT, cylinder_entered, loss_of_separation, near_mid_air_collision,
+                       well_clear_violation)
 from ..model import NavigationConfig, SimulationConfig, check_per_encounter, check_vectors
-from ..model.intruders import ConstantVelocityIntruders, IntruderModel, SampledTrajectories
+from ..model.intruders import ConstantVelocityIntruders, IntruderModel, OtherAircraft, SampledTrajectories
 from ..policies.base import AircraftLimits, CommandKind, Policy, PolicyContext, clip_norm, clip_speed, vertical_limits
 from .result import SimulationResult, Trajectories
 
@@ -60,21 +61,29 @@ def speed_envelope(v: np.ndarray, a: np.ndarray, v_min: np.ndarray, v_max: np.nd
     return a - np.where(blocked, a_t, 0.0)[:, None] * u
 
 
-def step_closest_approach(active, t, h, start, end, goal, goal_tolerance, min_sep, t_min, arrival):
+def step_closest_approach(active, t, h, start, end, goal, goal_tolerance, min_sep, t_min, arrival, present=None):
     """The separation and arrival bookkeeping of one step.
 
-    ``start`` and ``end`` are ``(p, v, p_T, v_T)`` at both ends of the step (shape (M, 2) each). The
-    minimum separation and the closest approach to the goal are taken on the cubic Hermite path between
-    them (:func:`~pncag.core.geometry.segment_min_distance`). Where ``active``, a smaller separation
-    replaces ``min_sep`` with its time in ``t_min``, and the first pass within ``goal_tolerance`` of the
-    goal sets ``arrival``. Returns the updated ``(min_sep, t_min, arrival)``.
+    ``start`` and ``end`` are ``(p, v, p_T, v_T)`` at both ends of the step: the ownships' (M, D) and the
+    intruders' (M, D), or (M, K, D) for ``K`` intruders each, with ``min_sep`` and ``t_min`` then (M, K)
+    per pair and ``present`` (M, K) the pairs flying the step. The minimum separation and the closest
+    approach to the goal are taken on the cubic Hermite path between them
+    (:func:`~pncag.core.geometry.segment_min_distance`). Where ``active``, a smaller separation replaces
+    ``min_sep`` with its time in ``t_min``, and the first pass within ``goal_tolerance`` of the goal sets
+    ``arrival`` (M,). Returns the updated ``(min_sep, t_min, arrival)``.
     """
     p, v, p_T, v_T = start
     p1, v1, p_T1, v_T1 = end
+    on = active
+    if p_T.ndim == 3:
+        on = active[:, None] if present is None else active[:, None] & present
+        p, v, p1, v1 = (x[:, None] for x in (p, v, p1, v1))
     d, frac = segment_min_distance(p_T - p, v_T - v, p_T1 - p1, v_T1 - v1, h)
-    better = active & (d < min_sep)
+    better = on & (d < min_sep)
     min_sep = np.where(better, d, min_sep)
     t_min = np.where(better, t + frac * h, t_min)
+    if p_T.ndim == 3:
+        p, v, p1, v1 = (x[:, 0] for x in (p, v, p1, v1))
     dg, frac_g = segment_min_distance(p - goal, v, p1 - goal, v1, h)
     arrival = np.where(active & np.isnan(arrival) & (dg <= goal_tolerance), t + frac_g * h, arrival)
     return min_sep, t_min, arrival
@@ -113,6 +122,7 @@ def simulate(
     stop_after_avoidance: bool = False,
     reference: SampledTrajectories | None = None,
     perceived: IntruderModel | None = None,
+    equipped=None,
 ) -> SimulationResult:
     """Fly ``M`` encounters under ``policy``.
 
@@ -123,7 +133,11 @@ def simulate(
     ownship_position, ownship_velocity, goal : array_like, shape (M, 2) or (M, 3)
         Initial ownship states [m, m/s] and goals [m]; in 3-D, z is up. Every speed must be > 0.
     intruders : IntruderModel or (positions, velocities)
-        A pair of (M, 2) or (M, 3) arrays means constant-velocity intruders.
+        A pair of (M, 2) or (M, 3) arrays means constant-velocity intruders; a pair of (M, K, 2) or
+        (M, K, 3) arrays, ``K`` of them per ownship (an all-NaN position marks an absent one);
+        :class:`~pncag.model.intruders.OtherAircraft`, a scene whose aircraft are each other's intruders.
+        With several intruders the policy must have a multi-intruder form (``Policy.multi``): it then sees
+        arrays of shape (M, K, D), and the result carries the per-pair fields.
     safety_radius : float or ndarray (M,)
         ``R_P`` [m]: the circle (2-D), the horizontal radius of the protection cylinder (3-D).
     half_height : float or ndarray (M,), optional
@@ -147,6 +161,9 @@ def simulate(
     perceived : IntruderModel, optional
         What the policy sees of the intruders (a tracker's estimates, :class:`~pncag.model.TrackedIntruders`);
         default: ``intruders`` themselves, perfect surveillance. The metrics always use ``intruders``.
+    equipped : array_like of bool, shape (M,), optional
+        The ownships that fly the method (default all); the others only navigate. In a scene, an
+        unequipped aircraft is a non-cooperative intruder for the rest.
 
     Returns
     -------
@@ -166,6 +183,17 @@ def simulate(
         intruders = ConstantVelocityIntruders(*intruders)
     if len(intruders) != M:
         raise InputError(f"intruders: expected {M} intruders, one per ownship, found {len(intruders)}")
+    scene = intruders if isinstance(intruders, OtherAircraft) else None
+    multi = scene is not None or (isinstance(intruders, ConstantVelocityIntruders) and intruders.position.ndim == 3)
+    if multi and not policy.multi:
+        raise InputError(f"{policy.name}: expected one intruder per ownship (the method has no multi-intruder "
+                         f"form), found several")
+    if scene is not None and perceived is not None:
+        raise InputError("perceived: expected none in a scene of aircraft (each sees the others as they are), "
+                         "found a model")
+    fly = np.ones(M, dtype=bool) if equipped is None else np.asarray(equipped, dtype=bool)
+    if fly.shape != (M,):
+        raise InputError(f"equipped: expected {M} booleans, one per ownship, found shape {fly.shape}")
     speed0 = norm(v)
     if np.any(speed0 <= 0.0):
         raise InputError(f"ownship_velocity: expected speeds > 0, found 0 in row {int(np.argmin(speed0))}")
@@ -197,19 +225,25 @@ def simulate(
     envelope = limits.min_speed_ratio > 0.0 or math.isfinite(limits.max_speed_ratio)
     rec = np.arange(M) if record is True else (None if record is None else np.asarray(record, dtype=int))
 
+    def expand(x):
+        """Intruder arrays with the intruder axis: (M, K, D)."""
+        return x if x.ndim == 3 else x[:, None, :]
+
+    def view(x):
+        """What the policy sees: (M, K, D) for a multi-intruder policy run, (M, D) with one intruder."""
+        return x if multi else x[:, 0]
+
     start = p.copy()
     course = goal - start
     course_len = norm(course)
     if D == 3:  # the metrics' volumes: protection (the cylinder R_P, H_P, or the sphere R_P) and NMAC
         H_metric = R_P if H_P is None else H_P
-        min_h = np.full(M, np.inf)
-        z_at_min = np.zeros(M)
-        cyl_los = np.zeros(M, dtype=bool)
-        cyl_nmac = np.zeros(M, dtype=bool)
+        min_h = z_at_min = cyl_los = cyl_nmac = None
     active = np.ones(M, dtype=bool)
     resolving = np.zeros(M, dtype=bool)
-    min_sep = np.full(M, np.inf)
-    t_min = np.zeros(M)
+    # per (ownship, intruder) pair; the ownship's metrics are over its intruders at the end
+    pair_min = None
+    pair_t = None
     avoid_time = np.zeros(M)
     entries = np.zeros(M, dtype=int)
     exits = np.zeros(M, dtype=int)
@@ -242,16 +276,16 @@ def simulate(
         rate = None
         if kind is CommandKind.ACCELERATION:
             t0 = time.perf_counter()
-            a_res, rate = policy.command(ps, vs, pT_s, vT_s, a_nav)
+            a_res, rate = policy.command(ps, vs, view(pT_s), view(vT_s), a_nav)
             policy_time += time.perf_counter() - t0
         else:
             a_res = (v_cmd - vs) / tau
-        bad = resolving & ~np.all(np.isfinite(a_res), axis=1)
+        bad = resolving & fly & ~np.all(np.isfinite(a_res), axis=1)
         if bad.any():  # a policy's bug (a user's method): said, not flown as NaN
             i = int(np.flatnonzero(bad)[0])
             raise InputError(f"{type(policy).__name__}: expected a finite command, found {a_res[i].tolist()} for "
                              f"encounter {i} at t = {t:g} s")
-        a = clip_norm(np.where(resolving[:, None], a_res, a_nav), a_max)
+        a = clip_norm(np.where((resolving & fly)[:, None], a_res, a_nav), a_max)
         a = speed_envelope(vs, a, v_lo, v_hi) if envelope else a
         return vertical_limits(vs, a, limits), rate
 
@@ -259,15 +293,31 @@ def simulate(
     # with a trajectory of its own the ownship has no goal to arrive at: every run lasts t_max
     goal_tolerance = -math.inf if reference is not None else navigation.goal_tolerance
     t = 0.0
-    pT, vT = intruders.state(t)
+    if scene is not None:
+        pT, vT = scene.gather(p, v, active)
+    else:
+        pT_raw, vT_raw = intruders.state(t)
+        pT, vT = expand(pT_raw), expand(vT_raw)
+    K = pT.shape[1]
+    pair_min = np.full((M, K), np.inf)
+    pair_t = np.zeros((M, K))
+    if D == 3:
+        min_h = np.full((M, K), np.inf)
+        z_at_min = np.zeros((M, K))
+        cyl_los = np.zeros((M, K), dtype=bool)
+        cyl_nmac = np.zeros((M, K), dtype=bool)
     for k in range(n_steps + 1):
-        pS, vS = (pT, vT) if perceived is None else perceived.state(t)
+        if perceived is None:
+            pS, vS = pT, vT
+        else:
+            pS_raw, vS_raw = perceived.state(t)
+            pS, vS = expand(pS_raw), expand(vS_raw)
         ref0 = None if reference is None else reference.kinematics(t)
         t0 = time.perf_counter()
-        decision = policy.decide(t, p, v, pS, vS, active)
+        decision = policy.decide(t, p, v, view(pS), view(vS), active)
         policy_time += time.perf_counter() - t0
         decisions += int(active.sum())
-        now = np.asarray(decision.resolving, dtype=bool) & active
+        now = np.asarray(decision.resolving, dtype=bool) & active & fly
         entries += now & ~resolving
         exits += active & resolving & ~now
         resolving = np.where(active, now, resolving)
@@ -277,7 +327,7 @@ def simulate(
 
         # the sample: the command at the start of the step is also the first RK4 stage
         a1, rate1 = accel(p, v, v_cmd, pS, vS, ref0)
-        a_sample = np.where(resolving, _signed(a1, v - vS), _signed(a1, v))
+        a_sample = np.where(resolving, _signed(a1, v - vS[:, 0]), _signed(a1, v)) if K == 1 else _signed(a1, v)
         offset = p - start
         off_line = np.abs(cross2(course, offset)) if D == 2 else norm3(cross3(course, offset))
         cross = np.where(course_len > 0, off_line / np.where(course_len > 0, course_len, 1.0), norm(offset))
@@ -285,12 +335,13 @@ def simulate(
         max_cross = np.where(active, np.maximum(max_cross, cross), max_cross)
         max_accel = np.where(active, np.maximum(max_accel, mag), max_accel)
         max_avoid_accel = np.where(active & resolving, np.maximum(max_avoid_accel, mag), max_avoid_accel)
-        well_clear |= active & well_clear_violation(pT - p, v - vT)
+        well_clear |= active & np.any(well_clear_violation(pT - p[:, None], v[:, None] - vT), axis=1)
         end_time = np.where(active, t, end_time)
         if rec is not None:
             live = active[rec]
             log_t.append(t)
-            log_y.append(np.where(live[:, None], np.concatenate([p[rec], v[rec], pT[rec], vT[rec]], axis=1), np.nan))
+            flat = [p[rec], v[rec], pT[rec].reshape(len(rec), -1), vT[rec].reshape(len(rec), -1)]
+            log_y.append(np.where(live[:, None], np.concatenate(flat, axis=1), np.nan))
             log_mode.append(np.where(live, resolving[rec], 0).astype(np.int8))
             log_a.append(np.where(live, a_sample[rec], np.nan))
 
@@ -301,51 +352,78 @@ def simulate(
         if not active.any():
             break
         h = min(dt, simulation.t_max - t)
-        stages, (pT1, vT1) = intruders.step(pT, vT, t, h)
-        if perceived is not None:
-            stages = perceived.step(pS, vS, t, h)[0]
+        if scene is None:
+            stages, end = intruders.step(pT_raw, vT_raw, t, h)
+            if perceived is not None:
+                stages = perceived.step(pS_raw, vS_raw, t, h)[0]
+            stages = [(expand(a), expand(b)) for a, b in stages]
+            (pT_raw, vT_raw) = end
+            pT1, vT1 = expand(pT_raw), expand(vT_raw)
         refs = (None,) * 3
         if reference is not None:
             mid_ref = reference.kinematics(t + 0.5 * h)
             refs = (mid_ref, mid_ref, reference.kinematics(t + h, within=t + 0.5 * h))
         # RK4 on (p, v) with dp/dt = v, dv/dt = a: (35)-(38) in Cartesian form
+        # in a scene the intruders' stages are the other aircraft's, gathered as each stage is computed
+        stage = (lambda i, ps, vs: stages[i]) if scene is None else (lambda i, ps, vs: scene.gather(ps, vs, active))
         p2, v2 = p + 0.5 * h * v, v + 0.5 * h * a1
-        a2, rate2 = accel(p2, v2, v_cmd, *stages[1], refs[0])
+        a2, rate2 = accel(p2, v2, v_cmd, *stage(1, p2, v2), refs[0])
         p3, v3 = p + 0.5 * h * v2, v + 0.5 * h * a2
-        a3, rate3 = accel(p3, v3, v_cmd, *stages[2], refs[1])
+        a3, rate3 = accel(p3, v3, v_cmd, *stage(2, p3, v3), refs[1])
         p4, v4 = p + h * v3, v + h * a3
-        a4, rate4 = accel(p4, v4, v_cmd, *stages[3], refs[2])
+        a4, rate4 = accel(p4, v4, v_cmd, *stage(3, p4, v4), refs[2])
         w = h / 6.0
         p_next = p + w * (v + 2.0 * v2 + 2.0 * v3 + v4)
         v_next = v + w * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+        if scene is not None:
+            pT1, vT1 = scene.gather(p_next, v_next, active)
         a_integral += np.where(active, w * (norm(a1) + 2.0 * norm(a2) + 2.0 * norm(a3) + norm(a4)), 0.0)
         if rate1 is not None:
             theta_travel += np.where(active, w * (rate1 + 2.0 * rate2 + 2.0 * rate3 + rate4), 0.0)
         avoid_time += np.where(active & resolving, h, 0.0)
         steps += active
-        min_sep, t_min, arrival = step_closest_approach(
-            active, t, h, (p, v, pT, vT), (p_next, v_next, pT1, vT1), goal, goal_tolerance,
-            min_sep, t_min, arrival,
+        on = active[:, None] & np.isfinite(pT[..., 0]) & np.isfinite(pT1[..., 0])  # the pairs flying this step
+        pair_min, pair_t, arrival = step_closest_approach(
+            active, t, h, (p, v, pT, vT), (p_next, v_next, pT1, vT1), goal, goal_tolerance, pair_min, pair_t,
+            arrival, present=on,
         )
         if D == 3:
             # the horizontal closest point of the step, the vertical separation then, and the cylinders
-            r0, r1, m0, m1 = pT - p, pT1 - p_next, h * (vT - v), h * (vT1 - v_next)
-            d_h, frac_h = segment_min_distance(r0[:, :2], m0[:, :2] / h, r1[:, :2], m1[:, :2] / h, h)
-            dz = _hermite(r0[:, 2:], m0[:, 2:], r1[:, 2:], m1[:, 2:], frac_h)[:, 0]
-            better_h = active & (d_h < min_h)
+            r0, r1 = pT - p[:, None], pT1 - p_next[:, None]
+            m0, m1 = h * (vT - v[:, None]), h * (vT1 - v_next[:, None])
+            d_h, frac_h = segment_min_distance(r0[..., :2], m0[..., :2] / h, r1[..., :2], m1[..., :2] / h, h)
+            dz = _hermite(r0[..., 2:], m0[..., 2:], r1[..., 2:], m1[..., 2:], frac_h)[..., 0]
+            better_h = on & (d_h < min_h)
             min_h = np.where(better_h, d_h, min_h)
             z_at_min = np.where(better_h, np.abs(dz), z_at_min)
-            for hor, ver in ((d_h, dz), (norm(r1[:, :2]), r1[:, 2])):
+            R3, H3 = R_P[:, None], (None if H_P is None else H_P[:, None])
+            for hor, ver in ((d_h, dz), (norm(r1[..., :2]), r1[..., 2])):
                 if H_P is not None:  # a sphere's loss of separation is its range's, below
-                    cyl_los |= active & cylinder_entered(hor, ver, R_P, H_P)
-                cyl_nmac |= active & cylinder_entered(hor, ver, NMAC_DISTANCE, NMAC_HEIGHT)
+                    cyl_los |= on & cylinder_entered(hor, ver, R3, H3)
+                cyl_nmac |= on & cylinder_entered(hor, ver, NMAC_DISTANCE, NMAC_HEIGHT)
         p = np.where(active[:, None], p_next, p)
         v = np.where(active[:, None], v_next, v)
         pT, vT = pT1, vT1
+        if scene is not None:  # an aircraft that has arrived leaves the others' scene
+            pT, vT = scene.gather(p, v, active & ~(~np.isnan(arrival)))
         t = t + h
         if progress is not None and k % 50 == 0:
             progress(k, n_steps)
 
+    rows = np.arange(M)
+    k_min = np.argmin(pair_min, axis=1)
+    min_sep, t_min = pair_min[rows, k_min], pair_t[rows, k_min]
+    if D == 3:
+        k_h = np.argmin(min_h, axis=1)
+        pair_cyl_los = cyl_los if H_P is not None else loss_of_separation(pair_min, R_P[:, None])
+        pair_cyl_nmac = cyl_nmac
+        min_h, z_at_min = min_h[rows, k_h], z_at_min[rows, k_h]
+        cyl_los, cyl_nmac = pair_cyl_los.any(axis=1), cyl_nmac.any(axis=1)
+    pairs = {}
+    if multi:
+        pair_los = pair_cyl_los if D == 3 else loss_of_separation(pair_min, R_P[:, None])
+        pair_nmac = pair_cyl_nmac if D == 3 else near_mid_air_collision(pair_min)
+        pairs = dict(pair_min_separation=pair_min, pair_los=pair_los, pair_nmac=pair_nmac)
     trajectories = None
     if rec is not None:
         trajectories = Trajectories(
@@ -377,8 +455,8 @@ def simulate(
         decision_time_s=policy_time,
         trajectories=trajectories,
         **extra,
+        **pairs,
         **({} if D == 2 else dict(
             half_height=np.asarray(H_metric, dtype=float), min_horizontal_separation=min_h,
-            vertical_separation_at_min=z_at_min, cylinder_nmac=cyl_nmac,
-            cylinder_los=cyl_los if H_P is not None else loss_of_separation(min_sep, R_P))),
+            vertical_separation_at_min=z_at_min, cylinder_nmac=cyl_nmac, cylinder_los=cyl_los)),
     )

@@ -173,6 +173,14 @@ class SimulationResult:
         In 3-D: the protection cylinder (``R_P``, ``H_P``) and the NMAC cylinder (500 ft, 100 ft) entered
         (:func:`pncag.metrics.cylinder_entered`), at each step's horizontal closest point and its ends;
         :attr:`los` and :attr:`nmac` are these. None in 2-D.
+    pair_min_separation, pair_los, pair_nmac : ndarray, shape (M, K), or None
+        With several intruders per ownship (:func:`pncag.sim.loop.simulate` with ``K`` intruders, or a scene
+        of aircraft, :class:`~pncag.model.intruders.OtherAircraft`): the minimum range to each intruder [m]
+        and whether its protection volume (circle or cylinder) and the NMAC volume were entered. The
+        per-ownship fields are over all intruders (the least range, any loss). None with one intruder.
+    multi_fallbacks : ndarray of int, shape (M,), or None
+        PNCAG against several intruders: decisions at which no avoidance direction cleared every cone and
+        the fallback of :func:`pncag.core.multi.choose_avoidance` was flown.
     """
 
     policy: str
@@ -204,6 +212,10 @@ class SimulationResult:
     cylinder_los: np.ndarray | None = None
     cylinder_nmac: np.ndarray | None = None
     final_position: np.ndarray | None = None
+    pair_min_separation: np.ndarray | None = None
+    pair_los: np.ndarray | None = None
+    pair_nmac: np.ndarray | None = None
+    multi_fallbacks: np.ndarray | None = None
 
     @property
     def dimensions(self) -> int:
