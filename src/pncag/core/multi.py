@@ -42,7 +42,10 @@ import numpy as np
 from .geometry import avoidance_direction, avoidance_side, cross2, dot, norm
 from .guidance3d import avoidance_direction3, avoidance_normal, cross3, norm3
 
-__all__ = ["MultiChoice", "choose_avoidance", "penetration", "time_to_circle"]
+__all__ = ["SIDE_RULES", "MultiChoice", "choose_avoidance", "penetration", "time_to_circle"]
+
+#: How :func:`choose_avoidance` picks the side: clear of the other cones, or always the nearer
+SIDE_RULES = ("clear", "nearer")
 
 
 class MultiChoice(NamedTuple):
@@ -86,7 +89,7 @@ def time_to_circle(r: np.ndarray, w: np.ndarray, R) -> np.ndarray:
     return np.where(c <= 0.0, 0.0, np.where(hits, np.maximum(t, 0.0), np.inf))
 
 
-def choose_avoidance(r: np.ndarray, v: np.ndarray, v_T: np.ndarray, R, active=None) -> MultiChoice:
+def choose_avoidance(r: np.ndarray, v: np.ndarray, v_T: np.ndarray, R, active=None, rule: str = "clear") -> MultiChoice:
     """The intruder to steer around and the side (see the module docs).
 
     Parameters
@@ -101,6 +104,9 @@ def choose_avoidance(r: np.ndarray, v: np.ndarray, v_T: np.ndarray, R, active=No
         Protection radii [m].
     active : ndarray of bool, shape (M, K), optional
         The intruders the ownship knows of (within its sensor's range; padding slots False). Default all.
+    rule : {"clear", "nearer"}
+        ``"clear"``: steps 3-4 of the module docs. ``"nearer"``: always the nearer side (step 3 skipped);
+        the fallback flags where it is not clear of the other cones.
 
     Returns
     -------
@@ -145,6 +151,9 @@ def choose_avoidance(r: np.ndarray, v: np.ndarray, v_T: np.ndarray, R, active=No
     near_clear = near_worst <= 0.0
     far_clear = far_worst <= 0.0
     take_far = (~near_clear & far_clear) | (~near_clear & ~far_clear & (far_worst < near_worst))
+    if rule == "nearer":
+        take_far = np.zeros(M, dtype=bool)
+        far_clear = np.zeros(M, dtype=bool)
     side = np.where(take_far, -nearer, nearer)
     fallback = any_conflict & ~near_clear & ~far_clear
     chosen_worst = np.where(take_far, far_worst, near_worst)

@@ -41,6 +41,7 @@ from .velocity_obstacle import VelocityObstacle
 
 __all__ = [
     "ENTRY_POINT_GROUP",
+    "EXTRA_METHODS",
     "METHODS",
     "METHOD_NAMES",
     "AircraftLimits",
@@ -69,6 +70,11 @@ METHODS: dict[str, Callable[[float, float], Policy]] = {
     "apf": lambda N, K: PotentialField(),
 }
 METHOD_NAMES = tuple(METHODS)
+#: Further built-in methods, by name only (not in the default lists): PNCAG with the nearer side against
+#: several intruders (:class:`PNCAGPolicy` ``side_rule="nearer"``)
+EXTRA_METHODS: dict[str, Callable[[float, float], Policy]] = {
+    "pncag-nearer": lambda N, K: PNCAGPolicy(FixedGain(N), side_rule="nearer"),
+}
 ENTRY_POINT_GROUP = "pncag.policies"
 
 
@@ -84,7 +90,7 @@ def _user_class(name: str) -> type:
         except (ImportError, AttributeError) as exc:
             raise InputError(f"method: cannot load {name!r} as module:Class ({exc})") from None
     else:
-        known = ", ".join(METHOD_NAMES + tuple(sorted(registered)))
+        known = ", ".join(METHOD_NAMES + tuple(EXTRA_METHODS) + tuple(sorted(registered)))
         raise InputError(f"method: expected one of {known}, or module:Class, found {name!r}")
     if not (isinstance(cls, type) and issubclass(cls, Policy)):
         raise InputError(f"method: expected {name!r} to name a subclass of pncag.policies.Policy, found {cls!r}")
@@ -96,6 +102,10 @@ def make_policy(name: str, nav_constant: float = 3.0, weight: float = 0.75) -> P
     variants), an entry point of the group ``pncag.policies``, or ``module:Class``."""
     if name in METHODS:
         return METHODS[name](nav_constant, weight)
+    if name in EXTRA_METHODS:
+        policy = EXTRA_METHODS[name](nav_constant, weight)
+        policy.name = name
+        return policy
     policy = _user_class(name)()
     if not getattr(policy, "name", None):
         policy.name = name

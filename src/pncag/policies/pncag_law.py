@@ -28,9 +28,13 @@ transition of Table 1 is evaluated for each. Avoidance starts when any cone hold
 (within the gate); :func:`pncag.core.multi.choose_avoidance` picks the target, the most urgent of
 those, and its side (in 3-D the generator) clear of the other cones, or the fallback that penetrates them
 least (counted in ``multi_fallbacks``). The command is the single law's against the target. The target
-is chosen again when it is resolved (conditions 1-3 hold against it), leaves the scene, or another known
-intruder in conflict would be reached sooner. Avoidance ends when conditions 1-3 hold against the target
-and no known intruder's cone holds the relative velocity (conditions 1-2 against every other). It does
+is chosen again when it is resolved (conditions 1-3 hold against it), leaves the scene, or the running
+plan (the ownship's velocity once on the target's tangent) enters the cone of another known intruder in
+conflict. Avoidance ends when the target is resolved and no known intruder's cone holds the relative
+velocity within the gate (conditions 1-2 against every other). With a finite look-ahead the target is
+also resolved once its closest approach is more than the look-ahead away, outside its circle: the
+look-ahead closes an episode as it opens one (without it, two aircraft that both avoid can end up flying
+side by side with a small relative velocity, never passing and never leaving avoidance). It does
 not wait for condition 3 against an intruder that is not in conflict: that would hold avoidance as long
 as any aircraft is ahead, which in traffic is always. With one intruder (``K = 1``) every decision is the
 single law's, bit for bit.
@@ -45,11 +49,13 @@ import numpy as np
 from ..core.errors import InputError
 from ..core.gains import DirectOptimalGain, FixedGain, Gain, PaperOptimalGain
 from ..core.guidance import Mode, pncag_command
-from ..core.guidance3d import (AVOIDANCE_PLANES, CYLINDER_MARGIN, ProtectionVolume, avoidance_normal, cylinder_conflict,
+from ..core.guidance3d import (AVOIDANCE_PLANES, CYLINDER_MARGIN, ProtectionVolume, avoidance_direction3,
+                               avoidance_normal, cylinder_conflict,
                                from_sphere,
                                norm3, pncag_command3, to_sphere, vertical_command, vertical_complete,
                                vertical_conflict, vertical_sense)
-from ..core.multi import choose_avoidance, time_to_circle
+from ..core.geometry import avoidance_direction, norm
+from ..core.multi import SIDE_RULES, choose_avoidance, penetration
 from ..core.supervisor import conflict_gate, start_episode, transition
 from ..model.validate import check_positive
 from .base import ABSENT_DISTANCE, CommandKind, Decision, Policy, clip_norm, fill_absent
@@ -87,6 +93,12 @@ class PNCAGPolicy(Policy):
         (:func:`~pncag.core.guidance3d.vertical_command`, the sense latched at the start, ``k`` the
         margin); it ends once the horizontal closest approach has passed. It takes a fixed or a directly
         optimal N: (33)-(34) are the planar law's.
+    side_rule : {"clear", "nearer"}
+        Several intruders: the side of the target's tangent (:func:`~pncag.core.multi.choose_avoidance`):
+        ``"clear"`` (default) the one clear of the other cones, the nearer where both are; ``"nearer"``
+        always the nearer, the single law's, which both aircraft of a pair that run the law pick alike
+        (docs/theory.md, "Several intruders": where every aircraft avoids, a side chosen for the other
+        cones can make the two aircraft of a pair turn their relative velocity in opposite senses).
 
     Attributes
     ----------
@@ -100,7 +112,8 @@ class PNCAGPolicy(Policy):
     multi = True
 
     def __init__(self, gain: Gain | list[Gain] | None = None, *, detection_range: float = math.inf,
-                 look_ahead: float = math.inf, margin: float | None = None, plane: str = "any"):
+                 look_ahead: float = math.inf, margin: float | None = None, plane: str = "any",
+                 side_rule: str = "clear"):
         gain = FixedGain() if gain is None else gain
         gains = list(gain) if isinstance(gain, (list, tuple)) else [gain]
         for g in gains:
@@ -120,6 +133,9 @@ class PNCAGPolicy(Policy):
         if plane not in AVOIDANCE_PLANES:
             raise InputError(f"plane: expected one of {', '.join(AVOIDANCE_PLANES)}, found {plane!r}")
         self.plane = plane
+        if side_rule not in SIDE_RULES:
+            raise InputError(f"side_rule: expected one of {', '.join(SIDE_RULES)}, found {side_rule!r}")
+        self.side_rule = side_rule
 
     def __repr__(self) -> str:
         return f"PNCAGPolicy({self.gain!r})"
@@ -236,21 +252,40 @@ class PNCAGPolicy(Policy):
             cR = np.broadcast_to(np.asarray(pairs.sphere_radius, dtype=float), (M, K))
         else:
             cr, cv, cvT, cR = rp, vp, vTp, np.broadcast_to(R_P[:, None], (M, K))
-        known = present & conflict_gate(cr, cv[:, None] - cvT, r_real=r, **gate)
-        t_hit = np.where(enter, time_to_circle(cr, cv[:, None] - cvT, cR), np.inf)
+        cw = cv[:, None] - cvT
+        known = present & conflict_gate(cr, cw, r_real=r, **gate)
         rows = np.arange(M)
         j = np.maximum(self.target, 0)
         avoiding = (self.mode == _AVOID) & active
-        lost = avoiding & (leave[rows, j] | (t_hit < t_hit[rows, j][:, None]).any(axis=1))
-        exit_ = avoiding & leave[rows, j] & ~enter.any(axis=1)
+        resolved = leave[rows, j]
+        if math.isfinite(self.look_ahead):  # the look-ahead closes an episode as it opens one
+            wj = cw[rows, j]
+            w2 = np.sum(wj * wj, axis=1)
+            far_off = np.sum(cr[rows, j] * wj, axis=1) > self.look_ahead * w2
+            resolved = resolved | (far_off & (norm(cr[rows, j]) >= cR[rows, j]))
+        # the running plan: the ownship's velocity once on the target's tangent; it must clear every other
+        # cone that holds the relative velocity now, or the target is chosen again
+        if D == 2 or planar:
+            u = avoidance_direction(cr[rows, j], cR[rows, j], self.side)
+        else:
+            u = avoidance_direction3(cr[rows, j], cR[rows, j], self.normal)
+        plan = cvT[rows, j] + norm(cw[rows, j])[:, None] * u
+        others = enter & (np.arange(K)[None, :] != j[:, None])
+        blocked = (np.where(others, penetration(cr, plan[:, None] - cvT, cR), 0.0) > 0.0).any(axis=1)
+        lost = avoiding & (resolved | blocked)
+        exit_ = avoiding & resolved & ~enter.any(axis=1)
         choose = active & enter.any(axis=1) & ((self.mode != _AVOID) | (lost & ~exit_))
         if choose.any():
             idx = np.flatnonzero(choose)
-            c = choose_avoidance(cr[idx], cv[idx], cvT[idx], cR[idx], known[idx])
+            c = choose_avoidance(cr[idx], cv[idx], cvT[idx], cR[idx], known[idx], rule=self.side_rule)
             jj = np.where(c.index >= 0, c.index, np.argmax(enter[idx], axis=1))
-            self.multi_fallbacks[idx] += c.fallback
-            self.target[idx] = jj
-            self._start(idx, rp[idx, jj], wp[idx, jj], vTp[idx, jj], side=c.side)
+            same = avoiding[idx] & ~resolved[idx] & (jj == self.target[idx])  # the same target: its side is kept
+            choose[idx[same]] = False
+            idx, jj, side, fb = idx[~same], jj[~same], c.side[~same], c.fallback[~same]
+            if len(idx):
+                self.multi_fallbacks[idx] += fb
+                self.target[idx] = jj
+                self._start(idx, rp[idx, jj], wp[idx, jj], vTp[idx, jj], side=side)
         keep = avoiding & ~exit_ & ~choose
         if D == 3 and not planar and keep.any():
             jk = np.maximum(self.target, 0)

@@ -258,7 +258,7 @@ def simulate(
     end_time = np.zeros(M)
     decisions = 0
     policy_time = 0.0
-    log_t, log_y, log_mode, log_a = [], [], [], []
+    log_t, log_y, log_mode, log_a, log_o = [], [], [], [], []
 
     def accel(ps: np.ndarray, vs: np.ndarray, v_cmd, pT_s, vT_s, ref_s=None):
         """The acceleration flown at one stage (M, 2) and the policy's integrated rate (M,) or None."""
@@ -340,8 +340,10 @@ def simulate(
         if rec is not None:
             live = active[rec]
             log_t.append(t)
-            flat = [p[rec], v[rec], pT[rec].reshape(len(rec), -1), vT[rec].reshape(len(rec), -1)]
-            log_y.append(np.where(live[:, None], np.concatenate(flat, axis=1), np.nan))
+            log_y.append(np.where(live[:, None], np.concatenate([p[rec], v[rec], pT[rec, 0], vT[rec, 0]], axis=1),
+                                  np.nan))
+            if multi:
+                log_o.append(np.where(live[:, None, None], np.concatenate([pT[rec], vT[rec]], axis=2), np.nan))
             log_mode.append(np.where(live, resolving[rec], 0).astype(np.int8))
             log_a.append(np.where(live, a_sample[rec], np.nan))
 
@@ -429,6 +431,7 @@ def simulate(
         trajectories = Trajectories(
             index=rec, t=np.asarray(log_t), state=np.stack(log_y, axis=1), mode=np.stack(log_mode, axis=1),
             accel=np.stack(log_a, axis=1), samples=steps[rec] + 1,
+            intruders=np.stack(log_o, axis=1) if multi else None,
         )
     extra = {"nav_constant": np.full(M, np.nan), "xi_0": np.full(M, np.nan), "gain_fallbacks": np.zeros(M, dtype=int)}
     extra.update(policy.summary())

@@ -72,6 +72,8 @@ class Trajectories:
         ``v_rel`` in avoidance, of ``v`` in navigation; in 3-D the size of its component normal to them.
     samples : ndarray of int, shape (k,)
         Number of valid samples of each.
+    intruders : ndarray, shape (k, n, K, 2 D), or None
+        With several intruders: ``[p_T, v_T]`` of every one (NaN where absent); ``state`` holds the first.
     """
 
     index: np.ndarray
@@ -80,6 +82,7 @@ class Trajectories:
     mode: np.ndarray
     accel: np.ndarray
     samples: np.ndarray
+    intruders: np.ndarray | None = None
 
     def row(self, i: int) -> int:
         """The row of encounter ``i`` of the run, or a KeyError naming it."""
@@ -261,7 +264,8 @@ class SimulationResult:
             rows = [(k, tr.row(int(i))) for k, i in enumerate(idx) if int(i) in set(tr.index.tolist())]
             j = np.array([r for _, r in rows], dtype=int)
             tr = Trajectories(index=np.array([k for k, _ in rows], dtype=int), t=tr.t, state=tr.state[j],
-                              mode=tr.mode[j], accel=tr.accel[j], samples=tr.samples[j]) if rows else None
+                              mode=tr.mode[j], accel=tr.accel[j], samples=tr.samples[j],
+                              intruders=None if tr.intruders is None else tr.intruders[j]) if rows else None
         return replace(self, trajectories=tr, **arrays)
 
     def split(self) -> list["SimulationResult"]:
