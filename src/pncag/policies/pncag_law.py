@@ -253,7 +253,9 @@ class PNCAGPolicy(Policy):
         else:
             cr, cv, cvT, cR = rp, vp, vTp, np.broadcast_to(R_P[:, None], (M, K))
         cw = cv[:, None] - cvT
-        known = present & conflict_gate(cr, cw, r_real=r, **gate)
+        known = present & conflict_gate(cr, cw, r_real=rp, **gate)  # the range the transition gates on
+        if D == 3 and planar:  # in the horizontal plane, only the intruders whose cylinder is in conflict
+            known &= np.asarray(may).reshape(M, K)
         rows = np.arange(M)
         j = np.maximum(self.target, 0)
         avoiding = (self.mode == _AVOID) & active

@@ -1,0 +1,306 @@
+"""Traffic for the traffic engine (:mod:`pncag.sim.traffic`): generated at random, or read from a BlueSky
+scenario file (``.scn``), and written as one.
+
+:func:`generate_traffic` draws ``n`` aircraft in a square whose side follows from the density (aircraft
+per 10,000 km^2, a 100 km square), one per cell of a jittered lattice so that no two start within two
+safety radii of each other; each flies a random heading at a speed uniform in [200, 250] m/s, at one of
+three flight levels 1,000 ft apart (FL300, FL310, FL320), to a destination 300 to 600 km ahead. Every
+aircraft has its stream ``default_rng([seed, i])``: the traffic of ``n`` aircraft holds those of any
+smaller ``n`` with the same density's square, and the draw does not depend on anything else.
+
+:func:`read_scn` takes the commands of a BlueSky scenario that the engine needs (see
+:data:`SCN_COMMANDS`) and rejects any other with its line number. Positions are converted from latitude
+and longitude to east-north metres about the first aircraft's creation point with pymap3d
+(``geodetic2enu``), and BlueSky's calibrated airspeeds to true airspeeds in the ISA atmosphere.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..core.errors import InputError
+from ..model.validate import check_count, check_positive, check_seed
+from ..sim.traffic import Traffic
+
+__all__ = ["DEFAULT_DENSITY", "SCN_COMMANDS", "ScnError", "ScnTraffic", "generate_traffic", "read_scn", "write_scn"]
+
+#: Aircraft per 10,000 km^2 by default
+DEFAULT_DENSITY = 4.0
+FT, KT, NM = 0.3048, 1852.0 / 3600.0, 1852.0
+#: The flight levels of generated traffic [m]
+LEVELS = (30000 * FT, 31000 * FT, 32000 * FT)
+#: The BlueSky commands :func:`read_scn` takes; any other is rejected with its line
+SCN_COMMANDS = ("CRE", "DEST", "ADDWPT", "ASAS", "RESO", "ZONER", "ZONEDH", "DT", "HOLD", "OP")
+
+
+def generate_traffic(n: int, seed: int, density: float = DEFAULT_DENSITY, equipped: bool = True,
+                     safety_radius: float = 9260.0) -> Traffic:
+    """``n`` aircraft at ``density`` per 10,000 km^2 (see the module docs)."""
+    n = check_count("n", n)
+    seed = check_seed("seed", seed)
+    density = check_positive("density", density, "aircraft per 10,000 km^2 > 0")
+    side = math.sqrt(n / density) * 100e3
+    cells = int(math.ceil(math.sqrt(n)))
+    size = side / cells
+    if size < 4.0 * safety_radius:
+        raise InputError(f"density: expected at most {1e10 / (4.0 * safety_radius) ** 2:.3g} aircraft per 10,000 "
+                         f"km^2 (each must start clear of the others' protected zones), found {density:g}")
+    pos = np.empty((n, 3))
+    vel = np.empty((n, 3))
+    dest = np.empty((n, 1, 3))
+    for i in range(n):
+        rng = np.random.default_rng([seed, i])
+        cx, cy = i % cells, i // cells
+        jx, jy = rng.uniform(-0.5, 0.5, 2) * (size - 2.0 * safety_radius)
+        x = (cx + 0.5) * size + jx - side / 2
+        y = (cy + 0.5) * size + jy - side / 2
+        z = LEVELS[int(rng.integers(len(LEVELS)))]
+        heading = rng.uniform(0.0, 2.0 * math.pi)
+        speed = rng.uniform(200.0, 250.0)
+        dist = rng.uniform(300e3, 600e3)
+        u = np.array([math.cos(heading), math.sin(heading), 0.0])
+        pos[i] = (x, y, z)
+        vel[i] = speed * u
+        dest[i, 0] = pos[i] + dist * u
+    return Traffic(pos, vel, dest, np.ones(n, dtype=np.int64), 0.0, equipped,
+                   [f"AC{i:05d}" for i in range(n)])
+
+
+@dataclass(frozen=True)
+class ScnTraffic:
+    """A BlueSky scenario read by :func:`read_scn`: the traffic and the settings it gives.
+
+    Attributes
+    ----------
+    traffic : Traffic
+    reso : str or None
+        The last ``RESO`` method (``PNCAG``, ``MVP`` or ``OFF``), or None; ``ASAS OFF`` gives ``OFF``.
+    zone_radius, zone_height : float or None
+        ``ZONER`` [NM -> m] and ``ZONEDH`` [ft -> m, the half-height], or None.
+    dt : float or None
+        ``DT`` [s].
+    held : bool
+        Whether the scenario ends on ``HOLD`` without a later ``OP`` (the engine runs it anyway: noted).
+    origin : tuple
+        The latitude and longitude [deg] of the east-north frame's origin.
+    """
+
+    traffic: Traffic
+    reso: str | None
+    zone_radius: float | None
+    zone_height: float | None
+    dt: float | None
+    held: bool
+    origin: tuple
+
+
+class ScnError(InputError):
+    """A line of a ``.scn`` file the engine cannot take: the file, the line and what was found."""
+
+
+def _time(stamp: str) -> float:
+    """``HH:MM:SS.ss`` -> seconds."""
+    parts = stamp.strip().split(":")
+    if len(parts) != 3:
+        raise ValueError(stamp)
+    h, m, s = parts
+    return int(h) * 3600.0 + int(m) * 60.0 + float(s)
+
+
+def _tas(cas_kt: float, alt_m: float) -> float:
+    """True airspeed [m/s] of a calibrated airspeed [kt] at an altitude [m] (ISA, below 11 km and above:
+    the tropopause's temperature), compressible flow."""
+    T0, p0, rho0, a0 = 288.15, 101325.0, 1.225, 340.294
+    if alt_m <= 11000.0:
+        T = T0 - 0.0065 * alt_m
+        p = p0 * (T / T0) ** 5.25588
+    else:
+        T = 216.65
+        p = 22632.06 * math.exp(-9.80665 / (287.05287 * T) * (alt_m - 11000.0))
+    rho = p / (287.05287 * T)
+    cas = cas_kt * KT
+    qc = p0 * ((1.0 + 0.2 * (cas / a0) ** 2) ** 3.5 - 1.0)
+    mach = math.sqrt(5.0 * ((qc / p + 1.0) ** (2.0 / 7.0) - 1.0))
+    return mach * math.sqrt(1.4 * 287.05287 * T) if rho > 0 else cas
+
+
+def _alt(token: str) -> float:
+    """A BlueSky altitude: ``FL300`` or feet -> metres."""
+    t = token.strip().upper()
+    if t.startswith("FL"):
+        return float(t[2:]) * 100.0 * FT
+    return float(t) * FT
+
+
+def read_scn(path: str | Path) -> ScnTraffic:
+    """Read a BlueSky scenario file (see the module docs); a :class:`ScnError` names the line at fault."""
+    import pymap3d
+
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise ScnError(f"{path}: expected a BlueSky scenario file, found no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScnError(f"{path}: expected a readable UTF-8 scenario file, found: {exc}") from None
+    aircraft: dict[str, dict] = {}
+    order: list[str] = []
+    reso = zone_r = zone_h = dt = None
+    held = False
+    origin = None
+
+    def fail(lineno: int, line: str, expected: str) -> None:
+        raise ScnError(f"{path}, line {lineno}: expected {expected}, found {line.strip()!r}")
+
+    for lineno, raw in enumerate(text.splitlines(), start=1):
+        line = raw.split("#", 1)[0].strip()
+        if not line:
+            continue
+        if ">" not in line:
+            fail(lineno, raw, "a timed command 'HH:MM:SS.ss>COMMAND ...'")
+        stamp, _, cmd = line.partition(">")
+        try:
+            t = _time(stamp)
+        except ValueError:
+            fail(lineno, raw, "a time HH:MM:SS.ss before '>'")
+        words = [w for w in cmd.replace(",", " ").split() if w]
+        if not words:
+            fail(lineno, raw, "a command after '>'")
+        name, args = words[0].upper(), words[1:]
+        if name not in SCN_COMMANDS:
+            fail(lineno, raw, f"one of the commands {', '.join(SCN_COMMANDS)} (the traffic engine takes only these)")
+        try:
+            if name == "CRE":
+                if len(args) < 7:
+                    raise ValueError("CRE acid type lat lon hdg alt spd")
+                acid = args[0].upper()
+                if acid in aircraft:
+                    fail(lineno, raw, f"a new callsign (aircraft {acid} is created twice)")
+                lat, lon, hdg = float(args[2]), float(args[3]), float(args[4])
+                alt, spd = _alt(args[5]), float(args[6])
+                if not (-90 <= lat <= 90 and -180 <= lon <= 180):
+                    raise ValueError("latitude in [-90, 90] and longitude in [-180, 180]")
+                if spd <= 0:
+                    raise ValueError("a speed > 0 kt")
+                if origin is None:
+                    origin = (lat, lon)
+                aircraft[acid] = dict(t=t, lat=lat, lon=lon, hdg=hdg, alt=alt, cas=spd, route=[])
+                order.append(acid)
+            elif name in ("DEST", "ADDWPT"):
+                if len(args) < 3:
+                    raise ValueError(f"{name} acid lat lon [alt]")
+                acid = args[0].upper()
+                if acid not in aircraft:
+                    fail(lineno, raw, f"an aircraft created before ({acid} is not)")
+                lat, lon = float(args[1]), float(args[2])
+                alt = _alt(args[3]) if len(args) > 3 and args[3].strip() else None
+                aircraft[acid]["route"].append((lat, lon, alt, name))
+            elif name == "ASAS":
+                if not args or args[0].upper() not in ("ON", "OFF"):
+                    raise ValueError("ASAS ON or ASAS OFF")
+                if args[0].upper() == "OFF":
+                    reso = "OFF"
+            elif name == "RESO":
+                if not args or args[0].upper() not in ("PNCAG", "MVP", "OFF"):
+                    raise ValueError("RESO PNCAG, RESO MVP or RESO OFF")
+                reso = args[0].upper()
+            elif name == "ZONER":
+                zone_r = float(args[0]) * NM
+                if zone_r <= 0:
+                    raise ValueError("a radius > 0 NM")
+            elif name == "ZONEDH":
+                zone_h = float(args[0]) * FT
+                if zone_h <= 0:
+                    raise ValueError("a half-height > 0 ft")
+            elif name == "DT":
+                dt = float(args[0])
+                if dt <= 0:
+                    raise ValueError("a step > 0 s")
+            elif name == "HOLD":
+                held = True
+            elif name == "OP":
+                held = False
+        except (ValueError, IndexError) as exc:
+            fail(lineno, raw, f"{name} with valid arguments ({exc})")
+    if not aircraft:
+        raise ScnError(f"{path}: expected at least one CRE command, found none")
+    lat0, lon0 = origin
+    N = len(order)
+    W = max(1, max(len(aircraft[a]["route"]) for a in order))
+    pos = np.empty((N, 3))
+    vel = np.empty((N, 3))
+    wps = np.full((N, W, 3), np.nan)
+    n_wp = np.ones(N, dtype=np.int64)
+    created = np.empty(N)
+    for i, acid in enumerate(order):
+        a = aircraft[acid]
+        e, nn, _ = pymap3d.geodetic2enu(a["lat"], a["lon"], 0.0, lat0, lon0, 0.0)
+        pos[i] = (e, nn, a["alt"])
+        tas = _tas(a["cas"], a["alt"])
+        hdg = math.radians(a["hdg"])  # compass: clockwise from north
+        vel[i] = (tas * math.sin(hdg), tas * math.cos(hdg), 0.0)
+        created[i] = a["t"]
+        route = a["route"]
+        # DEST is the last point whatever the order of the lines; ADDWPT points come before it
+        dests = [r for r in route if r[3] == "DEST"]
+        points = [r for r in route if r[3] == "ADDWPT"] + dests[-1:]
+        if not points:  # no route: straight on, 1,000 km
+            wps[i, 0] = pos[i] + 1e6 * vel[i] / tas
+            continue
+        for k, (la, lo, al, _) in enumerate(points):
+            e, nn, _ = pymap3d.geodetic2enu(la, lo, 0.0, lat0, lon0, 0.0)
+            wps[i, k] = (e, nn, a["alt"] if al is None else al)
+        n_wp[i] = len(points)
+    return ScnTraffic(Traffic(pos, vel, wps, n_wp, created, True, list(order)), reso, zone_r, zone_h, dt, held,
+                      (lat0, lon0))
+
+
+def write_scn(traffic: Traffic, reso: str, origin=(52.0, 4.0), zone_radius: float | None = None,
+              zone_height: float | None = None, dt: float | None = None) -> str:
+    """The text of a BlueSky scenario that creates ``traffic`` (CRE at each aircraft's creation time, with
+    its calibrated airspeed for the true one, DEST at its last waypoint and ADDWPT at the others), with
+    ``ASAS ON`` and ``RESO reso``: the same traffic for BlueSky (:func:`read_scn` reads it back)."""
+    import pymap3d
+
+    lat0, lon0 = origin
+    lines = ["00:00:00.00>ASAS ON", f"00:00:00.00>RESO {reso}"]
+    if zone_radius is not None:
+        lines.append(f"00:00:00.00>ZONER {zone_radius / NM:.4f}")
+    if zone_height is not None:
+        lines.append(f"00:00:00.00>ZONEDH {zone_height / FT:.2f}")
+    if dt is not None:
+        lines.append(f"00:00:00.00>DT {dt:g}")
+    for i in range(len(traffic)):
+        x, y, z = traffic.position[i]
+        lat, lon, _ = pymap3d.enu2geodetic(x, y, 0.0, lat0, lon0, 0.0)
+        vx, vy, _ = traffic.velocity[i]
+        tas = math.hypot(vx, vy)
+        hdg = math.degrees(math.atan2(vx, vy)) % 360.0
+        cas = _cas_from_tas(tas, z)
+        t = traffic.created[i]
+        stamp = f"{int(t // 3600):02d}:{int(t % 3600 // 60):02d}:{t % 60:05.2f}"
+        name = traffic.names[i]
+        lines.append(f"{stamp}>CRE {name} B738 {lat:.6f} {lon:.6f} {hdg:.2f} {z / FT:.0f} {cas:.2f}")
+        n = int(traffic.n_waypoints[i])
+        for k in range(n):
+            wx, wy, wz = traffic.waypoints[i, k]
+            la, lo, _ = pymap3d.enu2geodetic(wx, wy, 0.0, lat0, lon0, 0.0)
+            cmd = "DEST" if k == n - 1 else "ADDWPT"
+            lines.append(f"{stamp}>{cmd} {name} {la:.6f} {lo:.6f} {wz / FT:.0f}")
+    return "\n".join(lines) + "\n"
+
+
+def _cas_from_tas(tas: float, alt_m: float) -> float:
+    """The calibrated airspeed [kt] of a true airspeed [m/s] (the inverse of :func:`_tas`, by bisection)."""
+    lo, hi = 1.0, 2000.0
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        if _tas(mid, alt_m) < tas:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
