@@ -17,14 +17,15 @@ import sys
 from .. import __version__
 from ..core.errors import InputError
 from . import (batch, bench, bluesky, bluesky_bench, campaign, common, compare, encounters, optimal_n, reproduce,
-               simulate)
+               simulate, traffic, traffic_bench)
 
 __all__ = ["COMMANDS", "build_parser", "console", "main", "reference_markdown"]
 
 _NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|nan)$", re.IGNORECASE)
 
 #: The commands, in the order of ``pncag --help``.
-COMMANDS = (reproduce, simulate, optimal_n, batch, bench, compare, encounters, campaign, bluesky, bluesky_bench)
+COMMANDS = (reproduce, simulate, optimal_n, batch, bench, compare, encounters, campaign, traffic, traffic_bench, bluesky,
+            bluesky_bench)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -19,9 +19,14 @@ Registering it with BlueSky 1.1.1 (``pip install pncag[bluesky]``):
 
 Semantics
 ---------
-* Each aircraft in conflict runs horizontal PNCAG against its most urgent
-  intruder: the one of its conflict pairs with the smallest time to closest
-  approach (ties: the nearest).
+* Each aircraft in conflict runs horizontal PNCAG against all of its conflict
+  pairs at once (:func:`pncag.core.multi.choose_avoidance`): the target is the
+  intruder it would reach first, with the nearer tangent (``rule="nearer"``:
+  in BlueSky every aircraft runs the method, and the nearer side is the one
+  both aircraft of a pair pick alike); decisions where that tangent enters
+  another pair's cone are counted in :attr:`PNCAG.fallbacks`. The target is
+  kept while it is in conflict, and chosen again among the current pairs when
+  it is not. ``RESO PNCAG3D`` acts on the most urgent intruder only.
 * ``R_P`` is BlueSky's protected-zone radius with its resolution margin,
   ``rpz * resofach`` (the larger ``rpz`` of the pair).
 * Every ``asas_dt``, :meth:`PNCAG.resolve` evaluates the PN acceleration
@@ -58,6 +63,7 @@ import pymap3d
 from pncag.core.gains import FixedGain
 from pncag.core.guidance import avoidance_complete, pncag_command
 from pncag.core.guidance3d import ProtectionVolume, avoidance_complete3, from_sphere, pncag_command3, to_sphere
+from pncag.core.multi import choose_avoidance
 from pncag.core.supervisor import start_episode
 
 __all__ = ["init_plugin", "PNCAG", "PNCAG3D", "NAV_CONSTANT"]
@@ -130,31 +136,65 @@ class PNCAG(ConflictResolution):
         # supervisor. Not a traffic array: BlueSky 1.1.1 resizes every traffic array of a subclass twice
         # when it is created with traffic present.
         self.episode = {}
+        #: Choices where the nearer tangent of the target entered another conflict pair's cone
+        self.fallbacks = 0
 
     def reset(self):
         super().reset()
         self.episode.clear()
+        self.fallbacks = 0
 
     def _zone(self, conf, i, j):
         return np.maximum(conf.rpz[i], conf.rpz[j]) * self.resofach
 
     def resolve(self, conf, ownship, intruder):
-        """Track and speed commands for every aircraft (used where ``self.active``)."""
+        """Track and speed commands for every aircraft (used where ``self.active``): PNCAG against all of
+        each aircraft's conflict pairs (see the module docs)."""
         trk = np.array(ownship.ap.trk, dtype=float)
         tas = np.array(ownship.ap.tas, dtype=float)
         if not conf.confpairs:
             return trk, tas, ownship.ap.vs, ownship.ap.alt
-        own, intr = _most_urgent(conf, ownship)
-        r, v_rel, v_T = _relative(ownship, intruder, own, intr)
-        R_P = self._zone(conf, own, intr)
-        new = np.array([ownship.id[i] not in self.episode for i in own], dtype=bool)
+        index = {acid: k for k, acid in enumerate(ownship.id)}
+        idx = np.array([(index.get(a, -1), index.get(b, -1)) for a, b in conf.confpairs], dtype=int).reshape(-1, 2)
+        idx = idx[(idx[:, 0] >= 0) & (idx[:, 1] >= 0)]
+        if len(idx) == 0:
+            return trk, tas, ownship.ap.vs, ownship.ap.alt
+        own, slot_of = np.unique(idx[:, 0], return_inverse=True)
+        K = int(np.bincount(slot_of).max())
+        others = -np.ones((len(own), K), dtype=int)
+        fill = np.zeros(len(own), dtype=int)
+        for (i, j), m in zip(idx, slot_of):
+            others[m, fill[m]] = j
+            fill[m] += 1
+        present = others >= 0
+        jj = np.where(present, others, 0)
+        ii = np.repeat(own[:, None], K, axis=1)
+        r, _, v_T = _relative(ownship, intruder, ii.ravel(), jj.ravel())
+        r, v_T = r.reshape(len(own), K, 2), v_T.reshape(len(own), K, 2)
+        v = np.stack([ownship.gseast[own], ownship.gsnorth[own]], axis=1)
+        R = self._zone(conf, ii.ravel(), jj.ravel()).reshape(len(own), K)
+        target = np.full(len(own), -1)
+        for m, i in enumerate(own):  # a running episode keeps its target while that pair is in conflict
+            ep = self.episode.get(ownship.id[i])
+            if ep is not None and ep[0] in index and index[ep[0]] in others[m]:
+                target[m] = int(np.flatnonzero(others[m] == index[ep[0]])[0])
+        new = target < 0
         if new.any():
-            ep = start_episode(r[new], v_rel[new], v_T[new], R_P[new], self.gain)
-            for i, s, n in zip(own[new], ep.side, ep.nav_constant):
-                self.episode[ownship.id[i]] = (float(s), float(n))
-        side, N = np.array([self.episode[ownship.id[i]] for i in own]).T
+            c = choose_avoidance(r[new], v[new], v_T[new], R[new], present[new], rule="nearer")
+            slots = np.where(c.index >= 0, c.index, 0)
+            rows = np.flatnonzero(new)
+            target[new] = slots
+            w = v[new] - v_T[rows, slots]
+            ep = start_episode(r[rows, slots], w, v_T[rows, slots], R[rows, slots], self.gain, side=c.side)
+            self.fallbacks += int(np.sum(c.fallback))
+            for m, s, n in zip(rows, ep.side, ep.nav_constant):
+                self.episode[ownship.id[own[m]]] = (ownship.id[others[m, target[m]]], float(s), float(n))
+        rows = np.arange(len(own))
+        side = np.array([self.episode[ownship.id[i]][1] for i in own])
+        N = np.array([self.episode[ownship.id[i]][2] for i in own])
+        rt, vTt = r[rows, target], v_T[rows, target]
         dt = float(bs.settings.asas_dt)
-        cmd = pncag_command(r, v_rel, R_P, N, side, dt=dt)
+        cmd = pncag_command(rt, v - vTt, R[rows, target], N, side, dt=dt)
         trk[own], tas[own] = _track_and_speed(ownship, own, cmd.accel_vec, dt)
         return trk, tas, ownship.ap.vs, ownship.ap.alt
 

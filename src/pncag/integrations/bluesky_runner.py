@@ -74,6 +74,8 @@ class RunResult:
         ``"A-B"`` -> smallest horizontal distance of that pair [m].
     vertical_separation_at_min_m : float
         The pair's altitude difference when the smallest horizontal distance was taken [m].
+    vertical_separation_per_pair_m : dict
+        ``"A-B"`` -> that pair's altitude difference at its smallest horizontal distance [m].
     max_altitude_change_m : float
         Largest departure of any aircraft from its first altitude [m]: a vertical resolution's cost.
     path_stretch : float
@@ -102,6 +104,7 @@ class RunResult:
     resumenav_s: float = 0.0
     vertical_separation_at_min_m: float = math.nan
     max_altitude_change_m: float = 0.0
+    vertical_separation_per_pair_m: dict = field(default_factory=dict, repr=False)
 
     def to_json(self) -> dict:
         return {
@@ -432,6 +435,7 @@ def _run(path: Path, reso: str, duration: float | None, track_separation: bool) 
         min_separation_m=min(min_pair.values()) if min_pair else math.inf,
         min_separation_per_pair_m=min_pair,
         vertical_separation_at_min_m=vertical_at[min(min_pair, key=min_pair.get)] if min_pair else math.nan,
+        vertical_separation_per_pair_m=vertical_at,
         max_altitude_change_m=float(alt_change),
         path_stretch=float(np.mean(stretches)) if stretches else 1.0,
         wall_s=wall,
@@ -440,6 +444,62 @@ def _run(path: Path, reso: str, duration: float | None, track_separation: bool) 
         resolve_s=calls["s"],
         resumenav_s=calls["r"],
     )
+
+
+def detection_step_time(text: str, reso: str = "MVP", steps: int = 3) -> tuple[float, float]:
+    """BlueSky's cost of one detection-and-resolution step on the scenario ``text``: the mean wall time of
+    ``traf.cd.update`` and ``traf.cr.update`` together (CStateBased detection, ``RESO reso``) over
+    ``steps`` of them after the first (which carries the creation of the traffic), and the real-time factor
+    of the simulation over those seconds (every step of BlueSky, detection or not)."""
+    bs = _init_bluesky()
+    from bluesky import stack
+
+    folder = Path(tempfile.mkdtemp(prefix="pncag-bluesky-step-"))
+    try:
+        path = folder / "traffic.scn"
+        path.write_text(text)
+        with contextlib.redirect_stdout(sys.stderr):
+            sim, traf = bs.sim, bs.traf
+            _state["messages"].clear()
+            stack.stack(f"IC {path.resolve()}")
+            stack.process()
+            _raise_errors(bs, str(path))
+            _stack(bs, "CDMETHOD CSTATEBASED", "ASAS ON", f"RESO {reso.upper()}", "FF")
+            sim.step()
+            _raise_errors(bs, str(path))
+            cd, cr = traf.cd, traf.cr
+            real_cd, real_cr = cd.update, cr.update
+            times: list[float] = []
+            pending = {"t": 0.0}
+
+            def timed_cd(*a, **k):
+                t0 = time.perf_counter()
+                out = real_cd(*a, **k)
+                pending["t"] = time.perf_counter() - t0
+                return out
+
+            def timed_cr(*a, **k):
+                t0 = time.perf_counter()
+                out = real_cr(*a, **k)
+                times.append(pending["t"] + time.perf_counter() - t0)
+                return out
+
+            cd.update, cr.update = timed_cd, timed_cr
+            try:
+                while len(times) < 1:  # the first detection: not counted
+                    sim.step()
+                sim0, wall0 = sim.simt, time.perf_counter()
+                while len(times) < steps + 1:
+                    sim.step()
+                    _raise_errors(bs, str(path))
+                factor = (sim.simt - sim0) / max(time.perf_counter() - wall0, 1e-12)
+            finally:
+                cd.update, cr.update = real_cd, real_cr
+            stack.stack("RESET")
+            stack.process()
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    return float(np.mean(times[1:])), float(factor)
 
 
 def check_benchmark_sizes(sizes, minutes, names=("sizes", "minutes")) -> tuple[list[int], int]:

@@ -4,7 +4,9 @@ scenario file (``.scn``), and written as one.
 :func:`generate_traffic` draws ``n`` aircraft in a square whose side follows from the density (aircraft
 per 10,000 km^2, a 100 km square), one per cell of a jittered lattice so that no two start within two
 safety radii of each other; each flies a random heading at a speed uniform in [200, 250] m/s, at one of
-three flight levels 1,000 ft apart (FL300, FL310, FL320), to a destination 300 to 600 km ahead. Every
+three flight levels 2,000 ft apart (FL300, FL320, FL340: a protected zone of +-1,000 ft ends exactly at
+the next level 1,000 ft away, where rounding decides whether two aircraft conflict), to a destination 300
+to 600 km ahead. Every
 aircraft has its stream ``default_rng([seed, i])``: the traffic of ``n`` aircraft holds those of any
 smaller ``n`` with the same density's square, and the draw does not depend on anything else.
 
@@ -31,8 +33,8 @@ __all__ = ["DEFAULT_DENSITY", "SCN_COMMANDS", "ScnError", "ScnTraffic", "generat
 #: Aircraft per 10,000 km^2 by default
 DEFAULT_DENSITY = 4.0
 FT, KT, NM = 0.3048, 1852.0 / 3600.0, 1852.0
-#: The flight levels of generated traffic [m]
-LEVELS = (30000 * FT, 31000 * FT, 32000 * FT)
+#: The flight levels of generated traffic [m]: FL300, FL320, FL340
+LEVELS = (30000 * FT, 32000 * FT, 34000 * FT)
 #: The BlueSky commands :func:`read_scn` takes; any other is rejected with its line
 SCN_COMMANDS = ("CRE", "DEST", "ADDWPT", "ASAS", "RESO", "ZONER", "ZONEDH", "DT", "HOLD", "OP")
 

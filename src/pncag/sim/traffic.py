@@ -16,12 +16,12 @@ loop of :func:`pncag.sim.loop.simulate` with the others as intruders
   of an intermediate one it turns to the next, and it leaves the traffic once it passes within the
   navigation's goal tolerance of its last one (the loop's arrival).
 * **Creation times.** An aircraft exists from its creation time on (BlueSky's ``CRE`` at a time).
-* **Metrics per pair** of aircraft that came within the sensor range of each other: in conflict at some
+* **Metrics per pair** of aircraft that came near each other: in conflict at some
   detection (the cylinder entered within the look-ahead on the straight paths, BlueSky's state-based
   detection, whatever the method), the least horizontal separation while within the cylinder's height,
   and the protection and NMAC cylinders entered (the loop's 3-D bookkeeping); **per aircraft**: flown
-  distance, path stretch (flown over the route's length), delay (arrival against the route flown at the
-  initial speed), time resolving, and PNCAG's fallbacks.
+  distance, path stretch, delay (arrival against the route flown at the initial speed), time resolving,
+  and PNCAG's fallbacks.
 
 With the detection every step and a sensor range that holds every aircraft, two aircraft (one equipped,
 one flying straight) are the loop's single encounter, and a scene equals the loop's scene
@@ -235,7 +235,9 @@ class TrafficResult:
         least horizontal separation within the cylinder's height; inf if never).
     aircraft : pandas.DataFrame
         One row per aircraft: ``name``, ``equipped``, ``created_s``, ``arrived_s`` (NaN if not),
-        ``flown_m``, ``route_m``, ``path_stretch``, ``delay_s``, ``resolving_s``, ``fallbacks``.
+        ``flown_m``, ``route_m``, ``path_stretch`` (flown over the route's length where it arrived; over the
+        straight distance from its first to its last position elsewhere, as ``pncag bluesky`` measures it),
+        ``delay_s``, ``resolving_s``, ``fallbacks``.
     simulated_s, wall_s : float
         Simulated time and wall time of the run [s] (compilation excluded).
     steps : int
@@ -491,11 +493,13 @@ def simulate_traffic(traffic: Traffic, config: TrafficConfig | None = None, *, d
                               "conflict": np.zeros(0, bool), "los": np.zeros(0, bool), "nmac": np.zeros(0, bool)})
     route = traffic.route_length
     arrived = np.isfinite(arrived_t)
+    straight = np.where(exists, np.linalg.norm(S[:, :3] - traffic.position, axis=1), np.nan)
     nominal = route / speed0
     aircraft = pd.DataFrame({
         "name": traffic.names, "equipped": traffic.equipped, "created_s": traffic.created, "arrived_s": arrived_t,
         "flown_m": flown, "route_m": route,
-        "path_stretch": np.where(arrived & (route > 0), flown / np.where(route > 0, route, 1.0), np.nan),
+        "path_stretch": np.where(arrived, flown / np.where(route > 0, route, 1.0),
+                                 np.where(straight > 1.0, flown / np.maximum(straight, 1.0), np.nan)),
         "delay_s": np.where(arrived, arrived_t - traffic.created - nominal, np.nan),
         "resolving_s": resolving_s, "accel_integral_mps": a_int, "fallbacks": fallbacks,
     })

@@ -1,0 +1,148 @@
+"""``pncag traffic``: N aircraft at once in the traffic engine, from a scenario, a BlueSky ``.scn`` or drawn at
+random; writes DIR/pairs.parquet, DIR/aircraft.parquet, DIR/plan_view.png, DIR/report.md."""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from pathlib import Path
+
+from .common import CliError, ProgressBar, finite, print_json, say
+
+NAME = "traffic"
+HELP = "many aircraft at once in the traffic engine (PNCAG, MVP or no resolution); from a .scn or drawn at random"
+
+
+def add_arguments(p) -> None:
+    p.add_argument("scenario", type=Path, nargs="?", metavar="SCENARIO",
+                   help="a BlueSky scenario (.scn, the commands CRE, DEST, ADDWPT, ASAS, RESO, ZONER, ZONEDH, DT, HOLD, "
+                        "OP) or a scenario file of geometries (.toml is not taken: use a .scn)")
+    p.add_argument("--generate", type=int, metavar="N", help="draw N aircraft at random instead of a scenario")
+    p.add_argument("--seed", type=int, default=1, help="seed of --generate (default 1)")
+    p.add_argument("--density", type=finite, default=None, metavar="D",
+                   help="aircraft per 10,000 km^2 for --generate (default 4)")
+    p.add_argument("--reso", type=str.upper, choices=("PNCAG", "MVP", "OFF"), default=None,
+                   help="the resolution (default: the scenario's RESO, else PNCAG); the flag wins over the scenario")
+    p.add_argument("--duration", type=finite, default=None, metavar="S", help="simulated seconds (default 1800)")
+    p.add_argument("--dt", type=finite, default=None, metavar="S",
+                   help="integration step [s] (default the scenario's DT, else 1); detection every 1 s where dt divides "
+                        "it, else every step")
+    p.add_argument("--side-rule", choices=("nearer", "clear"), default="nearer",
+                   help="PNCAG's side against several intruders (default nearer: both aircraft of a pair alike)")
+    p.add_argument("--sensor-range", type=finite, default=100.0, metavar="KM", help="sensor range [km] (default 100)")
+    p.add_argument("--out", type=Path, default=Path("out/traffic"), metavar="DIR", help="output folder (default out/traffic)")
+    p.add_argument("--animate", type=Path, metavar="FILE", help="write an animation, FILE.gif or FILE.mp4")
+    p.add_argument("--bluesky", action="store_true",
+                   help="also fly the same traffic through BlueSky 1.1.1 (RESO MVP and RESO PNCAG) and the engine's "
+                        "other method, and print the side-by-side table")
+    p.add_argument("--json", action="store_true", help="print a JSON object (a list with --bluesky)")
+
+
+def run(args) -> None:
+    import dataclasses
+
+    from ..core.errors import InputError
+    from ..sim.traffic import TRAFFIC_JSON_KEYS, TrafficConfig, simulate_traffic
+    from ..scenarios.traffic import DEFAULT_DENSITY, generate_traffic, read_scn
+    from ..traffic_report import SIDE_BY_SIDE_KEYS, side_by_side, write_traffic_outputs
+
+    if (args.scenario is None) == (args.generate is None):
+        raise CliError("SCENARIO, --generate: expected one of a scenario file or --generate N, found "
+                       + ("both" if args.scenario is not None else "neither"))
+    if args.density is not None and args.generate is None:
+        raise CliError("--density: expected it with --generate only, found it with a scenario")
+    if args.out.exists() and not args.out.is_dir():
+        raise CliError(f"--out: expected a folder, found a file {args.out}")
+    if args.animate is not None and args.animate.suffix.lower() not in (".gif", ".mp4"):
+        raise CliError(f"--animate: expected a file ending in .gif or .mp4, found {args.animate.name!r}")
+    for name in ("duration", "dt", "sensor_range"):
+        value = getattr(args, name)
+        if value is not None and not value > 0:
+            raise CliError(f"--{name.replace('_', '-')}: expected a number > 0, found {value:g}")
+    kwargs = {}
+    if args.scenario is not None:
+        if args.scenario.suffix.lower() != ".scn":
+            raise CliError(f"SCENARIO: expected a BlueSky scenario file ending in .scn, found {args.scenario.name!r}")
+        scn = read_scn(args.scenario)
+        traffic = scn.traffic
+        source = f"{args.scenario} ({len(traffic)} aircraft)"
+        reso = args.reso or scn.reso or "PNCAG"
+        if args.reso and scn.reso and args.reso != scn.reso:
+            say(f"traffic: --reso {args.reso} wins over the scenario's RESO {scn.reso}")
+        if scn.zone_radius is not None:
+            kwargs["safety_radius"] = scn.zone_radius
+        if scn.zone_height is not None:
+            kwargs["half_height"] = scn.zone_height
+        dt = args.dt if args.dt is not None else (scn.dt or 1.0)
+        if scn.held:
+            say("traffic: the scenario ends on HOLD; the engine runs it for --duration anyway")
+    else:
+        density = DEFAULT_DENSITY if args.density is None else args.density
+        try:
+            traffic = generate_traffic(args.generate, args.seed, density)
+        except InputError as exc:
+            name, _, rest = str(exc).partition(":")
+            raise CliError(f"--{ {'n': 'generate'}.get(name, name) }:{rest}") from None
+        source = f"{args.generate} aircraft drawn with seed {args.seed} at {density:g} per 10,000 km^2"
+        reso = args.reso or "PNCAG"
+        dt = args.dt if args.dt is not None else 1.0
+    duration = 1800.0 if args.duration is None else args.duration
+    # detection every second where dt divides it, else every step
+    detect = 1.0 if dt <= 1.0 and abs(1.0 / dt - round(1.0 / dt)) < 1e-9 else dt
+    try:
+        config = TrafficConfig(method=reso.lower(), dt=dt, detect_every=detect,
+                               side_rule=args.side_rule, sensor_range=args.sensor_range * 1000.0, **kwargs)
+    except InputError as exc:
+        name, _, rest = str(exc).partition(":")
+        raise CliError(f"--{name.replace('_', '-')}:{rest}") from None
+    say(f"traffic: {source}, RESO {reso}, {duration:g} s")
+    bar = ProgressBar("traffic", unit="s")
+    clock = {"said": time.perf_counter()}
+
+    def progress(t: float, total: float) -> None:
+        bar(int(t), int(math.ceil(total)))
+        now = time.perf_counter()
+        if not sys.stderr.isatty() and now - clock["said"] >= 30.0:
+            clock["said"] = now
+            say(f"traffic: {t:,.0f} of {total:,.0f} s simulated")
+
+    from ..sim.traffic import _warm
+
+    _warm()
+    result = simulate_traffic(traffic, config, duration=duration, progress=progress,
+                              record_every=max(10.0, duration / 600.0))
+    if bar.bar is not None:
+        bar.bar.close()
+    command = "pncag " + " ".join(args.argv)
+    for path in write_traffic_outputs(result, args.out, source, command=command, animate=args.animate):
+        say(f"wrote {path}")
+    summary = result.summary()
+    if args.bluesky:
+        try:
+            rows = side_by_side(traffic, duration, dataclasses.replace(config, method="pncag"), progress=say)
+        except ImportError as exc:
+            raise CliError(f"--bluesky: expected the optional BlueSky extra (pip install 'pncag[bluesky]'), "
+                           f"found: {exc}") from None
+        if args.json:
+            print_json([{k: r[k] for k in SIDE_BY_SIDE_KEYS} for r in rows])
+            return
+        print("| simulator | method | aircraft | conflict pairs | LoS pairs | NMAC pairs | min separation [m] | "
+              "mean path stretch |\n|---|---|---|---|---|---|---|---|")
+        for r in rows:
+            ms = "-" if r["min_separation_m"] is None or not math.isfinite(r["min_separation_m"]) else \
+                f"{r['min_separation_m']:.0f}"
+            st = "-" if r["mean_path_stretch"] is None else f"{r['mean_path_stretch']:.4f}"
+            print(f"| {r['simulator']} | {r['method']} | {r['aircraft']} | {r['conflict_pairs']} | {r['los_pairs']} | "
+                  f"{r['nmac_pairs']} | {ms} | {st} |")
+        return
+    if args.json:
+        print_json({k: summary[k] for k in TRAFFIC_JSON_KEYS} | {k: v for k, v in summary.items()
+                                                                  if k not in TRAFFIC_JSON_KEYS})
+        return
+    print("| aircraft | conflict pairs | LoS pairs | NMAC pairs | min separation [m] | mean path stretch | "
+          "real-time factor |\n|---|---|---|---|---|---|---|")
+    ms = "-" if summary["min_separation_m"] is None else f"{summary['min_separation_m']:.0f}"
+    st = "-" if summary["mean_path_stretch"] is None else f"{summary['mean_path_stretch']:.4f}"
+    print(f"| {summary['aircraft']} | {summary['conflict_pairs']} | {summary['los_pairs']} | {summary['nmac_pairs']} | "
+          f"{ms} | {st} | {summary['realtime_factor']:.1f} |")

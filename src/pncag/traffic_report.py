@@ -1,0 +1,269 @@
+"""What ``pncag traffic`` writes: the per-pair and per-aircraft tables (Parquet), a plan view, an
+animation (imageio), and the measurements against BlueSky and the cost per step (``pncag traffic-bench``).
+
+Every file is written whole or not at all (:mod:`pncag.report`'s atomic writers): an interrupted run
+leaves the earlier outputs as they were.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from .core.errors import InputError
+from .report import machine_description, write_figure_atomic, write_text_atomic
+from .sim.traffic import Traffic, TrafficConfig, TrafficResult, simulate_traffic
+
+__all__ = ["BENCH_KEYS", "SIDE_BY_SIDE_KEYS", "bench_traffic", "plot_bench", "plot_plan_view", "side_by_side",
+           "write_animation", "write_traffic_outputs"]
+
+#: Keys of each row of ``pncag traffic-bench --json``
+BENCH_KEYS = ("aircraft", "engine", "step_s", "realtime_factor")
+#: Keys of each row of the side-by-side comparison with BlueSky
+SIDE_BY_SIDE_KEYS = ("simulator", "method", "aircraft", "conflict_pairs", "los_pairs", "nmac_pairs", "min_separation_m",
+                     "mean_path_stretch")
+
+
+def plot_plan_view(result: TrafficResult, title: str = "Traffic, plan view"):
+    """The tracks of every aircraft (grey), the pairs that lost separation (red, at their closest
+    recorded positions), in km; the result must hold tracks (``record_every``)."""
+    import matplotlib.pyplot as plt
+
+    if result.tracks is None:
+        raise InputError("result: expected recorded tracks (simulate_traffic(..., record_every=...)), found none")
+    tr = result.tracks / 1000.0
+    fig, ax = plt.subplots(figsize=(8, 8))
+    N = tr.shape[1]
+    step = max(1, N // 3000)  # at most 3,000 tracks drawn
+    for i in range(0, N, step):
+        ax.plot(tr[:, i, 0], tr[:, i, 1], color="0.6", lw=0.4)
+    lost = result.pairs[result.pairs["los"]] if len(result.pairs) else result.pairs
+    for _, row in lost.iterrows():
+        a, b = int(row["i"]), int(row["j"])
+        d = np.hypot(tr[:, a, 0] - tr[:, b, 0], tr[:, a, 1] - tr[:, b, 1])
+        if not np.isfinite(d).any():
+            continue
+        k = int(np.nanargmin(d))
+        ax.plot([tr[k, a, 0], tr[k, b, 0]], [tr[k, a, 1], tr[k, b, 1]], color="tab:red", lw=1.5)
+        ax.plot(tr[k, a, 0], tr[k, a, 1], "o", color="tab:red", ms=3)
+    s = result.summary()
+    ax.set_title(f"{title}\n{s['aircraft']} aircraft, {result.config.method}: {s['conflict_pairs']} conflicts, "
+                 f"{s['los_pairs']} pairs lost (red), {s['nmac_pairs']} NMAC")
+    ax.set_xlabel("east [km]")
+    ax.set_ylabel("north [km]")
+    ax.set_aspect("equal", adjustable="datalim")
+    fig.tight_layout()
+    return fig
+
+
+def write_animation(result: TrafficResult, path: Path, fps: int = 12, max_frames: int = 240) -> Path:
+    """A plan-view animation of the recorded tracks through imageio: ``.gif`` (Pillow) or ``.mp4``
+    (imageio-ffmpeg). Aircraft resolving are not told apart; the last 10 positions trail each one."""
+    import imageio.v3 as iio
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in (".gif", ".mp4"):
+        raise InputError(f"--animate: expected a file ending in .gif or .mp4, found {path.name!r}")
+    if result.tracks is None:
+        raise InputError("result: expected recorded tracks for an animation, found none")
+    tr = result.tracks / 1000.0
+    T = tr.shape[0]
+    frames_at = np.unique(np.linspace(0, T - 1, min(T, max_frames)).astype(int))
+    finite = np.isfinite(tr[..., 0])
+    lo = np.nanmin(tr[..., :2][finite], axis=0)
+    hi = np.nanmax(tr[..., :2][finite], axis=0)
+    frames = []
+    fig, ax = plt.subplots(figsize=(6, 6), dpi=80)
+    for k in frames_at:
+        ax.clear()
+        start = max(0, k - 10)
+        ax.plot(tr[start:k + 1, :, 0], tr[start:k + 1, :, 1], color="0.7", lw=0.5)
+        ax.plot(tr[k, :, 0], tr[k, :, 1], ".", color="tab:blue", ms=2)
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_aspect("equal")
+        ax.set_title(f"t = {result.track_times[k]:.0f} s, {int(finite[k].sum())} aircraft")
+        ax.set_xlabel("east [km]")
+        ax.set_ylabel("north [km]")
+        fig.canvas.draw()
+        frames.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
+    plt.close(fig)
+    tmp = path.with_name(path.name + ".part" + suffix)
+    if suffix == ".gif":
+        iio.imwrite(tmp, np.stack(frames), duration=1000.0 / fps, loop=0)
+    else:
+        iio.imwrite(tmp, np.stack(frames), fps=fps, codec="libx264", plugin="pyav") if _has_pyav() else \
+            iio.imwrite(tmp, np.stack(frames), fps=fps, extension=".mp4")
+    tmp.replace(path)
+    return path
+
+
+def _has_pyav() -> bool:
+    try:
+        import av  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _summary_markdown(result: TrafficResult, source: str, command: str | None) -> str:
+    s = result.summary()
+    c = result.config
+    lines = [
+        "# Traffic run", "",
+        f"Command: `{command}`" if command else "", "",
+        f"Traffic: {source}. Machine: {machine_description()}.", "",
+        f"Method {c.method} (PNCAG's side rule: {c.side_rule}); protection cylinder {c.safety_radius:g} m by "
+        f"+-{c.half_height:g} m; sensor range {c.sensor_range / 1000:g} km; look-ahead {c.look_ahead:g} s; "
+        f"integration every {c.dt:g} s, detection every {c.detect_every:g} s.", "",
+        "| aircraft | conflict pairs | LoS pairs | NMAC pairs | min separation [m] | mean path stretch | simulated [s] "
+        "| wall [s] | real-time factor |", "|---|---|---|---|---|---|---|---|---|",
+        f"| {s['aircraft']} | {s['conflict_pairs']} | {s['los_pairs']} | {s['nmac_pairs']} | "
+        f"{_fmt(s['min_separation_m'], '{:.0f}')} | {_fmt(s['mean_path_stretch'], '{:.4f}')} | {s['simulated_s']:.0f} | "
+        f"{s['wall_s']:.1f} | {_fmt(s['realtime_factor'], '{:.1f}')} |", "",
+        "The minimum separation is horizontal, between aircraft within the cylinder's height of each other; the "
+        "path stretch is over the aircraft that arrived (flown distance over the route's length).", "",
+    ]
+    return "\n".join(lines)
+
+
+def _fmt(x, spec: str) -> str:
+    return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else spec.format(x)
+
+
+def write_traffic_outputs(result: TrafficResult, out_dir: Path, source: str, command: str | None = None,
+                          animate: Path | None = None) -> list[Path]:
+    """``pairs.parquet``, ``aircraft.parquet``, ``plan_view.png``, ``report.md`` in ``out_dir`` (and the
+    animation where asked for); returns the paths written."""
+    import matplotlib.pyplot as plt
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, table in (("pairs.parquet", result.pairs), ("aircraft.parquet", result.aircraft)):
+        tmp = out_dir / (name + ".part")
+        table.to_parquet(tmp, index=False)
+        tmp.replace(out_dir / name)
+        paths.append(out_dir / name)
+    if result.tracks is not None:
+        fig = plot_plan_view(result)
+        write_figure_atomic(fig, out_dir / "plan_view.png")
+        plt.close(fig)
+        paths.append(out_dir / "plan_view.png")
+    if animate is not None:
+        paths.append(write_animation(result, animate))
+    write_text_atomic(out_dir / "report.md", _summary_markdown(result, source, command))
+    paths.append(out_dir / "report.md")
+    return paths
+
+
+def side_by_side(traffic: Traffic, duration: float, config: TrafficConfig, bluesky: bool = True,
+                 progress: Callable[[str], None] | None = None) -> list[dict]:
+    """The same traffic through the traffic engine (PNCAG and MVP) and, with ``bluesky``, BlueSky 1.1.1
+    (``RESO MVP`` and ``RESO PNCAG`` with the plugin, CStateBased detection, the same zone): one row each,
+    with :data:`SIDE_BY_SIDE_KEYS`. BlueSky's minimum separation is its pairs' least great-circle distance
+    sampled every ``asas_dt``, whatever their vertical separation (``pncag bluesky``'s), its NMAC pairs those
+    below 500 ft with less than 100 ft vertically at that least distance."""
+    import dataclasses
+    import tempfile
+
+    rows = []
+    for method in ("pncag", "mvp"):
+        if progress:
+            progress(f"traffic engine, {method} ...")
+        r = simulate_traffic(traffic, dataclasses.replace(config, method=method), duration=duration)
+        s = r.summary()
+        rows.append({"simulator": "pncag traffic", "method": method, "aircraft": s["aircraft"],
+                     **{k: s[k] for k in SIDE_BY_SIDE_KEYS[3:]}, "wall_s": r.wall_s})
+    if not bluesky:
+        return rows
+    from .integrations.bluesky_runner import run_scenario
+    from .scenarios.traffic import write_scn
+
+    with tempfile.TemporaryDirectory(prefix="pncag-side-by-side-") as folder:
+        for reso in ("MVP", "PNCAG"):
+            path = Path(folder) / f"traffic_{reso}.scn"
+            path.write_text(write_scn(traffic, reso, zone_radius=config.safety_radius, zone_height=config.half_height))
+            if progress:
+                progress(f"BlueSky, RESO {reso} ...")
+            t0 = time.perf_counter()
+            res = run_scenario(path, reso, duration=duration)
+            nmac = sum(1 for key, d in res.min_separation_per_pair_m.items()
+                       if d < 152.4 and res_vertical(res, key) < 30.48)
+            rows.append({"simulator": "BlueSky 1.1.1", "method": reso.lower(), "aircraft": len(traffic),
+                         "conflict_pairs": res.conflicts, "los_pairs": res.los, "nmac_pairs": nmac,
+                         "min_separation_m": res.min_separation_m, "mean_path_stretch": res.path_stretch,
+                         "wall_s": time.perf_counter() - t0})
+    return rows
+
+
+def res_vertical(res, key) -> float:
+    """The vertical separation of a BlueSky pair at its least distance [m] (inf where not recorded)."""
+    return res.vertical_separation_per_pair_m.get(key, math.inf)
+
+
+def bench_traffic(sizes=(500, 1000, 2000, 5000, 10000, 20000), bluesky_sizes=(500, 2000, 5000), seed: int = 1,
+                  duration: float = 120.0, bluesky_steps: int = 3, progress: Callable[[str], None] | None = None,
+                  methods=("pncag", "mvp")) -> list[dict]:
+    """The cost of one detection-and-resolution step and the real-time factor, per size and engine, with
+    BlueSky 1.1.1 (CStateBased + MVP) timed in the same run on the same traffic
+    (:func:`pncag.integrations.bluesky_runner.detection_step_time`); ``speedup_vs_bluesky`` where both ran."""
+    from .scenarios.traffic import generate_traffic
+    from .sim.traffic import _warm
+
+    _warm()
+    rows = []
+    blue = {}
+    for n in sorted(set(bluesky_sizes)):
+        from .integrations.bluesky_runner import detection_step_time
+        from .scenarios.traffic import write_scn
+
+        traffic = generate_traffic(int(n), seed)
+        if progress:
+            progress(f"BlueSky 1.1.1, {n} aircraft, {bluesky_steps} detection steps ...")
+        text = write_scn(traffic, "MVP", zone_radius=9260.0, zone_height=304.8)
+        step_s, factor = detection_step_time(text, "MVP", bluesky_steps)
+        blue[int(n)] = step_s
+        rows.append({"aircraft": int(n), "engine": "bluesky-mvp", "step_s": step_s, "realtime_factor": factor})
+    for n in sorted(set(sizes)):
+        traffic = generate_traffic(int(n), seed)
+        for m in methods:
+            if progress:
+                progress(f"traffic engine, {m}, {n} aircraft, {duration:g} s ...")
+            r = simulate_traffic(traffic, TrafficConfig(method=m), duration=duration)
+            step_s = r.detect_wall_s / max(r.detections, 1)
+            row = {"aircraft": int(n), "engine": f"pncag-traffic-{m}", "step_s": step_s,
+                   "realtime_factor": r.simulated_s / r.wall_s, "wall_step_s": r.wall_s / max(r.steps, 1)}
+            if int(n) in blue:
+                row["speedup_vs_bluesky"] = blue[int(n)] / step_s
+            rows.append(row)
+    return rows
+
+
+def plot_bench(rows: list[dict]):
+    """The cost of one detection-and-resolution step against the number of aircraft, log-log, per engine,
+    with the slopes of N and N^2 for reference."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 5))
+    for engine in dict.fromkeys(r["engine"] for r in rows):
+        pts = sorted((r["aircraft"], r["step_s"]) for r in rows if r["engine"] == engine)
+        x, y = np.array(pts).T
+        ax.loglog(x, y, "o-", label=engine)
+    xs = np.array([min(r["aircraft"] for r in rows), max(r["aircraft"] for r in rows)], dtype=float)
+    ref = min(r["step_s"] for r in rows)
+    ax.loglog(xs, ref * xs / xs[0], "k:", lw=1, label="slope N")
+    ax.loglog(xs, ref * (xs / xs[0]) ** 2, "k--", lw=1, label="slope N^2")
+    ax.set_xlabel("aircraft")
+    ax.set_ylabel("one detection-and-resolution step [s]")
+    ax.set_title("Cost per step")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    return fig
