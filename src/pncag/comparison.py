@@ -9,7 +9,12 @@ three encounter sets:
 * ``cases``: the paper's Cases I-III, with trajectories kept for the
   overlays;
 * ``recorded``: ownships on collision courses with recorded ADS-B tracks
-  (:mod:`pncag.scenarios.adsb`; the bundled air-tanker fixture by default).
+  (:mod:`pncag.scenarios.adsb`; the bundled air-tanker fixture by default);
+* ``geometries``: the standard multi-aircraft geometries of :mod:`pncag.scenarios.geometries`, every
+  aircraft flying the method against all the others (one scene, :class:`~pncag.model.intruders.OtherAircraft`);
+  ``pncag-nearer`` flies too where ``pncag`` does;
+* ``multi``: one ownship against ``MULTI_K`` non-cooperative intruders at constant velocity
+  (:func:`~pncag.scenarios.geometries.k_intruder_encounters`).
 
 The metrics are those of :mod:`pncag.evaluation`: loss of separation
 (below ``R_P`` by more than the relative tolerance
@@ -54,7 +59,11 @@ from .model.surveillance import Surveillance, track
 
 __all__ = ["JSON_KEYS", "SET_NAMES", "Comparison", "run_comparison", "summarize_flight", "json_summary", "write_report"]
 
-SET_NAMES = ("generated", "cases", "recorded", "generated_3d", "daa")
+SET_NAMES = ("generated", "cases", "recorded", "generated_3d", "daa", "geometries", "multi")
+#: Intruders per ownship in the ``multi`` set
+MULTI_K = 3
+#: The sets of several intruders per ownship (flown with perfect surveillance)
+MULTI_SETS = ("geometries", "multi")
 #: The sets flown in 3-D, where a range says nothing of the cylinder
 THREE_D_SETS = ("generated_3d", "daa")
 #: The protection cylinder's half-height of the 3-D set [m] (the climbing cases' value)
@@ -74,6 +83,8 @@ class _EncounterSet:
     labels: list
     record: bool = False
     half_height: float | None = None
+    equipped: np.ndarray | None = None
+    scene: object | None = None
 
 
 @dataclass
@@ -98,6 +109,7 @@ class Comparison:
     settings: dict
     elapsed_s: float = 0.0
     labels: dict = field(default_factory=dict)
+    scene: object | None = None
 
 
 def _check_methods(methods) -> tuple[str, ...]:
@@ -113,7 +125,7 @@ def _check_methods(methods) -> tuple[str, ...]:
 
 
 def _sets(n, seed, encounter_set, safety_radius, tracks, per_track, split_at_gaps, max_gap_s,
-          notes=None, time_unit=None, daa=None) -> list[_EncounterSet]:
+          notes=None, time_unit=None, daa=None, multi=False) -> list[_EncounterSet]:
     g = generate_encounters(n, np.random.default_rng(seed), encounter_set, safety_radius)
     d = None if daa is None else daa_encounters(daa)
     g3 = generate_encounters_3d(n, np.random.default_rng(seed), encounter_set, safety_radius, HALF_HEIGHT_3D)
@@ -144,7 +156,23 @@ def _sets(n, seed, encounter_set, safety_radius, tracks, per_track, split_at_gap
     ] + ([] if d is None else [
         _EncounterSet("daa", d.ownship_position, d.ownship_velocity, d.goal, d.intruder_model,
                       [tr.name for tr in d.intruders], half_height=HALF_HEIGHT_3D),
-    ])
+    ]) + (_multi_sets(n, seed, safety_radius) if multi else [])
+
+
+def _multi_sets(n, seed, safety_radius) -> list[_EncounterSet]:
+    """The standard geometries as one scene, and ``n`` encounters of one ownship against :data:`MULTI_K`."""
+    from .scenarios.geometries import combine, k_intruder_encounters, standard_geometries
+
+    sc = combine(standard_geometries())
+    labels = []
+    for g in dict.fromkeys(sc.group):
+        labels += [f"{g}/{k}" for k in range(int(np.sum(sc.group == g)))]
+    p, v, goal, pT, vT = k_intruder_encounters(n, MULTI_K, seed, safety_radius)
+    return [
+        _EncounterSet("geometries", sc.position, sc.velocity, sc.goal, sc.intruders, labels, record=True,
+                      equipped=sc.equipped, scene=sc),
+        _EncounterSet("multi", p, v, goal, ConstantVelocityIntruders(pT, vT), list(range(n))),
+    ]
 
 
 def summarize_flight(result: SimulationResult, baseline: SimulationResult) -> dict:
@@ -173,6 +201,7 @@ def run_comparison(
     daa: str | Path | None = None,
     simulation: SimulationConfig | None = None,
     surveillance: str = "perfect",
+    multi: bool = False,
     progress: Callable[[str], None] | None = None,
 ) -> Comparison:
     """Fly every method on the three encounter sets (see the module docs).
@@ -195,20 +224,24 @@ def run_comparison(
     limits = limits or AircraftLimits()
     simulation = simulation or SimulationConfig()
     sets = _sets(n, seed, encounter_set, safety_radius, tracks, per_track, split_at_gaps, max_gap_s, progress,
-                 time_unit, daa)
+                 time_unit, daa, multi)
     surv = Surveillance.named(surveillance)
     seen = {}
     for s in sets:  # the radar sits on the ownship's nominal path: straight at its initial velocity
+        if s.name in MULTI_SETS:  # several intruders: perfect surveillance (said in the report)
+            seen[s.name] = None
+            continue
         own = ConstantVelocityIntruders(s.ownship_position, s.ownship_velocity)
         seen[s.name] = track(s.intruders, surv, simulation.t_max, seed, np.arange(len(s.goal)), own)
-    total = len(sets) * len(methods)
+    total = len(sets) * len(methods) + (len(MULTI_SETS) if multi and "pncag" in methods else 0)
     results: dict = {s.name: {} for s in sets}
     rows, tables = [], []
     t_start = time.perf_counter()
     k = 0
     planar = {}  # the methods without a 3-D form: not flown in the 3-D set, and said
     for s in sets:
-        for m in methods:
+        set_methods = methods + (("pncag-nearer",) if s.name in MULTI_SETS and "pncag" in methods else ())
+        for m in set_methods:
             k += 1
             policy = make_policy(m, nav_constant=nav_constant, weight=weight)
             D = s.ownship_position.shape[1]
@@ -222,6 +255,7 @@ def run_comparison(
                 policy, s.ownship_position, s.ownship_velocity, s.goal, s.intruders,
                 safety_radius=safety_radius, half_height=s.half_height, limits=limits, simulation=simulation,
                 record=list(range(len(s.goal))) if s.record else None, perceived=seen[s.name],
+                equipped=s.equipped,
             )
             results[s.name][m] = res
             if progress is not None:
@@ -245,11 +279,12 @@ def run_comparison(
         "t_max_s": simulation.t_max, "tracks": str(tracks if tracks is not None else bundled_tracks_path().name),
         "per_track": int(per_track), "machine": machine_description(),
         "half_height_3d_m": HALF_HEIGHT_3D, "planar_only": sorted(planar),
-        "daa": None if daa is None else str(daa), "surveillance": surv.kind,
+        "daa": None if daa is None else str(daa), "surveillance": surv.kind, "multi": bool(multi),
     }
+    scene = next((s.scene for s in sets if s.name == "geometries"), None)
     return Comparison(results=results, summary=pd.DataFrame(rows), table=pd.concat(tables, ignore_index=True),
                       settings=settings, elapsed_s=time.perf_counter() - t_start,
-                      labels={s.name: s.labels for s in sets})
+                      labels={s.name: s.labels for s in sets}, scene=scene)
 
 
 def json_summary(comparison: Comparison) -> list[dict]:
@@ -390,6 +425,38 @@ def _cases_table(comparison: Comparison) -> str:
     return "\n".join(lines)
 
 
+def geometry_rows(comparison: Comparison) -> list[dict]:
+    """Per geometry and method: pairs that lost separation and NMAC pairs (each pair once), the least
+    separation, the aircraft that arrived, the mean effort and PNCAG's fallbacks."""
+    from .scenarios.geometries import unique_pairs
+
+    sc = comparison.scene
+    once = unique_pairs(sc.others)
+    rows = []
+    for g in dict.fromkeys(sc.group):
+        mine = sc.group == g
+        for m, res in comparison.results["geometries"].items():
+            fb = res.multi_fallbacks
+            rows.append({"geometry": g, "method": m, "aircraft": int(mine.sum()),
+                         "pairs": int((once & (sc.others >= 0))[mine].sum()),
+                         "los_pairs": int((res.pair_los & once)[mine].sum()),
+                         "nmac_pairs": int((res.pair_nmac & once)[mine].sum()),
+                         "min_separation_m": float(res.min_separation[mine].min()),
+                         "arrived": int(res.arrived[mine].sum()),
+                         "effort_mean_mps": float(res.accel_integral[mine].mean()),
+                         "fallbacks": None if fb is None else int(fb[mine].sum())})
+    return rows
+
+
+def _geometry_table(comparison: Comparison) -> str:
+    lines = ["| geometry | method | pairs lost (of all) | NMAC pairs | min sep [m] | arrived | mean int \\|a\\| dt [m/s] |",
+             "|---|---|---|---|---|---|---|"]
+    for r in geometry_rows(comparison):
+        lines.append(f"| {r['geometry']} | {r['method']} | {r['los_pairs']} of {r['pairs']} | {r['nmac_pairs']} | "
+                     f"{r['min_separation_m']:.0f} | {r['arrived']} of {r['aircraft']} | {r['effort_mean_mps']:.1f} |")
+    return "\n".join(lines)
+
+
 def report_markdown(comparison: Comparison, figures: dict[str, str], command: str | None = None) -> str:
     """The text of ``report.md``."""
     st = comparison.settings
@@ -452,6 +519,27 @@ def report_markdown(comparison: Comparison, figures: dict[str, str], command: st
             _set_table(comparison.summary, "daa"),
             "",
         ]
+    if comparison.scene is not None:
+        parts += [
+            "## Several aircraft: the standard geometries",
+            "",
+            "Every aircraft flies the method against all the others: 3, 4 and 8 converging on one point, 20 on a "
+            "circle heading for the opposite side (speeds spread over +-5 %), and a head-on with a third aircraft "
+            "crossing (`pncag.scenarios.geometries`). A pair counts once. `pncag` takes the side clear of the "
+            "other cones, `pncag-nearer` always the nearer side (both aircraft of a pair then pick alike); "
+            "MVP sums its pair resolutions, VO takes the union of cones, ORCA is multi-agent by design. "
+            "Surveillance is perfect in this section and the next.",
+            "",
+            _geometry_table(comparison),
+            "",
+            f"## One ownship against {MULTI_K} intruders ({st['n']} encounters, seed {st['seed']})",
+            "",
+            f"Each intruder flies at constant velocity and meets the ownship within R_P at a time of its own "
+            "(`pncag.scenarios.geometries.k_intruder_encounters`); only the ownship avoids.",
+            "",
+            _set_table(comparison.summary, "multi"),
+            "",
+        ]
     parts += [
         "## Where another method beats PNCAG",
         "",
@@ -463,7 +551,8 @@ def report_markdown(comparison: Comparison, figures: dict[str, str], command: st
     if st["weight"] is not None and abs((1.0 + 1.0 / math.sqrt(1.0 - st["weight"])) - st["nav_constant"]) < 1e-12:
         parts += [f"pncag-direct flies N = 1 + 1/sqrt(1 - K) = {st['nav_constant']:g} for K = {st['weight']:g}, "
                   "the same N as pncag, so the two rows are the same run twice.", ""]
-    for set_name in ("generated", "recorded", "cases", "generated_3d") + (("daa",) if st.get("daa") else ()):
+    for set_name in ("generated", "recorded", "cases", "generated_3d") + (("daa",) if st.get("daa") else ()) + (
+            MULTI_SETS if comparison.scene is not None else ()):
         lines = beats_pncag(comparison.summary, set_name, safety_radius=st["safety_radius_m"])
         parts.append(f"**{set_name}**: " + (" ".join(lines) if lines else "no method beats pncag on any metric."))
         parts.append("")
@@ -480,7 +569,7 @@ def write_report(comparison: Comparison, out_dir: Path, command: str | None = No
     (:func:`pncag.report.write_folder_atomic`): an interrupted run leaves the earlier report and its figures
     together, as they were.
     """
-    from .plots import plot_case_overlay, plot_effort_vs_separation, plot_separation_distribution
+    from .plots import plot_case_overlay, plot_effort_vs_separation, plot_scenes, plot_separation_distribution
     from .report import write_figure_atomic, write_folder_atomic, write_text_atomic
 
     import matplotlib.pyplot as plt
@@ -504,6 +593,9 @@ def write_report(comparison: Comparison, out_dir: Path, command: str | None = No
         for i, case in enumerate(comparison.labels["cases"]):
             fig = plot_case_overlay(comparison.results["cases"], i, R_P, title=f"Case {case}: every method")
             figure(fig, folder, f"case_{case}_overlay.png", f"Case {case}")
+        if comparison.scene is not None:
+            fig = plot_scenes(comparison.results["geometries"], comparison.scene, R_P)
+            figure(fig, folder, "geometries.png", "The standard geometries: every method")
         comparison.table.to_parquet(folder / "encounters.parquet", index=False)
         names.append("encounters.parquet")
         write_text_atomic(folder / "report.md", report_markdown(comparison, figures, command))

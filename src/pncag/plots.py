@@ -404,3 +404,36 @@ def plot_campaign_separation(table, nmac_distance: float = NMAC_DISTANCE):
         ax.text(0.5, 0.5, "no NMAC unequipped", transform=ax.transAxes, ha="center")
     fig.tight_layout()
     return fig, ax
+
+
+def plot_scenes(results: dict, scene, safety_radius: float):
+    """A grid of plan views: one row per geometry of ``scene`` (:class:`~pncag.scenarios.geometries.Scene`),
+    one column per method; each aircraft's path, its start marked, and the paths of aircraft that lost
+    separation with another in red."""
+    plt = _pyplot()
+    groups = list(dict.fromkeys(scene.group))
+    methods = list(results)
+    fig, axes = plt.subplots(len(groups), len(methods), figsize=(2.1 * len(methods), 2.1 * len(groups)),
+                             squeeze=False, constrained_layout=True)
+    for c, m in enumerate(methods):
+        res = results[m]
+        tr = res.trajectories
+        lost = np.asarray(res.pair_los).any(axis=1)
+        for r, g in enumerate(groups):
+            ax = axes[r, c]
+            for i in np.flatnonzero(scene.group == g):
+                k = tr.row(int(i))
+                n = int(tr.samples[k])
+                xy = tr.state[k, :n, 0:2] / 1000.0
+                ax.plot(xy[:, 0], xy[:, 1], lw=0.8, color="tab:red" if lost[i] else "tab:blue")
+                ax.plot(xy[0, 0], xy[0, 1], ".", color="0.3", ms=3)
+            ax.set_aspect("equal")
+            ax.set_xticks([])
+            ax.set_yticks([])
+            if r == 0:
+                ax.set_title(m, fontsize=8)
+            if c == 0:
+                ax.set_ylabel(g, fontsize=8)
+    fig.suptitle(f"Every aircraft avoids (R_P = {safety_radius:g} m); red: an aircraft that lost separation",
+                 fontsize=9)
+    return fig

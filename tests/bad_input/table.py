@@ -543,6 +543,75 @@ CAMPAIGN = [
     R("campaign out is a file", [*CAMP, "--out", "{d}/results.md"], "--out: expected a folder, found a file {d}/results.md"),
 ]
 
+SCN = "{d}/bad.scn"
+TRF = ["traffic", SCN]
+GEN = ["traffic", "--generate", "4"]
+CRE = "00:00:00.00>CRE AC1 B738 52.0 4.0 90 FL300 280\n"
+
+
+def T(id, text, fragment) -> Row:
+    """``pncag traffic`` on a BlueSky scenario; the fragment follows the file's name."""
+    return R(f"traffic scn {id}", TRF, f"{SCN}, {fragment}", {"bad.scn": text})
+
+
+TRAFFIC = [
+    R("traffic neither a scenario nor --generate", ["traffic"], "SCENARIO, --generate: expected one of a scenario file "
+      "or --generate N, found neither"),
+    R("traffic both a scenario and --generate", [*TRF, "--generate", "3"], "found both", {"bad.scn": CRE}),
+    R("traffic generate zero", ["traffic", "--generate", "0"], "--generate: expected"),
+    R("traffic density with a scenario", [*TRF, "--density", "2"], "--density: expected it with --generate only",
+      {"bad.scn": CRE}),
+    R("traffic density too high", [*GEN, "--density", "1000"], "--density: expected at most"),
+    R("traffic density zero", [*GEN, "--density", "0"], "--density: expected aircraft per 10,000 km^2 > 0"),
+    R("traffic duration zero", [*GEN, "--duration", "0"], "--duration: expected a number > 0, found 0"),
+    R("traffic duration nan", [*GEN, "--duration", "nan"], "--duration: expected a finite number, found 'nan'"),
+    R("traffic dt negative", [*GEN, "--dt=-1"], "--dt: expected a time step > 0 s, found -1"),
+    R("traffic sensor range zero", [*GEN, "--sensor-range", "0"], "--sensor-range: expected a number > 0, found 0"),
+    R("traffic sensor range below the zone", [*GEN, "--sensor-range", "1"],
+      "--sensor-range: expected at least the safety radius (9260 m), found 1000 m"),
+    R("traffic unknown reso", [*GEN, "--reso", "SSD"], "--reso: invalid choice: 'SSD'"),
+    R("traffic animation of another kind", [*GEN, "--animate", "{d}/a.avi"],
+      "--animate: expected a file ending in .gif or .mp4, found 'a.avi'"),
+    R("traffic not a .scn", ["traffic", "{d}/s.toml"], "SCENARIO: expected a BlueSky scenario file ending in .scn, "
+      "found 's.toml'", {"s.toml": "name = 'x'\n"}),
+    R("traffic missing scn", ["traffic", "{d}/none.scn"], "{d}/none.scn: expected a BlueSky scenario file, found no "
+      "such file"),
+    R("traffic out is a file", [*GEN, "--out", "{d}/results.md"], "--out: expected a folder, found a file"),
+    T("unknown command", CRE + "00:00:01.00>LNAV AC1 ON\n", "line 2: expected one of the commands CRE, DEST, ADDWPT, "
+      "ASAS, RESO, ZONER, ZONEDH, DT, HOLD, OP (the traffic engine takes only these), found '00:00:01.00>LNAV AC1 ON'"),
+    T("no time stamp", "CRE AC1 B738 52 4 90 FL300 280\n", "line 1: expected a timed command"),
+    T("bad time stamp", "0:0>CRE AC1 B738 52 4 90 FL300 280\n", "line 1: expected a time HH:MM:SS.ss before '>'"),
+    T("CRE too short", "00:00:00.00>CRE AC1 B738 52.0 4.0\n", "line 1: expected CRE with valid arguments"),
+    T("CRE latitude out of range", "00:00:00.00>CRE AC1 B738 95.0 4.0 90 FL300 280\n",
+      "line 1: expected CRE with valid arguments (latitude in [-90, 90]"),
+    T("CRE zero speed", "00:00:00.00>CRE AC1 B738 52.0 4.0 90 FL300 0\n", "line 1: expected CRE with valid arguments "
+      "(a speed > 0 kt)"),
+    T("CRE text speed", "00:00:00.00>CRE AC1 B738 52.0 4.0 90 FL300 fast\n", "line 1: expected CRE with valid arguments"),
+    T("CRE twice", CRE + CRE, "line 2: expected a new callsign (aircraft AC1 is created twice)"),
+    T("DEST before CRE", "00:00:00.00>DEST AC1 52.5 4.5\n" + CRE, "line 1: expected an aircraft created before"),
+    T("RESO unknown", CRE + "00:00:00.00>RESO SSD\n", "line 2: expected RESO with valid arguments (RESO PNCAG, "
+      "RESO MVP or RESO OFF)"),
+    T("ZONER zero", CRE + "00:00:00.00>ZONER 0\n", "line 2: expected ZONER with valid arguments (a radius > 0 NM)"),
+    T("DT negative", CRE + "00:00:00.00>DT -1\n", "line 2: expected DT with valid arguments (a step > 0 s)"),
+    T("ASAS maybe", CRE + "00:00:00.00>ASAS MAYBE\n", "line 2: expected ASAS with valid arguments"),
+    R("traffic scn without aircraft", TRF, "{d}/bad.scn: expected at least one CRE command, found none",
+      {"bad.scn": "00:00:00.00>ASAS ON\n"}),
+]
+
+TB = ["traffic-bench", "--sizes", "100", "--bluesky-sizes"]
+TRAFFIC_BENCH = [
+    R("traffic-bench one aircraft", ["traffic-bench", "--sizes", "1"], "--sizes: expected"),
+    R("traffic-bench too many aircraft", ["traffic-bench", "--sizes", "100000"], "--sizes: expected"),
+    R("traffic-bench too many BlueSky aircraft", ["traffic-bench", "--sizes", "100", "--bluesky-sizes", "20000"],
+      "--bluesky-sizes: expected"),
+    R("traffic-bench no sizes", ["traffic-bench", "--sizes"], "--sizes: expected at least one argument"),
+    R("traffic-bench duration zero", [*TB, "--duration", "0"], "--duration: expected a time > 0 s, found 0"),
+    R("traffic-bench no BlueSky steps", [*TB, "--bluesky-steps", "0"], "--bluesky-steps: expected"),
+    R("traffic-bench negative seed", [*TB, "--seed", "-1"], "--seed: expected"),
+    R("traffic-bench text size", ["traffic-bench", "--sizes", "many"], "--sizes: invalid int value: 'many'"),
+    R("traffic-bench out is a file", [*TB, "--out", "{d}/results.md"], "--out: expected a folder, found a file"),
+]
+
 TOP = [
     R("pncag without a command", [], "the following arguments are required: COMMAND"),
     R("pncag unknown command", ["simulat"], "invalid choice: 'simulat'"),
@@ -552,6 +621,7 @@ TOP = [
 #: Every row, by command.
 BY_COMMAND = {
     "reproduce": REPRODUCE, "simulate": SIMULATE, "optimal-n": OPTIMAL_N, "batch": BATCH, "bench": BENCH,
-    "compare": COMPARE, "encounters": ENCOUNTERS, "campaign": CAMPAIGN, "bluesky": BLUESKY, "bluesky-bench": BLUESKY_BENCH, "(none)": TOP,
+    "compare": COMPARE, "encounters": ENCOUNTERS, "campaign": CAMPAIGN, "traffic": TRAFFIC,
+    "traffic-bench": TRAFFIC_BENCH, "bluesky": BLUESKY, "bluesky-bench": BLUESKY_BENCH, "(none)": TOP,
 }
 ROWS = [row for rows in BY_COMMAND.values() for row in rows]

@@ -22,7 +22,7 @@ def _out_option(argv) -> list[str]:
     """The output option of the command, pointing at the folder where the earlier file waits."""
     if not argv or "--out" in argv:
         return []
-    if argv[0] in ("reproduce", "simulate", "compare", "campaign"):
+    if argv[0] in ("reproduce", "simulate", "compare", "campaign", "traffic"):
         return ["--out", "{d}"]
     if argv[0] == "batch":
         return ["--out", "{d}/batch.parquet"]

@@ -40,6 +40,9 @@ def add_arguments(p) -> None:
     p.add_argument("--surveillance", choices=("perfect", "adsb", "radar"), default="perfect",
                    help="what every method sees of the intruders: the truth, or a tracker's estimates from ADS-B "
                         "or an airborne radar (default perfect)")
+    p.add_argument("--multi", action="store_true",
+                   help="also fly the sets of several intruders: the standard multi-aircraft geometries (every "
+                        "aircraft avoiding) and one ownship against 3 intruders (--n encounters); perfect surveillance")
     p.add_argument("--json", action="store_true", help="print a JSON list, one object per method")
 
 
@@ -72,7 +75,7 @@ def run(args) -> None:
             args.n, args.seed, methods, encounter_set=args.set, safety_radius=args.safety_radius, nav_constant=args.N,
             weight=args.K, limits=limits, tracks=args.tracks, per_track=args.per_track,
             split_at_gaps=args.split_at_gaps, max_gap_s=args.max_gap, time_unit=args.time_unit, daa=args.daa,
-            surveillance=args.surveillance, progress=say,
+            surveillance=args.surveillance, multi=args.multi, progress=say,
         )
     except ImportError as exc:
         raise CliError(str(exc)) from None
