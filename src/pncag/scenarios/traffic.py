@@ -7,13 +7,14 @@ safety radii of each other; each flies a random heading at a speed uniform in [2
 three flight levels 2,000 ft apart (FL300, FL320, FL340: a protected zone of +-1,000 ft ends exactly at
 the next level 1,000 ft away, where rounding decides whether two aircraft conflict), to a destination 300
 to 600 km ahead. Every
-aircraft has its stream ``default_rng([seed, i])``: the traffic of ``n`` aircraft holds those of any
-smaller ``n`` with the same density's square, and the draw does not depend on anything else.
+aircraft has its stream ``default_rng([seed, i])``: the draw depends on ``n``, the seed and the density
+alone.
 
 :func:`read_scn` takes the commands of a BlueSky scenario that the engine needs (see
 :data:`SCN_COMMANDS`) and rejects any other with its line number. Positions are converted from latitude
 and longitude to east-north metres about the first aircraft's creation point with pymap3d
-(``geodetic2enu``), and BlueSky's calibrated airspeeds to true airspeeds in the ISA atmosphere.
+(``geodetic2enu``; about the origin a :func:`write_scn` file names in its first line, so that it reads back
+as the traffic it was written from), and BlueSky's calibrated airspeeds to true airspeeds in the ISA atmosphere.
 """
 
 from __future__ import annotations
@@ -35,6 +36,8 @@ DEFAULT_DENSITY = 4.0
 FT, KT, NM = 0.3048, 1852.0 / 3600.0, 1852.0
 #: The flight levels of generated traffic [m]: FL300, FL320, FL340
 LEVELS = (30000 * FT, 32000 * FT, 34000 * FT)
+#: The comment of a written scenario that gives its east-north frame's origin
+_ORIGIN_TAG = "# pncag east-north origin:"
 #: The BlueSky commands :func:`read_scn` takes; any other is rejected with its line
 SCN_COMMANDS = ("CRE", "DEST", "ADDWPT", "ASAS", "RESO", "ZONER", "ZONEDH", "DT", "HOLD", "OP")
 
@@ -159,6 +162,11 @@ def read_scn(path: str | Path) -> ScnTraffic:
         raise ScnError(f"{path}, line {lineno}: expected {expected}, found {line.strip()!r}")
 
     for lineno, raw in enumerate(text.splitlines(), start=1):
+        if raw.startswith(_ORIGIN_TAG):  # written by write_scn: the frame of the traffic it came from
+            try:
+                origin = tuple(float(x) for x in raw[len(_ORIGIN_TAG):].split()[:2])
+            except ValueError:
+                fail(lineno, raw, f"'{_ORIGIN_TAG} LAT LON'")
         line = raw.split("#", 1)[0].strip()
         if not line:
             continue
@@ -269,7 +277,7 @@ def write_scn(traffic: Traffic, reso: str, origin=(52.0, 4.0), zone_radius: floa
     import pymap3d
 
     lat0, lon0 = origin
-    lines = ["00:00:00.00>ASAS ON", f"00:00:00.00>RESO {reso}"]
+    lines = [f"{_ORIGIN_TAG} {lat0:.9f} {lon0:.9f}", "00:00:00.00>ASAS ON", f"00:00:00.00>RESO {reso}"]
     if zone_radius is not None:
         lines.append(f"00:00:00.00>ZONER {zone_radius / NM:.4f}")
     if zone_height is not None:

@@ -1,0 +1,165 @@
+"""The closed loop with several intruders per ownship: one intruder gives the single-intruder numbers, an
+absent slot changes nothing, a batch of scenes is each scene alone, and the multi-intruder choice keeps
+the chosen velocity out of the other cones."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from pncag.core.guidance3d import ProtectionVolume, avoidance_direction3, avoidance_normal, to_sphere
+from pncag.core.geometry import avoidance_direction
+from pncag.core.multi import choose_avoidance, penetration
+from pncag.model import SimulationConfig
+from pncag.policies import AircraftLimits, make_policy
+from pncag.policies.pncag_law import PNCAGPolicy
+from pncag.policies.velocity_obstacle import strictly_inside_cone, velocity_obstacle_choice_multi
+from pncag.scenarios.geometries import combine, converging, head_on_crossing, k_intruder_encounters
+from pncag.sim.loop import simulate
+
+SIM = SimulationConfig(dt=0.1, t_max=200)
+FIELDS = ("min_separation", "accel_integral", "arrival_time", "avoidance_time", "max_cross_track")
+
+
+def _encounters(D, M=8, seed=4):
+    rng = np.random.default_rng(seed)
+    p = np.zeros((M, D))
+    v = np.zeros((M, D))
+    v[:, 1] = 100.0
+    goal = np.zeros((M, D))
+    goal[:, 1] = 15000.0
+    pT = rng.uniform(-6000, 6000, (M, D))
+    pT[:, 1] += 8000
+    if D == 3:
+        pT[:, 2] = rng.uniform(-200, 200, M)
+    aim = np.zeros(D)
+    aim[1] = 8000.0
+    vT = (aim - pT) / 80.0
+    return p, v, goal, pT, vT
+
+
+def _same(a, b):
+    for f in FIELDS:
+        np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f)
+
+
+CASES = [("pncag", 2, {}), ("pncag", 3, {}), ("pncag-horizontal", 3, {"half_height": 150.0}), ("mvp", 2, {}),
+         ("mvp", 3, {"half_height": 150.0}), ("vo", 2, {}), ("vo", 3, {"half_height": 150.0}), ("apf", 2, {}),
+         ("orca", 2, {}), ("none", 2, {})]
+
+
+def _policy(name):
+    return PNCAGPolicy(plane="horizontal") if name == "pncag-horizontal" else make_policy(name)
+
+
+@pytest.mark.parametrize("name, D, extra", CASES, ids=[f"{c[0]}-{c[1]}d" for c in CASES])
+def test_one_intruder_in_a_slot_and_an_absent_one_give_the_single_numbers(name, D, extra):
+    p, v, goal, pT, vT = _encounters(D)
+    kw = dict(limits=AircraftLimits(), simulation=SIM, **extra)
+    single = simulate(_policy(name), p, v, goal, (pT, vT), **kw)
+    one = simulate(_policy(name), p, v, goal, (pT[:, None], vT[:, None]), **kw)
+    nan = np.full_like(pT, np.nan)
+    padded = simulate(_policy(name), p, v, goal, (np.stack([pT, nan], 1), np.stack([vT, nan], 1)), **kw)
+    assert single.avoidance_entries.sum() > 0 or name == "none"
+    _same(single, one)
+    _same(single, padded)
+    assert one.pair_min_separation.shape == (len(p), 1)
+    np.testing.assert_array_equal(one.pair_min_separation[:, 0], single.min_separation)
+    assert np.all(np.isinf(padded.pair_min_separation[:, 1]))
+
+
+@pytest.mark.parametrize("name", ["pncag", "pncag-nearer", "mvp"])
+def test_a_batch_of_scenes_is_each_scene_alone(name):
+    scenes = [converging(3), head_on_crossing(), converging(4)]
+    both = combine(scenes)
+    sim = SimulationConfig(dt=0.1, t_max=250)
+    together = simulate(make_policy(name), both.position, both.velocity, both.goal, both.intruders, simulation=sim)
+    start = 0
+    for s in scenes:
+        alone = simulate(make_policy(name), s.position, s.velocity, s.goal, s.intruders, simulation=sim)
+        rows = slice(start, start + len(s))
+        for f in FIELDS:
+            np.testing.assert_allclose(getattr(together, f)[rows], getattr(alone, f), rtol=1e-12, atol=1e-9, err_msg=f)
+        start += len(s)
+
+
+def test_rotating_a_k_intruder_encounter_changes_nothing():
+    p, v, goal, pT, vT = k_intruder_encounters(12, 3, 8)
+    a = 0.7
+    Rm = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    base = simulate(make_policy("pncag"), p, v, goal, (pT, vT), simulation=SIM)
+    rot = simulate(make_policy("pncag"), p @ Rm.T, v @ Rm.T, goal @ Rm.T, (pT @ Rm.T, vT @ Rm.T), simulation=SIM)
+    np.testing.assert_allclose(rot.min_separation, base.min_separation, rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(rot.accel_integral, base.accel_integral, rtol=1e-6, atol=1e-6)
+    assert base.multi_fallbacks is not None and base.avoidance_entries.min() >= 1
+
+
+vec = st.floats(-2e4, 2e4, allow_nan=False)
+vel = st.floats(-250, 250, allow_nan=False)
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(st.tuples(vec, vec, vec, vel, vel, vel), min_size=2, max_size=5), vel, vel, vel,
+       st.sampled_from([2, 3]))
+def test_a_clear_side_keeps_the_chosen_velocity_out_of_every_other_cone(intruders, vx, vy, vz, D):
+    arr = np.array(intruders)
+    r = arr[None, :, :D]
+    vT = arr[None, :, 3:3 + D]
+    v = np.array([[vx, vy, vz][:D]])
+    R = 1500.0
+    c = choose_avoidance(r, v, vT, R)
+    if c.index[0] < 0:
+        return
+    j = int(c.index[0])
+    w = v - vT[:, j]
+    if D == 2:
+        u = avoidance_direction(r[:, j], R, c.side)
+    else:
+        u = avoidance_direction3(r[:, j], R, c.side[:, None] * avoidance_normal(r[:, j], w))
+    target = vT[:, j] + np.linalg.norm(w, axis=1)[:, None] * u
+    d = penetration(r, target[:, None] - vT, R)[0]
+    others = np.delete(d, j)
+    if not c.fallback[0]:
+        assert np.all(others <= 1e-6)
+        assert c.worst[0] == 0.0
+    else:
+        assert c.worst[0] == pytest.approx(others.max(), rel=1e-9, abs=1e-9)
+
+
+def test_the_3d_choice_flies_the_single_laws_plane_with_one_intruder():
+    r = np.array([[[5000.0, 8000.0, 300.0]]])
+    vT = np.array([[[-125.0, -100.0, -5.5]]])  # v - r / 40: straight at the ownship
+    v = np.array([[0.0, 100.0, 2.0]])
+    vol = ProtectionVolume(1000.0, 150.0)
+    c = choose_avoidance(to_sphere(r, vol), to_sphere(v, vol), to_sphere(vT, vol), vol.sphere_radius)
+    assert c.index[0] == 0 and c.side[0] == 1.0 and not c.fallback[0]
+
+
+def test_mvp_sums_and_vo_clears_the_union_of_cones():
+    p = np.zeros((1, 2))
+    v = np.array([[0.0, 100.0]])
+    pT1, vT1 = np.array([[6000.0, 6000.0]]), np.array([[-100.0, 0.0]])
+    pT2, vT2 = np.array([[-6000.0, 6000.0]]), np.array([[100.0, 0.0]])
+    pol = make_policy("mvp")
+    from pncag.policies.base import PolicyContext
+    from pncag.model import NavigationConfig
+
+    ctx = PolicyContext(goal=np.array([[0.0, 20000.0]]), safety_radius=np.array([1000.0]),
+                        nominal_speed=np.array([100.0]), limits=AircraftLimits.none(), navigation=NavigationConfig(),
+                        dt=0.1)
+    changes = []
+    for pt, vt in ((pT1, vT1), (pT2, vT2)):
+        pol.reset(ctx)
+        changes.append(v - pol.decide(0.0, p, v, pt, vt, np.array([True])).velocity)
+    pol.reset(ctx)
+    both = pol.decide(0.0, p, v, np.stack([pT1, pT2], 1), np.stack([vT1, vT2], 1), np.array([True]))
+    np.testing.assert_allclose(v - both.velocity, changes[0] + changes[1], rtol=1e-12)
+    pT = np.stack([pT1, pT2], 1)
+    vT = np.stack([vT1, vT2], 1)
+    v_cmd, in_cone = velocity_obstacle_choice_multi(p, pT, vT, v, np.array([1000.0]), np.array([70.0]),
+                                                    np.array([130.0]))
+    assert in_cone[0]
+    for k in range(2):
+        assert not strictly_inside_cone(pT[:, k] - p, v_cmd - vT[:, k], np.array([1000.0]))[0]
