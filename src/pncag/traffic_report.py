@@ -165,7 +165,7 @@ def write_traffic_outputs(result: TrafficResult, out_dir: Path, source: str, com
 
 def side_by_side(traffic: Traffic, duration: float, config: TrafficConfig, bluesky: bool = True,
                  progress: Callable[[str], None] | None = None) -> list[dict]:
-    """The same traffic through the traffic engine (PNCAG and MVP) and, with ``bluesky``, BlueSky 1.1.1
+    """The same traffic through the traffic engine (PNCAG, MVP and no resolution) and, with ``bluesky``, BlueSky 1.1.1
     (``RESO MVP`` and ``RESO PNCAG`` with the plugin, CStateBased detection, the same zone): one row each,
     with :data:`SIDE_BY_SIDE_KEYS`. BlueSky's minimum separation is its pairs' least great-circle distance
     sampled every ``asas_dt``, whatever their vertical separation (``pncag bluesky``'s), its NMAC pairs those
@@ -174,7 +174,7 @@ def side_by_side(traffic: Traffic, duration: float, config: TrafficConfig, blues
     import tempfile
 
     rows = []
-    for method in ("pncag", "mvp"):
+    for method in ("pncag", "mvp", "off"):
         if progress:
             progress(f"traffic engine, {method} ...")
         r = simulate_traffic(traffic, dataclasses.replace(config, method=method), duration=duration)

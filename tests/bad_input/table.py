@@ -555,9 +555,10 @@ def T(id, text, fragment) -> Row:
 
 
 TRAFFIC = [
-    R("traffic neither a scenario nor --generate", ["traffic"], "SCENARIO, --generate: expected one of a scenario file "
-      "or --generate N, found neither"),
-    R("traffic both a scenario and --generate", [*TRF, "--generate", "3"], "found both", {"bad.scn": CRE}),
+    R("traffic neither a scenario nor --generate", ["traffic"], "SCENARIO, --generate, --geometry: expected one of a "
+      "scenario file, --generate N or --geometry NAME, found none"),
+    R("traffic both a scenario and --generate", [*TRF, "--generate", "3"], "found several", {"bad.scn": CRE}),
+    R("traffic unknown geometry", ["traffic", "--geometry", "circle-8"], "--geometry: invalid choice: 'circle-8'"),
     R("traffic generate zero", ["traffic", "--generate", "0"], "--generate: expected"),
     R("traffic density with a scenario", [*TRF, "--density", "2"], "--density: expected it with --generate only",
       {"bad.scn": CRE}),

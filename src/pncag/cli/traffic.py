@@ -10,6 +10,8 @@ from pathlib import Path
 
 from .common import CliError, ProgressBar, finite, print_json, say
 
+from ..scenarios.geometries import GEOMETRY_NAMES as GEOMETRIES
+
 NAME = "traffic"
 HELP = "many aircraft at once in the traffic engine (PNCAG, MVP or no resolution); from a .scn or drawn at random"
 
@@ -19,6 +21,9 @@ def add_arguments(p) -> None:
                    help="a BlueSky scenario (.scn, the commands CRE, DEST, ADDWPT, ASAS, RESO, ZONER, ZONEDH, DT, HOLD, "
                         "OP) or a scenario file of geometries (.toml is not taken: use a .scn)")
     p.add_argument("--generate", type=int, metavar="N", help="draw N aircraft at random instead of a scenario")
+    p.add_argument("--geometry", choices=GEOMETRIES, metavar="NAME",
+                   help=f"a standard geometry at traffic scale instead ({', '.join(GEOMETRIES)}): 10 times the "
+                        "paper's distances (the converging ones start 100 km out), 230 m/s, FL200")
     p.add_argument("--seed", type=int, default=1, help="seed of --generate (default 1)")
     p.add_argument("--density", type=finite, default=None, metavar="D",
                    help="aircraft per 10,000 km^2 for --generate (default 4)")
@@ -47,9 +52,10 @@ def run(args) -> None:
     from ..scenarios.traffic import DEFAULT_DENSITY, generate_traffic, read_scn
     from ..traffic_report import SIDE_BY_SIDE_KEYS, side_by_side, write_traffic_outputs
 
-    if (args.scenario is None) == (args.generate is None):
-        raise CliError("SCENARIO, --generate: expected one of a scenario file or --generate N, found "
-                       + ("both" if args.scenario is not None else "neither"))
+    given = [x is not None for x in (args.scenario, args.generate, args.geometry)]
+    if sum(given) != 1:
+        raise CliError("SCENARIO, --generate, --geometry: expected one of a scenario file, --generate N or "
+                       "--geometry NAME, found " + ("several" if sum(given) > 1 else "none"))
     if args.density is not None and args.generate is None:
         raise CliError("--density: expected it with --generate only, found it with a scenario")
     if args.out.exists() and not args.out.is_dir():
@@ -77,6 +83,21 @@ def run(args) -> None:
         dt = args.dt if args.dt is not None else (scn.dt or 1.0)
         if scn.held:
             say("traffic: the scenario ends on HOLD; the engine runs it for --duration anyway")
+    elif args.geometry is not None:
+        import numpy as np
+
+        from ..scenarios.geometries import geometry
+        from ..sim.traffic import Traffic
+
+        sc = geometry(args.geometry, scale=10.0, speed=230.0)
+        z = np.full((len(sc), 1), 20000 * 0.3048)
+        pos = np.concatenate([sc.position, z], axis=1)
+        traffic = Traffic(pos, np.concatenate([sc.velocity, 0 * z], axis=1),
+                          np.concatenate([sc.goal, z], axis=1)[:, None], np.ones(len(sc), dtype=int), 0.0, True,
+                          [f"{args.geometry.replace('-', '')[:4].upper()}{i}" for i in range(len(sc))])
+        source = f"the geometry {args.geometry} at traffic scale ({len(sc)} aircraft at FL200, 230 m/s)"
+        reso = args.reso or "PNCAG"
+        dt = args.dt if args.dt is not None else 1.0
     else:
         density = DEFAULT_DENSITY if args.density is None else args.density
         try:

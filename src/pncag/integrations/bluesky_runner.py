@@ -484,7 +484,9 @@ def detection_step_time(text: str, reso: str = "MVP", steps: int = 3) -> tuple[f
                 times.append(pending["t"] + time.perf_counter() - t0)
                 return out
 
-            cd.update, cr.update = timed_cd, timed_cr
+            # traf.cd and traf.cr are BlueSky proxies that hold copies of their objects' bound methods:
+            # the traffic calls those copies, so they are what is replaced (and put back)
+            cd.__dict__["update"], cr.__dict__["update"] = timed_cd, timed_cr
             try:
                 while len(times) < 1:  # the first detection: not counted
                     sim.step()
@@ -494,7 +496,7 @@ def detection_step_time(text: str, reso: str = "MVP", steps: int = 3) -> tuple[f
                     _raise_errors(bs, str(path))
                 factor = (sim.simt - sim0) / max(time.perf_counter() - wall0, 1e-12)
             finally:
-                cd.update, cr.update = real_cd, real_cr
+                cd.__dict__["update"], cr.__dict__["update"] = real_cd, real_cr
             stack.stack("RESET")
             stack.process()
     finally:

@@ -33,8 +33,8 @@ from ..core.errors import InputError
 from ..model.intruders import OtherAircraft
 from ..model.validate import check_count, check_seed
 
-__all__ = ["GEOMETRY_NAMES", "Scene", "circle", "combine", "converging", "head_on_crossing", "k_intruder_encounters",
-           "standard_geometries", "unique_pairs"]
+__all__ = ["GEOMETRY_NAMES", "Scene", "circle", "combine", "converging", "geometry", "head_on_crossing",
+           "k_intruder_encounters", "standard_geometries", "unique_pairs"]
 
 GEOMETRY_NAMES = ("converging-3", "converging-4", "converging-8", "circle-20", "head-on-crossing")
 
@@ -108,6 +108,18 @@ def head_on_crossing(distance: float = 10000.0, speed: float = 100.0) -> Scene:
     vel = [(0.0, speed), (0.0, -speed), (-speed, 0.0)]
     goal = [(0.0, d), (0.0, -d), (-d, 0.0)]
     return _scene("head-on-crossing", pos, vel, goal)
+
+
+def geometry(name: str, scale: float = 1.0, speed: float = 100.0) -> Scene:
+    """The standard geometry ``name`` (:data:`GEOMETRY_NAMES`) with its distances times ``scale`` and its
+    aircraft at ``speed`` [m/s] (the circle's spread about it)."""
+    if name not in GEOMETRY_NAMES:
+        raise InputError(f"geometry: expected one of {', '.join(GEOMETRY_NAMES)}, found {name!r}")
+    if name == "head-on-crossing":
+        return head_on_crossing(10000.0 * scale, speed)
+    if name == "circle-20":
+        return circle(20, 15000.0 * scale, speed)
+    return converging(int(name.split("-")[1]), 10000.0 * scale, speed)
 
 
 def standard_geometries() -> list[Scene]:
