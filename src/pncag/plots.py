@@ -85,6 +85,13 @@ def plot_encounter(result, i: int = 0, title: str | None = None, weight: float |
     a = ax["traj"]
     a.plot(own[:, 0], own[:, 1], color="C0", label="ownship")
     a.plot(obs[:, 0], obs[:, 1], color="C3", label="obstacle")
+    more = result.trajectories.intruders
+    if more is not None:  # several obstacles: the others' paths too
+        k = result.trajectories.row(i)
+        n = len(t)
+        for j in range(1, more.shape[2]):
+            a.plot(more[k, :n, j, 0] / 1e3, more[k, :n, j, 1] / 1e3, color="C3", ls=":",
+                   label="other obstacles" if j == 1 else None)
     i_min = int(np.argmin(np.abs(t - t_min)))
     p_T_min = (tr["p_T"][0] + tr["v_T"][0] * t_min) / 1e3
     a.plot(p_T_min[0] + cx, p_T_min[1] + cy, "k--", lw=0.8, label=f"safety circle at t = {t_min:.1f} s")

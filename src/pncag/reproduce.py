@@ -27,8 +27,21 @@ def _stderr(msg: str) -> None:
 
 
 def run_scenario(scenario: Scenario) -> SimulationResult:
-    """Simulate one scenario (:func:`pncag.sim.encounter.simulate_encounter` with its options)."""
-    return simulate_encounter(scenario.encounter, scenario.guidance, scenario.navigation, scenario.simulation)
+    """Simulate one scenario (:func:`pncag.sim.encounter.simulate_encounter` with its options); with several
+    obstacles, PNCAG against all of them at once (:func:`pncag.sim.encounter.simulate_guided` on intruders of
+    shape (1, K, D))."""
+    if not scenario.others:
+        return simulate_encounter(scenario.encounter, scenario.guidance, scenario.navigation, scenario.simulation)
+    import numpy as np
+
+    from .model import ConstantVelocityIntruders
+
+    e = scenario.encounter
+    obs = [(e.obstacle_position, e.obstacle_velocity), *scenario.others]
+    intruders = ConstantVelocityIntruders(np.array([[p for p, _ in obs]], dtype=float),
+                                          np.array([[v for _, v in obs]], dtype=float))
+    return simulate_guided([e.ownship_position], [e.ownship_velocity], [e.goal], intruders, scenario.guidance,
+                           scenario.navigation, scenario.simulation)
 
 
 def run_scenarios(scenarios: list[Scenario]) -> SimulationResult:

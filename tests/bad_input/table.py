@@ -81,7 +81,10 @@ SIMULATE = [
     S("empty file", "", "ownship: missing (a required table)"),
     S("no ownship", scenario(drop=("ownship",)), "ownship: missing (a required table)"),
     S("no obstacles", scenario(obstacles=0), "obstacles: missing (expected a list of obstacle tables, [[obstacles]])"),
-    S("two obstacles", scenario(obstacles=2), "obstacles: expected exactly 1 obstacle"),
+    S("a second obstacle at the start", scenario(extra="[[obstacles]]\nposition = [0.0, 500.0]\nspeed = 100.0\n"
+                                                  "heading_deg = 0.0\n"),
+      "obstacles[1].position: expected a start outside the safety circle"),
+    S("no obstacle", scenario(obstacles=0, top={"obstacles": "[]"}), "obstacles: expected at least 1 obstacle, found none"),
     S("unknown top key", scenario(top={"colour": '"red"'}), "colour: unknown key (expected one of: name, description,"),
     S("unknown ownship key", scenario(ownship={"altitude": "100.0"}), "ownship.altitude: unknown key (expected one of: position,"),
     S("unknown obstacle key", scenario(obstacle={"mass": "5.0"}), "obstacles[0].mass: unknown key"),

@@ -3,6 +3,7 @@
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from pncag.reproduce import run_scenario
@@ -99,7 +100,10 @@ BAD_FILES = [
     ("wrong vector length", _with("goal = [0.0, 20000.0]", "goal = [0.0, 20000.0, 5.0]"), "ownship.goal", "a list of 2 numbers, as ownship.position has, found a list of 3 items"),
     ("boolean for number", _with("dt = 0.1", "dt = true"), "simulation.dt", "found boolean true"),
     ("both N and K", _with("nav_constant = 3.0", "nav_constant = 3.0\nweight_K = 0.5"), "guidance.nav_constant", "found both"),
-    ("two obstacles", VALID + "\n[[obstacles]]\nposition = [1.0, 2.0]\nvelocity = [1.0, 0.0]\n", "obstacles", "exactly 1 obstacle"),
+    ("a second obstacle at the start", VALID + "\n[[obstacles]]\nposition = [1.0, 2.0]\nvelocity = [1.0, 0.0]\n",
+     "obstacles[1].position", "a start outside the safety circle of the obstacle"),
+    ("a second obstacle without speed", VALID + "\n[[obstacles]]\nposition = [1.0, 20000.0]\n", "obstacles[1].velocity",
+     "missing"),
     ("turn rate <= 0", VALID + "\n[navigation]\nmax_turn_rate_deg = -3.0\n", "navigation.max_turn_rate_deg", "expected a turn rate > 0, found -3.0"),
     ("navigation gain <= 0", VALID + "\n[navigation]\ngain = 0.0\n", "navigation.gain", "expected a number > 0, found 0.0"),
     ("bad navigation law", VALID + '\n[navigation]\nlaw = "zigzag"\n', "navigation.law", "one of 'pursuit', 'pn'"),
@@ -142,3 +146,21 @@ def test_library_api_rejects_bad_values_by_name():
         Encounter((0, 0), (0, 0), (1, 1), (5, 5), (0, 0))
     with pytest.raises(ValueError, match=r"goal: expected 2 numbers, as ownship_position has, found 3"):
         Encounter((0, 0), (1, 0), (1, 1, 1), (5, 5), (0, 0))
+
+
+def test_several_obstacles_are_avoided_at_once(tmp_path):
+    from pncag.reproduce import run_scenario
+
+    # a second obstacle from the east, at the meeting point 40 s after the first: each is avoided in turn
+    text = VALID + "\n[[obstacles]]\nposition = [14000.0, 10000.0]\nvelocity = [-100.0, 0.0]\n"
+    sc = parse_scenario(text)
+    assert len(sc.others) == 1 and sc.others[0] == ((14000.0, 10000.0), (-100.0, 0.0))
+    res = run_scenario(sc)
+    assert res.pair_min_separation.shape == (1, 2) and res.arrived[0]
+    assert np.all(res.pair_min_separation >= 1000.0 * (1 - 1e-4)) and not res.pair_los.any()
+    one = run_scenario(parse_scenario(VALID))
+    assert res.accel_integral[0] >= one.accel_integral[0] and one.pair_min_separation is None
+    # both at once from either side: no tangent clears the other cone; the fallback is counted
+    both = run_scenario(parse_scenario(VALID + "\n[[obstacles]]\nposition = [10000.0, 10000.0]\n"
+                                               "velocity = [-100.0, 0.0]\n"))
+    assert both.multi_fallbacks[0] >= 1 and both.min_separation[0] > 0.9 * 1000.0

@@ -14,7 +14,7 @@ same key with a ``_deg`` suffix, converted once here)::
     # heading_deg = 90.0
     # vertical_speed = 0.0            #     and in 3-D a vertical speed (default 0)
 
-    [[obstacles]]                     # a list; this version simulates one
+    [[obstacles]]                     # a list: several tables are several obstacles, avoided at once
     position = [-10000.0, 10000.0]    # required
     speed = 100.0                     # velocity, or speed and heading
     heading_deg = 0.0
@@ -289,8 +289,8 @@ def parse_scenario(text: str, source: str = "<string>", default_name: str = "sce
         rd.add("obstacles", "missing (expected a list of obstacle tables, [[obstacles]])")
     elif not isinstance(raw_obs, list) or not all(isinstance(o, dict) for o in raw_obs):
         rd.expect("obstacles", "a list of tables ([[obstacles]])", _found(raw_obs))
-    elif len(raw_obs) != 1:
-        rd.expect("obstacles", "exactly 1 obstacle (several are not simulated in this version)", f"{len(raw_obs)}")
+    elif len(raw_obs) == 0:
+        rd.expect("obstacles", "at least 1 obstacle", "none")
     else:
         for i, ob in enumerate(raw_obs):
             path = f"obstacles[{i}]"
@@ -369,23 +369,27 @@ def parse_scenario(text: str, source: str = "<string>", default_name: str = "sce
             rd.add("simulation." + field_, message)
 
     if not rd.problems:
-        (ob_pos, ob_vel), = obstacles
-        try:  # the model's own bounds: speeds, coordinates
-            encounter = Encounter(own_pos, own_vel, goal, ob_pos, ob_vel)
-        except InputError as exc:
-            field_, _, message = str(exc).partition(": ")
-            rd.add(_FILE_FIELDS.get(field_, field_), message)
-        else:
-            tolerance = nav_kwargs.get("goal_tolerance", NavigationConfig.goal_tolerance)
-            for field_, expected, found in geometry_problems(encounter, R_P, tolerance,
-                                                             extra.get("vertical_half_height")):
-                rd.expect(field_, expected, found)
+        tolerance = nav_kwargs.get("goal_tolerance", NavigationConfig.goal_tolerance)
+        for k, (ob_pos, ob_vel) in enumerate(obstacles):
+            try:  # the model's own bounds: speeds, coordinates
+                enc = Encounter(own_pos, own_vel, goal, ob_pos, ob_vel)
+            except InputError as exc:
+                field_, _, message = str(exc).partition(": ")
+                rd.add(_FILE_FIELDS.get(field_, field_).replace("obstacles[0]", f"obstacles[{k}]"), message)
+                continue
+            if k == 0:
+                encounter = enc
+            for field_, expected, found in geometry_problems(enc, R_P, tolerance, extra.get("vertical_half_height")):
+                if k > 0 and field_ == "ownship.goal":
+                    continue  # said once, for the first obstacle
+                rd.expect(field_ if k == 0 else f"obstacles[{k}].position", expected, found)
 
     if rd.problems:
         raise ScenarioError(source, rd.problems)
     return Scenario(
         name=name,
         encounter=encounter,
+        others=tuple(obstacles[1:]),
         guidance=GuidanceConfig(safety_radius=R_P, gain=gain, accel_limit=accel_limit, **extra),
         navigation=NavigationConfig(**nav_kwargs),
         simulation=simulation,

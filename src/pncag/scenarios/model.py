@@ -1,4 +1,4 @@
-"""A named scenario: one encounter and the options to simulate it.
+"""A named scenario: one encounter (and further obstacles) and the options to simulate it.
 
 A scenario is data; :func:`pncag.reproduce.run_scenario` simulates it.
 """
@@ -39,9 +39,13 @@ class Scenario:
     ----------
     name : str
     encounter : Encounter
+        The ownship and the first obstacle.
     guidance : GuidanceConfig
     navigation : NavigationConfig
     simulation : SimulationConfig
+    others : tuple of (position, velocity)
+        Further obstacles at constant velocity (a file's ``[[obstacles]]`` after the first): the ownship then
+        avoids all of them at once (the closed loop with several intruders, docs/theory.md).
     """
 
     name: str
@@ -49,6 +53,7 @@ class Scenario:
     guidance: GuidanceConfig = field(default_factory=GuidanceConfig)
     navigation: NavigationConfig = field(default_factory=NavigationConfig)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
+    others: tuple = ()
 
     def __post_init__(self) -> None:
         problem = name_problem(self.name)
@@ -59,6 +64,12 @@ class Scenario:
                              f"found {self.guidance.vertical_half_height:g}")
         problems = geometry_problems(self.encounter, self.guidance.safety_radius, self.navigation.goal_tolerance,
                                      self.guidance.vertical_half_height)
+        e = self.encounter
+        for k, (pos, vel) in enumerate(self.others, start=1):
+            other = Encounter(e.ownship_position, e.ownship_velocity, e.goal, pos, vel)
+            problems += [(f"obstacles[{k}]" if f == "ownship.position" else f, x, y) for f, x, y in
+                         geometry_problems(other, self.guidance.safety_radius, self.navigation.goal_tolerance,
+                                           self.guidance.vertical_half_height) if f != "ownship.goal"]
         if problems:
             field_, expected, found = problems[0]
             raise InputError(f"{field_}: expected {expected}, found {found}")
