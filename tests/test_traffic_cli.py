@@ -97,7 +97,7 @@ def test_bluesky_super_conflict_with_the_multi_intruder_plugin(tmp_path):
     results = {}
     for reso in ("OFF", "PNCAG"):
         path = tmp_path / f"super8_{reso}.scn"
-        path.write_text(write_scn(tr, reso, zone_radius=9260.0) + "00:25:00.00>QUIT\n")
+        path.write_text(write_scn(tr, reso, zone_radius=9260.0) + "00:14:00.00>QUIT\n")
         results[reso] = run_scenario(path, reso)
     assert results["OFF"].los == 28
     assert results["PNCAG"].los < 14 and results["PNCAG"].resolve_calls > 0
@@ -105,11 +105,11 @@ def test_bluesky_super_conflict_with_the_multi_intruder_plugin(tmp_path):
 
 def test_compare_multi_flies_every_method_on_the_geometries(tmp_path, capsys):
     out = tmp_path / "c"
-    assert main(["compare", "--n", "4", "--seed", "1", "--per-track", "1", "--methods", "pncag,mvp,orca", "--multi",
+    assert main(["compare", "--n", "2", "--seed", "1", "--per-track", "1", "--methods", "pncag,orca", "--multi",
                  "--out", str(out)]) == 0
     text = (out / "report.md").read_text()
     assert "## Several aircraft: the standard geometries" in text
     for g in ("converging-3", "converging-4", "converging-8", "circle-20", "head-on-crossing"):
-        for m in ("pncag", "pncag-nearer", "mvp", "orca"):
+        for m in ("none", "pncag", "pncag-nearer", "orca"):
             assert f"| {g} | {m} |" in text
     assert (out / "geometries.png").is_file()

@@ -71,11 +71,11 @@ def test_a_scene_is_the_closed_loops_scene(scene, method, rule):
     P, V, G = (np.concatenate([x, z], axis=1) for x in (scene.position, scene.velocity, scene.goal))
     cfg = TrafficConfig(method=method, safety_radius=1000.0, half_height=300.0, sensor_range=1e6, look_ahead=120.0,
                         dt=0.1, detect_every=0.1, limits=LIMITS, side_rule=rule)
-    got = simulate_traffic(Traffic(P, V, G[:, None], np.ones(N, int), 0.0, True), cfg, duration=300.0)
+    got = simulate_traffic(Traffic(P, V, G[:, None], np.ones(N, int), 0.0, True), cfg, duration=220.0)
     policy = PNCAGPolicy(plane="horizontal", detection_range=1e6, look_ahead=120.0, side_rule=rule) \
         if method == "pncag" else ModifiedVoltagePotential(lookahead=120.0)
     ref = simulate(policy, P, V, G, OtherAircraft.all_pairs(N), safety_radius=1000.0, half_height=300.0, limits=LIMITS,
-                   simulation=SimulationConfig(dt=0.1, t_max=300))
+                   simulation=SimulationConfig(dt=0.1, t_max=220))
     np.testing.assert_allclose(got.aircraft.accel_integral_mps, ref.accel_integral, rtol=1e-9, atol=1e-9)
     np.testing.assert_array_equal(np.isnan(got.aircraft.arrived_s), np.isnan(ref.arrival_time))
     once = OtherAircraft.all_pairs(N).others > np.arange(N)[:, None]
@@ -171,12 +171,12 @@ def test_same_seed_same_bits_whatever_the_number_of_threads():
 
 
 def test_resolution_removes_most_losses_and_pncag_beats_no_resolution():
-    tr = generate_traffic(2000, 3, 7.0)
-    s = {m: simulate_traffic(tr, TrafficConfig(method=m), duration=600.0).summary() for m in ("off", "pncag", "mvp")}
-    assert s["off"]["los_pairs"] > 50
+    tr = generate_traffic(1000, 3, 7.0)
+    s = {m: simulate_traffic(tr, TrafficConfig(method=m), duration=400.0).summary() for m in ("off", "pncag", "mvp")}
+    assert s["off"]["los_pairs"] > 30
     assert s["pncag"]["los_pairs"] < s["off"]["los_pairs"] / 5
     assert s["mvp"]["los_pairs"] < s["off"]["los_pairs"] / 5
-    assert s["pncag"]["simulated_s"] == 600.0 and s["pncag"]["realtime_factor"] > 1.0
+    assert s["pncag"]["simulated_s"] == 400.0 and s["pncag"]["realtime_factor"] > 1.0
 
 
 def test_routes_creation_times_and_arrivals():

@@ -451,14 +451,15 @@ def detection_step_time(text: str, reso: str = "MVP", steps: int = 3) -> tuple[f
     ``traf.cd.update`` and ``traf.cr.update`` together (CStateBased detection, ``RESO reso``) over
     ``steps`` of them after the first (which carries the creation of the traffic), and the real-time factor
     of the simulation over those seconds (every step of BlueSky, detection or not)."""
-    bs = _init_bluesky()
-    from bluesky import stack
-
     folder = Path(tempfile.mkdtemp(prefix="pncag-bluesky-step-"))
     try:
         path = folder / "traffic.scn"
         path.write_text(text)
+        # BlueSky prints its progress to standard output; keep that free for the caller's results
         with contextlib.redirect_stdout(sys.stderr):
+            bs = _init_bluesky()
+            from bluesky import stack
+
             sim, traf = bs.sim, bs.traf
             _state["messages"].clear()
             stack.stack(f"IC {path.resolve()}")
