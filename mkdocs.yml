@@ -19,6 +19,7 @@ nav:
   - Scenario files: scenarios.md
   - Encounter models: encounter-model.md
   - Safety campaigns: campaign.md
+  - Traffic: traffic.md
   - Command line: cli.md
   - Command-line reference: cli-reference.md
   - What pncag rejects: rejects.md

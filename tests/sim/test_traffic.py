@@ -48,7 +48,7 @@ def test_two_aircraft_are_the_single_encounter_of_the_closed_loop(method, seed):
                       [True, False])
     look = 300.0 if method == "mvp" else math.inf
     cfg = TrafficConfig(method=method, safety_radius=1000.0, half_height=300.0, sensor_range=1e6, look_ahead=look,
-                        dt=0.1, detect_every=0.1, limits=LIMITS)
+                        dt=0.1, detect_every=0.1, limits=LIMITS, resolution_margin=1.0)
     got = simulate_traffic(traffic, cfg, duration=400.0)
     policy = PNCAGPolicy(plane="horizontal", detection_range=1e6) if method == "pncag" else \
         ModifiedVoltagePotential(lookahead=300.0)
@@ -70,7 +70,7 @@ def test_a_scene_is_the_closed_loops_scene(scene, method, rule):
     z = np.zeros((N, 1))
     P, V, G = (np.concatenate([x, z], axis=1) for x in (scene.position, scene.velocity, scene.goal))
     cfg = TrafficConfig(method=method, safety_radius=1000.0, half_height=300.0, sensor_range=1e6, look_ahead=120.0,
-                        dt=0.1, detect_every=0.1, limits=LIMITS, side_rule=rule)
+                        dt=0.1, detect_every=0.1, limits=LIMITS, side_rule=rule, resolution_margin=1.0)
     got = simulate_traffic(Traffic(P, V, G[:, None], np.ones(N, int), 0.0, True), cfg, duration=220.0)
     policy = PNCAGPolicy(plane="horizontal", detection_range=1e6, look_ahead=120.0, side_rule=rule) \
         if method == "pncag" else ModifiedVoltagePotential(lookahead=120.0)

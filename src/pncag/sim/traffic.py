@@ -176,6 +176,10 @@ class TrafficConfig:
         The law to the waypoints (pursuit only here) and the arrival tolerance.
     waypoint_radius : float
         Distance [m] at which an intermediate waypoint counts as passed.
+    resolution_margin : float
+        The methods resolve against the cylinder's radius times this (BlueSky's ``resofach``, 1.05 by
+        default for every method); the metrics use the cylinder itself. 1 flies the paper's law, which
+        grazes ``R_P``.
     neighbours : {"grid", "all-pairs"}
         How neighbours are found (all-pairs: the O(N^2) reference).
     max_neighbours : int
@@ -193,6 +197,7 @@ class TrafficConfig:
     limits: AircraftLimits = field(default_factory=AircraftLimits)
     navigation: NavigationConfig = field(default_factory=NavigationConfig)
     waypoint_radius: float = 2000.0
+    resolution_margin: float = 1.05
     neighbours: str = "grid"
     max_neighbours: int = MAX_NEIGHBOURS
 
@@ -213,6 +218,8 @@ class TrafficConfig:
         if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
             raise InputError(f"detect_every: expected a whole number of steps of dt = {self.dt:g} s, found "
                              f"{self.detect_every:g} s")
+        if not 1.0 <= self.resolution_margin <= 2.0:
+            raise InputError(f"resolution_margin: expected a factor in [1, 2], found {self.resolution_margin!r}")
         if self.sensor_range < self.safety_radius:
             raise InputError(f"sensor_range: expected at least the safety radius ({self.safety_radius:g} m), "
                              f"found {self.sensor_range:g} m")
@@ -409,6 +416,7 @@ def simulate_traffic(traffic: Traffic, config: TrafficConfig | None = None, *, d
     tracks, track_times = [], []
     rec_every = None if record_every is None else max(1, int(round(record_every / dt)))
     nearer = c.side_rule == "nearer"
+    R_res = c.safety_radius * c.resolution_margin  # what the methods resolve against; the metrics use R_P
     detect_wall = 0.0
     detections = 0
 
@@ -447,7 +455,7 @@ def simulate_traffic(traffic: Traffic, config: TrafficConfig | None = None, *, d
             else:
                 all_pairs_neighbours(px, py, alive, c.sensor_range, nb, nb_d, nb_n)
             decide_all(method, px, py, pz, vx, vy, vz, alive, traffic.equipped, nb, nb_n, mode, target, side,
-                       fallbacks, partners, vcmd, resolving, c.safety_radius, c.half_height, c.sensor_range,
+                       fallbacks, partners, vcmd, resolving, R_res, c.half_height, c.sensor_range,
                        c.look_ahead, nearer, v_min, v_max)
             pair_conflicts(px, py, pz, vx, vy, vz, alive, nb, nb_n, c.safety_radius, c.half_height,
                            c.look_ahead, slot_conflict)
@@ -459,7 +467,7 @@ def simulate_traffic(traffic: Traffic, config: TrafficConfig | None = None, *, d
         h = min(dt, duration - t)
         # RK4: every aircraft's stage, then the accelerations there
         zero = np.zeros((N, 3))
-        common = (alive, resolving, method, target, side, goal, c.safety_radius, c.nav_constant, dt, vcmd,
+        common = (alive, resolving, method, target, side, goal, R_res, c.nav_constant, dt, vcmd,
                   lim.tracking_time_constant, a_lim, envelope, v_min, v_max, nav_gain, nav.max_turn_rate)
         V0 = S[:, 3:]
         stage(S, zero, zero, 0.0, h, stage_p[0], stage_v[0], stage_a[0], *common)
