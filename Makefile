@@ -10,7 +10,7 @@ venv: $(STAMP)
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,docs,bluesky,orca]'
+	$(BIN)/python -m pip install --quiet -e '.[test,docs,bluesky,orca,dask]'
 	touch $(STAMP)
 
 demo: $(STAMP)

@@ -46,8 +46,9 @@ from .model.intruders import SampledTrajectories
 from .model.surveillance import SURVEILLANCE, Surveillance, track, track_uncertainty
 from .risk import event_ratio
 
-__all__ = ["CAMPAIGN_METHODS", "DEFAULT_METHODS", "JSON_KEYS", "Campaign", "CampaignConfig", "robust_margin",
-           "run_campaign", "shortfalls", "summarize_campaign", "summary_table", "write_campaign"]
+__all__ = ["CAMPAIGN_METHODS", "DEFAULT_METHODS", "JSON_KEYS", "Campaign", "CampaignConfig", "fly_chunk",
+           "robust_margin", "run_campaign", "shortfalls", "summarize_campaign", "summary_table", "throughput",
+           "write_campaign"]
 
 G0 = 9.80665
 CAMPAIGN_METHODS = ("pncag", "pncag-optimal", "pncag-margin", "pncag-horizontal", "mvp", "vo", "orca", "apf")
@@ -204,13 +205,73 @@ def memory_estimate(cfg: CampaignConfig) -> int:
     return int(min(cfg.chunk, cfg.n) * per_encounter + rows * 200)
 
 
-def run_campaign(cfg: CampaignConfig, progress=None, model=None) -> Campaign:
-    """Fly the campaign (see the module docs). ``progress(runs_done, runs_total)`` is called after each
-    method of each chunk, counting (encounter, method, surveillance) runs and the unequipped ones.
-    ``model`` is ``cfg.model`` already read (:func:`~pncag.scenarios.encounter_model.read_model`), if it is."""
-    from .scenarios.encounter_model import read_model
+def fly_chunk(cfg: CampaignConfig, model, start: int, n: int, timing: dict | None = None,
+              progress=None) -> pd.DataFrame:
+    """Encounters ``start .. start + n - 1`` of the campaign, flown unequipped and with every method and
+    surveillance: their rows of the per-encounter table. Each encounter's streams derive from the seed and
+    its index alone (:mod:`pncag.scenarios.model_encounters`, :func:`pncag.model.surveillance.track`), so a
+    chunk's rows are the same whatever the chunking and wherever it runs. ``timing`` (seconds per stage
+    and method) is added to; ``progress(k)`` is called with the runs just done."""
     from .scenarios.model_encounters import build_encounters
     from .sim.sampled import simulate_sampled
+
+    timing = {} if timing is None else timing
+    survs = {kind: Surveillance.named(kind) for kind in cfg.surveillance}
+    sim = SimulationConfig(dt=cfg.dt, t_max=cfg.duration)
+    t0 = time.perf_counter()
+    enc = build_encounters(model, n, cfg.seed, first_index=start, duration=cfg.duration, t_ca=cfg.t_ca,
+                           prior=cfg.prior)
+    own = SampledTrajectories(enc.own_p, enc.own_v)
+    intr = SampledTrajectories(enc.intruder_p, enc.intruder_v)
+    t1 = time.perf_counter()
+    timing["build"] = timing.get("build", 0.0) + t1 - t0
+    a_lim = np.maximum(cfg.accel_limit, 1.01 * _max_accel(own))
+    un = simulate_sampled(own, intr, None, avoidance=False, accel_limit=a_lim, simulation=sim,
+                          safety_radius=cfg.safety_radius, half_height=cfg.half_height)
+    timing["unequipped"] = timing.get("unequipped", 0.0) + time.perf_counter() - t1
+    if progress is not None:
+        progress(n)
+    base = pd.DataFrame({
+        "encounter": enc.index, "weight": 1.0, "hmd_m": enc.hmd, "vmd_m": enc.vmd,
+        "tca_is_global": enc.tca_is_global,
+        "nmac_unequipped": un.nmac, "lowc_unequipped": un.well_clear_violation, "los_unequipped": un.los,
+        "min_h_unequipped_m": un.min_horizontal_separation,
+    })
+    tables = []
+    for kind, surv in survs.items():
+        t2 = time.perf_counter()
+        perceived = track(intr, surv, cfg.duration, cfg.seed, enc.index, own)
+        timing["track"] = timing.get("track", 0.0) + time.perf_counter() - t2
+        margin_k = robust_margin(surv, cfg.safety_radius, cfg.half_height)[0]
+        for method in cfg.methods:
+            t3 = time.perf_counter()
+            r = _fly(method, cfg, enc, own, intr, perceived, a_lim, sim, margin_k)
+            timing[method] = timing.get(method, 0.0) + time.perf_counter() - t3
+            if progress is not None:
+                progress(n)
+            t = base.copy()
+            t.insert(1, "method", method)
+            t.insert(2, "surveillance", kind)
+            t["nmac"] = r.nmac
+            t["lowc"] = r.well_clear_violation
+            t["los"] = r.los
+            t["min_separation_m"] = r.min_separation
+            t["min_horizontal_separation_m"] = r.min_horizontal_separation
+            t["vertical_separation_at_min_m"] = r.vertical_separation_at_min
+            t["effort_mps"] = r.accel_integral - un.accel_integral
+            t["delay_s"] = _delay(r, own, cfg.duration)
+            t["avoidance_time_s"] = r.avoidance_time
+            t["avoidance_entries"] = r.avoidance_entries
+            tables.append(t)
+    return pd.concat(tables, ignore_index=True)
+
+
+def run_campaign(cfg: CampaignConfig, progress=None, model=None) -> Campaign:
+    """Fly the campaign in this process, chunk by chunk (:func:`fly_chunk`; see the module docs).
+    ``progress(runs_done, runs_total)`` is called after each method of each chunk, counting (encounter,
+    method, surveillance) runs and the unequipped ones. ``model`` is ``cfg.model`` already read
+    (:func:`~pncag.scenarios.encounter_model.read_model`), if it is."""
+    from .scenarios.encounter_model import read_model
 
     start_time = time.perf_counter()
     check_memory_need("campaign", memory_estimate(cfg),
@@ -218,64 +279,27 @@ def run_campaign(cfg: CampaignConfig, progress=None, model=None) -> Campaign:
     model = read_model(cfg.model) if model is None else model
     survs = {kind: Surveillance.named(kind) for kind in cfg.surveillance}
     margins = {kind: robust_margin(s, cfg.safety_radius, cfg.half_height) for kind, s in survs.items()}
-    sim = SimulationConfig(dt=cfg.dt, t_max=cfg.duration)
     timing = {"build": 0.0, "track": 0.0, "unequipped": 0.0, **{m: 0.0 for m in cfg.methods}}
-    tables = []
     total = cfg.n * (len(cfg.methods) * len(survs) + 1)
-    done = 0
-    for start in range(0, cfg.n, cfg.chunk):
-        nc = min(cfg.chunk, cfg.n - start)
-        t0 = time.perf_counter()
-        enc = build_encounters(model, nc, cfg.seed, first_index=start, duration=cfg.duration, t_ca=cfg.t_ca,
-                               prior=cfg.prior)
-        own = SampledTrajectories(enc.own_p, enc.own_v)
-        intr = SampledTrajectories(enc.intruder_p, enc.intruder_v)
-        t1 = time.perf_counter()
-        timing["build"] += t1 - t0
-        a_lim = np.maximum(cfg.accel_limit, 1.01 * _max_accel(own))
-        un = simulate_sampled(own, intr, None, avoidance=False, accel_limit=a_lim, simulation=sim,
-                              safety_radius=cfg.safety_radius, half_height=cfg.half_height)
-        timing["unequipped"] += time.perf_counter() - t1
-        done += nc
+    done = [0]
+
+    def step(k: int) -> None:
+        done[0] += k
         if progress is not None:
-            progress(done, total)
-        base = pd.DataFrame({
-            "encounter": enc.index, "weight": 1.0, "hmd_m": enc.hmd, "vmd_m": enc.vmd,
-            "tca_is_global": enc.tca_is_global,
-            "nmac_unequipped": un.nmac, "lowc_unequipped": un.well_clear_violation, "los_unequipped": un.los,
-            "min_h_unequipped_m": un.min_horizontal_separation,
-        })
-        for kind, surv in survs.items():
-            t2 = time.perf_counter()
-            perceived = track(intr, surv, cfg.duration, cfg.seed, enc.index, own)
-            timing["track"] += time.perf_counter() - t2
-            for method in cfg.methods:
-                t3 = time.perf_counter()
-                r = _fly(method, cfg, enc, own, intr, perceived, a_lim, sim, margins[kind][0])
-                timing[method] += time.perf_counter() - t3
-                done += nc
-                if progress is not None:
-                    progress(done, total)
-                t = base.copy()
-                t.insert(1, "method", method)
-                t.insert(2, "surveillance", kind)
-                t["nmac"] = r.nmac
-                t["lowc"] = r.well_clear_violation
-                t["los"] = r.los
-                t["min_separation_m"] = r.min_separation
-                t["min_horizontal_separation_m"] = r.min_horizontal_separation
-                t["vertical_separation_at_min_m"] = r.vertical_separation_at_min
-                t["effort_mps"] = r.accel_integral - un.accel_integral
-                t["delay_s"] = _delay(r, own, cfg.duration)
-                t["avoidance_time_s"] = r.avoidance_time
-                t["avoidance_entries"] = r.avoidance_entries
-                tables.append(t)
+            progress(done[0], total)
+
+    tables = [fly_chunk(cfg, model, start, min(cfg.chunk, cfg.n - start), timing, step)
+              for start in range(0, cfg.n, cfg.chunk)]
     table = pd.concat(tables, ignore_index=True)
-    runs = {k: cfg.n * (len(survs) if k in cfg.methods else 1) for k in timing}
-    throughput = {"seconds": {k: round(v, 3) for k, v in timing.items()},
-                  "encounters_per_s": {k: (round(runs[k] / v, 1) if v > 0 else None) for k, v in timing.items()}}
-    return Campaign(config=cfg, table=table, throughput=throughput, margins=margins,
+    return Campaign(config=cfg, table=table, throughput=throughput(cfg, timing), margins=margins,
                     elapsed_s=time.perf_counter() - start_time)
+
+
+def throughput(cfg: CampaignConfig, timing: dict) -> dict:
+    """Seconds and encounters per second of each stage and method (``timing``: seconds summed over chunks)."""
+    runs = {k: cfg.n * (len(cfg.surveillance) if k in cfg.methods else 1) for k in timing}
+    return {"seconds": {k: round(v, 3) for k, v in timing.items()},
+            "encounters_per_s": {k: (round(runs[k] / v, 1) if v > 0 else None) for k, v in timing.items()}}
 
 
 def summarize_campaign(table: pd.DataFrame, seed: int = 0) -> list[dict]:

@@ -444,3 +444,25 @@ def plot_scenes(results: dict, scene, safety_radius: float):
     fig.suptitle(f"Every aircraft avoids (R_P = {safety_radius:g} m); red: an aircraft that lost separation",
                  fontsize=9)
     return fig
+
+
+
+def plot_running_risk(history: list[dict]):
+    """The running estimate of each method's risk ratio with its 95 % interval against the number of
+    encounters flown (``pncag campaign`` on Dask: one point per finished chunk)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
+    keys = list(dict.fromkeys((h["method"], h["surveillance"]) for h in history))
+    for m, s in keys:
+        pts = sorted((h["encounters"], h["risk_ratio"], h["lo"], h["hi"]) for h in history
+                     if h["method"] == m and h["surveillance"] == s)
+        n, rr, lo, hi = (np.array(x, dtype=float) for x in zip(*pts))
+        line, = ax.plot(n, rr, "o-", ms=3, label=f"{m} ({s})")
+        ax.fill_between(n, lo, np.where(np.isfinite(hi), hi, np.nan), color=line.get_color(), alpha=0.15)
+    ax.set_xscale("log")
+    ax.set_xlabel("encounters flown")
+    ax.set_ylabel("risk ratio (95 % interval)")
+    ax.set_title("The running estimate of the risk ratio")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig

@@ -32,7 +32,7 @@ import numpy as np
 
 from .core.errors import InputError
 
-__all__ = ["RatioEstimate", "event_ratio", "ratio_interval", "clopper_pearson"]
+__all__ = ["RatioEstimate", "event_ratio", "ratio_interval", "clopper_pearson", "count_interval"]
 
 
 @dataclass(frozen=True)
@@ -69,18 +69,22 @@ def _flags(name, x, n=None):
     return x.astype(bool)
 
 
+def count_interval(events_equipped: int, events_unequipped: int, n: int) -> tuple[tuple[float, float], str]:
+    """The unweighted interval of :func:`ratio_interval` from the counts alone (of ``n`` encounters)."""
+    if events_unequipped == 0:
+        return (math.nan, math.nan), "none: no event unequipped"
+    lo_e, hi_e = clopper_pearson(events_equipped, n, 0.975)
+    lo_u, hi_u = clopper_pearson(events_unequipped, n, 0.975)
+    return (lo_e / hi_u, hi_e / lo_u if lo_u > 0 else math.inf), "Clopper-Pearson 97.5 % each (Bonferroni)"
+
+
 def ratio_interval(equipped, unequipped, weights=None, seed: int = 0) -> tuple[tuple[float, float], str]:
     """The 95 % interval of ``rate(equipped) / rate(unequipped)`` (see the module docs) and its method."""
     e = _flags("equipped", equipped)
     u = _flags("unequipped", unequipped, len(e))
     n = len(e)
     if weights is None or np.all(np.asarray(weights) == np.asarray(weights).flat[0]):
-        ke, ku = int(e.sum()), int(u.sum())
-        if ku == 0:
-            return (math.nan, math.nan), "none: no event unequipped"
-        lo_e, hi_e = clopper_pearson(ke, n, 0.975)
-        lo_u, hi_u = clopper_pearson(ku, n, 0.975)
-        return (lo_e / hi_u, hi_e / lo_u if lo_u > 0 else math.inf), "Clopper-Pearson 97.5 % each (Bonferroni)"
+        return count_interval(int(e.sum()), int(u.sum()), n)
     import warnings
 
     from scipy.stats import bootstrap

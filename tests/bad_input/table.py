@@ -517,7 +517,7 @@ ENCOUNTERS = [
 CAMPAIGN = [
     R("campaign n zero", ["campaign", "--n", "0"], "--n: expected a whole number of encounters in [1, 1e8], found 0"),
     R("campaign n above 1e8", ["campaign", "--n", "1000000000"], "--n: expected a whole number of encounters in [1, 1e8]"),
-    R("campaign no n", ["campaign"], "the following arguments are required: --n"),
+    R("campaign no n", ["campaign"], "--n: expected the number of encounters (or --resume DIR), found none"),
     R("campaign unknown surveillance", [*CAMP, "--surveillance", "lidar"],
       "--surveillance: expected one of perfect, adsb, radar, found 'lidar'"),
     R("campaign surveillance twice", [*CAMP, "--surveillance", "adsb,adsb"], "--surveillance: expected each of"),

@@ -14,11 +14,11 @@ HELP = "sample encounters (both aircraft's 3-D trajectories) from an encounter m
 MAX_ENCOUNTERS = 10_000_000
 
 
-def add_model_arguments(p) -> None:
+def add_model_arguments(p, n_required: bool = True) -> None:
     """The options of the model and its encounters, shared with ``pncag campaign``."""
     p.add_argument("--model", type=Path, metavar="PATH",
                    help="model file in MIT Lincoln Laboratory's format (default: the bundled cor_v1.txt)")
-    p.add_argument("--n", type=int, required=True, help="encounters")
+    p.add_argument("--n", type=int, required=n_required, help="encounters")
     p.add_argument("--seed", type=int, default=0, help="seed; encounter i draws from (seed, i) alone (default 0)")
     p.add_argument("--duration", type=int, default=90, metavar="S", help="seconds of flight (default 90)")
     p.add_argument("--tca", type=int, default=60, metavar="S", help="time of closest approach [s] (default 60)")
