@@ -544,6 +544,18 @@ CAMPAIGN = [
     R("campaign one second", [*CAMP, "--duration", "1"], "--duration: expected a whole number of seconds in [2, 3600]"),
     R("campaign unknown prior", [*CAMP, "--prior", "flat"], "--prior: invalid choice: 'flat'"),
     R("campaign out is a file", [*CAMP, "--out", "{d}/results.md"], "--out: expected a folder, found a file {d}/results.md"),
+    R("campaign no workers", [*CAMP, "--workers", "0"], "--workers: expected 1 to 64 worker processes, found 0"),
+    R("campaign workers and a scheduler", [*CAMP, "--workers", "2", "--scheduler", "tcp://localhost:8786"],
+      "--workers, --scheduler: expected one of them, found both"),
+    R("campaign scheduler without an address", [*CAMP, "--scheduler", "localhost"],
+      "--scheduler: expected an address tcp://HOST:PORT, found 'localhost'"),
+    R("campaign resume without a manifest", ["campaign", "--resume", "{d}"],
+      "{d}: expected a campaign folder with manifest.json, found none"),
+    R("campaign resume a broken manifest", ["campaign", "--resume", "{d}"], "manifest.json: expected a campaign "
+      "manifest (JSON), found", {"manifest.json": "{not json"}),
+    R("campaign resume a manifest without its chunks", ["campaign", "--resume", "{d}"],
+      "manifest.json: expected the key 'chunks' in the manifest, found none",
+      {"manifest.json": '{"parameters": {}, "seed_scheme": "", "model_sha256": ""}'}),
 ]
 
 SCN = "{d}/bad.scn"
