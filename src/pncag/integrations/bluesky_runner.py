@@ -332,19 +332,25 @@ def run_scenario(path: str | Path, reso: str = "PNCAG", duration: float | None =
         return _run(path, reso, duration, track_separation)
 
 
-def _run(path: Path, reso: str, duration: float | None, track_separation: bool) -> RunResult:
+def _load(path: Path, reso: str):
+    """BlueSky with the scenario ``path`` loaded and its first step taken, CStateBased detection and
+    ``RESO reso`` set before the scenario's own commands run (a new CDMETHOD resets the zone sizes)."""
     bs = _init_bluesky()
     from bluesky import stack
 
-    sim, traf = bs.sim, bs.traf
     _state["messages"].clear()
     stack.stack(f"IC {path.resolve()}")
     stack.process()
     _raise_errors(bs, str(path))
-    # before the scenario's own commands run (at the first step): a new CDMETHOD resets the zone sizes
     _stack(bs, "CDMETHOD CSTATEBASED", "ASAS ON", f"RESO {reso}", "FF")
-    sim.step()
+    bs.sim.step()
     _raise_errors(bs, str(path))
+    return bs
+
+
+def _run(path: Path, reso: str, duration: float | None, track_separation: bool) -> RunResult:
+    bs = _load(path, reso)
+    sim, traf = bs.sim, bs.traf
 
     cr = traf.cr
     calls = {"n": 0, "s": 0.0, "r": 0.0}
@@ -457,17 +463,10 @@ def detection_step_time(text: str, reso: str = "MVP", steps: int = 3) -> tuple[f
         path.write_text(text)
         # BlueSky prints its progress to standard output; keep that free for the caller's results
         with contextlib.redirect_stdout(sys.stderr):
-            bs = _init_bluesky()
+            bs = _load(path, reso.upper())
             from bluesky import stack
 
             sim, traf = bs.sim, bs.traf
-            _state["messages"].clear()
-            stack.stack(f"IC {path.resolve()}")
-            stack.process()
-            _raise_errors(bs, str(path))
-            _stack(bs, "CDMETHOD CSTATEBASED", "ASAS ON", f"RESO {reso.upper()}", "FF")
-            sim.step()
-            _raise_errors(bs, str(path))
             cd, cr = traf.cd, traf.cr
             real_cd, real_cr = cd.update, cr.update
             times: list[float] = []

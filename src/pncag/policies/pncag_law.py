@@ -324,22 +324,7 @@ class PNCAGPolicy(Policy):
                 self.normal = np.where(going[:, None], n, self.normal)
         if entering.any():
             idx = np.flatnonzero(entering)
-            gains = [self.gain[i] for i in idx] if isinstance(self.gain, (list, tuple)) else self.gain
-            R_idx = np.broadcast_to(R_P, entering.shape)[idx]
-            volume = None
-            if r.shape[1] == 3:
-                H = self.volume.half_height
-                volume = ProtectionVolume(R_idx, np.broadcast_to(H, entering.shape)[idx],
-                                          np.broadcast_to(self.volume.margin, entering.shape)[idx])
-            ep = start_episode(r[idx], v_rel[idx], v_T[idx], R_idx, gains, volume)
-            self.side[idx] = ep.side
-            if ep.normal is not None:
-                self.normal[idx] = ep.normal
-            self.N[idx] = ep.nav_constant
-            self.episode_fallbacks[idx] += ep.fallback
-            fresh = np.isnan(self.first_N[idx])
-            self.first_N[idx[fresh]] = ep.nav_constant[fresh]
-            self.xi_0[idx[fresh]] = ep.xi_0[fresh]
+            self._start(idx, r[idx], v_rel[idx], v_T[idx])
         self.mode = new_mode
         return Decision(resolving=new_mode == _AVOID)
 

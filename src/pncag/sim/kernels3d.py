@@ -227,9 +227,9 @@ def gate(rx, ry, rz, wx, wy, wz, range_x, range_y, range_z, detection_range, loo
     return ok
 
 
-@njit(cache=True, error_model="numpy")
-def cylinder_conflict(rx, ry, rz, wx, wy, wz, R, H):
-    """:func:`pncag.core.guidance3d.cylinder_conflict` with no look-ahead bound."""
+@njit(cache=True, inline="always", error_model="numpy")
+def cylinder_conflict_within(rx, ry, rz, wx, wy, wz, R, H, look_ahead):
+    """:func:`pncag.core.guidance3d.cylinder_conflict` with its look-ahead bound."""
     a = wx * wx + wy * wy
     b = rx * wx + ry * wy
     c = rx * rx + ry * ry - R * R
@@ -248,9 +248,13 @@ def cylinder_conflict(rx, ry, rz, wx, wy, wz, R, H):
     else:
         tv_in = -math.inf if inside else math.inf
         tv_out = math.inf if inside else -math.inf
-    start = max(max(t_in, tv_in), 0.0)
-    end = min(t_out, tv_out)
-    return start < end
+    return max(max(t_in, tv_in), 0.0) < min(min(t_out, tv_out), look_ahead)
+
+
+@njit(cache=True, error_model="numpy")
+def cylinder_conflict(rx, ry, rz, wx, wy, wz, R, H):
+    """:func:`pncag.core.guidance3d.cylinder_conflict` with no look-ahead bound."""
+    return cylinder_conflict_within(rx, ry, rz, wx, wy, wz, R, H, math.inf)
 
 
 @njit(cache=True, error_model="numpy")

@@ -19,7 +19,8 @@ import numpy as np
 from numba import njit, prange
 
 from .kernels import TIE_TOLERANCE
-from .kernels3d import _norm, cylinder_conflict, gate, navigation3, next_mode, pncag2, segment_min
+from .kernels3d import (_norm, cylinder_conflict, cylinder_conflict_within, gate, navigation3, next_mode, pncag2,
+                        segment_min)
 
 METHOD_OFF, METHOD_PNCAG, METHOD_MVP = 0, 1, 2
 #: Neighbours kept per aircraft (the nearest, within the sensor range)
@@ -305,30 +306,6 @@ def decide_pncag(i, px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side,
 
 
 # --- MVP: pncag.policies.mvp ------------------------------------------------------------------------------
-
-@njit(cache=True, inline="always")
-def cylinder_conflict_within(rx, ry, rz, wx, wy, wz, R, H, look_ahead):
-    """:func:`pncag.core.guidance3d.cylinder_conflict` with its look-ahead bound."""
-    a = wx * wx + wy * wy
-    b = rx * wx + ry * wy
-    c = rx * rx + ry * ry - R * R
-    disc = b * b - a * c
-    root = math.sqrt(max(disc, 0.0))
-    if a > 0.0:
-        t_in = (b - root) / a if disc > 0.0 else math.inf
-        t_out = (b + root) / a if disc > 0.0 else -math.inf
-    else:
-        t_in = -math.inf if c < 0.0 else math.inf
-        t_out = math.inf if c < 0.0 else -math.inf
-    inside = abs(rz) < H
-    if wz != 0.0:
-        t1, t2 = (rz - H) / wz, (rz + H) / wz
-        tv_in, tv_out = min(t1, t2), max(t1, t2)
-    else:
-        tv_in = -math.inf if inside else math.inf
-        tv_out = math.inf if inside else -math.inf
-    return max(max(t_in, tv_in), 0.0) < min(min(t_out, tv_out), look_ahead)
-
 
 @njit(cache=True)
 def mvp_change(dx, dy, dz, ux, uy, uz, R, H, look_ahead):
