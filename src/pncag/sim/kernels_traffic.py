@@ -234,10 +234,10 @@ def choose2(i, px, py, vx, vy, nb, nb_n, known, R, nearer_rule):
 
 @njit(cache=True)
 def decide_pncag(i, px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side, fallbacks, R, H,
-                 detection_range, look_ahead, nearer_rule, known):
+                 detection_range, look_ahead, nearer_rule, known, enter):
     """One aircraft's decision: :meth:`pncag.policies.pncag_law.PNCAGPolicy.decide` with several intruders,
     ``plane="horizontal"`` (its ``_decide_multi``). Updates ``mode``, ``target``, ``side`` and ``fallbacks``
-    of aircraft ``i``; ``known`` is scratch space of the neighbour count."""
+    of aircraft ``i``; ``known`` and ``enter`` are scratch space of the neighbour count."""
     K = nb_n[i]
     any_enter = False
     for k in range(K):
@@ -247,8 +247,8 @@ def decide_pncag(i, px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side,
         g = gate(rx, ry, 0.0, wx, wy, 0.0, rx, ry, 0.0, detection_range, look_ahead)
         may = cylinder_conflict(rx, ry, rz, wx, wy, wz, R, H)
         known[k] = g and may
-        if next_mode(0, rx, ry, 0.0, wx, wy, 0.0, R, g and may) == 1:
-            any_enter = True
+        enter[k] = next_mode(0, rx, ry, 0.0, wx, wy, 0.0, R, g and may) == 1
+        any_enter = any_enter or enter[k]
     avoiding = mode[i] == 1
     resolved = False
     blocked = False
@@ -270,15 +270,8 @@ def decide_pncag(i, px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side,
             qx, qy = vx[t] + speed * ux, vy[t] + speed * uy
             for k in range(K):
                 m = nb[i, k]
-                if m == t:
-                    continue
-                ex, ey, ez = px[m] - px[i], py[m] - py[i], pz[m] - pz[i]
-                fx, fy, fz = vx[i] - vx[m], vy[i] - vy[m], vz[i] - vz[m]
-                g = gate(ex, ey, 0.0, fx, fy, 0.0, ex, ey, 0.0, detection_range, look_ahead)
-                may = cylinder_conflict(ex, ey, ez, fx, fy, fz, R, H)
-                if next_mode(0, ex, ey, 0.0, fx, fy, 0.0, R, g and may) == 1:
-                    if penetration2(ex, ey, qx - vx[m], qy - vy[m], R) > 0.0:
-                        blocked = True
+                if m != t and enter[k] and penetration2(px[m] - px[i], py[m] - py[i], qx - vx[m], qy - vy[m], R) > 0.0:
+                    blocked = True
     lost = avoiding and (resolved or blocked)
     leave = avoiding and resolved and not any_enter
     choose = any_enter and ((not avoiding) or (lost and not leave))
@@ -488,8 +481,9 @@ def decide_all(method, px, py, pz, vx, vy, vz, alive, equipped, nb, nb_n, mode, 
             continue
         if method == METHOD_PNCAG:
             known = np.zeros(kmax, dtype=np.bool_)
+            enter = np.zeros(kmax, dtype=np.bool_)
             decide_pncag(i, px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side, fallbacks, R, H,
-                         detection_range, look_ahead, nearer_rule, known)
+                         detection_range, look_ahead, nearer_rule, known, enter)
             resolving[i] = mode[i] == 1
         elif method == METHOD_MVP:
             resolving[i] = decide_mvp(i, px, py, pz, vx, vy, vz, alive, nb, nb_n, partners, vcmd, R, H,
