@@ -97,19 +97,10 @@ def write_animation(result: TrafficResult, path: Path, fps: int = 12, max_frames
     tmp = path.with_name(path.name + ".part" + suffix)
     if suffix == ".gif":
         iio.imwrite(tmp, np.stack(frames), duration=1000.0 / fps, loop=0)
-    else:
-        iio.imwrite(tmp, np.stack(frames), fps=fps, codec="libx264", plugin="pyav") if _has_pyav() else \
-            iio.imwrite(tmp, np.stack(frames), fps=fps, extension=".mp4")
+    else:  # imageio-ffmpeg
+        iio.imwrite(tmp, np.stack(frames), fps=fps, extension=".mp4")
     tmp.replace(path)
     return path
-
-
-def _has_pyav() -> bool:
-    try:
-        import av  # noqa: F401
-    except ImportError:
-        return False
-    return True
 
 
 def _summary_markdown(result: TrafficResult, source: str, command: str | None) -> str:
