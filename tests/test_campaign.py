@@ -79,7 +79,7 @@ def test_the_report_says_where_another_method_does_better():
 def test_the_command_writes_the_table_the_report_and_the_json(tmp_path, capsys):
     out = tmp_path / "camp"
     code = main(["campaign", "--n", "60", "--seed", "2", "--methods", "pncag,vo", "--surveillance", "adsb",
-                 "--out", str(out), "--json"])
+                 "--out", str(out), "--json", "--in-process"])
     assert code == 0
     rows = json.loads(capsys.readouterr().out)
     assert [r["method"] for r in rows] == ["pncag", "vo"]
@@ -124,7 +124,7 @@ def test_weights_in_the_table_weight_the_ratios(campaign):
 
 def test_an_interrupted_campaign_leaves_the_earlier_results_whole(tmp_path, monkeypatch, capsys):
     out = tmp_path / "camp"
-    assert main(["campaign", "--n", "20", "--seed", "1", "--methods", "pncag", "--out", str(out)]) == 0
+    assert main(["campaign", "--n", "20", "--seed", "1", "--methods", "pncag", "--out", str(out), "--in-process"]) == 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     import pncag.campaign as C
 
@@ -138,7 +138,8 @@ def test_an_interrupted_campaign_leaves_the_earlier_results_whole(tmp_path, monk
         return real(*args, **kwargs)
 
     monkeypatch.setattr(C, "_fly", interrupt_in_the_second_chunk)
-    assert main(["campaign", "--n", "40", "--seed", "2", "--chunk", "20", "--methods", "pncag", "--out", str(out)]) == 2
+    assert main(["campaign", "--n", "40", "--seed", "2", "--chunk", "20", "--methods", "pncag", "--out", str(out),
+                 "--in-process"]) == 2
     err = capsys.readouterr().err
     assert "interrupted" in err and "Traceback" not in err
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before

@@ -23,17 +23,21 @@ from pncag.scenarios.encounter_model import bundled_model
 pytestmark = pytest.mark.engine
 
 N = 2400
+N_LONG = 7500  # chunks of 1,000 and of 7,000
 
 
 def _cfg(chunk, n=N, seed=4):
     return CampaignConfig(model=str(bundled_model()), n=n, seed=seed, methods=("pncag",), chunk=chunk)
 
 
+def _sorted(table):
+    return table.sort_values(["surveillance", "method", "encounter"], kind="stable").reset_index(drop=True)
+
+
 @pytest.fixture(scope="module")
 def reference():
     """The campaign flown in this process, without Dask, in one chunk."""
-    c = run_campaign(_cfg(N))
-    return c.table.sort_values(["surveillance", "method", "encounter"], kind="stable").reset_index(drop=True)
+    return _sorted(run_campaign(_cfg(N)).table)
 
 
 def _equal(out, reference):
@@ -42,14 +46,86 @@ def _equal(out, reference):
     pd.testing.assert_frame_equal(got[reference.columns], reference, check_exact=True)
 
 
-def test_one_worker_or_two_and_any_chunk_size_give_the_same_table(tmp_path, reference):
-    for workers, chunk in ((1, 1000), (2, 1000), (2, 1700)):
+def test_one_worker_or_two_and_chunks_of_1000_or_7000_give_the_same_table(tmp_path):
+    reference = _sorted(run_campaign(_cfg(N_LONG, n=N_LONG)).table)
+    for workers, chunk in ((1, 1000), (2, 1000), (2, 7000)):
         out = tmp_path / f"w{workers}-c{chunk}"
-        res = run_distributed(_cfg(chunk), out, workers=workers)
+        res = run_distributed(_cfg(chunk, n=N_LONG), out, workers=workers)
         _equal(out, reference)
         m = read_manifest(out)
-        assert len(m["chunks"]) == -(-N // chunk) and "default_rng([seed, i])" in m["seed_scheme"]
-        assert res["dashboard"].startswith("http") and res["running"].history
+        assert len(m["chunks"]) == -(-N_LONG // chunk) and "default_rng([seed, i])" in m["seed_scheme"]
+        assert res["dashboard"].startswith("http") and len(res["running"].history) == len(m["chunks"])
+        assert m["runs"][0]["encounters"] == N_LONG and len(m["runs"][0]["worker_peak_rss_mb"]) == workers
+        # a plain read of the chunk folder (pyarrow's dataset) is the same table
+        pd.testing.assert_frame_equal(_sorted(pd.read_parquet(out / "chunks")), reference, check_exact=True)
+
+
+def test_the_default_command_runs_on_dask_and_reports_what_the_in_process_run_reports(tmp_path, capsys):
+    args = ["campaign", "--n", "900", "--seed", "5", "--methods", "pncag,vo", "--surveillance", "perfect,adsb",
+            "--json", "--chunk", "300"]
+    assert main([*args, "--out", str(tmp_path / "dask")]) == 0
+    out, err = capsys.readouterr()
+    on_dask = json.loads(out)
+    assert "Dask dashboard at http" in err and "campaign on Dask (" in err
+    assert "900 of 900 encounters" in err and "pncag (perfect) RR" in err  # the running estimate, as it goes
+    assert main([*args, "--out", str(tmp_path / "here"), "--in-process"]) == 0
+    here = json.loads(capsys.readouterr().out)
+    assert on_dask == here  # the same records, from the chunk files one group at a time
+    d = tmp_path / "dask"
+    full_dask = json.loads((d / "summary.json").read_text())
+    full_here = json.loads((tmp_path / "here" / "summary.json").read_text())
+    assert full_dask["methods"] == full_here["methods"] and full_dask["margins"] == full_here["margins"]
+    report = (d / "report.md").read_text()
+    assert "| pncag | adsb |" in report and "## How it ran" in report and "3 chunks of 300" in report
+    assert "![The running estimate of the risk ratio" in report and "Peak resident memory: the client" in report
+    for name in ("ratios.png", "effort.png", "separation_nmac.png", "running_risk.png"):
+        assert (d / name).stat().st_size > 10_000
+    running = full_dask["running"]  # chunk after chunk in the encounters' order
+    assert [r["encounters"] for r in running if r["method"] == "pncag" and r["surveillance"] == "adsb"] == [
+        300, 600, 900]
+    pd.testing.assert_frame_equal(read_table(d), _sorted(pd.read_parquet(tmp_path / "here" / "results.parquet")),
+                                  check_exact=True)
+    # the report again from a finished campaign, nothing flown; and a folder holding one is not overwritten
+    before = (d / "manifest.json").read_text()
+    assert main(["campaign", "--resume", str(d), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == on_dask and (d / "manifest.json").read_text() == before
+    assert main([*args, "--out", str(tmp_path / "here")]) == 2
+    assert "found " + str(tmp_path / "here" / "results.parquet") + " (an in-process campaign's)" in (
+        capsys.readouterr().err)
+    assert main([*args, "--out", str(d), "--in-process"]) == 2
+    assert f"expected a folder without a Dask campaign in it, found {d / 'manifest.json'}" in capsys.readouterr().err
+
+
+def test_without_the_dask_extra_the_campaign_flies_in_process_and_says_so(tmp_path, capsys, monkeypatch):
+    import pncag.cli.campaign as C
+
+    monkeypatch.setattr(C, "_dask_available", lambda: False)
+    assert main(["campaign", "--n", "30", "--seed", "1", "--methods", "pncag", "--out", str(tmp_path / "a")]) == 0
+    err = capsys.readouterr().err
+    assert "the dask extra is not installed (pip install 'pncag[dask]'): flying in this process" in err
+    assert (tmp_path / "a" / "results.parquet").is_file() and not (tmp_path / "a" / MANIFEST).exists()
+    assert main(["campaign", "--n", "30", "--methods", "pncag", "--workers", "2", "--out", str(tmp_path / "b")]) == 2
+    assert "expected the optional dask extra (pip install 'pncag[dask]')" in capsys.readouterr().err
+    assert not (tmp_path / "b").exists()
+
+
+def test_a_campaign_folder_moved_elsewhere_resumes_with_its_model_given_again(tmp_path, capsys):
+    import shutil
+
+    model = tmp_path / "cor.txt"
+    shutil.copy(bundled_model(), model)
+    out = tmp_path / "m"
+    cfg = CampaignConfig(model=str(model), n=1200, seed=4, methods=("pncag",), chunk=600)
+    assert run_distributed(cfg, out, workers=1)["encounters_flown"] == 1200
+    moved = tmp_path / "elsewhere.txt"
+    model.rename(moved)
+    assert main(["campaign", "--resume", str(out)]) == 2
+    assert f"expected the campaign's model file {model}, found no such file (give --model" in capsys.readouterr().err
+    assert main(["campaign", "--resume", str(out), "--model", str(moved)]) == 0
+    other = tmp_path / "other.txt"
+    other.write_text(bundled_model().read_text() + "\n")
+    assert main(["campaign", "--resume", str(out), "--model", str(other)]) == 2
+    assert "expected the model file the campaign started with (SHA-256" in capsys.readouterr().err
 
 
 def test_a_chunk_that_raises_is_said_the_rest_kept_and_resume_redoes_it(tmp_path, capsys, monkeypatch, reference):

@@ -46,9 +46,9 @@ from .model.intruders import SampledTrajectories
 from .model.surveillance import SURVEILLANCE, Surveillance, track, track_uncertainty
 from .risk import event_ratio
 
-__all__ = ["CAMPAIGN_METHODS", "DEFAULT_METHODS", "JSON_KEYS", "Campaign", "CampaignConfig", "fly_chunk",
-           "robust_margin", "run_campaign", "shortfalls", "summarize_campaign", "summary_table", "throughput",
-           "write_campaign"]
+__all__ = ["CAMPAIGN_METHODS", "DEFAULT_METHODS", "JSON_KEYS", "Campaign", "CampaignConfig", "campaign_margins",
+           "fly_chunk", "robust_margin", "run_campaign", "shortfalls", "summarize_campaign", "summary_table", "throughput",
+           "write_campaign", "write_report"]
 
 G0 = 9.80665
 CAMPAIGN_METHODS = ("pncag", "pncag-optimal", "pncag-margin", "pncag-horizontal", "mvp", "vo", "orca", "apf")
@@ -278,7 +278,7 @@ def run_campaign(cfg: CampaignConfig, progress=None, model=None) -> Campaign:
                       "give a smaller --chunk, or fewer encounters, methods or surveillance kinds")
     model = read_model(cfg.model) if model is None else model
     survs = {kind: Surveillance.named(kind) for kind in cfg.surveillance}
-    margins = {kind: robust_margin(s, cfg.safety_radius, cfg.half_height) for kind, s in survs.items()}
+    margins = campaign_margins(cfg)
     timing = {"build": 0.0, "track": 0.0, "unequipped": 0.0, **{m: 0.0 for m in cfg.methods}}
     total = cfg.n * (len(cfg.methods) * len(survs) + 1)
     done = [0]
@@ -387,19 +387,27 @@ def shortfalls(summary: list[dict]) -> list[str]:
     return out
 
 
-def report_markdown(campaign: Campaign, summary: list[dict], figures: dict[str, str], command: str | None) -> str:
+def campaign_margins(cfg: CampaignConfig) -> dict:
+    """The robust margin of ``pncag-margin`` for each surveillance kind of ``cfg`` (:func:`robust_margin`)."""
+    return {kind: robust_margin(Surveillance.named(kind), cfg.safety_radius, cfg.half_height)
+            for kind in cfg.surveillance}
+
+
+def report_markdown(cfg: CampaignConfig, summary: list[dict], figures: dict[str, str], command: str | None, *,
+                    margins: dict, throughput: dict, elapsed_s: float, run_lines=()) -> str:
+    """The campaign's ``report.md``: the set-up, the table, where PNCAG falls short, the throughput, the
+    figures; ``run_lines`` (Markdown lines) describe how it was run, after the throughput."""
     from .report import machine_description
 
-    cfg = campaign.config
     margin_lines = [f"- {kind}: k = {k:.4f} (the cylinder inflated by {dh:.1f} m horizontally and {dv:.1f} m "
-                    f"vertically)" for kind, (k, dh, dv) in campaign.margins.items()]
-    tp = campaign.throughput
+                    f"vertically)" for kind, (k, dh, dv) in margins.items()]
+    tp = throughput
     lines = [
         "# Safety campaign on an encounter model",
         "",
         f"Command: `{command}`" if command else "",
         "",
-        f"Machine: {machine_description()}. Wall time: {campaign.elapsed_s:.1f} s.",
+        f"Machine: {machine_description()}. Wall time: {elapsed_s:.1f} s.",
         "",
         f"Model: `{cfg.model}` (prior `{cfg.prior}`). {cfg.n} encounters, seed {cfg.seed}, each "
         f"{cfg.duration:g} s with the closest approach at {cfg.t_ca:g} s, flown unequipped and equipped with "
@@ -425,10 +433,13 @@ def report_markdown(campaign: Campaign, summary: list[dict], figures: dict[str, 
         "",
         "## Throughput",
         "",
+        "Seconds of each stage summed over the chunks (over the workers, on Dask).",
+        "",
         "| stage | seconds | encounters per second |",
         "|---|---|---|",
-        *[f"| {k} | {tp['seconds'][k]:.1f} | {tp['encounters_per_s'][k]} |" for k in tp["seconds"]],
+        *[f"| {k} | {tp['seconds'][k]:.1f} | {tp['encounters_per_s'][k]} |" for k in tp.get("seconds", {})],
         "",
+        *run_lines,
         "## Figures",
         "",
     ]
@@ -437,39 +448,79 @@ def report_markdown(campaign: Campaign, summary: list[dict], figures: dict[str, 
     return "\n".join(lines)
 
 
-def write_campaign(campaign: Campaign, out_dir, command: str | None = None) -> list:
-    """Write ``results.parquet`` (per encounter, method and surveillance), ``summary.json``, ``report.md``
-    and its figures into ``out_dir``, swapped in whole (:func:`pncag.report.write_folder_atomic`)."""
+def write_report(folder, cfg: CampaignConfig, summary: list[dict], separation: pd.DataFrame, *, margins: dict,
+                 throughput: dict, elapsed_s: float, command: str | None, running: list[dict] | None = None,
+                 run_lines=(), extra: dict | None = None) -> list[str]:
+    """Write the figures, ``summary.json`` and ``report.md`` of a campaign into ``folder``, each file
+    atomically; returns their names. ``separation``: the rows of the encounters that were NMACs unequipped
+    (for the separation figure); ``running``: the running estimate of the risk ratio
+    (:class:`pncag.distributed.RunningSummary`'s history), drawn against the encounters flown; ``extra``
+    is added to ``summary.json``."""
     import json
     from pathlib import Path
 
     import matplotlib.pyplot as plt
 
-    from .plots import plot_campaign_effort, plot_campaign_ratios, plot_campaign_separation
-    from .report import write_figure_atomic, write_folder_atomic, write_text_atomic
+    from .plots import plot_campaign_effort, plot_campaign_ratios, plot_campaign_separation, plot_running_risk
+    from .report import write_figure_atomic, write_text_atomic
+
+    folder = Path(folder)
+    names, figures = [], {}
+    plots = [(lambda: plot_campaign_ratios(summary)[0], "ratios.png", "Risk and LoWC ratios"),
+             (lambda: plot_campaign_effort(summary)[0], "effort.png", "Effort against LoWC ratio"),
+             (lambda: plot_campaign_separation(separation)[0], "separation_nmac.png",
+              "Least horizontal separation in the unequipped NMACs")]
+    if running:
+        plots.append((lambda: plot_running_risk(running), "running_risk.png",
+                      "The running estimate of the risk ratio against the encounters flown"))
+    for fn, name, title in plots:
+        fig = fn()
+        write_figure_atomic(fig, folder / name)
+        plt.close(fig)
+        figures[title] = name
+        names.append(name)
+    payload = {"config": asdict(cfg), "margins": margins, "throughput": throughput, "elapsed_s": elapsed_s,
+               "methods": summary, **(extra or {})}
+    if running:
+        payload["running"] = running
+    write_text_atomic(folder / "summary.json", json.dumps(_finite_or_none(payload), indent=2, allow_nan=False,
+                                                          default=str))
+    names.append("summary.json")
+    write_text_atomic(folder / "report.md", report_markdown(cfg, summary, figures, command, margins=margins,
+                                                            throughput=throughput, elapsed_s=elapsed_s,
+                                                            run_lines=run_lines))
+    names.append("report.md")
+    return names
+
+
+def _finite_or_none(obj):
+    """``obj`` with every NaN or infinite float replaced by ``None`` (JSON has neither)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite_or_none(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite_or_none(v) for v in obj]
+    return obj
+
+
+def write_campaign(campaign: Campaign, out_dir, command: str | None = None) -> list:
+    """Write ``results.parquet`` (per encounter, method and surveillance), ``summary.json``, ``report.md``
+    and its figures into ``out_dir``, swapped in whole (:func:`pncag.report.write_folder_atomic`)."""
+    from pathlib import Path
+
+    from .report import write_folder_atomic
 
     out_dir = Path(out_dir)
     summary = summarize_campaign(campaign.table, seed=campaign.config.seed)
-    names, figures = [], {}
+    names = []
 
     def fill(folder):
-        for fn, name, title in ((lambda: plot_campaign_ratios(summary), "ratios.png", "Risk and LoWC ratios"),
-                                (lambda: plot_campaign_effort(summary), "effort.png", "Effort against LoWC ratio"),
-                                (lambda: plot_campaign_separation(campaign.table), "separation_nmac.png",
-                                 "Least horizontal separation in the unequipped NMACs")):
-            fig, _ = fn()
-            write_figure_atomic(fig, folder / name)
-            plt.close(fig)
-            figures[title] = name
-            names.append(name)
         campaign.table.to_parquet(folder / "results.parquet", index=False)
         names.append("results.parquet")
-        payload = {"config": asdict(campaign.config), "margins": campaign.margins,
-                   "throughput": campaign.throughput, "elapsed_s": campaign.elapsed_s, "methods": summary}
-        write_text_atomic(folder / "summary.json", json.dumps(payload, indent=2, allow_nan=False, default=str))
-        names.append("summary.json")
-        write_text_atomic(folder / "report.md", report_markdown(campaign, summary, figures, command))
-        names.append("report.md")
+        separation = campaign.table[campaign.table["nmac_unequipped"]]
+        names.extend(write_report(folder, campaign.config, summary, separation, margins=campaign.margins,
+                                  throughput=campaign.throughput, elapsed_s=campaign.elapsed_s, command=command))
 
     write_folder_atomic(out_dir, fill)
     return [out_dir / n for n in names]

@@ -41,7 +41,8 @@ from .core.errors import InputError
 from .risk import count_interval
 
 __all__ = ["MANIFEST", "SEED_SCHEME", "CampaignInterrupted", "ChunkFailed", "RunningSummary", "chunk_size",
-           "read_manifest", "read_table", "run_distributed"]
+           "config_from_manifest", "format_estimate", "nmac_rows", "read_manifest", "read_table", "run_distributed",
+           "running_from_folder", "summarize_folder", "write_folder_report"]
 
 MANIFEST = "manifest.json"
 SEED_SCHEME = ("encounter i: numpy.random.default_rng([seed, i]); its surveillance noise: "
@@ -110,7 +111,8 @@ def check_resume(manifest: dict, cfg: CampaignConfig, out_dir: Path) -> None:
     """Refuse to resume with other parameters than the manifest's (or another model file)."""
     want = _parameters(cfg)
     have = manifest["parameters"]
-    diff = [k for k in sorted(set(want) | set(have)) if want.get(k) != have.get(k)]
+    # the model is compared by its SHA-256, not its path: a campaign folder may move to another machine
+    diff = [k for k in sorted(set(want) | set(have)) if k != "model" and want.get(k) != have.get(k)]
     if diff:
         k = diff[0]
         raise InputError(f"{Path(out_dir) / MANIFEST}: expected the campaign's parameters to resume it, found "
@@ -122,12 +124,26 @@ def check_resume(manifest: dict, cfg: CampaignConfig, out_dir: Path) -> None:
                          f"{manifest['model_sha256'][:12]}...), found another ({sha[:12]}...)")
 
 
-def config_from_manifest(out_dir: Path) -> CampaignConfig:
-    """The configuration a campaign folder was started with."""
-    p = dict(read_manifest(out_dir)["parameters"])
-    p["methods"] = tuple(p["methods"])
-    p["surveillance"] = tuple(p["surveillance"])
-    return CampaignConfig(**p)
+def config_from_manifest(out_dir: Path, model: str | None = None) -> CampaignConfig:
+    """The configuration a campaign folder was started with; ``model`` replaces the model file's path (the
+    same file elsewhere: :func:`check_resume` compares its SHA-256)."""
+    path = Path(out_dir) / MANIFEST
+    p = read_manifest(out_dir)["parameters"]
+    if not isinstance(p, dict):
+        raise InputError(f"{path}: expected the campaign's parameters as an object, found {type(p).__name__}")
+    p = dict(p)
+    if model is not None:
+        p["model"] = str(model)
+    elif not isinstance(p.get("model"), str) or not Path(p["model"]).is_file():
+        raise InputError(f"{path}: expected the campaign's model file {p.get('model')}, found no such file "
+                         f"(give --model with the same file)")
+    try:
+        for key in ("methods", "surveillance"):
+            if key in p:
+                p[key] = tuple(p[key])
+        return CampaignConfig(**p)
+    except (TypeError, ValueError, InputError) as exc:
+        raise InputError(f"{path}: expected a campaign's parameters, found: {exc}") from None
 
 
 def _chunk_task(cfg: CampaignConfig, start: int, n: int):
@@ -181,23 +197,21 @@ class RunningSummary:
 def read_table(out_dir: Path, columns=None) -> pd.DataFrame:
     """The per-encounter table of a campaign folder (every chunk file the manifest names), sorted by
     surveillance, method and encounter; ``columns`` reads only those."""
-    manifest = read_manifest(out_dir)
-    files = [Path(out_dir) / c["file"] for c in sorted(manifest["chunks"].values(), key=lambda c: c["start"])]
-    if not files:
-        raise InputError(f"{out_dir}: expected at least one finished chunk, found none")
+    files = _chunk_files(out_dir)
     table = pd.concat([pd.read_parquet(f, columns=columns) for f in files], ignore_index=True)
     keys = [k for k in ("surveillance", "method", "encounter") if k in table.columns]
     return table.sort_values(keys, kind="stable").reset_index(drop=True)
 
 
 def run_distributed(cfg: CampaignConfig, out_dir: Path, *, workers: int = 2, scheduler: str | None = None,
-                    resume: bool = False, progress: Callable[[int, int, float], None] | None = None,
+                    resume: bool = False, progress: Callable[[int, int, float, list], None] | None = None,
                     say: Callable[[str], None] | None = None) -> dict:
     """Fly ``cfg`` on Dask into ``out_dir`` (see the module docs); returns ``{"manifest", "running",
     "timing", "wall_s", "encounters_per_s", "dashboard"}``.
 
-    ``progress(encounters_done, encounters_total, rate)`` after every chunk; ``say`` gets the dashboard's
-    address and the failures.
+    ``progress(encounters_done, encounters_total, rate, estimate)`` after every chunk, ``estimate`` the running
+    risk ratios with their intervals (:meth:`RunningSummary.snapshot`); ``say`` gets the dashboard's address
+    and the failures.
     """
     try:
         from dask.distributed import Client, LocalCluster, as_completed
@@ -229,61 +243,194 @@ def run_distributed(cfg: CampaignConfig, out_dir: Path, *, workers: int = 2, sch
         running.snapshot()
     timing: dict = {}
     failed: list[str] = []
+    worker_peak_mb: list[float] = []
     t0 = time.perf_counter()
     flown = 0
-    cluster = None
-    if scheduler is None:
-        cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
-                               dashboard_address=":0", silence_logs=40)
-        client = Client(cluster)
-    else:
-        client = Client(scheduler)
-    dashboard = client.dashboard_link
-    if say is not None:
-        say(f"campaign: Dask dashboard at {dashboard}")
-    try:
-        futures = {client.submit(_chunk_task, cfg, s, min(cfg.chunk, cfg.n - s), key=f"pncag-chunk-{s}-{cfg.seed}",
-                                 retries=0, pure=False): s for s in todo}
-        for fut in as_completed(futures):
-            s = futures[fut]
-            n = min(cfg.chunk, cfg.n - s)
+    dashboard = None
+    if todo:
+        cluster = None
+        if scheduler is None:
+            cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
+                                   dashboard_address=":0", silence_logs=40)
+            client = Client(cluster)
+        else:
+            client = Client(scheduler)
+        dashboard = client.dashboard_link
+        if say is not None:
+            say(f"campaign: Dask dashboard at {dashboard}")
+        try:
+            futures = {client.submit(_chunk_task, cfg, s, min(cfg.chunk, cfg.n - s),
+                                     key=f"pncag-chunk-{s}-{cfg.seed}", retries=0, pure=False): s for s in todo}
+            for fut in as_completed(futures):
+                s = futures[fut]
+                n = min(cfg.chunk, cfg.n - s)
+                try:
+                    table, chunk_timing = fut.result()
+                except Exception as exc:  # noqa: BLE001 - a chunk's task raised: said, the others go on
+                    failed.append(f"encounters {s}-{s + n - 1}: {type(exc).__name__}: {exc}")
+                    if say is not None:
+                        say(f"campaign: the chunk of encounters {s}-{s + n - 1} failed: {type(exc).__name__}: "
+                            f"{exc}")
+                    continue
+                name = f"chunks/chunk-{s:010d}.parquet"
+                # a hidden name until complete: pyarrow's dataset reader skips it in DIR/chunks
+                tmp = out_dir / "chunks" / f".chunk-{s:010d}.parquet.part-{os.getpid()}"
+                table.to_parquet(tmp, index=False)
+                tmp.replace(out_dir / name)
+                manifest["chunks"][str(s)] = {"start": s, "n": n, "file": name, "rows": int(len(table))}
+                total_timing = manifest.setdefault("timing", {})  # seconds per stage over every run's chunks
+                for k, v in chunk_timing.items():
+                    timing[k] = timing.get(k, 0.0) + v
+                    total_timing[k] = total_timing.get(k, 0.0) + v
+                _write_json_atomic(manifest_path, manifest)
+                running.add(table[["method", "surveillance", "nmac", "nmac_unequipped"]])
+                estimate = running.snapshot()
+                del table
+                done += n
+                flown += n
+                if progress is not None:
+                    progress(done, cfg.n, flown / max(time.perf_counter() - t0, 1e-9), estimate)
             try:
-                table, chunk_timing = fut.result()
-            except Exception as exc:  # noqa: BLE001 - a chunk's task raised: said, the others go on
-                failed.append(f"encounters {s}-{s + n - 1}: {type(exc).__name__}: {exc}")
-                if say is not None:
-                    say(f"campaign: the chunk of encounters {s}-{s + n - 1} failed: {type(exc).__name__}: {exc}")
-                continue
-            name = f"chunks/chunk-{s:010d}.parquet"
-            tmp = out_dir / (name + f".part-{os.getpid()}")
-            table.to_parquet(tmp, index=False)
-            tmp.replace(out_dir / name)
-            manifest["chunks"][str(s)] = {"start": s, "n": n, "file": name, "rows": int(len(table))}
-            _write_json_atomic(manifest_path, manifest)
-            running.add(table[["method", "surveillance", "nmac", "nmac_unequipped"]])
-            running.snapshot()
-            for k, v in chunk_timing.items():
-                timing[k] = timing.get(k, 0.0) + v
-            del table
-            done += n
-            flown += n
-            if progress is not None:
-                progress(done, cfg.n, flown / max(time.perf_counter() - t0, 1e-9))
-    except KeyboardInterrupt:
-        raise CampaignInterrupted(f"{out_dir}: interrupted with {len(manifest['chunks'])} of {len(starts)} chunks "
-                                  f"done ({done:,} of {cfg.n:,} encounters), each kept whole; "
-                                  f"pncag campaign --resume {out_dir} carries on") from None
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+                worker_peak_mb = sorted(client.run(_peak_rss_mb).values())
+            except Exception:  # noqa: BLE001 - a measurement only; a worker may have left
+                worker_peak_mb = []
+        except KeyboardInterrupt:
+            raise CampaignInterrupted(f"{out_dir}: interrupted with {len(manifest['chunks'])} of {len(starts)} "
+                                      f"chunks done ({done:,} of {cfg.n:,} encounters), each kept whole; "
+                                      f"pncag campaign --resume {out_dir} carries on") from None
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
     wall = time.perf_counter() - t0
     if failed:
         raise ChunkFailed(f"{out_dir}: {len(failed)} of {len(starts)} chunks failed ({'; '.join(failed[:3])}"
                           + ("; ..." if len(failed) > 3 else "") + f"); the other chunks are kept: "
                           f"pncag campaign --resume {out_dir} redoes these")
-    manifest["finished"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+    manifest.setdefault("finished", time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()))
+    if flown:
+        manifest["finished"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+        manifest.setdefault("runs", []).append({
+            "encounters": flown, "wall_s": round(wall, 3), "workers": None if scheduler else int(workers),
+            "scheduler": scheduler, "worker_peak_rss_mb": worker_peak_mb})
     _write_json_atomic(manifest_path, manifest)
     return {"manifest": manifest, "running": running, "timing": timing, "wall_s": wall,
-            "encounters_per_s": flown / wall if wall > 0 else None, "dashboard": dashboard,
-            "throughput": throughput(cfg, timing) if timing else None}
+            "encounters_per_s": flown / wall if flown and wall > 0 else None, "dashboard": dashboard,
+            "throughput": throughput(cfg, timing) if timing else None, "worker_peak_rss_mb": worker_peak_mb,
+            "encounters_flown": flown}
+
+
+def _peak_rss_mb() -> float:
+    """This process's peak resident memory [MB] (on a worker, through ``Client.run``)."""
+    import resource
+    import sys
+
+    kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return round(kb / (1024 * 1024 if sys.platform == "darwin" else 1024), 1)
+
+
+#: the columns the summary reads, one (method, surveillance) group at a time
+SUMMARY_COLUMNS = ["method", "surveillance", "encounter", "weight", "nmac", "nmac_unequipped", "lowc",
+                   "lowc_unequipped", "los", "los_unequipped", "effort_mps", "delay_s", "avoidance_entries"]
+#: the columns of the separation figure, read for the encounters that were NMACs unequipped
+SEPARATION_COLUMNS = ["method", "surveillance", "encounter", "nmac_unequipped", "min_horizontal_separation_m",
+                      "min_h_unequipped_m"]
+
+
+def _chunk_files(out_dir: Path) -> list[Path]:
+    manifest = read_manifest(out_dir)
+    files = [Path(out_dir) / c["file"] for c in sorted(manifest["chunks"].values(), key=lambda c: c["start"])]
+    if not files:
+        raise InputError(f"{out_dir}: expected at least one finished chunk, found none")
+    return files
+
+
+def summarize_folder(out_dir: Path, cfg: CampaignConfig) -> list[dict]:
+    """:func:`pncag.campaign.summarize_campaign` of a campaign folder, read one (method, surveillance)
+    group and :data:`SUMMARY_COLUMNS` at a time: the same records as the whole table's, in the same order,
+    while the client holds one group's columns, never the table."""
+    import pyarrow.dataset as ds
+
+    from .campaign import summarize_campaign
+
+    data = ds.dataset([str(f) for f in _chunk_files(out_dir)], format="parquet")
+    out = []
+    for surveillance in cfg.surveillance:
+        for method in cfg.methods:
+            flt = (ds.field("method") == method) & (ds.field("surveillance") == surveillance)
+            group = data.to_table(columns=SUMMARY_COLUMNS, filter=flt).to_pandas()
+            out.extend(summarize_campaign(group, seed=cfg.seed))
+            del group
+    return out
+
+
+def nmac_rows(out_dir: Path) -> pd.DataFrame:
+    """The rows of the encounters that were NMACs unequipped (:data:`SEPARATION_COLUMNS`), for the
+    separation figure."""
+    import pyarrow.dataset as ds
+
+    data = ds.dataset([str(f) for f in _chunk_files(out_dir)], format="parquet")
+    return data.to_table(columns=SEPARATION_COLUMNS, filter=ds.field("nmac_unequipped")).to_pandas()
+
+
+def running_from_folder(out_dir: Path) -> list[dict]:
+    """The running estimate of the risk ratio, chunk after chunk in the encounters' order (the figure of
+    the report): the same whatever the cluster, the order the chunks finished in and the resumes."""
+    running = RunningSummary()
+    for f in _chunk_files(out_dir):
+        running.add(pd.read_parquet(f, columns=["method", "surveillance", "nmac", "nmac_unequipped"]))
+        running.snapshot()
+    return running.history
+
+
+def format_estimate(rows: list[dict]) -> str:
+    """``method (surveillance) RR [lo, hi]`` for each running estimate, for the progress lines."""
+    def one(r):
+        if not math.isfinite(r["risk_ratio"]):
+            return f"{r['method']} ({r['surveillance']}) RR -"
+        hi = f"{r['hi']:.3f}" if math.isfinite(r["hi"]) else "inf"
+        return f"{r['method']} ({r['surveillance']}) RR {r['risk_ratio']:.3f} [{r['lo']:.3f}, {hi}]"
+    return "; ".join(one(r) for r in rows)
+
+
+def write_folder_report(out_dir: Path, cfg: CampaignConfig, res: dict,
+                        command: str | None = None) -> tuple[list[Path], list[dict]]:
+    """The report of a campaign folder after :func:`run_distributed`: the in-process campaign's figures,
+    ``summary.json`` and ``report.md`` (:func:`pncag.campaign.write_report`), with the running estimate of
+    the risk ratio against the encounters flown, and how it ran (workers, chunks, rate, memory). Returns the
+    files written and the summary (:func:`summarize_folder`)."""
+    from .campaign import campaign_margins, write_report
+
+    out_dir = Path(out_dir)
+    manifest = res["manifest"]
+    summary = summarize_folder(out_dir, cfg)
+    runs = manifest.get("runs", [])
+    wall = sum(r["wall_s"] for r in runs)
+    rate = sum(r["encounters"] for r in runs) / wall if wall > 0 else None
+    client_mb = _peak_rss_mb()
+    worker_mb = max((m for r in runs for m in r.get("worker_peak_rss_mb", [])), default=None)
+    where = "; ".join(f"{r['encounters']:,} encounters in {r['wall_s']:.1f} s on "
+                      + (f"{r['workers']} local workers" if r["workers"] else f"the scheduler {r['scheduler']}")
+                      for r in runs) or "no run recorded"
+    run_lines = [
+        "## How it ran",
+        "",
+        f"On Dask (`pncag.distributed`): {len(manifest['chunks'])} chunks of {cfg.chunk:,} encounters, one task "
+        f"and one Parquet file each (`chunks/`), listed in `manifest.json`. Runs: {where}"
+        + (f"; {rate:,.0f} encounters per second overall." if rate else "."),
+        "",
+        f"Peak resident memory: the client {client_mb:,.0f} MB"
+        + (f", the largest worker {worker_mb:,.0f} MB" if worker_mb else "")
+        + ". The client holds one chunk's rows at a time, then one (method, surveillance) group's "
+        f"{len(SUMMARY_COLUMNS)} summary columns, never the whole table.",
+        "",
+        f"Seed scheme: {manifest['seed_scheme']}.",
+        "",
+    ]
+    extra = {"dask": {"chunks": len(manifest["chunks"]), "chunk": cfg.chunk, "runs": runs,
+                      "encounters_per_s": rate, "client_peak_rss_mb": client_mb, "worker_peak_rss_mb": worker_mb}}
+    names = write_report(out_dir, cfg, summary, nmac_rows(out_dir), margins=campaign_margins(cfg),
+                         throughput=throughput(cfg, manifest["timing"]) if manifest.get("timing") else {},
+                         elapsed_s=wall,
+                         command=command, running=running_from_folder(out_dir), run_lines=run_lines, extra=extra)
+    return [out_dir / n for n in names], summary

@@ -7,6 +7,7 @@ that folder first), the expected exit code and a fragment of the expected messag
 from __future__ import annotations
 
 from typing import NamedTuple
+from pncag.scenarios.encounter_model import bundled_model
 
 from .inputs import AC1, AC2, DAA, QUIT, TRACK_HEADER, TRACK_ROWS, one_aircraft, scenario, scn, second_aircraft, \
     track_cell, tracks
@@ -556,6 +557,24 @@ CAMPAIGN = [
     R("campaign resume a manifest without its chunks", ["campaign", "--resume", "{d}"],
       "manifest.json: expected the key 'chunks' in the manifest, found none",
       {"manifest.json": '{"parameters": {}, "seed_scheme": "", "model_sha256": ""}'}),
+    R("campaign in process with workers", [*CAMP, "--in-process", "--workers", "2"],
+      "--in-process: expected no Dask option with it, found --workers"),
+    R("campaign resume in process", ["campaign", "--resume", "{d}", "--in-process"],
+      "--in-process: expected no Dask option with it, found --resume"),
+    R("campaign resume without its model file", ["campaign", "--resume", "{d}"],
+      "manifest.json: expected the campaign's model file /nonexistent/cor_v1.txt, found no such file (give --model",
+      {"manifest.json": '{"parameters": {"model": "/nonexistent/cor_v1.txt", "n": 5, "seed": 0}, "seed_scheme": "", '
+                        '"model_sha256": "", "chunks": {}}'}),
+    R("campaign resume a manifest with an unknown parameter", ["campaign", "--resume", "{d}"],
+      "manifest.json: expected a campaign's parameters, found",
+      {"manifest.json": '{"parameters": {"model": "' + str(bundled_model()) + '", "n": 5, "seed": 0, "speed": 3, '
+                        '"methods": ["pncag"], "surveillance": ["perfect"]}, "seed_scheme": "", "model_sha256": "", '
+                        '"chunks": {}}'}),
+    R("campaign resume a manifest with a wrong value", ["campaign", "--resume", "{d}"],
+      "manifest.json: expected a campaign's parameters, found: n: expected a whole number of encounters",
+      {"manifest.json": '{"parameters": {"model": "' + str(bundled_model()) + '", "n": -5, "seed": 0, '
+                        '"methods": ["pncag"], "surveillance": ["perfect"]}, "seed_scheme": "", "model_sha256": "", '
+                        '"chunks": {}}'}),
 ]
 
 SCN = "{d}/bad.scn"

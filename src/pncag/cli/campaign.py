@@ -1,8 +1,14 @@
 """``pncag campaign``: every method on the same encounter-model encounters, unequipped and equipped; the risk
-ratio, the LoWC ratio, induced NMACs and the effort. Writes DIR/results.parquet, DIR/report.md."""
+ratio, the LoWC ratio, induced NMACs and the effort.
+
+By default the campaign runs in chunks on a Dask ``LocalCluster`` (:mod:`pncag.distributed`): DIR/chunks/ (one
+Parquet file per chunk), DIR/manifest.json, resumable with ``--resume DIR``. ``--in-process`` flies it in
+this process instead and writes DIR/results.parquet. Both write DIR/report.md, its figures and
+DIR/summary.json."""
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -12,11 +18,19 @@ from .common import CliError, ProgressBar, finite, print_json, say
 from .encounters import add_model_arguments, check_model
 
 NAME = "campaign"
-HELP = "risk ratio, LoWC ratio and induced risk of each method on an encounter model; writes DIR/report.md"
+HELP = "risk ratio, LoWC ratio and induced risk of each method on an encounter model (on Dask); writes DIR/report.md"
+#: encounters per chunk in process, where no option gives it
+IN_PROCESS_CHUNK = 5000
+
+
+def default_workers() -> int:
+    """Local Dask workers where ``--workers`` is not given: one per core."""
+    return max(1, os.cpu_count() or 1)
 
 
 def add_arguments(p) -> None:
     from ..campaign import DEFAULT_METHODS
+    from ..distributed import DEFAULT_CHUNK
 
     add_model_arguments(p, n_required=False)
     p.add_argument("--methods", default=",".join(DEFAULT_METHODS), metavar="A,B,...",
@@ -25,37 +39,50 @@ def add_arguments(p) -> None:
     p.add_argument("--surveillance", default="perfect", metavar="KIND[,KIND]",
                    help="perfect, adsb or radar, or several comma-separated on the same encounters (default perfect)")
     p.add_argument("--out", type=Path, default=Path("out/campaign"), metavar="DIR", help="output folder (default out/campaign)")
-    p.add_argument("--chunk", type=int, default=5000, help="encounters sampled and flown at once (default 5000)")
+    p.add_argument("--chunk", type=int, default=None,
+                   help=f"encounters per chunk (default on Dask {DEFAULT_CHUNK:,}, fewer where that would leave a "
+                        f"worker idle; in process {IN_PROCESS_CHUNK:,})")
     p.add_argument("--accel-limit", type=finite, default=None, metavar="MPS2",
                    help="the ownship's |a| limit [m/s^2] (default 0.25 g; its own trajectory's largest where larger)")
     p.add_argument("--N", type=finite, default=3.0, help="N of pncag and pncag-margin (default 3)")
     p.add_argument("--K", type=finite, default=0.75, help="K of pncag-optimal (default 0.75)")
     p.add_argument("--workers", type=int, default=None, metavar="K",
-                   help="fly the chunks on a Dask LocalCluster of K worker processes (the dask extra), each chunk "
-                        "one Parquet file and the run resumable; default: in this process")
+                   help=f"Dask worker processes of the local cluster (default one per core: {default_workers()} here)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="fly the chunks on a running Dask scheduler")
     p.add_argument("--resume", type=Path, metavar="DIR",
                    help="carry on the Dask campaign of DIR where it stopped (its manifest's parameters; any option "
-                        "given must agree with them)")
+                        "given must agree with them); on a finished campaign, write its report again")
+    p.add_argument("--in-process", action="store_true",
+                   help="fly in this process without Dask (DIR/results.parquet, not resumable)")
     p.add_argument("--json", action="store_true", help="print a JSON list, one object per method and surveillance")
-    p.epilog = ("A run counts one encounter flown by one method with one surveillance, or unequipped. The progress "
-                "bar shows runs; without a terminal a line every 30 s.")
+    p.epilog = ("On Dask the progress bar counts encounters; in process it counts runs (one encounter flown by one "
+                "method with one surveillance, or unequipped). Without a terminal, a line every 30 s.")
 
 
 def run(args) -> None:
-    from ..campaign import JSON_KEYS, CampaignConfig, run_campaign, summarize_campaign, summary_table, write_campaign
     from ..core.errors import InputError
 
-    if args.resume is not None or args.workers is not None or args.scheduler is not None:
-        _run_dask(args)
-        return
-    if args.n is None:
-        raise CliError("--n: expected the number of encounters (or --resume DIR), found none")
-
-    check_seed("--seed", args.seed)
-    if args.out.exists() and not args.out.is_dir():
-        raise CliError(f"--out: expected a folder, found a file {args.out}")
-    cfg = _config_from_args(args)
+    if args.in_process and (args.workers is not None or args.scheduler is not None or args.resume is not None):
+        given = [o for o, v in (("--workers", args.workers), ("--scheduler", args.scheduler),
+                                ("--resume", args.resume)) if v is not None]
+        raise CliError(f"--in-process: expected no Dask option with it, found {', '.join(given)}")
+    if args.workers is not None and not 1 <= args.workers <= 64:
+        raise CliError(f"--workers: expected 1 to 64 worker processes, found {args.workers}")
+    if args.scheduler is not None and args.workers is not None:
+        raise CliError("--workers, --scheduler: expected one of them, found both")
+    if args.scheduler is not None and not args.scheduler.startswith(("tcp://", "tls://", "inproc://")):
+        raise CliError(f"--scheduler: expected an address tcp://HOST:PORT, found {args.scheduler!r}")
+    if args.resume is not None:
+        cfg = _config_to_resume(args)
+        out = args.resume
+    else:
+        if args.n is None:
+            raise CliError("--n: expected the number of encounters (or --resume DIR), found none")
+        check_seed("--seed", args.seed)
+        cfg = _config_from_args(args)
+        out = args.out
+    if out.exists() and not out.is_dir():
+        raise CliError(f"--out: expected a folder, found a file {out}")
     for m in cfg.methods:
         if ":" in m:
             from ..policies import make_policy
@@ -67,8 +94,33 @@ def run(args) -> None:
     from ..scenarios.encounter_model import read_model
 
     model = read_model(cfg.model)  # a malformed model is named before anything is flown
-    say(f"campaign: {cfg.n} encounters of {cfg.model}, methods {', '.join(cfg.methods)}, surveillance "
-        f"{', '.join(cfg.surveillance)}")
+    explicit = args.workers is not None or args.scheduler is not None or args.resume is not None
+    if not args.in_process and not _dask_available():
+        if explicit:
+            raise CliError("campaign on Dask: expected the optional dask extra (pip install 'pncag[dask]'), found "
+                           "it not installed; --in-process flies without it")
+        say("campaign: the dask extra is not installed (pip install 'pncag[dask]'): flying in this process, "
+            "without chunk files or --resume")
+    if args.in_process or not _dask_available():
+        if (out / "manifest.json").exists():
+            raise CliError(f"--out: expected a folder without a Dask campaign in it, found {out / 'manifest.json'} "
+                           f"(pncag campaign --resume {out} carries it on)")
+        _run_in_process(args, cfg, model, out)
+    else:
+        _run_dask(args, cfg, out)
+
+
+def _dask_available() -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec("distributed") is not None
+
+
+def _run_in_process(args, cfg, model, out: Path) -> None:
+    from ..campaign import run_campaign, summarize_campaign, write_campaign
+
+    say(f"campaign: {cfg.n} encounters of {cfg.model} in this process, methods {', '.join(cfg.methods)}, "
+        f"surveillance {', '.join(cfg.surveillance)}")
     bar = ProgressBar("campaign", unit="run")
     clock = {"start": time.perf_counter(), "said": time.perf_counter()}
 
@@ -82,19 +134,26 @@ def run(args) -> None:
 
     try:
         campaign = run_campaign(cfg, progress=progress, model=model)
-    except ImportError as exc:
-        raise CliError(str(exc)) from None
     finally:
         if bar.bar is not None:
             bar.bar.close()
-    command = "pncag " + " ".join(args.argv)
-    for path in write_campaign(campaign, args.out, command=command):
+    for path in write_campaign(campaign, out, command=_command(args)):
         say(f"wrote {path}")
     summary = summarize_campaign(campaign.table, seed=cfg.seed)
     tp = campaign.throughput["encounters_per_s"]
     say("throughput [encounters/s]: " + ", ".join(f"{k} {v}" for k, v in tp.items()))
+    _print_summary(args, summary)
+
+
+def _command(args) -> str:
+    return "pncag " + " ".join(args.argv)
+
+
+def _print_summary(args, summary) -> None:
+    from ..campaign import JSON_KEYS, summary_table
+
     if args.json:
-        print_json([{k: r[k] for k in JSON_KEYS} for r in summary])
+        print_json([{k: r[k] for k in JSON_KEYS} for r in _nan_to_none(summary)])
         return
     print(summary_table(summary))
 
@@ -110,82 +169,64 @@ def _given(args) -> set[str]:
     return {opt for opt in _OPTIONS for tok in args.argv if tok == opt or tok.startswith(opt + "=")}
 
 
-def _run_dask(args) -> None:
-    """The campaign on Dask (:mod:`pncag.distributed`): chunk files, a manifest, resumable."""
+def _config_to_resume(args):
+    """The manifest's configuration of ``--resume DIR``, with the options given (which must agree)."""
     import dataclasses
-    import json
 
-    from ..campaign import JSON_KEYS, summarize_campaign, summary_table
-    from ..distributed import chunk_size, config_from_manifest, read_table, run_distributed
+    from ..distributed import config_from_manifest
 
-    if args.workers is not None and not 1 <= args.workers <= 64:
-        raise CliError(f"--workers: expected 1 to 64 worker processes, found {args.workers}")
-    if args.scheduler is not None and args.workers is not None:
-        raise CliError("--workers, --scheduler: expected one of them, found both")
-    if args.scheduler is not None and not args.scheduler.startswith(("tcp://", "tls://", "inproc://")):
-        raise CliError(f"--scheduler: expected an address tcp://HOST:PORT, found {args.scheduler!r}")
-    workers = args.workers or 2
+    out = args.resume
+    if "--out" in args.argv and args.out != out:
+        raise CliError(f"--out: expected the folder of --resume ({out}) or none, found {args.out}")
     given = _given(args)
-    if args.resume is not None:
-        out = args.resume
-        if "--out" in args.argv and args.out != out:
-            raise CliError(f"--out: expected the folder of --resume ({out}) or none, found {args.out}")
-        base = config_from_manifest(out)
-        values = {}
-        if given:
-            fresh = _config_from_args(args)
-            values = {_OPTIONS[o]: getattr(fresh, _OPTIONS[o]) for o in given}
-        cfg = dataclasses.replace(base, **values)
-    else:
-        out = args.out
-        if args.n is None:
-            raise CliError("--n: expected the number of encounters (or --resume DIR), found none")
-        cfg = _config_from_args(args)
-        if "--chunk" not in given:
+    base = config_from_manifest(out, model=str(check_model(args.model)) if "--model" in given else None)
+    values = {}
+    if given - {"--model"}:
+        fresh = _config_from_args(args)
+        values = {_OPTIONS[o]: getattr(fresh, _OPTIONS[o]) for o in given - {"--model"}}
+    return dataclasses.replace(base, **values)
+
+
+def _run_dask(args, cfg, out: Path) -> None:
+    """The campaign on Dask (:mod:`pncag.distributed`): chunk files, a manifest, resumable; then the report."""
+    import dataclasses
+
+    from ..distributed import chunk_size, format_estimate, run_distributed, write_folder_report
+
+    workers = args.workers or default_workers()
+    resume = args.resume is not None
+    if not resume:
+        if (out / "results.parquet").exists():
+            raise CliError(f"--out: expected a folder without a campaign in it, found {out / 'results.parquet'} "
+                           f"(an in-process campaign's); give another folder")
+        if "--chunk" not in _given(args):
             cfg = dataclasses.replace(cfg, chunk=chunk_size(cfg.n, workers))
-    if out.exists() and not out.is_dir():
-        raise CliError(f"--out: expected a folder, found a file {out}")
-    say(f"campaign on Dask: {cfg.n:,} encounters of {cfg.model} in chunks of {cfg.chunk:,}, methods "
+    where = f"the scheduler {args.scheduler}" if args.scheduler else f"{workers} local workers"
+    say(f"campaign on Dask ({where}): {cfg.n:,} encounters of {cfg.model} in chunks of {cfg.chunk:,}, methods "
         f"{', '.join(cfg.methods)}, surveillance {', '.join(cfg.surveillance)}")
     bar = ProgressBar("campaign", unit="encounter")
     clock = {"said": time.perf_counter()}
 
-    def progress(done: int, total: int, rate: float) -> None:
-        bar(done, total)
+    def progress(done: int, total: int, rate: float, estimate: list) -> None:
+        text = format_estimate(estimate)
+        bar(done, total, text)
         now = time.perf_counter()
         if not sys.stderr.isatty() and (now - clock["said"] >= 30.0 or done == total):
             clock["said"] = now
-            say(f"campaign: {done:,} of {total:,} encounters ({rate:,.0f} encounters/s)")
+            say(f"campaign: {done:,} of {total:,} encounters ({rate:,.0f} encounters/s); {text}")
 
     try:
-        res = run_distributed(cfg, out, workers=workers, scheduler=args.scheduler, resume=args.resume is not None,
+        res = run_distributed(cfg, out, workers=workers, scheduler=args.scheduler, resume=resume,
                               progress=progress, say=say)
-    except ImportError as exc:
-        raise CliError(str(exc)) from None
     finally:
         if bar.bar is not None:
             bar.bar.close()
-    cols = ["method", "surveillance", "encounter", "weight", "nmac", "nmac_unequipped", "lowc", "lowc_unequipped",
-            "los", "los_unequipped", "effort_mps", "delay_s", "avoidance_entries"]
-    summary = summarize_campaign(read_table(out, columns=cols), seed=cfg.seed)
-    from ..plots import plot_running_risk
-    from ..report import write_figure_atomic, write_text_atomic
-    import matplotlib.pyplot as plt
-
-    fig = plot_running_risk(res["running"].history)
-    write_figure_atomic(fig, out / "running_risk.png")
-    plt.close(fig)
-    payload = {"config": dataclasses.asdict(cfg), "wall_s": res["wall_s"],
-               "encounters_per_s": res["encounters_per_s"], "throughput": res["throughput"], "methods": summary,
-               "running": res["running"].history}
-    write_text_atomic(out / "summary.json", json.dumps(_nan_to_none(payload), indent=2, default=str, allow_nan=False))
-    say(f"wrote {out / 'running_risk.png'} and {out / 'summary.json'}")
     if res["encounters_per_s"]:
-        say(f"campaign: {res['encounters_per_s']:,.0f} encounters/s on Dask")
-    if args.json:
-        print_json([{k: r[k] for k in JSON_KEYS} for r in _nan_to_none(summary)])
-        return
-    print(summary_table(summary))
+        say(f"campaign: {res['encounters_flown']:,} encounters in {res['wall_s']:.1f} s, "
+            f"{res['encounters_per_s']:,.0f} encounters/s on Dask")
+    paths, summary = write_folder_report(out, cfg, res, command=_command(args))
+    say(f"wrote {', '.join(str(p) for p in paths)} and {out / 'chunks'} ({len(res['manifest']['chunks'])} files)")
+    _print_summary(args, summary)
 
 
 def _config_from_args(args):
@@ -197,7 +238,8 @@ def _config_from_args(args):
     extra = {} if args.accel_limit is None else {"accel_limit": args.accel_limit}
     try:
         return CampaignConfig(model=str(check_model(args.model)), n=args.n if args.n is not None else 1,
-                              seed=args.seed, methods=methods, surveillance=survs, chunk=args.chunk,
+                              seed=args.seed, methods=methods, surveillance=survs,
+                              chunk=IN_PROCESS_CHUNK if args.chunk is None else args.chunk,
                               nav_constant=args.N, weight=args.K, duration=float(args.duration), t_ca=float(args.tca),
                               prior=args.prior, **extra)
     except InputError as exc:

@@ -63,10 +63,12 @@ class ProgressBar:
         self.unit = unit
         self.bar = None
 
-    def __call__(self, done: int, total: int) -> None:
+    def __call__(self, done: int, total: int, postfix: str | None = None) -> None:
         if self.bar is None:
             self.bar = tqdm(total=total, desc=self.label, unit=self.unit, file=sys.stderr,
                             disable=not sys.stderr.isatty(), dynamic_ncols=True)
+        if postfix:
+            self.bar.set_postfix_str(postfix, refresh=False)
         self.bar.update(done - self.bar.n)
         if done >= total:
             self.bar.close()
