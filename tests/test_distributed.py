@@ -61,13 +61,13 @@ def test_one_worker_or_two_and_chunks_of_1000_or_7000_give_the_same_table(tmp_pa
 
 
 def test_the_default_command_runs_on_dask_and_reports_what_the_in_process_run_reports(tmp_path, capsys):
-    args = ["campaign", "--n", "900", "--seed", "5", "--methods", "pncag,vo", "--surveillance", "perfect,adsb",
-            "--json", "--chunk", "300"]
+    args = ["campaign", "--n", "600", "--seed", "5", "--methods", "pncag,mvp", "--surveillance", "perfect,adsb",
+            "--json", "--chunk", "200"]
     assert main([*args, "--out", str(tmp_path / "dask")]) == 0
     out, err = capsys.readouterr()
     on_dask = json.loads(out)
     assert "Dask dashboard at http" in err and "campaign on Dask (" in err
-    assert "900 of 900 encounters" in err and "pncag (perfect) RR" in err  # the running estimate, as it goes
+    assert "600 of 600 encounters" in err and "pncag (perfect) RR" in err  # the running estimate, as it goes
     assert main([*args, "--out", str(tmp_path / "here"), "--in-process"]) == 0
     here = json.loads(capsys.readouterr().out)
     assert on_dask == here  # the same records, from the chunk files one group at a time
@@ -76,13 +76,13 @@ def test_the_default_command_runs_on_dask_and_reports_what_the_in_process_run_re
     full_here = json.loads((tmp_path / "here" / "summary.json").read_text())
     assert full_dask["methods"] == full_here["methods"] and full_dask["margins"] == full_here["margins"]
     report = (d / "report.md").read_text()
-    assert "| pncag | adsb |" in report and "## How it ran" in report and "3 chunks of 300" in report
+    assert "| pncag | adsb |" in report and "## How it ran" in report and "3 chunks of 200" in report
     assert "![The running estimate of the risk ratio" in report and "Peak resident memory: the client" in report
     for name in ("ratios.png", "effort.png", "separation_nmac.png", "running_risk.png"):
         assert (d / name).stat().st_size > 10_000
     running = full_dask["running"]  # chunk after chunk in the encounters' order
     assert [r["encounters"] for r in running if r["method"] == "pncag" and r["surveillance"] == "adsb"] == [
-        300, 600, 900]
+        200, 400, 600]
     pd.testing.assert_frame_equal(read_table(d), _sorted(pd.read_parquet(tmp_path / "here" / "results.parquet")),
                                   check_exact=True)
     # the report again from a finished campaign, nothing flown; and a folder holding one is not overwritten

@@ -47,9 +47,10 @@ __all__ = ["MANIFEST", "SEED_SCHEME", "CampaignInterrupted", "ChunkFailed", "Run
 MANIFEST = "manifest.json"
 SEED_SCHEME = ("encounter i: numpy.random.default_rng([seed, i]); its surveillance noise: "
                "numpy.random.default_rng([seed, i, 1]); independent of the chunk and the worker")
-#: Encounters per chunk: a Dask task costs about 2 ms here, a chunk of this many about a second per
-#: method on the engine and a minute on the NumPy loop
-DEFAULT_CHUNK = 20_000
+#: Encounters per chunk. A Dask task costs about 4 ms here and a chunk of 2,500 encounters about 10 s with
+#: ``pncag`` and ``mvp`` (0.4 s with PNCAG alone), so the scheduler's share is under 1 %; larger chunks are
+#: slower per encounter, as the NumPy loop's arrays outgrow the caches (docs/campaign.md, "On a Dask cluster")
+DEFAULT_CHUNK = 2_500
 _FAIL_ENV = "PNCAG_FAIL_CHUNK"  # fault injection for the tests: a chunk starting here raises
 
 
@@ -63,7 +64,7 @@ class ChunkFailed(InputError):
 
 def chunk_size(n: int, workers: int, requested: int | None = None) -> int:
     """The chunk size: ``requested``, or :data:`DEFAULT_CHUNK` made smaller where that would leave a worker
-    idle (at least four chunks per worker while a chunk keeps 1,000 encounters or more)."""
+    idle (at least four chunks per worker while a chunk keeps 1,000 encounters, or ``n``, or more)."""
     if requested is not None:
         return int(requested)
     per = math.ceil(n / max(4 * workers, 1))

@@ -47,7 +47,7 @@ def add_arguments(p) -> None:
     p.add_argument("--N", type=finite, default=3.0, help="N of pncag and pncag-margin (default 3)")
     p.add_argument("--K", type=finite, default=0.75, help="K of pncag-optimal (default 0.75)")
     p.add_argument("--workers", type=int, default=None, metavar="K",
-                   help=f"Dask worker processes of the local cluster (default one per core: {default_workers()} here)")
+                   help="Dask worker processes of the local cluster (default one per core)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="fly the chunks on a running Dask scheduler")
     p.add_argument("--resume", type=Path, metavar="DIR",
                    help="carry on the Dask campaign of DIR where it stopped (its manifest's parameters; any option "
