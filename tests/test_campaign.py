@@ -69,11 +69,16 @@ def test_the_robust_margin_grows_with_the_uncertainty():
 
 
 def test_the_report_says_where_another_method_does_better():
-    rows = [dict(method="pncag", surveillance="adsb", risk_ratio=0.1, lowc_ratio=0.7, induced_nmac=2, effort_mean=40.0),
-            dict(method="mvp", surveillance="adsb", risk_ratio=0.2, lowc_ratio=0.5, induced_nmac=0, effort_mean=30.0)]
+    rows = [dict(method="pncag", surveillance="adsb", risk_ratio=0.1, lowc_ratio=0.7, induced_nmac=2, effort_mean=40.0,
+                 induced_lowc=50, los_equipped=10, delay_mean_s=5.0),
+            dict(method="mvp", surveillance="adsb", risk_ratio=0.2, lowc_ratio=0.5, induced_nmac=0, effort_mean=30.0,
+                 induced_lowc=20, los_equipped=12, delay_mean_s=4.0)]
     text = " ".join(shortfalls(rows))
     assert "mvp beats pncag on the LoWC ratio" in text and "mvp induces fewer NMACs" in text
     assert "mvp spends less effort" in text and "on the risk ratio" not in text
+    assert "mvp induces fewer losses of well clear than pncag with adsb surveillance: 20 against 50" in text
+    assert "mvp delays the ownship less than pncag with adsb surveillance: 4.00 against 5.00 s" in text
+    assert "loses the protection cylinder less often" not in text
 
 
 def test_the_command_writes_the_table_the_report_and_the_json(tmp_path, capsys):

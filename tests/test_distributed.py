@@ -14,10 +14,12 @@ import time
 
 import pandas as pd
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from pncag.campaign import CampaignConfig, run_campaign
 from pncag.cli import main
-from pncag.distributed import MANIFEST, read_manifest, read_table, run_distributed
+from pncag.distributed import DEFAULT_CHUNK, MANIFEST, chunk_size, read_manifest, read_table, run_distributed
 from pncag.scenarios.encounter_model import bundled_model
 
 pytestmark = pytest.mark.engine
@@ -141,6 +143,8 @@ def test_a_chunk_that_raises_is_said_the_rest_kept_and_resume_redoes_it(tmp_path
     monkeypatch.delenv("PNCAG_FAIL_CHUNK")
     assert main(["campaign", "--resume", str(out)]) == 0
     _equal(out, reference)
+    report = (out / "report.md").read_text()  # the command that started it, and the one that resumed it
+    assert f"Command: `pncag {' '.join(argv)}`" in report and f"Resumed with `pncag campaign --resume {out}`" in report
 
 
 def test_resuming_with_other_parameters_is_refused(tmp_path, capsys):
@@ -198,3 +202,47 @@ def test_a_worker_killed_during_a_chunk_has_its_chunk_redone(tmp_path, reference
     cluster.close()
     assert killed is not None and "res" in box
     _equal(out, reference)
+
+
+@given(n=st.integers(1, 10**8), workers=st.integers(1, 64))
+def test_the_default_chunk_keeps_every_worker_busy_without_tiny_chunks(n, workers):
+    c = chunk_size(n, workers)
+    assert min(1000, n) <= c <= DEFAULT_CHUNK
+    if n >= 4 * workers * 1000:  # room for four chunks per worker of 1,000 or more
+        assert -(-n // c) >= 4 * workers
+    assert chunk_size(n, workers, requested=7) == 7
+
+
+def test_the_default_chunk_on_the_documented_cases():
+    assert chunk_size(1_000_000, 2) == 2500 and chunk_size(10_000, 2) == 1250 and chunk_size(600, 2) == 600
+
+
+def test_the_running_figure_draws_each_method_and_survives_zero_estimates():
+    from pncag.plots import plot_running_risk
+
+    history = [{"method": m, "surveillance": "perfect", "encounters": n, "risk_ratio": rr, "lo": 0.0, "hi": hi}
+               for m, rows in (("pncag", [(1000, 0.0, float("inf")), (2000, 0.02, 0.5), (3000, 0.01, 0.2)]),
+                               ("mvp", [(1000, 0.05, 0.9), (2000, 0.03, 0.4), (3000, 0.03, 0.2)]))
+               for n, rr, hi in rows]
+    fig = plot_running_risk(history)
+    ax = fig.axes[0]
+    assert ax.get_yscale() == "log" and ax.get_xscale() == "log"
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels == ["pncag (perfect): 0.010", "mvp (perfect): 0.030"]
+    assert 0 < ax.get_ylim()[0] <= 0.005
+
+
+def test_the_local_workers_run_without_the_profiler_and_the_eager_malloc_trim(monkeypatch):
+    import dask.config
+    from dask.distributed import Client, LocalCluster
+
+    from pncag.distributed import LOCAL_WORKER_CONFIG
+
+    # a LocalCluster of Dask's default configuration, earlier in this process, leaves the variable in os.environ
+    monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_", raising=False)
+    with dask.config.set(LOCAL_WORKER_CONFIG):
+        cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0")
+    with cluster, Client(cluster) as client:
+        seen = client.run(lambda: (os.environ.get("MALLOC_TRIM_THRESHOLD_"), os.environ.get("OMP_NUM_THREADS"),
+                                   dask.config.get("distributed.worker.profile.enabled")))
+    assert list(seen.values()) == [(None, "1", False)]

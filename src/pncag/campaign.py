@@ -366,7 +366,8 @@ def summary_table(summary: list[dict]) -> str:
 
 def shortfalls(summary: list[dict]) -> list[str]:
     """Where a method that is not PNCAG does better than each PNCAG variant, surveillance by surveillance:
-    a lower risk ratio, LoWC ratio or induced count (point estimates), or a lower mean effort by more than 1 %."""
+    a lower risk ratio or LoWC ratio, fewer induced NMACs or losses of well clear, fewer losses of the
+    protection cylinder (point estimates), or a lower mean effort or delay by more than 1 %."""
     out = []
     for surv in dict.fromkeys(r["surveillance"] for r in summary):
         rows = [r for r in summary if r["surveillance"] == surv]
@@ -384,6 +385,18 @@ def shortfalls(summary: list[dict]) -> list[str]:
                 if o["effort_mean"] < 0.99 * p["effort_mean"]:
                     out.append(f"{o['method']} spends less effort than {p['method']} with {surv} surveillance: "
                                f"{o['effort_mean']:.2f} against {p['effort_mean']:.2f} m/s.")
+                if o.get("induced_lowc") is not None and p.get("induced_lowc") is not None \
+                        and o["induced_lowc"] < p["induced_lowc"]:
+                    out.append(f"{o['method']} induces fewer losses of well clear than {p['method']} with {surv} "
+                               f"surveillance: {o['induced_lowc']} against {p['induced_lowc']}.")
+                if o.get("los_equipped") is not None and p.get("los_equipped") is not None \
+                        and o["los_equipped"] < p["los_equipped"]:
+                    out.append(f"{o['method']} loses the protection cylinder less often than {p['method']} with "
+                               f"{surv} surveillance: {o['los_equipped']} against {p['los_equipped']}.")
+                if o.get("delay_mean_s") is not None and p.get("delay_mean_s") is not None \
+                        and o["delay_mean_s"] < 0.99 * p["delay_mean_s"]:
+                    out.append(f"{o['method']} delays the ownship less than {p['method']} with {surv} surveillance: "
+                               f"{o['delay_mean_s']:.2f} against {p['delay_mean_s']:.2f} s.")
     return out
 
 

@@ -51,6 +51,15 @@ SEED_SCHEME = ("encounter i: numpy.random.default_rng([seed, i]); its surveillan
 #: ``pncag`` and ``mvp`` (0.4 s with PNCAG alone), so the scheduler's share is under 1 %; larger chunks are
 #: slower per encounter, as the NumPy loop's arrays outgrow the caches (docs/campaign.md, "On a Dask cluster")
 DEFAULT_CHUNK = 2_500
+#: The local workers' Dask configuration. Dask's statistical profiler (a stack sample every 10 ms) and its
+#: ``MALLOC_TRIM_THRESHOLD_`` of 64 KiB (memory handed back to the system eagerly, so the NumPy loop's
+#: temporaries are mapped again and again) cost a worker about 9 % of its speed on a campaign chunk; without
+#: them it flies within the noise of the in-process run (docs/campaign.md, "On a Dask cluster"). BLAS and
+#: OpenMP stay at one thread per worker, as Dask sets them. The workers of a running scheduler keep their own.
+LOCAL_WORKER_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.nanny.pre-spawn-environ": {"OMP_NUM_THREADS": 1, "MKL_NUM_THREADS": 1, "OPENBLAS_NUM_THREADS": 1},
+}
 _FAIL_ENV = "PNCAG_FAIL_CHUNK"  # fault injection for the tests: a chunk starting here raises
 
 
@@ -206,13 +215,14 @@ def read_table(out_dir: Path, columns=None) -> pd.DataFrame:
 
 def run_distributed(cfg: CampaignConfig, out_dir: Path, *, workers: int = 2, scheduler: str | None = None,
                     resume: bool = False, progress: Callable[[int, int, float, list], None] | None = None,
-                    say: Callable[[str], None] | None = None) -> dict:
+                    say: Callable[[str], None] | None = None, command: str | None = None) -> dict:
     """Fly ``cfg`` on Dask into ``out_dir`` (see the module docs); returns ``{"manifest", "running",
     "timing", "wall_s", "encounters_per_s", "dashboard"}``.
 
     ``progress(encounters_done, encounters_total, rate, estimate)`` after every chunk, ``estimate`` the running
     risk ratios with their intervals (:meth:`RunningSummary.snapshot`); ``say`` gets the dashboard's address
-    and the failures.
+    and the failures. ``command``, the command line that started the campaign, goes in the manifest (the
+    report's), and those that resumed it in its list of runs.
     """
     try:
         from dask.distributed import Client, LocalCluster, as_completed
@@ -230,7 +240,7 @@ def run_distributed(cfg: CampaignConfig, out_dir: Path, *, workers: int = 2, sch
             raise InputError(f"{out_dir}: expected a folder without a campaign in it (or --resume {out_dir}), "
                              f"found {MANIFEST}")
         manifest = {"version": 1, "parameters": _parameters(cfg), "seed_scheme": SEED_SCHEME,
-                    "model_sha256": _sha256(cfg.model), "chunk": int(cfg.chunk), "chunks": {},
+                    "model_sha256": _sha256(cfg.model), "chunk": int(cfg.chunk), "command": command, "chunks": {},
                     "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
         _write_json_atomic(manifest_path, manifest)
     starts = list(range(0, cfg.n, cfg.chunk))
@@ -251,8 +261,11 @@ def run_distributed(cfg: CampaignConfig, out_dir: Path, *, workers: int = 2, sch
     if todo:
         cluster = None
         if scheduler is None:
-            cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
-                                   dashboard_address=":0", silence_logs=40)
+            import dask.config
+
+            with dask.config.set(LOCAL_WORKER_CONFIG):
+                cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
+                                       dashboard_address=":0", silence_logs=40)
             client = Client(cluster)
         else:
             client = Client(scheduler)
@@ -296,6 +309,7 @@ def run_distributed(cfg: CampaignConfig, out_dir: Path, *, workers: int = 2, sch
             except Exception:  # noqa: BLE001 - a measurement only; a worker may have left
                 worker_peak_mb = []
         except KeyboardInterrupt:
+            _record_run(manifest, manifest_path, flown, time.perf_counter() - t0, command, workers, scheduler, [])
             raise CampaignInterrupted(f"{out_dir}: interrupted with {len(manifest['chunks'])} of {len(starts)} "
                                       f"chunks done ({done:,} of {cfg.n:,} encounters), each kept whole; "
                                       f"pncag campaign --resume {out_dir} carries on") from None
@@ -305,20 +319,27 @@ def run_distributed(cfg: CampaignConfig, out_dir: Path, *, workers: int = 2, sch
                 cluster.close()
     wall = time.perf_counter() - t0
     if failed:
+        _record_run(manifest, manifest_path, flown, wall, command, workers, scheduler, worker_peak_mb)
         raise ChunkFailed(f"{out_dir}: {len(failed)} of {len(starts)} chunks failed ({'; '.join(failed[:3])}"
                           + ("; ..." if len(failed) > 3 else "") + f"); the other chunks are kept: "
                           f"pncag campaign --resume {out_dir} redoes these")
-    manifest.setdefault("finished", time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()))
-    if flown:
+    if flown or "finished" not in manifest:
         manifest["finished"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
-        manifest.setdefault("runs", []).append({
-            "encounters": flown, "wall_s": round(wall, 3), "workers": None if scheduler else int(workers),
-            "scheduler": scheduler, "worker_peak_rss_mb": worker_peak_mb})
-    _write_json_atomic(manifest_path, manifest)
+    _record_run(manifest, manifest_path, flown, wall, command, workers, scheduler, worker_peak_mb)
     return {"manifest": manifest, "running": running, "timing": timing, "wall_s": wall,
             "encounters_per_s": flown / wall if flown and wall > 0 else None, "dashboard": dashboard,
             "throughput": throughput(cfg, timing) if timing else None, "worker_peak_rss_mb": worker_peak_mb,
             "encounters_flown": flown}
+
+
+def _record_run(manifest: dict, path: Path, flown: int, wall: float, command, workers, scheduler, peaks) -> None:
+    """Add a run that flew chunks to the manifest's ``runs`` (its encounters, wall time, command, workers and
+    their peak memory), and write the manifest."""
+    if flown:
+        manifest.setdefault("runs", []).append({
+            "encounters": flown, "wall_s": round(wall, 3), "command": command,
+            "workers": None if scheduler else int(workers), "scheduler": scheduler, "worker_peak_rss_mb": peaks})
+    _write_json_atomic(path, manifest)
 
 
 def _peak_rss_mb() -> float:
@@ -430,6 +451,10 @@ def write_folder_report(out_dir: Path, cfg: CampaignConfig, res: dict,
     ]
     extra = {"dask": {"chunks": len(manifest["chunks"]), "chunk": cfg.chunk, "runs": runs,
                       "encounters_per_s": rate, "client_peak_rss_mb": client_mb, "worker_peak_rss_mb": worker_mb}}
+    command = manifest.get("command") or command  # the command that started it, where the manifest has it
+    resumed = [r["command"] for r in runs[1:] if r.get("command")]
+    if resumed:
+        run_lines[2:2] = ["Resumed with " + ", ".join(f"`{c}`" for c in resumed) + ".", ""]
     names = write_report(out_dir, cfg, summary, nmac_rows(out_dir), margins=campaign_margins(cfg),
                          throughput=throughput(cfg, manifest["timing"]) if manifest.get("timing") else {},
                          elapsed_s=wall,

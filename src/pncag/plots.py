@@ -449,20 +449,28 @@ def plot_scenes(results: dict, scene, safety_radius: float):
 
 def plot_running_risk(history: list[dict]):
     """The running estimate of each method's risk ratio with its 95 % interval against the number of
-    encounters flown (``pncag campaign`` on Dask: one point per finished chunk)."""
+    encounters flown (``pncag campaign`` on Dask: one point per chunk). Both axes are logarithmic; while a
+    method has no NMAC equipped its estimate (0) is not drawn, and a lower bound of 0 is drawn at the
+    bottom of the axes."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
     keys = list(dict.fromkeys((h["method"], h["surveillance"]) for h in history))
+    positive = [v for h in history for v in (h["risk_ratio"], h["lo"], h["hi"]) if np.isfinite(v) and v > 0]
+    floor = min(positive) / 2 if positive else 1e-3
     for m, s in keys:
         pts = sorted((h["encounters"], h["risk_ratio"], h["lo"], h["hi"]) for h in history
                      if h["method"] == m and h["surveillance"] == s)
         n, rr, lo, hi = (np.array(x, dtype=float) for x in zip(*pts))
-        line, = ax.plot(n, rr, "o-", ms=3, label=f"{m} ({s})")
-        ax.fill_between(n, lo, np.where(np.isfinite(hi), hi, np.nan), color=line.get_color(), alpha=0.15)
+        style = "o-" if len(n) <= 60 else "-"
+        line, = ax.plot(n, np.where(rr > 0, rr, np.nan), style, ms=3, label=f"{m} ({s}): {rr[-1]:.3f}")
+        ax.fill_between(n, np.maximum(lo, floor), np.where(np.isfinite(hi), hi, np.nan), color=line.get_color(),
+                        alpha=0.15)
     ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_ylim(bottom=floor)
     ax.set_xlabel("encounters flown")
     ax.set_ylabel("risk ratio (95 % interval)")
     ax.set_title("The running estimate of the risk ratio")
-    ax.grid(alpha=0.3)
+    ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
     return fig

@@ -217,7 +217,7 @@ def _run_dask(args, cfg, out: Path) -> None:
 
     try:
         res = run_distributed(cfg, out, workers=workers, scheduler=args.scheduler, resume=resume,
-                              progress=progress, say=say)
+                              progress=progress, say=say, command=_command(args))
     finally:
         if bar.bar is not None:
             bar.bar.close()
