@@ -160,7 +160,8 @@ def test_sigint_to_the_client_keeps_every_finished_chunk_and_resume_carries_on(t
     out = tmp_path / "s"
     cmd = [sys.executable, "-m", "pncag", "campaign", "--n", str(N), "--seed", "4", "--methods", "pncag",
            "--chunk", "400", "--workers", "1", "--out", str(out)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    env = {**os.environ, "PNCAG_CHUNK_SLEEP": "1.5"}  # each chunk waits first: the interrupt finds chunks left
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     deadline = time.time() + 240
     while time.time() < deadline:
         if (out / MANIFEST).is_file() and len(json.loads((out / MANIFEST).read_text())["chunks"]) >= 1:
@@ -178,9 +179,10 @@ def test_sigint_to_the_client_keeps_every_finished_chunk_and_resume_carries_on(t
     _equal(out, reference)
 
 
-def test_a_worker_killed_during_a_chunk_has_its_chunk_redone(tmp_path, reference):
+def test_a_worker_killed_during_a_chunk_has_its_chunk_redone(tmp_path, reference, monkeypatch):
     from dask.distributed import Client, LocalCluster
 
+    monkeypatch.setenv("PNCAG_CHUNK_SLEEP", "1.0")  # the workers inherit it: each chunk lasts long enough to kill
     cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
     client = Client(cluster)
     out = tmp_path / "k"

@@ -61,6 +61,7 @@ LOCAL_WORKER_CONFIG = {
     "distributed.nanny.pre-spawn-environ": {"OMP_NUM_THREADS": 1, "MKL_NUM_THREADS": 1, "OPENBLAS_NUM_THREADS": 1},
 }
 _FAIL_ENV = "PNCAG_FAIL_CHUNK"  # fault injection for the tests: a chunk starting here raises
+_SLOW_ENV = "PNCAG_CHUNK_SLEEP"  # and every chunk waits this many seconds first (an interrupt finds work left)
 
 
 class CampaignInterrupted(InputError):
@@ -160,6 +161,8 @@ def _chunk_task(cfg: CampaignConfig, start: int, n: int):
     """One chunk on a worker: its rows and the seconds per stage. The model is read once per process."""
     if os.environ.get(_FAIL_ENV) == str(start):
         raise RuntimeError(f"injected fault in the chunk starting at encounter {start}")
+    if os.environ.get(_SLOW_ENV):
+        time.sleep(float(os.environ[_SLOW_ENV]))
     model = _model(cfg.model)
     timing: dict = {}
     table = fly_chunk(cfg, model, start, n, timing)
