@@ -53,8 +53,8 @@ SEED_SCHEME = ("encounter i: numpy.random.default_rng([seed, i]); its surveillan
 DEFAULT_CHUNK = 2_500
 #: The local workers' Dask configuration. Dask's statistical profiler (a stack sample every 10 ms) and its
 #: ``MALLOC_TRIM_THRESHOLD_`` of 64 KiB (memory handed back to the system eagerly, so the NumPy loop's
-#: temporaries are mapped again and again) cost a worker about 9 % of its speed on a campaign chunk; without
-#: them it flies within the noise of the in-process run (docs/campaign.md, "On a Dask cluster"). BLAS and
+#: temporaries are mapped again and again) made a one-worker campaign 11 % slower than the in-process run;
+#: without them it is 3.5 % slower (docs/campaign.md, "On a Dask cluster"). BLAS and
 #: OpenMP stay at one thread per worker, as Dask sets them. The workers of a running scheduler keep their own.
 LOCAL_WORKER_CONFIG = {
     "distributed.worker.profile.enabled": False,
