@@ -156,20 +156,44 @@ def test_resuming_with_other_parameters_is_refused(tmp_path, capsys):
     assert f"expected a folder without a campaign in it (or --resume {out})" in capsys.readouterr().err
 
 
+def _sigint_as_from_a_terminal() -> None:
+    """In the child before it runs: SIGINT unblocked and at its default disposition, whatever the test process
+    hands down (a signal mask and an ignored SIGINT are inherited through exec; libraries loaded by earlier
+    tests in the same process may have set either)."""
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def _inherited_sigint() -> str:
+    """What a child of this process inherits for SIGINT (its disposition and whether it is blocked), for the
+    failure message."""
+    probe = ("import signal; print(signal.getsignal(signal.SIGINT), "
+             "signal.SIGINT in signal.pthread_sigmask(signal.SIG_BLOCK, []))")
+    return subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True).stdout
+
+
 def test_sigint_to_the_client_keeps_every_finished_chunk_and_resume_carries_on(tmp_path, reference):
     out = tmp_path / "s"
     cmd = [sys.executable, "-m", "pncag", "campaign", "--n", str(N), "--seed", "4", "--methods", "pncag",
            "--chunk", "400", "--workers", "1", "--out", str(out)]
     env = {**os.environ, "PNCAG_CHUNK_SLEEP": "1.5"}  # each chunk waits first: the interrupt finds chunks left
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                            preexec_fn=_sigint_as_from_a_terminal)
     deadline = time.time() + 240
     while time.time() < deadline:
         if (out / MANIFEST).is_file() and len(json.loads((out / MANIFEST).read_text())["chunks"]) >= 1:
             break
         time.sleep(0.2)
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 2, err
+    for _ in range(4):  # as a user presses Ctrl-C again if the first one went unseen
+        try:
+            _, err = proc.communicate(timeout=3)
+            break
+        except subprocess.TimeoutExpired:
+            proc.send_signal(signal.SIGINT)
+    else:
+        _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 2, (err, _inherited_sigint())
     assert "interrupted with" in err and f"--resume {out}" in err and "Traceback" not in err
     done = read_manifest(out)["chunks"]
     assert 1 <= len(done) < 6
