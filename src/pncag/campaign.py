@@ -475,7 +475,7 @@ def write_report(folder, cfg: CampaignConfig, summary: list[dict], separation: p
     import matplotlib.pyplot as plt
 
     from .plots import plot_campaign_effort, plot_campaign_ratios, plot_campaign_separation, plot_running_risk
-    from .report import write_figure_atomic, write_text_atomic
+    from .report import finite_or_none, write_figure_atomic, write_text_atomic
 
     folder = Path(folder)
     names, figures = [], {}
@@ -496,7 +496,7 @@ def write_report(folder, cfg: CampaignConfig, summary: list[dict], separation: p
                "methods": summary, **(extra or {})}
     if running:
         payload["running"] = running
-    write_text_atomic(folder / "summary.json", json.dumps(_finite_or_none(payload), indent=2, allow_nan=False,
+    write_text_atomic(folder / "summary.json", json.dumps(finite_or_none(payload), indent=2, allow_nan=False,
                                                           default=str))
     names.append("summary.json")
     write_text_atomic(folder / "report.md", report_markdown(cfg, summary, figures, command, margins=margins,
@@ -506,20 +506,10 @@ def write_report(folder, cfg: CampaignConfig, summary: list[dict], separation: p
     return names
 
 
-def _finite_or_none(obj):
-    """``obj`` with every NaN or infinite float replaced by ``None`` (JSON has neither)."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _finite_or_none(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite_or_none(v) for v in obj]
-    return obj
-
-
-def write_campaign(campaign: Campaign, out_dir, command: str | None = None) -> list:
+def write_campaign(campaign: Campaign, out_dir, command: str | None = None) -> tuple[list, list[dict]]:
     """Write ``results.parquet`` (per encounter, method and surveillance), ``summary.json``, ``report.md``
-    and its figures into ``out_dir``, swapped in whole (:func:`pncag.report.write_folder_atomic`)."""
+    and its figures into ``out_dir``, swapped in whole (:func:`pncag.report.write_folder_atomic`). Returns
+    the files written and the summary (:func:`summarize_campaign`)."""
     from pathlib import Path
 
     from .report import write_folder_atomic
@@ -536,4 +526,4 @@ def write_campaign(campaign: Campaign, out_dir, command: str | None = None) -> l
                                   throughput=campaign.throughput, elapsed_s=campaign.elapsed_s, command=command))
 
     write_folder_atomic(out_dir, fill)
-    return [out_dir / n for n in names]
+    return [out_dir / n for n in names], summary

@@ -33,11 +33,11 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable
 
-import numpy as np
 import pandas as pd
 
 from .campaign import CampaignConfig, fly_chunk, throughput
 from .core.errors import InputError
+from .report import write_atomic, write_text_atomic
 from .risk import count_interval
 
 __all__ = ["MANIFEST", "SEED_SCHEME", "CampaignInterrupted", "ChunkFailed", "RunningSummary", "chunk_size",
@@ -98,9 +98,7 @@ def _parameters(cfg: CampaignConfig) -> dict:
 
 
 def _write_json_atomic(path: Path, obj) -> None:
-    tmp = path.with_name(path.name + f".part-{os.getpid()}")
-    tmp.write_text(json.dumps(obj, indent=2, allow_nan=False))
-    tmp.replace(path)
+    write_text_atomic(path, json.dumps(obj, indent=2, allow_nan=False))
 
 
 def read_manifest(out_dir: Path) -> dict:
@@ -180,6 +178,10 @@ def _model(path: str):
     return _MODELS[path]
 
 
+#: the columns the running estimate of the risk ratio counts
+RUNNING_COLUMNS = ["method", "surveillance", "nmac", "nmac_unequipped"]
+
+
 @dataclass
 class RunningSummary:
     """The counts of a campaign so far, per (method, surveillance): enough for the risk ratio and its
@@ -220,7 +222,8 @@ def run_distributed(cfg: CampaignConfig, out_dir: Path, *, workers: int = 2, sch
                     resume: bool = False, progress: Callable[[int, int, float, list], None] | None = None,
                     say: Callable[[str], None] | None = None, command: str | None = None) -> dict:
     """Fly ``cfg`` on Dask into ``out_dir`` (see the module docs); returns ``{"manifest", "running",
-    "timing", "wall_s", "encounters_per_s", "dashboard"}``.
+    "wall_s", "encounters_per_s", "dashboard", "worker_peak_rss_mb", "encounters_flown"}`` of this run (the
+    manifest holds the seconds per stage over every run).
 
     ``progress(encounters_done, encounters_total, rate, estimate)`` after every chunk, ``estimate`` the running
     risk ratios with their intervals (:meth:`RunningSummary.snapshot`); ``say`` gets the dashboard's address
@@ -243,19 +246,17 @@ def run_distributed(cfg: CampaignConfig, out_dir: Path, *, workers: int = 2, sch
             raise InputError(f"{out_dir}: expected a folder without a campaign in it (or --resume {out_dir}), "
                              f"found {MANIFEST}")
         manifest = {"version": 1, "parameters": _parameters(cfg), "seed_scheme": SEED_SCHEME,
-                    "model_sha256": _sha256(cfg.model), "chunk": int(cfg.chunk), "command": command, "chunks": {},
+                    "model_sha256": _sha256(cfg.model), "command": command, "chunks": {},
                     "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
         _write_json_atomic(manifest_path, manifest)
     starts = list(range(0, cfg.n, cfg.chunk))
     todo = [s for s in starts if str(s) not in manifest["chunks"]]
     running = RunningSummary()
-    for c in sorted(manifest["chunks"].values(), key=lambda c: c["start"]):  # what earlier runs finished
-        running.add(pd.read_parquet(out_dir / c["file"], columns=["method", "surveillance", "nmac",
-                                                                  "nmac_unequipped"]))
+    for f in _sorted_chunk_files(out_dir, manifest):  # what earlier runs finished
+        running.add(pd.read_parquet(f, columns=RUNNING_COLUMNS))
     done = sum(c["n"] for c in manifest["chunks"].values())
     if done and running.counts:
         running.snapshot()
-    timing: dict = {}
     failed: list[str] = []
     worker_peak_mb: list[float] = []
     t0 = time.perf_counter()
@@ -290,17 +291,14 @@ def run_distributed(cfg: CampaignConfig, out_dir: Path, *, workers: int = 2, sch
                             f"{exc}")
                     continue
                 name = f"chunks/chunk-{s:010d}.parquet"
-                # a hidden name until complete: pyarrow's dataset reader skips it in DIR/chunks
-                tmp = out_dir / "chunks" / f".chunk-{s:010d}.parquet.part-{os.getpid()}"
-                table.to_parquet(tmp, index=False)
-                tmp.replace(out_dir / name)
+                # written under a hidden temporary name, which pyarrow's dataset reader skips in DIR/chunks
+                write_atomic(out_dir / name, lambda tmp, table=table: table.to_parquet(tmp, index=False))
                 manifest["chunks"][str(s)] = {"start": s, "n": n, "file": name, "rows": int(len(table))}
-                total_timing = manifest.setdefault("timing", {})  # seconds per stage over every run's chunks
+                timing = manifest.setdefault("timing", {})  # seconds per stage over every run's chunks
                 for k, v in chunk_timing.items():
                     timing[k] = timing.get(k, 0.0) + v
-                    total_timing[k] = total_timing.get(k, 0.0) + v
                 _write_json_atomic(manifest_path, manifest)
-                running.add(table[["method", "surveillance", "nmac", "nmac_unequipped"]])
+                running.add(table[RUNNING_COLUMNS])
                 estimate = running.snapshot()
                 del table
                 done += n
@@ -329,10 +327,9 @@ def run_distributed(cfg: CampaignConfig, out_dir: Path, *, workers: int = 2, sch
     if flown or "finished" not in manifest:
         manifest["finished"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
     _record_run(manifest, manifest_path, flown, wall, command, workers, scheduler, worker_peak_mb)
-    return {"manifest": manifest, "running": running, "timing": timing, "wall_s": wall,
+    return {"manifest": manifest, "running": running, "wall_s": wall,
             "encounters_per_s": flown / wall if flown and wall > 0 else None, "dashboard": dashboard,
-            "throughput": throughput(cfg, timing) if timing else None, "worker_peak_rss_mb": worker_peak_mb,
-            "encounters_flown": flown}
+            "worker_peak_rss_mb": worker_peak_mb, "encounters_flown": flown}
 
 
 def _record_run(manifest: dict, path: Path, flown: int, wall: float, command, workers, scheduler, peaks) -> None:
@@ -362,9 +359,14 @@ SEPARATION_COLUMNS = ["method", "surveillance", "encounter", "nmac_unequipped", 
                       "min_h_unequipped_m"]
 
 
+def _sorted_chunk_files(out_dir: Path, manifest: dict) -> list[Path]:
+    """The chunk files the manifest names, in the encounters' order."""
+    return [Path(out_dir) / c["file"] for c in sorted(manifest["chunks"].values(), key=lambda c: c["start"])]
+
+
 def _chunk_files(out_dir: Path) -> list[Path]:
-    manifest = read_manifest(out_dir)
-    files = [Path(out_dir) / c["file"] for c in sorted(manifest["chunks"].values(), key=lambda c: c["start"])]
+    """The chunk files of a campaign folder, in the encounters' order; at least one."""
+    files = _sorted_chunk_files(out_dir, read_manifest(out_dir))
     if not files:
         raise InputError(f"{out_dir}: expected at least one finished chunk, found none")
     return files
@@ -403,7 +405,7 @@ def running_from_folder(out_dir: Path) -> list[dict]:
     the report): the same whatever the cluster, the order the chunks finished in and the resumes."""
     running = RunningSummary()
     for f in _chunk_files(out_dir):
-        running.add(pd.read_parquet(f, columns=["method", "surveillance", "nmac", "nmac_unequipped"]))
+        running.add(pd.read_parquet(f, columns=RUNNING_COLUMNS))
         running.snapshot()
     return running.history
 

@@ -60,8 +60,13 @@ _TABLE_COLUMNS_3D = (
 )
 
 
-def finite_or_none(x: float | None) -> float | None:
-    """``x``, or None where it is None or a non-finite float (JSON has no NaN)."""
+def finite_or_none(x):
+    """``x``, or None where it is None or a non-finite float (JSON has no NaN); in dicts, lists and tuples,
+    every such value."""
+    if isinstance(x, dict):
+        return {k: finite_or_none(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [finite_or_none(v) for v in x]
     return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else x
 
 

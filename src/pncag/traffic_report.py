@@ -15,7 +15,7 @@ from typing import Callable
 import numpy as np
 
 from .core.errors import InputError
-from .report import machine_description, write_figure_atomic, write_text_atomic
+from .report import machine_description, write_atomic, write_figure_atomic, write_text_atomic
 from .sim.traffic import Traffic, TrafficConfig, TrafficResult, simulate_traffic
 
 __all__ = ["BENCH_KEYS", "SIDE_BY_SIDE_KEYS", "bench_traffic", "plot_bench", "plot_plan_view", "side_by_side",
@@ -94,12 +94,11 @@ def write_animation(result: TrafficResult, path: Path, fps: int = 12, max_frames
         fig.canvas.draw()
         frames.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
     plt.close(fig)
-    tmp = path.with_name(path.name + ".part" + suffix)
+    video = np.stack(frames)
     if suffix == ".gif":
-        iio.imwrite(tmp, np.stack(frames), duration=1000.0 / fps, loop=0)
+        write_atomic(path, lambda tmp: iio.imwrite(tmp, video, duration=1000.0 / fps, loop=0))
     else:  # imageio-ffmpeg
-        iio.imwrite(tmp, np.stack(frames), fps=fps, extension=".mp4")
-    tmp.replace(path)
+        write_atomic(path, lambda tmp: iio.imwrite(tmp, video, fps=fps, extension=".mp4"))
     return path
 
 
@@ -138,9 +137,7 @@ def write_traffic_outputs(result: TrafficResult, out_dir: Path, source: str, com
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
     for name, table in (("pairs.parquet", result.pairs), ("aircraft.parquet", result.aircraft)):
-        tmp = out_dir / (name + ".part")
-        table.to_parquet(tmp, index=False)
-        tmp.replace(out_dir / name)
+        write_atomic(out_dir / name, lambda tmp, table=table: table.to_parquet(tmp, index=False))
         paths.append(out_dir / name)
     if result.tracks is not None:
         fig = plot_plan_view(result)

@@ -95,13 +95,14 @@ def run(args) -> None:
 
     model = read_model(cfg.model)  # a malformed model is named before anything is flown
     explicit = args.workers is not None or args.scheduler is not None or args.resume is not None
-    if not args.in_process and not _dask_available():
+    on_dask = not args.in_process and _dask_available()
+    if not args.in_process and not on_dask:
         if explicit:
             raise CliError("campaign on Dask: expected the optional dask extra (pip install 'pncag[dask]'), found "
                            "it not installed; --in-process flies without it")
         say("campaign: the dask extra is not installed (pip install 'pncag[dask]'): flying in this process, "
             "without chunk files or --resume")
-    if args.in_process or not _dask_available():
+    if not on_dask:
         if (out / "manifest.json").exists():
             raise CliError(f"--out: expected a folder without a Dask campaign in it, found {out / 'manifest.json'} "
                            f"(pncag campaign --resume {out} carries it on)")
@@ -117,7 +118,7 @@ def _dask_available() -> bool:
 
 
 def _run_in_process(args, cfg, model, out: Path) -> None:
-    from ..campaign import run_campaign, summarize_campaign, write_campaign
+    from ..campaign import run_campaign, write_campaign
 
     say(f"campaign: {cfg.n} encounters of {cfg.model} in this process, methods {', '.join(cfg.methods)}, "
         f"surveillance {', '.join(cfg.surveillance)}")
@@ -137,9 +138,9 @@ def _run_in_process(args, cfg, model, out: Path) -> None:
     finally:
         if bar.bar is not None:
             bar.bar.close()
-    for path in write_campaign(campaign, out, command=_command(args)):
+    paths, summary = write_campaign(campaign, out, command=_command(args))
+    for path in paths:
         say(f"wrote {path}")
-    summary = summarize_campaign(campaign.table, seed=cfg.seed)
     tp = campaign.throughput["encounters_per_s"]
     say("throughput [encounters/s]: " + ", ".join(f"{k} {v}" for k, v in tp.items()))
     _print_summary(args, summary)
@@ -151,9 +152,10 @@ def _command(args) -> str:
 
 def _print_summary(args, summary) -> None:
     from ..campaign import JSON_KEYS, summary_table
+    from ..report import finite_or_none
 
     if args.json:
-        print_json([{k: r[k] for k in JSON_KEYS} for r in _nan_to_none(summary)])
+        print_json([{k: r[k] for k in JSON_KEYS} for r in finite_or_none(summary)])
         return
     print(summary_table(summary))
 
@@ -246,15 +248,3 @@ def _config_from_args(args):
         name, _, rest = str(exc).partition(":")
         option = {"nav_constant": "N", "weight": "K", "t_ca": "tca"}.get(name, name.replace("_", "-"))
         raise CliError(f"--{option}:{rest}") from None
-
-
-def _nan_to_none(obj):
-    import math
-
-    if isinstance(obj, float):
-        return None if not math.isfinite(obj) else obj
-    if isinstance(obj, dict):
-        return {k: _nan_to_none(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_nan_to_none(v) for v in obj]
-    return obj
