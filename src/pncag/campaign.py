@@ -45,6 +45,7 @@ from .model import SimulationConfig, check_memory_need
 from .model.intruders import SampledTrajectories
 from .model.surveillance import SURVEILLANCE, Surveillance, track, track_uncertainty
 from .risk import event_ratio
+from .scenarios.encounter_model import EMPTY_RULES, PRIORS, ZERO_BIN_RULES
 
 __all__ = ["CAMPAIGN_METHODS", "DEFAULT_METHODS", "JSON_KEYS", "Campaign", "CampaignConfig", "campaign_margins",
            "fly_chunk", "robust_margin", "run_campaign", "shortfalls", "summarize_campaign", "summary_table", "throughput",
@@ -103,6 +104,8 @@ class CampaignConfig:
     nav_constant: float = 3.0
     weight: float = 0.75
     prior: str = "zero"
+    empty: str = "first-bin"
+    zero_bins: str = "zero"
 
     def __post_init__(self) -> None:
         if isinstance(self.n, bool) or int(self.n) != self.n or not 1 <= self.n <= 100_000_000:
@@ -134,8 +137,9 @@ class CampaignConfig:
         if not (math.isfinite(self.t_ca) and self.t_ca == int(self.t_ca) and 1 <= self.t_ca <= self.duration - 1):
             raise InputError(f"t_ca: expected a whole number of seconds in [1, duration - 1 = {self.duration - 1:g}], "
                              f"found {self.t_ca!r}")
-        if self.prior not in ("zero", "uniform", "bdeu"):
-            raise InputError(f"prior: expected one of zero, uniform, bdeu, found {self.prior!r}")
+        for name, rules in (("prior", PRIORS), ("empty", EMPTY_RULES), ("zero_bins", ZERO_BIN_RULES)):
+            if getattr(self, name) not in rules:
+                raise InputError(f"{name}: expected one of {', '.join(rules)}, found {getattr(self, name)!r}")
         if not (0 < self.dt <= 1.0 and abs(round(1.0 / self.dt) * self.dt - 1.0) < 1e-12):
             raise InputError(f"dt: expected a step in (0, 1] s that divides 1 s, found {self.dt!r}")
         for name in ("safety_radius", "half_height", "accel_limit"):
@@ -220,7 +224,7 @@ def fly_chunk(cfg: CampaignConfig, model, start: int, n: int, timing: dict | Non
     sim = SimulationConfig(dt=cfg.dt, t_max=cfg.duration)
     t0 = time.perf_counter()
     enc = build_encounters(model, n, cfg.seed, first_index=start, duration=cfg.duration, t_ca=cfg.t_ca,
-                           prior=cfg.prior)
+                           prior=cfg.prior, empty=cfg.empty, zero_bins=cfg.zero_bins)
     own = SampledTrajectories(enc.own_p, enc.own_v)
     intr = SampledTrajectories(enc.intruder_p, enc.intruder_v)
     t1 = time.perf_counter()
@@ -422,7 +426,8 @@ def report_markdown(cfg: CampaignConfig, summary: list[dict], figures: dict[str,
         "",
         f"Machine: {machine_description()}. Wall time: {elapsed_s:.1f} s.",
         "",
-        f"Model: `{cfg.model}` (prior `{cfg.prior}`). {cfg.n} encounters, seed {cfg.seed}, each "
+        f"Model: `{cfg.model}` (prior `{cfg.prior}`, empty configurations `{cfg.empty}`, zero bins "
+        f"`{cfg.zero_bins}`). {cfg.n} encounters, seed {cfg.seed}, each "
         f"{cfg.duration:g} s with the closest approach at {cfg.t_ca:g} s, flown unequipped and equipped with "
         f"each method, RK4 at dt = {cfg.dt:g} s. Protection cylinder {cfg.safety_radius:g} m by "
         f"{cfg.half_height:g} m (DO-365's DMOD and ZTHR); NMAC: 500 ft by 100 ft; LoWC: DO-365 well clear "

@@ -89,6 +89,10 @@ def _sha256(path: str) -> str:
     return h.hexdigest()
 
 
+#: A manifest written before the sampler's rules were parameters was sampled under these.
+_BEFORE_RULES = {"empty": "uniform", "zero_bins": "uniform"}
+
+
 def _parameters(cfg: CampaignConfig) -> dict:
     p = asdict(cfg)
     p["model"] = str(Path(cfg.model).resolve())
@@ -119,7 +123,7 @@ def read_manifest(out_dir: Path) -> dict:
 def check_resume(manifest: dict, cfg: CampaignConfig, out_dir: Path) -> None:
     """Refuse to resume with other parameters than the manifest's (or another model file)."""
     want = _parameters(cfg)
-    have = manifest["parameters"]
+    have = {**_BEFORE_RULES, **manifest["parameters"]}
     # the model is compared by its SHA-256, not its path: a campaign folder may move to another machine
     diff = [k for k in sorted(set(want) | set(have)) if k != "model" and want.get(k) != have.get(k)]
     if diff:
@@ -140,7 +144,7 @@ def config_from_manifest(out_dir: Path, model: str | None = None) -> CampaignCon
     p = read_manifest(out_dir)["parameters"]
     if not isinstance(p, dict):
         raise InputError(f"{path}: expected the campaign's parameters as an object, found {type(p).__name__}")
-    p = dict(p)
+    p = {**_BEFORE_RULES, **p}
     if model is not None:
         p["model"] = str(model)
     elif not isinstance(p.get("model"), str) or not Path(p["model"]).is_file():

@@ -475,16 +475,17 @@ BLUESKY_BENCH = [
     R("bluesky-bench minutes text", ["bluesky-bench", "--minutes", "2.5"], "--minutes: invalid int value: '2.5'"),
 ]
 
-def _model(replace_from: str, replace_to: str) -> str:
-    """The bundled cor_v1.txt with one piece of text replaced."""
+def _model(replace_from: str, replace_to: str, count: int = 1) -> str:
+    """The bundled cor_v1.txt with a piece of text replaced ``count`` times."""
     from pncag.scenarios.encounter_model import bundled_model
 
     text = bundled_model().read_text()
-    assert replace_from in text
-    return text.replace(replace_from, replace_to, 1)
+    assert text.count(replace_from) >= count
+    return text.replace(replace_from, replace_to, count)
 
 
 MODEL = "{d}/model.txt"
+RATES = "0 0 0 0 0 0 0 0 0 0 0.0487462 0.0505306 0.0794427 0.0827686 0 0 "
 ENC = ["encounters", "--n", "5", "--out", "{d}/e.parquet"]
 CAMP = ["campaign", "--n", "5", "--methods", "pncag"]
 
@@ -512,7 +513,39 @@ ENCOUNTERS = [
     R("encounters model with negative counts", [*ENC, "--model", MODEL], "N_initial",
       {"model.txt": _model("# N_initial\n", "# N_initial\n-5 ")}),
     R("encounters model without hmd", [*ENC, "--model", MODEL], "found none named hmd",
-      {"model.txt": _model('"hmd"', '"miss"')}),
+      {"model.txt": _model('"hmd"', '"miss"', 2)}),
+    R("encounters unknown empty rule", [*ENC, "--empty-configuration", "last"],
+      "--empty-configuration: invalid choice: 'last' (choose from 'first-bin', 'uniform')"),
+    R("encounters unknown zero-bin rule", [*ENC, "--zero-bins", "none"],
+      "--zero-bins: invalid choice: 'none' (choose from 'zero', 'uniform')"),
+    R("encounters model with resample rates cut short", [*ENC, "--model", MODEL],
+      "model.txt: line 69, section resample_rates: expected 16 rates (one per initial variable), found 11",
+      {"model.txt": _model(RATES, "0 0 0 0 0 0 0 0 0 0 0.0487462")}),
+    R("encounters model with four resample rates short", [*ENC, "--model", MODEL],
+      "line 69, section resample_rates: expected 16 rates (one per initial variable), found 12",
+      {"model.txt": _model(RATES, "0 0 0 0 0 0 0 0 0 0 0.0487462 0.0505306")}),
+    R("encounters model with a negative resample rate", [*ENC, "--model", MODEL],
+      "line 69, section resample_rates: expected probabilities per second in [0, 1], found -0.5 for \\dot h_1",
+      {"model.txt": _model("0.0487462", "-0.5")}),
+    R("encounters model with a NaN resample rate", [*ENC, "--model", MODEL],
+      "line 69, section resample_rates: expected probabilities per second in [0, 1], found nan",
+      {"model.txt": _model("0.0487462", "nan")}),
+    R("encounters model with a resample rate of 7", [*ENC, "--model", MODEL],
+      "line 69, section resample_rates: expected probabilities per second in [0, 1], found 7.0",
+      {"model.txt": _model("0.0487462", "7")}),
+    R("encounters model with an infinite bin edge", [*ENC, "--model", MODEL],
+      "line 58, section boundaries: expected finite bin edges within +-1e+09 for v_1, found inf",
+      {"model.txt": _model("50 100 200 300 400 500 600", "50 100 200 300 400 500 inf")}),
+    R("encounters model with a bin edge of 1e308", [*ENC, "--model", MODEL],
+      "line 58, section boundaries: expected finite bin edges within +-1e+09 for v_1, found 1e+308",
+      {"model.txt": _model("50 100 200 300 400 500 600", "50 100 200 300 400 500 1e308")}),
+    R("encounters model with a NaN bin edge", [*ENC, "--model", MODEL],
+      "line 58, section boundaries: expected finite bin edges within +-1e+09 for v_1, found nan",
+      {"model.txt": _model("50 100 200 300 400 500 600", "nan 100 200 300 400 500 600")}),
+    R("encounters model is a folder", [*ENC, "--model", "{d}"],
+      "--model: expected an encounter model file, found a folder {d}"),
+    R("encounters model is a device", [*ENC, "--model", "/dev/null"],
+      "--model: expected an encounter model file, found /dev/null, which is not a regular file"),
 ]
 
 CAMPAIGN = [

@@ -76,7 +76,8 @@ def test_an_encounter_is_the_same_whatever_else_is_sampled_with_it(model):
 
 def test_the_resample_rates_are_the_files(model):
     """Within an unchanged bin a dynamic variable's value is redrawn with the file's probability per second:
-    a binomial test per variable."""
+    a binomial test per variable. In the zero bin (the bin whose edges straddle 0: level flight, no turn) a
+    redraw gives 0 again, as the reference's dediscretize.m, so those seconds are left out of the count."""
     n, steps = 4000, 60
     rng = EncounterStreams(3, np.arange(n))
     initial = sample_initial(model, n, rng)
@@ -84,7 +85,11 @@ def test_the_resample_rates_are_the_files(model):
     dyn = sample_dynamic(model, initial, steps, rng)
     vals = dynamic_values(model, values, dyn, rng)
     for j, i in enumerate(dyn.variables):
-        same_bin = dyn.bins[:, 1:, j] == dyn.bins[:, :-1, j]
+        edges = model.boundaries[i]
+        zero_bin = int(np.flatnonzero((edges[:-1] < 0) & (edges[1:] > 0))[0])
+        assert np.all(vals[:, :, j][dyn.bins[:, :, j] == zero_bin] == 0.0)
+        assert np.all(vals[:, :, j][dyn.bins[:, :, j] != zero_bin] != 0.0)
+        same_bin = (dyn.bins[:, 1:, j] == dyn.bins[:, :-1, j]) & (dyn.bins[:, 1:, j] != zero_bin)
         changed = vals[:, 1:, j] != vals[:, :-1, j]
         k, trials = int(changed[same_bin].sum()), int(same_bin.sum())
         rate = float(model.resample_rates[i])
@@ -93,13 +98,12 @@ def test_the_resample_rates_are_the_files(model):
               f"{rate:.4f}, p = {p:.3f}")
         assert p > ALPHA, (model.initial.labels[i], k / trials, rate)
         # a change of bin always draws a new value inside the new bin
-        edges = model.boundaries[i]
         b = dyn.bins[:, :, j]
         assert np.all((vals[:, :, j] >= edges[b]) & (vals[:, :, j] <= edges[b + 1]))
 
 
 def test_a_model_without_the_geometry_is_refused_by_name(tmp_path):
-    text = bundled_model().read_text().replace('"hmd"', '"miss"', 1)
+    text = bundled_model().read_text().replace('"hmd"', '"miss"', 2)
     path = tmp_path / "no_hmd.txt"
     path.write_text(text)
     with pytest.raises(InputError, match=r"no_hmd.txt: section labels_initial: .*found none named hmd"):

@@ -163,6 +163,7 @@ def _print_summary(args, summary) -> None:
 #: the command-line options of the campaign's parameters, and their configuration fields
 _OPTIONS = {"--model": "model", "--n": "n", "--seed": "seed", "--methods": "methods", "--surveillance": "surveillance",
             "--chunk": "chunk", "--duration": "duration", "--tca": "t_ca", "--prior": "prior",
+            "--empty-configuration": "empty", "--zero-bins": "zero_bins",
             "--accel-limit": "accel_limit", "--N": "nav_constant", "--K": "weight"}
 
 
@@ -243,8 +244,9 @@ def _config_from_args(args):
                               seed=args.seed, methods=methods, surveillance=survs,
                               chunk=IN_PROCESS_CHUNK if args.chunk is None else args.chunk,
                               nav_constant=args.N, weight=args.K, duration=float(args.duration), t_ca=float(args.tca),
-                              prior=args.prior, **extra)
+                              prior=args.prior, empty=args.empty, zero_bins=args.zero_bins, **extra)
     except InputError as exc:
         name, _, rest = str(exc).partition(":")
-        option = {"nav_constant": "N", "weight": "K", "t_ca": "tca"}.get(name, name.replace("_", "-"))
+        option = {"nav_constant": "N", "weight": "K", "t_ca": "tca", "empty": "empty-configuration"}.get(
+            name, name.replace("_", "-"))
         raise CliError(f"--{option}:{rest}") from None

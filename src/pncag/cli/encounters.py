@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..model.validate import check_seed
+from ..scenarios.encounter_model import EMPTY_RULES, PRIORS, ZERO_BIN_RULES
 from .common import CliError, ProgressBar, print_json, say
 
 NAME = "encounters"
@@ -22,8 +23,14 @@ def add_model_arguments(p, n_required: bool = True) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed; encounter i draws from (seed, i) alone (default 0)")
     p.add_argument("--duration", type=int, default=90, metavar="S", help="seconds of flight (default 90)")
     p.add_argument("--tca", type=int, default=60, metavar="S", help="time of closest approach [s] (default 60)")
-    p.add_argument("--prior", choices=("zero", "uniform", "bdeu"), default="zero",
+    p.add_argument("--prior", choices=PRIORS, default="zero",
                    help="Dirichlet prior of the sampling (default zero)")
+    p.add_argument("--empty-configuration", choices=EMPTY_RULES, default="first-bin", dest="empty",
+                   help="what a parent configuration with no counts gives: the first bin, as the reference's "
+                        "select_random.m (default), or a uniform bin")
+    p.add_argument("--zero-bins", choices=ZERO_BIN_RULES, default="zero",
+                   help="a value in a bin whose edges straddle 0: exactly 0, as the reference's dediscretize.m "
+                        "(default), or uniform within the bin")
 
 
 def add_arguments(p) -> None:
@@ -36,6 +43,10 @@ def check_model(path):
     from ..scenarios.encounter_model import bundled_model
 
     model = bundled_model() if path is None else path
+    if Path(model).is_dir():
+        raise CliError(f"--model: expected an encounter model file, found a folder {model}")
+    if Path(model).exists() and not Path(model).is_file():
+        raise CliError(f"--model: expected an encounter model file, found {model}, which is not a regular file")
     if not Path(model).is_file():
         raise CliError(f"--model: expected an encounter model file, found no such file {model}")
     return model
@@ -56,7 +67,8 @@ def run(args) -> None:
         raise CliError(f"--out: expected an existing folder for the file, found no folder {args.out.parent}")
     model = read_model(check_model(args.model))
     summary = write_encounters(model, args.n, args.seed, args.out, duration=args.duration, t_ca=args.tca,
-                               prior=args.prior, progress=ProgressBar("encounters"))
+                               prior=args.prior, empty=args.empty, zero_bins=args.zero_bins,
+                               progress=ProgressBar("encounters"))
     summary.update(file=str(args.out), model=str(model.path), seed=args.seed)
     say(f"wrote {args.out}: {summary['encounters']} encounters, {summary['nmac_at_tca']} inside the NMAC cylinder "
         f"at the closest approach")

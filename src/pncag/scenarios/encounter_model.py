@@ -20,12 +20,33 @@ samples the initial network (:func:`sample_initial`) in topological order: each 
 column for its parents' sampled bins, with the Dirichlet posterior's predictive distribution, weights
 ``N + alpha``. The prior ``alpha`` is a choice (:data:`PRIORS`): ``"zero"`` (the default, as the
 reference's running code paths use), ``"uniform"`` (1 in every cell) or ``"bdeu"`` (``1 / (r_i q_i)``, the
-BDeu prior of equivalent sample size 1). Where a column has no counts and the prior adds none, the bin is
-drawn uniformly, and :attr:`InitialSample.empty_rows` counts those draws. :func:`sample_dynamic` then runs
-the dynamic network second by second, in its Markov reading: at every step each variable at t+1 is drawn
-from its table's column for its parents' current bins, and becomes the variable at t. :func:`dediscretize` draws a
-value uniformly within each sampled bin's edges, as the reference does. The units stay the file's (feet,
-knots, ft/min, deg/s, nautical miles); the encounter construction converts them to SI.
+BDeu prior of equivalent sample size 1). :func:`sample_dynamic` then runs the dynamic network second by
+second, in its Markov reading: at every step each variable at t+1 is drawn from its table's column for its
+parents' current bins, and becomes the variable at t. :func:`dediscretize` and :func:`dynamic_values` turn
+bins into values. The units stay the file's (feet, knots, ft/min, deg/s, nautical miles); the encounter
+construction converts them to SI.
+
+The rules follow the reference MATLAB functions line by line, with two named options where the earlier
+behaviour of this package is kept:
+
+* **A draw** (``select_random.m``: ``s = cumsum(weights); index = find(s >= s(end) * rand, 1, 'first')``):
+  the first bin whose cumulative weight reaches ``u`` times the column's total.
+* **An empty parent configuration** (a column with no counts, under a prior that adds none): that line of
+  ``select_random.m`` gives the first bin, since every ``s`` is 0 and ``0 >= 0``. ``empty="first-bin"``
+  (the default, :data:`EMPTY_RULES`) does the same; ``empty="uniform"`` draws a bin uniformly, as this
+  package did before. :attr:`InitialSample.empty_rows` counts these draws.
+* **A zero bin** (``em_read.m``, ``extract_zero_bins``: a bin of a variable of more than one bin whose
+  edges straddle 0, ``b(j-1) < 0 && b(j) > 0``) gives exactly 0 (``dediscretize.m``:
+  ``if any(zero_bins == d(ii)), x(ii) = 0``): level flight, a constant heading, a constant speed.
+  ``zero_bins="zero"`` (the default, :data:`ZERO_BIN_RULES`) applies it wherever a value is drawn within a
+  bin, in the initial and the dynamic network alike (:func:`dediscretize`, :func:`dynamic_values`);
+  ``zero_bins="uniform"`` draws uniformly within the bin, as this package did before.
+* **A value within a bin** (``dediscretize.m``): uniform between the bin's edges.
+
+Under either option the same random numbers are drawn, so two samples that differ only in a rule differ
+only where that rule applies. Where the package departs from the reference it says so:
+:func:`sample_dynamic` (the Markov reading of the dynamic network) and :func:`dediscretize` (no ``wrap``:
+no variable of the format's files asks for it).
 """
 
 from __future__ import annotations
@@ -38,12 +59,18 @@ import numpy as np
 
 from ..core.errors import InputError
 
-__all__ = ["BayesianNetwork", "DynamicSample", "EncounterModel", "InitialSample", "ModelFileError", "PRIORS",
-           "bundled_model", "dediscretize", "dynamic_values", "read_model", "sample_dynamic", "sample_initial", "temporal_map",
+__all__ = ["BayesianNetwork", "DynamicSample", "EMPTY_RULES", "EncounterModel", "InitialSample", "ModelFileError",
+           "PRIORS", "ZERO_BIN_RULES", "bundled_model", "dediscretize", "dynamic_values", "read_model", "sample_dynamic", "sample_initial", "temporal_map",
            "topological_order"]
 
 #: The Dirichlet priors :func:`sample_initial` offers.
 PRIORS = ("zero", "uniform", "bdeu")
+#: What a draw from an empty parent configuration gives: the first bin (``select_random.m``) or a uniform bin.
+EMPTY_RULES = ("first-bin", "uniform")
+#: What a value in a zero bin is: exactly 0 (``dediscretize.m``) or uniform within the bin.
+ZERO_BIN_RULES = ("zero", "uniform")
+#: The largest magnitude of a bin edge the reader accepts (the file's units).
+MAX_EDGE = 1e9
 
 _SECTIONS = ("labels_initial", "G_initial", "r_initial", "N_initial", "labels_transition", "G_transition",
              "r_transition", "N_transition", "boundaries", "resample_rates")
@@ -83,11 +110,25 @@ class EncounterModel:
     boundaries: tuple[np.ndarray | None, ...]
     resample_rates: np.ndarray | None
 
+    @property
+    def zero_bins(self) -> tuple[int | None, ...]:
+        """Each initial variable's zero bin (0-based), or None: the bin whose edges straddle 0, for a
+        variable of more than one bin (``em_read.m``, ``extract_zero_bins``: ``b(j-1) < 0 && b(j) > 0``)."""
+        out: list[int | None] = []
+        for edges in self.boundaries:
+            z = None
+            if edges is not None and len(edges) > 2:
+                for k in range(len(edges) - 1):
+                    if edges[k] < 0.0 < edges[k + 1]:
+                        z = k
+            out.append(z)
+        return tuple(out)
+
 
 @dataclass(frozen=True)
 class InitialSample:
     """Samples of the initial network: ``bins`` (n, variables), 0-based, and how many draws came from a
-    column with no weight (drawn uniformly)."""
+    column with no weight (the first bin, or a uniform one under ``empty="uniform"``)."""
 
     bins: np.ndarray
     empty_rows: int
@@ -145,14 +186,21 @@ def read_model(path) -> EncounterModel:
         start, rows = body[name]
         if not rows:
             raise ModelFileError(f"{path}: line {start}, section {name}: expected a line of values, found none")
+        if len(rows) > 1:
+            raise ModelFileError(f"{path}: section {name}: expected one line of values, found {len(rows)} lines "
+                                 f"(the second: {rows[1].strip()[:40]!r})")
         return start, rows[0]
 
     def network(suffix, first_modelled):
         ln, text = one_line(f"labels_{suffix}")
         labels = _labels(path, ln, f"labels_{suffix}", text)
         n = len(labels)
+        if len(set(labels)) != n:
+            twice = next(x for x in labels if labels.count(x) > 1)
+            raise ModelFileError(f"{path}: line {ln}, section labels_{suffix}: expected each name once, found "
+                                 f"{twice!r} twice")
         start, rows = body[f"G_{suffix}"]
-        if len(rows) < n:
+        if len(rows) != n:
             raise ModelFileError(f"{path}: line {start + len(rows)}, section G_{suffix}: expected {n} rows (one per "
                                  f"variable), found {len(rows)}")
         G = np.zeros((n, n), dtype=bool)
@@ -200,18 +248,23 @@ def read_model(path) -> EncounterModel:
             if name not in body:
                 raise ModelFileError(f"{path}: section {name}: expected it with labels_transition, found none")
         transition = network("transition", len(initial.labels))
+        _check_transition(path, body, initial, transition)
     boundaries: list[np.ndarray | None] = []
     if "boundaries" in body:
         start, rows = body["boundaries"]
         n = len(initial.labels)
-        if len(rows) < n:
-            raise ModelFileError(f"{path}: line {start + len(rows)}, section boundaries: expected {n} lines (one per "
-                                 f"initial variable), found {len(rows)}")
+        if len(rows) != n:
+            raise ModelFileError(f"{path}: line {start + min(len(rows), n)}, section boundaries: expected {n} lines "
+                                 f"(one per initial variable), found {len(rows)}")
         for i in range(n):
             if rows[i].strip() == "*":
                 boundaries.append(None)
                 continue
             edges = _numbers(path, start + i, "boundaries", rows[i], "bin edges or *")
+            if not np.all(np.isfinite(edges) & (np.abs(edges) <= MAX_EDGE)):
+                bad = edges[~(np.isfinite(edges) & (np.abs(edges) <= MAX_EDGE))][0]
+                raise ModelFileError(f"{path}: line {start + i}, section boundaries: expected finite bin edges within "
+                                     f"+-{MAX_EDGE:g} for {initial.labels[i]}, found {float(bad)!r}")
             if edges.size != initial.r[i] + 1 or np.any(np.diff(edges) <= 0):
                 raise ModelFileError(f"{path}: line {start + i}, section boundaries: expected {initial.r[i] + 1} "
                                      f"increasing edges for {initial.labels[i]} ({initial.r[i]} bins), found "
@@ -221,8 +274,44 @@ def read_model(path) -> EncounterModel:
     if "resample_rates" in body:
         ln, text = one_line("resample_rates")
         rates = _numbers(path, ln, "resample_rates", text, "rates")
+        n = len(initial.labels)
+        if rates.size != n:
+            raise ModelFileError(f"{path}: line {ln}, section resample_rates: expected {n} rates (one per initial "
+                                 f"variable), found {rates.size}")
+        bad = ~(np.isfinite(rates) & (rates >= 0.0) & (rates <= 1.0))
+        if np.any(bad):
+            k = int(np.flatnonzero(bad)[0])
+            raise ModelFileError(f"{path}: line {ln}, section resample_rates: expected probabilities per second in "
+                                 f"[0, 1], found {float(rates[k])!r} for {initial.labels[k]}")
     return EncounterModel(path=str(path), initial=initial, transition=transition, boundaries=tuple(boundaries),
                           resample_rates=rates)
+
+
+def _check_transition(path, body, initial: BayesianNetwork, transition: BayesianNetwork) -> None:
+    """The dynamic network against the initial one: its first variables are the initial ones with the same
+    bins, and each variable at t+1 has the bins of its variable at t."""
+    n = len(initial.labels)
+    ln = body["labels_transition"][0]
+    for i, name in enumerate(initial.labels):
+        found = transition.labels[i] if i < len(transition.labels) else None
+        if found not in (name, name + "(t)"):
+            raise ModelFileError(f"{path}: line {ln}, section labels_transition: expected {name!r} (or "
+                                 f"{name + '(t)'!r}) as variable {i + 1}, as in labels_initial, found {found!r}")
+    r_line = body["r_transition"][0]
+    if len(transition.r) < n or np.any(transition.r[:n] != initial.r):
+        raise ModelFileError(f"{path}: line {r_line}, section r_transition: expected the initial variables' bins "
+                             f"{' '.join(map(str, initial.r))} first, found "
+                             f"{' '.join(map(str, transition.r[:n]))}")
+    labels = transition.labels
+    for k, name in enumerate(labels):
+        if name.endswith("(t+1)"):
+            now = name[: -len("(t+1)")] + "(t)"
+            if now not in labels:
+                raise ModelFileError(f"{path}: line {ln}, section labels_transition: expected {now!r} for "
+                                     f"{name!r}, found none")
+            if transition.r[labels.index(now)] != transition.r[k]:
+                raise ModelFileError(f"{path}: line {r_line}, section r_transition: expected {name} to have the "
+                                     f"bins of {now} ({transition.r[labels.index(now)]}), found {transition.r[k]}")
 
 
 def topological_order(net: BayesianNetwork, where: str = "G") -> list[int]:
@@ -259,6 +348,11 @@ def _check_prior(prior: str) -> None:
         raise InputError(f"prior: expected one of {', '.join(PRIORS)}, found {prior!r}")
 
 
+def _check_rule(name: str, value: str, rules: tuple[str, ...]) -> None:
+    if value not in rules:
+        raise InputError(f"{name}: expected one of {', '.join(rules)}, found {value!r}")
+
+
 def _predictive(net: BayesianNetwork, i: int, prior: str) -> tuple[np.ndarray, np.ndarray]:
     """The cumulative predictive weights of variable ``i``, column by parent configuration, normalised
     (shape (``r_i``, ``q_i``)), and which columns have no weight."""
@@ -278,47 +372,67 @@ def _configuration(x: np.ndarray, parents: np.ndarray, r: np.ndarray) -> np.ndar
     return config
 
 
-def _draw(cdf: np.ndarray, blank: np.ndarray, config: np.ndarray, bins: int, rng: np.random.Generator):
-    """One bin per row from the column ``config`` of ``cdf``; uniform where that column has no weight.
-    Returns the bins and how many were drawn uniformly."""
+def _draw(cdf: np.ndarray, blank: np.ndarray, config: np.ndarray, bins: int, rng: np.random.Generator,
+          empty_rule: str):
+    """One bin per row from the column ``config`` of ``cdf``: the first bin whose cumulative weight exceeds
+    ``u`` (``select_random.m``, up to rounding). Where that column has no weight, the first bin
+    (``empty_rule="first-bin"``, what ``select_random.m`` gives) or a uniform one (``"uniform"``); the
+    uniform draw is made under both rules, so the streams stay the same. Returns the bins and how many came
+    from an empty column."""
     n = len(config)
     u = rng.random(n)
-    drawn = np.minimum((u[None, :] >= cdf[:, config]).sum(axis=0), bins - 1)
+    drawn = np.minimum((u[None, :] > cdf[:, config]).sum(axis=0), bins - 1)
     empty = blank[config]
-    return np.where(empty, rng.integers(0, bins, n), drawn), int(empty.sum())
+    fill = rng.integers(0, bins, n)
+    if empty_rule == "first-bin":
+        fill = np.zeros(n, dtype=np.int64)
+    return np.where(empty, fill, drawn), int(empty.sum())
 
 
-def sample_initial(model: EncounterModel, n: int, rng: np.random.Generator, prior: str = "zero") -> InitialSample:
-    """``n`` samples of the initial network, bins 0-based (see the module docs for the prior)."""
+def sample_initial(model: EncounterModel, n: int, rng: np.random.Generator, prior: str = "zero",
+                   empty: str = "first-bin") -> InitialSample:
+    """``n`` samples of the initial network, bins 0-based (``bn_sample.m``; see the module docs for the prior
+    and the rule of an empty parent configuration, :data:`EMPTY_RULES`)."""
     _check_prior(prior)
+    _check_rule("empty", empty, EMPTY_RULES)
     if isinstance(n, bool) or int(n) != n or n < 1:
         raise InputError(f"n: expected a whole number of samples >= 1, found {n!r}")
     net = model.initial
     n = int(n)
     bins = np.zeros((n, len(net.labels)), dtype=np.int64)
-    empty = 0
+    empty_rows = 0
     parents = net.parents
     for i in topological_order(net):
         cdf, blank = _predictive(net, i, prior)
-        bins[:, i], k = _draw(cdf, blank, _configuration(bins, parents[i], net.r), int(net.r[i]), rng)
-        empty += k
-    return InitialSample(bins=bins, empty_rows=empty)
+        bins[:, i], k = _draw(cdf, blank, _configuration(bins, parents[i], net.r), int(net.r[i]), rng, empty)
+        empty_rows += k
+    return InitialSample(bins=bins, empty_rows=empty_rows)
 
 
-def dediscretize(bins: np.ndarray, model: EncounterModel, rng: np.random.Generator) -> np.ndarray:
-    """Values within each sampled bin: uniform between its edges (``boundaries``); a categorical variable
-    keeps its bin (1-based, as the model's categories are numbered). Units are the file's."""
+def dediscretize(bins: np.ndarray, model: EncounterModel, rng: np.random.Generator,
+                 zero_bins: str = "zero") -> np.ndarray:
+    """Values within each sampled bin (``dediscretize.m``): uniform between its edges (``boundaries``), and
+    exactly 0 in a variable's zero bin under ``zero_bins="zero"`` (:data:`ZERO_BIN_RULES`,
+    :attr:`EncounterModel.zero_bins`); a categorical variable keeps its bin (1-based, as the model's
+    categories are numbered). Units are the file's.
+
+    The reference's ``wrap`` argument (a first bin that stands for the last one too, for an angle) is not
+    implemented: its callers never set it for the format's files."""
+    _check_rule("zero_bins", zero_bins, ZERO_BIN_RULES)
     bins = np.asarray(bins)
     out = np.empty(bins.shape, dtype=float)
     if len(model.boundaries) != bins.shape[1]:
         raise InputError(f"{model.path}: section boundaries: expected edges for the {bins.shape[1]} initial "
                          f"variables to de-discretise, found {len(model.boundaries)}")
+    zeros = model.zero_bins
     for i, edges in enumerate(model.boundaries):
         if edges is None:
             out[:, i] = bins[:, i] + 1
         else:
             a, b = edges[bins[:, i]], edges[bins[:, i] + 1]
             out[:, i] = a + (b - a) * rng.random(len(bins))
+            if zero_bins == "zero" and zeros[i] is not None:
+                out[bins[:, i] == zeros[i], i] = 0.0
     return out
 
 
@@ -358,7 +472,7 @@ def temporal_map(model: EncounterModel) -> list[tuple[int, int]]:
 
 
 def sample_dynamic(model: EncounterModel, initial: InitialSample, steps: int, rng: np.random.Generator,
-                   prior: str = "zero") -> DynamicSample:
+                   prior: str = "zero", empty: str = "first-bin") -> DynamicSample:
     """``steps`` one-second transitions of the dynamic network from ``initial``, in the Markov reading.
 
     The dynamic network's first variables are the initial network's (its tables absent), those ending
@@ -368,10 +482,12 @@ def sample_dynamic(model: EncounterModel, initial: InitialSample, steps: int, rn
     :func:`sample_initial`'s), then the values at t+1 become those at t. This recomputes the parents'
     configuration at every step. (The reference ``dbn_sample.m``, where no variable at t+1 has another as
     a parent, computes it once from the initial state and draws every step from that row; that is not a
-    Markov chain, and is not done here.) The values within the bins, with the file's resample rates, are
+    Markov chain, and is not done here.) An empty parent configuration follows ``empty``, as in
+    :func:`sample_initial`. The values within the bins, with the file's resample rates, are
     :func:`dynamic_values`'s.
     """
     _check_prior(prior)
+    _check_rule("empty", empty, EMPTY_RULES)
     if isinstance(steps, bool) or int(steps) != steps or steps < 0:
         raise InputError(f"steps: expected a whole number of seconds >= 0, found {steps!r}")
     net = model.transition
@@ -389,21 +505,22 @@ def sample_dynamic(model: EncounterModel, initial: InitialSample, steps: int, rn
     now = [i for i, _ in pairs]
     out = np.zeros((n, int(steps) + 1, len(pairs)), dtype=np.int64)
     out[:, 0] = x[:, now]
-    empty = 0
+    empty_rows = 0
     for t in range(1, int(steps) + 1):
         for k in order:
             cdf, blank = tables[k]
-            x[:, k], drawn_uniformly = _draw(cdf, blank, _configuration(x, parents[k], net.r), int(net.r[k]), rng)
-            empty += drawn_uniformly
+            x[:, k], from_empty = _draw(cdf, blank, _configuration(x, parents[k], net.r), int(net.r[k]), rng,
+                                        empty)
+            empty_rows += from_empty
         for i, k in pairs:
             x[:, i] = x[:, k]
         out[:, t] = x[:, now]
     return DynamicSample(bins=out, variables=tuple(now),
-                         labels=tuple(model.initial.labels[i] for i, _ in pairs), empty_rows=empty)
+                         labels=tuple(model.initial.labels[i] for i, _ in pairs), empty_rows=empty_rows)
 
 
 def dynamic_values(model: EncounterModel, initial_values: np.ndarray, dynamic: DynamicSample,
-                   rng: np.random.Generator) -> np.ndarray:
+                   rng: np.random.Generator, zero_bins: str = "zero") -> np.ndarray:
     """The dynamic variables' values over time (n, steps + 1, k), in the file's units, from their bins.
 
     At time 0 a variable has its initial value (``initial_values``, :func:`dediscretize`'s). At every later
@@ -412,14 +529,17 @@ def dynamic_values(model: EncounterModel, initial_values: np.ndarray, dynamic: D
     within its current bin. A change of bin always draws a new value within the new bin. This is the
     reference's ``resample_events.m``: it holds a value within a bin instead of drawing a new one every
     second, which would make the rates jitter. A rate of 0 (or no ``resample_rates`` section) holds the
-    value until the bin changes.
+    value until the bin changes. A new value in a zero bin is exactly 0 under ``zero_bins="zero"``, as
+    :func:`dediscretize`'s.
     """
+    _check_rule("zero_bins", zero_bins, ZERO_BIN_RULES)
     initial_values = np.asarray(initial_values, dtype=float)
     n, steps1, k = dynamic.bins.shape
     if initial_values.shape != (n, len(model.initial.labels)):
         raise InputError(f"initial_values: expected shape {(n, len(model.initial.labels))}, found "
                          f"{initial_values.shape}")
     rates = np.zeros(len(model.initial.labels)) if model.resample_rates is None else model.resample_rates
+    zeros = model.zero_bins
     out = np.empty((n, steps1, k))
     for j, i in enumerate(dynamic.variables):
         edges = model.boundaries[i]
@@ -428,13 +548,17 @@ def dynamic_values(model: EncounterModel, initial_values: np.ndarray, dynamic: D
                              f"{model.initial.labels[i]!r}, found '*' (categorical)")
         value = initial_values[:, i].copy()
         out[:, 0, j] = value
-        rate = float(rates[i]) if i < len(rates) else 0.0
+        rate = float(rates[i])
+        z = zeros[i] if zero_bins == "zero" else None
         for t in range(1, steps1):
             b = dynamic.bins[:, t, j]
             event = rng.random(n) < rate
             u = rng.random(n)
             new = (b != dynamic.bins[:, t - 1, j]) | event
             lo, hi = edges[b], edges[b + 1]
-            value = np.where(new, lo + (hi - lo) * u, value)
+            drawn = lo + (hi - lo) * u
+            if z is not None:
+                drawn = np.where(b == z, 0.0, drawn)
+            value = np.where(new, drawn, value)
             out[:, t, j] = value
     return out

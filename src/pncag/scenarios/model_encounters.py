@@ -202,7 +202,8 @@ def _fly(speed0, accel, heading0, hdot, psidot, v_lo, v_hi):
 
 
 def build_encounters(model: EncounterModel, n: int, seed: int, *, first_index: int = 0, duration: float = 90.0,
-                     t_ca: float = 60.0, prior: str = "zero") -> ModelEncounters:
+                     t_ca: float = 60.0, prior: str = "zero", empty: str = "first-bin",
+                     zero_bins: str = "zero") -> ModelEncounters:
     """``n`` encounters of ``model``, indices ``first_index .. first_index + n - 1`` (see the module docs).
 
     Parameters
@@ -213,6 +214,12 @@ def build_encounters(model: EncounterModel, n: int, seed: int, *, first_index: i
         The time of closest approach, a whole number of seconds in [1, duration - 1].
     prior : str
         The Dirichlet prior of the sampling (:data:`~pncag.scenarios.encounter_model.PRIORS`).
+    empty : str
+        What an empty parent configuration gives (:data:`~pncag.scenarios.encounter_model.EMPTY_RULES`):
+        the first bin, as the reference, or a uniform bin.
+    zero_bins : str
+        What a value in a zero bin is (:data:`~pncag.scenarios.encounter_model.ZERO_BIN_RULES`): exactly 0,
+        as the reference, or uniform within the bin.
     """
     if isinstance(n, bool) or int(n) != n or n < 1:
         raise InputError(f"n: expected a whole number of encounters >= 1, found {n!r}")
@@ -231,10 +238,10 @@ def build_encounters(model: EncounterModel, n: int, seed: int, *, first_index: i
     T = int(duration)
     k_ca = int(t_ca)
     rng = EncounterStreams(seed, np.arange(first_index, first_index + int(n)))
-    initial = sample_initial(model, int(n), rng, prior)
-    values = dediscretize(initial.bins, model, rng)
-    dyn = sample_dynamic(model, initial, T, rng, prior)
-    dvals = dynamic_values(model, values, dyn, rng)
+    initial = sample_initial(model, int(n), rng, prior, empty)
+    values = dediscretize(initial.bins, model, rng, zero_bins)
+    dyn = sample_dynamic(model, initial, T, rng, prior, empty)
+    dvals = dynamic_values(model, values, dyn, rng, zero_bins)
     col = {labels[i]: j for j, i in enumerate(dyn.variables)}
     idx = {x: labels.index(x) for x in labels}
 
