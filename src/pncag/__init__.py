@@ -19,25 +19,49 @@ Layers, bottom up:
 
 __version__ = "0.1.0"
 
-from .core.gains import closed_form_optimum, paper_optimal_nav_constant
-from .core.guidance import Mode, pncag_command
-from .core.navigation import NavigationLaw
-from .scenarios.cases import paper_case, paper_cases
-from .scenarios.files import ScenarioError, load_scenario
-from .scenarios.model import Scenario
-from .model import (
-    DirectOptimalGain,
-    Encounter,
-    FixedGain,
-    GuidanceConfig,
-    NavigationConfig,
-    PaperOptimalGain,
-    SimulationConfig,
-)
-from .sim.encounter import simulate_encounter, simulate_encounters
-from .sim.loop import simulate
-from .sim.result import SimulationResult, Trajectories
-from .sim.tuning import compare_optimal_gains, direct_optimal_nav_constant
+import importlib
+
+#: The public names and the modules they come from, imported when first used (PEP 562): ``import pncag``
+#: stays light, so the command line starts quickly and a Ctrl-C during its start is its own to handle.
+_LAZY = {
+    "closed_form_optimum": ".core.gains",
+    "paper_optimal_nav_constant": ".core.gains",
+    "Mode": ".core.guidance",
+    "pncag_command": ".core.guidance",
+    "NavigationLaw": ".core.navigation",
+    "paper_case": ".scenarios.cases",
+    "paper_cases": ".scenarios.cases",
+    "ScenarioError": ".scenarios.files",
+    "load_scenario": ".scenarios.files",
+    "Scenario": ".scenarios.model",
+    "DirectOptimalGain": ".model",
+    "Encounter": ".model",
+    "FixedGain": ".model",
+    "GuidanceConfig": ".model",
+    "NavigationConfig": ".model",
+    "PaperOptimalGain": ".model",
+    "SimulationConfig": ".model",
+    "simulate_encounter": ".sim.encounter",
+    "simulate_encounters": ".sim.encounter",
+    "simulate": ".sim.loop",
+    "SimulationResult": ".sim.result",
+    "Trajectories": ".sim.result",
+    "compare_optimal_gains": ".sim.tuning",
+    "direct_optimal_nav_constant": ".sim.tuning",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name], __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'pncag' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __all__ = [
     "__version__",

@@ -1,5 +1,50 @@
-"""``python -m pncag``: the command-line interface."""
+"""``python -m pncag`` and the ``pncag`` console script: the command-line interface.
 
-from .cli import console
+This module imports nothing of the package until it runs, so that a Ctrl-C while the libraries load
+(the first seconds of a run) ends as any other interruption does: one line and exit code 2.
+"""
 
-console()
+import os
+import signal
+import sys
+
+_INTERRUPTED = "pncag: error: interrupted while starting, before anything was written\n"
+_SEEN = []
+
+
+def _on_sigint(signum, frame):
+    _SEEN.append(signum)
+    raise KeyboardInterrupt
+
+
+def _exit_now(code: int) -> None:
+    """Exit with ``code`` at once. After a Ctrl-C the interpreter may still remember it (a KeyboardInterrupt
+    that crossed a C extension's ``PyRun_String`` while a library loaded) and would end the process by
+    SIGINT instead of the code; everything the command writes is closed by then."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
+def console() -> None:
+    """Run ``pncag`` with the process's arguments and exit with its code."""
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:  # not where SIGINT is ignored
+        signal.signal(signal.SIGINT, _on_sigint)
+    try:
+        from .cli import main
+
+        code = main(sys.argv[1:])
+    except BaseException:
+        # a Ctrl-C while a library loads: the KeyboardInterrupt itself, or what an extension module's
+        # initialisation made of it (an ImportError "initialization failed")
+        if not _SEEN or isinstance(sys.exc_info()[1], SystemExit):
+            raise
+        sys.stderr.write(_INTERRUPTED)
+        _exit_now(2)
+    if _SEEN:
+        _exit_now(code)
+    sys.exit(code)
+
+
+if __name__ == "__main__":
+    console()

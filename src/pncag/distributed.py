@@ -26,8 +26,11 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import math
 import os
+import signal
+import threading
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -56,6 +59,9 @@ DEFAULT_CHUNK = 2_500
 #: temporaries are mapped again and again) made a one-worker campaign 11 % slower than the in-process run;
 #: without them it is 3.5 % slower (docs/campaign.md, "On a Dask cluster"). BLAS and
 #: OpenMP stay at one thread per worker, as Dask sets them. The workers of a running scheduler keep their own.
+#: Seconds to wait for a scheduler given by its address.
+CONNECT_TIMEOUT_S = 10.0
+
 LOCAL_WORKER_CONFIG = {
     "distributed.worker.profile.enabled": False,
     "distributed.nanny.pre-spawn-environ": {"OMP_NUM_THREADS": 1, "MKL_NUM_THREADS": 1, "OPENBLAS_NUM_THREADS": 1},
@@ -235,12 +241,11 @@ def run_distributed(cfg: CampaignConfig, out_dir: Path, *, workers: int = 2, sch
     report's), and those that resumed it in its list of runs.
     """
     try:
-        from dask.distributed import Client, LocalCluster, as_completed
+        from dask.distributed import as_completed
     except ImportError as exc:  # pragma: no cover - the dask extra is installed by make test
         raise ImportError(f"campaign on Dask: expected the optional dask extra (pip install 'pncag[dask]'), "
                           f"found: {exc}") from None
     out_dir = Path(out_dir)
-    (out_dir / "chunks").mkdir(parents=True, exist_ok=True)
     manifest_path = out_dir / MANIFEST
     if resume:
         manifest = read_manifest(out_dir)
@@ -252,7 +257,6 @@ def run_distributed(cfg: CampaignConfig, out_dir: Path, *, workers: int = 2, sch
         manifest = {"version": 1, "parameters": _parameters(cfg), "seed_scheme": SEED_SCHEME,
                     "model_sha256": _sha256(cfg.model), "command": command, "chunks": {},
                     "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
-        _write_json_atomic(manifest_path, manifest)
     starts = list(range(0, cfg.n, cfg.chunk))
     todo = [s for s in starts if str(s) not in manifest["chunks"]]
     running = RunningSummary()
@@ -267,20 +271,17 @@ def run_distributed(cfg: CampaignConfig, out_dir: Path, *, workers: int = 2, sch
     flown = 0
     dashboard = None
     if todo:
-        cluster = None
-        if scheduler is None:
-            import dask.config
-
-            with dask.config.set(LOCAL_WORKER_CONFIG):
-                cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
-                                       dashboard_address=":0", silence_logs=40)
-            client = Client(cluster)
-        else:
-            client = Client(scheduler)
-        dashboard = client.dashboard_link
-        if say is not None:
-            say(f"campaign: Dask dashboard at {dashboard}")
+        cluster = client = None
         try:
+            cluster, client = _connect(workers, scheduler)
+            # the folder is written only once the cluster is there: a scheduler that cannot be reached
+            # leaves nothing behind
+            (out_dir / "chunks").mkdir(parents=True, exist_ok=True)
+            if not resume:
+                _write_json_atomic(manifest_path, manifest)
+            dashboard = client.dashboard_link
+            if say is not None:
+                say(f"campaign: Dask dashboard at {dashboard}")
             futures = {client.submit(_chunk_task, cfg, s, min(cfg.chunk, cfg.n - s),
                                      key=f"pncag-chunk-{s}-{cfg.seed}", retries=0, pure=False): s for s in todo}
             for fut in as_completed(futures):
@@ -314,14 +315,15 @@ def run_distributed(cfg: CampaignConfig, out_dir: Path, *, workers: int = 2, sch
             except Exception:  # noqa: BLE001 - a measurement only; a worker may have left
                 worker_peak_mb = []
         except KeyboardInterrupt:
+            if not manifest_path.exists():
+                raise CampaignInterrupted(f"{out_dir}: interrupted while the Dask cluster started, before "
+                                          f"anything was written") from None
             _record_run(manifest, manifest_path, flown, time.perf_counter() - t0, command, workers, scheduler, [])
             raise CampaignInterrupted(f"{out_dir}: interrupted with {len(manifest['chunks'])} of {len(starts)} "
                                       f"chunks done ({done:,} of {cfg.n:,} encounters), each kept whole; "
                                       f"pncag campaign --resume {out_dir} carries on") from None
         finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
+            _close_quietly(client, cluster)
     wall = time.perf_counter() - t0
     if failed:
         _record_run(manifest, manifest_path, flown, wall, command, workers, scheduler, worker_peak_mb)
@@ -334,6 +336,79 @@ def run_distributed(cfg: CampaignConfig, out_dir: Path, *, workers: int = 2, sch
     return {"manifest": manifest, "running": running, "wall_s": wall,
             "encounters_per_s": flown / wall if flown and wall > 0 else None, "dashboard": dashboard,
             "worker_peak_rss_mb": worker_peak_mb, "encounters_flown": flown}
+
+
+def _connect(workers: int, scheduler: str | None):
+    """A local cluster of ``workers`` processes, or a client of ``scheduler``: ``(cluster or None, client)``.
+    The local workers ignore SIGINT (a Ctrl-C in a terminal reaches the whole process group: the client
+    alone handles it) and log only critical messages (a task's failure reaches the client with its
+    future)."""
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        try:
+            return None, Client(scheduler, timeout=CONNECT_TIMEOUT_S)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise InputError(f"--scheduler: expected a Dask scheduler that answers at {scheduler} within "
+                             f"{CONNECT_TIMEOUT_S:g} s, found none ({type(exc).__name__}: {exc})") from None
+    import dask.config
+
+    # the workers and multiprocessing's resource tracker inherit this as they start
+    os.environ.setdefault("PYTHONWARNINGS", "ignore::UserWarning:multiprocessing.resource_tracker")
+    cluster = None
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.getsignal(signal.SIGINT) if main_thread else None
+    # the worker processes start with SIGINT ignored, as it is here while they start: an ignored signal stays
+    # ignored across exec, and Python keeps it so. (A Ctrl-C in those seconds is not seen by the client either;
+    # the next one is.) Workers started later, after one is lost, ignore it once the plugin reaches them.
+    if main_thread:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        try:
+            with dask.config.set(LOCAL_WORKER_CONFIG):
+                cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
+                                       dashboard_address=":0", silence_logs=logging.CRITICAL)
+        finally:
+            if main_thread:
+                signal.signal(signal.SIGINT, previous)
+        client = Client(cluster)
+        client.register_plugin(_ignore_sigint_plugin(), name="pncag-ignore-sigint")
+        return cluster, client
+    except BaseException:
+        _close_quietly(None, cluster)
+        raise
+
+
+def _ignore_sigint_plugin():
+    from distributed.diagnostics.plugin import WorkerPlugin
+
+    class IgnoreSigint(WorkerPlugin):
+        """A worker plugin: the worker ignores SIGINT. A Ctrl-C in a terminal reaches the whole process
+        group; the client alone handles it, and closes the workers."""
+
+        def setup(self, worker) -> None:
+            import threading
+
+            if threading.current_thread() is threading.main_thread():
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    return IgnoreSigint()
+
+
+def _close_quietly(client, cluster) -> None:
+    """Close the client and the local cluster; a Ctrl-C meanwhile is ignored until they are closed."""
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.getsignal(signal.SIGINT) if main_thread else None
+    if main_thread:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGINT, previous)
 
 
 def _record_run(manifest: dict, path: Path, flown: int, wall: float, command, workers, scheduler, peaks) -> None:

@@ -47,7 +47,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str]) -> int:
     """Run ``pncag`` with the arguments ``argv`` (without the program name); returns the exit code."""
-    argv = list(argv)
+    try:
+        return _main(list(argv))
+    except KeyboardInterrupt:
+        print("pncag: error: interrupted; files written before the interruption are complete and intact", file=sys.stderr)
+        return 2
+
+
+def _main(argv: list[str]) -> int:
     try:
         args = build_parser().parse_args(argv)
     except SystemExit as exc:  # argparse has printed the usage and the error (code 2), or the help (code 0)
@@ -70,14 +77,11 @@ def main(argv: list[str]) -> int:
         where = f" {exc.filename}" if exc.filename else ""
         print(f"pncag: error:{where}: {exc.strerror or exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("pncag: error: interrupted; files written before the interruption are complete and intact", file=sys.stderr)
-        return 2
     return 0
 
 
 def console() -> None:
-    """The ``pncag`` console script."""
+    """The ``pncag`` console script (also :func:`pncag.__main__.console`)."""
     sys.exit(main(sys.argv[1:]))
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..report import write_atomic
-from .common import CliError, ProgressBar, finite, print_json, say
+from .common import CliError, ProgressBar, check_output_file, finite, print_json, say
 
 NAME = "batch"
 HELP = "evaluate PNCAG on generated encounters with the compiled engine"
@@ -31,12 +31,7 @@ def run(args) -> None:
     check_evaluation(args.n, args.set, args.safety_radius, names=("--n", "--set", "--safety-radius"))
     out = args.out
     if out is not None:
-        if out.suffix != ".parquet":
-            raise CliError(f"--out: expected a file name ending in .parquet, found {str(out)!r}")
-        if out.exists() and not args.force:
-            raise CliError(f"--out: {out} exists; expected a new file, or --force to overwrite it")
-        if not out.parent.is_dir():
-            raise CliError(f"--out: expected an existing folder for {out}, found no folder {out.parent}")
+        check_output_file(out, "--out", ".parquet", args.force)
     from ..evaluation import evaluate
     from ..sim.batch import compile_engine
 

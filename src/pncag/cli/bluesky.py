@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..model.validate import check_positive
-from .common import CliError, finite, print_json, say
+from .common import CliError, check_output_file, finite, print_json, say
 
 #: RESO methods of the runner (pncag.integrations.bluesky_runner.METHODS, which needs the bluesky extra)
 RESO = ("PNCAG", "PNCAG3D", "MVP", "OFF")
@@ -33,10 +33,8 @@ def run(args) -> None:
         check_positive("--duration", args.duration, "a time > 0 s")
     if not args.scenario.is_file():
         raise CliError(f"{args.scenario}: expected a BlueSky scenario file, found no such file")
-    if args.pairs is not None and args.pairs.exists() and not args.force:
-        raise CliError(f"--pairs: {args.pairs} exists; expected a new file, or --force to overwrite it")
-    if args.pairs is not None and not args.pairs.parent.is_dir():
-        raise CliError(f"--pairs: expected an existing folder for {args.pairs}, found no folder {args.pairs.parent}")
+    if args.pairs is not None:
+        check_output_file(args.pairs, "--pairs", None, args.force)
     say(f"running {args.scenario} with RESO {reso} ...")
     try:
         result = run_scenario(args.scenario, reso, args.duration)

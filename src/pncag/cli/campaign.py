@@ -8,6 +8,8 @@ DIR/summary.json."""
 
 from __future__ import annotations
 
+import re
+
 import os
 import sys
 import time
@@ -70,8 +72,8 @@ def run(args) -> None:
         raise CliError(f"--workers: expected 1 to 64 worker processes, found {args.workers}")
     if args.scheduler is not None and args.workers is not None:
         raise CliError("--workers, --scheduler: expected one of them, found both")
-    if args.scheduler is not None and not args.scheduler.startswith(("tcp://", "tls://", "inproc://")):
-        raise CliError(f"--scheduler: expected an address tcp://HOST:PORT, found {args.scheduler!r}")
+    if args.scheduler is not None:
+        check_scheduler_address(args.scheduler)
     if args.resume is not None:
         cfg = _config_to_resume(args)
         out = args.resume
@@ -144,6 +146,18 @@ def _run_in_process(args, cfg, model, out: Path) -> None:
     tp = campaign.throughput["encounters_per_s"]
     say("throughput [encounters/s]: " + ", ".join(f"{k} {v}" for k, v in tp.items()))
     _print_summary(args, summary)
+
+
+_ADDRESS = re.compile(r"tcp://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9][A-Za-z0-9.\-]*):([0-9]{1,5})")
+
+
+def check_scheduler_address(address: str) -> None:
+    """``--scheduler``: ``tcp://HOST:PORT`` with a port in 1..65535 (TLS and in-process addresses need
+    certificates or a scheduler in this process, which the command line does not set up)."""
+    m = _ADDRESS.fullmatch(address)
+    if m is None or not 1 <= int(m.group(2)) <= 65535:
+        raise CliError(f"--scheduler: expected an address tcp://HOST:PORT with a port in 1..65535, found "
+                       f"{address!r}")
 
 
 def _command(args) -> str:

@@ -5,7 +5,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import shutil
 import sys
+from pathlib import Path
 
 from tqdm import tqdm
 
@@ -13,7 +16,7 @@ from ..core.errors import InputError
 from ..core.gains import check_nav_constant, check_weight
 from ..model.validate import check_positive, check_seed
 
-__all__ = ["CliError", "ProgressBar", "check_common", "finite", "print_json", "say"]
+__all__ = ["CliError", "ProgressBar", "check_common", "check_output_file", "finite", "print_json", "say"]
 
 
 class CliError(InputError):
@@ -43,6 +46,33 @@ def check_common(args) -> None:
         check_nav_constant(args.N, "--N")
     if getattr(args, "K", None) is not None:
         check_weight(args.K, "--K")
+
+
+def check_output_file(path: Path, option: str, suffix: str | None, force: bool, size_bytes: float = 0.0) -> None:
+    """An output file named by ``option``, checked before anything runs: a name ending ``suffix`` (any
+    where None), not a
+    folder nor a device, new unless ``force``, in an existing folder that can be written, with room for
+    about ``size_bytes`` (an estimate) on its disk. The file itself is written atomically later."""
+    if str(path) in ("", "."):
+        raise CliError(f"{option}: expected a file name, found an empty name")
+    if suffix is not None and path.suffix.lower() != suffix:
+        raise CliError(f"{option}: expected a file name ending in {suffix}, found {path}")
+    if path.is_dir():
+        raise CliError(f"{option}: expected a file, found a folder {path}")
+    if path.exists() and not path.is_file():
+        raise CliError(f"{option}: expected a regular file, found {path}, which is not one (a device?)")
+    if path.exists() and not force:
+        raise CliError(f"{option}: {path} exists; expected a new file, or --force to overwrite it")
+    folder = path.parent
+    if not folder.is_dir():
+        raise CliError(f"{option}: expected an existing folder for {path}, found no folder {folder}")
+    if not os.access(folder, os.W_OK):
+        raise CliError(f"{option}: expected a folder that can be written, found {folder} read-only")
+    if size_bytes > 0:
+        free = shutil.disk_usage(folder).free
+        if size_bytes > 0.9 * free:
+            raise CliError(f"{option}: expected room for about {size_bytes / 1e9:,.1f} GB on the disk of {folder}, "
+                           f"found {free / 1e9:,.1f} GB free")
 
 
 def say(message: str) -> None:

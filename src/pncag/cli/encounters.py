@@ -6,7 +6,7 @@ from pathlib import Path
 
 from ..model.validate import check_seed
 from ..scenarios.encounter_model import EMPTY_RULES, PRIORS, ZERO_BIN_RULES
-from .common import CliError, ProgressBar, print_json, say
+from .common import CliError, ProgressBar, check_output_file, print_json, say
 
 NAME = "encounters"
 HELP = "sample encounters (both aircraft's 3-D trajectories) from an encounter model into FILE.parquet"
@@ -36,7 +36,14 @@ def add_model_arguments(p, n_required: bool = True) -> None:
 def add_arguments(p) -> None:
     add_model_arguments(p)
     p.add_argument("--out", type=Path, required=True, metavar="FILE.parquet", help="output file")
+    p.add_argument("--force", action="store_true", help="overwrite an existing --out file")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
+
+
+def file_size(n: int, duration: int) -> float:
+    """About how many bytes the Parquet file of ``n`` encounters of ``duration`` s takes: both aircraft's
+    positions and velocities as doubles at every second (they hardly compress), and the sampled variables."""
+    return float(n) * (4 * 3 * 8 * (max(int(duration), 0) + 1) + 400)
 
 
 def check_model(path):
@@ -59,12 +66,7 @@ def run(args) -> None:
     if isinstance(args.n, bool) or not 1 <= args.n <= MAX_ENCOUNTERS:
         raise CliError(f"--n: expected a number of encounters in [1, {MAX_ENCOUNTERS:,}], found {args.n}")
     check_seed("--seed", args.seed)
-    if args.out.suffix.lower() != ".parquet":
-        raise CliError(f"--out: expected a file name ending .parquet, found {args.out}")
-    if args.out.is_dir():
-        raise CliError(f"--out: expected a file, found a folder {args.out}")
-    if not args.out.parent.exists():
-        raise CliError(f"--out: expected an existing folder for the file, found no folder {args.out.parent}")
+    check_output_file(args.out, "--out", ".parquet", args.force, size_bytes=file_size(args.n, args.duration))
     model = read_model(check_model(args.model))
     summary = write_encounters(model, args.n, args.seed, args.out, duration=args.duration, t_ca=args.tca,
                                prior=args.prior, empty=args.empty, zero_bins=args.zero_bins,
