@@ -5,6 +5,7 @@ that raises."""
 from __future__ import annotations
 
 import json
+import shutil
 import os
 import signal
 import subprocess
@@ -272,3 +273,83 @@ def test_the_local_workers_run_without_the_profiler_and_the_eager_malloc_trim(mo
         seen = client.run(lambda: (os.environ.get("MALLOC_TRIM_THRESHOLD_"), os.environ.get("OMP_NUM_THREADS"),
                                    dask.config.get("distributed.worker.profile.enabled")))
     assert list(seen.values()) == [(None, "1", False)]
+
+
+def test_a_short_campaign_without_an_nmac_writes_its_report(tmp_path):
+    """No NMAC unequipped: no risk ratio to draw, and the report is written all the same (on resume too)."""
+    out = tmp_path / "short"
+    assert main(["campaign", "--n", "5", "--methods", "pncag", "--workers", "1", "--out", str(out)]) == 0
+    assert (out / "report.md").is_file() and (out / "running_risk.png").is_file()
+    assert main(["campaign", "--resume", str(out)]) == 0
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    """A finished campaign folder of 4 chunks of 120 encounters."""
+    out = tmp_path_factory.mktemp("finished") / "c"
+    run_distributed(_cfg(120, n=480), out, workers=1)
+    return out
+
+
+def _edit_manifest(**change):
+    def edit(d, m):
+        for k, v in change.items():
+            if k == "parameters":
+                m["parameters"].update(v)
+            elif k == "chunk0":
+                m["chunks"]["0"].update(v)
+            else:
+                m[k] = v
+        (d / MANIFEST).write_text(json.dumps(m))
+    return edit
+
+
+def _chunk_file(d, m, start="120"):
+    return d / m["chunks"][start]["file"]
+
+
+REFUSED = [
+    ("null", lambda d, m: (d / MANIFEST).write_text("null"), "expected a campaign manifest (a JSON object), found NoneType"),
+    ("number", lambda d, m: (d / MANIFEST).write_text("42"), "expected a campaign manifest (a JSON object), found int 42"),
+    ("chunks as a list", lambda d, m: _edit_manifest(chunks=list(m["chunks"].values()))(d, m),
+     "expected 'chunks' to be an object of chunks by their first encounter, found list"),
+    ("n of 480.0", _edit_manifest(parameters={"n": 480.0}), "expected the parameter 'n' to be a whole number, found 480.0"),
+    ("n below the chunks done", _edit_manifest(parameters={"n": 200}),
+     "chunk '120': expected n = 80 encounters (the campaign's chunking), found 120"),
+    ("a path outside the folder", _edit_manifest(chunk0={"file": "../elsewhere.parquet"}),
+     "chunk '0': expected the file chunks/chunk-0000000000.parquet inside the folder, found '../elsewhere.parquet'"),
+    ("rows edited", _edit_manifest(chunk0={"rows": 7}), "chunk '0': expected 120 rows (120 encounters, 1 runs each)"),
+]
+
+
+@pytest.mark.parametrize("name, edit, message", REFUSED, ids=[r[0] for r in REFUSED])
+def test_resume_refuses_a_manifest_that_does_not_hold(tmp_path, finished, capsys, name, edit, message):
+    d = tmp_path / "c"
+    shutil.copytree(finished, d)
+    edit(d, json.loads((d / MANIFEST).read_text()))
+    before = {p: p.read_bytes() for p in d.rglob("*") if p.is_file()}
+    assert main(["campaign", "--resume", str(d)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err, err
+    assert {p: p.read_bytes() for p in d.rglob("*") if p.is_file()} == before
+
+
+REDONE = [
+    ("a chunk without its file", lambda d, m: _chunk_file(d, m).unlink(), "is missing"),
+    ("a cut chunk file", lambda d, m: _chunk_file(d, m).write_bytes(_chunk_file(d, m).read_bytes()[:500]),
+     "cannot be read (ArrowInvalid)"),
+    ("an empty chunk file", lambda d, m: _chunk_file(d, m).write_bytes(b""), "cannot be read (ArrowInvalid)"),
+    ("another chunk's file", lambda d, m: shutil.copy(_chunk_file(d, m, "0"), _chunk_file(d, m)),
+     "holds other encounters than 120-239"),
+]
+
+
+@pytest.mark.parametrize("name, edit, message", REDONE, ids=[r[0] for r in REDONE])
+def test_resume_flies_a_damaged_chunk_again(tmp_path, finished, capsys, name, edit, message):
+    d = tmp_path / "c"
+    shutil.copytree(finished, d)
+    edit(d, json.loads((d / MANIFEST).read_text()))
+    assert main(["campaign", "--resume", str(d)]) == 0
+    err = capsys.readouterr().err
+    assert f"chunks/chunk-0000000120.parquet {message}: its encounters 120-239 are flown again" in err, err
+    pd.testing.assert_frame_equal(read_table(d), read_table(finished), check_exact=True)

@@ -36,6 +36,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable
 
+import numpy as np
 import pandas as pd
 
 from .campaign import CampaignConfig, fly_chunk, throughput
@@ -118,12 +119,74 @@ def read_manifest(out_dir: Path) -> dict:
         raise InputError(f"{out_dir}: expected a campaign folder with {MANIFEST}, found none")
     try:
         manifest = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise InputError(f"{path}: expected a campaign manifest (JSON), found: {exc}") from None
+    if not isinstance(manifest, dict):
+        raise InputError(f"{path}: expected a campaign manifest (a JSON object), found {type(manifest).__name__} "
+                         f"{json.dumps(manifest)[:40]}")
     for key in ("parameters", "chunks", "seed_scheme", "model_sha256"):
         if key not in manifest:
             raise InputError(f"{path}: expected the key {key!r} in the manifest, found none")
+    if not isinstance(manifest["chunks"], dict):
+        raise InputError(f"{path}: expected 'chunks' to be an object of chunks by their first encounter, found "
+                         f"{type(manifest['chunks']).__name__}")
     return manifest
+
+
+def check_chunks(manifest: dict, cfg: CampaignConfig, out_dir: Path, say=None) -> list[str]:
+    """Every chunk the manifest lists, held against the campaign (``--resume``): its entry (first encounter,
+    count, file name inside ``chunks/``, rows) must be the one the campaign's chunking gives, or the resume is
+    refused with the chunk's name. A chunk whose file is missing, unreadable, cut short, or holds other
+    encounters than its own is dropped from the manifest, to be flown again. Returns the dropped chunks'
+    descriptions."""
+    path = Path(out_dir) / MANIFEST
+    starts = set(range(0, cfg.n, cfg.chunk))
+    per_encounter = len(cfg.methods) * len(cfg.surveillance)
+    dropped = []
+    for key, c in list(manifest["chunks"].items()):
+        where = f"{path}: chunk {key!r}"
+        if not isinstance(c, dict):
+            raise InputError(f"{where}: expected an object with start, n, file and rows, found {type(c).__name__}")
+        start = c.get("start")
+        if not (isinstance(start, int) and not isinstance(start, bool) and str(start) == key and start in starts):
+            raise InputError(f"{where}: expected a first encounter among the campaign's chunks (0, {cfg.chunk:,}, "
+                             f"... below n = {cfg.n:,}) equal to its key, found {start!r}")
+        n = min(cfg.chunk, cfg.n - start)
+        if c.get("n") != n or isinstance(c.get("n"), bool) or not isinstance(c.get("n"), int):
+            raise InputError(f"{where}: expected n = {n} encounters (the campaign's chunking), found {c.get('n')!r}")
+        name = f"chunks/chunk-{start:010d}.parquet"
+        if c.get("file") != name:
+            raise InputError(f"{where}: expected the file {name} inside the folder, found {c.get('file')!r}")
+        rows = n * per_encounter
+        if c.get("rows") != rows:
+            raise InputError(f"{where}: expected {rows} rows ({n} encounters, {per_encounter} runs each), found "
+                             f"{c.get('rows')!r}")
+        problem = _chunk_problem(Path(out_dir) / name, start, n, rows)
+        if problem is not None:
+            del manifest["chunks"][key]
+            dropped.append(f"{name} ({problem})")
+            if say is not None:
+                say(f"campaign: {name} {problem}: its encounters {start}-{start + n - 1} are flown again")
+    return dropped
+
+
+def _chunk_problem(file: Path, start: int, n: int, rows: int) -> str | None:
+    """What is wrong with a chunk file, or None: missing, unreadable, the wrong number of rows, or other
+    encounters than ``start .. start + n - 1``, each ``rows // n`` times."""
+    import pyarrow.parquet as pq
+
+    if not file.is_file():
+        return "is missing"
+    try:
+        enc = pq.read_table(file, columns=["encounter"]).column("encounter").to_numpy()
+    except Exception as exc:  # noqa: BLE001 - any unreadable file: pyarrow raises several types
+        return f"cannot be read ({type(exc).__name__})"
+    if len(enc) != rows:
+        return f"holds {len(enc)} rows where {rows} were written"
+    counts = np.bincount(enc - start, minlength=n) if len(enc) and enc.min() >= start else None
+    if counts is None or len(counts) != n or np.any(counts != rows // n):
+        return f"holds other encounters than {start}-{start + n - 1}"
+    return None
 
 
 def check_resume(manifest: dict, cfg: CampaignConfig, out_dir: Path) -> None:
@@ -151,6 +214,9 @@ def config_from_manifest(out_dir: Path, model: str | None = None) -> CampaignCon
     if not isinstance(p, dict):
         raise InputError(f"{path}: expected the campaign's parameters as an object, found {type(p).__name__}")
     p = {**_BEFORE_RULES, **p}
+    for key in ("n", "seed", "chunk"):
+        if key in p and (isinstance(p[key], bool) or not isinstance(p[key], int)):
+            raise InputError(f"{path}: expected the parameter {key!r} to be a whole number, found {p[key]!r}")
     if model is not None:
         p["model"] = str(model)
     elif not isinstance(p.get("model"), str) or not Path(p["model"]).is_file():
@@ -250,6 +316,8 @@ def run_distributed(cfg: CampaignConfig, out_dir: Path, *, workers: int = 2, sch
     if resume:
         manifest = read_manifest(out_dir)
         check_resume(manifest, cfg, out_dir)
+        if check_chunks(manifest, cfg, out_dir, say):
+            _write_json_atomic(manifest_path, manifest)
     else:
         if manifest_path.exists():
             raise InputError(f"{out_dir}: expected a folder without a campaign in it (or --resume {out_dir}), "
@@ -319,8 +387,9 @@ def run_distributed(cfg: CampaignConfig, out_dir: Path, *, workers: int = 2, sch
                 raise CampaignInterrupted(f"{out_dir}: interrupted while the Dask cluster started, before "
                                           f"anything was written") from None
             _record_run(manifest, manifest_path, flown, time.perf_counter() - t0, command, workers, scheduler, [])
+            kept = sum(c["n"] for c in manifest["chunks"].values())  # the manifest's count, whatever was under way
             raise CampaignInterrupted(f"{out_dir}: interrupted with {len(manifest['chunks'])} of {len(starts)} "
-                                      f"chunks done ({done:,} of {cfg.n:,} encounters), each kept whole; "
+                                      f"chunks done ({kept:,} of {cfg.n:,} encounters), each kept whole; "
                                       f"pncag campaign --resume {out_dir} carries on") from None
         finally:
             _close_quietly(client, cluster)

@@ -451,12 +451,20 @@ def plot_running_risk(history: list[dict]):
     """The running estimate of each method's risk ratio with its 95 % interval against the number of
     encounters flown (``pncag campaign`` on Dask: one point per chunk). Both axes are logarithmic; while a
     method has no NMAC equipped its estimate (0) is not drawn, and a lower bound of 0 is drawn at the
-    bottom of the axes."""
+    bottom of the axes. Where no ratio has a finite positive value yet (no NMAC unequipped, as in a short
+    campaign), the axes say so instead."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
     keys = list(dict.fromkeys((h["method"], h["surveillance"]) for h in history))
     positive = [v for h in history for v in (h["risk_ratio"], h["lo"], h["hi"]) if np.isfinite(v) and v > 0]
-    floor = min(positive) / 2 if positive else 1e-3
+    if not positive:
+        flown = max((h["encounters"] for h in history), default=0)
+        ax.text(0.5, 0.5, f"no risk ratio to draw yet: no NMAC unequipped in {flown:,} encounters",
+                ha="center", va="center", transform=ax.transAxes)
+        ax.set_axis_off()
+        ax.set_title("The running estimate of the risk ratio")
+        return fig
+    floor = min(positive) / 2
     for m, s in keys:
         pts = sorted((h["encounters"], h["risk_ratio"], h["lo"], h["hi"]) for h in history
                      if h["method"] == m and h["surveillance"] == s)

@@ -585,6 +585,7 @@ CAMPAIGN = [
     R("campaign one second", [*CAMP, "--duration", "1"], "--duration: expected a whole number of seconds in [2, 3600]"),
     R("campaign unknown prior", [*CAMP, "--prior", "flat"], "--prior: invalid choice: 'flat'"),
     R("campaign out is a file", [*CAMP, "--out", "{d}/results.md"], "--out: expected a folder, found a file {d}/results.md"),
+    R("campaign out empty", [*CAMP, "--out", ""], "--out: expected a folder name, found '.'"),
     R("campaign no workers", [*CAMP, "--workers", "0"], "--workers: expected 1 to 64 worker processes, found 0"),
     R("campaign workers and a scheduler", [*CAMP, "--workers", "2", "--scheduler", "tcp://localhost:8786"],
       "--workers, --scheduler: expected one of them, found both"),

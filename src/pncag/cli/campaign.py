@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 from ..model.validate import check_seed
-from .common import CliError, ProgressBar, finite, print_json, say
+from .common import CliError, ProgressBar, check_output_folder, finite, print_json, say
 from .encounters import add_model_arguments, check_model
 
 NAME = "campaign"
@@ -83,8 +83,7 @@ def run(args) -> None:
         check_seed("--seed", args.seed)
         cfg = _config_from_args(args)
         out = args.out
-    if out.exists() and not out.is_dir():
-        raise CliError(f"--out: expected a folder, found a file {out}")
+    check_output_folder(out, "--resume" if args.resume is not None else "--out")
     for m in cfg.methods:
         if ":" in m:
             from ..policies import make_policy

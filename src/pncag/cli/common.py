@@ -16,7 +16,8 @@ from ..core.errors import InputError
 from ..core.gains import check_nav_constant, check_weight
 from ..model.validate import check_positive, check_seed
 
-__all__ = ["CliError", "ProgressBar", "check_common", "check_output_file", "finite", "print_json", "say"]
+__all__ = ["CliError", "ProgressBar", "check_common", "check_output_file", "check_output_folder", "finite", "print_json",
+           "say"]
 
 
 class CliError(InputError):
@@ -73,6 +74,21 @@ def check_output_file(path: Path, option: str, suffix: str | None, force: bool, 
         if size_bytes > 0.9 * free:
             raise CliError(f"{option}: expected room for about {size_bytes / 1e9:,.1f} GB on the disk of {folder}, "
                            f"found {free / 1e9:,.1f} GB free")
+
+
+def check_output_folder(path: Path, option: str) -> None:
+    """An output folder named by ``option``, checked before anything runs: a name (not empty), not a file,
+    and, where it or the nearest folder above it exists, one that can be written."""
+    if str(path) in ("", "."):
+        raise CliError(f"{option}: expected a folder name, found {str(path)!r} (name a folder, such as out/run)")
+    if path.exists() and not path.is_dir():
+        raise CliError(f"{option}: expected a folder, found a file {path}")
+    above = path
+    while not above.exists() and above != above.parent:
+        above = above.parent
+    if above.exists() and (not above.is_dir() or not os.access(above, os.W_OK | os.X_OK)):
+        raise CliError(f"{option}: expected a folder that can be written, found {above} "
+                       + ("read-only" if above.is_dir() else "not a folder"))
 
 
 def say(message: str) -> None:
