@@ -113,3 +113,19 @@ def test_compare_multi_flies_every_method_on_the_geometries(tmp_path, capsys):
         for m in ("none", "pncag", "pncag-nearer", "orca"):
             assert f"| {g} | {m} |" in text
     assert (out / "geometries.png").is_file()
+
+
+def test_a_few_generated_aircraft_fit_at_the_default_density(tmp_path, capsys):
+    """Two or three aircraft need a lattice of four cells: the default density becomes what fits, where
+    --density is not given; given, the bound is the one for that many aircraft."""
+    from pncag.scenarios.traffic import DEFAULT_DENSITY, default_density, max_density
+
+    assert default_density(2) < DEFAULT_DENSITY == default_density(2000)
+    # four cells of four 9,260 m radii for two aircraft: 2 / (2 * 37.04 km)^2 per 10,000 km^2
+    assert max_density(2) == pytest.approx(2e10 / (2 * 4 * 9260.0) ** 2)
+    assert main(["traffic", "--generate", "2", "--duration", "60", "--out", str(tmp_path / "two"), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["aircraft"] == 2
+    assert main(["traffic", "--generate", "2", "--density", "4", "--out", str(tmp_path / "x")]) == 2
+    assert "--density: expected at most 3.64 aircraft per 10,000 km^2 for 2 aircraft" in capsys.readouterr().err
+    assert main(["traffic-bench", "--sizes", "2", "--bluesky-sizes", "--duration", "30", "--out",
+                 str(tmp_path / "b"), "--json"]) == 0

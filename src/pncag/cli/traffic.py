@@ -8,7 +8,7 @@ import sys
 import time
 from pathlib import Path
 
-from .common import CliError, ProgressBar, finite, print_json, say
+from .common import CliError, ProgressBar, check_output_file, check_output_folder, finite, print_json, say
 
 from ..scenarios.geometries import GEOMETRY_NAMES as GEOMETRIES
 
@@ -26,7 +26,7 @@ def add_arguments(p) -> None:
                         "paper's distances (the converging ones start 100 km out), 230 m/s, FL200")
     p.add_argument("--seed", type=int, default=1, help="seed of --generate (default 1)")
     p.add_argument("--density", type=finite, default=None, metavar="D",
-                   help="aircraft per 10,000 km^2 for --generate (default 4)")
+                   help="aircraft per 10,000 km^2 for --generate (default 4, or as many as fit for a few aircraft)")
     p.add_argument("--reso", type=str.upper, choices=("PNCAG", "MVP", "OFF"), default=None,
                    help="the resolution (default: the scenario's RESO, else PNCAG); the flag wins over the scenario")
     p.add_argument("--duration", type=finite, default=None, metavar="S", help="simulated seconds (default 1800)")
@@ -49,7 +49,8 @@ def run(args) -> None:
 
     from ..core.errors import InputError
     from ..sim.traffic import TRAFFIC_JSON_KEYS, TrafficConfig, simulate_traffic
-    from ..scenarios.traffic import DEFAULT_DENSITY, generate_traffic, read_scn
+    from ..scenarios.traffic import default_density, generate_traffic, read_scn
+    from ..sim.traffic import MAX_AIRCRAFT, check_traffic_run
     from ..traffic_report import SIDE_BY_SIDE_KEYS, side_by_side, write_traffic_outputs
 
     given = [x is not None for x in (args.scenario, args.generate, args.geometry)]
@@ -58,10 +59,11 @@ def run(args) -> None:
                        "--geometry NAME, found " + ("several" if sum(given) > 1 else "none"))
     if args.density is not None and args.generate is None:
         raise CliError("--density: expected it with --generate only, found it with a scenario")
-    if args.out.exists() and not args.out.is_dir():
-        raise CliError(f"--out: expected a folder, found a file {args.out}")
-    if args.animate is not None and args.animate.suffix.lower() not in (".gif", ".mp4"):
-        raise CliError(f"--animate: expected a file ending in .gif or .mp4, found {args.animate.name!r}")
+    check_output_folder(args.out, "--out")
+    if args.animate is not None:  # the animation's target, checked before the run costs the earlier output
+        if args.animate.suffix.lower() not in (".gif", ".mp4"):
+            raise CliError(f"--animate: expected a file ending in .gif or .mp4, found {args.animate.name!r}")
+        check_output_file(args.animate, "--animate", None, force=True)
     for name in ("duration", "dt", "sensor_range"):
         value = getattr(args, name)
         if value is not None and not value > 0:
@@ -99,7 +101,9 @@ def run(args) -> None:
         reso = args.reso or "PNCAG"
         dt = args.dt if args.dt is not None else 1.0
     else:
-        density = DEFAULT_DENSITY if args.density is None else args.density
+        if not 2 <= args.generate <= MAX_AIRCRAFT:
+            raise CliError(f"--generate: expected 2 to {MAX_AIRCRAFT:,} aircraft, found {args.generate:,}")
+        density = default_density(args.generate) if args.density is None else args.density
         try:
             traffic = generate_traffic(args.generate, args.seed, density)
         except InputError as exc:
@@ -117,6 +121,14 @@ def run(args) -> None:
     except InputError as exc:
         name, _, rest = str(exc).partition(":")
         raise CliError(f"--{name.replace('_', '-')}:{rest}") from None
+    try:
+        check_traffic_run(len(traffic), duration, dt)
+    except InputError as exc:
+        name, _, rest = str(exc).partition(":")
+        option = {"aircraft": "SCENARIO" if args.scenario is not None else "--generate"}.get(name, f"--{name}")
+        if name == "duration" and args.dt is None and args.scenario is not None and scn.dt is not None:
+            option = f"--duration (with the scenario's DT {scn.dt:g})"
+        raise CliError(f"{option}:{rest}") from None
     say(f"traffic: {source}, RESO {reso}, {duration:g} s")
     bar = ProgressBar("traffic", unit="s")
     clock = {"said": time.perf_counter()}

@@ -27,12 +27,13 @@ import numpy as np
 
 from ..core.errors import InputError
 from ..model.validate import check_count, check_positive, check_seed
-from ..sim.traffic import Traffic
+from ..sim.traffic import MAX_AIRCRAFT, MAX_DT, MIN_DT, Traffic
 
-__all__ = ["DEFAULT_DENSITY", "SCN_COMMANDS", "ScnError", "ScnTraffic", "generate_traffic", "read_scn", "write_scn"]
+__all__ = ["DEFAULT_DENSITY", "MIN_DENSITY", "default_density", "max_density", "SCN_COMMANDS", "ScnError", "ScnTraffic", "generate_traffic", "read_scn", "write_scn"]
 
-#: Aircraft per 10,000 km^2 by default
+#: Aircraft per 10,000 km^2 by default, and the least a generated traffic takes
 DEFAULT_DENSITY = 4.0
+MIN_DENSITY = 0.01
 FT, KT, NM = 0.3048, 1852.0 / 3600.0, 1852.0
 #: The flight levels of generated traffic [m]: FL300, FL320, FL340
 LEVELS = (30000 * FT, 32000 * FT, 34000 * FT)
@@ -42,18 +43,38 @@ _ORIGIN_TAG = "# pncag east-north origin:"
 SCN_COMMANDS = ("CRE", "DEST", "ADDWPT", "ASAS", "RESO", "ZONER", "ZONEDH", "DT", "HOLD", "OP")
 
 
-def generate_traffic(n: int, seed: int, density: float = DEFAULT_DENSITY, equipped: bool = True,
+def max_density(n: int, safety_radius: float = 9260.0) -> float:
+    """The largest density [aircraft per 10,000 km^2] at which :func:`generate_traffic` places ``n`` aircraft:
+    a lattice of ``ceil(sqrt(n))`` cells a side, each at least four safety radii wide."""
+    cells = int(math.ceil(math.sqrt(n)))
+    return n * 1e10 / (cells * 4.0 * safety_radius) ** 2
+
+
+def default_density(n: int, safety_radius: float = 9260.0) -> float:
+    """:data:`DEFAULT_DENSITY`, or less where ``n`` aircraft do not fit at it (a few aircraft: the lattice
+    has more cells than aircraft)."""
+    return min(DEFAULT_DENSITY, max_density(n, safety_radius))
+
+
+def generate_traffic(n: int, seed: int, density: float | None = None, equipped: bool = True,
                      safety_radius: float = 9260.0) -> Traffic:
-    """``n`` aircraft at ``density`` per 10,000 km^2 (see the module docs)."""
+    """``n`` aircraft at ``density`` per 10,000 km^2 (see the module docs); None: :func:`default_density`."""
     n = check_count("n", n)
+    if not 2 <= n <= MAX_AIRCRAFT:
+        raise InputError(f"n: expected 2 to {MAX_AIRCRAFT:,} aircraft, found {n:,}")
     seed = check_seed("seed", seed)
+    if density is None:
+        density = default_density(n, safety_radius)
     density = check_positive("density", density, "aircraft per 10,000 km^2 > 0")
+    if density < MIN_DENSITY:
+        raise InputError(f"density: expected at least {MIN_DENSITY:g} aircraft per 10,000 km^2 (a square of at most "
+                         f"{math.sqrt(n / MIN_DENSITY) * 100:,.0f} km for {n} aircraft), found {density:g}")
     side = math.sqrt(n / density) * 100e3
     cells = int(math.ceil(math.sqrt(n)))
     size = side / cells
-    if size < 4.0 * safety_radius:
-        raise InputError(f"density: expected at most {1e10 / (4.0 * safety_radius) ** 2:.3g} aircraft per 10,000 "
-                         f"km^2 (each must start clear of the others' protected zones), found {density:g}")
+    if size < 4.0 * safety_radius * (1.0 - 1e-12):
+        raise InputError(f"density: expected at most {max_density(n, safety_radius):.3g} aircraft per 10,000 km^2 for "
+                         f"{n} aircraft (each must start clear of the others' protected zones), found {density:g}")
     pos = np.empty((n, 3))
     vel = np.empty((n, 3))
     dest = np.empty((n, 1, 3))
@@ -107,13 +128,44 @@ class ScnError(InputError):
     """A line of a ``.scn`` file the engine cannot take: the file, the line and what was found."""
 
 
+#: The bounds of a .scn file's values, in its units: (low, high, what)
+_BOUNDS = {
+    "time": (0.0, 864000.0, "a time of at most 240 h"),
+    "lat": (-90.0, 90.0, "a latitude in [-90, 90] deg"),
+    "lon": (-180.0, 180.0, "a longitude in [-180, 180] deg"),
+    "hdg": (-360.0, 360.0, "a heading in [-360, 360] deg"),
+    "alt": (-2000.0, 100000.0, "an altitude in [-2,000, 100,000] ft (FL1000)"),
+    "spd": (1e-9, 1000.0, "a calibrated airspeed in (0, 1,000] kt"),
+    "zoner": (1e-9, 100.0, "a radius in (0, 100] NM"),
+    "zonedh": (1e-9, 10000.0, "a half-height in (0, 10,000] ft"),
+}
+
+
+def _value(token: str, kind: str) -> float:
+    """A number of a .scn line within its bounds (:data:`_BOUNDS`), or a ValueError that says what was
+    expected."""
+    lo, hi, what = _BOUNDS[kind]
+    try:
+        x = float(token)
+    except ValueError:
+        raise ValueError(f"{what}, found {token!r}") from None
+    if not (math.isfinite(x) and lo <= x <= hi):
+        raise ValueError(f"{what}, found {token}")
+    return x
+
+
 def _time(stamp: str) -> float:
     """``HH:MM:SS.ss`` -> seconds."""
     parts = stamp.strip().split(":")
     if len(parts) != 3:
         raise ValueError(stamp)
     h, m, s = parts
-    return int(h) * 3600.0 + int(m) * 60.0 + float(s)
+    if not (h.strip().isdigit() and m.strip().isdigit() and int(m) < 60):
+        raise ValueError(stamp)
+    seconds = float(s)
+    if not (math.isfinite(seconds) and 0.0 <= seconds < 60.0):
+        raise ValueError(stamp)
+    return _value(repr(int(h) * 3600.0 + int(m) * 60.0 + seconds), "time")
 
 
 def _tas(cas_kt: float, alt_m: float) -> float:
@@ -137,8 +189,12 @@ def _alt(token: str) -> float:
     """A BlueSky altitude: ``FL300`` or feet -> metres."""
     t = token.strip().upper()
     if t.startswith("FL"):
-        return float(t[2:]) * 100.0 * FT
-    return float(t) * FT
+        try:
+            feet = float(t[2:]) * 100.0
+        except ValueError:
+            raise ValueError(f"{_BOUNDS['alt'][2]}, found {token!r}") from None
+        return _value(repr(feet), "alt") * FT
+    return _value(t, "alt") * FT
 
 
 def read_scn(path: str | Path) -> ScnTraffic:
@@ -190,12 +246,8 @@ def read_scn(path: str | Path) -> ScnTraffic:
                 acid = args[0].upper()
                 if acid in aircraft:
                     fail(lineno, raw, f"a new callsign (aircraft {acid} is created twice)")
-                lat, lon, hdg = float(args[2]), float(args[3]), float(args[4])
-                alt, spd = _alt(args[5]), float(args[6])
-                if not (-90 <= lat <= 90 and -180 <= lon <= 180):
-                    raise ValueError("latitude in [-90, 90] and longitude in [-180, 180]")
-                if spd <= 0:
-                    raise ValueError("a speed > 0 kt")
+                lat, lon, hdg = _value(args[2], "lat"), _value(args[3], "lon"), _value(args[4], "hdg")
+                alt, spd = _alt(args[5]), _value(args[6], "spd")
                 if origin is None:
                     origin = (lat, lon)
                 aircraft[acid] = dict(t=t, lat=lat, lon=lon, hdg=hdg, alt=alt, cas=spd, route=[])
@@ -206,7 +258,7 @@ def read_scn(path: str | Path) -> ScnTraffic:
                 acid = args[0].upper()
                 if acid not in aircraft:
                     fail(lineno, raw, f"an aircraft created before ({acid} is not)")
-                lat, lon = float(args[1]), float(args[2])
+                lat, lon = _value(args[1], "lat"), _value(args[2], "lon")
                 alt = _alt(args[3]) if len(args) > 3 and args[3].strip() else None
                 aircraft[acid]["route"].append((lat, lon, alt, name))
             elif name == "ASAS":
@@ -219,17 +271,16 @@ def read_scn(path: str | Path) -> ScnTraffic:
                     raise ValueError("RESO PNCAG, RESO MVP or RESO OFF")
                 reso = args[0].upper()
             elif name == "ZONER":
-                zone_r = float(args[0]) * NM
-                if zone_r <= 0:
-                    raise ValueError("a radius > 0 NM")
+                zone_r = _value(args[0], "zoner") * NM
             elif name == "ZONEDH":
-                zone_h = float(args[0]) * FT
-                if zone_h <= 0:
-                    raise ValueError("a half-height > 0 ft")
+                zone_h = _value(args[0], "zonedh") * FT
             elif name == "DT":
-                dt = float(args[0])
-                if dt <= 0:
-                    raise ValueError("a step > 0 s")
+                try:
+                    dt = float(args[0])
+                except ValueError:
+                    raise ValueError(f"a step in [{MIN_DT:g}, {MAX_DT:g}] s, found {args[0]!r}") from None
+                if not (math.isfinite(dt) and MIN_DT <= dt <= MAX_DT):
+                    raise ValueError(f"a step in [{MIN_DT:g}, {MAX_DT:g}] s, found {args[0]}")
             elif name == "HOLD":
                 held = True
             elif name == "OP":

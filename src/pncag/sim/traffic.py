@@ -48,9 +48,15 @@ from .kernels3d import segment_min
 from .kernels_traffic import (MAX_NEIGHBOURS, MAX_PARTNERS, METHOD_MVP, METHOD_OFF, METHOD_PNCAG, all_pairs_neighbours,
                               build_grid, decide_all, grid_neighbours, pair_conflicts, pair_step, stage)
 
-__all__ = ["METHODS", "Traffic", "TrafficConfig", "TrafficResult", "TRAFFIC_JSON_KEYS", "simulate_traffic"]
+__all__ = ["check_traffic_run", "MAX_AIRCRAFT", "MAX_DT", "MAX_STEPS", "METHODS", "MIN_DT", "Traffic", "TrafficConfig", "TrafficResult", "TRAFFIC_JSON_KEYS", "simulate_traffic"]
 
 METHODS = {"off": METHOD_OFF, "pncag": METHOD_PNCAG, "mvp": METHOD_MVP}
+#: The traffic engine's step [s]: at least 10 ms (a finer step gives nothing the dynamics need, and a
+#: runaway number of steps) and at most 5 s (the turn of a manoeuvre lasts a few seconds)
+MIN_DT, MAX_DT = 0.01, 5.0
+#: The most steps one run takes (duration / dt), and the most aircraft
+MAX_STEPS = 2_000_000
+MAX_AIRCRAFT = 100_000
 #: Keys of ``pncag traffic --json``
 TRAFFIC_JSON_KEYS = ("aircraft", "conflict_pairs", "los_pairs", "nmac_pairs", "min_separation_m",
                      "mean_path_stretch", "simulated_s", "wall_s", "realtime_factor")
@@ -206,6 +212,9 @@ class TrafficConfig:
             raise InputError(f"method: expected one of {', '.join(METHODS)}, found {self.method!r}")
         for name in ("safety_radius", "half_height", "sensor_range", "dt", "detect_every", "waypoint_radius"):
             check_positive(name, getattr(self, name))
+        if not MIN_DT <= self.dt <= MAX_DT:
+            raise InputError(f"dt: expected a step in [{MIN_DT:g}, {MAX_DT:g}] s (the detection runs every second, "
+                             f"or every step where dt does not divide it), found {self.dt:g}")
         if not self.look_ahead > 0:  # inf: any conflict ahead, the paper's
             raise InputError(f"look_ahead: expected a time > 0 s (inf for any), found {self.look_ahead!r}")
         if not self.nav_constant > 1:
@@ -343,6 +352,18 @@ def _warm() -> None:
         simulate_traffic(tr, TrafficConfig(method=m, safety_radius=1000.0, sensor_range=30000.0), duration=3.0)
 
 
+def check_traffic_run(aircraft: int, duration: float, dt: float) -> None:
+    """The bounds of one run, checked before it starts: at most :data:`MAX_AIRCRAFT` aircraft and
+    :data:`MAX_STEPS` steps of ``dt``."""
+    check_positive("duration", duration)
+    if aircraft > MAX_AIRCRAFT:
+        raise InputError(f"aircraft: expected at most {MAX_AIRCRAFT:,} aircraft in one run, found {aircraft:,}")
+    steps = duration / dt
+    if steps > MAX_STEPS:
+        raise InputError(f"duration: expected at most {MAX_STEPS:,} steps of dt = {dt:g} s "
+                         f"({MAX_STEPS * dt:,.0f} s), found {duration:g} s ({steps:.3g} steps)")
+
+
 def simulate_traffic(traffic: Traffic, config: TrafficConfig | None = None, *, duration: float = 3600.0,
                      progress: Callable[[float, float], None] | None = None, record_every: float | None = None,
                      threads: int | None = None) -> TrafficResult:
@@ -352,7 +373,7 @@ def simulate_traffic(traffic: Traffic, config: TrafficConfig | None = None, *, d
     for the plan view and the animation; ``threads`` sets numba's thread count for the run.
     """
     config = config or TrafficConfig()
-    check_positive("duration", duration)
+    check_traffic_run(len(traffic), duration, config.dt)
     if threads is not None:
         import numba
 
