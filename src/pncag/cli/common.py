@@ -14,14 +14,21 @@ from tqdm import tqdm
 
 from ..core.errors import InputError
 from ..core.gains import check_nav_constant, check_weight
-from ..model.validate import check_positive, check_seed
+from ..model.validate import check_length, check_positive, check_seed
 
-__all__ = ["CliError", "ProgressBar", "check_common", "check_output_file", "check_output_folder", "finite", "print_json",
-           "say"]
+__all__ = ["CliError", "ProgressBar", "check_common", "check_output_file", "check_output_folder", "finite",
+           "finite_or_inf", "print_json", "say"]
 
 
 class CliError(InputError):
     """A bad option: printed as ``pncag: error: ...``, exit code 2."""
+
+
+def finite_or_inf(text: str) -> float:
+    """argparse type: a finite float, or ``inf`` (no limit)."""
+    if text.strip().lower() in ("inf", "+inf", "infinity"):
+        return math.inf
+    return finite(text)
 
 
 def finite(text: str) -> float:
@@ -38,7 +45,7 @@ def finite(text: str) -> float:
 def check_common(args) -> None:
     """The options several commands share, checked by the rules of the models they feed."""
     if getattr(args, "safety_radius", None) is not None:
-        check_positive("--safety-radius", args.safety_radius, "a safety radius R_P > 0 m")
+        check_length("--safety-radius", args.safety_radius, "a safety radius R_P > 0 m")
     if getattr(args, "dt", None) is not None:
         check_positive("--dt", args.dt, "a time step > 0 s")
     if getattr(args, "seed", None) is not None:
@@ -97,7 +104,13 @@ def say(message: str) -> None:
 
 
 def print_json(obj) -> None:
-    print(json.dumps(obj, indent=2, allow_nan=False))
+    """The JSON of ``obj`` on standard output, flushed here: a full disk or a closed pipe is named now, not
+    when the interpreter exits."""
+    try:
+        sys.stdout.write(json.dumps(obj, indent=2, allow_nan=False) + "\n")
+        sys.stdout.flush()
+    except OSError as exc:
+        raise CliError(f"--json: expected to write the JSON to standard output, found {exc.strerror or exc}") from None
 
 
 class ProgressBar:

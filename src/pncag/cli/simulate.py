@@ -10,7 +10,7 @@ from ..model import GuidanceConfig
 from ..report import format_markdown, json_record
 from ..reproduce import DAA_HALF_HEIGHT, DAA_SAFETY_RADIUS, run_daa, run_scenario, write_outputs, write_runs
 from ..scenarios.files import load_scenario
-from .common import CliError, finite, print_json, say
+from .common import CliError, finite, finite_or_inf, print_json, say
 
 NAME = "simulate"
 HELP = "simulate one scenario file (.toml), or the encounters of a NASA DAIDALUS file (.daa)"
@@ -29,9 +29,10 @@ def add_arguments(p) -> None:
                      help=f"R_P of the protection cylinder [m] (default {DAA_SAFETY_RADIUS:g}: DO-365's 4,000 ft)")
     daa.add_argument("--vertical-half-height", type=finite, metavar="M",
                      help=f"H_P of the protection cylinder [m] (default {DAA_HALF_HEIGHT:g}: DO-365's 450 ft)")
-    daa.add_argument("--detection-range", type=finite, metavar="M", help="start avoidance only within this range [m]")
-    daa.add_argument("--look-ahead", type=finite, metavar="S",
-                     help="start avoidance only for a conflict at most this far ahead [s]")
+    daa.add_argument("--detection-range", type=finite_or_inf, metavar="M",
+                     help="start avoidance only within this range [m] (default inf: any)")
+    daa.add_argument("--look-ahead", type=finite_or_inf, metavar="S",
+                     help="start avoidance only for a conflict at most this far ahead [s] (default inf: any)")
 
 
 def run(args) -> None:

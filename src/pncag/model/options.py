@@ -23,7 +23,7 @@ from ..core.errors import InputError
 from ..core.gains import DEFAULT_NAV_CONSTANT, DirectOptimalGain, FixedGain, Gain, PaperOptimalGain
 from ..core.guidance3d import AVOIDANCE_PLANES
 from ..core.navigation import NavigationLaw
-from .validate import check_positive
+from .validate import check_length, check_positive
 
 __all__ = [
     "DEFAULT_NAV_CONSTANT",
@@ -83,12 +83,13 @@ class GuidanceConfig:
     avoidance_plane: str = "any"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "safety_radius", check_positive("safety_radius", self.safety_radius))
+        object.__setattr__(self, "safety_radius", check_length("safety_radius", self.safety_radius,
+                                                               "a safety radius R_P > 0 m"))
         if self.accel_limit is not None:
             object.__setattr__(self, "accel_limit", check_positive("accel_limit", self.accel_limit))
         if self.vertical_half_height is not None:
             object.__setattr__(self, "vertical_half_height",
-                               check_positive("vertical_half_height", self.vertical_half_height, "a half-height > 0 m"))
+                               check_length("vertical_half_height", self.vertical_half_height, "a half-height > 0 m"))
         for name, expected in (("detection_range", "a range > 0 m (inf for any)"),
                                ("look_ahead", "a time > 0 s (inf for any)")):
             value = float(getattr(self, name))

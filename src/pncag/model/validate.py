@@ -50,6 +50,18 @@ def check_positive(name: str, value: float, expected: str = "a finite number > 0
     return value
 
 
+#: The largest protection radius or half-height the package takes [m]: 1,000 km
+MAX_LENGTH = 1e6
+
+
+def check_length(name: str, value: float, expected: str) -> float:
+    """A length of the protection volume: finite, > 0 and at most :data:`MAX_LENGTH`."""
+    value = check_positive(name, value, expected)
+    if value > MAX_LENGTH:
+        raise InputError(f"{name}: expected {expected} of at most {MAX_LENGTH:g} m, found {value:g}")
+    return value
+
+
 def check_count(name: str, value, minimum: int = 1, what: str = "encounters", maximum: int | None = None,
                 why: str = "") -> int:
     """``value`` as an int, or an InputError naming ``name`` unless it is a whole number >= ``minimum`` (and

@@ -61,6 +61,19 @@ _OF_KIND = {
 }
 
 
+#: The bounds of a state's values after conversion to SI: (low, high, what)
+_BOUNDS = {
+    "sx": (-1e7, 1e7, "a position within 10,000 km"),
+    "sy": (-1e7, 1e7, "a position within 10,000 km"),
+    "sz": (-1000.0, 30000.0, "an altitude in [-1,000, 30,000] m"),
+    "alt": (-1000.0, 30000.0, "an altitude in [-1,000, 30,000] m"),
+    "time": (-1e9, 1e9, "a time within 1e9 s"),
+}
+#: The longest span of a file's states [s], and the longest aircraft name
+MAX_SPAN = 86400.0
+MAX_NAME = 64
+
+
 class DaaFileError(InputError):
     """A ``.daa`` file that cannot be used; the message names the file, the line and the column."""
 
@@ -173,13 +186,25 @@ def read_daa(path) -> tuple[DaaTrack, list[DaaTrack]]:
         if polar and values["gs"] < 0.0:
             raise DaaFileError(f"{path}: line {n}, column 'gs': expected a ground speed >= 0, found "
                                f"{cells[where['gs']]!r}")
-        rows.setdefault(cells[where["name"]], []).append((n, values))
+        for c, (lo, hi, what) in _BOUNDS.items():
+            if c in values and not lo <= values[c] <= hi:
+                raise DaaFileError(f"{path}: line {n}, column {c!r}: expected {what}, found {cells[where[c]]!r}")
+        name = cells[where["name"]]
+        if not (len(name) <= MAX_NAME and name.isprintable() and "/" not in name and "\\" not in name):
+            raise DaaFileError(f"{path}: line {n}, column 'name': expected a name of at most {MAX_NAME} printable "
+                               f"characters without '/' (it names the output files), found {name[:40]!r}"
+                               + (f" ({len(name)} characters)" if len(name) > MAX_NAME else ""))
+        rows.setdefault(name, []).append((n, values))
 
     names = list(rows)
     if len(names) < 2:
         raise DaaFileError(f"{path}: expected an ownship and at least one intruder (two names), found "
                            f"{len(names)}: {', '.join(names)}")
     t0 = min(v["time"] for states in rows.values() for _, v in states)
+    t1 = max(v["time"] for states in rows.values() for _, v in states)
+    if t1 - t0 > MAX_SPAN:
+        raise DaaFileError(f"{path}: column 'time': expected the states within {MAX_SPAN:,.0f} s of each other, found "
+                           f"{t1 - t0:g} s between the first and the last")
     first = rows[names[0]][0][1]
     tracks = []
     for name in names:
