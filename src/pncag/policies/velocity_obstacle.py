@@ -157,7 +157,8 @@ def velocity_obstacle_choice_multi(p, p_T, v_T, v_pref, R_P, v_min, v_max, half_
     speed_pref = norm(v_pref)
     unit_pref = v_pref / np.where(speed_pref > 0.0, speed_pref, 1.0)[:, None]
     for speed in (v_min, v_max):
-        cands.append((unit_pref * speed[:, None])[:, None, :])
+        with np.errstate(invalid="ignore"):  # an unbounded speed gives inf * 0: such candidates are not feasible
+            cands.append((unit_pref * speed[:, None])[:, None, :])
     cand = np.concatenate(cands, axis=1)  # (M, C, D)
     speed = norm(cand)
     inside_any = np.zeros(cand.shape[:2], dtype=bool)
