@@ -289,6 +289,12 @@ SIMULATE = [
       "--detection-range: expected it with a .daa file only", {"bad.toml": scenario()}),
     S("avoidance plane unknown", scenario(guidance={"avoidance_plane": '"diagonal"'}),
       "guidance.avoidance_plane: expected one of 'any', 'horizontal', 'vertical', found string 'diagonal'"),
+    S("avoidance plane in 2-D", scenario(guidance={"avoidance_plane": '"vertical"'}),
+      "guidance.avoidance_plane: expected none in a 2-D scenario"),
+    S("vertical plane with K", scenario(ownship={"position": "[0.0, 0.0, 3000.0]", "goal": "[0.0, 20000.0, 3000.0]"},
+                                        obstacle={"position": "[-4700.0, 14700.0, 3000.0]"},
+                                        guidance={"avoidance_plane": '"vertical"', "weight_K": "0.5"}),
+      "guidance.weight_K: expected none with avoidance_plane = 'vertical' (eqs. (33)-(34) are the planar law's"),
 ]
 
 OPTIMAL_N = [
@@ -457,6 +463,8 @@ BLUESKY = [
       {"bad.scn": scn(AC1, AC2, QUIT)}),
     R("bluesky nan duration", ["bluesky", SCN, "--duration", "nan"], "--duration: expected a finite number, found 'nan'",
       {"bad.scn": scn(AC1, AC2, QUIT)}),
+    R("bluesky duration 1e308", ["bluesky", SCN, "--duration", "1e308"],
+      "--duration: expected at most 86,400 s (a day of simulated time), found 1e+308", {"bad.scn": scn(AC1, AC2, QUIT)}),
     R("bluesky pairs exist", ["bluesky", SCN, "--pairs", "{d}/results.md"],
       "--pairs: {d}/results.md exists; expected a new file, or --force to overwrite it", {"bad.scn": scn(AC1, AC2, QUIT)}),
     R("bluesky pairs a device", ["bluesky", SCN, "--pairs", "/dev/full", "--force"],
@@ -476,8 +484,6 @@ BLUESKY = [
     B("speed abc", second_aircraft(" 280", " abc"), "line 2: CRE AC2: spd: expected a number, found 'abc'"),
     B("speed negative", second_aircraft(" 280", " -5"), "line 2: CRE AC2: spd: expected a number in [0, 2000], found '-5'"),
     B("speed nan", second_aircraft(" 280", " nan"), "line 2: CRE AC2: spd: expected a number in [0, 2000], found 'nan'"),
-    B("unknown type", second_aircraft("A320", "XXXX9"),
-      "line 2: CRE AC2: expected an aircraft type of BlueSky's performance model (A320, B744, ...), found 'XXXX9'"),
     B("too few arguments", scn(AC1, "00:00:00.00>CRE AC2 A320 52.6", QUIT),
       "line 2: CRE: expected acid, type, lat, lon, hdg, alt, spd, found 3 arguments"),
     B("no QUIT and no duration", scn(AC1, AC2), "expected a QUIT in the scenario or a --duration, found neither"),

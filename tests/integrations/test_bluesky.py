@@ -140,6 +140,23 @@ def test_scenario_files_bluesky_would_misread_are_refused(tmp_path, capsys, cont
     assert f"{scn}: {fragment}" in err and "Traceback" not in err and out == ""
 
 
+def test_an_unknown_aircraft_type_is_flown_as_bluesky_flies_it(tmp_path, capsys):
+    """BlueSky flies a type its performance model does not know as its default type, with a warning; so does
+    ``pncag bluesky``, and it says so."""
+    from pncag.integrations.bluesky_runner import check_scenario_text
+
+    path = tmp_path / "odd.scn"
+    path.write_text(head_on_scn().replace("CRE AC1 A320", "CRE AC1 XXXX9"))
+    said = []
+    check_scenario_text(path, warn=said.append)
+    assert len(said) == 1 and "the aircraft type 'XXXX9' is not in BlueSky's performance model" in said[0]
+    assert main(["bluesky", str(path), "--reso", "MVP", "--json"]) == 0
+    out, err = capsys.readouterr()
+    assert "BlueSky flies it as its default type, and so does this run" in err
+    got = json.loads(out)
+    assert got["reso"] == "MVP" and got["los"] == 0 and got["min_separation_m"] > 0
+
+
 def test_shipped_scenarios_pass_the_check():
     from pncag.integrations.bluesky_runner import check_scenario_text
 

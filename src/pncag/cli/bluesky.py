@@ -14,6 +14,10 @@ NAME = "bluesky"
 HELP = "run a BlueSky scenario headless with PNCAG, MVP or no resolution"
 
 
+#: The longest run [s]: BlueSky steps every 0.05 s, so a day is 1.7 million steps
+MAX_DURATION = 86400.0
+
+
 def add_arguments(p) -> None:
     p.add_argument("scenario", type=Path, metavar="SCENARIO.scn")
     p.add_argument("--reso", default="PNCAG", type=str.upper, choices=RESO, help="conflict resolution (default PNCAG)")
@@ -31,6 +35,9 @@ def run(args) -> None:
     reso = args.reso
     if args.duration is not None:
         check_positive("--duration", args.duration, "a time > 0 s")
+        if args.duration > MAX_DURATION:
+            raise CliError(f"--duration: expected at most {MAX_DURATION:,.0f} s (a day of simulated time), found "
+                           f"{args.duration:g}")
     if not args.scenario.is_file():
         raise CliError(f"{args.scenario}: expected a BlueSky scenario file, found no such file")
     if args.pairs is not None:

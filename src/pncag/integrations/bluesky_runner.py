@@ -27,6 +27,7 @@ import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import pymap3d
@@ -234,15 +235,18 @@ def _scenario_commands(path: Path, text: str):
         start = 0
 
 
-def check_scenario_text(path: Path) -> str:
+def check_scenario_text(path: Path, warn: Callable[[str], None] | None = None) -> str:
     """The text of a scenario file, or an InputError that names the file, the line and the field.
 
-    BlueSky drops an aircraft with a latitude of 95 without a word, flies an unknown type as a default one,
+    An aircraft type that BlueSky's performance model does not know is flown as BlueSky flies it, as its
+    default type; ``warn`` is told of each such aircraft (BlueSky warns too, and some of its own example
+    scenarios use such types).
+
+    BlueSky drops an aircraft with a latitude of 95 without a word,
     prints its own traceback for a speed of ``abc``, and reports a scenario without two aircraft as a
     minimum separation of infinity, and skips a line with a bad time stamp (or of fewer than 10 characters)
     without a word. So before a run: the file must be UTF-8 text, each line a time stamp and a command
-    (``hh:mm:ss.ss>COMMAND``, comments and blank lines aside), each ``CRE`` must have a
-    known type, a latitude in [-90, 90], a longitude in [-180, 180] and numbers for heading and speed (the
+    (``hh:mm:ss.ss>COMMAND``, comments and blank lines aside), each ``CRE`` must have a latitude in [-90, 90], a longitude in [-180, 180] and numbers for heading and speed (the
     altitude may be a flight level), and at least two aircraft must be created.
     """
     data = path.read_bytes()
@@ -263,9 +267,9 @@ def check_scenario_text(path: Path) -> str:
             raise InputError(f"{where}: expected acid, type, lat, lon, hdg, alt, spd, found {len(args)} arguments")
         acid, actype, lat, lon, hdg, alt, spd = args[:7]
         known = _known_types() if known is None else known
-        if actype.upper() not in known:
-            raise InputError(f"{where} {acid}: expected an aircraft type of BlueSky's performance model (A320, "
-                             f"B744, ...), found {actype!r}, which BlueSky would fly as a default type")
+        if actype.upper() not in known and warn is not None:
+            warn(f"{where} {acid}: the aircraft type {actype!r} is not in BlueSky's performance model; BlueSky flies "
+                 f"it as its default type, and so does this run")
         for name, value, lo, hi in (("lat", lat, -90.0, 90.0), ("lon", lon, -180.0, 180.0),
                                     ("hdg", hdg, -360.0, 360.0), ("spd", spd, 0.0, 2000.0)):
             try:
@@ -323,7 +327,7 @@ def run_scenario(path: str | Path, reso: str = "PNCAG", duration: float | None =
         raise FileNotFoundError(f"{path}: expected a BlueSky scenario file, found no such file")
     if duration is not None and not (math.isfinite(duration) and duration > 0):
         raise InputError(f"--duration: expected a time > 0 s, found {duration!r}")
-    text = check_scenario_text(path)
+    text = check_scenario_text(path, warn=lambda m: print(f"bluesky: {m}", file=sys.stderr, flush=True))
     check_resolution_lines(path, text, reso)
     if duration is None and "QUIT" not in text.upper():
         raise InputError(f"{path}: expected a QUIT in the scenario or a --duration, found neither")

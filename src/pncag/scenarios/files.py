@@ -329,6 +329,12 @@ def parse_scenario(text: str, source: str = "<string>", default_name: str = "sce
             if not isinstance(plane, str) or plane not in AVOIDANCE_PLANES:
                 rd.expect("guidance.avoidance_plane", f"one of {', '.join(repr(v) for v in AVOIDANCE_PLANES)}",
                           _found(plane))
+            elif rd.dimensions == 2:
+                rd.add("guidance.avoidance_plane", "expected none in a 2-D scenario (the plane of the avoidance is a "
+                       "3-D choice: give positions and velocities as [x, y, z]), found one")
+            elif plane == "vertical" and isinstance(gain, PaperOptimalGain):
+                rd.add("guidance.weight_K", "expected none with avoidance_plane = 'vertical' (eqs. (33)-(34) are the "
+                       "planar law's: give nav_constant), found one")
             else:
                 extra["avoidance_plane"] = plane
 
