@@ -36,9 +36,11 @@ def S(id, text, fragment) -> Row:
 
 
 REPRODUCE = [
-    R("reproduce R_P puts the ownship inside the circle", ["reproduce", "--safety-radius", "1e9"],
-      "ownship.position: expected a start outside the safety circle of the obstacle (range > safety_radius = 1e+09 m), "
+    R("reproduce R_P puts the ownship inside the circle", ["reproduce", "--safety-radius", "1e5"],
+      "ownship.position: expected a start outside the safety circle of the obstacle (range > safety_radius = 100000 m), "
       "found range 14142.1 m"),
+    R("reproduce R_P of 1e9 m", ["reproduce", "--safety-radius", "1e9"],
+      "--safety-radius: expected a safety radius R_P > 0 m of at most 1e+06 m, found 1e+09"),
     R("reproduce R_P just above the start range", ["reproduce", "--safety-radius", "14143"],
       "ownship.position: expected a start outside the safety circle"),
     R("reproduce R_P zero", ["reproduce", "--safety-radius", "0"], "--safety-radius: expected a safety radius R_P > 0 m, found 0"),
@@ -298,7 +300,7 @@ SIMULATE = [
 ]
 
 OPTIMAL_N = [
-    R("optimal-n R_P puts the ownship inside the circle", ["optimal-n", "--case", "I", "--safety-radius", "1e9"],
+    R("optimal-n R_P puts the ownship inside the circle", ["optimal-n", "--case", "I", "--safety-radius", "1e5"],
       "ownship.position: expected a start outside the safety circle"),
     R("optimal-n R_P zero", ["optimal-n", "--case", "I", "--safety-radius", "0"], "--safety-radius: expected a safety radius R_P > 0 m"),
     R("optimal-n R_P nan", ["optimal-n", "--case", "I", "--safety-radius", "nan"], "--safety-radius: expected a finite number"),

@@ -138,7 +138,7 @@ def test_unreadable_files(tmp_path, capsys):
 def test_library_api_rejects_bad_values_by_name():
     from pncag.model import Encounter, GuidanceConfig, SimulationConfig
 
-    with pytest.raises(ValueError, match="safety_radius: expected a finite number > 0"):
+    with pytest.raises(ValueError, match="safety_radius: expected a safety radius R_P > 0 m, found nan"):
         GuidanceConfig(safety_radius=float("nan"))
     with pytest.raises(ValueError, match="dt: expected dt < t_max"):
         SimulationConfig(dt=10, t_max=5)

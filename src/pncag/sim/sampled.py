@@ -21,6 +21,7 @@ from ..core.navigation import TRACK_OMEGA
 from ..metrics import loss_of_separation
 from ..model import SimulationConfig
 from ..model.intruders import SampledTrajectories, TrackedIntruders
+from .engine_checks import check_gate, check_law, check_volume_3d
 from .result import SimulationResult
 
 __all__ = ["simulate_sampled"]
@@ -65,7 +66,6 @@ def simulate_sampled(
         its reference instead of a navigation law).
     """
     from . import kernels_sampled as KS
-    from .batch import _check_gate, check_law, check_volume_3d
 
     for name, tr in (("reference", reference), ("intruders", intruders)):
         if not isinstance(tr, SampledTrajectories) or tr.p.shape[2] != 3:
@@ -83,7 +83,7 @@ def simulate_sampled(
     R_P, N, Kw, a_lim = check_law(M, safety_radius, nav_constant, weight, accel_limit)
     cylinder, H, k, vz_lim, az_lim = check_volume_3d(M, R_P, half_height, margin, avoidance_plane, Kw,
                                                      vertical_speed_limit, vertical_accel_limit)
-    gate = _check_gate(detection_range, look_ahead)
+    gate = check_gate(detection_range, look_ahead)
     par = np.ascontiguousarray(np.stack([R_P, H, np.full(M, k), N, Kw, a_lim], axis=1))
     dt, t_max = simulation.dt, simulation.t_max
     n_steps = int(math.ceil(t_max / dt - 1e-9))
