@@ -48,6 +48,7 @@ from .risk import event_ratio
 from .scenarios.encounter_model import EMPTY_RULES, PRIORS, ZERO_BIN_RULES
 
 __all__ = ["CAMPAIGN_METHODS", "DEFAULT_METHODS", "JSON_KEYS", "Campaign", "CampaignConfig", "campaign_margins",
+           "disk_estimate",
            "fly_chunk", "robust_margin", "run_campaign", "shortfalls", "summarize_campaign", "summary_table", "throughput",
            "write_campaign", "write_report"]
 
@@ -198,6 +199,12 @@ def _fly(method, cfg, enc, own, intr, perceived, a_lim, sim, margin_k):
     policy = make_policy(method, cfg.nav_constant, cfg.weight)
     return simulate(policy, enc.own_p[:, 0], enc.own_v[:, 0], enc.own_p[:, -1], intr, limits=AircraftLimits.none(a_lim),
                     simulation=sim, reference=own, perceived=perceived, **common)
+
+
+def disk_estimate(cfg: CampaignConfig) -> int:
+    """Bytes a campaign's folder takes: its per-encounter table as Parquet (about 120 bytes a row, one row per
+    encounter, method and surveillance; 10^6 encounters of two methods took 126 MB) and its figures."""
+    return int(cfg.n * len(cfg.methods) * len(cfg.surveillance) * 120 + 5e6)
 
 
 def memory_estimate(cfg: CampaignConfig) -> int:

@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 from ..model.validate import check_seed
-from .common import CliError, ProgressBar, check_output_folder, finite, print_json, say
+from .common import CliError, ProgressBar, check_disk, check_output_folder, finite, print_json, say
 from .encounters import add_model_arguments, check_model
 
 NAME = "campaign"
@@ -84,6 +84,9 @@ def run(args) -> None:
         cfg = _config_from_args(args)
         out = args.out
     check_output_folder(out, "--resume" if args.resume is not None else "--out")
+    from ..campaign import disk_estimate
+
+    check_disk(out, "--resume" if args.resume is not None else "--out", disk_estimate(cfg))
     for m in cfg.methods:
         if ":" in m:
             from ..policies import make_policy

@@ -16,7 +16,7 @@ from ..core.errors import InputError
 from ..core.gains import check_nav_constant, check_weight
 from ..model.validate import check_length, check_positive, check_seed
 
-__all__ = ["CliError", "ProgressBar", "check_common", "check_output_file", "check_output_folder", "finite",
+__all__ = ["CliError", "ProgressBar", "check_common", "check_disk", "check_output_file", "check_output_folder", "finite",
            "finite_or_inf", "print_json", "say"]
 
 
@@ -76,6 +76,14 @@ def check_output_file(path: Path, option: str, suffix: str | None, force: bool, 
         raise CliError(f"{option}: expected an existing folder for {path}, found no folder {folder}")
     if not os.access(folder, os.W_OK):
         raise CliError(f"{option}: expected a folder that can be written, found {folder} read-only")
+    check_disk(folder, option, size_bytes)
+
+
+def check_disk(folder: Path, option: str, size_bytes: float) -> None:
+    """Room for about ``size_bytes`` on the disk of ``folder`` (or of the nearest folder above it that
+    exists), or a CliError naming ``option``."""
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
     if size_bytes > 0:
         free = shutil.disk_usage(folder).free
         if size_bytes > 0.9 * free:
