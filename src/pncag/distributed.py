@@ -422,7 +422,8 @@ def _connect(workers: int, scheduler: str | None):
                              f"{CONNECT_TIMEOUT_S:g} s, found none ({type(exc).__name__}: {exc})") from None
     import dask.config
 
-    # the workers and multiprocessing's resource tracker inherit this as they start
+    # the workers and multiprocessing's resource tracker inherit this as they start (restored below)
+    warnings_before = os.environ.get("PYTHONWARNINGS")
     os.environ.setdefault("PYTHONWARNINGS", "ignore::UserWarning:multiprocessing.resource_tracker")
     cluster = None
     main_thread = threading.current_thread() is threading.main_thread()
@@ -440,6 +441,8 @@ def _connect(workers: int, scheduler: str | None):
         finally:
             if main_thread:
                 signal.signal(signal.SIGINT, previous)
+            if warnings_before is None:
+                os.environ.pop("PYTHONWARNINGS", None)
         client = Client(cluster)
         client.register_plugin(_ignore_sigint_plugin(), name="pncag-ignore-sigint")
         return cluster, client
