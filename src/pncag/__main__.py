@@ -14,7 +14,22 @@ _SEEN = []
 
 def _on_sigint(signum, frame):
     _SEEN.append(signum)
+    if _in_a_c_callback(frame):
+        # a KeyboardInterrupt raised in a ctypes callback (llvmlite's object cache, while numba compiles or
+        # loads its cache) is printed and swallowed there; the same Ctrl-C is sent again a moment later
+        import threading
+
+        threading.Timer(0.1, os.kill, (os.getpid(), signal.SIGINT)).start()
+        return
     raise KeyboardInterrupt
+
+
+def _in_a_c_callback(frame) -> bool:
+    while frame is not None:
+        if "llvmlite" in frame.f_code.co_filename:
+            return True
+        frame = frame.f_back
+    return False
 
 
 def _exit_now(code: int) -> None:

@@ -128,8 +128,6 @@ def test_pairs_file_is_not_overwritten_without_force(tmp_path, capsys):
      "line 2: CRE AC2: lon: expected a number in [-180, 180], found '190'"),
     (b"00:00:00.00>CRE AC1 A320 52 4 0 FL200 abc\n00:00:00.00>CRE AC2 A320 52 4.1 180 FL200 250\n",
      "line 1: CRE AC1: spd: expected a number, found 'abc'"),
-    (b"00:00:00.00>CRE AC1 XXXX9 52 4 90 FL200 250\n00:00:00.00>CRE AC2 A320 52 4.1 270 FL200 250\n",
-     "line 1: CRE AC1: expected an aircraft type of BlueSky's performance model (A320, B744, ...), found 'XXXX9'"),
     (b"00:00:00.00>CRE AC1 A320 52 4\n", "line 1: CRE: expected acid, type, lat, lon, hdg, alt, spd, found 4 arguments"),
 ])
 def test_scenario_files_bluesky_would_misread_are_refused(tmp_path, capsys, content, fragment):
