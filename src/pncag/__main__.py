@@ -16,7 +16,8 @@ def _on_sigint(signum, frame):
     _SEEN.append(signum)
     if _in_a_c_callback(frame):
         # a KeyboardInterrupt raised in a ctypes callback (llvmlite's object cache, while numba compiles or
-        # loads its cache) is printed and swallowed there; the same Ctrl-C is sent again a moment later
+        # loads its cache) or a finaliser is printed and swallowed there; the same Ctrl-C is sent again a
+        # moment later
         import threading
 
         threading.Timer(0.1, os.kill, (os.getpid(), signal.SIGINT)).start()
@@ -25,8 +26,10 @@ def _on_sigint(signum, frame):
 
 
 def _in_a_c_callback(frame) -> bool:
+    """Whether ``frame`` runs where Python would print and swallow an exception: a ctypes callback of
+    llvmlite, or a finaliser (``__del__``)."""
     while frame is not None:
-        if "llvmlite" in frame.f_code.co_filename:
+        if "llvmlite" in frame.f_code.co_filename or frame.f_code.co_name == "__del__":
             return True
         frame = frame.f_back
     return False
