@@ -14,6 +14,7 @@ nav:
   - Paper notes: paper-notes.md
   - Reproduced results: results.md
   - Engine and benchmarks: engine.md
+  - Methods: methods.md
   - Comparison: comparison.md
   - BlueSky: bluesky.md
   - Scenario files: scenarios.md

@@ -10,6 +10,7 @@ import math
 from types import SimpleNamespace
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 
@@ -65,21 +66,42 @@ def conflicts(draw, max_miss_ratio: float = 0.9, safety_radius: float = 1000.0):
     return conflict_encounter(miss, t_cpa, own_speed, heading, obs_speed, rel_heading, side)
 
 
+def engine_options(**kw) -> dict:
+    """The compiled engines' ``guidance`` and ``per_encounter`` from keyword options as the tests write them:
+    an array is per encounter, a number an option of :class:`~pncag.model.options.GuidanceConfig` (``nav_constant``
+    a FixedGain, ``weight`` a PaperOptimalGain, an infinite ``accel_limit`` none)."""
+    from pncag.core.gains import FixedGain, PaperOptimalGain
+    from pncag.model.options import GuidanceConfig
+
+    per = {k: v for k, v in kw.items() if k in ("safety_radius", "half_height", "nav_constant", "weight", "accel_limit")
+           and np.ndim(v) > 0}
+    scalar = {k: v for k, v in kw.items() if k not in per}
+    if "nav_constant" in scalar:
+        scalar["gain"] = FixedGain(scalar.pop("nav_constant"))
+    if "weight" in scalar:
+        scalar["gain"] = PaperOptimalGain(scalar.pop("weight"))
+    if scalar.get("accel_limit") == math.inf:
+        scalar["accel_limit"] = None
+    return {"guidance": GuidanceConfig(**scalar), "per_encounter": per or None}
+
+
 def row(result, i: int = 0) -> SimpleNamespace:
     """Encounter ``i`` of a SimulationResult as scalars, by field name (plus ``arrived``)."""
     values = {name: np.asarray(getattr(result, name))[i].item() for name in COLUMNS}
     return SimpleNamespace(**values, arrived=bool(result.arrived[i]))
 
 
-#: modules whose tests compile or run the numba engine, the comparisons or BlueSky: left out of `make test-fast`
-_ENGINE_MODULES = ("sim/test_batch.py", "sim/test_kernels.py", "test_evaluation.py", "test_comparison.py",
-                   "integrations/")
+@pytest.fixture(autouse=True)
+def _the_fast_tier_compiles_nothing(request, monkeypatch):
+    """A test not marked ``engine`` may not compile, or load from the cache, any numba kernel: the fast tier
+    (``make test-fast``, ``-m "not engine and not slow"``) then never waits for the compiler. A test that
+    does fails here and names itself."""
+    if request.node.get_closest_marker("engine") is not None:
+        return
+    from numba.core import dispatcher
 
+    def refuse(self, *args, **kwargs):
+        raise AssertionError(f"{request.node.nodeid} compiles or loads the numba kernel {self.py_func.__module__}."
+                             f"{self.py_func.__name__}: mark it @pytest.mark.engine (or pytestmark)")
 
-def pytest_collection_modifyitems(config, items):
-    import pytest
-
-    for item in items:
-        path = item.path.as_posix()
-        if any(f"tests/{m}" in path for m in _ENGINE_MODULES):
-            item.add_marker(pytest.mark.engine)
+    monkeypatch.setattr(dispatcher.Dispatcher, "_compile_for_args", refuse)

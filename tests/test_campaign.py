@@ -1,4 +1,4 @@
-"""pncag campaign and pncag encounters (pncag.campaign, pncag.cli)."""
+"""pncag campaign and pncag encounters (pncag.experiments.campaign, pncag.cli)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pncag.campaign import JSON_KEYS, CampaignConfig, robust_margin, run_campaign, shortfalls, summarize_campaign
+from pncag.experiments.campaign import JSON_KEYS, CampaignConfig, robust_margin, run_campaign, shortfalls, summarize_campaign
 from pncag.cli import main
 from pncag.core.guidance3d import CYLINDER_MARGIN
 from pncag.model.surveillance import Surveillance
@@ -131,7 +131,7 @@ def test_an_interrupted_campaign_leaves_the_earlier_results_whole(tmp_path, monk
     out = tmp_path / "camp"
     assert main(["campaign", "--n", "20", "--seed", "1", "--methods", "pncag", "--out", str(out), "--in-process"]) == 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
-    import pncag.campaign as C
+    import pncag.experiments.campaign.fly as C
 
     calls = {"n": 0}
     real = C._fly

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from pncag.cli import main
-from pncag.report import JSON_KEYS
+from pncag.output import JSON_KEYS
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -21,6 +21,7 @@ def reproduced(tmp_path_factory):
     return out, proc
 
 
+@pytest.mark.slow
 def test_reproduce_writes_figures_tables_and_json(reproduced):
     out, proc = reproduced
     assert proc.returncode == 0, proc.stderr
@@ -40,12 +41,14 @@ def test_reproduce_writes_figures_tables_and_json(reproduced):
     assert (out / "results.md").read_text().count("\n") == 8
 
 
+@pytest.mark.slow
 def test_reproduce_prints_table(tmp_path, capsys):
     assert main(["reproduce", "--out", str(tmp_path), "--N", "4", "--dt", "0.2"]) == 0
     out = capsys.readouterr().out
     assert out.startswith("| case | N |") and "| III | 4.0000 |" in out
 
 
+@pytest.mark.slow
 def test_simulate_json_uses_file_stem(tmp_path, capsys):
     assert main(["simulate", str(EXAMPLES / "case_I.toml"), "--out", str(tmp_path), "--json"]) == 0
     obj = json.loads(capsys.readouterr().out)
@@ -53,6 +56,7 @@ def test_simulate_json_uses_file_stem(tmp_path, capsys):
     assert obj["N"] == 3.0 and obj["K"] is None
 
 
+@pytest.mark.slow
 def test_optimal_n_json(capsys):
     assert main(["optimal-n", "--case", "II", "--K", "0.5", "--json"]) == 0
     obj = json.loads(capsys.readouterr().out)
@@ -117,6 +121,7 @@ def test_cli_reference_in_the_docs_is_generated_from_the_parser():
     assert page.read_text() == reference_markdown(), "run `make cli-reference`"
 
 
+@pytest.mark.slow
 def test_console_script_prints_no_traceback(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("[ownship]\nposition = [0, 0]\n")
@@ -128,6 +133,7 @@ def test_console_script_prints_no_traceback(tmp_path):
     assert f"{bad}: ownship.goal: missing" in proc.stderr and f"{bad}: obstacles: missing" in proc.stderr
 
 
+@pytest.mark.slow
 def test_failed_or_interrupted_run_leaves_earlier_results_intact(tmp_path, capsys, monkeypatch):
     assert main(["reproduce", "--out", str(tmp_path), "--dt", "0.2"]) == 0
     before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
@@ -136,7 +142,7 @@ def test_failed_or_interrupted_run_leaves_earlier_results_intact(tmp_path, capsy
     bad.write_text("speed = 1\n")
     assert main(["simulate", str(bad), "--out", str(tmp_path)]) == 2
     # an interruption while the tables are written: the old tables stay whole
-    from pncag import report
+    from pncag.output import files as report
 
     real = report.os.replace
 
@@ -164,10 +170,11 @@ def test_progress_bar_is_quiet_when_stderr_is_not_a_terminal(capsys):
     assert capsys.readouterr().err == ""
 
 
+@pytest.mark.slow
 def test_plots_keep_the_backend_the_user_chose(tmp_path):
     code = (
         "import matplotlib; matplotlib.use('svg')\n"
-        "import pncag, pncag.plots\n"
+        "import pncag, pncag.output.figures\n"
         "res = pncag.simulate_encounter(pncag.paper_case('I').encounter, simulation=pncag.SimulationConfig(dt=0.5))\n"
         "res.plot(0)\n"
         "print(matplotlib.get_backend())\n"
@@ -177,6 +184,7 @@ def test_plots_keep_the_backend_the_user_chose(tmp_path):
     assert proc.stdout.strip() == "svg"
 
 
+@pytest.mark.slow
 def test_the_3d_example_resolves_vertically_around_the_ellipsoid_of_well_clear(tmp_path, capsys):
     assert main(["simulate", str(EXAMPLES / "descending_intruder.toml"), "--out", str(tmp_path), "--json"]) == 0
     obj = json.loads(capsys.readouterr().out)

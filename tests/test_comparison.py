@@ -9,8 +9,11 @@ import pandas as pd
 import pytest
 
 from pncag.cli import main
-from pncag.comparison import JSON_KEYS, beats_pncag, json_summary, run_comparison, write_report
+from pncag.experiments.comparison import JSON_KEYS, beats_pncag, json_summary, run_comparison, write_report
 from pncag.policies import METHOD_NAMES
+
+#: compiles or runs the numba engine, the comparisons or BlueSky: left out of `make test-fast`
+pytestmark = pytest.mark.engine
 
 
 @pytest.fixture(scope="module")
@@ -89,14 +92,19 @@ def test_bad_arguments():
         run_comparison(4, methods=["pncag", "rvo2"])
     with pytest.raises(ValueError, match="n: expected"):
         run_comparison(0)
-    with pytest.raises(ValueError, match="N > 1"):
-        run_comparison(4, nav_constant=0.5)
+    from pncag.core.gains import PaperOptimalGain
+    from pncag.model import GuidanceConfig
+
+    with pytest.raises(ValueError, match="guidance: expected a FixedGain"):
+        run_comparison(4, guidance=GuidanceConfig(gain=PaperOptimalGain(0.5)))
+    with pytest.raises(ValueError, match="pncag compare cannot fly 'pncag-3d'"):
+        run_comparison(4, methods=["pncag-3d"])
 
 
 @pytest.mark.parametrize(
     "argv, message",
     [
-        (["--methods", "pncag,bogus"], "--methods: method: expected one of none, pncag"),
+        (["--methods", "pncag,bogus"], "--methods: expected one of none, pncag"),
         (["--methods", ""], "--methods: expected names among"),
         (["--methods", "os:path"], "--methods: method: expected 'os:path' to name a subclass of pncag.policies.Policy"),
         (["--methods", "no_such_module_xyz:Thing"], "--methods: method: cannot load 'no_such_module_xyz:Thing'"),
@@ -159,12 +167,12 @@ def test_cli_gap_in_tracks_is_rejected_or_split(tmp_path, capsys):
 def test_a_users_method_reaches_the_report(tmp_path, capsys, monkeypatch, how):
     from importlib.metadata import EntryPoint
 
-    from pncag import policies
+    from pncag.policies import registry
 
     name = "tests.policies.turn_right:TurnRight"
     if how == "entry point":
-        ep = EntryPoint(name="turn-right", value=name, group=policies.ENTRY_POINT_GROUP)
-        monkeypatch.setattr(policies, "entry_points", lambda group: [ep] if group == policies.ENTRY_POINT_GROUP else [])
+        ep = EntryPoint(name="turn-right", value=name, group=registry.ENTRY_POINT_GROUP)
+        monkeypatch.setattr(registry, "entry_points", lambda group: [ep] if group == registry.ENTRY_POINT_GROUP else [])
         name = "turn-right"
     assert main(["compare", "--n", "6", "--seed", "2", "--per-track", "1", "--methods", f"pncag,{name}",
                  "--out", str(tmp_path), "--json"]) == 0
@@ -181,7 +189,7 @@ def test_an_interrupted_report_leaves_the_earlier_folder_whole(tmp_path, monkeyp
     assert main(["compare", "--n", "4", "--seed", "3", "--per-track", "1", "--methods", "pncag,vo", "--out", str(out)]) == 0
     (out / "notes.txt").write_text("mine\n")  # a user's file in the folder is carried over
     before = {p.name: p.read_bytes() for p in out.iterdir()}
-    from pncag import comparison
+    from pncag.experiments import comparison
 
     real = comparison.report_markdown
 
@@ -230,7 +238,7 @@ def test_the_report_describes_the_tracks_it_was_given(tmp_path):
 def test_every_method_sees_the_same_tracked_states(monkeypatch):
     """With --surveillance adsb every method flies against the one tracker output: the tracks are made once
     per set (the same object for every method), and the run is repeatable."""
-    import pncag.comparison as C
+    import pncag.experiments.comparison as C
 
     seen = []
     real = C.simulate

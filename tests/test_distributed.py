@@ -18,9 +18,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from pncag.campaign import CampaignConfig, run_campaign
+from pncag.experiments.campaign import CampaignConfig, run_campaign
 from pncag.cli import main
-from pncag.distributed import DEFAULT_CHUNK, MANIFEST, chunk_size, read_manifest, read_table, run_distributed
+from pncag.experiments.campaign.runner import DEFAULT_CHUNK, MANIFEST, chunk_size, read_manifest, read_table, run_distributed
 from pncag.scenarios.encounter_model import bundled_model
 
 pytestmark = pytest.mark.engine
@@ -245,7 +245,7 @@ def test_the_default_chunk_on_the_documented_cases():
 
 
 def test_the_running_figure_draws_each_method_and_survives_zero_estimates():
-    from pncag.plots import plot_running_risk
+    from pncag.output.figures import plot_running_risk
 
     history = [{"method": m, "surveillance": "perfect", "encounters": n, "risk_ratio": rr, "lo": 0.0, "hi": hi}
                for m, rows in (("pncag", [(1000, 0.0, float("inf")), (2000, 0.02, 0.5), (3000, 0.01, 0.2)]),
@@ -263,7 +263,7 @@ def test_the_local_workers_run_without_the_profiler_and_the_eager_malloc_trim(mo
     import dask.config
     from dask.distributed import Client, LocalCluster
 
-    from pncag.distributed import LOCAL_WORKER_CONFIG
+    from pncag.experiments.campaign.runner import LOCAL_WORKER_CONFIG
 
     # a LocalCluster of Dask's default configuration, earlier in this process, leaves the variable in os.environ
     monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_", raising=False)

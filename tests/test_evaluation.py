@@ -8,8 +8,11 @@ import pandas as pd
 import pytest
 
 from pncag.cli import main
-from pncag.evaluation import evaluate
+from pncag.experiments.evaluation import evaluate
 from pncag.metrics import wilson_interval
+
+#: compiles or runs the numba engine, the comparisons or BlueSky: left out of `make test-fast`
+pytestmark = pytest.mark.engine
 
 
 def test_wilson_interval_reference_values():

@@ -21,7 +21,7 @@ import time
 import pandas as pd
 import pytest
 
-from pncag.distributed import MANIFEST
+from pncag.experiments.campaign.runner import MANIFEST
 
 pytestmark = pytest.mark.engine
 

@@ -36,6 +36,7 @@ def _variants(enc, rot, shift):
             enc.transformed(rotation=rot, shift=shift, mirror=True)]
 
 
+@pytest.mark.slow
 @settings(max_examples=15)
 @given(conflicts(), st.floats(-math.pi, math.pi), shifts, st.floats(2.2, 6.0))
 def test_fixed_gain_results_are_frame_free(enc, rot, shift, N):
@@ -46,6 +47,7 @@ def test_fixed_gain_results_are_frame_free(enc, rot, shift, N):
         _assert_same(base, _scalars(res))
 
 
+@pytest.mark.slow
 @settings(max_examples=12)
 @given(conflicts(), st.floats(-math.pi, math.pi), shifts, st.floats(0.3, 0.95))
 def test_paper_gain_results_are_frame_free(enc, rot, shift, K):
@@ -56,6 +58,7 @@ def test_paper_gain_results_are_frame_free(enc, rot, shift, K):
         _assert_same(base, _scalars(res))
 
 
+@pytest.mark.slow
 @settings(max_examples=8)
 @given(conflicts(), st.floats(2.2, 6.0))
 def test_batch_of_one_equals_scalar_call(enc, N):

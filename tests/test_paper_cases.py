@@ -5,7 +5,7 @@ import math
 import pytest
 
 from pncag.core.gains import closed_form_optimum
-from pncag.reproduce import run_scenario, run_scenarios
+from pncag.experiments.reproduce import run_scenario, run_scenarios
 from pncag.scenarios.cases import CASE_NAMES, paper_case, paper_cases
 from pncag.sim.tuning import compare_optimal_gains
 
@@ -21,12 +21,14 @@ def _check_case(res):
     assert s.arrived
 
 
+@pytest.mark.slow
 def test_cases_with_default_N():
     for res in run_scenarios(paper_cases()).split():
         _check_case(res)
         assert res.nav_constant[0] == 3.0
 
 
+@pytest.mark.slow
 def test_cases_with_paper_optimal_N():
     results = run_scenarios([c.with_options(weight=0.75) for c in paper_cases()])
     for res in results.split():
@@ -45,6 +47,7 @@ def test_case_I_obstacle_flies_east_and_cases_meet_at_0_10km():
     assert paper_case("I").encounter.obstacle_velocity == pytest.approx((100.0, 0.0), abs=1e-12)
 
 
+@pytest.mark.slow
 def test_head_on_cases_turn_right():
     # Cases I and III put v_rel on the LOS: the tie is broken to the right (docs/paper-notes.md, note 10)
     for name in ("I", "III"):
@@ -66,6 +69,7 @@ def test_results_converge_as_dt_shrinks():
         assert (max(values) - min(values)) / min(values) < 1e-3, (name, values)
 
 
+@pytest.mark.slow
 def test_optimal_gain_comparison_on_case_II():
     g = compare_optimal_gains(paper_case("II").encounter, 0.75)
     assert g.residual < 1e-10
@@ -77,6 +81,7 @@ def test_optimal_gain_comparison_on_case_II():
     assert g.N_paper > g.N_direct + 0.3
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", CASE_NAMES)
 def test_paper_gain_of_each_case_solves_33_34_as_printed(name):
     # N and theta_f solved jointly from the printed equations by scipy's fsolve (a method independent of

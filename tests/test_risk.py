@@ -20,6 +20,7 @@ def _paired(rng, n, p_u, keep, induce):
     return e, u
 
 
+@pytest.mark.slow
 def test_the_interval_covers_the_true_ratio_at_least_95_percent():
     """400 simulated campaigns (seeded); the Bonferroni interval is conservative, so its coverage must
     reach 95 % less three binomial standard errors (0.933), the threshold fixed before the run."""

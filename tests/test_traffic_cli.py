@@ -14,7 +14,7 @@ from pncag.integrations.bluesky_runner import run_scenario
 from pncag.scenarios.geometries import converging
 from pncag.scenarios.traffic import write_scn
 from pncag.sim.traffic import TRAFFIC_JSON_KEYS, Traffic
-from pncag.traffic_report import BENCH_KEYS, SIDE_BY_SIDE_KEYS
+from pncag.experiments.traffic import BENCH_KEYS, SIDE_BY_SIDE_KEYS
 
 pytestmark = pytest.mark.engine
 

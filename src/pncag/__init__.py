@@ -12,9 +12,12 @@ Layers, bottom up:
   optimiser, the batched engine and the policy simulator;
 * :mod:`pncag.scenarios` - the paper's cases, TOML scenario files, the
   encounter generator and recorded ADS-B tracks;
-* :mod:`pncag.evaluation`, :mod:`pncag.comparison`, :mod:`pncag.report`,
-  :mod:`pncag.plots`, :mod:`pncag.reproduce`, :mod:`pncag.cli` - scoring,
-  outputs and the command line; :mod:`pncag.integrations` - BlueSky.
+* :mod:`pncag.experiments` - the experiments: the paper's reproduction, the comparison, the evaluation,
+  the campaign on an encounter model (and its Dask runner), traffic, benchmarks;
+* :mod:`pncag.output` - what they write: atomic files, tables, figures, animations;
+* :mod:`pncag.cli` - the command line, which parses and calls; :mod:`pncag.integrations` - BlueSky.
+
+The folders and what each holds: docs/layout.md.
 """
 
 __version__ = "0.1.0"

@@ -31,6 +31,8 @@ References
 from __future__ import annotations
 
 import numpy as np
+
+from .core.constants import DMOD, HMD_STAR, NMAC_DISTANCE, NMAC_HEIGHT, TAU_MOD_STAR, ZTHR
 from .core.errors import InputError
 
 __all__ = [
@@ -53,12 +55,6 @@ __all__ = [
 ]
 
 LOS_TOLERANCE = 1e-4
-NMAC_DISTANCE = 152.4  # 500 ft
-DMOD = 1219.2  # DO-365: 4000 ft
-HMD_STAR = 1219.2  # DO-365: 4000 ft
-TAU_MOD_STAR = 35.0  # DO-365: 35 s
-NMAC_HEIGHT = 30.48  # 100 ft
-ZTHR = 137.16  # DO-365: 450 ft
 
 
 def sampled_min_separation(r) -> np.ndarray:

@@ -20,6 +20,7 @@ class Row(NamedTuple):
     files: dict = {}
     code: int = 2
     engine: bool = False  # the row compiles the batch engine
+    slow: bool = False  # the row takes seconds (it starts BlueSky, a job or a timeout): left out of `make test-fast`
 
 
 def R(id, argv, fragment, files=None, code=2, engine=False) -> Row:
@@ -256,7 +257,7 @@ SIMULATE = [
     R("simulate daa binary", ["simulate", "{d}/enc.daa"], "{d}/enc.daa: expected text, found an invalid byte at offset 0",
       {"enc.daa": b"\xff\xfe\x00daa"}),
     R("simulate daa half-height zero", ["simulate", "{d}/enc.daa", "--vertical-half-height", "0"],
-      "--vertical-half-height: expected a half-height > 0 m, found 0", {"enc.daa": DAA}),
+      "--half-height: expected a half-height H_P > 0 m, found 0", {"enc.daa": DAA}),
     R("simulate daa look-ahead negative", ["simulate", "{d}/enc.daa", "--look-ahead=-5"],
       "--look-ahead: expected a time > 0 s (inf for any), found -5", {"enc.daa": DAA}),
     R("simulate daa altitude 1e12 ft", ["simulate", "{d}/enc.daa"],
@@ -388,6 +389,9 @@ COMPARE = [
     R("compare max-gap nan", ["compare", "--max-gap", "nan"], "--max-gap: expected a finite number, found 'nan'"),
     R("compare accel-limit zero", ["compare", "--accel-limit", "0"], "--accel-limit: expected an acceleration > 0 m/s^2"),
     R("compare accel-limit negative", ["compare", "--accel-limit", "-9.8"], "--accel-limit: expected an acceleration > 0 m/s^2"),
+    R("compare a method of the sampled engine only", ["compare", "--methods", "pncag,pncag-margin"],
+      "--methods: pncag compare cannot fly 'pncag-margin' (it flies on loop; pncag-margin flies on sampled, in pncag "
+      "campaign); pncag compare flies: none, pncag"),
     R("compare unknown set", ["compare", "--set", "bogus"], "invalid choice: 'bogus'"),
     R("compare K nan", ["compare", "--K", "nan"], "--K: expected a finite number, found 'nan'"),
     R("compare K one", ["compare", "--K", "1"], "--K: expected a cost weight K in [0, 1)"),
@@ -458,7 +462,13 @@ def B(id, text, fragment, extra=()) -> Row:
 BLUESKY = [
     R("bluesky missing file", ["bluesky", "{d}/none.scn"], "{d}/none.scn: expected a BlueSky scenario file, found no such file"),
     R("bluesky no file", ["bluesky"], "the following arguments are required: SCENARIO.scn"),
-    R("bluesky unknown reso", ["bluesky", SCN, "--reso", "orca"], "invalid choice: 'ORCA'", {"bad.scn": scn(AC1, AC2, QUIT)}),
+    R("bluesky unknown reso", ["bluesky", SCN, "--reso", "orca"],
+      "--reso: expected one of OFF, PNCAG, PNCAG3D, MVP (BlueSky's names of the methods none, pncag, pncag-3d, mvp), "
+      "found 'ORCA'", {"bad.scn": scn(AC1, AC2, QUIT)}),
+    R("bluesky a method BlueSky has not", ["bluesky", SCN, "--method", "vo"],
+      "--method: pncag bluesky cannot fly 'vo'", {"bad.scn": scn(AC1, AC2, QUIT)}),
+    R("bluesky method and reso", ["bluesky", SCN, "--method", "pncag", "--reso", "MVP"],
+      "argument --reso: not allowed with argument --method", {"bad.scn": scn(AC1, AC2, QUIT)}),
     R("bluesky negative duration", ["bluesky", SCN, "--duration", "-5"], "--duration: expected a time > 0 s, found -5",
       {"bad.scn": scn(AC1, AC2, QUIT)}),
     R("bluesky zero duration", ["bluesky", SCN, "--duration", "0"], "--duration: expected a time > 0 s, found 0",
@@ -599,16 +609,20 @@ CAMPAIGN = [
       "--surveillance: expected one of perfect, adsb, radar, found 'lidar'"),
     R("campaign surveillance twice", [*CAMP, "--surveillance", "adsb,adsb"], "--surveillance: expected each of"),
     R("campaign unknown method", ["campaign", "--n", "5", "--methods", "pncag,rvo"],
-      "--methods: expected names from pncag, pncag-optimal, pncag-margin, pncag-horizontal, mvp, vo, orca, apf or "
-      "module:Class, found 'rvo'"),
-    R("campaign no method", ["campaign", "--n", "5", "--methods", ","], "--methods: expected at least one method"),
+      "--methods: expected one of none, pncag, pncag-optimal, pncag-direct, pncag-margin, pncag-horizontal, "
+      "pncag-nearer, pncag-3d, vo, orca, mvp, apf, or module:Class, found 'rvo'"),
+    R("campaign no method", ["campaign", "--n", "5", "--methods", ","],
+      "--methods: expected names among none, pncag, pncag-optimal, pncag-direct, pncag-margin"),
+    R("campaign a method of BlueSky only", ["campaign", "--n", "5", "--methods", "pncag-3d"],
+      "--methods: pncag campaign cannot fly 'pncag-3d' (it flies on sampled, loop; pncag-3d flies on bluesky, in "
+      "pncag bluesky)"),
     R("campaign method twice", ["campaign", "--n", "5", "--methods", "vo,vo"], "--methods: expected each method once"),
     R("campaign a module that is not there", ["campaign", "--n", "5", "--methods", "nosuch:Policy"],
-      "--methods: method: cannot load 'nosuch:Policy'"),
+      "--methods: cannot load 'nosuch:Policy' as module:Class (No module named 'nosuch')"),
     R("campaign chunk zero", [*CAMP, "--chunk", "0"], "--chunk: expected a whole number of encounters in [1, 100000]"),
     R("campaign N at the bound", [*CAMP, "--N", "1"], "--N: expected a navigation constant N > 1"),
     R("campaign K one", [*CAMP, "--K", "1"], "--K: expected a cost weight K in [0, 1)"),
-    R("campaign accel zero", [*CAMP, "--accel-limit", "0"], "--accel-limit: expected a number > 0, found 0"),
+    R("campaign accel zero", [*CAMP, "--accel-limit", "0"], "--accel-limit: expected an acceleration > 0 m/s^2, found 0"),
     R("campaign accel nan", [*CAMP, "--accel-limit", "nan"], "--accel-limit: expected a finite number, found 'nan'"),
     R("campaign negative seed", [*CAMP, "--seed", "-1"], "--seed: expected"),
     R("campaign missing model", [*CAMP, "--model", "{d}/none.txt"],
@@ -697,7 +711,11 @@ TRAFFIC = [
     R("traffic sensor range zero", [*GEN, "--sensor-range", "0"], "--sensor-range: expected a number > 0, found 0"),
     R("traffic sensor range below the zone", [*GEN, "--sensor-range", "1"],
       "--sensor-range: expected at least the safety radius (9260 m), found 1000 m"),
-    R("traffic unknown reso", [*GEN, "--reso", "SSD"], "--reso: invalid choice: 'SSD'"),
+    R("traffic unknown reso", [*GEN, "--reso", "SSD"],
+      "--reso: expected one of OFF, PNCAG, MVP (BlueSky's names of the methods none, pncag, mvp), found 'SSD'"),
+    R("traffic a method the engine has not", [*GEN, "--method", "vo"],
+      "--method: pncag traffic cannot fly 'vo' (it flies on traffic; vo flies on loop, in pncag campaign, compare); "
+      "pncag traffic flies: none, pncag, mvp"),
     R("traffic animation of another kind", [*GEN, "--animate", "{d}/a.avi"],
       "--animate: expected a file ending in .gif or .mp4, found 'a.avi'"),
     R("traffic not a .scn", ["traffic", "{d}/s.toml"], "SCENARIO: expected a BlueSky scenario file ending in .scn, "
@@ -781,6 +799,57 @@ TRAFFIC_BENCH = [
     R("traffic-bench out is a file", [*TB, "--out", "{d}/results.md"], "--out: expected a folder, found a file"),
 ]
 
+MF = "{d}/methods.toml"
+METHOD_FILES = [
+    R("methods unknown command", ["methods", "--command", "simulate"], "argument --command: invalid choice: 'simulate'"),
+    R("methods file missing", ["methods", "--method-file", "{d}/none.toml"],
+      "{d}/none.toml: expected a TOML method file, found no such file"),
+    R("methods file not TOML", ["methods", "--method-file", MF], "{d}/methods.toml: expected TOML, found a syntax error",
+      {"methods.toml": "[methods.a\nclass = 1\n"}),
+    R("methods file without methods", ["methods", "--method-file", MF],
+      "{d}/methods.toml: expected tables [methods.NAME] and nothing else, found ['method']",
+      {"methods.toml": '[method.a]\nbase = "pncag"\n'}),
+    R("methods file class and base", ["methods", "--method-file", MF],
+      "{d}/methods.toml: [methods.a]: expected exactly one of class = \"module:Class\" or base = \"<built-in>\", "
+      "found ['base', 'class']", {"methods.toml": '[methods.a]\nbase = "pncag"\nclass = "x:Y"\n'}),
+    R("methods file unknown base", ["methods", "--method-file", MF],
+      "{d}/methods.toml: [methods.a]: base: expected a built-in method (none, pncag,",
+      {"methods.toml": '[methods.a]\nbase = "pncag-fast"\n'}),
+    R("methods file unknown option", ["methods", "--method-file", MF],
+      "{d}/methods.toml: [methods.a]: options: expected a table of nav_constant, weight, margin, detection_range, "
+      "look_ahead, avoidance_plane, found ['N']", {"methods.toml": '[methods.a]\nbase = "pncag"\noptions = {N = 4}\n'}),
+    R("methods file N below the bound", ["methods", "--method-file", MF],
+      "{d}/methods.toml: [methods.a]: options: nav_constant: expected a navigation constant N > 1",
+      {"methods.toml": '[methods.a]\nbase = "pncag"\noptions = {nav_constant = 0.5}\n'}),
+    R("methods file option a string", ["methods", "--method-file", MF],
+      "{d}/methods.toml: [methods.a]: options.margin: expected a number, found 'wide'",
+      {"methods.toml": '[methods.a]\nbase = "pncag"\noptions = {margin = "wide"}\n'}),
+    R("methods file a built-in again", ["methods", "--method-file", MF],
+      "{d}/methods.toml: [methods.pncag]: expected a new name, found the built-in method 'pncag'",
+      {"methods.toml": '[methods.pncag]\nbase = "pncag"\n'}),
+    R("methods file class not a policy", ["methods", "--method-file", MF],
+      "{d}/methods.toml: [methods.a]: expected 'math:sqrt' to name a subclass of pncag.policies.Policy",
+      {"methods.toml": '[methods.a]\nclass = "math:sqrt"\n'}),
+    R("methods file parameter the class has not", ["methods", "--method-file", MF],
+      "{d}/methods.toml: [methods.a]: VelocityObstacle(nosuch=) fails:",
+      {"methods.toml": '[methods.a]\nclass = "pncag.policies.velocity_obstacle:VelocityObstacle"\n'
+                       'params = {nosuch = 1}\n'}),
+    R("compare with a method file of an unknown key", ["compare", "--method-file", MF, "--methods", "a"],
+      "{d}/methods.toml: [methods.a]: expected keys among base, options, summary, found ['params']",
+      {"methods.toml": '[methods.a]\nbase = "pncag"\nparams = {x = 1}\n'}),
+    R("campaign a planar method", [*CAMP[:-1], "tests.policies.turn_right:TurnRight"],
+      "--methods: expected methods with a 3-D form (the encounter model is 3-D), found "
+      "'tests.policies.turn_right:TurnRight', which flies in 2-D only"),
+    R("campaign method file missing", [*CAMP, "--method-file", "{d}/none.toml"],
+      "{d}/none.toml: expected a TOML method file, found no such file"),
+    R("batch a 3-D method", ["batch", "--n", "5", "--seed", "1", "--method", "pncag-horizontal"],
+      "--method: expected a method with a 2-D form (pncag batch flies generated planar encounters), found "
+      "pncag-horizontal"),
+    R("batch a loop method", ["batch", "--n", "5", "--seed", "1", "--method", "vo"],
+      "--method: pncag batch cannot fly 'vo' (it flies on batch; vo flies on loop, in pncag campaign, compare); "
+      "pncag batch flies: none, pncag, pncag-optimal, pncag-horizontal"),
+]
+
 TOP = [
     R("pncag without a command", [], "the following arguments are required: COMMAND"),
     R("pncag unknown command", ["simulat"], "invalid choice: 'simulat'"),
@@ -791,6 +860,11 @@ TOP = [
 BY_COMMAND = {
     "reproduce": REPRODUCE, "simulate": SIMULATE, "optimal-n": OPTIMAL_N, "batch": BATCH, "bench": BENCH,
     "compare": COMPARE, "encounters": ENCOUNTERS, "campaign": CAMPAIGN, "traffic": TRAFFIC,
-    "traffic-bench": TRAFFIC_BENCH, "bluesky": BLUESKY, "bluesky-bench": BLUESKY_BENCH, "(none)": TOP,
+    "traffic-bench": TRAFFIC_BENCH, "bluesky": BLUESKY, "bluesky-bench": BLUESKY_BENCH, "methods": METHOD_FILES,
+    "(none)": TOP,
 }
-ROWS = [row for rows in BY_COMMAND.values() for row in rows]
+#: The rows that take seconds: BlueSky started, a run written out, a scheduler's timeout
+SLOW_ROWS = {"bluesky unknown command", "campaign scheduler that does not answer", "reproduce out cannot be written",
+             "reproduce out is a file", "compare a user's method that commands NaN"}
+ROWS = [row._replace(slow=row.id in SLOW_ROWS) for rows in BY_COMMAND.values() for row in rows]
+assert SLOW_ROWS <= {row.id for row in ROWS}

@@ -42,9 +42,10 @@ def test_a_damaged_gzip_track_file_is_named(tmp_path, capsys, damage):
     assert (out_dir / "report.md").read_text() == EARLIER
 
 
+@pytest.mark.slow
 def test_a_failed_write_names_the_users_path_not_the_temporary_file(tmp_path, capsys):
     target = tmp_path / "no_such_folder" / "out.parquet"
-    from pncag.report import write_text_atomic
+    from pncag.output import write_text_atomic
 
     with pytest.raises(OSError) as info:
         write_text_atomic(target, "x")
@@ -73,6 +74,7 @@ heading_deg = -45.0
     return path
 
 
+@pytest.mark.slow
 def test_a_byte_order_mark_is_accepted(tmp_path, capsys):
     good = _scenario_file(tmp_path, 'name = "bom"\n', prefix="\ufeff")
     assert good.read_bytes().startswith(b"\xef\xbb\xbf")
@@ -80,6 +82,7 @@ def test_a_byte_order_mark_is_accepted(tmp_path, capsys):
     assert '"min_separation_m"' in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_optimal_n_says_when_the_closed_loop_minimum_is_the_edge_of_its_range(capsys):
     assert main(["optimal-n", "--case", "I", "--K", "0.999"]) == 0
     out = capsys.readouterr().out

@@ -38,7 +38,7 @@ def _write(folder, files) -> dict:
 
 def _params():
     for row in ROWS:
-        marks = [pytest.mark.engine] if row.engine else []
+        marks = ([pytest.mark.engine] if row.engine else []) + ([pytest.mark.slow] if row.slow else [])
         yield pytest.param(row, id=row.id, marks=marks)
 
 
@@ -78,6 +78,7 @@ ACCEPTED = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("text, extra, fragment", [a[1:] for a in ACCEPTED], ids=[a[0] for a in ACCEPTED])
 def test_track_files_as_users_have_them_are_read_and_the_reading_is_said(tmp_path, capsys, text, extra, fragment):
     path = tmp_path / "tracks.csv"

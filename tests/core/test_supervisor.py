@@ -55,6 +55,7 @@ def test_transition_is_next_mode_with_its_edges(rows, R_P):
     assert not e2.any() and not l2.any()
 
 
+@pytest.mark.slow
 @settings(max_examples=30)
 @given(st.lists(st.tuples(vec, vel, vel), min_size=1, max_size=5), st.floats(200.0, 5000.0), st.floats(0.05, 0.95))
 def test_batched_episode_start_equals_a_loop(rows, R_P, K):
@@ -107,6 +108,7 @@ def test_unknown_gain_is_a_type_error():
         episode_gain(3.0, [1e4, 0.0], [200.0, 0.0], [0.0, 0.0], 1000.0, 1.0)
 
 
+@pytest.mark.slow
 def test_reference_and_policy_fall_back_the_same_way():
     enc = Encounter(*NO_ROOT)
     ref = simulate_encounter(enc, GuidanceConfig(gain=PaperOptimalGain(0.0)))

@@ -10,6 +10,9 @@ from pncag.integrations.bluesky_runner import BlueSkyCommandError, run_scenario
 from pncag.integrations.bluesky_scenarios import head_on_scn, paper_case_scn, scenario_path, traffic_scn, \
     vertical_head_on_scn
 
+#: compiles or runs the numba engine, the comparisons or BlueSky: left out of `make test-fast`
+pytestmark = pytest.mark.engine
+
 
 @pytest.mark.parametrize("name, zone", [("case_I", 1000.0), ("case_II", 1000.0), ("case_III", 1000.0), ("head_on", 5556.0)])
 def test_pncag_resolves_paper_cases_and_head_on(name, zone):

@@ -99,6 +99,7 @@ def test_equals_bluesky_mvp_in_3d_with_its_vertical_component():
     assert checked > 150
 
 
+@pytest.mark.slow
 def test_mvp_resolves_generated_3d_conflicts_around_the_cylinder():
     from pncag.policies import AircraftLimits
     from pncag.policies.mvp import ModifiedVoltagePotential

@@ -6,6 +6,7 @@ from hypothesis import strategies as st
 
 from pncag.core.geometry import cross2, dot2, norm2
 from pncag.policies.velocity_obstacle import strictly_inside_cone, velocity_obstacle_choice
+import pytest
 
 R_P = 1000.0
 
@@ -120,6 +121,7 @@ def test_in_a_horizontal_plane_the_3d_choice_is_the_planar_one():
     np.testing.assert_array_equal(three[:, 2], 0.0)
 
 
+@pytest.mark.slow
 def test_vo_resolves_generated_3d_conflicts_around_the_cylinder():
     from pncag.policies import AircraftLimits
     from pncag.policies.velocity_obstacle import VelocityObstacle

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from pncag.cli import main
-from pncag.report import JSON_KEYS
+from pncag.output import JSON_KEYS
 from pncag.scenarios.daidalus import DaaFileError, daa_encounters, read_daa
 
 KNOT = 1852.0 / 3600.0
@@ -82,6 +82,7 @@ def test_the_encounter_starts_from_the_ownships_first_state_with_its_goal_on_its
                                                                        enc.intruders[0].position[1]) / 2, atol=1.0)
 
 
+@pytest.mark.slow
 def test_pncag_simulate_flies_a_daa_file_around_the_do365_cylinder(tmp_path, capsys):
     path = write(tmp_path, head_on_daa())
     assert main(["simulate", str(path), "--out", str(tmp_path / "out"), "--json"]) == 0
@@ -133,6 +134,7 @@ def test_a_malformed_daa_file_is_named_with_its_line_and_column(tmp_path, capsys
     assert (tmp_path / "out" / "results.md").read_text() == "earlier\n"
 
 
+@pytest.mark.slow
 def test_pncag_compare_flies_a_daa_file_as_a_3d_set(tmp_path, capsys):
     path = write(tmp_path, head_on_daa())
     out = tmp_path / "cmp"

@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pncag.reproduce import run_scenario
+from pncag.experiments.reproduce import run_scenario
 from pncag.cli import main
 from pncag.core.navigation import NavigationLaw
 from pncag.scenarios.cases import paper_case
@@ -42,6 +42,7 @@ def _with(old: str, new: str) -> str:
     return VALID.replace(old, new)
 
 
+@pytest.mark.slow
 def test_example_case_I_file_equals_built_in_case():
     from_file = load_scenario(EXAMPLES / "case_I.toml")
     built_in = paper_case("I")
@@ -148,8 +149,9 @@ def test_library_api_rejects_bad_values_by_name():
         Encounter((0, 0), (1, 0), (1, 1, 1), (5, 5), (0, 0))
 
 
+@pytest.mark.slow
 def test_several_obstacles_are_avoided_at_once(tmp_path):
-    from pncag.reproduce import run_scenario
+    from pncag.experiments.reproduce import run_scenario
 
     # a second obstacle from the east, at the meeting point 40 s after the first: each is avoided in turn
     text = VALID + "\n[[obstacles]]\nposition = [14000.0, 10000.0]\nvelocity = [-100.0, 0.0]\n"

@@ -29,6 +29,7 @@ def enc(model):
     return build_encounters(model, 2000, 11)
 
 
+@pytest.mark.slow
 def test_the_sampled_miss_distances_hold_at_the_closest_approach(enc):
     k = int(enc.t_ca)
     d = enc.intruder_p[:, k] - enc.own_p[:, k]

@@ -10,6 +10,11 @@ from pncag.core.navigation import NavigationLaw
 from pncag.model import Encounter, FixedGain, GuidanceConfig, NavigationConfig, PaperOptimalGain, SimulationConfig
 from pncag.sim.encounter import simulate_encounter, simulate_encounters
 
+from ..conftest import engine_options
+
+#: compiles or runs the numba engine, the comparisons or BlueSky: left out of `make test-fast`
+pytestmark = pytest.mark.engine
+
 METRICS = (("min_separation", "min_separation"), ("avoidance_time", "avoidance_time"),
            ("accel_integral", "accel_integral"), ("max_accel", "max_accel"), ("max_cross_track", "max_cross_track"),
            ("final_speed", "final_speed"), ("t_min_separation", "t_min_separation"), ("theta_travel", "theta_travel"))
@@ -38,7 +43,7 @@ def test_contract_on_300_random_encounters():
     N = rng.uniform(1.5, 6.0, M)
     a_lim = np.where(rng.random(M) < 0.5, np.inf, rng.uniform(1.0, 40.0, M))
     sim = SimulationConfig(dt=0.1, t_max=500.0)
-    batch = simulate_batch(*gen.states(), safety_radius=R_P, nav_constant=N, accel_limit=a_lim, simulation=sim)
+    batch = simulate_batch(*gen.states(), **engine_options(safety_radius=R_P, nav_constant=N, accel_limit=a_lim), simulation=sim)
     encs = [Encounter(*(tuple(a[i]) for a in gen.states())) for i in range(M)]
     guids = [GuidanceConfig(safety_radius=R_P[i], gain=FixedGain(N[i]),
                             accel_limit=None if np.isinf(a_lim[i]) else a_lim[i]) for i in range(M)]
@@ -55,7 +60,7 @@ def test_contract_with_pn_navigation_and_a_random_K_per_encounter():
     K = rng.uniform(0.0, 0.95, M)
     sim = SimulationConfig(dt=0.1, t_max=500.0)
     nav = NavigationConfig(law=NavigationLaw.PN)
-    batch = simulate_batch(*gen.states(), weight=K, navigation=nav, simulation=sim)
+    batch = simulate_batch(*gen.states(), **engine_options(weight=K), navigation=nav, simulation=sim)
     encs = [Encounter(*(tuple(a[i]) for a in gen.states())) for i in range(M)]
     refs = simulate_encounters(encs, [GuidanceConfig(gain=PaperOptimalGain(k)) for k in K], nav, sim, record=False)
     assert np.sum(refs.avoidance_entries > 0) >= 25
@@ -68,7 +73,7 @@ def test_paper_cases_equal_the_core(gain):
     cases = paper_cases()
     refs = simulate_encounters([c.encounter for c in cases], GuidanceConfig(gain=gain))
     kw = {"nav_constant": gain.nav_constant} if isinstance(gain, FixedGain) else {"weight": gain.weight}
-    batch = simulate_batch(*_states([c.encounter for c in cases]), record=[0, 2], **kw)
+    batch = simulate_batch(*_states([c.encounter for c in cases]), **engine_options(**kw), record=[0, 2])
     _assert_equal_to_reference(batch, refs, rel=1e-12)
     got, want = batch.trajectories.series(2), refs.trajectories.series(2)
     np.testing.assert_allclose(got["t"], want["t"], rtol=0, atol=1e-9)
@@ -116,9 +121,12 @@ def test_unmitigated_flight_has_no_avoidance():
         ({"goal": np.zeros((2, 2))}, r"goal: expected an array of shape \(3, 2\), found shape \(2, 2\)"),
         ({"intruder_velocity": np.array([[1.0, 0], [np.nan, 0], [1.0, 0]])}, r"intruder_velocity: expected finite numbers, found \[nan, 0.0\] at row 1"),
         ({"ownship_velocity": np.zeros((3, 2))}, "non-zero ownship speed"),
-        ({"safety_radius": -1.0}, "safety_radius: expected a safety radius > 0 m"),
+        ({"safety_radius": -1.0}, "safety_radius: expected a safety radius R_P > 0 m, found -1"),
+        ({"per_encounter": {"safety_radius": [1000.0, -1.0, 1000.0]}}, "safety_radius: expected a safety radius > 0 m"),
+        ({"per_encounter": {"radius": [1000.0] * 3}}, r"per_encounter: expected arrays of safety_radius, half_height, "
+                                                       r"nav_constant, weight, accel_limit, found \['radius'\]"),
         ({"nav_constant": [3.0, 1.0, 3.0]}, r"nav_constant: expected N > 1 \(convergence condition, eq. \(10\)\), found 1.0 at index 1"),
-        ({"weight": 1.0}, r"weight: expected K in \[0, 1\)"),
+        ({"weight": 1.0}, r"weight_K: expected a cost weight K in \[0, 1\)"),
         ({"accel_limit": np.array([1.0, 2.0])}, r"accel_limit: expected a number or an array of shape \(3,\)"),
         ({"record": [7]}, r"record: expected encounter indices in \[0, 3\)"),
     ],
@@ -129,8 +137,13 @@ def test_bad_arrays_are_named(change, match):
     kwargs = {}
     for k, v in change.items():
         (args if k in args else kwargs)[k] = v
+    record = kwargs.pop("record", None)
+    direct = kwargs.pop("per_encounter", None)
     with pytest.raises(ValueError, match=match):
-        simulate_batch(*args.values(), **kwargs)
+        options = engine_options(**kwargs)
+        if direct is not None:
+            options["per_encounter"] = direct
+        simulate_batch(*args.values(), **options, record=record)
 
 
 def test_memory_estimate_refuses_before_allocating():
@@ -142,7 +155,7 @@ def test_no_root_of_33_34_flies_the_direct_optimum_as_the_reference_does():
     # K = 0, a tail chase with mu ~ 4 and v_rel a hair inside the cone (xi_0 ~ 1e-9): rhs(33) = 0 < N
     from tests.core.test_supervisor import NO_ROOT
 
-    r = simulate_batch(*(np.array([x]) for x in NO_ROOT), weight=0.0)
+    r = simulate_batch(*(np.array([x]) for x in NO_ROOT), **engine_options(weight=0.0))
     ref = simulate_encounter(Encounter(*NO_ROOT), GuidanceConfig(gain=PaperOptimalGain(0.0)))
     assert ref.gain_fallbacks[0] == r.gain_fallbacks[0] == 1
     assert r.nav_constant[0] == ref.nav_constant[0] == 2.0  # 1 + 1/sqrt(1 - 0)

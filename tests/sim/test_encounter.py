@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from pncag.reproduce import run_scenario
+from pncag.experiments.reproduce import run_scenario
 from pncag.core.guidance import Mode
 from pncag.scenarios.cases import paper_case
 from pncag.model import (
@@ -50,6 +50,7 @@ NO_CONFLICT = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(NO_CONFLICT))
 def test_no_conflict_means_no_avoidance_and_no_nan(name):
     res = simulate_encounter(NO_CONFLICT[name])
@@ -62,6 +63,7 @@ def test_no_conflict_means_no_avoidance_and_no_nan(name):
     assert _all_finite(res)
 
 
+@pytest.mark.slow
 def test_stationary_obstacle_on_course_is_avoided():
     res = simulate_encounter(Encounter((0, 0), (0, 100), (0, 20000), (0, 10000), (0, 0)))
     s = row(res)
@@ -76,6 +78,7 @@ def test_overtaking_a_slower_obstacle_is_a_conflict():
     assert res.min_separation[0] >= 0.999 * 1000
 
 
+@pytest.mark.slow
 def test_theta_travel_matches_convergence_theory():
     # psi_rel - N theta = const (30): theta travels xi_0 / (N - 1) while xi goes to 0
     Ns = (2.5, 3.0, 5.0)
@@ -85,6 +88,7 @@ def test_theta_travel_matches_convergence_theory():
         assert results.theta_travel[i] == pytest.approx(abs(results.xi_0[i]) / (N - 1), rel=5e-3)
 
 
+@pytest.mark.slow
 def test_relative_speed_is_constant_in_avoidance():
     tr = _series(run_scenario(paper_case("II")))
     w = np.hypot(*(tr["v"] - tr["v_T"]).T)
@@ -95,12 +99,14 @@ def test_relative_speed_is_constant_in_avoidance():
     assert np.ptp(speed[avoid]) > 1.0
 
 
+@pytest.mark.slow
 def test_acceleration_limit_is_respected():
     g = GuidanceConfig(accel_limit=0.2)
     res = simulate_encounter(paper_case("III").encounter, g)
     assert res.max_accel[0] <= 0.2 + 1e-12
 
 
+@pytest.mark.slow
 def test_a_path_that_dips_inside_the_circle_still_ends_avoidance():
     # A weak acceleration limit cannot turn in time: the path enters the circle.
     # The ownship must leave it in a straight relative line and end avoidance,
@@ -129,6 +135,7 @@ def test_start_inside_circle_leaves_it_without_nan():
     assert _all_finite(res)
 
 
+@pytest.mark.slow
 def test_batch_equals_loop():
     rng = np.random.default_rng(11)
     encs, guids = [], []
@@ -155,6 +162,7 @@ def test_pn_navigation_law_reaches_goal():
     assert res.arrived[0] and res.avoidance_exits[0] == 1
 
 
+@pytest.mark.slow
 def test_time_series_shapes():
     res = run_scenario(paper_case("I"))
     tr = _series(res)

@@ -22,6 +22,11 @@ from pncag.sim import kernels3d as K3
 from pncag.sim.batch import _simulate_3d, simulate_batch
 from pncag.sim.loop import simulate
 
+from ..conftest import engine_options
+
+#: compiles the 3-D engine: left out of `make test-fast`
+pytestmark = pytest.mark.engine
+
 H_P = 137.16
 FLOATS = ("min_separation", "t_min_separation", "avoidance_time", "accel_integral", "theta_travel", "max_accel",
           "max_avoidance_accel", "max_cross_track", "final_speed", "min_horizontal_separation",
@@ -79,7 +84,7 @@ def test_engine_equals_the_loop_on_300_random_3d_encounters(encounters, case):
         engine_kw.update(accel_limit=a_lim, vertical_speed_limit=7.62, vertical_accel_limit=2.5)
     loop = simulate(policy, P, V, G, (PT, VT), safety_radius=R_P, limits=limits, navigation=navigation,
                     simulation=SIM, **loop_kw)
-    engine = simulate_batch(P, V, G, PT, VT, safety_radius=R_P, navigation=navigation, simulation=SIM, **engine_kw)
+    engine = simulate_batch(P, V, G, PT, VT, **engine_options(safety_radius=R_P, **engine_kw), navigation=navigation, simulation=SIM)
     assert (loop.avoidance_entries > 0).sum() > 50 and (loop.avoidance_entries == 0).sum() > 50
     assert engine.dimensions == 3
     assert_equal_runs(engine, loop)
@@ -100,7 +105,7 @@ def test_fast_path_equals_the_exact_path(encounters):
 def test_recorded_trajectories_are_the_loops(encounters):
     P, V, G, PT, VT = (a[:20] for a in encounters)
     loop = simulate(PNCAGPolicy(), P, V, G, (PT, VT), half_height=H_P, simulation=SIM, record=[3, 11])
-    engine = simulate_batch(P, V, G, PT, VT, half_height=H_P, simulation=SIM, record=[3, 11])
+    engine = simulate_batch(P, V, G, PT, VT, **engine_options(half_height=H_P), simulation=SIM, record=[3, 11])
     for i in (3, 11):
         a, b = engine.trajectories.series(i), loop.trajectories.series(i)
         for key in ("t", "p", "v", "p_T", "v_T", "accel"):
@@ -111,26 +116,22 @@ def test_recorded_trajectories_are_the_loops(encounters):
 def test_batch_equals_each_encounter_alone(encounters):
     """Tiles, their order and the other encounters of a batch do not change an encounter's result."""
     P, V, G, PT, VT = (a[:40] for a in encounters)
-    batch = simulate_batch(P, V, G, PT, VT, half_height=H_P, simulation=SIM)
+    batch = simulate_batch(P, V, G, PT, VT, **engine_options(half_height=H_P), simulation=SIM)
     for i in (0, 7, 39):
-        one = simulate_batch(P[i:i + 1], V[i:i + 1], G[i:i + 1], PT[i:i + 1], VT[i:i + 1], half_height=H_P,
-                             simulation=SIM)
+        one = simulate_batch(P[i:i + 1], V[i:i + 1], G[i:i + 1], PT[i:i + 1], VT[i:i + 1], **engine_options(half_height=H_P), simulation=SIM)
         for name in FLOATS + ("arrival_time",):
             assert np.array_equal(getattr(one, name), getattr(batch, name)[i:i + 1], equal_nan=True), name
 
 
 def test_3d_options_are_refused_in_a_planar_batch():
     with pytest.raises(ValueError, match="half_height: expected it only in a 3-D batch"):
-        simulate_batch([[0, 0]], [[0, 100]], [[0, 5000]], [[0, 3000]], [[0, -100]], half_height=100.0)
+        simulate_batch([[0, 0]], [[0, 100]], [[0, 5000]], [[0, 3000]], [[0, -100]], **engine_options(half_height=100.0))
     with pytest.raises(ValueError, match="weight: expected none with avoidance_plane='vertical'"):
-        simulate_batch([[0, 0, 0]], [[0, 100, 0]], [[0, 5000, 0]], [[0, 3000, 0]], [[0, -100, 0]],
-                       avoidance_plane="vertical", weight=0.5)
+        simulate_batch([[0, 0, 0]], [[0, 100, 0]], [[0, 5000, 0]], [[0, 3000, 0]], [[0, -100, 0]], **engine_options(avoidance_plane="vertical", weight=0.5))
     with pytest.raises(ValueError, match="avoidance_plane: expected one of any, horizontal, vertical"):
-        simulate_batch([[0, 0, 0]], [[0, 100, 0]], [[0, 5000, 0]], [[0, 3000, 0]], [[0, -100, 0]],
-                       avoidance_plane="vertical-ish")
+        simulate_batch([[0, 0, 0]], [[0, 100, 0]], [[0, 5000, 0]], [[0, 3000, 0]], [[0, -100, 0]], **engine_options(avoidance_plane="vertical-ish"))
     with pytest.raises(ValueError, match="detection_range: expected a range > 0 m"):
-        simulate_batch([[0, 0, 0]], [[0, 100, 0]], [[0, 5000, 0]], [[0, 3000, 0]], [[0, -100, 0]],
-                       detection_range=-1.0)
+        simulate_batch([[0, 0, 0]], [[0, 100, 0]], [[0, 5000, 0]], [[0, 3000, 0]], [[0, -100, 0]], **engine_options(detection_range=-1.0))
     with pytest.raises(ValueError, match=r"goal: expected an array of shape \(1, 3\)"):
         simulate_batch([[0, 0, 0]], [[0, 100, 0]], [[0, 5000]], [[0, 3000, 0]], [[0, -100, 0]])
 
@@ -140,7 +141,7 @@ def test_planar_engine_has_the_sensor_gate_of_the_loop():
 
     g = generate_encounters(200, np.random.default_rng(5), "mixed").states()
     for kw in (dict(detection_range=6000.0), dict(look_ahead=30.0)):
-        engine = simulate_batch(*g, simulation=SIM, **kw)
+        engine = simulate_batch(*g, **engine_options(**kw), simulation=SIM)
         loop = simulate(PNCAGPolicy(**kw), *g[:3], (g[3], g[4]), safety_radius=1000.0, simulation=SIM)
         open_ = simulate_batch(*g, simulation=SIM)
         assert not np.array_equal(engine.avoidance_time, open_.avoidance_time)  # the gate acts
@@ -257,7 +258,7 @@ def test_kernel_constants_are_the_cores():
 @pytest.mark.parametrize("half_height", [H_P, None], ids=["DO-365 cylinder", "sphere"])
 def test_100000_generated_3d_conflicts_never_enter_the_protection_volume(half_height):
     """The issue's acceptance run, on the engine: no acceleration limit, perfect knowledge."""
-    from pncag.evaluation import fly_3d_conflicts
+    from pncag.experiments.evaluation import fly_3d_conflicts
 
     out = fly_3d_conflicts(100_000, 2026, half_height)
     # every one a conflict unless avoided, but for those whose miss lies within the LoS tolerance (1e-4

@@ -20,6 +20,11 @@ from pncag.sim import kernels as K_
 from pncag.sim.batch import simulate_batch
 from pncag.scenarios.generator import generate_encounters
 
+from ..conftest import engine_options
+
+#: compiles or runs the numba engine, the comparisons or BlueSky: left out of `make test-fast`
+pytestmark = pytest.mark.engine
+
 OMEGA = math.radians(3.0)
 
 #: name -> (p, v, p_T, v_T, goal, side, N, R_P, a_lim, dt)
@@ -176,7 +181,7 @@ def test_streamed_well_clear_equals_the_numpy_metric_on_trajectories():
     gen = generate_encounters(200, np.random.default_rng(11))
     rec = np.arange(200)
     # R_P below DMOD always violates well clear; 1600 m mostly keeps it: both outcomes, so the check can fail
-    res = simulate_batch(*gen.states(), safety_radius=np.where(rec % 2 == 0, 1000.0, 1600.0), record=rec)
+    res = simulate_batch(*gen.states(), **engine_options(safety_radius=np.where(rec % 2 == 0, 1000.0, 1600.0)), record=rec)
     flags = []
     for i in rec:
         tr = res.trajectories.series(int(i))

@@ -28,6 +28,7 @@ def _random_encounters(n, seed, which="mixed"):
     return [Encounter(*[x[i] for x in g.states()]) for i in range(n)]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("gain", ["fixed", "paper"])
 def test_pncag_with_wide_limits_equals_the_paper_aircraft(gain):
     # limits that never bind change nothing: the envelope and the clipping are no-ops until they act
@@ -101,6 +102,7 @@ def test_rotation_translation_and_mirror_invariance(method, angle, shift, mirror
     np.testing.assert_allclose(b.arrival_time, a.arrival_time, rtol=1e-9, atol=1e-6)
 
 
+@pytest.mark.slow
 def test_recorded_straight_track_equals_constant_velocity():
     encounters = [c.encounter for c in paper_cases()]
     p, v, goal, (pT, vT) = _arrays(encounters)

@@ -39,6 +39,7 @@ def assert_same(r2, r3, rtol=1e-12):
                                    err_msg=f)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("gain", [FixedGain(3.0), PaperOptimalGain(0.75), DirectOptimalGain(0.6)], ids=repr)
 def test_cases_I_to_III_in_a_horizontal_plane_of_3d_are_the_planar_results(gain):
     P, V, G, PT, VT = case_states()
@@ -52,6 +53,7 @@ def test_cases_I_to_III_in_a_horizontal_plane_of_3d_are_the_planar_results(gain)
     np.testing.assert_array_equal(r3.los, r2.los)
 
 
+@pytest.mark.slow
 def test_random_planar_encounters_at_any_level_are_the_planar_results_with_limits():
     g = generate_encounters(20, np.random.default_rng(4), "mixed", 800.0)
     P, V, G, PT, VT = g.states()
@@ -62,6 +64,7 @@ def test_random_planar_encounters_at_any_level_are_the_planar_results_with_limit
     assert_same(r2, r3)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("plane, half_height, margin", [
     ("any", None, None), ("any", 300.0, None), ("horizontal", 300.0, None),
 ])
@@ -75,6 +78,7 @@ def test_generated_3d_conflicts_never_enter_the_protection_volume(plane, half_he
     assert r.arrived.all()
 
 
+@pytest.mark.slow
 def test_the_inscribed_ellipsoid_stays_clear_but_cuts_the_cylinders_corners():
     g = generate_encounters_3d(150, np.random.default_rng(5), "conflicts", 1000.0, 300.0)
     P, V, G, PT, VT = g.states()
@@ -98,6 +102,7 @@ def head_on(distance=86000.0):
     return p, v, goal, pT, vT
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("dimension", [2, 3])
 def test_the_86_km_head_on_with_a_look_ahead_reaches_its_goal(dimension):
     p, v, goal, pT, vT = (x[:, :dimension] for x in head_on())
@@ -116,6 +121,7 @@ def test_the_86_km_head_on_with_a_look_ahead_reaches_its_goal(dimension):
     assert sensed.max_accel[0] > paper.max_accel[0]  # acting later costs a harder turn
 
 
+@pytest.mark.slow
 def test_avoidance_starts_only_within_the_detection_range():
     p, v, goal, pT, vT = head_on()
     r = simulate(PNCAGPolicy(detection_range=5000.0), p, v, goal, (pT, vT), record=True)
@@ -124,6 +130,7 @@ def test_avoidance_starts_only_within_the_detection_range():
     assert np.linalg.norm((s["p_T"] - s["p"])[k]) <= 5000.0 and np.linalg.norm((s["p_T"] - s["p"])[k - 1]) > 5000.0
 
 
+@pytest.mark.slow
 def test_vertical_limits_hold_and_the_horizontal_plane_gives_no_vertical_command():
     g = generate_encounters_3d(100, np.random.default_rng(9), "conflicts", 1000.0, 300.0)
     P, V, G, PT, VT = g.states()
@@ -156,6 +163,7 @@ def rotation(q):
     ])
 
 
+@pytest.mark.slow
 @settings(max_examples=6, deadline=None)
 @given(q=st.lists(st.floats(-1, 1), min_size=4, max_size=4).filter(lambda q: sum(c * c for c in q) > 0.1),
        shift=st.lists(st.floats(-5e4, 5e4), min_size=3, max_size=3), mirror=st.booleans(), seed=st.integers(0, 999))
@@ -187,6 +195,7 @@ def test_a_planar_method_refuses_a_3d_scene():
         simulate(Planar(), p, v, goal, (pT, vT))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["orca", "apf", "vo", "mvp"])
 def test_every_baseline_flies_3d_conflicts(method):
     from pncag.policies import make_policy
@@ -201,6 +210,7 @@ def test_every_baseline_flies_3d_conflicts(method):
     assert np.isfinite(r.accel_integral).all() and (r.avoidance_entries > 0).any()
 
 
+@pytest.mark.slow
 def test_a_3d_result_keeps_its_fields_through_take_and_pandas():
     g = generate_encounters_3d(5, np.random.default_rng(2), "mixed", 1000.0, 150.0)
     r = simulate(PNCAGPolicy(), *g.states()[:3], g.states()[3:], half_height=150.0)
@@ -213,6 +223,7 @@ def test_a_3d_result_keeps_its_fields_through_take_and_pandas():
     assert dataclasses.replace(r, cylinder_los=None).los.shape == (5,)
 
 
+@pytest.mark.slow
 def test_a_3d_batch_equals_its_encounters_flown_one_by_one():
     g = generate_encounters_3d(6, np.random.default_rng(31), "mixed", 1000.0, 200.0)
     P, V, G, PT, VT = g.states()
@@ -223,6 +234,7 @@ def test_a_3d_batch_equals_its_encounters_flown_one_by_one():
             np.testing.assert_array_equal(np.asarray(getattr(one, f))[0], np.asarray(getattr(batch, f))[i], err_msg=f)
 
 
+@pytest.mark.engine
 def test_the_compiled_engine_flies_the_3d_head_on_as_the_loop_does():
     from pncag.sim.batch import simulate_batch
 
@@ -234,8 +246,9 @@ def test_the_compiled_engine_flies_the_3d_head_on_as_the_loop_does():
     np.testing.assert_allclose(engine.accel_integral, loop.accel_integral, rtol=1e-9)
 
 
+@pytest.mark.engine
 def test_fly_3d_conflicts_counts_what_the_loop_flies():
-    from pncag.evaluation import fly_3d_conflicts
+    from pncag.experiments.evaluation import fly_3d_conflicts
 
     calls = []
     out = fly_3d_conflicts(60, 3, 137.16, chunk=25, engine=False,
@@ -250,6 +263,7 @@ def test_fly_3d_conflicts_counts_what_the_loop_flies():
     assert on_engine["min_range_m"] == pytest.approx(out["min_range_m"], rel=1e-9)
 
 
+@pytest.mark.slow
 @settings(max_examples=5, deadline=None)
 @given(angle=st.floats(-3.14, 3.14), shift=st.tuples(st.floats(-1e4, 1e4), st.floats(-1e4, 1e4), st.floats(-500, 500)),
        mirror=st.booleans())
@@ -268,6 +282,7 @@ def test_vertical_resolution_is_invariant_under_rotation_translation_and_mirror(
         np.testing.assert_allclose(getattr(moved, name), getattr(base, name), rtol=1e-6, atol=1e-6, err_msg=name)
 
 
+@pytest.mark.slow
 def test_vertical_resolution_changes_only_the_vertical_speed_and_clears_the_cylinder():
     p, v, goal, pT, vT = head_on(30000.0)
     r = simulate(PNCAGPolicy(plane="vertical"), p, v, goal, (pT, vT), half_height=137.16, record=True)

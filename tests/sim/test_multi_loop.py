@@ -54,6 +54,7 @@ def _policy(name):
     return PNCAGPolicy(plane="horizontal") if name == "pncag-horizontal" else make_policy(name)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name, D, extra", CASES, ids=[f"{c[0]}-{c[1]}d" for c in CASES])
 def test_one_intruder_in_a_slot_and_an_absent_one_give_the_single_numbers(name, D, extra):
     p, v, goal, pT, vT = _encounters(D)
@@ -70,6 +71,7 @@ def test_one_intruder_in_a_slot_and_an_absent_one_give_the_single_numbers(name, 
     assert np.all(np.isinf(padded.pair_min_separation[:, 1]))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["pncag", "pncag-nearer", "mvp"])
 def test_a_batch_of_scenes_is_each_scene_alone(name):
     scenes = [converging(3), head_on_crossing(), converging(4)]
@@ -85,6 +87,7 @@ def test_a_batch_of_scenes_is_each_scene_alone(name):
         start += len(s)
 
 
+@pytest.mark.slow
 def test_rotating_a_k_intruder_encounter_changes_nothing():
     p, v, goal, pT, vT = k_intruder_encounters(12, 3, 8)
     a = 0.7

@@ -22,6 +22,8 @@ from pncag.sim import kernels_sampled as KS
 from pncag.sim.loop import simulate
 from pncag.sim.sampled import simulate_sampled
 
+from ..conftest import engine_options
+
 pytestmark = pytest.mark.engine
 
 SIM = SimulationConfig(dt=0.1, t_max=90.0)
@@ -67,7 +69,7 @@ def test_the_engine_equals_the_loop(encounters, name):
     own, intr = SampledTrajectories(e.own_p, e.own_v), SampledTrajectories(e.intruder_p, e.intruder_v)
     perceived = None if surv is None else track(intr, Surveillance.named(surv), 90.0, 2, e.index, own)
     a_lim = 3.0
-    r = simulate_sampled(own, intr, perceived, accel_limit=a_lim, simulation=SIM, safety_radius=1219.2, **kw)
+    r = simulate_sampled(own, intr, perceived, **engine_options(accel_limit=a_lim, safety_radius=1219.2, **kw), simulation=SIM)
     H = kw.get("half_height")
     L = simulate(policy(), e.own_p[:, 0], e.own_v[:, 0], e.own_p[:, -1], intr, safety_radius=1219.2, half_height=H,
                  limits=AircraftLimits.none(a_lim), simulation=SIM, reference=own, perceived=perceived)
@@ -78,7 +80,7 @@ def test_the_engine_equals_the_loop(encounters, name):
 def test_unequipped_both_aircraft_fly_their_trajectories(encounters):
     e = encounters
     own, intr = SampledTrajectories(e.own_p, e.own_v), SampledTrajectories(e.intruder_p, e.intruder_v)
-    r = simulate_sampled(own, intr, None, avoidance=False, accel_limit=np.inf, simulation=SIM, half_height=137.16)
+    r = simulate_sampled(own, intr, None, **engine_options(accel_limit=np.inf, half_height=137.16), avoidance=False, simulation=SIM)
     np.testing.assert_allclose(r.final_position, e.own_p[:, -1], atol=1e-6)
     assert r.avoidance_time.sum() == 0.0
     # its least horizontal separation is at most the sampled hmd, and equal where t_ca is the closest
@@ -93,8 +95,8 @@ def test_the_plane_follows_a_manoeuvring_intruder():
     With the normal following the geometry step by step none of them is an NMAC."""
     e = build_encounters(read_model(bundled_model()), 1500, 1).subset([0, 306, 763, 1204, 1426, 1491])
     own, intr = SampledTrajectories(e.own_p, e.own_v), SampledTrajectories(e.intruder_p, e.intruder_v)
-    un = simulate_sampled(own, intr, None, avoidance=False, simulation=SIM, half_height=137.16)
-    r = simulate_sampled(own, intr, None, accel_limit=0.25 * 9.80665, simulation=SIM, half_height=137.16)
+    un = simulate_sampled(own, intr, None, **engine_options(half_height=137.16), avoidance=False, simulation=SIM)
+    r = simulate_sampled(own, intr, None, **engine_options(accel_limit=0.25 * 9.80665, half_height=137.16), simulation=SIM)
     assert not un.nmac.any()
     assert not r.nmac.any()
     assert (r.avoidance_entries > 0).all()
@@ -134,12 +136,10 @@ def test_the_tracking_law_mirrors_the_loop(x, a_lim, vz_lim):
 def test_a_batch_equals_its_rows_and_a_translation_changes_nothing(encounters, shift, rows):
     e = encounters
     own, intr = SampledTrajectories(e.own_p, e.own_v), SampledTrajectories(e.intruder_p, e.intruder_v)
-    whole = simulate_sampled(own, intr, None, accel_limit=3.0, simulation=SIM, half_height=137.16)
+    whole = simulate_sampled(own, intr, None, **engine_options(accel_limit=3.0, half_height=137.16), simulation=SIM)
     c = np.array(shift)
     sub = e.subset(rows)
-    moved = simulate_sampled(SampledTrajectories(sub.own_p + c, sub.own_v),
-                             SampledTrajectories(sub.intruder_p + c, sub.intruder_v), None, accel_limit=3.0,
-                             simulation=SIM, half_height=137.16)
+    moved = simulate_sampled(SampledTrajectories(sub.own_p + c, sub.own_v), SampledTrajectories(sub.intruder_p + c, sub.intruder_v), None, **engine_options(accel_limit=3.0, half_height=137.16), simulation=SIM)
     np.testing.assert_array_equal(moved.avoidance_entries, whole.avoidance_entries[rows])
     np.testing.assert_allclose(moved.min_separation, whole.min_separation[rows], rtol=1e-6, atol=1e-3)
     np.testing.assert_allclose(moved.accel_integral, whole.accel_integral[rows], rtol=1e-6, atol=1e-6)
@@ -159,8 +159,7 @@ def test_a_rotation_about_the_vertical_or_a_mirror_changes_nothing(encounters, a
         T = T @ np.diag([-1.0, 1.0, 1.0])
 
     def fly(P1, V1, P2, V2):
-        return simulate_sampled(SampledTrajectories(P1, V1), SampledTrajectories(P2, V2), None, accel_limit=3.0,
-                                simulation=SIM, half_height=137.16)
+        return simulate_sampled(SampledTrajectories(P1, V1), SampledTrajectories(P2, V2), None, **engine_options(accel_limit=3.0, half_height=137.16), simulation=SIM)
 
     base = fly(e.own_p, e.own_v, e.intruder_p, e.intruder_v)
     moved = fly(e.own_p @ T.T, e.own_v @ T.T, e.intruder_p @ T.T, e.intruder_v @ T.T)

@@ -16,16 +16,16 @@ import sys
 
 from .. import __version__
 from ..core.errors import InputError
-from . import (batch, bench, bluesky, bluesky_bench, campaign, common, compare, encounters, optimal_n, reproduce,
-               simulate, traffic, traffic_bench)
+from . import (batch, bench, bluesky, bluesky_bench, campaign, common, compare, encounters, methods, optimal_n,
+               options, reproduce, simulate, traffic, traffic_bench)
 
 __all__ = ["COMMANDS", "build_parser", "console", "main", "reference_markdown"]
 
 _NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|nan)$", re.IGNORECASE)
 
 #: The commands, in the order of ``pncag --help``.
-COMMANDS = (reproduce, simulate, optimal_n, batch, bench, compare, encounters, campaign, traffic, traffic_bench, bluesky,
-            bluesky_bench)
+COMMANDS = (reproduce, simulate, optimal_n, methods, batch, bench, compare, encounters, campaign, traffic, traffic_bench,
+            bluesky, bluesky_bench)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -69,6 +69,7 @@ def _main(argv: list[str]) -> int:
     run = {m.NAME: m.run for m in COMMANDS}[args.command]
     try:
         common.check_common(args)
+        options.check_guidance_options(args)
         run(args)
     except InputError as exc:
         print(f"pncag: error: {exc}", file=sys.stderr)
@@ -77,6 +78,10 @@ def _main(argv: list[str]) -> int:
         where = f" {exc.filename}" if exc.filename else ""
         print(f"pncag: error:{where}: {exc.strerror or exc}", file=sys.stderr)
         return 2
+    finally:  # the methods a --method-file added belong to this run only
+        registry = sys.modules.get("pncag.policies.registry")
+        if registry is not None:
+            registry.forget_added()
     return 0
 
 

@@ -4,39 +4,46 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..report import write_atomic
-from .common import CliError, ProgressBar, check_output_file, finite, print_json, say
+from ..output import write_atomic
+from .common import CliError, ProgressBar, check_output_file, print_json, say
+from .options import add_guidance, add_methods, guidance_from, methods_from
 
 NAME = "batch"
-HELP = "evaluate PNCAG on generated encounters with the compiled engine"
+HELP = "evaluate PNCAG (or another method of the compiled engine) on generated encounters"
 
 
 def add_arguments(p) -> None:
     p.add_argument("--n", type=int, required=True, help="number of encounters")
     p.add_argument("--seed", type=int, required=True, help="seed of the encounter generator")
     p.add_argument("--set", choices=("conflicts", "mixed"), default="conflicts", help="encounter set (default conflicts)")
-    p.add_argument("--safety-radius", type=finite, default=1000.0, metavar="M", help="R_P [m] (default 1000)")
-    gain = p.add_mutually_exclusive_group()
-    gain.add_argument("--N", type=finite, help="navigation constant N > 1 (default 3)")
-    gain.add_argument("--K", type=finite, help="cost weight K in [0, 1): N from eqs. (33)-(34)")
+    add_methods(p, "batch", single=True, help_extra="; --K alone flies pncag-optimal")
+    add_guidance(p, ("safety_radius",))
+    add_guidance(p.add_mutually_exclusive_group(), ("nav_constant", "weight"))
     p.add_argument("--out", type=Path, metavar="FILE.parquet", help="write the per-encounter table")
     p.add_argument("--force", action="store_true", help="overwrite an existing --out file")
     p.add_argument("--json", action="store_true", help="print a JSON object instead of the table")
 
 
 def run(args) -> None:
-    from ..evaluation import check_evaluation
+    from ..experiments.evaluation import check_evaluation
 
     # every option is checked before the engine is compiled (a minute on a cold cache)
-    check_evaluation(args.n, args.set, args.safety_radius, names=("--n", "--set", "--safety-radius"))
+    if args.method is None and args.weight is not None:
+        args.method = "pncag-optimal"
+    (spec,) = methods_from(args, "batch")
+    if 2 not in spec.dimensions:
+        raise CliError(f"--method: expected a method with a 2-D form (pncag batch flies generated planar encounters), "
+                       f"found {spec.name}, which flies in 3-D only")
+    guidance = spec.options(guidance_from(args))
+    check_evaluation(args.n, args.set, guidance.safety_radius, names=("--n", "--set", "--safety-radius"))
     out = args.out
     if out is not None:
         check_output_file(out, "--out", ".parquet", args.force)
-    from ..evaluation import evaluate
+    from ..experiments.evaluation import evaluate
     from ..sim.batch import compile_engine
 
     say(f"engine compiled or loaded from its cache in {compile_engine():.2f} s")
-    ev = evaluate(args.n, args.seed, args.set, safety_radius=args.safety_radius, nav_constant=args.N, weight=args.K,
+    ev = evaluate(args.n, args.seed, args.set, guidance=guidance, avoidance=spec.avoids,
                   progress=ProgressBar(f"{args.n} {args.set}"))
     if out is not None:
         write_atomic(out, lambda tmp: ev.table.to_parquet(tmp, index=False))

@@ -14,7 +14,7 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> None:
-    from ..bench import run_benchmark
+    from ..experiments.bench import run_benchmark
 
     if args.n < 20:
         raise CliError(f"--n: expected at least 20 encounters, found {args.n}")

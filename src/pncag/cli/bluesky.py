@@ -7,9 +7,6 @@ from pathlib import Path
 from ..model.validate import check_positive
 from .common import CliError, check_output_file, finite, print_json, say
 
-#: RESO methods of the runner (pncag.integrations.bluesky_runner.METHODS, which needs the bluesky extra)
-RESO = ("PNCAG", "PNCAG3D", "MVP", "OFF")
-
 NAME = "bluesky"
 HELP = "run a BlueSky scenario headless with PNCAG, MVP or no resolution"
 
@@ -20,7 +17,11 @@ MAX_DURATION = 86400.0
 
 def add_arguments(p) -> None:
     p.add_argument("scenario", type=Path, metavar="SCENARIO.scn")
-    p.add_argument("--reso", default="PNCAG", type=str.upper, choices=RESO, help="conflict resolution (default PNCAG)")
+    which = p.add_mutually_exclusive_group()
+    which.add_argument("--method", default=None, metavar="NAME",
+                       help="the method, from `pncag methods --command bluesky` (default pncag: BlueSky's RESO PNCAG)")
+    which.add_argument("--reso", type=str.upper, default=None, metavar="RESO",
+                       help="the method by BlueSky's name (PNCAG, PNCAG3D, MVP, OFF)")
     p.add_argument("--duration", type=finite, metavar="S", help="simulated seconds (default: until QUIT)")
     p.add_argument("--pairs", type=Path, metavar="FILE.csv", help="write the minimum separation of every pair")
     p.add_argument("--force", action="store_true", help="overwrite an existing --pairs file")
@@ -32,7 +33,15 @@ def run(args) -> None:
         from ..integrations.bluesky_runner import BlueSkyCommandError, run_scenario
     except ImportError as exc:
         raise CliError(f"bluesky: expected the optional BlueSky extra (pip install 'pncag[bluesky]'), found: {exc}") from None
-    reso = args.reso
+    from ..core.errors import InputError
+    from ..policies.registry import DEFAULTS, from_bluesky, resolve, resolve_list
+
+    try:
+        spec = resolve_list(args.method, "bluesky", "--method")[0] if args.method is not None else \
+            from_bluesky(args.reso, "bluesky") if args.reso is not None else resolve(DEFAULTS["bluesky"][0], "bluesky")
+    except InputError as exc:
+        raise CliError(str(exc)) from None
+    reso = spec.bluesky
     if args.duration is not None:
         check_positive("--duration", args.duration, "a time > 0 s")
         if args.duration > MAX_DURATION:
@@ -48,7 +57,7 @@ def run(args) -> None:
     except BlueSkyCommandError as exc:
         raise CliError(str(exc)) from None
     if args.pairs is not None:
-        from ..report import write_text_atomic
+        from ..output import write_text_atomic
 
         rows = sorted(result.min_separation_per_pair_m.items(), key=lambda kv: kv[1])
         write_text_atomic(args.pairs, "pair,min_separation_m\n" + "".join(f"{k},{v:.3f}\n" for k, v in rows))

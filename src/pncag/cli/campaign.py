@@ -1,22 +1,20 @@
 """``pncag campaign``: every method on the same encounter-model encounters, unequipped and equipped; the risk
 ratio, the LoWC ratio, induced NMACs and the effort.
 
-By default the campaign runs in chunks on a Dask ``LocalCluster`` (:mod:`pncag.distributed`): DIR/chunks/ (one
+By default the campaign runs in chunks on a Dask ``LocalCluster`` (:mod:`pncag.experiments.campaign.runner`): DIR/chunks/ (one
 Parquet file per chunk), DIR/manifest.json, resumable with ``--resume DIR``. ``--in-process`` flies it in
 this process instead and writes DIR/results.parquet. Both write DIR/report.md, its figures and
 DIR/summary.json."""
 
 from __future__ import annotations
 
-import re
-
-import os
 import sys
 import time
 from pathlib import Path
 
 from ..model.validate import check_seed
-from .common import CliError, ProgressBar, check_disk, check_output_folder, finite, print_json, say
+from .common import CliError, ProgressBar, check_disk, check_output_folder, print_json, say
+from .options import add_guidance, add_methods, methods_from
 from .encounters import add_model_arguments, check_model
 
 NAME = "campaign"
@@ -25,29 +23,20 @@ HELP = "risk ratio, LoWC ratio and induced risk of each method on an encounter m
 IN_PROCESS_CHUNK = 5000
 
 
-def default_workers() -> int:
-    """Local Dask workers where ``--workers`` is not given: one per core."""
-    return max(1, os.cpu_count() or 1)
-
-
 def add_arguments(p) -> None:
-    from ..campaign import DEFAULT_METHODS
-    from ..distributed import DEFAULT_CHUNK
+    from ..experiments.campaign.runner import DEFAULT_CHUNK
 
     add_model_arguments(p, n_required=False)
-    p.add_argument("--methods", default=",".join(DEFAULT_METHODS), metavar="A,B,...",
-                   help=f"comma-separated methods (default {','.join(DEFAULT_METHODS)}; also pncag-horizontal, orca, apf, "
-                        "module:Class)")
+    add_methods(p, "campaign")
     p.add_argument("--surveillance", default="perfect", metavar="KIND[,KIND]",
                    help="perfect, adsb or radar, or several comma-separated on the same encounters (default perfect)")
     p.add_argument("--out", type=Path, default=Path("out/campaign"), metavar="DIR", help="output folder (default out/campaign)")
     p.add_argument("--chunk", type=int, default=None,
                    help=f"encounters per chunk (default on Dask {DEFAULT_CHUNK:,}, fewer where that would leave a "
                         f"worker idle; in process {IN_PROCESS_CHUNK:,})")
-    p.add_argument("--accel-limit", type=finite, default=None, metavar="MPS2",
-                   help="the ownship's |a| limit [m/s^2] (default 0.25 g; its own trajectory's largest where larger)")
-    p.add_argument("--N", type=finite, default=3.0, help="N of pncag and pncag-margin (default 3)")
-    p.add_argument("--K", type=finite, default=0.75, help="K of pncag-optimal (default 0.75)")
+    add_guidance(p, ("accel_limit", "nav_constant", "weight"),
+                 defaults={"accel_limit": "0.25 g; its own trajectory's largest where larger"},
+                 helps={"accel_limit": "the ownship's |a| limit [m/s^2]"})
     p.add_argument("--workers", type=int, default=None, metavar="K",
                    help="Dask worker processes of the local cluster (default one per core)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="fly the chunks on a running Dask scheduler")
@@ -62,8 +51,6 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> None:
-    from ..core.errors import InputError
-
     if args.in_process and (args.workers is not None or args.scheduler is not None or args.resume is not None):
         given = [o for o, v in (("--workers", args.workers), ("--scheduler", args.scheduler),
                                 ("--resume", args.resume)) if v is not None]
@@ -84,17 +71,9 @@ def run(args) -> None:
         cfg = _config_from_args(args)
         out = args.out
     check_output_folder(out, "--resume" if args.resume is not None else "--out")
-    from ..campaign import disk_estimate
+    from ..experiments.campaign import disk_estimate
 
     check_disk(out, "--resume" if args.resume is not None else "--out", disk_estimate(cfg))
-    for m in cfg.methods:
-        if ":" in m:
-            from ..policies import make_policy
-
-            try:
-                make_policy(m)
-            except InputError as exc:
-                raise CliError(f"--methods: {exc}") from None
     from ..scenarios.encounter_model import read_model
 
     model = read_model(cfg.model)  # a malformed model is named before anything is flown
@@ -116,13 +95,13 @@ def run(args) -> None:
 
 
 def _dask_available() -> bool:
-    import importlib.util
+    from ..experiments.campaign.runner import dask_available
 
-    return importlib.util.find_spec("distributed") is not None
+    return dask_available()
 
 
 def _run_in_process(args, cfg, model, out: Path) -> None:
-    from ..campaign import run_campaign, write_campaign
+    from ..experiments.campaign import run_campaign, write_campaign
 
     say(f"campaign: {cfg.n} encounters of {cfg.model} in this process, methods {', '.join(cfg.methods)}, "
         f"surveillance {', '.join(cfg.surveillance)}")
@@ -150,16 +129,15 @@ def _run_in_process(args, cfg, model, out: Path) -> None:
     _print_summary(args, summary)
 
 
-_ADDRESS = re.compile(r"tcp://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9][A-Za-z0-9.\-]*):([0-9]{1,5})")
-
-
 def check_scheduler_address(address: str) -> None:
-    """``--scheduler``: ``tcp://HOST:PORT`` with a port in 1..65535 (TLS and in-process addresses need
-    certificates or a scheduler in this process, which the command line does not set up)."""
-    m = _ADDRESS.fullmatch(address)
-    if m is None or not 1 <= int(m.group(2)) <= 65535:
-        raise CliError(f"--scheduler: expected an address tcp://HOST:PORT with a port in 1..65535, found "
-                       f"{address!r}")
+    """``--scheduler``, checked by :func:`pncag.experiments.campaign.runner.check_scheduler_address`."""
+    from ..core.errors import InputError
+    from ..experiments.campaign.runner import check_scheduler_address as check
+
+    try:
+        check(address)
+    except InputError as exc:
+        raise CliError(f"--scheduler: {exc}") from None
 
 
 def _command(args) -> str:
@@ -167,8 +145,8 @@ def _command(args) -> str:
 
 
 def _print_summary(args, summary) -> None:
-    from ..campaign import JSON_KEYS, summary_table
-    from ..report import finite_or_none
+    from ..experiments.campaign import JSON_KEYS, summary_table
+    from ..output import finite_or_none
 
     if args.json:
         print_json([{k: r[k] for k in JSON_KEYS} for r in finite_or_none(summary)])
@@ -180,7 +158,7 @@ def _print_summary(args, summary) -> None:
 _OPTIONS = {"--model": "model", "--n": "n", "--seed": "seed", "--methods": "methods", "--surveillance": "surveillance",
             "--chunk": "chunk", "--duration": "duration", "--tca": "t_ca", "--prior": "prior",
             "--empty-configuration": "empty", "--zero-bins": "zero_bins",
-            "--accel-limit": "accel_limit", "--N": "nav_constant", "--K": "weight"}
+            "--accel-limit": "accel_limit", "--N": "nav_constant", "--K": "weight", "--method-file": "method_files"}
 
 
 def _given(args) -> set[str]:
@@ -192,7 +170,7 @@ def _config_to_resume(args):
     """The manifest's configuration of ``--resume DIR``, with the options given (which must agree)."""
     import dataclasses
 
-    from ..distributed import config_from_manifest
+    from ..experiments.campaign.runner import config_from_manifest
 
     out = args.resume
     if "--out" in args.argv and args.out != out:
@@ -207,10 +185,12 @@ def _config_to_resume(args):
 
 
 def _run_dask(args, cfg, out: Path) -> None:
-    """The campaign on Dask (:mod:`pncag.distributed`): chunk files, a manifest, resumable; then the report."""
+    """The campaign on Dask (:mod:`pncag.experiments.campaign.runner`): chunk files, a manifest, resumable; then the report."""
     import dataclasses
 
-    from ..distributed import chunk_size, format_estimate, run_distributed, write_folder_report
+    from ..experiments.campaign.runner import chunk_size, format_estimate, run_distributed, write_folder_report
+
+    from ..experiments.campaign.runner import default_workers
 
     workers = args.workers or default_workers()
     resume = args.resume is not None
@@ -249,18 +229,21 @@ def _run_dask(args, cfg, out: Path) -> None:
 
 
 def _config_from_args(args):
-    from ..campaign import CampaignConfig
+    from ..experiments.campaign import CampaignConfig
     from ..core.errors import InputError
 
-    methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
+    methods = tuple(m.name for m in methods_from(args, "campaign"))
     survs = tuple(s.strip() for s in args.surveillance.split(",") if s.strip())
-    extra = {} if args.accel_limit is None else {"accel_limit": args.accel_limit}
+    # the options not given keep CampaignConfig's defaults, written there once
+    extra = {name: getattr(args, name) for name in ("accel_limit", "nav_constant", "weight")
+             if getattr(args, name) is not None}
     try:
         return CampaignConfig(model=str(check_model(args.model)), n=args.n if args.n is not None else 1,
                               seed=args.seed, methods=methods, surveillance=survs,
                               chunk=IN_PROCESS_CHUNK if args.chunk is None else args.chunk,
-                              nav_constant=args.N, weight=args.K, duration=float(args.duration), t_ca=float(args.tca),
-                              prior=args.prior, empty=args.empty, zero_bins=args.zero_bins, **extra)
+                              duration=float(args.duration), t_ca=float(args.tca),
+                              prior=args.prior, empty=args.empty, zero_bins=args.zero_bins,
+                              method_files=tuple(str(Path(f).resolve()) for f in args.method_file or ()), **extra)
     except InputError as exc:
         name, _, rest = str(exc).partition(":")
         option = {"nav_constant": "N", "weight": "K", "t_ca": "tca", "empty": "empty-configuration"}.get(

@@ -13,8 +13,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from ..core.errors import InputError
-from ..core.gains import check_nav_constant, check_weight
-from ..model.validate import check_length, check_positive, check_seed
+from ..model.validate import check_positive, check_seed
 
 __all__ = ["CliError", "ProgressBar", "check_common", "check_disk", "check_output_file", "check_output_folder", "finite",
            "finite_or_inf", "print_json", "say"]
@@ -44,16 +43,10 @@ def finite(text: str) -> float:
 
 def check_common(args) -> None:
     """The options several commands share, checked by the rules of the models they feed."""
-    if getattr(args, "safety_radius", None) is not None:
-        check_length("--safety-radius", args.safety_radius, "a safety radius R_P > 0 m")
     if getattr(args, "dt", None) is not None:
         check_positive("--dt", args.dt, "a time step > 0 s")
     if getattr(args, "seed", None) is not None:
         check_seed("--seed", args.seed)
-    if getattr(args, "N", None) is not None:
-        check_nav_constant(args.N, "--N")
-    if getattr(args, "K", None) is not None:
-        check_weight(args.K, "--K")
 
 
 def check_output_file(path: Path, option: str, suffix: str | None, force: bool, size_bytes: float = 0.0) -> None:

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..core.errors import InputError
 from ..model.validate import check_count, check_positive
+from ..policies.base import AircraftLimits
 from ..scenarios.adsb import EPOCH_UNITS, check_per_track
 from .common import CliError, finite, print_json, say
+from .options import add_guidance, add_methods, guidance_from, methods_from
 
 NAME = "compare"
 HELP = "every avoidance method on the same encounters; writes DIR/report.md"
@@ -17,14 +18,11 @@ def add_arguments(p) -> None:
     p.add_argument("--n", type=int, default=200, help="generated encounters (default 200)")
     p.add_argument("--seed", type=int, default=0, help="seed of the generated and recorded encounters (default 0)")
     p.add_argument("--out", type=Path, default=Path("out/compare"), metavar="DIR", help="output folder (default out/compare)")
-    p.add_argument("--methods", default=None, metavar="A,B,...",
-                   help="comma-separated methods (default all: none, pncag, pncag-optimal, pncag-direct, vo, orca, mvp, "
-                        "apf); also a method registered in the entry-point group pncag.policies, or module:Class")
+    add_methods(p, "compare", help_extra="; pncag-nearer flies in the sets of several intruders only")
     p.add_argument("--set", choices=("conflicts", "mixed"), default="conflicts", help="generated set (default conflicts)")
-    p.add_argument("--safety-radius", type=finite, default=1000.0, metavar="M", help="R_P [m] (default 1000)")
-    p.add_argument("--N", type=finite, default=3.0, help="N of pncag (default 3)")
-    p.add_argument("--K", type=finite, default=0.75, help="K of pncag-optimal and pncag-direct (default 0.75)")
-    p.add_argument("--accel-limit", type=finite, metavar="MPS2", help="|a| limit for every method [m/s^2] (default 9.80665)")
+    add_guidance(p, ("safety_radius", "nav_constant", "weight", "accel_limit"),
+                 defaults={"accel_limit": f"{AircraftLimits().accel_limit:g}, 1 g"},
+                 helps={"accel_limit": "|a| limit of the aircraft, for every method [m/s^2]"})
     p.add_argument("--tracks", type=Path, metavar="FILE", help="ADS-B track file (CSV, Parquet, JSON) for the recorded set "
                    "(default: the bundled air-tanker fixture)")
     p.add_argument("--per-track", type=int, default=8, help="recorded encounters per track (default 8)")
@@ -47,19 +45,12 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> None:
-    from ..comparison import json_summary, run_comparison, write_report
-    from ..policies import METHOD_NAMES, AircraftLimits, make_policy
+    from ..experiments.comparison import json_summary, run_comparison, write_report
 
     check_count("--n", args.n)
     check_per_track("--per-track", args.per_track)
-    methods = METHOD_NAMES if args.methods is None else tuple(m.strip() for m in args.methods.split(",") if m.strip())
-    if not methods:
-        raise CliError(f"--methods: expected names among {', '.join(METHOD_NAMES)} (or module:Class), found {args.methods!r}")
-    for m in methods:
-        try:
-            make_policy(m)
-        except InputError as exc:
-            raise CliError(f"--methods: {exc}") from None
+    methods = methods_from(args, "compare")
+    guidance = guidance_from(args, names=("safety_radius", "nav_constant", "weight"))
     if args.accel_limit is not None:
         check_positive("--accel-limit", args.accel_limit, "an acceleration > 0 m/s^2")
     if args.tracks is not None and not args.tracks.is_file():
@@ -72,8 +63,7 @@ def run(args) -> None:
     limits = AircraftLimits() if args.accel_limit is None else AircraftLimits(accel_limit=args.accel_limit)
     try:
         comparison = run_comparison(
-            args.n, args.seed, methods, encounter_set=args.set, safety_radius=args.safety_radius, nav_constant=args.N,
-            weight=args.K, limits=limits, tracks=args.tracks, per_track=args.per_track,
+            args.n, args.seed, methods, encounter_set=args.set, guidance=guidance, limits=limits, tracks=args.tracks, per_track=args.per_track,
             split_at_gaps=args.split_at_gaps, max_gap_s=args.max_gap, time_unit=args.time_unit, daa=args.daa,
             surveillance=args.surveillance, multi=args.multi, progress=say,
         )

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..reproduce import scenario_weight
+from ..experiments.reproduce import scenario_weight
 from ..scenarios.cases import CASE_NAMES, paper_case
 from ..scenarios.files import load_scenario
 from ..sim.tuning import compare_optimal_gains
-from .common import finite, print_json, say
+from ..model.options import DEFAULT_WEIGHT
+from .common import print_json, say
+from .options import add_guidance
 
-#: K used when neither --K nor the scenario gives one: N = 3 is its optimum.
-DEFAULT_WEIGHT = 0.75
 
 NAME = "optimal-n"
 HELP = "optimal navigation constant: eqs. (33)-(34) and closed loop"
@@ -21,8 +21,8 @@ def add_arguments(p) -> None:
     where = p.add_mutually_exclusive_group(required=True)
     where.add_argument("--case", choices=CASE_NAMES, help="one of the paper's cases")
     where.add_argument("file", type=Path, nargs="?", metavar="FILE.toml", help="a scenario file")
-    p.add_argument("--K", type=finite, help=f"cost weight K in [0, 1) (default: the file's, else {DEFAULT_WEIGHT})")
-    p.add_argument("--safety-radius", type=finite, metavar="M", help="R_P [m]")
+    add_guidance(p, ("weight", "safety_radius"), defaults={"weight": f"the file's, else {DEFAULT_WEIGHT:g}",
+                                                           "safety_radius": "the file's, else 1000"})
     p.add_argument("--json", action="store_true", help="print a JSON object")
 
 
@@ -33,7 +33,7 @@ def run(args) -> None:
     else:
         scenario = load_scenario(args.file)
         label = str(args.file)
-    K = args.K
+    K = args.weight
     if K is None:
         K = scenario_weight(scenario)
         K = DEFAULT_WEIGHT if K is None else K

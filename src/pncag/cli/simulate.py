@@ -3,19 +3,19 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 from pathlib import Path
 
-from ..model import GuidanceConfig
-from ..report import format_markdown, json_record
-from ..reproduce import DAA_HALF_HEIGHT, DAA_SAFETY_RADIUS, run_daa, run_scenario, write_outputs, write_runs
+from ..output import format_markdown, json_record
+from ..experiments.reproduce import run_daa, run_scenario, write_outputs, write_runs
 from ..scenarios.files import load_scenario
-from .common import CliError, finite, finite_or_inf, print_json, say
+from ..model.options import WELL_CLEAR
+from .common import CliError, print_json, say
+from .options import GUIDANCE_OPTIONS, add_guidance, guidance_from
 
 NAME = "simulate"
 HELP = "simulate one scenario file (.toml), or the encounters of a NASA DAIDALUS file (.daa)"
 
-_DAA_OPTIONS = ("safety_radius", "vertical_half_height", "detection_range", "look_ahead")
+_DAA_OPTIONS = ("safety_radius", "half_height", "detection_range", "look_ahead")
 
 
 def add_arguments(p) -> None:
@@ -24,15 +24,9 @@ def add_arguments(p) -> None:
     p.add_argument("--json", action="store_true",
                    help="print a JSON object instead of the table (a list, one per intruder, for a .daa file with "
                         "several)")
-    daa = p.add_argument_group("DAIDALUS files (a .toml file sets these in its [guidance])")
-    daa.add_argument("--safety-radius", type=finite, metavar="M",
-                     help=f"R_P of the protection cylinder [m] (default {DAA_SAFETY_RADIUS:g}: DO-365's 4,000 ft)")
-    daa.add_argument("--vertical-half-height", type=finite, metavar="M",
-                     help=f"H_P of the protection cylinder [m] (default {DAA_HALF_HEIGHT:g}: DO-365's 450 ft)")
-    daa.add_argument("--detection-range", type=finite_or_inf, metavar="M",
-                     help="start avoidance only within this range [m] (default inf: any)")
-    daa.add_argument("--look-ahead", type=finite_or_inf, metavar="S",
-                     help="start avoidance only for a conflict at most this far ahead [s] (default inf: any)")
+    add_guidance(p, _DAA_OPTIONS, base=WELL_CLEAR, group="DAIDALUS files (a .toml file sets these in its [guidance])",
+                 defaults={"safety_radius": f"{WELL_CLEAR.safety_radius:g}: DO-365's 4,000 ft",
+                           "half_height": f"{WELL_CLEAR.half_height:g}: DO-365's 450 ft"})
 
 
 def run(args) -> None:
@@ -41,7 +35,7 @@ def run(args) -> None:
         _run_daa(args)
         return
     if given:
-        option = "--" + given[0].replace("_", "-")
+        option = GUIDANCE_OPTIONS[given[0]].flag
         raise CliError(f"{option}: expected it with a .daa file only (a scenario file sets it in [guidance]), "
                        f"found it with {args.file}")
     scenario = load_scenario(args.file)
@@ -59,16 +53,7 @@ def run(args) -> None:
 def _run_daa(args) -> None:
     from ..scenarios.daidalus import daa_encounters
 
-    try:
-        guidance = GuidanceConfig(
-            safety_radius=DAA_SAFETY_RADIUS if args.safety_radius is None else args.safety_radius,
-            vertical_half_height=DAA_HALF_HEIGHT if args.vertical_half_height is None else args.vertical_half_height,
-            detection_range=math.inf if args.detection_range is None else args.detection_range,
-            look_ahead=math.inf if args.look_ahead is None else args.look_ahead,
-        )
-    except ValueError as exc:  # name the option, not the field
-        field, _, message = str(exc).partition(": ")
-        raise CliError(f"--{field.replace('_', '-')}: {message}") from None
+    guidance = guidance_from(args, base=WELL_CLEAR, names=_DAA_OPTIONS)
     encounters = daa_encounters(args.file)
     say(f"simulating {args.file}: ownship {encounters.ownship.name} against "
         f"{', '.join(tr.name for tr in encounters.intruders)} ...")

@@ -27,8 +27,12 @@ def add_arguments(p) -> None:
     p.add_argument("--seed", type=int, default=1, help="seed of --generate (default 1)")
     p.add_argument("--density", type=finite, default=None, metavar="D",
                    help="aircraft per 10,000 km^2 for --generate (default 4, or as many as fit for a few aircraft)")
-    p.add_argument("--reso", type=str.upper, choices=("PNCAG", "MVP", "OFF"), default=None,
-                   help="the resolution (default: the scenario's RESO, else PNCAG); the flag wins over the scenario")
+    which = p.add_mutually_exclusive_group()
+    which.add_argument("--method", default=None, metavar="NAME",
+                       help="the method, from `pncag methods --command traffic` (default: the scenario's RESO, else "
+                            "pncag); it wins over the scenario")
+    which.add_argument("--reso", type=str.upper, default=None, metavar="RESO",
+                       help="the method by BlueSky's name, as a scenario's RESO gives it (PNCAG, MVP, OFF)")
     p.add_argument("--duration", type=finite, default=None, metavar="S", help="simulated seconds (default 1800)")
     p.add_argument("--dt", type=finite, default=None, metavar="S",
                    help="integration step [s] (default the scenario's DT, else 1); detection every 1 s where dt divides "
@@ -44,6 +48,24 @@ def add_arguments(p) -> None:
     p.add_argument("--json", action="store_true", help="print a JSON object (a list with --bluesky)")
 
 
+def _method(args, scenario_reso):
+    """The registry's entry the traffic flies: ``--method``, ``--reso`` (BlueSky's name), the scenario's RESO,
+    else the default."""
+    from ..core.errors import InputError
+    from ..policies.registry import DEFAULTS, from_bluesky, resolve, resolve_list
+
+    try:
+        if args.method is not None:
+            return resolve_list(args.method, "traffic", "--method")[0]
+        if args.reso is not None:
+            return from_bluesky(args.reso, "traffic")
+        if scenario_reso:
+            return from_bluesky(scenario_reso, "traffic", where=f"{args.scenario}: RESO")
+        return resolve(DEFAULTS["traffic"][0], "traffic")
+    except InputError as exc:
+        raise CliError(str(exc)) from None
+
+
 def run(args) -> None:
     import dataclasses
 
@@ -51,7 +73,8 @@ def run(args) -> None:
     from ..sim.traffic import TRAFFIC_JSON_KEYS, TrafficConfig, simulate_traffic
     from ..scenarios.traffic import default_density, generate_traffic, read_scn
     from ..sim.traffic import MAX_AIRCRAFT, check_traffic_run
-    from ..traffic_report import SIDE_BY_SIDE_KEYS, side_by_side, write_traffic_outputs
+    from ..experiments.traffic import SIDE_BY_SIDE_KEYS, side_by_side
+    from ..output.traffic import write_traffic_outputs
 
     given = [x is not None for x in (args.scenario, args.generate, args.geometry)]
     if sum(given) != 1:
@@ -75,9 +98,10 @@ def run(args) -> None:
         scn = read_scn(args.scenario)
         traffic = scn.traffic
         source = f"{args.scenario} ({len(traffic)} aircraft)"
-        reso = args.reso or scn.reso or "PNCAG"
-        if args.reso and scn.reso and args.reso != scn.reso:
-            say(f"traffic: --reso {args.reso} wins over the scenario's RESO {scn.reso}")
+        spec = _method(args, scn.reso)
+        if (args.reso or args.method) and scn.reso and spec.bluesky != scn.reso.upper():
+            say(f"traffic: {'--reso ' + args.reso if args.reso else '--method ' + args.method} wins over the "
+                f"scenario's RESO {scn.reso}")
         if scn.zone_radius is not None:
             kwargs["safety_radius"] = scn.zone_radius
         if scn.zone_height is not None:
@@ -86,19 +110,11 @@ def run(args) -> None:
         if scn.held:
             say("traffic: the scenario ends on HOLD; the engine runs it for --duration anyway")
     elif args.geometry is not None:
-        import numpy as np
+        from ..scenarios.traffic import geometry_traffic
 
-        from ..scenarios.geometries import geometry
-        from ..sim.traffic import Traffic
-
-        sc = geometry(args.geometry, scale=10.0, speed=230.0)
-        z = np.full((len(sc), 1), 20000 * 0.3048)
-        pos = np.concatenate([sc.position, z], axis=1)
-        traffic = Traffic(pos, np.concatenate([sc.velocity, 0 * z], axis=1),
-                          np.concatenate([sc.goal, z], axis=1)[:, None], np.ones(len(sc), dtype=int), 0.0, True,
-                          [f"{args.geometry.replace('-', '')[:4].upper()}{i}" for i in range(len(sc))])
-        source = f"the geometry {args.geometry} at traffic scale ({len(sc)} aircraft at FL200, 230 m/s)"
-        reso = args.reso or "PNCAG"
+        traffic = geometry_traffic(args.geometry)
+        source = f"the geometry {args.geometry} at traffic scale ({len(traffic)} aircraft at FL200, 230 m/s)"
+        spec = _method(args, None)
         dt = args.dt if args.dt is not None else 1.0
     else:
         if not 2 <= args.generate <= MAX_AIRCRAFT:
@@ -110,13 +126,13 @@ def run(args) -> None:
             name, _, rest = str(exc).partition(":")
             raise CliError(f"--{ {'n': 'generate'}.get(name, name) }:{rest}") from None
         source = f"{args.generate} aircraft drawn with seed {args.seed} at {density:g} per 10,000 km^2"
-        reso = args.reso or "PNCAG"
+        spec = _method(args, None)
         dt = args.dt if args.dt is not None else 1.0
     duration = 1800.0 if args.duration is None else args.duration
     # detection every second where dt divides it, else every step
     detect = 1.0 if dt <= 1.0 and abs(1.0 / dt - round(1.0 / dt)) < 1e-9 else dt
     try:
-        config = TrafficConfig(method=reso.lower(), dt=dt, detect_every=detect,
+        config = TrafficConfig(method=spec.traffic, dt=dt, detect_every=detect,
                                side_rule=args.side_rule, sensor_range=args.sensor_range * 1000.0, **kwargs)
     except InputError as exc:
         name, _, rest = str(exc).partition(":")
@@ -129,7 +145,7 @@ def run(args) -> None:
         if name == "duration" and args.dt is None and args.scenario is not None and scn.dt is not None:
             option = f"--duration (with the scenario's DT {scn.dt:g})"
         raise CliError(f"{option}:{rest}") from None
-    say(f"traffic: {source}, RESO {reso}, {duration:g} s")
+    say(f"traffic: {source}, method {spec.name}, {duration:g} s")
     bar = ProgressBar("traffic", unit="s")
     clock = {"said": time.perf_counter()}
 

@@ -31,8 +31,9 @@ def run(args) -> None:
     import matplotlib.pyplot as plt
 
     from ..model.validate import check_count, check_seed
-    from ..report import machine_description, write_figure_atomic, write_text_atomic
-    from ..traffic_report import BENCH_KEYS, bench_traffic, plot_bench
+    from ..output import machine_description, write_figure_atomic, write_text_atomic
+    from ..experiments.traffic import BENCH_KEYS, bench_traffic
+    from ..output.traffic import plot_bench
 
     check_seed("--seed", args.seed)
     for name, values, top in (("--sizes", args.sizes, 50000), ("--bluesky-sizes", args.bluesky_sizes, 10000)):

@@ -31,13 +31,16 @@ from typing import Callable
 
 import numpy as np
 import pymap3d
+
 from ..core.errors import InputError
 from ..model.validate import check_count, check_memory_need
+from ..policies.registry import REGISTRY
 
 __all__ = ["BlueSkyCommandError", "MAX_BENCH_AIRCRAFT", "MAX_BENCH_MINUTES", "RunResult", "check_benchmark_sizes",
            "run_scenario", "resolve_benchmark", "check_resolution_lines", "METHODS"]
 
-METHODS = ("PNCAG", "PNCAG3D", "MVP", "OFF")
+#: BlueSky's names of the methods it flies (the registry's ``bluesky`` attribute, :mod:`pncag.policies.registry`)
+METHODS = tuple(m.bluesky for m in REGISTRY.values() if m.bluesky)
 #: Largest traffic of :func:`resolve_benchmark`. BlueSky's conflict detection compares every pair of aircraft
 #: at each step (about 20 n-by-n matrices of doubles): 10,000 aircraft hold 16 GB and take minutes per
 #: simulated minute.

@@ -1,7 +1,7 @@
 """What a run is about: encounters, intruder models, options and their validation. No simulation here."""
 
 from .encounter import Encounter, geometry_problems
-from ..model.intruders import (
+from .intruders import (
     ConstantVelocityIntruders,
     IntruderModel,
     OtherAircraft,

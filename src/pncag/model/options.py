@@ -19,8 +19,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from ..core.constants import DMOD, ZTHR
 from ..core.errors import InputError
-from ..core.gains import DEFAULT_NAV_CONSTANT, DirectOptimalGain, FixedGain, Gain, PaperOptimalGain
+from ..core.gains import (DEFAULT_NAV_CONSTANT, DirectOptimalGain, FixedGain, Gain, PaperOptimalGain,
+                          check_weight)
 from ..core.guidance3d import AVOIDANCE_PLANES
 from ..core.navigation import NavigationLaw
 from .validate import check_length, check_positive
@@ -28,6 +30,7 @@ from .validate import check_length, check_positive
 __all__ = [
     "DEFAULT_NAV_CONSTANT",
     "DEFAULT_SAFETY_RADIUS",
+    "DEFAULT_WEIGHT",
     "MAX_DT",
     "MAX_STEPS",
     "DirectOptimalGain",
@@ -35,11 +38,15 @@ __all__ = [
     "Gain",
     "GuidanceConfig",
     "NavigationConfig",
+    "PAPER",
     "PaperOptimalGain",
     "SimulationConfig",
+    "WELL_CLEAR",
 ]
 
 DEFAULT_SAFETY_RADIUS = 1000.0
+#: K of the cost (19) for the methods that choose N from it: the weight whose optimum is N = 3
+DEFAULT_WEIGHT = 0.75
 
 #: Largest RK4 step [s]. Mode changes are decided at the samples, and two aircraft closing at 400 m/s cross a
 #: 1000 m safety radius in 2.5 s: a coarser step can miss the entry into the obstacle cone, and at tens of
@@ -53,45 +60,67 @@ MAX_STEPS = 1_000_000
 
 @dataclass(frozen=True)
 class GuidanceConfig:
-    """PNCAG parameters.
+    """The guidance options: one object from the command line (:mod:`pncag.cli.options`) through the method
+    registry (:mod:`pncag.policies.registry`) to the policies and the compiled engines, each option checked
+    here, once.
 
     Attributes
     ----------
     safety_radius : float
-        ``R_P`` [m].
-    gain : FixedGain, PaperOptimalGain or DirectOptimalGain
-        The navigation constant (:mod:`pncag.core.gains`).
-    accel_limit : float or None
-        Saturation of the commanded ``|a|`` [m/s^2], in both modes.
-    vertical_half_height : float or None
+        ``R_P`` [m], the protection radius (default 1000 m; :data:`WELL_CLEAR` is DO-365's cylinder).
+    half_height : float or None
         In 3-D, ``H_P`` [m]: the protection volume is the cylinder of ``safety_radius`` and this
         half-height (the law steers around the ellipsoid that contains it, docs/theory-3d.md); None for
         the sphere of ``safety_radius``.
+    margin : float or None
+        In 3-D, ``k`` of the ellipsoid the law steers around (:class:`~pncag.core.guidance3d.ProtectionVolume`);
+        None for the law's own (``sqrt(2)`` around a cylinder, 1 around the sphere).
+    gain : FixedGain, PaperOptimalGain or DirectOptimalGain
+        The navigation constant of PNCAG (:mod:`pncag.core.gains`); default N = 3.
+    weight : float
+        ``K`` in [0, 1) of the methods that choose N from the cost (19) (``pncag-optimal``, eqs. (33)-(34),
+        and ``pncag-direct``); default 0.75, whose optimum is N = 3.
     detection_range, look_ahead : float
-        Avoidance starts only for an intruder within ``detection_range`` [m] whose conflict is at most
-        ``look_ahead`` [s] ahead; ``inf`` (the default, the paper's) for any.
-    avoidance_plane : {"any", "horizontal"}
+        The gate: avoidance starts only for an intruder within ``detection_range`` [m] whose conflict is at
+        most ``look_ahead`` [s] ahead; ``inf`` (the default, the paper's) for any.
+    avoidance_plane : {"any", "horizontal", "vertical"}
         In 3-D, where the resolution may act (:class:`~pncag.policies.pncag_law.PNCAGPolicy`).
+    accel_limit : float or None
+        Saturation of the commanded ``|a|`` [m/s^2], in both modes; None for none (the paper's).
+    vertical_speed_limit, vertical_accel_limit : float
+        In 3-D, bounds on ``|v_z|`` [m/s] and ``|a_z|`` [m/s^2] of the compiled engines
+        (:class:`~pncag.policies.base.AircraftLimits` gives the loop's); inf for none.
     """
 
     safety_radius: float = DEFAULT_SAFETY_RADIUS
+    half_height: float | None = None
+    margin: float | None = None
     gain: Gain = field(default_factory=FixedGain)
-    accel_limit: float | None = None
-    vertical_half_height: float | None = None
+    weight: float = DEFAULT_WEIGHT
     detection_range: float = math.inf
     look_ahead: float = math.inf
     avoidance_plane: str = "any"
+    accel_limit: float | None = None
+    vertical_speed_limit: float = math.inf
+    vertical_accel_limit: float = math.inf
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "safety_radius", check_length("safety_radius", self.safety_radius,
                                                                "a safety radius R_P > 0 m"))
-        if self.accel_limit is not None:
-            object.__setattr__(self, "accel_limit", check_positive("accel_limit", self.accel_limit))
-        if self.vertical_half_height is not None:
-            object.__setattr__(self, "vertical_half_height",
-                               check_length("vertical_half_height", self.vertical_half_height, "a half-height > 0 m"))
+        if self.half_height is not None:
+            object.__setattr__(self, "half_height", check_length("half_height", self.half_height,
+                                                                 "a half-height H_P > 0 m"))
+        if self.margin is not None:
+            object.__setattr__(self, "margin", check_positive("margin", self.margin, "a margin k > 0"))
+        if not isinstance(self.gain, (FixedGain, PaperOptimalGain, DirectOptimalGain)):
+            raise TypeError(
+                f"gain: expected FixedGain, PaperOptimalGain or DirectOptimalGain, found {type(self.gain).__name__}"
+            )
+        object.__setattr__(self, "weight", check_weight(self.weight, "weight"))
         for name, expected in (("detection_range", "a range > 0 m (inf for any)"),
-                               ("look_ahead", "a time > 0 s (inf for any)")):
+                               ("look_ahead", "a time > 0 s (inf for any)"),
+                               ("vertical_speed_limit", "a speed > 0 m/s (inf for none)"),
+                               ("vertical_accel_limit", "an acceleration > 0 m/s^2 (inf for none)")):
             value = float(getattr(self, name))
             if value != math.inf:
                 value = check_positive(name, value, expected)
@@ -99,10 +128,20 @@ class GuidanceConfig:
         if self.avoidance_plane not in AVOIDANCE_PLANES:
             raise InputError(f"avoidance_plane: expected one of {', '.join(AVOIDANCE_PLANES)}, found "
                              f"{self.avoidance_plane!r}")
-        if not isinstance(self.gain, (FixedGain, PaperOptimalGain, DirectOptimalGain)):
-            raise TypeError(
-                f"gain: expected FixedGain, PaperOptimalGain or DirectOptimalGain, found {type(self.gain).__name__}"
-            )
+        if self.accel_limit is not None:
+            object.__setattr__(self, "accel_limit", check_positive("accel_limit", self.accel_limit,
+                                                                   "an acceleration > 0 m/s^2"))
+
+    @property
+    def nav_constant(self) -> float | None:
+        """N of a fixed gain, else None."""
+        return self.gain.nav_constant if isinstance(self.gain, FixedGain) else None
+
+
+#: The paper's options: R_P = 1000 m, N = 3, no limit (note 5 of docs/paper-notes.md)
+PAPER = GuidanceConfig()
+#: DO-365's well-clear cylinder, 4,000 ft by 450 ft (DMOD, ZTHR), as the protection volume
+WELL_CLEAR = GuidanceConfig(safety_radius=DMOD, half_height=ZTHR)
 
 
 @dataclass(frozen=True)

@@ -42,6 +42,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from ..core.constants import G0
 from ..core.errors import InputError
 from ..core.geometry import norm
 from ..model import NavigationConfig, check_positive
@@ -59,7 +60,7 @@ __all__ = [
     "vertical_limits",
 ]
 
-STANDARD_GRAVITY = 9.80665
+STANDARD_GRAVITY = G0
 
 
 @dataclass(frozen=True)

@@ -76,7 +76,7 @@ def paper_case_3d(name: str) -> Scenario:
         obstacle_position=(*flat.obstacle_position, LEVEL - CLIMB_RATE * t_meet),
         obstacle_velocity=(*flat.obstacle_velocity, CLIMB_RATE),
     )
-    return Scenario(name=name, encounter=encounter, guidance=GuidanceConfig(vertical_half_height=HALF_HEIGHT))
+    return Scenario(name=name, encounter=encounter, guidance=GuidanceConfig(half_height=HALF_HEIGHT))
 
 
 def paper_cases_3d() -> list[Scenario]:

@@ -318,7 +318,7 @@ def parse_scenario(text: str, source: str = "<string>", default_name: str = "sce
             rd.add("guidance.vertical_half_height", "expected none in a 2-D scenario (a cylinder is 3-D: give "
                    "positions and velocities as [x, y, z]), found one")
             half_height = None
-        extra["vertical_half_height"] = half_height
+        extra["half_height"] = half_height
         for key, expected in (("detection_range", "a range > 0 m (omit it for any)"),
                               ("look_ahead", "a time > 0 s (omit it for any)")):
             value = rd.checked(guid, key, "guidance", lambda x: x > 0.0, expected)
@@ -385,7 +385,7 @@ def parse_scenario(text: str, source: str = "<string>", default_name: str = "sce
                 continue
             if k == 0:
                 encounter = enc
-            for field_, expected, found in geometry_problems(enc, R_P, tolerance, extra.get("vertical_half_height")):
+            for field_, expected, found in geometry_problems(enc, R_P, tolerance, extra.get("half_height")):
                 if k > 0 and field_ == "ownship.goal":
                     continue  # said once, for the first obstacle
                 rd.expect(field_ if k == 0 else f"obstacles[{k}].position", expected, found)

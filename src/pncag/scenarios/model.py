@@ -1,6 +1,6 @@
 """A named scenario: one encounter (and further obstacles) and the options to simulate it.
 
-A scenario is data; :func:`pncag.reproduce.run_scenario` simulates it.
+A scenario is data; :func:`pncag.experiments.reproduce.run_scenario` simulates it.
 """
 
 from __future__ import annotations
@@ -59,17 +59,17 @@ class Scenario:
         problem = name_problem(self.name)
         if problem is not None:
             raise InputError(f"name: expected {problem}, found {self.name!r}")
-        if self.guidance.vertical_half_height is not None and self.encounter.dimensions != 3:
+        if self.guidance.half_height is not None and self.encounter.dimensions != 3:
             raise InputError("guidance.vertical_half_height: expected none in a 2-D scenario (a cylinder is 3-D), "
-                             f"found {self.guidance.vertical_half_height:g}")
+                             f"found {self.guidance.half_height:g}")
         problems = geometry_problems(self.encounter, self.guidance.safety_radius, self.navigation.goal_tolerance,
-                                     self.guidance.vertical_half_height)
+                                     self.guidance.half_height)
         e = self.encounter
         for k, (pos, vel) in enumerate(self.others, start=1):
             other = Encounter(e.ownship_position, e.ownship_velocity, e.goal, pos, vel)
             problems += [(f"obstacles[{k}]" if f == "ownship.position" else f, x, y) for f, x, y in
                          geometry_problems(other, self.guidance.safety_radius, self.navigation.goal_tolerance,
-                                           self.guidance.vertical_half_height) if f != "ownship.goal"]
+                                           self.guidance.half_height) if f != "ownship.goal"]
         if problems:
             field_, expected, found = problems[0]
             raise InputError(f"{field_}: expected {expected}, found {found}")

@@ -51,8 +51,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..core.constants import FOOT, KNOT, NAUTICAL_MILE, NMAC_DISTANCE, NMAC_HEIGHT
 from ..core.errors import InputError
-from ..metrics import NMAC_DISTANCE, NMAC_HEIGHT
 from ..model.intruders import SampledTrajectories
 from .encounter_model import (
     EncounterModel,
@@ -66,9 +66,6 @@ __all__ = ["ALTITUDE_LAYERS_FT", "FOOT", "KNOT", "NAUTICAL_MILE", "TRAJECTORY_CO
            "ModelEncounters", "build_encounters", "encounters_table", "horizontal_range", "read_encounters",
            "write_encounters"]
 
-KNOT = 1852.0 / 3600.0  # m/s
-FOOT = 0.3048  # m
-NAUTICAL_MILE = 1852.0  # m
 #: The altitude layers of ``L`` [ft] (see the module docs).
 ALTITUDE_LAYERS_FT = ((1000.0, 3000.0), (3000.0, 10000.0), (10000.0, 18000.0), (18000.0, 29000.0),
                       (29000.0, 45000.0))
@@ -338,10 +335,10 @@ def encounters_table(enc: ModelEncounters):
 def write_encounters(model: EncounterModel, n: int, seed: int, path, *, chunk: int = 10_000, progress=None,
                      **build) -> dict:
     """Sample ``n`` encounters (:func:`build_encounters`, ``build`` its options) in chunks and write them
-    to the Parquet file ``path`` atomically (:func:`pncag.report.write_atomic`). Returns a summary."""
+    to the Parquet file ``path`` atomically (:func:`pncag.output.write_atomic`). Returns a summary."""
     import pyarrow.parquet as pq
 
-    from ..report import write_atomic
+    from ..output import write_atomic
 
     summary = {"encounters": 0, "nmac_at_tca": 0, "tca_is_global": 0, "side_flipped": 0}
 

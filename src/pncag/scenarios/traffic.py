@@ -25,16 +25,17 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.constants import FOOT, G0, KNOT, NAUTICAL_MILE
 from ..core.errors import InputError
 from ..model.validate import check_count, check_positive, check_seed
 from ..sim.traffic import MAX_AIRCRAFT, MAX_DT, MIN_DT, Traffic
 
-__all__ = ["DEFAULT_DENSITY", "MIN_DENSITY", "default_density", "max_density", "SCN_COMMANDS", "ScnError", "ScnTraffic", "generate_traffic", "read_scn", "write_scn"]
+__all__ = ["DEFAULT_DENSITY", "MIN_DENSITY", "default_density", "max_density", "SCN_COMMANDS", "ScnError", "ScnTraffic", "generate_traffic", "geometry_traffic", "read_scn", "write_scn"]
 
 #: Aircraft per 10,000 km^2 by default, and the least a generated traffic takes
 DEFAULT_DENSITY = 4.0
 MIN_DENSITY = 0.01
-FT, KT, NM = 0.3048, 1852.0 / 3600.0, 1852.0
+FT, KT, NM = FOOT, KNOT, NAUTICAL_MILE
 #: The flight levels of generated traffic [m]: FL300, FL320, FL340
 LEVELS = (30000 * FT, 32000 * FT, 34000 * FT)
 #: The comment of a written scenario that gives its east-north frame's origin
@@ -177,7 +178,7 @@ def _tas(cas_kt: float, alt_m: float) -> float:
         p = p0 * (T / T0) ** 5.25588
     else:
         T = 216.65
-        p = 22632.06 * math.exp(-9.80665 / (287.05287 * T) * (alt_m - 11000.0))
+        p = 22632.06 * math.exp(-G0 / (287.05287 * T) * (alt_m - 11000.0))
     rho = p / (287.05287 * T)
     cas = cas_kt * KT
     qc = p0 * ((1.0 + 0.2 * (cas / a0) ** 2) ** 3.5 - 1.0)
@@ -195,6 +196,24 @@ def _alt(token: str) -> float:
             raise ValueError(f"{_BOUNDS['alt'][2]}, found {token!r}") from None
         return _value(repr(feet), "alt") * FT
     return _value(t, "alt") * FT
+
+
+#: A standard geometry at traffic scale (:func:`geometry_traffic`): 10 times the paper's distances, 230 m/s,
+#: flight level 200
+GEOMETRY_SCALE, GEOMETRY_SPEED, GEOMETRY_ALTITUDE = 10.0, 230.0, 20000.0 * FOOT
+
+
+def geometry_traffic(name: str) -> Traffic:
+    """A standard multi-aircraft geometry (:mod:`pncag.scenarios.geometries`) as traffic: every aircraft at
+    :data:`GEOMETRY_ALTITUDE` in level flight to its goal, at 10 times the paper's distances and 230 m/s,
+    named after the geometry."""
+    from .geometries import geometry
+
+    sc = geometry(name, scale=GEOMETRY_SCALE, speed=GEOMETRY_SPEED)
+    z = np.full((len(sc), 1), GEOMETRY_ALTITUDE)
+    return Traffic(np.concatenate([sc.position, z], axis=1), np.concatenate([sc.velocity, 0 * z], axis=1),
+                   np.concatenate([sc.goal, z], axis=1)[:, None], np.ones(len(sc), dtype=int), 0.0, True,
+                   [f"{name.replace('-', '')[:4].upper()}{i}" for i in range(len(sc))])
 
 
 def read_scn(path: str | Path) -> ScnTraffic:

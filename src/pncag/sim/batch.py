@@ -28,13 +28,14 @@ import numba
 import numpy as np
 
 from ..core.errors import InputError
+from ..core.gains import PaperOptimalGain
 from ..metrics import loss_of_separation
 from ..core.navigation import NavigationLaw
 from . import kernels as K_
-from .engine_checks import check_gate, check_law, check_volume_3d
+from .engine_checks import check_gate, check_law, check_volume_3d, engine_arguments
 from .result import SimulationResult, Trajectories
 from ..model import (
-    DEFAULT_SAFETY_RADIUS,
+    GuidanceConfig,
     NavigationConfig,
     SimulationConfig,
     MemoryEstimateError,
@@ -100,24 +101,15 @@ def simulate_batch(
     goal,
     intruder_position,
     intruder_velocity,
+    guidance: GuidanceConfig | None = None,
     *,
-    safety_radius=DEFAULT_SAFETY_RADIUS,
-    nav_constant=None,
-    weight=None,
-    accel_limit=None,
+    per_encounter=None,
     navigation: NavigationConfig | None = None,
     simulation: SimulationConfig | None = None,
     avoidance: bool = True,
     record=None,
     progress: Callable[[int, int], None] | None = None,
     tile_size: int = DEFAULT_TILE_SIZE,
-    detection_range: float = math.inf,
-    look_ahead: float = math.inf,
-    half_height=None,
-    margin: float | None = None,
-    avoidance_plane: str = "any",
-    vertical_speed_limit: float = math.inf,
-    vertical_accel_limit: float = math.inf,
 ) -> SimulationResult:
     """Simulate ``M`` encounters at once with the compiled engine, in 2-D or 3-D.
 
@@ -127,16 +119,19 @@ def simulate_batch(
         Initial states [m, m/s] and goals [m]; in 3-D z is up, and the engine is the 3-D closed loop
         (:mod:`pncag.sim.kernels3d`): :func:`pncag.sim.loop.simulate` with
         :class:`~pncag.policies.pncag_law.PNCAGPolicy`.
-    safety_radius : float or array_like, shape (M,)
-        ``R_P`` [m].
-    nav_constant : float or array_like, shape (M,), optional
-        N > 1 (10); default 3.
-    weight : float or array_like, shape (M,), optional
-        K in [0, 1): N from (33)-(34) at the start of each avoidance
-        episode (the direct optimum where they have no root, as in
-        :mod:`pncag.core.supervisor`). Excludes ``nav_constant``.
-    accel_limit : float or array_like, shape (M,), optional
-        ``|a|`` limit [m/s^2]; None or inf for none.
+    guidance : GuidanceConfig, optional
+        The guidance options (:class:`~pncag.model.options.GuidanceConfig`; default the paper's): the
+        protection volume (``safety_radius``; in 3-D ``half_height`` of a cylinder, default the sphere, and
+        the ``margin`` k of the ellipsoid the law steers around, default ``sqrt(2)`` around a cylinder), the
+        gain (a :class:`~pncag.core.gains.FixedGain`, or a :class:`~pncag.core.gains.PaperOptimalGain`:
+        N from (33)-(34) at the start of each avoidance episode, the direct optimum where they have no
+        root, as in :mod:`pncag.core.supervisor`), the gate (``detection_range``, ``look_ahead``), the
+        plane (3-D: ``"horizontal"`` or ``"vertical"`` confine the resolution, on the engine's exact path)
+        and the limits (``accel_limit``; in 3-D ``vertical_speed_limit``, ``vertical_accel_limit``).
+    per_encounter : mapping, optional
+        (M,) arrays of ``safety_radius``, ``half_height``, ``nav_constant`` (fixed gains), ``weight``
+        ((33)-(34)) or ``accel_limit`` (inf for none), one value per encounter, in place of those of
+        ``guidance`` (:data:`pncag.sim.engine_checks.PER_ENCOUNTER`).
     navigation, simulation : optional
         Shared options, as for the NumPy loop (:mod:`pncag.model.options`).
     avoidance : bool
@@ -151,22 +146,6 @@ def simulate_batch(
     tile_size : int
         Encounters per tile: a tile runs from start to end on one thread,
         its arrays in the core's cache. The results do not depend on it.
-    detection_range, look_ahead : float
-        Avoidance starts only where the intruder is within ``detection_range`` [m] and the conflict's
-        closest approach within ``look_ahead`` [s] (:func:`pncag.core.supervisor.conflict_gate`); default
-        any.
-    half_height : float or array_like, shape (M,), optional
-        3-D only: ``H_P`` [m] of the protection cylinder of radius ``safety_radius``; default the sphere of
-        ``safety_radius`` (:class:`~pncag.core.guidance3d.ProtectionVolume`).
-    margin : float, optional
-        3-D only: ``k`` of the ellipsoid the law steers around (default ``sqrt(2)`` for a cylinder, 1 for
-        the sphere).
-    avoidance_plane : {"any", "horizontal", "vertical"}
-        3-D only: ``"horizontal"`` confines the resolution to the horizontal plane, ``"vertical"`` to the
-        vertical (:class:`~pncag.policies.pncag_law.PNCAGPolicy`); both run on the engine's exact path.
-    vertical_speed_limit, vertical_accel_limit : float
-        3-D only: bounds on ``|v_z|`` [m/s] and ``|a_z|`` [m/s^2]
-        (:class:`~pncag.policies.base.AircraftLimits`); default none.
 
     Returns
     -------
@@ -176,13 +155,44 @@ def simulate_batch(
 
     Raises
     ------
-    ValueError
+    InputError
         For arrays of the wrong shape, non-finite values or values out of
         range, each naming the argument and the first bad row.
     MemoryEstimateError
         If the estimated memory exceeds the memory available, before
         anything is allocated.
     """
+    return _run_batch(ownship_position, ownship_velocity, goal, intruder_position, intruder_velocity,
+                      navigation=navigation, simulation=simulation, avoidance=avoidance, record=record,
+                      progress=progress, tile_size=tile_size, **engine_arguments(guidance, per_encounter))
+
+
+def _run_batch(
+    ownship_position,
+    ownship_velocity,
+    goal,
+    intruder_position,
+    intruder_velocity,
+    *,
+    safety_radius,
+    nav_constant,
+    weight,
+    accel_limit,
+    navigation,
+    simulation,
+    avoidance,
+    record,
+    progress,
+    tile_size,
+    detection_range,
+    look_ahead,
+    half_height,
+    margin,
+    avoidance_plane,
+    vertical_speed_limit,
+    vertical_accel_limit,
+) -> SimulationResult:
+    """:func:`simulate_batch` with the guidance options unpacked (:func:`~pncag.sim.engine_checks.engine_arguments`)."""
     navigation = navigation or NavigationConfig()
     simulation = simulation or SimulationConfig()
     pos = check_vectors("ownship_position", ownship_position, None, dims=(2, 3))
@@ -432,9 +442,9 @@ def compile_engine() -> float:
     simulate_batch([[0.0, 0.0]], [[0.0, 100.0]], [[0.0, 5000.0]], [[-2000.0, 2500.0]], [[100.0, 0.0]],
                    simulation=SimulationConfig(dt=0.5, t_max=5.0))
     simulate_batch([[0.0, 0.0]], [[0.0, 100.0]], [[0.0, 5000.0]], [[-2000.0, 2500.0]], [[100.0, 0.0]],
-                   weight=0.5, simulation=SimulationConfig(dt=0.5, t_max=5.0))
+                   GuidanceConfig(gain=PaperOptimalGain(0.5)), simulation=SimulationConfig(dt=0.5, t_max=5.0))
     simulate_batch([[0.0, 0.0, 0.0]], [[0.0, 100.0, 0.0]], [[0.0, 5000.0, 0.0]], [[-2000.0, 2500.0, 50.0]],
-                   [[100.0, 0.0, -1.0]], half_height=100.0, simulation=SimulationConfig(dt=0.5, t_max=5.0))
+                   [[100.0, 0.0, -1.0]], GuidanceConfig(half_height=100.0), simulation=SimulationConfig(dt=0.5, t_max=5.0))
     from ..model.intruders import SampledTrajectories
     from .sampled import simulate_sampled
 
@@ -442,5 +452,5 @@ def compile_engine() -> float:
     own = SampledTrajectories(np.array([0.0, 100.0, 0.0]) * t, np.tile([0.0, 100.0, 0.0], (1, 6, 1)))
     intr = SampledTrajectories(np.array([-2000.0, 2500.0, 50.0]) + np.array([100.0, 0.0, -1.0]) * t,
                                np.tile([100.0, 0.0, -1.0], (1, 6, 1)))
-    simulate_sampled(own, intr, half_height=100.0, simulation=SimulationConfig(dt=0.5, t_max=5.0))
+    simulate_sampled(own, intr, guidance=GuidanceConfig(half_height=100.0), simulation=SimulationConfig(dt=0.5, t_max=5.0))
     return time.perf_counter() - t0

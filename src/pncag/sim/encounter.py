@@ -113,15 +113,15 @@ def simulate_guided(
     M = len(ownship_position)
     guidances = _as_sequence(guidance or GuidanceConfig(), M, GuidanceConfig, "guidance")
     a_lim = tuple(np.inf if g.accel_limit is None else g.accel_limit for g in guidances)
-    shared = {(g.detection_range, g.look_ahead, g.avoidance_plane, g.vertical_half_height is None) for g in guidances}
+    shared = {(g.detection_range, g.look_ahead, g.avoidance_plane, g.margin, g.half_height is None) for g in guidances}
     if len(shared) > 1:
-        raise InputError("guidance: expected the same detection_range, look_ahead, avoidance_plane and a "
-                         "vertical_half_height in all or none of the encounters, found them differing")
+        raise InputError("guidance: expected the same detection_range, look_ahead, avoidance_plane, margin and a "
+                         "half_height in all or none of the encounters, found them differing")
     g0 = guidances[0]
-    half_height = None if g0.vertical_half_height is None else np.array([g.vertical_half_height for g in guidances])
+    half_height = None if g0.half_height is None else np.array([g.half_height for g in guidances])
     return simulate(
         PNCAGPolicy([g.gain for g in guidances], detection_range=g0.detection_range, look_ahead=g0.look_ahead,
-                    plane=g0.avoidance_plane),
+                    margin=g0.margin, plane=g0.avoidance_plane),
         ownship_position,
         ownship_velocity,
         goal,

@@ -1,5 +1,6 @@
 """The options of the compiled engines (:mod:`pncag.sim.batch`, :mod:`pncag.sim.sampled`), checked once
-for both: per-encounter arrays of the law's parameters, the 3-D protection volume, and the gate."""
+for both: the guidance options (:class:`~pncag.model.options.GuidanceConfig`) unpacked into the kernels'
+per-encounter arrays at the last step, the 3-D protection volume, and the gate."""
 
 from __future__ import annotations
 
@@ -8,9 +9,45 @@ import math
 import numpy as np
 
 from ..core.errors import InputError
-from ..model import DEFAULT_NAV_CONSTANT, check_per_encounter
+from ..core.gains import FixedGain, PaperOptimalGain
+from ..model import DEFAULT_NAV_CONSTANT, GuidanceConfig, check_per_encounter
 
-__all__ = ["check_gate", "check_law", "check_volume_3d"]
+__all__ = ["PER_ENCOUNTER", "check_gate", "check_law", "check_volume_3d", "engine_arguments"]
+
+#: The options that may differ from one encounter to the next (``per_encounter`` of the compiled engines)
+PER_ENCOUNTER = ("safety_radius", "half_height", "nav_constant", "weight", "accel_limit")
+
+
+def engine_arguments(guidance: GuidanceConfig | None, per_encounter=None, default: GuidanceConfig | None = None) -> dict:
+    """The kernels' arguments from the guidance options (``default`` where ``guidance`` is None), with the
+    arrays of ``per_encounter`` (a mapping of :data:`PER_ENCOUNTER` names to (M,) arrays) in place of
+    their fields. A ``nav_constant`` per encounter flies fixed gains, a ``weight`` per encounter the
+    paper's (33)-(34). The compiled engines fly a FixedGain or a PaperOptimalGain; the direct optimum
+    (:class:`~pncag.core.gains.DirectOptimalGain`) flies on the loop (``pncag-direct``)."""
+    g = guidance if guidance is not None else (default or GuidanceConfig())
+    if not isinstance(g, GuidanceConfig):
+        raise InputError(f"guidance: expected a pncag.model.GuidanceConfig, found {type(g).__name__}")
+    if not isinstance(g.gain, (FixedGain, PaperOptimalGain)):
+        raise InputError(f"guidance.gain: expected FixedGain or PaperOptimalGain on the compiled engines, found "
+                         f"{type(g.gain).__name__} (pncag-direct flies on the NumPy loop)")
+    kw = dict(safety_radius=g.safety_radius, half_height=g.half_height, margin=g.margin,
+              nav_constant=g.gain.nav_constant if isinstance(g.gain, FixedGain) else None,
+              weight=g.gain.weight if isinstance(g.gain, PaperOptimalGain) else None,
+              accel_limit=g.accel_limit, detection_range=g.detection_range, look_ahead=g.look_ahead,
+              avoidance_plane=g.avoidance_plane, vertical_speed_limit=g.vertical_speed_limit,
+              vertical_accel_limit=g.vertical_accel_limit)
+    per = dict(per_encounter or {})
+    unknown = sorted(set(per) - set(PER_ENCOUNTER))
+    if unknown:
+        raise InputError(f"per_encounter: expected arrays of {', '.join(PER_ENCOUNTER)}, found {unknown}")
+    if "nav_constant" in per and "weight" in per:
+        raise InputError("per_encounter: expected nav_constant or weight, found both")
+    if "nav_constant" in per:
+        kw["weight"] = None
+    if "weight" in per:
+        kw["nav_constant"] = None
+    kw.update(per)
+    return kw
 
 
 def check_law(M: int, safety_radius, nav_constant, weight, accel_limit):

@@ -53,14 +53,13 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from ..core.constants import DMOD, HMD_STAR, TAU_MOD_STAR
+
 __all__ = ["run_tiles", "paper_gain", "F_COLUMNS", "I_COLUMNS"]
 
 TIE_TOLERANCE = 1e-9  # pncag.core.geometry.TIE_TOLERANCE
 LENGTH_GUARD = 1e-9  # pncag.core.guidance.LENGTH_GUARD
 ROOT_GRID_POINTS = 4000  # pncag.core.gains.ROOT_GRID_POINTS
-DMOD = 1219.2  # DO-365: 4000 ft
-HMD_STAR = 1219.2  # DO-365: 4000 ft
-TAU_MOD_STAR = 35.0  # DO-365: 35 s
 
 # float variables: state, bookkeeping, parameters, scratch
 (F_PX, F_PY, F_VX, F_VY, F_TX, F_TY, F_TVX, F_TVY,

@@ -43,16 +43,11 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from ..core.constants import DMOD, HMD_STAR, NMAC_DISTANCE, NMAC_HEIGHT, TAU_MOD_STAR, ZTHR
 from .kernels import LENGTH_GUARD, TIE_TOLERANCE, paper_gain
 
 __all__ = ["run_3d", "IN_COLUMNS", "S_COLUMNS", "SI_COLUMNS"]
 
-DMOD = 1219.2  # pncag.metrics.DMOD
-HMD_STAR = 1219.2  # pncag.metrics.HMD_STAR
-TAU_MOD_STAR = 35.0  # pncag.metrics.TAU_MOD_STAR
-ZTHR = 137.16  # pncag.metrics.ZTHR
-NMAC_DISTANCE = 152.4  # pncag.metrics.NMAC_DISTANCE
-NMAC_HEIGHT = 30.48  # pncag.metrics.NMAC_HEIGHT
 LOS_TOLERANCE = 1e-4  # pncag.metrics.LOS_TOLERANCE
 TIME_GUARD = 1e-9  # pncag.core.guidance3d.TIME_GUARD
 

@@ -295,9 +295,9 @@ class SimulationResult:
         return out
 
     def plot(self, i: int = 0, title: str | None = None, weight: float | None = None, goal=None):
-        """The figure of encounter ``i`` (:func:`pncag.plots.plot_encounter`, in 3-D
-        :func:`pncag.plots.plot_encounter_3d`); it must be recorded."""
-        from ..plots import plot_encounter, plot_encounter_3d
+        """The figure of encounter ``i`` (:func:`pncag.output.figures.plot_encounter`, in 3-D
+        :func:`pncag.output.figures.plot_encounter_3d`); it must be recorded."""
+        from ..output.figures import plot_encounter, plot_encounter_3d
 
         draw = plot_encounter_3d if self.dimensions == 3 else plot_encounter
         return draw(self, i, title=title, weight=weight, goal=goal)

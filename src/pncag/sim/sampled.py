@@ -19,9 +19,10 @@ from ..core.errors import InputError
 from ..core.guidance3d import AVOIDANCE_PLANES
 from ..core.navigation import TRACK_OMEGA
 from ..metrics import loss_of_separation
-from ..model import SimulationConfig
+from ..model import GuidanceConfig, SimulationConfig
+from ..model.options import WELL_CLEAR
 from ..model.intruders import SampledTrajectories, TrackedIntruders
-from .engine_checks import check_gate, check_law, check_volume_3d
+from .engine_checks import check_gate, check_law, check_volume_3d, engine_arguments
 from .result import SimulationResult
 
 __all__ = ["simulate_sampled"]
@@ -32,18 +33,9 @@ def simulate_sampled(
     intruders: SampledTrajectories,
     perceived: TrackedIntruders | None = None,
     *,
-    safety_radius=1219.2,
-    half_height=None,
-    nav_constant=None,
-    weight=None,
-    margin: float | None = None,
-    accel_limit=None,
+    guidance: GuidanceConfig | None = None,
+    per_encounter=None,
     avoidance: bool = True,
-    detection_range: float = math.inf,
-    look_ahead: float = math.inf,
-    avoidance_plane: str = "any",
-    vertical_speed_limit: float = math.inf,
-    vertical_accel_limit: float = math.inf,
     simulation: SimulationConfig | None = None,
 ) -> SimulationResult:
     """Fly PNCAG on ``M`` pairs of sampled trajectories (see the module docs).
@@ -54,17 +46,26 @@ def simulate_sampled(
         The ownship's own trajectory (it starts on it) and the intruder's, (M, K, 3), the same clock step.
     perceived : TrackedIntruders, optional
         What the law sees; default the truth (``intruders``).
-    safety_radius, half_height : float or (M,)
-        The protection cylinder [m] (a sphere of ``safety_radius`` without ``half_height``).
-    nav_constant, weight, margin, accel_limit, detection_range, look_ahead, avoidance_plane,
-    vertical_speed_limit, vertical_accel_limit
-        As for :func:`pncag.sim.batch.simulate_batch`.
+    guidance : GuidanceConfig, optional
+        The guidance options, as for :func:`pncag.sim.batch.simulate_batch`; default
+        :data:`~pncag.model.options.WELL_CLEAR` (DO-365's cylinder, N = 3).
+    per_encounter : mapping, optional
+        (M,) arrays in place of options of ``guidance``, as for :func:`~pncag.sim.batch.simulate_batch`
+        (a campaign's acceleration limit is each ownship's own).
     avoidance : bool
         False flies every encounter unmitigated: both aircraft on their trajectories.
     simulation : optional
         ``dt`` and ``t_max``: every run lasts ``t_max`` (the ownship has no goal to arrive at, and follows
         its reference instead of a navigation law).
     """
+    kw = engine_arguments(guidance, per_encounter, default=WELL_CLEAR)
+    return _run_sampled(reference, intruders, perceived, avoidance=avoidance, simulation=simulation, **kw)
+
+
+def _run_sampled(reference, intruders, perceived, *, safety_radius, half_height, nav_constant, weight, margin,
+                 accel_limit, avoidance, detection_range, look_ahead, avoidance_plane, vertical_speed_limit,
+                 vertical_accel_limit, simulation) -> SimulationResult:
+    """:func:`simulate_sampled` with the guidance options unpacked (:func:`~pncag.sim.engine_checks.engine_arguments`)."""
     from . import kernels_sampled as KS
 
     for name, tr in (("reference", reference), ("intruders", intruders)):

@@ -40,6 +40,7 @@ import numpy as np
 import pandas as pd
 from numba import njit, prange
 
+from ..core.constants import NMAC_DISTANCE, NMAC_HEIGHT
 from ..core.errors import InputError
 from ..model import NavigationConfig
 from ..model.validate import check_positive
@@ -60,8 +61,6 @@ MAX_AIRCRAFT = 100_000
 #: Keys of ``pncag traffic --json``
 TRAFFIC_JSON_KEYS = ("aircraft", "conflict_pairs", "los_pairs", "nmac_pairs", "min_separation_m",
                      "mean_path_stretch", "simulated_s", "wall_s", "realtime_factor")
-#: The NMAC cylinder: 500 ft by 100 ft
-_NMAC_R, _NMAC_H = 152.4, 30.48
 #: Pairs are recorded once in conflict, or within this many safety radii within the cylinder's height
 _RECORD_RANGE = 3.0
 
@@ -498,7 +497,7 @@ def simulate_traffic(traffic: Traffic, config: TrafficConfig | None = None, *, d
         _rk4_end(S, V0, stage_a[0], stage_v[1], stage_a[1], stage_v[2], stage_a[2], stage_v[3], stage_a[3], h,
                  alive, S1, a_int)
         resolving_s += np.where(alive & resolving, h, 0.0)
-        pair_step(S, S1, alive, nb, nb_n, h, c.safety_radius, c.half_height, _NMAC_R, _NMAC_H, slot_min, slot_los,
+        pair_step(S, S1, alive, nb, nb_n, h, c.safety_radius, c.half_height, NMAC_DISTANCE, NMAC_HEIGHT, slot_min, slot_los,
                   slot_nmac)
         _route_step(S, S1, h, t, alive, wp, traffic.n_waypoints, wp_i, goal, nav.goal_tolerance, c.waypoint_radius,
                     arrived_t, flown)

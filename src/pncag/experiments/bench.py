@@ -29,19 +29,19 @@ from typing import Callable
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .core.errors import InputError
-from .core.gains import FixedGain
-from .core.guidance import pncag_command
-from .core.supervisor import start_episode, transition
-from .core.navigation import navigation_command
-from .report import machine_description
-from .metrics import ZTHR
-from .policies import PNCAGPolicy
-from .scenarios.generator import generate_encounters, generate_encounters_3d
-from .sim.loop import simulate
-from .sim.batch import compile_engine, simulate_batch
-from .model import Encounter, NavigationConfig, SimulationConfig
-from .sim.encounter import simulate_encounter
+from ..core.constants import DMOD, G0, ZTHR
+from ..core.errors import InputError
+from ..core.gains import FixedGain
+from ..core.guidance import pncag_command
+from ..core.supervisor import start_episode, transition
+from ..core.navigation import navigation_command
+from ..output import machine_description
+from ..policies import PNCAGPolicy
+from ..scenarios.generator import generate_encounters, generate_encounters_3d
+from ..sim.loop import simulate
+from ..sim.batch import compile_engine, simulate_batch
+from ..model import Encounter, GuidanceConfig, NavigationConfig, SimulationConfig
+from ..sim.encounter import simulate_encounter
 
 __all__ = ["run_benchmark", "solve_ivp_encounter", "machine_description"]
 
@@ -84,21 +84,21 @@ ENGINE_REPEATS = 2
 def _sampled_benchmark(n: int, loop_n: int, seed: int) -> dict:
     """(d): PNCAG on ``n`` encounters of cor_v1 seen through ADS-B, on the engine and (the first ``loop_n``)
     on the NumPy loop; both fly 90 s at dt = 0.1 s."""
-    from .model.intruders import SampledTrajectories
-    from .model.surveillance import Surveillance, track
-    from .policies.base import AircraftLimits
-    from .scenarios.encounter_model import bundled_model, read_model
-    from .scenarios.model_encounters import build_encounters
-    from .sim.sampled import simulate_sampled
+    from ..model.intruders import SampledTrajectories
+    from ..model.surveillance import Surveillance, track
+    from ..policies.base import AircraftLimits
+    from ..scenarios.encounter_model import bundled_model, read_model
+    from ..scenarios.model_encounters import build_encounters
+    from ..sim.sampled import simulate_sampled
 
     enc = build_encounters(read_model(bundled_model()), n, seed)
     own, intr = SampledTrajectories(enc.own_p, enc.own_v), SampledTrajectories(enc.intruder_p, enc.intruder_v)
     seen = track(intr, Surveillance.named("adsb"), 90.0, seed, enc.index, own)
     sim = SimulationConfig(dt=0.1, t_max=90.0)
-    a_lim = 0.25 * 9.80665
-    kw = dict(safety_radius=1219.2, half_height=ZTHR)
+    a_lim = 0.25 * G0
+    kw = dict(safety_radius=DMOD, half_height=ZTHR)
     t0 = time.perf_counter()
-    simulate_sampled(own, intr, seen, accel_limit=a_lim, simulation=sim, **kw)
+    simulate_sampled(own, intr, seen, guidance=GuidanceConfig(**kw, accel_limit=a_lim), simulation=sim)
     engine_s = time.perf_counter() - t0
     sub = enc.subset(np.arange(loop_n))
     own_s, intr_s = SampledTrajectories(sub.own_p, sub.own_v), SampledTrajectories(sub.intruder_p, sub.intruder_v)
@@ -153,7 +153,7 @@ def run_benchmark(
         engine_s = min(engine_s, time.perf_counter() - t0)
         say(f"engine in 3-D: {n} encounters (run {rep + 1} of {ENGINE_REPEATS}) ...")
         t0 = time.perf_counter()
-        res3 = simulate_batch(*states3, half_height=ZTHR, simulation=simulation, navigation=navigation)
+        res3 = simulate_batch(*states3, GuidanceConfig(half_height=ZTHR), simulation=simulation, navigation=navigation)
         engine3_s = min(engine3_s, time.perf_counter() - t0)
     engine_steps = int(res.steps.sum())
     engine3_steps = int(res3.steps.sum())

@@ -12,11 +12,12 @@ three encounter sets:
   (:mod:`pncag.scenarios.adsb`; the bundled air-tanker fixture by default);
 * ``geometries``: the standard multi-aircraft geometries of :mod:`pncag.scenarios.geometries`, every
   aircraft flying the method against all the others (one scene, :class:`~pncag.model.intruders.OtherAircraft`);
-  ``pncag-nearer`` flies too where ``pncag`` does;
+  the methods that take several intruders only there (``pncag-nearer``,
+  :attr:`~pncag.policies.registry.MethodSpec.several_only`) fly in these sets and the next;
 * ``multi``: one ownship against ``MULTI_K`` non-cooperative intruders at constant velocity
   (:func:`~pncag.scenarios.geometries.k_intruder_encounters`).
 
-The metrics are those of :mod:`pncag.evaluation`: loss of separation
+The metrics are those of :mod:`pncag.experiments.evaluation`: loss of separation
 (below ``R_P`` by more than the relative tolerance
 :data:`~pncag.metrics.LOS_TOLERANCE`), NMAC (below 152.4 m), minimum
 separation percentiles, ``integral |a| dt`` (effort), maximum cross-track
@@ -41,21 +42,23 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
-from .core.errors import InputError
-from .model.validate import check_count, check_seed
-from .core.gains import check_nav_constant, check_weight
-from .metrics import LOS_TOLERANCE, summarize
-from .policies import METHOD_NAMES, AircraftLimits, make_policy
-from .report import finite_or_none, machine_description
-from .scenarios.adsb import DEFAULT_MAX_GAP_S, bundled_tracks_path, read_tracks, recorded_encounters
-from .scenarios.cases import CASE_NAMES, paper_cases
-from .scenarios.daidalus import daa_encounters
-from .scenarios.generator import generate_encounters, generate_encounters_3d
-from .model import SimulationConfig
-from .sim.loop import simulate
-from .sim.result import SimulationResult
-from .model.intruders import ConstantVelocityIntruders
-from .model.surveillance import Surveillance, track
+from ..core.errors import InputError
+from ..model.validate import check_count, check_seed
+from ..core.gains import FixedGain
+from ..metrics import LOS_TOLERANCE, summarize
+from ..model.options import GuidanceConfig
+from ..policies import AircraftLimits
+from ..policies.registry import DEFAULTS, MethodSpec, resolve
+from ..output import finite_or_none, machine_description
+from ..scenarios.adsb import DEFAULT_MAX_GAP_S, bundled_tracks_path, read_tracks, recorded_encounters
+from ..scenarios.cases import CASE_NAMES, paper_cases
+from ..scenarios.daidalus import daa_encounters
+from ..scenarios.generator import generate_encounters, generate_encounters_3d
+from ..model import SimulationConfig
+from ..sim.loop import simulate
+from ..sim.result import SimulationResult
+from ..model.intruders import ConstantVelocityIntruders
+from ..model.surveillance import Surveillance, track
 
 __all__ = ["JSON_KEYS", "SET_NAMES", "Comparison", "run_comparison", "summarize_flight", "json_summary", "write_report"]
 
@@ -112,16 +115,16 @@ class Comparison:
     scene: object | None = None
 
 
-def _check_methods(methods) -> tuple[str, ...]:
+def _check_methods(methods) -> tuple[MethodSpec, ...]:
+    """The registry's entries of ``methods`` (names or entries), ``none`` first where it is missing: the
+    baseline of the arrival delay."""
     methods = tuple(methods)
     if not methods:
-        raise InputError(f"methods: expected at least one of {', '.join(METHOD_NAMES)}, found none")
-    for m in methods:
-        if m not in METHOD_NAMES:
-            make_policy(m)  # a user's method (entry point or module:Class), or an InputError naming it
-    if "none" not in methods:
-        methods = ("none",) + methods  # the baseline of the arrival delay
-    return tuple(dict.fromkeys(methods))
+        raise InputError(f"methods: expected at least one of {', '.join(DEFAULTS['compare'])}, found none")
+    specs = [m if isinstance(m, MethodSpec) else resolve(m, "compare") for m in methods]
+    if all(m.name != "none" for m in specs):
+        specs.insert(0, resolve("none"))
+    return tuple({m.name: m for m in specs}.values())
 
 
 def _sets(n, seed, encounter_set, safety_radius, tracks, per_track, split_at_gaps, max_gap_s,
@@ -161,7 +164,7 @@ def _sets(n, seed, encounter_set, safety_radius, tracks, per_track, split_at_gap
 
 def _multi_sets(n, seed, safety_radius) -> list[_EncounterSet]:
     """The standard geometries as one scene, and ``n`` encounters of one ownship against :data:`MULTI_K`."""
-    from .scenarios.geometries import combine, k_intruder_encounters, standard_geometries
+    from ..scenarios.geometries import combine, k_intruder_encounters, standard_geometries
 
     sc = combine(standard_geometries())
     labels = []
@@ -186,12 +189,10 @@ def summarize_flight(result: SimulationResult, baseline: SimulationResult) -> di
 def run_comparison(
     n: int = 200,
     seed: int = 0,
-    methods=METHOD_NAMES,
+    methods=DEFAULTS["compare"],
     *,
     encounter_set: str = "conflicts",
-    safety_radius: float = 1000.0,
-    nav_constant: float = 3.0,
-    weight: float = 0.75,
+    guidance: GuidanceConfig | None = None,
     limits: AircraftLimits | None = None,
     tracks: str | Path | None = None,
     per_track: int = 8,
@@ -206,8 +207,11 @@ def run_comparison(
 ) -> Comparison:
     """Fly every method on the three encounter sets (see the module docs).
 
-    ``nav_constant`` is N of ``pncag``; ``weight`` is K of ``pncag-optimal``
-    and ``pncag-direct``. ``tracks`` is a track file for the recorded set
+    ``methods``: names of the registry (:mod:`pncag.policies.registry`) or its entries, each flown on
+    the loop with the guidance options it takes from ``guidance`` (default
+    :class:`~pncag.model.options.GuidanceConfig`: R_P 1000 m, N = 3 for ``pncag``, K = 0.75 for
+    ``pncag-optimal`` and ``pncag-direct``); the methods that take several intruders only
+    (``several_only``) fly only in those sets. ``tracks`` is a track file for the recorded set
     (default the bundled fixture), with ``per_track`` encounters per track;
     ``split_at_gaps``, ``max_gap_s`` and ``time_unit`` (of numeric timestamps) are passed to
     :func:`~pncag.scenarios.adsb.read_tracks`. ``daa`` is a NASA DAIDALUS file whose encounters form a
@@ -218,8 +222,11 @@ def run_comparison(
     """
     n = check_count("n", n)
     seed = check_seed("seed", seed)
-    check_nav_constant(nav_constant, "nav_constant (--N)")
-    check_weight(weight, "weight (--K)")
+    guidance = guidance or GuidanceConfig()
+    if not isinstance(guidance.gain, FixedGain):
+        raise InputError(f"guidance: expected a FixedGain (the N of pncag; pncag-optimal and pncag-direct take the "
+                         f"weight K), found {guidance.gain!r}")
+    safety_radius, nav_constant, weight = guidance.safety_radius, guidance.gain.nav_constant, guidance.weight
     methods = _check_methods(methods)
     limits = limits or AircraftLimits()
     simulation = simulation or SimulationConfig()
@@ -233,20 +240,24 @@ def run_comparison(
             continue
         own = ConstantVelocityIntruders(s.ownship_position, s.ownship_velocity)
         seen[s.name] = track(s.intruders, surv, simulation.t_max, seed, np.arange(len(s.goal)), own)
-    total = len(sets) * len(methods) + (len(MULTI_SETS) if multi and "pncag" in methods else 0)
+    def flown_in(s) -> list[MethodSpec]:
+        return [m for m in methods if s.name in MULTI_SETS or not m.several_only]
+
+    total = sum(len(flown_in(s)) for s in sets)
     results: dict = {s.name: {} for s in sets}
     rows, tables = [], []
     t_start = time.perf_counter()
     k = 0
     planar = {}  # the methods without a 3-D form: not flown in the 3-D set, and said
     for s in sets:
-        set_methods = methods + (("pncag-nearer",) if s.name in MULTI_SETS and "pncag" in methods else ())
-        for m in set_methods:
+        for spec in flown_in(s):
+            m = spec.name
             k += 1
-            policy = make_policy(m, nav_constant=nav_constant, weight=weight)
+            policy = spec.policy(guidance)
             D = s.ownship_position.shape[1]
-            if D not in policy.dimensions:
-                planar[m] = policy.dimensions
+            if D not in spec.dimensions or D not in policy.dimensions:
+                if D == 3:
+                    planar[m] = tuple(d for d in spec.dimensions if d in policy.dimensions)
                 if progress is not None:
                     progress(f"[{k:2d}/{total}] {s.name:9s} {m:13s} not flown: the method has no {D}-D form")
                 continue
@@ -272,7 +283,7 @@ def run_comparison(
             table["arrival_delay_s"] = res.arrival_time - base.arrival_time
             tables.append(table)
     settings = {
-        "n": int(n), "seed": int(seed), "methods": list(methods), "encounter_set": str(encounter_set),
+        "n": int(n), "seed": int(seed), "methods": [m.name for m in methods], "encounter_set": str(encounter_set),
         "safety_radius_m": float(safety_radius), "nav_constant": float(nav_constant), "weight": float(weight),
         "accel_limit_mps2": limits.accel_limit, "speed_band": [limits.min_speed_ratio, limits.max_speed_ratio],
         "tracking_time_constant_s": limits.tracking_time_constant, "dt_s": simulation.dt,
@@ -428,7 +439,7 @@ def _cases_table(comparison: Comparison) -> str:
 def geometry_rows(comparison: Comparison) -> list[dict]:
     """Per geometry and method: pairs that lost separation and NMAC pairs (each pair once), the least
     separation, the aircraft that arrived, the mean effort and PNCAG's fallbacks."""
-    from .scenarios.geometries import unique_pairs
+    from ..scenarios.geometries import unique_pairs
 
     sc = comparison.scene
     once = unique_pairs(sc.others)
@@ -566,11 +577,11 @@ def write_report(comparison: Comparison, out_dir: Path, command: str | None = No
     """Write ``report.md``, its figures (PNG) and ``encounters.parquet`` into ``out_dir``; return the paths.
 
     The files are written into a new folder that then replaces ``out_dir`` as a whole
-    (:func:`pncag.report.write_folder_atomic`): an interrupted run leaves the earlier report and its figures
+    (:func:`pncag.output.write_folder_atomic`): an interrupted run leaves the earlier report and its figures
     together, as they were.
     """
-    from .plots import plot_case_overlay, plot_effort_vs_separation, plot_scenes, plot_separation_distribution
-    from .report import write_figure_atomic, write_folder_atomic, write_text_atomic
+    from ..output.figures import plot_case_overlay, plot_effort_vs_separation, plot_scenes, plot_separation_distribution
+    from ..output import write_figure_atomic, write_folder_atomic, write_text_atomic
 
     import matplotlib.pyplot as plt
 

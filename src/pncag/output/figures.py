@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .core.guidance import Mode
-from .metrics import NMAC_DISTANCE
+from ..core.guidance import Mode
+from ..core.constants import NMAC_DISTANCE
 
 __all__ = ["plot_campaign_effort", "plot_campaign_ratios", "plot_campaign_separation", "plot_case_overlay",
            "plot_effort_vs_separation", "plot_encounter", "plot_encounter_3d", "plot_separation_distribution"]
@@ -344,7 +344,7 @@ def plot_case_overlay(results: dict, index: int, safety_radius: float, title: st
 
 def plot_campaign_ratios(summary: list[dict]):
     """The risk ratio and the LoWC ratio of each method and surveillance, with their 95 % intervals (a
-    campaign's :func:`pncag.campaign.summarize_campaign`)."""
+    campaign's :func:`pncag.experiments.campaign.summarize_campaign`)."""
     plt = _pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     labels = [f"{r['method']}\n{r['surveillance']}" for r in summary]

@@ -7,19 +7,19 @@ import time
 from pathlib import Path
 from typing import Callable
 
-from .core.errors import InputError
-from .model import GuidanceConfig, NavigationConfig, SimulationConfig
-from .report import summary_record, write_figure_atomic, write_tables
-from .scenarios.cases import paper_cases, paper_cases_3d
-from .scenarios.model import Scenario
-from .sim.encounter import simulate_encounter, simulate_encounters, simulate_guided
-from .sim.result import SimulationResult
+from ..core.errors import InputError
+from ..model import GuidanceConfig, NavigationConfig, SimulationConfig
+from ..model.options import WELL_CLEAR
+from ..output import summary_record, write_figure_atomic, write_tables
+from ..scenarios.cases import paper_cases, paper_cases_3d
+from ..scenarios.model import Scenario
+from ..sim.encounter import simulate_encounter, simulate_encounters, simulate_guided
+from ..sim.result import SimulationResult
 
-__all__ = ["DAA_HALF_HEIGHT", "DAA_SAFETY_RADIUS", "run_daa", "run_scenario", "run_scenarios", "reproduce",
+__all__ = ["run_daa", "run_scenario", "run_scenarios", "reproduce",
            "scenario_weight", "write_outputs", "write_runs"]
 
 #: The protection cylinder of a DAIDALUS replay by default: DO-365 well clear, 4,000 ft by 450 ft
-DAA_SAFETY_RADIUS, DAA_HALF_HEIGHT = 1219.2, 137.16
 
 
 def _stderr(msg: str) -> None:
@@ -34,7 +34,7 @@ def run_scenario(scenario: Scenario) -> SimulationResult:
         return simulate_encounter(scenario.encounter, scenario.guidance, scenario.navigation, scenario.simulation)
     import numpy as np
 
-    from .model import ConstantVelocityIntruders
+    from ..model import ConstantVelocityIntruders
 
     e = scenario.encounter
     obs = [(e.obstacle_position, e.obstacle_velocity), *scenario.others]
@@ -58,8 +58,8 @@ def run_daa(encounters, guidance: GuidanceConfig | None = None, simulation: Simu
             navigation: NavigationConfig | None = None) -> SimulationResult:
     """Fly PNCAG in the encounters of a ``.daa`` file (:func:`pncag.scenarios.daidalus.daa_encounters`), one
     per intruder, against the intruders' recorded states. ``guidance`` defaults to DO-365 well clear as the
-    protection cylinder (:data:`DAA_SAFETY_RADIUS`, :data:`DAA_HALF_HEIGHT`)."""
-    guidance = guidance or GuidanceConfig(safety_radius=DAA_SAFETY_RADIUS, vertical_half_height=DAA_HALF_HEIGHT)
+    protection cylinder (:data:`~pncag.model.options.WELL_CLEAR`)."""
+    guidance = guidance or WELL_CLEAR
     return simulate_guided(encounters.ownship_position, encounters.ownship_velocity, encounters.goal,
                            encounters.intruder_model, guidance, navigation, simulation)
 
@@ -88,7 +88,7 @@ def write_outputs(
 
 def write_runs(entries, out_dir: Path, progress: Callable[[str], None] = _stderr) -> list[dict]:
     """Write ``case_<name>.png`` for each ``(name, result, row, K or None, goal)``, then ``results.csv`` and
-    ``results.md``; returns one summary record per entry (:func:`pncag.report.summary_record`)."""
+    ``results.md``; returns one summary record per entry (:func:`pncag.output.summary_record`)."""
     import matplotlib.pyplot as plt
 
     out_dir = Path(out_dir)
@@ -118,7 +118,7 @@ def reproduce(
     """Run Cases I-III and their 3-D variants (:func:`pncag.scenarios.cases.paper_cases_3d`) with the given
     options and write figures and tables to ``out_dir``.
 
-    Returns one summary record per case (see :func:`pncag.report.summary_record`).
+    Returns one summary record per case (see :func:`pncag.output.summary_record`).
     """
     options = dict(safety_radius=safety_radius, nav_constant=nav_constant, weight=weight, dt=dt)
     flat = [s.with_options(**options) for s in paper_cases()]

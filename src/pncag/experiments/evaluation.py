@@ -23,11 +23,11 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
-from .scenarios.generator import EncounterSet, GeneratedEncounters, check_generator_options, generate_encounters
-from .sim.batch import check_memory, simulate_batch
-from .sim.result import SimulationResult
-from .metrics import loss_of_separation, near_mid_air_collision, summarize
-from .model import NavigationConfig, SimulationConfig, check_count, check_seed
+from ..scenarios.generator import EncounterSet, GeneratedEncounters, check_generator_options, generate_encounters
+from ..sim.batch import check_memory, simulate_batch
+from ..sim.result import SimulationResult
+from ..metrics import loss_of_separation, near_mid_air_collision, summarize
+from ..model import GuidanceConfig, NavigationConfig, SimulationConfig, check_count, check_seed
 
 __all__ = [
     "Evaluation",
@@ -97,15 +97,15 @@ def evaluate(
     seed: int,
     encounter_set: EncounterSet | str = EncounterSet.CONFLICTS,
     *,
-    safety_radius: float = 1000.0,
-    nav_constant: float | None = None,
-    weight: float | None = None,
-    accel_limit: float | None = None,
+    guidance: GuidanceConfig | None = None,
+    avoidance: bool = True,
     navigation: NavigationConfig | None = None,
     simulation: SimulationConfig | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> Evaluation:
-    """Generate ``n`` encounters from ``seed``, fly them unmitigated and under PNCAG, and score them.
+    """Generate ``n`` encounters from ``seed``, fly them unmitigated and under PNCAG with the guidance
+    options ``guidance`` (default the paper's: R_P = 1000 m, N = 3) on the compiled engine, and score them
+    (``avoidance=False``: the second pass unmitigated too, the method ``none``).
 
     The memory needed is checked before anything is generated
     (:class:`pncag.sim.batch.MemoryEstimateError`). ``progress`` receives
@@ -113,6 +113,8 @@ def evaluate(
     under PNCAG).
     """
     simulation = simulation or SimulationConfig()
+    guidance = guidance or GuidanceConfig()
+    safety_radius = guidance.safety_radius
     check_evaluation(n, encounter_set, safety_radius, simulation)
     encounters = generate_encounters(n, np.random.default_rng(check_seed("seed", seed)), encounter_set, safety_radius)
 
@@ -122,12 +124,10 @@ def evaluate(
         return lambda done, total: progress(offset + done, 2 * total)
 
     t0 = time.perf_counter()
-    common = dict(safety_radius=safety_radius, navigation=navigation, simulation=simulation)
-    unmitigated = simulate_batch(*encounters.states(), avoidance=False, progress=stage(0), **common)
-    mitigated = simulate_batch(
-        *encounters.states(), nav_constant=nav_constant, weight=weight, accel_limit=accel_limit,
-        progress=stage(n), **common,
-    )
+    common = dict(navigation=navigation, simulation=simulation)
+    unmitigated = simulate_batch(*encounters.states(), GuidanceConfig(safety_radius=safety_radius), avoidance=False,
+                                 progress=stage(0), **common)
+    mitigated = simulate_batch(*encounters.states(), guidance, avoidance=avoidance, progress=stage(n), **common)
     elapsed = time.perf_counter() - t0
     table = encounter_table(encounters, mitigated, unmitigated, safety_radius)
     steps = int(mitigated.steps.sum() + unmitigated.steps.sum())
@@ -152,10 +152,10 @@ def fly_3d_conflicts(
     ``n``, ``los`` (the protection volume entered), ``nmac``, ``arrived``, the least 3-D range and the least
     horizontal separation [m], and the unmitigated LoS count of the same encounters.
     """
-    from .policies import PNCAGPolicy
-    from .scenarios.generator import generate_encounters_3d
-    from .sim.batch import simulate_batch
-    from .sim.loop import simulate
+    from ..policies import PNCAGPolicy
+    from ..scenarios.generator import generate_encounters_3d
+    from ..sim.batch import simulate_batch
+    from ..sim.loop import simulate
 
     n = check_count("n", n)
     chunk = check_count("chunk", chunk)
@@ -168,8 +168,9 @@ def fly_3d_conflicts(
         s = slice(lo, min(lo + chunk, n))
         common = dict(safety_radius=safety_radius, half_height=half_height)
         if engine:
-            r = simulate_batch(P[s], V[s], G[s], PT[s], VT[s], **common)
-            u = simulate_batch(P[s], V[s], G[s], PT[s], VT[s], avoidance=False, **common)
+            options = GuidanceConfig(**common)
+            r = simulate_batch(P[s], V[s], G[s], PT[s], VT[s], options)
+            u = simulate_batch(P[s], V[s], G[s], PT[s], VT[s], options, avoidance=False)
         else:
             r = simulate(PNCAGPolicy(), P[s], V[s], G[s], (PT[s], VT[s]), **common)
             # unmitigated: a sensor that sees nothing

@@ -1,34 +1,25 @@
-"""What ``pncag traffic`` writes: the per-pair and per-aircraft tables (Parquet), a plan view, an
-animation (imageio), and the measurements against BlueSky and the cost per step (``pncag traffic-bench``).
+"""What ``pncag traffic`` draws and writes: the per-pair and per-aircraft tables (Parquet), a plan view, an
+animation (imageio), its summary, and the figure of the cost per step (``pncag traffic-bench``).
 
-Every file is written whole or not at all (:mod:`pncag.report`'s atomic writers): an interrupted run
-leaves the earlier outputs as they were.
+Each function takes the :class:`~pncag.sim.traffic.TrafficResult` of a run. Every file is written whole or not
+at all (:mod:`pncag.output.files`): an interrupted run leaves the earlier outputs as they were.
 """
 
 from __future__ import annotations
 
 import math
-import time
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
-from .core.errors import InputError
-from .report import machine_description, write_atomic, write_figure_atomic, write_text_atomic
-from .sim.traffic import Traffic, TrafficConfig, TrafficResult, simulate_traffic
+from ..core.errors import InputError
+from .files import write_atomic, write_figure_atomic, write_text_atomic
+from .tables import machine_description
 
-__all__ = ["BENCH_KEYS", "SIDE_BY_SIDE_KEYS", "bench_traffic", "plot_bench", "plot_plan_view", "side_by_side",
-           "write_animation", "write_traffic_outputs"]
-
-#: Keys of each row of ``pncag traffic-bench --json``
-BENCH_KEYS = ("aircraft", "engine", "step_s", "realtime_factor")
-#: Keys of each row of the side-by-side comparison with BlueSky
-SIDE_BY_SIDE_KEYS = ("simulator", "method", "aircraft", "conflict_pairs", "los_pairs", "nmac_pairs", "min_separation_m",
-                     "mean_path_stretch")
+__all__ = ["plot_bench", "plot_plan_view", "write_animation", "write_traffic_outputs"]
 
 
-def plot_plan_view(result: TrafficResult, title: str = "Traffic, plan view"):
+def plot_plan_view(result, title: str = "Traffic, plan view"):
     """The tracks of every aircraft (grey), the pairs that lost separation (red, at their closest
     recorded positions), in km; the result must hold tracks (``record_every``)."""
     import matplotlib.pyplot as plt
@@ -60,7 +51,7 @@ def plot_plan_view(result: TrafficResult, title: str = "Traffic, plan view"):
     return fig
 
 
-def write_animation(result: TrafficResult, path: Path, fps: int = 12, max_frames: int = 240) -> Path:
+def write_animation(result, path: Path, fps: int = 12, max_frames: int = 240) -> Path:
     """A plan-view animation of the recorded tracks through imageio: ``.gif`` (Pillow) or ``.mp4``
     (imageio-ffmpeg). Aircraft resolving are not told apart; the last 10 positions trail each one."""
     import imageio.v3 as iio
@@ -102,7 +93,7 @@ def write_animation(result: TrafficResult, path: Path, fps: int = 12, max_frames
     return path
 
 
-def _summary_markdown(result: TrafficResult, source: str, command: str | None) -> str:
+def _summary_markdown(result, source: str, command: str | None) -> str:
     s = result.summary()
     c = result.config
     lines = [
@@ -127,7 +118,7 @@ def _fmt(x, spec: str) -> str:
     return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else spec.format(x)
 
 
-def write_traffic_outputs(result: TrafficResult, out_dir: Path, source: str, command: str | None = None,
+def write_traffic_outputs(result, out_dir: Path, source: str, command: str | None = None,
                           animate: Path | None = None) -> list[Path]:
     """``pairs.parquet``, ``aircraft.parquet``, ``plan_view.png``, ``report.md`` in ``out_dir`` (and the
     animation where asked for); returns the paths written."""
@@ -149,89 +140,6 @@ def write_traffic_outputs(result: TrafficResult, out_dir: Path, source: str, com
     write_text_atomic(out_dir / "report.md", _summary_markdown(result, source, command))
     paths.append(out_dir / "report.md")
     return paths
-
-
-def side_by_side(traffic: Traffic, duration: float, config: TrafficConfig, bluesky: bool = True,
-                 progress: Callable[[str], None] | None = None) -> list[dict]:
-    """The same traffic through the traffic engine (PNCAG, MVP and no resolution) and, with ``bluesky``, BlueSky 1.1.1
-    (``RESO MVP`` and ``RESO PNCAG`` with the plugin, CStateBased detection, the same zone): one row each,
-    with :data:`SIDE_BY_SIDE_KEYS`. BlueSky's minimum separation is its pairs' least great-circle distance
-    sampled every ``asas_dt``, whatever their vertical separation (``pncag bluesky``'s), its NMAC pairs those
-    below 500 ft with less than 100 ft vertically at that least distance."""
-    import dataclasses
-    import tempfile
-
-    rows = []
-    for method in ("pncag", "mvp", "off"):
-        if progress:
-            progress(f"traffic engine, {method} ...")
-        r = simulate_traffic(traffic, dataclasses.replace(config, method=method), duration=duration)
-        s = r.summary()
-        rows.append({"simulator": "pncag traffic", "method": method, "aircraft": s["aircraft"],
-                     **{k: s[k] for k in SIDE_BY_SIDE_KEYS[3:]}, "wall_s": r.wall_s})
-    if not bluesky:
-        return rows
-    from .integrations.bluesky_runner import run_scenario
-    from .scenarios.traffic import write_scn
-
-    with tempfile.TemporaryDirectory(prefix="pncag-side-by-side-") as folder:
-        for reso in ("MVP", "PNCAG"):
-            path = Path(folder) / f"traffic_{reso}.scn"
-            path.write_text(write_scn(traffic, reso, zone_radius=config.safety_radius, zone_height=config.half_height))
-            if progress:
-                progress(f"BlueSky, RESO {reso} ...")
-            t0 = time.perf_counter()
-            res = run_scenario(path, reso, duration=duration)
-            nmac = sum(1 for key, d in res.min_separation_per_pair_m.items()
-                       if d < 152.4 and res_vertical(res, key) < 30.48)
-            rows.append({"simulator": "BlueSky 1.1.1", "method": reso.lower(), "aircraft": len(traffic),
-                         "conflict_pairs": res.conflicts, "los_pairs": res.los, "nmac_pairs": nmac,
-                         "min_separation_m": res.min_separation_m, "mean_path_stretch": res.path_stretch,
-                         "wall_s": time.perf_counter() - t0})
-    return rows
-
-
-def res_vertical(res, key) -> float:
-    """The vertical separation of a BlueSky pair at its least distance [m] (inf where not recorded)."""
-    return res.vertical_separation_per_pair_m.get(key, math.inf)
-
-
-def bench_traffic(sizes=(500, 1000, 2000, 5000, 10000, 20000), bluesky_sizes=(500, 2000, 5000), seed: int = 1,
-                  duration: float = 120.0, bluesky_steps: int = 3, progress: Callable[[str], None] | None = None,
-                  methods=("pncag", "mvp")) -> list[dict]:
-    """The cost of one detection-and-resolution step and the real-time factor, per size and engine, with
-    BlueSky 1.1.1 (CStateBased + MVP) timed in the same run on the same traffic
-    (:func:`pncag.integrations.bluesky_runner.detection_step_time`); ``speedup_vs_bluesky`` where both ran."""
-    from .scenarios.traffic import generate_traffic
-    from .sim.traffic import _warm
-
-    _warm()
-    rows = []
-    blue = {}
-    for n in sorted(set(bluesky_sizes)):
-        from .integrations.bluesky_runner import detection_step_time
-        from .scenarios.traffic import write_scn
-
-        traffic = generate_traffic(int(n), seed)
-        if progress:
-            progress(f"BlueSky 1.1.1, {n} aircraft, {bluesky_steps} detection steps ...")
-        text = write_scn(traffic, "MVP", zone_radius=9260.0, zone_height=304.8)
-        step_s, factor = detection_step_time(text, "MVP", bluesky_steps)
-        blue[int(n)] = step_s
-        rows.append({"aircraft": int(n), "engine": "bluesky-mvp", "step_s": step_s, "realtime_factor": factor})
-    for n in sorted(set(sizes)):
-        traffic = generate_traffic(int(n), seed)
-        for m in methods:
-            if progress:
-                progress(f"traffic engine, {m}, {n} aircraft, {duration:g} s ...")
-            r = simulate_traffic(traffic, TrafficConfig(method=m), duration=duration)
-            step_s = r.detect_wall_s / max(r.detections, 1)
-            row = {"aircraft": int(n), "engine": f"pncag-traffic-{m}", "step_s": step_s,
-                   "realtime_factor": r.simulated_s / r.wall_s, "wall_step_s": r.wall_s / max(r.steps, 1)}
-            if int(n) in blue:
-                row["speedup_vs_bluesky"] = blue[int(n)] / step_s
-            rows.append(row)
-    return rows
 
 
 def plot_bench(rows: list[dict]):

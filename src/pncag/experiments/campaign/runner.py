@@ -1,7 +1,7 @@
 """Campaigns on Dask: chunked, resumable, the same numbers whatever the cluster.
 
-:func:`run_distributed` cuts a campaign (:class:`~pncag.campaign.CampaignConfig`) into chunks of
-consecutive encounters and flies each one as a ``dask.distributed`` task (:func:`pncag.campaign.fly_chunk`,
+:func:`run_distributed` cuts a campaign (:class:`~pncag.experiments.campaign.CampaignConfig`) into chunks of
+consecutive encounters and flies each one as a ``dask.distributed`` task (:func:`pncag.experiments.campaign.fly_chunk`,
 the in-process campaign's own chunk), on a ``LocalCluster`` of ``workers`` processes or on a running
 scheduler. The client writes each chunk's rows as one Parquet file, atomically (a temporary name, then a
 rename), and records it in the manifest, ``DIR/manifest.json``, itself rewritten atomically after every
@@ -19,7 +19,7 @@ chunk: the campaign's parameters, the seed scheme, the model file's SHA-256 and 
   final table sorted by encounter is the same, bit for bit, for any chunk size and any number of workers.
 * **The client never holds the whole table**: one chunk at a time, and the running counts
   (:class:`RunningSummary`) from which the summary, the ratios and their intervals come
-  (:func:`pncag.campaign.summarize_campaign` on the chunk files, read a column set at a time).
+  (:func:`pncag.experiments.campaign.summarize_campaign` on the chunk files, read a column set at a time).
 """
 
 from __future__ import annotations
@@ -29,6 +29,7 @@ import json
 import logging
 import math
 import os
+import re
 import signal
 import threading
 import time
@@ -39,10 +40,10 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
-from .campaign import CampaignConfig, fly_chunk, throughput
-from .core.errors import InputError
-from .report import write_atomic, write_text_atomic
-from .risk import count_interval
+from . import CampaignConfig, fly_chunk, throughput
+from ...core.errors import InputError
+from ...output import write_atomic, write_text_atomic
+from ...risk import count_interval
 
 __all__ = ["MANIFEST", "SEED_SCHEME", "CampaignInterrupted", "ChunkFailed", "RunningSummary", "chunk_size",
            "config_from_manifest", "format_estimate", "nmac_rows", "read_manifest", "read_table", "run_distributed",
@@ -69,6 +70,29 @@ LOCAL_WORKER_CONFIG = {
 }
 _FAIL_ENV = "PNCAG_FAIL_CHUNK"  # fault injection for the tests: a chunk starting here raises
 _SLOW_ENV = "PNCAG_CHUNK_SLEEP"  # and every chunk waits this many seconds first (an interrupt finds work left)
+
+
+def default_workers() -> int:
+    """Local Dask workers where none are asked for: one per core."""
+    return max(1, os.cpu_count() or 1)
+
+
+def dask_available() -> bool:
+    """Whether the dask extra is installed (``pip install 'pncag[dask]'``)."""
+    import importlib.util
+
+    return importlib.util.find_spec("distributed") is not None
+
+
+_ADDRESS = re.compile(r"tcp://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9][A-Za-z0-9.\-]*):([0-9]{1,5})")
+
+
+def check_scheduler_address(address: str) -> None:
+    """A scheduler's address: ``tcp://HOST:PORT`` with a port in 1..65535 (TLS and in-process addresses need
+    certificates or a scheduler in this process, which a command line does not set up)."""
+    m = _ADDRESS.fullmatch(address)
+    if m is None or not 1 <= int(m.group(2)) <= 65535:
+        raise InputError(f"expected an address tcp://HOST:PORT with a port in 1..65535, found {address!r}")
 
 
 class CampaignInterrupted(InputError):
@@ -248,7 +272,7 @@ _MODELS: dict = {}
 
 def _model(path: str):
     if path not in _MODELS:
-        from .scenarios.encounter_model import read_model
+        from ...scenarios.encounter_model import read_model
 
         _MODELS[path] = read_model(path)
     return _MODELS[path]
@@ -524,12 +548,12 @@ def _chunk_files(out_dir: Path) -> list[Path]:
 
 
 def summarize_folder(out_dir: Path, cfg: CampaignConfig) -> list[dict]:
-    """:func:`pncag.campaign.summarize_campaign` of a campaign folder, read one (method, surveillance)
+    """:func:`pncag.experiments.campaign.summarize_campaign` of a campaign folder, read one (method, surveillance)
     group and :data:`SUMMARY_COLUMNS` at a time: the same records as the whole table's, in the same order,
     while the client holds one group's columns, never the table."""
     import pyarrow.dataset as ds
 
-    from .campaign import summarize_campaign
+    from . import summarize_campaign
 
     data = ds.dataset([str(f) for f in _chunk_files(out_dir)], format="parquet")
     out = []
@@ -574,10 +598,10 @@ def format_estimate(rows: list[dict]) -> str:
 def write_folder_report(out_dir: Path, cfg: CampaignConfig, res: dict,
                         command: str | None = None) -> tuple[list[Path], list[dict]]:
     """The report of a campaign folder after :func:`run_distributed`: the in-process campaign's figures,
-    ``summary.json`` and ``report.md`` (:func:`pncag.campaign.write_report`), with the running estimate of
+    ``summary.json`` and ``report.md`` (:func:`pncag.experiments.campaign.write_report`), with the running estimate of
     the risk ratio against the encounters flown, and how it ran (workers, chunks, rate, memory). Returns the
     files written and the summary (:func:`summarize_folder`)."""
-    from .campaign import campaign_margins, write_report
+    from . import campaign_margins, write_report
 
     out_dir = Path(out_dir)
     manifest = res["manifest"]
@@ -593,7 +617,7 @@ def write_folder_report(out_dir: Path, cfg: CampaignConfig, res: dict,
     run_lines = [
         "## How it ran",
         "",
-        f"On Dask (`pncag.distributed`): {len(manifest['chunks'])} chunks of {cfg.chunk:,} encounters, one task "
+        f"On Dask (`pncag.experiments.campaign.runner`): {len(manifest['chunks'])} chunks of {cfg.chunk:,} encounters, one task "
         f"and one Parquet file each (`chunks/`), listed in `manifest.json`. Runs: {where}"
         + (f"; {rate:,.0f} encounters per second overall." if rate else "."),
         "",

@@ -1,0 +1,186 @@
+"""The one table of methods (:mod:`pncag.policies.registry`): every entry, every command's view of it, and
+users' methods with their parameters."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from pncag.cli import main
+from pncag.core.errors import InputError
+from pncag.core.gains import DirectOptimalGain, FixedGain, PaperOptimalGain
+from pncag.model import GuidanceConfig
+from pncag.policies import PNCAGPolicy, make_policy
+from pncag.policies.registry import (COMMAND_ENGINES, DEFAULTS, ENGINES, REGISTRY, forget_added, method_table,
+                                     methods_for, read_method_file, resolve, resolve_list)
+
+#: the variants the package flies, each with the policy it must build, written out by hand
+VARIANTS = {
+    "pncag": (FixedGain, "any", None, "clear"),
+    "pncag-optimal": (PaperOptimalGain, "any", None, "clear"),
+    "pncag-direct": (DirectOptimalGain, "any", None, "clear"),
+    "pncag-margin": (FixedGain, "any", None, "clear"),
+    "pncag-horizontal": (FixedGain, "horizontal", None, "clear"),
+    "pncag-nearer": (FixedGain, "any", None, "nearer"),
+    "pncag-3d": (FixedGain, "any", None, "clear"),
+}
+
+
+@pytest.fixture(autouse=True)
+def _clean_table():
+    yield
+    forget_added()
+
+
+def test_every_variant_in_use_is_an_entry_with_its_policy():
+    assert set(VARIANTS) | {"none", "vo", "orca", "mvp", "apf"} == set(REGISTRY)
+    options = GuidanceConfig(gain=FixedGain(4.0), weight=0.6)
+    for name, (gain, plane, margin, side) in VARIANTS.items():
+        policy = REGISTRY[name].policy(options)
+        assert isinstance(policy, PNCAGPolicy) and policy.name == name
+        assert type(policy.gain) is gain and policy.plane == plane and policy.side_rule == side
+        if gain is FixedGain:
+            assert policy.gain.nav_constant == 4.0
+        else:
+            assert policy.gain.weight == 0.6
+    for name in ("none", "vo", "orca", "mvp", "apf"):
+        assert make_policy(name).name == name
+
+
+def test_each_command_flies_exactly_the_entries_of_its_engines():
+    for command, engines in COMMAND_ENGINES.items():
+        expected = sorted(m.name for m in REGISTRY.values() if set(m.engines) & set(engines))
+        assert sorted(methods_for(command)) == expected
+        assert set(DEFAULTS[command]) <= set(methods_for(command))
+    # by hand: what each engine flies
+    assert sorted(methods_for("traffic")) == ["mvp", "none", "pncag"]
+    assert sorted(methods_for("batch")) == ["none", "pncag", "pncag-horizontal", "pncag-optimal"]
+    assert sorted(methods_for("bluesky")) == ["mvp", "none", "pncag", "pncag-3d"]
+    assert "pncag-margin" in methods_for("campaign") and "pncag-margin" not in methods_for("compare")
+
+
+def test_a_command_that_cannot_fly_a_method_names_those_it_can():
+    with pytest.raises(InputError) as err:
+        resolve("vo", "traffic")
+    text = str(err.value)
+    assert "pncag traffic cannot fly 'vo'" in text and "vo flies on loop" in text
+    assert text.endswith("pncag traffic flies: none, pncag, mvp")
+    with pytest.raises(InputError, match="expected each method once"):
+        resolve_list("vo,vo", "compare")
+
+
+def test_the_compiled_engines_fly_the_options_of_each_entry():
+    from pncag.sim.engine_checks import engine_arguments
+
+    base = GuidanceConfig(safety_radius=1219.2, half_height=137.16, gain=FixedGain(3.5), weight=0.5)
+    got = {name: engine_arguments(REGISTRY[name].options(base)) for name in ("pncag", "pncag-optimal", "pncag-horizontal")}
+    assert (got["pncag"]["nav_constant"], got["pncag"]["weight"]) == (3.5, None)
+    assert (got["pncag-optimal"]["nav_constant"], got["pncag-optimal"]["weight"]) == (None, 0.5)
+    assert got["pncag-horizontal"]["avoidance_plane"] == "horizontal"
+    assert {g["safety_radius"] for g in got.values()} == {1219.2} and {g["half_height"] for g in got.values()} == {137.16}
+    with pytest.raises(InputError, match="pncag-direct flies on the NumPy loop"):
+        engine_arguments(REGISTRY["pncag-direct"].options(base))
+
+
+def _file(tmp_path, text):
+    path = tmp_path / "methods.toml"
+    path.write_text(text)
+    return path
+
+
+def test_a_method_file_gives_a_users_class_its_parameters_and_the_options(tmp_path):
+    path = _file(tmp_path, '[methods.gentle]\nclass = "tests.policies.turn_right:TurnAt"\nparams = {accel_g = 0.25, trigger = 2}\n'
+                           '[methods.firm]\nclass = "tests.policies.turn_right:TurnAt"\n')
+    assert [m.name for m in read_method_file(path)] == ["gentle", "firm"]
+    gentle = resolve("gentle", "compare").policy(GuidanceConfig(safety_radius=1500.0))
+    firm = resolve("firm", "campaign").policy()
+    assert gentle.accel == pytest.approx(0.25 * 9.80665) and gentle.trigger_m == 3000.0
+    assert firm.accel == pytest.approx(9.80665) and firm.trigger_m == 5000.0
+    with pytest.raises(InputError, match="cannot fly 'gentle'"):
+        resolve("gentle", "batch")
+    forget_added()
+    with pytest.raises(InputError, match="expected one of"):
+        resolve("gentle")
+
+
+def test_a_variant_of_a_built_in_flies_on_its_compiled_engines(tmp_path):
+    read_method_file(_file(tmp_path, '[methods.pncag-n4]\nbase = "pncag"\noptions = {nav_constant = 4.0}\n'
+                                     '[methods.late]\nbase = "pncag-optimal"\noptions = {weight = 0.3, look_ahead = 40}\n'))
+    n4, late = REGISTRY["pncag-n4"], REGISTRY["late"]
+    assert n4.engines == REGISTRY["pncag"].engines and sorted(methods_for("batch"))[-1] == "pncag-optimal"
+    assert "pncag-n4" in methods_for("batch") and "late" in methods_for("campaign")
+    assert n4.options().gain == FixedGain(4.0)
+    o = late.options(GuidanceConfig(weight=0.9))
+    assert o.gain == PaperOptimalGain(0.3) and o.look_ahead == 40.0
+
+
+@pytest.mark.engine
+def test_a_variant_flies_as_its_options_would(tmp_path, capsys):
+    """``pncag-n4`` (a method file's variant) flown by ``pncag batch`` is ``pncag`` at ``--N 4``, not at N = 3."""
+    path = _file(tmp_path, '[methods.pncag-n4]\nbase = "pncag"\noptions = {nav_constant = 4.0}\n')
+    outs = []
+    for argv in (["--method-file", str(path), "--method", "pncag-n4"], ["--N", "4"], []):
+        assert main(["batch", "--n", "300", "--seed", "5", "--json", *argv]) == 0
+        out = json.loads(capsys.readouterr().out)
+        outs.append({k: v for k, v in out.items() if k not in ("elapsed_s", "encounter_steps_per_s")})
+    assert outs[0] == outs[1]
+    assert outs[0]["min_separation_p01_m"] != outs[2]["min_separation_p01_m"]
+
+
+@pytest.mark.engine
+def test_a_users_method_with_parameters_flies_in_compare_by_its_name(tmp_path, capsys):
+    path = _file(tmp_path, '[methods.gentle]\nclass = "tests.policies.turn_right:TurnAt"\nparams = {accel_g = 0.25}\n'
+                           '[methods.firm]\nclass = "tests.policies.turn_right:TurnAt"\nparams = {accel_g = 1.0}\n')
+    assert main(["compare", "--n", "8", "--seed", "2", "--per-track", "1", "--method-file", str(path),
+                 "--methods", "gentle,firm,pncag-horizontal", "--out", str(tmp_path / "out"), "--json"]) == 0
+    rows = {r["method"]: r for r in json.loads(capsys.readouterr().out)}
+    assert list(rows) == ["none", "gentle", "firm"]  # pncag-horizontal has no planar form: not in the generated set
+    assert rows["firm"]["accel_integral_mean_mps"] > 2.0 * rows["gentle"]["accel_integral_mean_mps"]
+    report = (tmp_path / "out" / "report.md").read_text()
+    assert "| pncag-horizontal |" in report  # it flew the 3-D set
+    assert "gentle" not in REGISTRY  # the run's methods left the table with it
+
+
+@pytest.mark.engine
+def test_a_campaign_flies_every_kind_of_entry(tmp_path):
+    from pncag.experiments.campaign import CampaignConfig, run_campaign
+    from pncag.scenarios.encounter_model import bundled_model
+
+    path = _file(tmp_path, '[methods.gentle]\nclass = "tests.policies.turn_right:TurnAt"\nparams = {accel_g = 0.25}\n')
+    cfg = CampaignConfig(model=str(bundled_model()), n=40, seed=3, methods=("none", "pncag-horizontal", "pncag-nearer",
+                                                                              "gentle"), method_files=(str(path),))
+    t = run_campaign(cfg).table
+    assert list(dict.fromkeys(t["method"])) == ["none", "pncag-horizontal", "pncag-nearer", "gentle"]
+    none = t[t["method"] == "none"]
+    # `none` flies unequipped: its events are the unequipped ones, and it spends nothing
+    np.testing.assert_array_equal(none["nmac"].to_numpy(), none["nmac_unequipped"].to_numpy())
+    assert np.allclose(none["effort_mps"], 0.0)
+    assert (t[t["method"] == "gentle"]["avoidance_entries"] > 0).any()
+
+
+def test_methods_prints_the_table_with_a_files_methods(tmp_path, capsys):
+    path = _file(tmp_path, '[methods.gentle]\nclass = "tests.policies.turn_right:TurnAt"\nsummary = "a gentle turn"\n')
+    assert main(["methods", "--json", "--method-file", str(path)]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    names = [r["name"] for r in rows]
+    assert names[:len(REGISTRY)] == list(REGISTRY) and "gentle" in names
+    pncag = rows[names.index("pncag")]
+    assert pncag["engines"] == list(ENGINES) and pncag["dimensions"] == [2, 3]
+    assert pncag["commands"] == ["compare", "campaign", "batch", "traffic", "bluesky"]
+    assert rows[names.index("gentle")]["summary"] == "a gentle turn"
+    assert main(["methods", "--command", "traffic"]) == 0
+    text = capsys.readouterr().out
+    assert [line.split(" | ")[0].strip("| ") for line in text.splitlines()[2:]] == ["none", "pncag", "mvp"]
+    assert method_table("bluesky")[-1]["name"] == "mvp"
+
+
+def test_the_table_in_the_docs_is_the_commands(capsys):
+    from pathlib import Path
+
+    assert main(["methods"]) == 0
+    printed = capsys.readouterr().out.strip().splitlines()
+    docs = (Path(__file__).parents[2] / "docs" / "methods.md").read_text().splitlines()
+    start = docs.index(printed[0])
+    assert docs[start:start + len(printed)] == printed, "docs/methods.md: paste `pncag methods` again"
