@@ -106,8 +106,8 @@ def test_bad_arguments():
     [
         (["--methods", "pncag,bogus"], "--methods: expected one of none, pncag"),
         (["--methods", ""], "--methods: expected names among"),
-        (["--methods", "os:path"], "--methods: method: expected 'os:path' to name a subclass of pncag.policies.Policy"),
-        (["--methods", "no_such_module_xyz:Thing"], "--methods: method: cannot load 'no_such_module_xyz:Thing'"),
+        (["--methods", "os:path"], "--methods: expected 'os:path' to name a subclass of pncag.policies.Policy"),
+        (["--methods", "no_such_module_xyz:Thing"], "--methods: cannot load 'no_such_module_xyz:Thing'"),
         (["--N", "0"], "--N: expected a navigation constant N > 1"),
         (["--N", "-2"], "--N: expected a navigation constant N > 1"),
         (["--n", "0"], "--n: expected a whole number of encounters >= 1, found 0"),

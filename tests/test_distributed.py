@@ -13,6 +13,7 @@ import sys
 import threading
 import time
 
+import numpy as np
 import pandas as pd
 import pytest
 from hypothesis import given
@@ -353,3 +354,27 @@ def test_resume_flies_a_damaged_chunk_again(tmp_path, finished, capsys, name, ed
     err = capsys.readouterr().err
     assert f"chunks/chunk-0000000120.parquet {message}: its encounters 120-239 are flown again" in err, err
     pd.testing.assert_frame_equal(read_table(d), read_table(finished), check_exact=True)
+
+
+def test_the_workers_fly_the_methods_of_a_method_file(tmp_path, capsys):
+    """A method file's variant reaches the Dask workers (each reads the file again), is flown as its
+    options say, and a resume keeps the file."""
+    methods = tmp_path / "methods.toml"
+    methods.write_text('[methods.pncag-n5]\nbase = "pncag"\noptions = {nav_constant = 5.0}\n')
+    out = tmp_path / "f"
+    argv = ["campaign", "--n", "240", "--seed", "4", "--methods", "pncag,pncag-n5", "--method-file", str(methods),
+            "--chunk", "120", "--workers", "2", "--out", str(out)]
+    assert main(argv) == 0
+    t = read_table(out)
+    assert list(dict.fromkeys(t["method"])) == ["pncag", "pncag-n5"]
+    # flown in this process, pncag at N = 5 is what the workers flew under the variant's name
+    direct = run_campaign(CampaignConfig(model=str(bundled_model()), n=240, seed=4, methods=("pncag",),
+                                         nav_constant=5.0, chunk=240)).table
+    mine = t[t["method"] == "pncag-n5"].sort_values("encounter")
+    np.testing.assert_array_equal(mine["min_separation_m"].to_numpy(),
+                                  direct.sort_values("encounter")["min_separation_m"].to_numpy())
+    assert not np.array_equal(mine["min_separation_m"].to_numpy(),
+                              t[t["method"] == "pncag"].sort_values("encounter")["min_separation_m"].to_numpy())
+    assert read_manifest(out)["parameters"]["method_files"] == [str(methods.resolve())]
+    capsys.readouterr()
+    assert main(["campaign", "--resume", str(out)]) == 0  # finished: the report written again, the file read again

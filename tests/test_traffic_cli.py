@@ -105,8 +105,10 @@ def test_bluesky_super_conflict_with_the_multi_intruder_plugin(tmp_path):
 
 def test_compare_multi_flies_every_method_on_the_geometries(tmp_path, capsys):
     out = tmp_path / "c"
-    assert main(["compare", "--n", "2", "--seed", "1", "--per-track", "1", "--methods", "pncag,orca", "--multi",
-                 "--out", str(out)]) == 0
+    assert main(["compare", "--n", "2", "--seed", "1", "--per-track", "1", "--methods", "pncag,pncag-nearer,orca",
+                 "--multi", "--out", str(out), "--json"]) == 0
+    # pncag-nearer takes several intruders only: it is not flown in the generated set of one intruder
+    assert [r["method"] for r in json.loads(capsys.readouterr().out)] == ["none", "pncag", "orca"]
     text = (out / "report.md").read_text()
     assert "## Several aircraft: the standard geometries" in text
     for g in ("converging-3", "converging-4", "converging-8", "circle-20", "head-on-crossing"):

@@ -13,7 +13,8 @@ from pncag.core import constants as C
 
 SRC = Path(pncag.__file__).parent
 #: the thresholds by value, as a hand-written literal would spell them
-THRESHOLDS = {"DMOD": 1219.2, "ZTHR": 137.16, "NMAC_DISTANCE": 152.4, "NMAC_HEIGHT": 30.48, "G0": 9.80665}
+THRESHOLDS = {"DMOD": 1219.2, "ZTHR": 137.16, "NMAC_DISTANCE": 152.4, "NMAC_HEIGHT": 30.48, "G0": 9.80665,
+              "ZONE_RADIUS": 9260.0, "ZONE_HEIGHT": 304.8}
 
 
 def test_values_by_hand():

@@ -74,7 +74,8 @@ def test_cli_json_and_errors(tmp_path, capsys):
     assert main(["bluesky", str(tmp_path / "absent.scn")]) == 2
     assert "no such file" in capsys.readouterr().err
     assert main(["bluesky", str(scenario_path("case_I")), "--reso", "ORCA"]) == 2
-    assert "argument --reso: invalid choice: 'ORCA' (choose from 'PNCAG', 'PNCAG3D', 'MVP', 'OFF')" in capsys.readouterr().err
+    assert ("--reso: expected one of OFF, PNCAG, PNCAG3D, MVP (BlueSky's names of the methods none, pncag, pncag-3d, "
+            "mvp), found 'ORCA'") in capsys.readouterr().err
     bad = tmp_path / "bad.scn"
     bad.write_text("00:00:00.00>CRE AC1 A320 52 4 0 FL200 250\n00:00:00.00>CRE AC2 A320 52 4.1 180 FL200 250\n"
                    "00:00:00.00>FLYTOTHEMOON AC1\n00:01:00.00>QUIT\n")

@@ -14,6 +14,8 @@ name               value       meaning
 ``ZTHR``           450 ft      well clear's vertical threshold (DO-365)
 ``NMAC_DISTANCE``  500 ft      near mid-air collision: horizontal
 ``NMAC_HEIGHT``    100 ft      near mid-air collision: vertical
+``ZONE_RADIUS``    5 NM        the traffic engine's protected zone: BlueSky's default (``rpz``)
+``ZONE_HEIGHT``    1,000 ft    its half-height: BlueSky's default (``hpz``, ``ZONEDH``)
 =================  ==========  =====================================================================
 
 The compiled kernels (:mod:`pncag.sim.kernels`, :mod:`pncag.sim.kernels3d`, :mod:`pncag.sim.kernels_traffic`)
@@ -25,7 +27,7 @@ decides at these values.
 from __future__ import annotations
 
 __all__ = ["DMOD", "FOOT", "G0", "HMD_STAR", "KNOT", "NAUTICAL_MILE", "NMAC_DISTANCE", "NMAC_HEIGHT",
-           "TAU_MOD_STAR", "ZTHR"]
+           "TAU_MOD_STAR", "ZONE_HEIGHT", "ZONE_RADIUS", "ZTHR"]
 
 FOOT = 0.3048  # m
 NAUTICAL_MILE = 1852.0  # m
@@ -38,3 +40,5 @@ TAU_MOD_STAR = 35.0
 ZTHR = 450.0 * FOOT
 NMAC_DISTANCE = 500.0 * FOOT
 NMAC_HEIGHT = 100.0 * FOOT
+ZONE_RADIUS = 5.0 * NAUTICAL_MILE
+ZONE_HEIGHT = 1000.0 * FOOT

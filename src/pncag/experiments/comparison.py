@@ -59,6 +59,7 @@ from ..sim.loop import simulate
 from ..sim.result import SimulationResult
 from ..model.intruders import ConstantVelocityIntruders
 from ..model.surveillance import Surveillance, track
+from ..model.options import DEFAULT_SAFETY_RADIUS
 
 __all__ = ["JSON_KEYS", "SET_NAMES", "Comparison", "run_comparison", "summarize_flight", "json_summary", "write_report"]
 
@@ -338,7 +339,7 @@ _BETTER = {  # metric -> (higher is better?, label, format)
 _SAFETY = ("los_rate", "nmac_rate", "min_separation_p01_m")
 
 
-def beats_pncag(summary: pd.DataFrame, set_name: str, reference: str = "pncag", safety_radius: float = 1000.0) -> list[str]:
+def beats_pncag(summary: pd.DataFrame, set_name: str, reference: str = "pncag", safety_radius: float = DEFAULT_SAFETY_RADIUS) -> list[str]:
     """Sentences naming each metric on which another method does better than ``reference`` on one set.
 
     The rules, stated in the report too:

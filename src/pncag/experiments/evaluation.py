@@ -28,6 +28,7 @@ from ..sim.batch import check_memory, simulate_batch
 from ..sim.result import SimulationResult
 from ..metrics import loss_of_separation, near_mid_air_collision, summarize
 from ..model import GuidanceConfig, NavigationConfig, SimulationConfig, check_count, check_seed
+from ..model.options import DEFAULT_SAFETY_RADIUS
 
 __all__ = [
     "Evaluation",
@@ -139,7 +140,7 @@ def fly_3d_conflicts(
     seed: int,
     half_height: float | None = None,
     *,
-    safety_radius: float = 1000.0,
+    safety_radius: float = DEFAULT_SAFETY_RADIUS,
     chunk: int = 100_000,
     engine: bool = True,
     progress: Callable[[int, int], None] | None = None,

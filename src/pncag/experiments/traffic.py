@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 from typing import Callable
 
+from ..core.constants import ZONE_HEIGHT, ZONE_RADIUS
 from ..core.constants import NMAC_DISTANCE, NMAC_HEIGHT
 from ..sim.traffic import Traffic, TrafficConfig, simulate_traffic
 
@@ -86,7 +87,7 @@ def bench_traffic(sizes=(500, 1000, 2000, 5000, 10000, 20000), bluesky_sizes=(50
         traffic = generate_traffic(int(n), seed)
         if progress:
             progress(f"BlueSky 1.1.1, {n} aircraft, {bluesky_steps} detection steps ...")
-        text = write_scn(traffic, "MVP", zone_radius=9260.0, zone_height=304.8)
+        text = write_scn(traffic, "MVP", zone_radius=ZONE_RADIUS, zone_height=ZONE_HEIGHT)
         step_s, factor = detection_step_time(text, "MVP", bluesky_steps)
         blue[int(n)] = step_s
         rows.append({"aircraft": int(n), "engine": "bluesky-mvp", "step_s": step_s, "realtime_factor": factor})

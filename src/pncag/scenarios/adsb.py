@@ -45,6 +45,7 @@ from ..core.errors import InputError
 from ..model.encounter import MAX_SPEED
 from ..model.intruders import RecordedIntruders
 from ..model.validate import check_count, check_memory_need
+from ..model.options import DEFAULT_SAFETY_RADIUS
 
 __all__ = [
     "DEFAULT_MAX_GAP_S",
@@ -353,7 +354,7 @@ def recorded_encounters(
     *,
     lead_time: float = 90.0,
     ownship_speed: tuple[float, float] = (60.0, 150.0),
-    safety_radius: float = 1000.0,
+    safety_radius: float = DEFAULT_SAFETY_RADIUS,
     min_angle: float = math.radians(20.0),
 ) -> RecordedEncounters:
     """Draw ``per_track`` collision-course encounters against each usable track.

@@ -30,6 +30,7 @@ from enum import Enum
 import numpy as np
 from ..core.errors import InputError
 from ..model.validate import check_count, check_memory_need
+from ..model.options import DEFAULT_SAFETY_RADIUS
 
 __all__ = ["EncounterSet", "GeneratedEncounters", "check_generator_options", "generate_encounters",
            "generate_encounters_3d"]
@@ -111,7 +112,7 @@ def generate_encounters(
     n: int,
     rng: np.random.Generator,
     encounter_set: EncounterSet | str = EncounterSet.CONFLICTS,
-    safety_radius: float = 1000.0,
+    safety_radius: float = DEFAULT_SAFETY_RADIUS,
 ) -> GeneratedEncounters:
     """Draw ``n`` encounters (see the module docs for the distributions).
 
@@ -174,7 +175,7 @@ def generate_encounters_3d(
     n: int,
     rng: np.random.Generator,
     encounter_set: EncounterSet | str = EncounterSet.CONFLICTS,
-    safety_radius: float = 1000.0,
+    safety_radius: float = DEFAULT_SAFETY_RADIUS,
     half_height: float | None = None,
 ) -> GeneratedEncounters:
     """Seeded random encounters in 3-D (z up): the planar draws of :func:`generate_encounters`, then, for

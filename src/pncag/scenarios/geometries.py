@@ -32,6 +32,7 @@ import numpy as np
 from ..core.errors import InputError
 from ..model.intruders import OtherAircraft
 from ..model.validate import check_count, check_seed
+from ..model.options import DEFAULT_SAFETY_RADIUS
 
 __all__ = ["GEOMETRY_NAMES", "Scene", "circle", "combine", "converging", "geometry", "head_on_crossing",
            "k_intruder_encounters", "standard_geometries", "unique_pairs"]
@@ -150,7 +151,7 @@ def unique_pairs(others: np.ndarray) -> np.ndarray:
     return others > np.arange(len(others))[:, None]
 
 
-def k_intruder_encounters(n: int, K: int, seed: int, safety_radius: float = 1000.0, speed: float = 100.0,
+def k_intruder_encounters(n: int, K: int, seed: int, safety_radius: float = DEFAULT_SAFETY_RADIUS, speed: float = 100.0,
                           course: float = 20000.0):
     """``n`` encounters of one ownship against ``K`` intruders (see the module docs).
 

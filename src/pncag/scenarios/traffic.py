@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.constants import FOOT, G0, KNOT, NAUTICAL_MILE
+from ..core.constants import FOOT, G0, KNOT, NAUTICAL_MILE, ZONE_RADIUS
 from ..core.errors import InputError
 from ..model.validate import check_count, check_positive, check_seed
 from ..sim.traffic import MAX_AIRCRAFT, MAX_DT, MIN_DT, Traffic
@@ -44,21 +44,21 @@ _ORIGIN_TAG = "# pncag east-north origin:"
 SCN_COMMANDS = ("CRE", "DEST", "ADDWPT", "ASAS", "RESO", "ZONER", "ZONEDH", "DT", "HOLD", "OP")
 
 
-def max_density(n: int, safety_radius: float = 9260.0) -> float:
+def max_density(n: int, safety_radius: float = ZONE_RADIUS) -> float:
     """The largest density [aircraft per 10,000 km^2] at which :func:`generate_traffic` places ``n`` aircraft:
     a lattice of ``ceil(sqrt(n))`` cells a side, each at least four safety radii wide."""
     cells = int(math.ceil(math.sqrt(n)))
     return n * 1e10 / (cells * 4.0 * safety_radius) ** 2
 
 
-def default_density(n: int, safety_radius: float = 9260.0) -> float:
+def default_density(n: int, safety_radius: float = ZONE_RADIUS) -> float:
     """:data:`DEFAULT_DENSITY`, or less where ``n`` aircraft do not fit at it (a few aircraft: the lattice
     has more cells than aircraft)."""
     return min(DEFAULT_DENSITY, max_density(n, safety_radius))
 
 
 def generate_traffic(n: int, seed: int, density: float | None = None, equipped: bool = True,
-                     safety_radius: float = 9260.0) -> Traffic:
+                     safety_radius: float = ZONE_RADIUS) -> Traffic:
     """``n`` aircraft at ``density`` per 10,000 km^2 (see the module docs); None: :func:`default_density`."""
     n = check_count("n", n)
     if not 2 <= n <= MAX_AIRCRAFT:

@@ -45,6 +45,7 @@ from ..model import NavigationConfig, SimulationConfig, check_per_encounter, che
 from ..model.intruders import ConstantVelocityIntruders, IntruderModel, OtherAircraft, SampledTrajectories
 from ..policies.base import AircraftLimits, CommandKind, Policy, PolicyContext, clip_norm, clip_speed, vertical_limits
 from .result import SimulationResult, Trajectories
+from ..model.options import DEFAULT_SAFETY_RADIUS
 
 __all__ = ["simulate", "speed_envelope", "step_closest_approach"]
 
@@ -112,7 +113,7 @@ def simulate(
     goal,
     intruders: IntruderModel | tuple,
     *,
-    safety_radius: float | np.ndarray = 1000.0,
+    safety_radius: float | np.ndarray = DEFAULT_SAFETY_RADIUS,
     half_height: float | np.ndarray | None = None,
     limits: AircraftLimits | None = None,
     navigation: NavigationConfig | None = None,

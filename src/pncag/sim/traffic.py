@@ -40,7 +40,7 @@ import numpy as np
 import pandas as pd
 from numba import njit, prange
 
-from ..core.constants import NMAC_DISTANCE, NMAC_HEIGHT
+from ..core.constants import NMAC_DISTANCE, NMAC_HEIGHT, ZONE_HEIGHT, ZONE_RADIUS
 from ..core.errors import InputError
 from ..model import NavigationConfig
 from ..model.validate import check_positive
@@ -191,8 +191,8 @@ class TrafficConfig:
     """
 
     method: str = "pncag"
-    safety_radius: float = 9260.0
-    half_height: float = 304.8
+    safety_radius: float = ZONE_RADIUS
+    half_height: float = ZONE_HEIGHT
     sensor_range: float = 100000.0
     look_ahead: float = 300.0
     dt: float = 1.0

@@ -120,8 +120,9 @@ def _sha256(path: str) -> str:
     return h.hexdigest()
 
 
-#: A manifest written before the sampler's rules were parameters was sampled under these.
-_BEFORE_RULES = {"empty": "uniform", "zero_bins": "uniform"}
+#: The parameters added since the first manifests, and what a manifest without them was flown with: the
+#: sampler's earlier rules, and no method file.
+_BEFORE_RULES = {"empty": "uniform", "zero_bins": "uniform", "method_files": []}
 
 
 def _parameters(cfg: CampaignConfig) -> dict:
@@ -129,6 +130,7 @@ def _parameters(cfg: CampaignConfig) -> dict:
     p["model"] = str(Path(cfg.model).resolve())
     p["methods"] = list(cfg.methods)
     p["surveillance"] = list(cfg.surveillance)
+    p["method_files"] = list(cfg.method_files)
     return p
 
 
@@ -247,7 +249,7 @@ def config_from_manifest(out_dir: Path, model: str | None = None) -> CampaignCon
         raise InputError(f"{path}: expected the campaign's model file {p.get('model')}, found no such file "
                          f"(give --model with the same file)")
     try:
-        for key in ("methods", "surveillance"):
+        for key in ("methods", "surveillance", "method_files"):
             if key in p:
                 p[key] = tuple(p[key])
         return CampaignConfig(**p)
