@@ -55,10 +55,7 @@ GUIDANCE_OPTIONS = {
 
 
 def _default_text(base: GuidanceConfig, name: str) -> str:
-    if name == "nav_constant":
-        value = base.nav_constant
-    else:
-        value = getattr(base, name)
+    value = getattr(base, name)  # nav_constant is GuidanceConfig's property: N of a fixed gain
     if value is None:
         return {"half_height": "none: the sphere of R_P", "margin": "the law's own",
                 "accel_limit": "none"}.get(name, "none")
