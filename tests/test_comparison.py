@@ -11,6 +11,7 @@ import pytest
 from pncag.cli import main
 from pncag.experiments.comparison import JSON_KEYS, beats_pncag, json_summary, run_comparison, write_report
 from pncag.policies import METHOD_NAMES
+from pncag.scenarios.adsb import TrackSource
 
 #: compiles or runs the numba engine, the comparisons or BlueSky: left out of `make test-fast`
 pytestmark = pytest.mark.engine
@@ -18,7 +19,7 @@ pytestmark = pytest.mark.engine
 
 @pytest.fixture(scope="module")
 def comparison():
-    return run_comparison(16, seed=2, per_track=1)
+    return run_comparison(16, seed=2, tracks=TrackSource(per_track=1))
 
 
 def test_every_method_flies_every_set_and_the_3d_set_where_it_has_a_3d_form(comparison):
@@ -251,16 +252,16 @@ def test_every_method_sees_the_same_tracked_states(monkeypatch):
     from pncag.model import SimulationConfig
 
     short = SimulationConfig(dt=0.1, t_max=150.0)
-    a = run_comparison(6, seed=3, methods=("pncag", "mvp"), per_track=1, surveillance="adsb", simulation=short)
+    a = run_comparison(6, seed=3, methods=("pncag", "mvp"), tracks=TrackSource(per_track=1), surveillance="adsb", simulation=short)
     by_set = {}
     for p in seen:
         assert p is not None
         by_set.setdefault(id(p), 0)
         by_set[id(p)] += 1
     assert set(by_set.values()) == {3}  # none, pncag and mvp: one track object per set
-    b = run_comparison(6, seed=3, methods=("pncag", "mvp"), per_track=1, surveillance="adsb", simulation=short)
+    b = run_comparison(6, seed=3, methods=("pncag", "mvp"), tracks=TrackSource(per_track=1), surveillance="adsb", simulation=short)
     pd.testing.assert_frame_equal(a.table, b.table)
-    perfect = run_comparison(6, seed=3, methods=("pncag",), per_track=1, simulation=short)
+    perfect = run_comparison(6, seed=3, methods=("pncag",), tracks=TrackSource(per_track=1), simulation=short)
     g = a.table[(a.table.set == "generated") & (a.table.method == "pncag")]["min_separation_m"].to_numpy()
     g0 = perfect.table[(perfect.table.set == "generated") & (perfect.table.method == "pncag")]["min_separation_m"].to_numpy()
     assert not np.allclose(g, g0) and a.settings["surveillance"] == "adsb"

@@ -391,7 +391,7 @@ def run_3d(tile_lo, tile_hi, counts, inp, S, Si, {wrap(ALL, "           ")},
                 if i_flag[i] == 1:
                     flagged += 1
                     _to_row(i, S, Si, {wrap(F + ", " + I, "                           ")})
-                    exact_step(i, k, t, h, inp, S, Si, n_steps, dt, law_pn, nav_gain, omega, tol, avoidance,
+                    exact_step(i, np.int64(k), t, h, inp, S, Si, n_steps, dt, law_pn, nav_gain, omega, tol, avoidance,
                                detection_range, look_ahead, plane, cylinder, vz_lim, az_lim, i_rec, rec_Y,
                                rec_mode, rec_a)
                     _from_row(i, S, Si, {wrap(F + ", " + I, "                              ")})
@@ -399,7 +399,7 @@ def run_3d(tile_lo, tile_hi, counts, inp, S, Si, {wrap(ALL, "           ")},
                 # only pass C changes a mode or ends an encounter: sort the lanes again, active ones in
                 # avoidance, then in navigation, then the finished ones (min(): a plain assignment from the
                 # call would count as an alias and cost pass B its vectorisation)
-                n = min(n, _partition(lo, n, counts, b, inp, {wrap(ALL, "                                                        ")}))
+                n = min(n, _partition(lo, n, counts, np.int64(b), inp, {wrap(ALL, "                                                        ")}))
                 n_avoid = counts[b]
             t = t + h
             k += 1

@@ -326,7 +326,7 @@ BATCH = [
     R("batch R_P beyond the generator", ["batch", "--n", "10", "--seed", "1", "--safety-radius", "1e5"],
       "--safety-radius: expected R_P below 30 km"),
     R("batch R_P the redraws cannot meet", ["batch", "--n", "10", "--seed", "1", "--safety-radius", "25000"],
-      "after 100 redraws", engine=True),
+      "after 100 redraws"),
     R("batch R_P zero", ["batch", "--n", "10", "--seed", "1", "--safety-radius", "0"], "--safety-radius: expected a safety radius R_P > 0 m"),
     R("batch R_P nan", ["batch", "--n", "10", "--seed", "1", "--safety-radius", "nan"], "--safety-radius: expected a finite number"),
     R("batch negative seed", ["batch", "--n", "10", "--seed", "-1"], "--seed: expected a seed, a whole number >= 0, found -1"),

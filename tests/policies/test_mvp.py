@@ -104,9 +104,10 @@ def test_mvp_resolves_generated_3d_conflicts_around_the_cylinder():
     from pncag.policies import AircraftLimits
     from pncag.policies.mvp import ModifiedVoltagePotential
     from pncag.scenarios.generator import generate_encounters_3d
+    from pncag.model import GuidanceConfig
     from pncag.sim.loop import simulate
 
     g = generate_encounters_3d(120, np.random.default_rng(21), "conflicts", 1000.0, 150.0)
     P, V, G, PT, VT = g.states()
-    r = simulate(ModifiedVoltagePotential(), P, V, G, (PT, VT), half_height=150.0, limits=AircraftLimits())
+    r = simulate(ModifiedVoltagePotential(), P, V, G, (PT, VT), guidance=GuidanceConfig(half_height=150.0), limits=AircraftLimits())
     assert r.los.mean() < 0.05 and r.arrived.all()

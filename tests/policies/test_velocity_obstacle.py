@@ -126,9 +126,10 @@ def test_vo_resolves_generated_3d_conflicts_around_the_cylinder():
     from pncag.policies import AircraftLimits
     from pncag.policies.velocity_obstacle import VelocityObstacle
     from pncag.scenarios.generator import generate_encounters_3d
+    from pncag.model import GuidanceConfig
     from pncag.sim.loop import simulate
 
     g = generate_encounters_3d(120, np.random.default_rng(21), "conflicts", 1000.0, 150.0)
     P, V, G, PT, VT = g.states()
-    r = simulate(VelocityObstacle(), P, V, G, (PT, VT), half_height=150.0, limits=AircraftLimits())
+    r = simulate(VelocityObstacle(), P, V, G, (PT, VT), guidance=GuidanceConfig(half_height=150.0), limits=AircraftLimits())
     assert not r.los.any() and r.arrived.all()

@@ -167,3 +167,20 @@ def test_mixed_time_zone_offsets_are_converted_to_utc(tmp_path, fixture_frame):
     utc = pd.to_datetime(df["timestamp"], utc=True, format="mixed")
     shifted = [(ts.tz_convert("Etc/GMT+7") if i % 2 else ts).isoformat() for i, ts in enumerate(utc)]
     _same_tracks(read_tracks(_write(tmp_path, df.assign(timestamp=shifted))), read_tracks(_write(tmp_path, df)))
+
+
+def test_a_track_source_checks_its_options_where_it_is_made():
+    from pncag.scenarios.adsb import MAX_PER_TRACK, TrackSource, bundled_tracks_path
+
+    assert TrackSource().file == bundled_tracks_path() and TrackSource("a.csv").file.name == "a.csv"
+    with pytest.raises(ValueError, match=f"per_track: expected at most {MAX_PER_TRACK} encounters.*found {MAX_PER_TRACK + 1}"):
+        TrackSource(per_track=MAX_PER_TRACK + 1)
+    with pytest.raises(ValueError, match="max_gap_s: expected a time > 0 s, found -1"):
+        TrackSource(max_gap_s=-1)
+    with pytest.raises(ValueError, match="time_unit: expected one of s, ms, us, ns, found 'min'"):
+        TrackSource(time_unit="min")
+    # read with its options: the same tracks as read_tracks with them
+    source = TrackSource(split_at_gaps=True, max_gap_s=30.0)
+    direct = read_tracks(bundled_tracks_path(), split_at_gaps=True, max_gap_s=30.0)
+    assert [t.name for t in source.read()] == [t.name for t in direct]
+    assert len(direct) > len(read_tracks(bundled_tracks_path(), split_at_gaps=True))  # the options were passed

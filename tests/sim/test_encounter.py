@@ -83,7 +83,7 @@ def test_theta_travel_matches_convergence_theory():
     # psi_rel - N theta = const (30): theta travels xi_0 / (N - 1) while xi goes to 0
     Ns = (2.5, 3.0, 5.0)
     results = simulate_encounters([paper_case("II").encounter] * 3, [GuidanceConfig(gain=FixedGain(N)) for N in Ns],
-                                  simulation=SimulationConfig(dt=0.02), stop_after_avoidance=True)
+                                  simulation=SimulationConfig(dt=0.02, stop_after_avoidance=True))
     for i, N in enumerate(Ns):
         assert results.theta_travel[i] == pytest.approx(abs(results.xi_0[i]) / (N - 1), rel=5e-3)
 

@@ -14,7 +14,7 @@ from pncag.core.guidance3d import (ProtectionVolume, avoidance_normal, cylinder_
 from pncag.core.navigation import NavigationLaw, navigation_command
 from pncag.core.supervisor import conflict_gate, start_episode
 from pncag.metrics import well_clear_violation
-from pncag.model import NavigationConfig, SimulationConfig
+from pncag.model import GuidanceConfig, NavigationConfig, SimulationConfig
 from pncag.policies import PNCAGPolicy
 from pncag.policies.base import AircraftLimits
 from pncag.scenarios.generator import generate_encounters_3d
@@ -82,8 +82,8 @@ def test_engine_equals_the_loop_on_300_random_3d_encounters(encounters, case):
                                 vertical_speed_limit=7.62, vertical_accel_limit=2.5)
         navigation = NavigationConfig(law=NavigationLaw.PN, gain=3.0)
         engine_kw.update(accel_limit=a_lim, vertical_speed_limit=7.62, vertical_accel_limit=2.5)
-    loop = simulate(policy, P, V, G, (PT, VT), safety_radius=R_P, limits=limits, navigation=navigation,
-                    simulation=SIM, **loop_kw)
+    loop = simulate(policy, P, V, G, (PT, VT), per_encounter=dict(safety_radius=R_P, **loop_kw), limits=limits,
+                    navigation=navigation, simulation=SIM)
     engine = simulate_batch(P, V, G, PT, VT, **engine_options(safety_radius=R_P, **engine_kw), navigation=navigation, simulation=SIM)
     assert (loop.avoidance_entries > 0).sum() > 50 and (loop.avoidance_entries == 0).sum() > 50
     assert engine.dimensions == 3
@@ -104,7 +104,7 @@ def test_fast_path_equals_the_exact_path(encounters):
 
 def test_recorded_trajectories_are_the_loops(encounters):
     P, V, G, PT, VT = (a[:20] for a in encounters)
-    loop = simulate(PNCAGPolicy(), P, V, G, (PT, VT), half_height=H_P, simulation=SIM, record=[3, 11])
+    loop = simulate(PNCAGPolicy(), P, V, G, (PT, VT), guidance=GuidanceConfig(half_height=H_P), simulation=SIM, record=[3, 11])
     engine = simulate_batch(P, V, G, PT, VT, **engine_options(half_height=H_P), simulation=SIM, record=[3, 11])
     for i in (3, 11):
         a, b = engine.trajectories.series(i), loop.trajectories.series(i)
@@ -142,7 +142,7 @@ def test_planar_engine_has_the_sensor_gate_of_the_loop():
     g = generate_encounters(200, np.random.default_rng(5), "mixed").states()
     for kw in (dict(detection_range=6000.0), dict(look_ahead=30.0)):
         engine = simulate_batch(*g, **engine_options(**kw), simulation=SIM)
-        loop = simulate(PNCAGPolicy(**kw), *g[:3], (g[3], g[4]), safety_radius=1000.0, simulation=SIM)
+        loop = simulate(PNCAGPolicy(**kw), *g[:3], (g[3], g[4]), guidance=GuidanceConfig(safety_radius=1000.0), simulation=SIM)
         open_ = simulate_batch(*g, simulation=SIM)
         assert not np.array_equal(engine.avoidance_time, open_.avoidance_time)  # the gate acts
         for name in ("min_separation", "avoidance_time", "accel_integral"):

@@ -130,3 +130,64 @@ def test_bad_input_is_named():
         make_policy("rvo")
     with pytest.raises(ValueError, match="accel_limit"):
         AircraftLimits(accel_limit=0.0)
+
+
+def test_the_loop_takes_the_volume_and_the_limits_from_the_guidance_options():
+    # a GuidanceConfig's volume and limits are the keywords they replace: the same run, bit for bit
+    encounters = [c.encounter for c in paper_cases()] + _random_encounters(20, 11)
+    p, v, goal, intr = _arrays(encounters)
+    R_P = np.random.default_rng(4).uniform(600.0, 1400.0, len(p))
+    given_options = simulate(make_policy("pncag"), p, v, goal, intr, GuidanceConfig(accel_limit=15.0),
+                             per_encounter={"safety_radius": R_P})
+    given_limits = simulate(make_policy("pncag"), p, v, goal, intr, per_encounter={"safety_radius": R_P},
+                            limits=AircraftLimits.none(15.0))
+    np.testing.assert_array_equal(given_options.min_separation, given_limits.min_separation)
+    np.testing.assert_array_equal(given_options.safety_radius, R_P)
+    assert given_options.max_accel.max() <= 15.0 + 1e-9
+    # a larger radius is steered around and scored: every encounter passes further off
+    wide = simulate(make_policy("pncag"), p, v, goal, intr, GuidanceConfig(safety_radius=2000.0))
+    assert np.all(wide.safety_radius == 2000.0) and np.all(wide.min_separation > 2000.0 - 1.0)
+
+
+def test_the_guidance_options_are_checked_where_the_loop_takes_them():
+    p, v, goal, intr = _arrays([c.encounter for c in paper_cases()])
+    with pytest.raises(ValueError, match="guidance: expected a pncag.model.GuidanceConfig, found dict"):
+        simulate(make_policy("pncag"), p, v, goal, intr, {"safety_radius": 900.0})
+    with pytest.raises(ValueError, match=r"per_encounter: expected arrays of safety_radius, half_height.*'weight'"):
+        simulate(make_policy("pncag"), p, v, goal, intr, per_encounter={"weight": np.full(3, 0.5)})
+    with pytest.raises(ValueError, match="safety_radius: expected a safety radius > 0 m"):
+        simulate(make_policy("pncag"), p, v, goal, intr, per_encounter={"safety_radius": [900.0, -1.0, 900.0]})
+    with pytest.raises(ValueError, match="limits: expected the aircraft's limits in one place"):
+        simulate(make_policy("pncag"), p, v, goal, intr, GuidanceConfig(accel_limit=5.0), limits=AircraftLimits())
+    with pytest.raises(ValueError, match="half_height: expected none in a 2-D scene"):
+        simulate(make_policy("pncag"), p, v, goal, intr, GuidanceConfig(half_height=150.0))
+
+
+def test_a_run_ends_at_its_first_exit_on_the_loop_only():
+    from pncag.sim.batch import simulate_batch
+
+    encounters = [c.encounter for c in paper_cases()]
+    p, v, goal, intr = _arrays(encounters)
+    whole = simulate(make_policy("pncag"), p, v, goal, intr)
+    first = simulate(make_policy("pncag"), p, v, goal, intr, simulation=SimulationConfig(stop_after_avoidance=True))
+    assert np.all(first.avoidance_exits == 1) and np.all(first.end_time < whole.end_time)
+    assert np.all(np.isnan(first.arrival_time)) and np.all(whole.arrived)
+    with pytest.raises(ValueError, match="simulation.stop_after_avoidance: expected False on the compiled engines"):
+        simulate_batch(p, v, goal, *intr, simulation=SimulationConfig(stop_after_avoidance=True))
+    with pytest.raises(ValueError, match="stop_after_avoidance: expected True or False, found 'yes'"):
+        SimulationConfig(stop_after_avoidance="yes")
+
+
+def test_in_a_scene_only_the_equipped_aircraft_avoid():
+    from pncag.model import OtherAircraft
+
+    p = np.array([[0.0, 0.0], [0.0, 20000.0]])
+    v = np.array([[0.0, 100.0], [0.0, -100.0]])  # head-on, 200 m/s closing
+    goal = np.array([[0.0, 30000.0], [0.0, -10000.0]])
+    both = simulate(make_policy("pncag"), p, v, goal, OtherAircraft.all_pairs(2))
+    one = simulate(make_policy("pncag"), p, v, goal, OtherAircraft.all_pairs(2, equipped=np.array([True, False])))
+    assert np.all(both.avoidance_entries > 0)
+    assert one.avoidance_entries[0] > 0 and one.avoidance_entries[1] == 0
+    assert one.accel_integral[1] == 0.0 and not one.los[0]
+    with pytest.raises(ValueError, match=r"equipped: expected 2 booleans, one per aircraft, found int64 of shape \(2,\)"):
+        OtherAircraft.all_pairs(2, equipped=np.array([1, 0]))

@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 
 from pncag.core.gains import DirectOptimalGain, FixedGain, PaperOptimalGain
 from pncag.core.guidance3d import CYLINDER_MARGIN
+from pncag.model import GuidanceConfig
 from pncag.policies import AircraftLimits, PNCAGPolicy
 from pncag.scenarios.cases import paper_cases
 from pncag.scenarios.generator import generate_encounters, generate_encounters_3d
@@ -58,9 +59,9 @@ def test_random_planar_encounters_at_any_level_are_the_planar_results_with_limit
     g = generate_encounters(20, np.random.default_rng(4), "mixed", 800.0)
     P, V, G, PT, VT = g.states()
     limits = AircraftLimits()
-    r2 = simulate(PNCAGPolicy(), P, V, G, (PT, VT), safety_radius=800.0, limits=limits)
+    r2 = simulate(PNCAGPolicy(), P, V, G, (PT, VT), guidance=GuidanceConfig(safety_radius=800.0), limits=limits)
     r3 = simulate(PNCAGPolicy(), lift(P, 3000.0), lift(V), lift(G, 3000.0), (lift(PT, 3000.0), lift(VT)),
-                  safety_radius=800.0, limits=limits)
+                  guidance=GuidanceConfig(safety_radius=800.0), limits=limits)
     assert_same(r2, r3)
 
 
@@ -71,9 +72,9 @@ def test_random_planar_encounters_at_any_level_are_the_planar_results_with_limit
 def test_generated_3d_conflicts_never_enter_the_protection_volume(plane, half_height, margin):
     g = generate_encounters_3d(300, np.random.default_rng(21), "conflicts", 1000.0, half_height)
     P, V, G, PT, VT = g.states()
-    unmitigated = simulate(PNCAGPolicy(detection_range=1.0, look_ahead=1e-9), P, V, G, (PT, VT), half_height=half_height)
+    unmitigated = simulate(PNCAGPolicy(detection_range=1.0, look_ahead=1e-9), P, V, G, (PT, VT), guidance=GuidanceConfig(half_height=half_height))
     assert unmitigated.avoidance_entries.sum() == 0 and unmitigated.los.mean() > 0.95  # they are conflicts
-    r = simulate(PNCAGPolicy(plane=plane, margin=margin), P, V, G, (PT, VT), half_height=half_height)
+    r = simulate(PNCAGPolicy(plane=plane, margin=margin), P, V, G, (PT, VT), guidance=GuidanceConfig(half_height=half_height))
     assert not r.los.any() and not r.nmac.any()
     assert r.arrived.all()
 
@@ -82,8 +83,8 @@ def test_generated_3d_conflicts_never_enter_the_protection_volume(plane, half_he
 def test_the_inscribed_ellipsoid_stays_clear_but_cuts_the_cylinders_corners():
     g = generate_encounters_3d(150, np.random.default_rng(5), "conflicts", 1000.0, 300.0)
     P, V, G, PT, VT = g.states()
-    inscribed = simulate(PNCAGPolicy(margin=1.0), P, V, G, (PT, VT), half_height=300.0, record=True)
-    contained = simulate(PNCAGPolicy(), P, V, G, (PT, VT), half_height=300.0)
+    inscribed = simulate(PNCAGPolicy(margin=1.0), P, V, G, (PT, VT), guidance=GuidanceConfig(half_height=300.0), record=True)
+    contained = simulate(PNCAGPolicy(), P, V, G, (PT, VT), guidance=GuidanceConfig(half_height=300.0))
     assert inscribed.los.any() and not contained.los.any()
     # the ellipsoid of semi-axes R_P, H_P is kept clear at every sample (to the grazing tolerance)
     tr = inscribed.trajectories
@@ -135,7 +136,7 @@ def test_vertical_limits_hold_and_the_horizontal_plane_gives_no_vertical_command
     g = generate_encounters_3d(100, np.random.default_rng(9), "conflicts", 1000.0, 300.0)
     P, V, G, PT, VT = g.states()
     limits = AircraftLimits.transport()
-    r = simulate(PNCAGPolicy(), P, V, G, (PT, VT), half_height=300.0, limits=limits, record=True)
+    r = simulate(PNCAGPolicy(), P, V, G, (PT, VT), guidance=GuidanceConfig(half_height=300.0), limits=limits, record=True)
     vz = r.trajectories.state[..., 5]
     # the draws start within the limit (10.16 m/s > 7.62 m/s for some); beyond it a_z can only bring |v_z| back
     start = np.abs(V[:, 2])
@@ -145,7 +146,7 @@ def test_vertical_limits_hold_and_the_horizontal_plane_gives_no_vertical_command
     assert np.any(over > limits.vertical_speed_limit - 0.01)  # the limit was reached
     az = np.diff(vz, axis=1) / 0.1
     assert np.nanmax(np.abs(az)) <= limits.vertical_accel_limit * (1 + 1e-9)
-    flat = simulate(PNCAGPolicy(plane="horizontal"), P, V, G, (PT, VT), half_height=300.0, record=True,
+    flat = simulate(PNCAGPolicy(plane="horizontal"), P, V, G, (PT, VT), guidance=GuidanceConfig(half_height=300.0), record=True,
                     limits=AircraftLimits.none())
     tr = flat.trajectories
     avoid = tr.mode == 1
@@ -203,8 +204,8 @@ def test_every_baseline_flies_3d_conflicts(method):
     g = generate_encounters_3d(40, np.random.default_rng(8), "conflicts", 1000.0, 150.0)
     P, V, G, PT, VT = g.states()
     limits = AircraftLimits()
-    r = simulate(make_policy(method), P, V, G, (PT, VT), half_height=150.0, limits=limits)
-    u = simulate(make_policy("none"), P, V, G, (PT, VT), half_height=150.0, limits=limits)
+    r = simulate(make_policy(method), P, V, G, (PT, VT), guidance=GuidanceConfig(half_height=150.0), limits=limits)
+    u = simulate(make_policy("none"), P, V, G, (PT, VT), guidance=GuidanceConfig(half_height=150.0), limits=limits)
     assert r.dimensions == 3 and u.los.all()  # every one a conflict unflown
     assert r.los.sum() < u.los.sum()  # the method resolves some of them in 3-D
     assert np.isfinite(r.accel_integral).all() and (r.avoidance_entries > 0).any()
@@ -213,7 +214,7 @@ def test_every_baseline_flies_3d_conflicts(method):
 @pytest.mark.slow
 def test_a_3d_result_keeps_its_fields_through_take_and_pandas():
     g = generate_encounters_3d(5, np.random.default_rng(2), "mixed", 1000.0, 150.0)
-    r = simulate(PNCAGPolicy(), *g.states()[:3], g.states()[3:], half_height=150.0)
+    r = simulate(PNCAGPolicy(), *g.states()[:3], g.states()[3:], guidance=GuidanceConfig(half_height=150.0))
     assert r.dimensions == 3
     one = r.take([3])
     assert one.min_horizontal_separation[0] == r.min_horizontal_separation[3]
@@ -227,9 +228,9 @@ def test_a_3d_result_keeps_its_fields_through_take_and_pandas():
 def test_a_3d_batch_equals_its_encounters_flown_one_by_one():
     g = generate_encounters_3d(6, np.random.default_rng(31), "mixed", 1000.0, 200.0)
     P, V, G, PT, VT = g.states()
-    batch = simulate(PNCAGPolicy(), P, V, G, (PT, VT), half_height=200.0)
+    batch = simulate(PNCAGPolicy(), P, V, G, (PT, VT), guidance=GuidanceConfig(half_height=200.0))
     for i in range(6):
-        one = simulate(PNCAGPolicy(), P[[i]], V[[i]], G[[i]], (PT[[i]], VT[[i]]), half_height=200.0)
+        one = simulate(PNCAGPolicy(), P[[i]], V[[i]], G[[i]], (PT[[i]], VT[[i]]), guidance=GuidanceConfig(half_height=200.0))
         for f in FIELDS + ("min_horizontal_separation", "vertical_separation_at_min", "cylinder_los", "cylinder_nmac"):
             np.testing.assert_array_equal(np.asarray(getattr(one, f))[0], np.asarray(getattr(batch, f))[i], err_msg=f)
 
@@ -273,7 +274,7 @@ def test_vertical_resolution_is_invariant_under_rotation_translation_and_mirror(
     c, s = np.cos(angle), np.sin(angle)
     rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ (np.diag([1.0, -1.0, 1.0]) if mirror else np.eye(3))
     d = np.array([shift])
-    kw = dict(half_height=137.16)
+    kw = dict(guidance=GuidanceConfig(half_height=137.16))
     base = simulate(PNCAGPolicy(plane="vertical"), p, v, goal, (pT, vT), **kw)
     moved = simulate(PNCAGPolicy(plane="vertical"), p @ rot.T + d, v @ rot.T, goal @ rot.T + d,
                      (pT @ rot.T + d, vT @ rot.T), **kw)
@@ -285,7 +286,7 @@ def test_vertical_resolution_is_invariant_under_rotation_translation_and_mirror(
 @pytest.mark.slow
 def test_vertical_resolution_changes_only_the_vertical_speed_and_clears_the_cylinder():
     p, v, goal, pT, vT = head_on(30000.0)
-    r = simulate(PNCAGPolicy(plane="vertical"), p, v, goal, (pT, vT), half_height=137.16, record=True)
+    r = simulate(PNCAGPolicy(plane="vertical"), p, v, goal, (pT, vT), guidance=GuidanceConfig(half_height=137.16), record=True)
     s = r.trajectories.series(0)
     avoiding = s["mode"] == 1
     assert avoiding.any() and not r.los[0]
@@ -306,4 +307,4 @@ def test_vertical_resolution_refuses_the_papers_gain():
 
     p, v, goal, pT, vT = head_on(30000.0)
     with pytest.raises(InputError, match="gain: expected FixedGain or DirectOptimalGain with plane='vertical'"):
-        simulate(PNCAGPolicy(PaperOptimalGain(0.5), plane="vertical"), p, v, goal, (pT, vT), half_height=137.16)
+        simulate(PNCAGPolicy(PaperOptimalGain(0.5), plane="vertical"), p, v, goal, (pT, vT), guidance=GuidanceConfig(half_height=137.16))

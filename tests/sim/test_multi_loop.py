@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from pncag.core.guidance3d import ProtectionVolume, avoidance_direction3, avoidance_normal, to_sphere
 from pncag.core.geometry import avoidance_direction
 from pncag.core.multi import choose_avoidance, penetration
-from pncag.model import SimulationConfig
+from pncag.model import GuidanceConfig, SimulationConfig
 from pncag.policies import AircraftLimits, make_policy
 from pncag.policies.pncag_law import PNCAGPolicy
 from pncag.policies.velocity_obstacle import strictly_inside_cone, velocity_obstacle_choice_multi
@@ -58,7 +58,7 @@ def _policy(name):
 @pytest.mark.parametrize("name, D, extra", CASES, ids=[f"{c[0]}-{c[1]}d" for c in CASES])
 def test_one_intruder_in_a_slot_and_an_absent_one_give_the_single_numbers(name, D, extra):
     p, v, goal, pT, vT = _encounters(D)
-    kw = dict(limits=AircraftLimits(), simulation=SIM, **extra)
+    kw = dict(guidance=GuidanceConfig(**extra), limits=AircraftLimits(), simulation=SIM)
     single = simulate(_policy(name), p, v, goal, (pT, vT), **kw)
     one = simulate(_policy(name), p, v, goal, (pT[:, None], vT[:, None]), **kw)
     nan = np.full_like(pT, np.nan)

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from pncag.core.gains import FixedGain, PaperOptimalGain
 from pncag.core.navigation import TRACK_OMEGA, track_command
-from pncag.model import SampledTrajectories, SimulationConfig, TrackedIntruders
+from pncag.model import GuidanceConfig, SampledTrajectories, SimulationConfig, TrackedIntruders
 from pncag.model.surveillance import Surveillance, track
 from pncag.policies.base import AircraftLimits, clip_norm, vertical_limits
 from pncag.policies.pncag_law import PNCAGPolicy
@@ -71,7 +71,7 @@ def test_the_engine_equals_the_loop(encounters, name):
     a_lim = 3.0
     r = simulate_sampled(own, intr, perceived, **engine_options(accel_limit=a_lim, safety_radius=1219.2, **kw), simulation=SIM)
     H = kw.get("half_height")
-    L = simulate(policy(), e.own_p[:, 0], e.own_v[:, 0], e.own_p[:, -1], intr, safety_radius=1219.2, half_height=H,
+    L = simulate(policy(), e.own_p[:, 0], e.own_v[:, 0], e.own_p[:, -1], intr, GuidanceConfig(safety_radius=1219.2, half_height=H),
                  limits=AircraftLimits.none(a_lim), simulation=SIM, reference=own, perceived=perceived)
     _compare(r, L)
     assert r.avoidance_entries.sum() > 10  # the configuration resolved conflicts

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from pncag.core.geometry import avoidance_direction, avoidance_side
 from pncag.core.guidance3d import cylinder_conflict
 from pncag.core.multi import choose_avoidance, penetration, time_to_circle
-from pncag.model import OtherAircraft, SimulationConfig
+from pncag.model import GuidanceConfig, OtherAircraft, SimulationConfig
 from pncag.policies.base import AircraftLimits, clip_speed
 from pncag.policies.mvp import ModifiedVoltagePotential, mvp_velocity_change_3d
 from pncag.policies.pncag_law import PNCAGPolicy
@@ -52,7 +52,7 @@ def test_two_aircraft_are_the_single_encounter_of_the_closed_loop(method, seed):
     got = simulate_traffic(traffic, cfg, duration=400.0)
     policy = PNCAGPolicy(plane="horizontal", detection_range=1e6) if method == "pncag" else \
         ModifiedVoltagePotential(lookahead=300.0)
-    ref = simulate(policy, p0[None], v0[None], g0[None], (pT[None], vT[None]), safety_radius=1000.0, half_height=300.0,
+    ref = simulate(policy, p0[None], v0[None], g0[None], (pT[None], vT[None]), guidance=GuidanceConfig(safety_radius=1000.0, half_height=300.0),
                    limits=LIMITS, simulation=SimulationConfig(dt=0.1, t_max=400))
     a = got.aircraft.iloc[0]
     assert ref.avoidance_entries[0] >= 1  # a real encounter
@@ -76,7 +76,7 @@ def test_a_scene_is_the_closed_loops_scene(scene, method, rule):
     got = simulate_traffic(Traffic(P, V, G[:, None], np.ones(N, int), 0.0, True), cfg, duration=220.0)
     policy = PNCAGPolicy(plane="horizontal", detection_range=1e6, look_ahead=120.0, side_rule=rule) \
         if method == "pncag" else ModifiedVoltagePotential(lookahead=120.0)
-    ref = simulate(policy, P, V, G, OtherAircraft.all_pairs(N), safety_radius=1000.0, half_height=300.0, limits=LIMITS,
+    ref = simulate(policy, P, V, G, OtherAircraft.all_pairs(N), guidance=GuidanceConfig(safety_radius=1000.0, half_height=300.0), limits=LIMITS,
                    simulation=SimulationConfig(dt=0.1, t_max=220))
     np.testing.assert_allclose(got.aircraft.accel_integral_mps, ref.accel_integral, rtol=1e-9, atol=1e-9)
     np.testing.assert_array_equal(np.isnan(got.aircraft.arrived_s), np.isnan(ref.arrival_time))

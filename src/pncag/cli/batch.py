@@ -27,7 +27,7 @@ def add_arguments(p) -> None:
 def run(args) -> None:
     from ..experiments.evaluation import check_evaluation
 
-    # every option is checked before the engine is compiled (a minute on a cold cache)
+    # every option is checked, and the encounters drawn, before the engine is compiled (minutes on a cold cache)
     if args.method is None and args.weight is not None:
         args.method = "pncag-optimal"
     (spec,) = methods_from(args, "batch")
@@ -40,11 +40,9 @@ def run(args) -> None:
     if out is not None:
         check_output_file(out, "--out", ".parquet", args.force)
     from ..experiments.evaluation import evaluate
-    from ..sim.batch import compile_engine
 
-    say(f"engine compiled or loaded from its cache in {compile_engine():.2f} s")
     ev = evaluate(args.n, args.seed, args.set, guidance=guidance, avoidance=spec.avoids,
-                  progress=ProgressBar(f"{args.n} {args.set}"))
+                  progress=ProgressBar(f"{args.n} {args.set}"), notes=say)
     if out is not None:
         write_atomic(out, lambda tmp: ev.table.to_parquet(tmp, index=False))
         say(f"wrote {out}")

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from ..model.validate import check_count, check_positive
 from ..policies.base import AircraftLimits
-from ..scenarios.adsb import EPOCH_UNITS, check_per_track
+from ..scenarios.adsb import EPOCH_UNITS, TrackSource, check_per_track
 from .common import CliError, finite, print_json, say
 from .options import add_guidance, add_methods, guidance_from, methods_from
 
@@ -61,11 +61,12 @@ def run(args) -> None:
     if args.out.exists() and not args.out.is_dir():
         raise CliError(f"--out: expected a folder, found a file {args.out}")
     limits = AircraftLimits() if args.accel_limit is None else AircraftLimits(accel_limit=args.accel_limit)
+    tracks = TrackSource(args.tracks, per_track=args.per_track, split_at_gaps=args.split_at_gaps,
+                         max_gap_s=args.max_gap, time_unit=args.time_unit)
     try:
         comparison = run_comparison(
-            args.n, args.seed, methods, encounter_set=args.set, guidance=guidance, limits=limits, tracks=args.tracks, per_track=args.per_track,
-            split_at_gaps=args.split_at_gaps, max_gap_s=args.max_gap, time_unit=args.time_unit, daa=args.daa,
-            surveillance=args.surveillance, multi=args.multi, progress=say,
+            args.n, args.seed, methods, encounter_set=args.set, guidance=guidance, limits=limits, tracks=tracks,
+            daa=args.daa, surveillance=args.surveillance, multi=args.multi, progress=say,
         )
     except ImportError as exc:
         raise CliError(str(exc)) from None

@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 import resource
 import time
+from dataclasses import replace
 from typing import Callable
 
 import numpy as np
@@ -96,16 +97,16 @@ def _sampled_benchmark(n: int, loop_n: int, seed: int) -> dict:
     seen = track(intr, Surveillance.named("adsb"), 90.0, seed, enc.index, own)
     sim = SimulationConfig(dt=0.1, t_max=90.0)
     a_lim = 0.25 * G0
-    kw = dict(safety_radius=DMOD, half_height=ZTHR)
+    cylinder = GuidanceConfig(safety_radius=DMOD, half_height=ZTHR)
     t0 = time.perf_counter()
-    simulate_sampled(own, intr, seen, guidance=GuidanceConfig(**kw, accel_limit=a_lim), simulation=sim)
+    simulate_sampled(own, intr, seen, guidance=replace(cylinder, accel_limit=a_lim), simulation=sim)
     engine_s = time.perf_counter() - t0
     sub = enc.subset(np.arange(loop_n))
     own_s, intr_s = SampledTrajectories(sub.own_p, sub.own_v), SampledTrajectories(sub.intruder_p, sub.intruder_v)
     seen_s = type(seen)(seen.p[:loop_n], seen.v[:loop_n], seen.period, seen.latency)
     t0 = time.perf_counter()
-    simulate(PNCAGPolicy(), sub.own_p[:, 0], sub.own_v[:, 0], sub.own_p[:, -1], intr_s, limits=AircraftLimits.none(a_lim),
-             simulation=sim, reference=own_s, perceived=seen_s, **kw)
+    simulate(PNCAGPolicy(), sub.own_p[:, 0], sub.own_v[:, 0], sub.own_p[:, -1], intr_s, cylinder,
+             limits=AircraftLimits.none(a_lim), simulation=sim, reference=own_s, perceived=seen_s)
     loop_s = time.perf_counter() - t0
     engine_rate, loop_rate = n / engine_s, loop_n / loop_s
     return {"model_engine_encounters_per_s": engine_rate, "model_loop_encounters_per_s": loop_rate,
@@ -164,7 +165,8 @@ def run_benchmark(
     say(f"NumPy closed loop in 3-D, side by side: {loop_subset} encounters ...")
     t0 = time.perf_counter()
     loop3 = simulate(PNCAGPolicy(), *(a[:loop_subset] for a in states3[:3]),
-                     tuple(a[:loop_subset] for a in states3[3:]), half_height=ZTHR, simulation=simulation,
+                     tuple(a[:loop_subset] for a in states3[3:]), GuidanceConfig(half_height=ZTHR),
+                     simulation=simulation,
                      navigation=navigation)
     loop3_s = time.perf_counter() - t0
     loop3_rate = int(loop3.steps.sum()) / loop3_s

@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable
 
@@ -50,7 +50,7 @@ from ..model.options import GuidanceConfig
 from ..policies import AircraftLimits
 from ..policies.registry import DEFAULTS, MethodSpec, resolve
 from ..output import finite_or_none, machine_description
-from ..scenarios.adsb import DEFAULT_MAX_GAP_S, bundled_tracks_path, read_tracks, recorded_encounters
+from ..scenarios.adsb import TrackSource, recorded_encounters
 from ..scenarios.cases import CASE_NAMES, paper_cases
 from ..scenarios.daidalus import daa_encounters
 from ..scenarios.generator import generate_encounters, generate_encounters_3d
@@ -87,7 +87,6 @@ class _EncounterSet:
     labels: list
     record: bool = False
     half_height: float | None = None
-    equipped: np.ndarray | None = None
     scene: object | None = None
 
 
@@ -128,19 +127,19 @@ def _check_methods(methods) -> tuple[MethodSpec, ...]:
     return tuple({m.name: m for m in specs}.values())
 
 
-def _sets(n, seed, encounter_set, safety_radius, tracks, per_track, split_at_gaps, max_gap_s,
-          notes=None, time_unit=None, daa=None, multi=False) -> list[_EncounterSet]:
+def _sets(n, seed, encounter_set, safety_radius, tracks: TrackSource, notes=None, daa=None,
+          multi=False) -> list[_EncounterSet]:
     g = generate_encounters(n, np.random.default_rng(seed), encounter_set, safety_radius)
     d = None if daa is None else daa_encounters(daa)
     g3 = generate_encounters_3d(n, np.random.default_rng(seed), encounter_set, safety_radius, HALF_HEIGHT_3D)
     cases = paper_cases()
     e = [c.encounter for c in cases]
-    rec_tracks = read_tracks(tracks if tracks is not None else bundled_tracks_path(), max_gap_s=max_gap_s,
-                             split_at_gaps=split_at_gaps, notes=notes, time_unit=time_unit)
+    rec_tracks = tracks.read(notes)
     try:
-        rec = recorded_encounters(rec_tracks, np.random.default_rng(seed), per_track, safety_radius=safety_radius)
+        rec = recorded_encounters(rec_tracks, np.random.default_rng(seed), tracks.per_track,
+                                  safety_radius=safety_radius)
     except InputError as exc:  # the tracks cannot give encounters: name their file
-        raise InputError(f"{tracks if tracks is not None else bundled_tracks_path()}: {exc}") from None
+        raise InputError(f"{tracks.file}: {exc}") from None
     return [
         _EncounterSet("generated", g.ownship_position, g.ownship_velocity, g.goal,
                       ConstantVelocityIntruders(g.intruder_position, g.intruder_velocity), list(range(n))),
@@ -174,7 +173,7 @@ def _multi_sets(n, seed, safety_radius) -> list[_EncounterSet]:
     p, v, goal, pT, vT = k_intruder_encounters(n, MULTI_K, seed, safety_radius)
     return [
         _EncounterSet("geometries", sc.position, sc.velocity, sc.goal, sc.intruders, labels, record=True,
-                      equipped=sc.equipped, scene=sc),
+                      scene=sc),
         _EncounterSet("multi", p, v, goal, ConstantVelocityIntruders(pT, vT), list(range(n))),
     ]
 
@@ -195,11 +194,7 @@ def run_comparison(
     encounter_set: str = "conflicts",
     guidance: GuidanceConfig | None = None,
     limits: AircraftLimits | None = None,
-    tracks: str | Path | None = None,
-    per_track: int = 8,
-    split_at_gaps: bool = False,
-    max_gap_s: float = DEFAULT_MAX_GAP_S,
-    time_unit: str | None = None,
+    tracks: TrackSource | str | Path | None = None,
     daa: str | Path | None = None,
     simulation: SimulationConfig | None = None,
     surveillance: str = "perfect",
@@ -212,10 +207,9 @@ def run_comparison(
     the loop with the guidance options it takes from ``guidance`` (default
     :class:`~pncag.model.options.GuidanceConfig`: R_P 1000 m, N = 3 for ``pncag``, K = 0.75 for
     ``pncag-optimal`` and ``pncag-direct``); the methods that take several intruders only
-    (``several_only``) fly only in those sets. ``tracks`` is a track file for the recorded set
-    (default the bundled fixture), with ``per_track`` encounters per track;
-    ``split_at_gaps``, ``max_gap_s`` and ``time_unit`` (of numeric timestamps) are passed to
-    :func:`~pncag.scenarios.adsb.read_tracks`. ``daa`` is a NASA DAIDALUS file whose encounters form a
+    (``several_only``) fly only in those sets. ``tracks`` is the recorded set's source
+    (:class:`~pncag.scenarios.adsb.TrackSource`: the file, default the bundled fixture, how it is read and
+    the encounters per track), or a track file read with that class's defaults. ``daa`` is a NASA DAIDALUS file whose encounters form a
     further 3-D set (:func:`~pncag.scenarios.daidalus.daa_encounters`), around the 3-D set's cylinder.
     ``surveillance`` (``perfect``, ``adsb`` or ``radar``, :mod:`pncag.model.surveillance`): what every
     method sees of the intruders, in every set; the same tracked states for every method, drawn with the
@@ -231,8 +225,9 @@ def run_comparison(
     methods = _check_methods(methods)
     limits = limits or AircraftLimits()
     simulation = simulation or SimulationConfig()
-    sets = _sets(n, seed, encounter_set, safety_radius, tracks, per_track, split_at_gaps, max_gap_s, progress,
-                 time_unit, daa, multi)
+    if not isinstance(tracks, TrackSource):
+        tracks = TrackSource(tracks)
+    sets = _sets(n, seed, encounter_set, safety_radius, tracks, progress, daa, multi)
     surv = Surveillance.named(surveillance)
     seen = {}
     for s in sets:  # the radar sits on the ownship's nominal path: straight at its initial velocity
@@ -265,9 +260,8 @@ def run_comparison(
             t0 = time.perf_counter()
             res = simulate(
                 policy, s.ownship_position, s.ownship_velocity, s.goal, s.intruders,
-                safety_radius=safety_radius, half_height=s.half_height, limits=limits, simulation=simulation,
+                replace(guidance, half_height=s.half_height), limits=limits, simulation=simulation,
                 record=list(range(len(s.goal))) if s.record else None, perceived=seen[s.name],
-                equipped=s.equipped,
             )
             results[s.name][m] = res
             if progress is not None:
@@ -288,8 +282,8 @@ def run_comparison(
         "safety_radius_m": float(safety_radius), "nav_constant": float(nav_constant), "weight": float(weight),
         "accel_limit_mps2": limits.accel_limit, "speed_band": [limits.min_speed_ratio, limits.max_speed_ratio],
         "tracking_time_constant_s": limits.tracking_time_constant, "dt_s": simulation.dt,
-        "t_max_s": simulation.t_max, "tracks": str(tracks if tracks is not None else bundled_tracks_path().name),
-        "per_track": int(per_track), "machine": machine_description(),
+        "t_max_s": simulation.t_max, "tracks": str(tracks.path if tracks.path is not None else tracks.file.name),
+        "per_track": tracks.per_track, "machine": machine_description(),
         "half_height_3d_m": HALF_HEIGHT_3D, "planar_only": sorted(planar),
         "daa": None if daa is None else str(daa), "surveillance": surv.kind, "multi": bool(multi),
     }
@@ -546,7 +540,7 @@ def report_markdown(comparison: Comparison, figures: dict[str, str], command: st
             "",
             f"## One ownship against {MULTI_K} intruders ({st['n']} encounters, seed {st['seed']})",
             "",
-            f"Each intruder flies at constant velocity and meets the ownship within R_P at a time of its own "
+            "Each intruder flies at constant velocity and meets the ownship within R_P at a time of its own "
             "(`pncag.scenarios.geometries.k_intruder_encounters`); only the ownship avoids.",
             "",
             _set_table(comparison.summary, "multi"),

@@ -24,7 +24,7 @@ import numpy as np
 import pandas as pd
 
 from ..scenarios.generator import EncounterSet, GeneratedEncounters, check_generator_options, generate_encounters
-from ..sim.batch import check_memory, simulate_batch
+from ..sim.batch import check_memory, compile_engine, simulate_batch
 from ..sim.result import SimulationResult
 from ..metrics import loss_of_separation, near_mid_air_collision, summarize
 from ..model import GuidanceConfig, NavigationConfig, SimulationConfig, check_count, check_seed
@@ -103,6 +103,7 @@ def evaluate(
     navigation: NavigationConfig | None = None,
     simulation: SimulationConfig | None = None,
     progress: Callable[[int, int], None] | None = None,
+    notes: Callable[[str], None] | None = None,
 ) -> Evaluation:
     """Generate ``n`` encounters from ``seed``, fly them unmitigated and under PNCAG with the guidance
     options ``guidance`` (default the paper's: R_P = 1000 m, N = 3) on the compiled engine, and score them
@@ -111,13 +112,16 @@ def evaluate(
     The memory needed is checked before anything is generated
     (:class:`pncag.sim.batch.MemoryEstimateError`). ``progress`` receives
     ``(done, total)`` in encounters over both passes (unmitigated, then
-    under PNCAG).
+    under PNCAG); ``notes`` a line once the encounters are drawn and the planar engine compiled (or loaded
+    from numba's cache), with the seconds that took: a draw that fails costs no compile.
     """
     simulation = simulation or SimulationConfig()
     guidance = guidance or GuidanceConfig()
     safety_radius = guidance.safety_radius
     check_evaluation(n, encounter_set, safety_radius, simulation)
     encounters = generate_encounters(n, np.random.default_rng(check_seed("seed", seed)), encounter_set, safety_radius)
+    if notes is not None:
+        notes(f"engine compiled or loaded from its cache in {compile_engine(('planar',)):.2f} s")
 
     def stage(offset: int) -> Callable[[int, int], None] | None:
         if progress is None:
@@ -167,15 +171,14 @@ def fly_3d_conflicts(
                min_horizontal_separation_m=math.inf)
     for lo in range(0, n, chunk):
         s = slice(lo, min(lo + chunk, n))
-        common = dict(safety_radius=safety_radius, half_height=half_height)
+        options = GuidanceConfig(safety_radius=safety_radius, half_height=half_height)
         if engine:
-            options = GuidanceConfig(**common)
             r = simulate_batch(P[s], V[s], G[s], PT[s], VT[s], options)
             u = simulate_batch(P[s], V[s], G[s], PT[s], VT[s], options, avoidance=False)
         else:
-            r = simulate(PNCAGPolicy(), P[s], V[s], G[s], (PT[s], VT[s]), **common)
+            r = simulate(PNCAGPolicy(), P[s], V[s], G[s], (PT[s], VT[s]), options)
             # unmitigated: a sensor that sees nothing
-            u = simulate(PNCAGPolicy(detection_range=1.0), P[s], V[s], G[s], (PT[s], VT[s]), **common)
+            u = simulate(PNCAGPolicy(detection_range=1.0), P[s], V[s], G[s], (PT[s], VT[s]), options)
         out["los"] += int(r.los.sum())
         out["nmac"] += int(r.nmac.sum())
         out["arrived"] += int(r.arrived.sum())

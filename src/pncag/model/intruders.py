@@ -270,9 +270,12 @@ class OtherAircraft(IntruderModel):
     ----------
     others : array_like of int, shape (M, K)
         Default (:meth:`all_pairs`): every other aircraft.
+    equipped : array_like of bool, shape (M,), optional
+        The aircraft that fly the method (default all); the others only navigate, and are non-cooperative
+        intruders for the rest.
     """
 
-    def __init__(self, others) -> None:
+    def __init__(self, others, equipped=None) -> None:
         others = np.asarray(others)
         if others.ndim != 2 or not np.issubdtype(others.dtype, np.integer):
             raise InputError(f"others: expected integers of shape (M, K), found {others.dtype} of shape {others.shape}")
@@ -280,14 +283,19 @@ class OtherAircraft(IntruderModel):
         if np.any((others < -1) | (others >= M)) or np.any(others == np.arange(M)[:, None]):
             raise InputError(f"others: expected indices of other aircraft in [0, {M}) (or -1), and none its own")
         self.others = others.astype(np.int64)
+        fly = np.ones(M, dtype=bool) if equipped is None else np.asarray(equipped)
+        if fly.shape != (M,) or fly.dtype != bool:
+            raise InputError(f"equipped: expected {M} booleans, one per aircraft, found {fly.dtype} of shape "
+                             f"{fly.shape}")
+        self.equipped = fly.copy()
 
     @classmethod
-    def all_pairs(cls, M: int) -> "OtherAircraft":
+    def all_pairs(cls, M: int, equipped=None) -> "OtherAircraft":
         """Each of ``M`` aircraft against the ``M - 1`` others, in index order."""
         if M < 2:
             raise InputError(f"aircraft: expected at least 2 in a scene, found {M}")
         idx = np.arange(M)
-        return cls(np.array([np.delete(idx, i) for i in idx]))
+        return cls(np.array([np.delete(idx, i) for i in idx]), equipped)
 
     def __len__(self) -> int:
         return len(self.others)

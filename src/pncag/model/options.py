@@ -176,15 +176,20 @@ class NavigationConfig:
 
 @dataclass(frozen=True)
 class SimulationConfig:
-    """Integration step ``dt`` [s] (fixed-step RK4) and end time ``t_max`` [s].
+    """Integration step ``dt`` [s] (fixed-step RK4) and the end of a run: ``t_max`` [s], and with
+    ``stop_after_avoidance`` the end of the first avoidance episode (the closed-loop gain optimiser's runs,
+    :mod:`pncag.sim.tuning`; the NumPy loop only, the compiled engines refuse it).
 
     ``dt`` is at most :data:`MAX_DT` and ``t_max / dt`` at most :data:`MAX_STEPS` (their comments say why).
     """
 
     dt: float = 0.1
     t_max: float = 600.0
+    stop_after_avoidance: bool = False
 
     def __post_init__(self) -> None:
+        if not isinstance(self.stop_after_avoidance, bool):
+            raise InputError(f"stop_after_avoidance: expected True or False, found {self.stop_after_avoidance!r}")
         object.__setattr__(self, "dt", check_positive("dt", self.dt))
         object.__setattr__(self, "t_max", check_positive("t_max", self.t_max))
         if self.dt >= self.t_max:

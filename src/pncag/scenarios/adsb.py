@@ -56,6 +56,7 @@ __all__ = [
     "RecordedEncounters",
     "Track",
     "TrackFileError",
+    "TrackSource",
     "bundled_tracks_path",
     "check_per_track",
     "read_tracks",
@@ -117,6 +118,47 @@ class Track:
 def bundled_tracks_path() -> Path:
     """The fixture shipped with the package: air tankers over California, September 2020 (see its README)."""
     return Path(__file__).resolve().parent.parent / "data" / "calfire_tankers.csv"
+
+
+@dataclass(frozen=True)
+class TrackSource:
+    """A recorded set's source: a track file, how it is read (:func:`read_tracks`) and how many encounters are
+    drawn from each of its tracks (:func:`recorded_encounters`), checked here once.
+
+    Attributes
+    ----------
+    path : Path or None
+        The track file; None for the bundled fixture (:func:`bundled_tracks_path`).
+    per_track : int
+        Encounters drawn per track, in [1, :data:`MAX_PER_TRACK`] (default 8).
+    split_at_gaps, max_gap_s, time_unit
+        As :func:`read_tracks` takes them.
+    """
+
+    path: Path | None = None
+    per_track: int = 8
+    split_at_gaps: bool = False
+    max_gap_s: float = DEFAULT_MAX_GAP_S
+    time_unit: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.path is not None:
+            object.__setattr__(self, "path", Path(self.path))
+        object.__setattr__(self, "per_track", check_per_track("per_track", self.per_track))
+        if not (isinstance(self.max_gap_s, (int, float)) and math.isfinite(self.max_gap_s) and self.max_gap_s > 0):
+            raise InputError(f"max_gap_s: expected a time > 0 s, found {self.max_gap_s!r}")
+        if self.time_unit is not None and self.time_unit not in EPOCH_UNITS:
+            raise InputError(f"time_unit: expected one of {', '.join(EPOCH_UNITS)}, found {self.time_unit!r}")
+
+    @property
+    def file(self) -> Path:
+        """The file read: ``path``, or the bundled fixture."""
+        return bundled_tracks_path() if self.path is None else self.path
+
+    def read(self, notes: Callable[[str], None] | None = None) -> list[Track]:
+        """The file's tracks (:func:`read_tracks`)."""
+        return read_tracks(self.file, max_gap_s=self.max_gap_s, split_at_gaps=self.split_at_gaps,
+                           time_unit=self.time_unit, notes=notes)
 
 
 def _read_table(path: Path) -> pd.DataFrame:

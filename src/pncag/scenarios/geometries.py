@@ -70,7 +70,7 @@ class Scene:
 
     @property
     def intruders(self) -> OtherAircraft:
-        return OtherAircraft(self.others)
+        return OtherAircraft(self.others, self.equipped)
 
 
 def _scene(name: str, position, velocity, goal, equipped=None) -> Scene:

@@ -32,7 +32,7 @@ from ..core.gains import PaperOptimalGain
 from ..metrics import loss_of_separation
 from ..core.navigation import NavigationLaw
 from . import kernels as K_
-from .engine_checks import check_gate, check_law, check_volume_3d, engine_arguments
+from .engine_checks import check_compiled_simulation, check_gate, check_law, check_volume_3d, engine_arguments
 from .result import SimulationResult, Trajectories
 from ..model import (
     GuidanceConfig,
@@ -43,7 +43,8 @@ from ..model import (
     check_vectors,
 )
 
-__all__ = ["MemoryEstimateError", "simulate_batch", "memory_estimate", "check_memory", "compile_engine"]
+__all__ = ["ENGINE_PARTS", "MemoryEstimateError", "simulate_batch", "memory_estimate", "check_memory",
+           "compile_engine"]
 
 #: encounters per tile: a tile's working set (about 400 bytes per encounter) stays in a core's L2 cache
 DEFAULT_TILE_SIZE = 1024
@@ -194,7 +195,7 @@ def _run_batch(
 ) -> SimulationResult:
     """:func:`simulate_batch` with the guidance options unpacked (:func:`~pncag.sim.engine_checks.engine_arguments`)."""
     navigation = navigation or NavigationConfig()
-    simulation = simulation or SimulationConfig()
+    simulation = check_compiled_simulation(simulation or SimulationConfig())
     pos = check_vectors("ownship_position", ownship_position, None, dims=(2, 3))
     M, D = pos.shape
     if M == 0:
@@ -432,19 +433,32 @@ def _simulate_3d(pos, vel, gl, ipos, ivel, R_P, N, Kw, a_lim, rec, navigation, s
     )
 
 
-def compile_engine() -> float:
-    """Run the engine once on a tiny batch; returns the seconds it took.
+#: The engines :func:`compile_engine` can compile: the planar batch engine, the 3-D one, the sampled-trajectory one
+ENGINE_PARTS = ("planar", "3d", "sampled")
+
+
+def compile_engine(parts=ENGINE_PARTS) -> float:
+    """Run the engines named in ``parts`` (:data:`ENGINE_PARTS`, default all) once on a tiny batch; returns
+    the seconds it took.
 
     On a machine without numba's on-disk cache for this version this is the
     compile time; afterwards it is the time to load the cache.
     """
+    unknown = sorted(set(parts) - set(ENGINE_PARTS))
+    if unknown:
+        raise InputError(f"parts: expected some of {', '.join(ENGINE_PARTS)}, found {unknown}")
     t0 = time.perf_counter()
-    simulate_batch([[0.0, 0.0]], [[0.0, 100.0]], [[0.0, 5000.0]], [[-2000.0, 2500.0]], [[100.0, 0.0]],
-                   simulation=SimulationConfig(dt=0.5, t_max=5.0))
-    simulate_batch([[0.0, 0.0]], [[0.0, 100.0]], [[0.0, 5000.0]], [[-2000.0, 2500.0]], [[100.0, 0.0]],
-                   GuidanceConfig(gain=PaperOptimalGain(0.5)), simulation=SimulationConfig(dt=0.5, t_max=5.0))
-    simulate_batch([[0.0, 0.0, 0.0]], [[0.0, 100.0, 0.0]], [[0.0, 5000.0, 0.0]], [[-2000.0, 2500.0, 50.0]],
-                   [[100.0, 0.0, -1.0]], GuidanceConfig(half_height=100.0), simulation=SimulationConfig(dt=0.5, t_max=5.0))
+    if "planar" in parts:
+        simulate_batch([[0.0, 0.0]], [[0.0, 100.0]], [[0.0, 5000.0]], [[-2000.0, 2500.0]], [[100.0, 0.0]],
+                       simulation=SimulationConfig(dt=0.5, t_max=5.0))
+        simulate_batch([[0.0, 0.0]], [[0.0, 100.0]], [[0.0, 5000.0]], [[-2000.0, 2500.0]], [[100.0, 0.0]],
+                       GuidanceConfig(gain=PaperOptimalGain(0.5)), simulation=SimulationConfig(dt=0.5, t_max=5.0))
+    if "3d" in parts:
+        simulate_batch([[0.0, 0.0, 0.0]], [[0.0, 100.0, 0.0]], [[0.0, 5000.0, 0.0]], [[-2000.0, 2500.0, 50.0]],
+                       [[100.0, 0.0, -1.0]], GuidanceConfig(half_height=100.0),
+                       simulation=SimulationConfig(dt=0.5, t_max=5.0))
+    if "sampled" not in parts:
+        return time.perf_counter() - t0
     from ..model.intruders import SampledTrajectories
     from .sampled import simulate_sampled
 

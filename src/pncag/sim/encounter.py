@@ -46,12 +46,10 @@ def simulate_encounter(
     navigation: NavigationConfig | None = None,
     simulation: SimulationConfig | None = None,
     *,
-    stop_after_avoidance: bool = False,
     record: bool = True,
 ) -> SimulationResult:
     """Simulate one encounter under PNCAG: a :class:`~pncag.sim.result.SimulationResult` of one row."""
-    return simulate_encounters([encounter], guidance, navigation, simulation,
-                               stop_after_avoidance=stop_after_avoidance, record=record)
+    return simulate_encounters([encounter], guidance, navigation, simulation, record=record)
 
 
 def simulate_encounters(
@@ -60,7 +58,6 @@ def simulate_encounters(
     navigation: NavigationConfig | None = None,
     simulation: SimulationConfig | None = None,
     *,
-    stop_after_avoidance: bool = False,
     record: bool = True,
 ) -> SimulationResult:
     """Simulate independent encounters side by side under PNCAG.
@@ -72,9 +69,8 @@ def simulate_encounters(
         One for all encounters, or one each (``R_P``, the gain and the acceleration limit may differ
         between encounters).
     navigation, simulation : optional
-        Shared by all encounters.
-    stop_after_avoidance : bool
-        End each run when its first avoidance episode ends.
+        Shared by all encounters (``simulation.stop_after_avoidance`` ends each run when its first avoidance
+        episode ends).
     record : bool
         Keep the time series of every encounter (``result.trajectories``).
 
@@ -92,7 +88,7 @@ def simulate_encounters(
                                           np.array([e.obstacle_velocity for e in encounters]))
     return simulate_guided([e.ownship_position for e in encounters], [e.ownship_velocity for e in encounters],
                            [e.goal for e in encounters], intruders, guidance, navigation, simulation,
-                           record=record, stop_after_avoidance=stop_after_avoidance)
+                           record=record)
 
 
 def simulate_guided(
@@ -104,7 +100,6 @@ def simulate_guided(
     navigation: NavigationConfig | None = None,
     simulation: SimulationConfig | None = None,
     *,
-    stop_after_avoidance: bool = False,
     record: bool = True,
 ) -> SimulationResult:
     """PNCAG configured by ``guidance`` (one, or one per encounter) in the closed loop, against any intruder
@@ -113,12 +108,15 @@ def simulate_guided(
     M = len(ownship_position)
     guidances = _as_sequence(guidance or GuidanceConfig(), M, GuidanceConfig, "guidance")
     a_lim = tuple(np.inf if g.accel_limit is None else g.accel_limit for g in guidances)
-    shared = {(g.detection_range, g.look_ahead, g.avoidance_plane, g.margin, g.half_height is None) for g in guidances}
+    shared = {(g.detection_range, g.look_ahead, g.avoidance_plane, g.margin, g.half_height is None,
+               g.vertical_speed_limit, g.vertical_accel_limit) for g in guidances}
     if len(shared) > 1:
-        raise InputError("guidance: expected the same detection_range, look_ahead, avoidance_plane, margin and a "
-                         "half_height in all or none of the encounters, found them differing")
+        raise InputError("guidance: expected the same detection_range, look_ahead, avoidance_plane, margin, "
+                         "vertical limits and a half_height in all or none of the encounters, found them differing")
     g0 = guidances[0]
-    half_height = None if g0.half_height is None else np.array([g.half_height for g in guidances])
+    volume = {"safety_radius": np.array([g.safety_radius for g in guidances])}
+    if g0.half_height is not None:
+        volume["half_height"] = np.array([g.half_height for g in guidances])
     return simulate(
         PNCAGPolicy([g.gain for g in guidances], detection_range=g0.detection_range, look_ahead=g0.look_ahead,
                     margin=g0.margin, plane=g0.avoidance_plane),
@@ -126,11 +124,11 @@ def simulate_guided(
         ownship_velocity,
         goal,
         intruders,
-        safety_radius=np.array([g.safety_radius for g in guidances]),
-        half_height=half_height,
-        limits=AircraftLimits.none(accel_limit=a_lim),
+        per_encounter=volume,
+        limits=AircraftLimits(accel_limit=a_lim, min_speed_ratio=0.0, max_speed_ratio=np.inf,
+                              vertical_speed_limit=g0.vertical_speed_limit,
+                              vertical_accel_limit=g0.vertical_accel_limit),
         navigation=navigation,
         simulation=simulation,
         record=True if record else None,
-        stop_after_avoidance=stop_after_avoidance,
     )

@@ -12,7 +12,8 @@ from ..core.errors import InputError
 from ..core.gains import FixedGain, PaperOptimalGain
 from ..model import DEFAULT_NAV_CONSTANT, GuidanceConfig, check_per_encounter
 
-__all__ = ["PER_ENCOUNTER", "check_gate", "check_law", "check_volume_3d", "engine_arguments"]
+__all__ = ["PER_ENCOUNTER", "check_compiled_simulation", "check_gate", "check_law", "check_volume_3d",
+           "engine_arguments"]
 
 #: The options that may differ from one encounter to the next (``per_encounter`` of the compiled engines)
 PER_ENCOUNTER = ("safety_radius", "half_height", "nav_constant", "weight", "accel_limit")
@@ -48,6 +49,16 @@ def engine_arguments(guidance: GuidanceConfig | None, per_encounter=None, defaul
         kw["nav_constant"] = None
     kw.update(per)
     return kw
+
+
+def check_compiled_simulation(simulation):
+    """``simulation`` as the compiled engines fly it: every run to ``t_max`` (``stop_after_avoidance`` is the
+    NumPy loop's)."""
+    if simulation.stop_after_avoidance:
+        raise InputError("simulation.stop_after_avoidance: expected False on the compiled engines (they fly every "
+                         "run to t_max; the NumPy loop, pncag.sim.loop.simulate, ends a run at its first exit), "
+                         "found True")
+    return simulation
 
 
 def check_law(M: int, safety_radius, nav_constant, weight, accel_limit):

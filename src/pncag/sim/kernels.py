@@ -796,7 +796,7 @@ def run_tiles(tile_lo, tile_hi, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f
             # pass C: the encounters pass B flagged
             for i in range(ulo, uhi):
                 if i_flag[i] != 0:
-                    _pass_c(i, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, i_mode, i_hwc, i_steps, i_active, i_flag, dt, law_pn, nav_gain, omega, tol, t, h, f_first_n, f_xi0, f_n_fixed, f_k, i_entries, i_fallbacks, i_rec, rec_Y, rec_mode, rec_a, k)
+                    _pass_c(i, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f_min_sep, f_t_min, f_avoid_t, f_a_int, f_theta_travel, f_max_a, f_max_a_avoid, f_max_xt, f_arrival, f_rp, f_alim, f_gx, f_gy, f_sx, f_sy, f_a_sample, f_inv_clen, i_mode, i_hwc, i_steps, i_active, i_flag, dt, law_pn, nav_gain, omega, tol, t, h, f_first_n, f_xi0, f_n_fixed, f_k, i_entries, i_fallbacks, i_rec, rec_Y, rec_mode, rec_a, np.int64(k))
             t = t + h
             k += 1
             if k % PARTITION_EVERY == 0:

@@ -1307,7 +1307,7 @@ def run_3d(tile_lo, tile_hi, counts, inp, S, Si, f_px, f_py, f_pz, f_vx, f_vy, f
                            f_n, f_first_n, f_xi0, f_min_sep2, f_t_min, f_avoid_t, f_a_int, f_travel, f_max_a,
                            f_max_a_avoid, f_max_xt, f_arrival, f_min_h2, f_z_at_min, f_end_t, i_mode,
                            i_entries, i_exits, i_hwc, i_steps, i_fallbacks, i_cyl_los, i_cyl_nmac, i_active)
-                    exact_step(i, k, t, h, inp, S, Si, n_steps, dt, law_pn, nav_gain, omega, tol, avoidance,
+                    exact_step(i, np.int64(k), t, h, inp, S, Si, n_steps, dt, law_pn, nav_gain, omega, tol, avoidance,
                                detection_range, look_ahead, plane, cylinder, vz_lim, az_lim, i_rec, rec_Y,
                                rec_mode, rec_a)
                     _from_row(i, S, Si, f_px, f_py, f_pz, f_vx, f_vy, f_vz, f_tx, f_ty, f_tz, f_side, f_lx, f_ly, f_lz,
@@ -1319,7 +1319,7 @@ def run_3d(tile_lo, tile_hi, counts, inp, S, Si, f_px, f_py, f_pz, f_vx, f_vy, f
                 # only pass C changes a mode or ends an encounter: sort the lanes again, active ones in
                 # avoidance, then in navigation, then the finished ones (min(): a plain assignment from the
                 # call would count as an alias and cost pass B its vectorisation)
-                n = min(n, _partition(lo, n, counts, b, inp, f_px, f_py, f_pz, f_vx, f_vy, f_vz, f_tx, f_ty, f_tz,
+                n = min(n, _partition(lo, n, counts, np.int64(b), inp, f_px, f_py, f_pz, f_vx, f_vy, f_vz, f_tx, f_ty, f_tz,
                                                         f_side, f_lx, f_ly, f_lz, f_n, f_first_n, f_xi0,
                                                         f_min_sep2, f_t_min, f_avoid_t, f_a_int, f_travel,
                                                         f_max_a, f_max_a_avoid, f_max_xt, f_arrival,

@@ -277,5 +277,7 @@ def run_sampled(own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tr
                 step, tol, avoidance, detection_range, look_ahead, plane, cylinder, vz_lim, az_lim, omega, F, I):
     """Fly every encounter (rows of ``par``: R_P, the law's H, margin, N, K, acceleration limit) to the end."""
     for i in prange(par.shape[0]):
-        _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracked, par, n_steps, dt, t_max,
+        # an int64 index: the prange index is int64 when numba first types the loop and unsigned in the
+        # parallel body, and each type would compile _fly (and what it calls) once more
+        _fly(np.int64(i), own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracked, par, n_steps, dt, t_max,
              step, tol, avoidance, detection_range, look_ahead, plane, cylinder, vz_lim, az_lim, omega, F, I)

@@ -482,11 +482,11 @@ def decide_all(method, px, py, pz, vx, vy, vz, alive, equipped, nb, nb_n, mode, 
         if method == METHOD_PNCAG:
             known = np.zeros(kmax, dtype=np.bool_)
             enter = np.zeros(kmax, dtype=np.bool_)
-            decide_pncag(i, px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side, fallbacks, R, H,
+            decide_pncag(np.int64(i), px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side, fallbacks, R, H,
                          detection_range, look_ahead, nearer_rule, known, enter)
             resolving[i] = mode[i] == 1
         elif method == METHOD_MVP:
-            resolving[i] = decide_mvp(i, px, py, pz, vx, vy, vz, alive, nb, nb_n, partners, vcmd, R, H,
+            resolving[i] = decide_mvp(np.int64(i), px, py, pz, vx, vy, vz, alive, nb, nb_n, partners, vcmd, R, H,
                                       look_ahead, v_min[i], v_max[i])
         else:
             resolving[i] = False

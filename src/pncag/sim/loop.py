@@ -41,13 +41,17 @@ from ..core.guidance3d import cross3, norm3
 from ..core.navigation import navigation_command, track_command
 from ..metrics import (NMAC_DISTANCE, NMAC_HEIGHT, cylinder_entered, loss_of_separation, near_mid_air_collision,
                        well_clear_violation)
-from ..model import NavigationConfig, SimulationConfig, check_per_encounter, check_vectors
+from ..model import GuidanceConfig, NavigationConfig, SimulationConfig, check_per_encounter, check_vectors
+from ..model.options import PAPER
 from ..model.intruders import ConstantVelocityIntruders, IntruderModel, OtherAircraft, SampledTrajectories
 from ..policies.base import AircraftLimits, CommandKind, Policy, PolicyContext, clip_norm, clip_speed, vertical_limits
 from .result import SimulationResult, Trajectories
-from ..model.options import DEFAULT_SAFETY_RADIUS
 
-__all__ = ["simulate", "speed_envelope", "step_closest_approach"]
+__all__ = ["LOOP_PER_ENCOUNTER", "simulate", "speed_envelope", "step_closest_approach"]
+
+#: The options of ``guidance`` that may differ from one encounter to the next on the loop (the volume; the
+#: policy holds its own gain)
+LOOP_PER_ENCOUNTER = ("safety_radius", "half_height")
 
 def speed_envelope(v: np.ndarray, a: np.ndarray, v_min: np.ndarray, v_max: np.ndarray) -> np.ndarray:
     """Remove the along-track part of ``a`` that would take the speed out of ``[v_min, v_max]``.
@@ -106,24 +110,57 @@ def _hermite(x0, m0, x1, m1, s):
     return x0 + sv * (m0 + sv * (c2 + sv * c3))
 
 
+def _volume_and_limits(guidance, per_encounter, limits, M: int, D: int):
+    """``(R_P, H_P, limits)`` of a run: the protection volume, (M,) arrays (``H_P`` None for the sphere), and
+    the aircraft, from the guidance options and ``per_encounter`` (see :func:`simulate`)."""
+    g = PAPER if guidance is None else guidance
+    if not isinstance(g, GuidanceConfig):
+        raise InputError(f"guidance: expected a pncag.model.GuidanceConfig, found {type(g).__name__}")
+    per = dict(per_encounter or {})
+    unknown = sorted(set(per) - set(LOOP_PER_ENCOUNTER))
+    if unknown:
+        raise InputError(f"per_encounter: expected arrays of {', '.join(LOOP_PER_ENCOUNTER)} on the loop (the "
+                         f"policy holds the rest), found {unknown}")
+    R_P = check_per_encounter("safety_radius", per.get("safety_radius", g.safety_radius), M,
+                              lambda a: np.isfinite(a) & (a > 0), "a safety radius > 0 m")
+    H_P = None
+    half_height = per.get("half_height", g.half_height)
+    if half_height is not None:
+        if D != 3:
+            raise InputError("half_height: expected none in a 2-D scene (a protection cylinder is 3-D), found one")
+        H_P = check_per_encounter("half_height", half_height, M, lambda a: np.isfinite(a) & (a > 0),
+                                  "a half-height > 0 m")
+    own = (g.accel_limit is not None or math.isfinite(g.vertical_speed_limit)
+           or math.isfinite(g.vertical_accel_limit))
+    if limits is None:
+        limits = AircraftLimits(accel_limit=math.inf if g.accel_limit is None else g.accel_limit,
+                                min_speed_ratio=0.0, max_speed_ratio=math.inf,
+                                vertical_speed_limit=g.vertical_speed_limit,
+                                vertical_accel_limit=g.vertical_accel_limit)
+    elif not isinstance(limits, AircraftLimits):
+        raise InputError(f"limits: expected a pncag.policies.AircraftLimits, found {type(limits).__name__}")
+    elif own:
+        raise InputError("limits: expected the aircraft's limits in one place, found them both in guidance "
+                         "(accel_limit, vertical_speed_limit, vertical_accel_limit) and in limits")
+    return R_P, H_P, limits
+
+
 def simulate(
     policy: Policy,
     ownship_position,
     ownship_velocity,
     goal,
     intruders: IntruderModel | tuple,
+    guidance: GuidanceConfig | None = None,
     *,
-    safety_radius: float | np.ndarray = DEFAULT_SAFETY_RADIUS,
-    half_height: float | np.ndarray | None = None,
+    per_encounter=None,
     limits: AircraftLimits | None = None,
     navigation: NavigationConfig | None = None,
     simulation: SimulationConfig | None = None,
     record=None,
     progress: Callable[[int, int], None] | None = None,
-    stop_after_avoidance: bool = False,
     reference: SampledTrajectories | None = None,
     perceived: IntruderModel | None = None,
-    equipped=None,
 ) -> SimulationResult:
     """Fly ``M`` encounters under ``policy``.
 
@@ -136,24 +173,34 @@ def simulate(
     intruders : IntruderModel or (positions, velocities)
         A pair of (M, 2) or (M, 3) arrays means constant-velocity intruders; a pair of (M, K, 2) or
         (M, K, 3) arrays, ``K`` of them per ownship (an all-NaN position marks an absent one);
-        :class:`~pncag.model.intruders.OtherAircraft`, a scene whose aircraft are each other's intruders.
+        :class:`~pncag.model.intruders.OtherAircraft`, a scene whose aircraft are each other's intruders
+        (its unequipped aircraft only navigate, and are non-cooperative intruders for the rest).
         With several intruders the policy must have a multi-intruder form (``Policy.multi``): it then sees
         arrays of shape (M, K, D), and the result carries the per-pair fields.
-    safety_radius : float or ndarray (M,)
-        ``R_P`` [m]: the circle (2-D), the horizontal radius of the protection cylinder (3-D).
-    half_height : float or ndarray (M,), optional
-        In 3-D, ``H_P`` [m] of the protection cylinder; default: a sphere of radius ``R_P`` (the paper's
-        circle in every plane), and the cylinder of ``R_P`` and ``H_P = R_P`` for the metrics.
+    guidance : GuidanceConfig, optional
+        The guidance options (:class:`~pncag.model.options.GuidanceConfig`, default :data:`~pncag.model.PAPER`),
+        as the compiled engines take them. The loop reads the protection volume from it, which the policy
+        steers around (through :class:`~pncag.policies.base.PolicyContext`) and the metrics score:
+        ``safety_radius`` ``R_P`` [m], the circle (2-D) or the cylinder's horizontal radius (3-D), and in 3-D
+        ``half_height`` ``H_P`` [m] (None: a sphere of radius ``R_P``, the paper's circle in every plane,
+        scored as the cylinder of ``R_P`` and ``H_P = R_P``). Its limits (``accel_limit``,
+        ``vertical_speed_limit``, ``vertical_accel_limit``) are the aircraft's when ``limits`` is not given.
+        The policy's own options (gain, margin, gate, plane) are the policy's: the registry builds it from
+        the same object (:meth:`pncag.policies.registry.MethodSpec.policy`).
+    per_encounter : mapping, optional
+        (M,) arrays of ``safety_radius`` or ``half_height``, one value per encounter, in place of those of
+        ``guidance`` (as ``per_encounter`` of :func:`pncag.sim.batch.simulate_batch`).
     limits : AircraftLimits, optional
-        Default :meth:`AircraftLimits.none` (the paper's aircraft).
+        The aircraft: its acceleration, vertical limits, speed envelope and velocity tracker. Default
+        :meth:`AircraftLimits.none` with the limits of ``guidance`` (the paper's aircraft when it has none).
+        Given, ``guidance`` must not hold limits as well (one place for each option).
     navigation, simulation : optional
-        Defaults as in :mod:`pncag.model.options`.
+        Defaults as in :mod:`pncag.model.options`. With ``simulation.stop_after_avoidance`` each encounter
+        ends when its first avoidance episode ends (the closed-loop gain optimiser's runs).
     record : True or sequence of int, optional
         Encounters whose trajectories to keep (True for all).
     progress : callable, optional
         Called as ``progress(step, n_steps)`` every 50 steps.
-    stop_after_avoidance : bool
-        End each encounter when its first avoidance episode ends (used by the closed-loop gain optimiser).
     reference : SampledTrajectories, optional
         The ownship's own trajectory (an encounter model's). Out of avoidance the ownship follows it
         (:func:`~pncag.core.navigation.track_command`) instead of flying to ``goal``, and it is the
@@ -162,9 +209,6 @@ def simulate(
     perceived : IntruderModel, optional
         What the policy sees of the intruders (a tracker's estimates, :class:`~pncag.model.TrackedIntruders`);
         default: ``intruders`` themselves, perfect surveillance. The metrics always use ``intruders``.
-    equipped : array_like of bool, shape (M,), optional
-        The ownships that fly the method (default all); the others only navigate. In a scene, an
-        unequipped aircraft is a non-cooperative intruder for the rest.
 
     Returns
     -------
@@ -192,21 +236,11 @@ def simulate(
     if scene is not None and perceived is not None:
         raise InputError("perceived: expected none in a scene of aircraft (each sees the others as they are), "
                          "found a model")
-    fly = np.ones(M, dtype=bool) if equipped is None else np.asarray(equipped, dtype=bool)
-    if fly.shape != (M,):
-        raise InputError(f"equipped: expected {M} booleans, one per ownship, found shape {fly.shape}")
+    fly = scene.equipped if scene is not None else np.ones(M, dtype=bool)
     speed0 = norm(v)
     if np.any(speed0 <= 0.0):
         raise InputError(f"ownship_velocity: expected speeds > 0, found 0 in row {int(np.argmin(speed0))}")
-    R_P = check_per_encounter("safety_radius", safety_radius, M, lambda a: np.isfinite(a) & (a > 0),
-                              "a safety radius > 0 m")
-    H_P = None
-    if half_height is not None:
-        if D != 3:
-            raise InputError("half_height: expected none in a 2-D scene (a protection cylinder is 3-D), found one")
-        H_P = check_per_encounter("half_height", half_height, M, lambda a: np.isfinite(a) & (a > 0),
-                                  "a half-height > 0 m")
-    limits = AircraftLimits.none() if limits is None else limits
+    R_P, H_P, limits = _volume_and_limits(guidance, per_encounter, limits, M, D)
     a_lim = np.asarray(limits.accel_limit, dtype=float)
     if a_lim.ndim == 1 and a_lim.size != M:
         raise InputError(f"limits.accel_limit: expected one number or {M}, found {a_lim.size}")
@@ -349,7 +383,7 @@ def simulate(
             log_a.append(np.where(live, a_sample[rec], np.nan))
 
         done = (k == n_steps) | ~np.isnan(arrival)
-        if stop_after_avoidance:
+        if simulation.stop_after_avoidance:
             done = done | (exits > 0)
         active = active & ~done
         if not active.any():

@@ -22,7 +22,7 @@ from ..metrics import loss_of_separation
 from ..model import GuidanceConfig, SimulationConfig
 from ..model.options import WELL_CLEAR
 from ..model.intruders import SampledTrajectories, TrackedIntruders
-from .engine_checks import check_gate, check_law, check_volume_3d, engine_arguments
+from .engine_checks import check_compiled_simulation, check_gate, check_law, check_volume_3d, engine_arguments
 from .result import SimulationResult
 
 __all__ = ["simulate_sampled"]
@@ -80,7 +80,7 @@ def _run_sampled(reference, intruders, perceived, *, safety_radius, half_height,
                                   or perceived.p.shape[2] != 3):
         raise InputError(f"perceived: expected TrackedIntruders of {M} intruders in 3-D, found "
                          f"{type(perceived).__name__}")
-    simulation = simulation or SimulationConfig()
+    simulation = check_compiled_simulation(simulation or SimulationConfig())
     R_P, N, Kw, a_lim = check_law(M, safety_radius, nav_constant, weight, accel_limit)
     cylinder, H, k, vz_lim, az_lim = check_volume_3d(M, R_P, half_height, margin, avoidance_plane, Kw,
                                                      vertical_speed_limit, vertical_accel_limit)

@@ -60,6 +60,11 @@ class DirectOptimum(NamedTuple):
     on_bound: bool = False
 
 
+def _to_first_exit(simulation: SimulationConfig | None) -> SimulationConfig:
+    """``simulation`` ending each run when its first avoidance episode ends."""
+    return dataclasses.replace(simulation or SimulationConfig(), stop_after_avoidance=True)
+
+
 def closed_loop_cost(
     encounter: Encounter,
     K: float,
@@ -77,7 +82,7 @@ def closed_loop_cost(
     guidance = guidance or GuidanceConfig()
     Ns = [float(n) for n in np.atleast_1d(nav_constants)]
     configs = [dataclasses.replace(guidance, gain=FixedGain(n)) for n in Ns]
-    res = simulate_encounters([encounter] * len(Ns), configs, navigation, simulation, stop_after_avoidance=True,
+    res = simulate_encounters([encounter] * len(Ns), configs, navigation, _to_first_exit(simulation),
                               record=False)
     N = np.array(Ns)
     return np.where(res.avoidance_entries > 0, (K + (1.0 - K) * N * N) * res.theta_travel, math.nan)
@@ -173,7 +178,7 @@ def avoidance_start(
     Raises ``ValueError`` if avoidance never starts before ``t_max``.
     """
     guidance = guidance or GuidanceConfig()
-    res = simulate_encounter(encounter, guidance, navigation, simulation, stop_after_avoidance=True)
+    res = simulate_encounter(encounter, guidance, navigation, _to_first_exit(simulation))
     tr = res.trajectories.series(0)
     idx = np.flatnonzero(tr["mode"] == Mode.AVOIDANCE)
     if idx.size == 0:

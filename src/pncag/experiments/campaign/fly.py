@@ -46,9 +46,8 @@ def _fly(method, cfg, enc, own, intr, perceived, a_lim, sim, margin_k):
     from ...policies.base import AircraftLimits
     from ...sim.loop import simulate
 
-    return simulate(spec.policy(options), enc.own_p[:, 0], enc.own_v[:, 0], enc.own_p[:, -1], intr,
-                    limits=AircraftLimits.none(a_lim), simulation=sim, reference=own, perceived=perceived,
-                    safety_radius=cfg.safety_radius, half_height=cfg.half_height)
+    return simulate(spec.policy(options), enc.own_p[:, 0], enc.own_v[:, 0], enc.own_p[:, -1], intr, options,
+                    limits=AircraftLimits.none(a_lim), simulation=sim, reference=own, perceived=perceived)
 
 
 def fly_chunk(cfg: CampaignConfig, model, start: int, n: int, timing: dict | None = None,
