@@ -118,9 +118,11 @@ class AircraftLimits:
 
 
     @classmethod
-    def none(cls, accel_limit=math.inf) -> "AircraftLimits":
-        """The paper's aircraft: no speed envelope, and no acceleration limit unless one is given."""
-        return cls(accel_limit=accel_limit, min_speed_ratio=0.0, max_speed_ratio=math.inf)
+    def none(cls, accel_limit=math.inf, vertical_speed_limit: float = math.inf,
+             vertical_accel_limit: float = math.inf) -> "AircraftLimits":
+        """The paper's aircraft: no speed envelope, and no acceleration or vertical limit unless one is given."""
+        return cls(accel_limit=accel_limit, min_speed_ratio=0.0, max_speed_ratio=math.inf,
+                   vertical_speed_limit=vertical_speed_limit, vertical_accel_limit=vertical_accel_limit)
 
     @classmethod
     def small_uav(cls) -> "AircraftLimits":

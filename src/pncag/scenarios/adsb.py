@@ -120,6 +120,14 @@ def bundled_tracks_path() -> Path:
     return Path(__file__).resolve().parent.parent / "data" / "calfire_tankers.csv"
 
 
+def _check_reading(max_gap_s, time_unit) -> None:
+    """An InputError naming the option unless :func:`read_tracks` can read with these."""
+    if time_unit is not None and time_unit not in EPOCH_UNITS:
+        raise InputError(f"time_unit: expected one of {', '.join(EPOCH_UNITS)}, found {time_unit!r}")
+    if not (isinstance(max_gap_s, (int, float)) and math.isfinite(max_gap_s) and max_gap_s > 0):
+        raise InputError(f"max_gap_s: expected a time > 0 s, found {max_gap_s!r}")
+
+
 @dataclass(frozen=True)
 class TrackSource:
     """A recorded set's source: a track file, how it is read (:func:`read_tracks`) and how many encounters are
@@ -145,10 +153,7 @@ class TrackSource:
         if self.path is not None:
             object.__setattr__(self, "path", Path(self.path))
         object.__setattr__(self, "per_track", check_per_track("per_track", self.per_track))
-        if not (isinstance(self.max_gap_s, (int, float)) and math.isfinite(self.max_gap_s) and self.max_gap_s > 0):
-            raise InputError(f"max_gap_s: expected a time > 0 s, found {self.max_gap_s!r}")
-        if self.time_unit is not None and self.time_unit not in EPOCH_UNITS:
-            raise InputError(f"time_unit: expected one of {', '.join(EPOCH_UNITS)}, found {self.time_unit!r}")
+        _check_reading(self.max_gap_s, self.time_unit)
 
     @property
     def file(self) -> Path:
@@ -233,10 +238,7 @@ def read_tracks(
     import pymap3d
 
     path = Path(path)
-    if time_unit is not None and time_unit not in EPOCH_UNITS:
-        raise InputError(f"time_unit: expected one of {', '.join(EPOCH_UNITS)}, found {time_unit!r}")
-    if not (isinstance(max_gap_s, (int, float)) and math.isfinite(max_gap_s) and max_gap_s > 0):
-        raise InputError(f"max_gap_s: expected a time > 0 s, found {max_gap_s!r}")
+    _check_reading(max_gap_s, time_unit)
     if not path.is_file():
         raise TrackFileError(f"{path}: no such file")
     df = _read_table(path)

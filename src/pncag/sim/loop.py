@@ -133,10 +133,8 @@ def _volume_and_limits(guidance, per_encounter, limits, M: int, D: int):
     own = (g.accel_limit is not None or math.isfinite(g.vertical_speed_limit)
            or math.isfinite(g.vertical_accel_limit))
     if limits is None:
-        limits = AircraftLimits(accel_limit=math.inf if g.accel_limit is None else g.accel_limit,
-                                min_speed_ratio=0.0, max_speed_ratio=math.inf,
-                                vertical_speed_limit=g.vertical_speed_limit,
-                                vertical_accel_limit=g.vertical_accel_limit)
+        limits = AircraftLimits.none(math.inf if g.accel_limit is None else g.accel_limit,
+                                     g.vertical_speed_limit, g.vertical_accel_limit)
     elif not isinstance(limits, AircraftLimits):
         raise InputError(f"limits: expected a pncag.policies.AircraftLimits, found {type(limits).__name__}")
     elif own:
