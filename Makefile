@@ -1,24 +1,30 @@
 PYTHON ?= python3
 VENV := .venv
+# built third-party artefacts (the DAIDALUS jar) stay inside the repository
+export PNCAG_CACHE_DIR := $(CURDIR)/.cache
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-fast docs cli-reference venv clean
+.PHONY: demo test test-fast docs cli-reference venv clean daidalus
 
 venv: $(STAMP)
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,docs,bluesky,orca,dask]'
+	$(BIN)/python -m pip install --quiet -e '.[test,docs,bluesky,orca,dask,daidalus]'
 	touch $(STAMP)
 
 demo: $(STAMP)
 	$(BIN)/pncag reproduce --out out/
 
+# the DAIDALUS jar, built from ../shared/vendor/daidalus or $$PNCAG_DAIDALUS into .cache/ (once per source)
+daidalus: $(STAMP)
+	$(BIN)/python -m pncag.daidalus
+
 # the whole suite (CI) on both cores, then the documentation site with --strict
-test: $(STAMP)
-	$(BIN)/python -m pytest -q -n 2
+test: $(STAMP) daidalus
+	$(BIN)/python -m pytest -q -n 2 --durations=25
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --quiet --site-dir site
 
 # the edit loop: everything that neither compiles the engine nor runs the comparisons or BlueSky, on both cores

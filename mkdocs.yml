@@ -17,6 +17,7 @@ nav:
   - Methods: methods.md
   - Comparison: comparison.md
   - BlueSky: bluesky.md
+  - NASA DAIDALUS: daidalus.md
   - Scenario files: scenarios.md
   - Encounter models: encounter-model.md
   - Safety campaigns: campaign.md

@@ -265,3 +265,20 @@ def test_every_method_sees_the_same_tracked_states(monkeypatch):
     g = a.table[(a.table.set == "generated") & (a.table.method == "pncag")]["min_separation_m"].to_numpy()
     g0 = perfect.table[(perfect.table.set == "generated") & (perfect.table.method == "pncag")]["min_separation_m"].to_numpy()
     assert not np.allclose(g, g0) and a.settings["surveillance"] == "adsb"
+
+
+def test_a_decision_is_one_active_ownship_at_one_step_and_its_cost_is_against_pncag_of_the_same_run():
+    from pncag.experiments.decision_cost import decision_cost
+
+    r = decision_cost(("mvp",), n=3, seed=5)
+    rows = {(q["method"], q["dimension"]): q for q in r["rows"]}
+    assert set(rows) == {(m, d) for m in ("pncag", "mvp") for d in (2, 3)}
+    for (m, d), q in rows.items():
+        # the loop decides once per step for every active encounter (and once more at the arrival): a decision
+        # per 0.1 s of flight
+        steps = round(q["flight_s"] / 0.1)
+        assert steps <= q["decisions"] <= steps + 3
+        assert q["us_per_decision"] == pytest.approx(1e6 * q["guidance_s"] / q["decisions"])
+        ref = rows[("pncag", d)]
+        assert q["decision_vs_pncag"] == pytest.approx(q["us_per_decision"] / ref["us_per_decision"])
+    assert rows[("pncag", 2)]["decision_vs_pncag"] == 1.0

@@ -35,7 +35,7 @@ def _clean_table():
 
 
 def test_every_variant_in_use_is_an_entry_with_its_policy():
-    assert set(VARIANTS) | {"none", "vo", "orca", "mvp", "apf"} == set(REGISTRY)
+    assert set(VARIANTS) | {"none", "vo", "orca", "mvp", "apf", "daidalus", "daidalus-pilot", "daidalus-cylinder"} == set(REGISTRY)
     options = GuidanceConfig(gain=FixedGain(4.0), weight=0.6)
     for name, (gain, plane, margin, side) in VARIANTS.items():
         policy = REGISTRY[name].policy(options)
@@ -55,7 +55,8 @@ def test_each_command_flies_exactly_the_entries_of_its_engines():
         assert sorted(methods_for(command)) == expected
         assert set(DEFAULTS[command]) <= set(methods_for(command))
     # by hand: what each engine flies
-    assert sorted(methods_for("traffic")) == ["mvp", "none", "pncag"]
+    assert sorted(methods_for("traffic")) == ["daidalus", "daidalus-cylinder", "daidalus-pilot", "mvp", "none",
+                                              "pncag"]
     assert sorted(methods_for("batch")) == ["none", "pncag", "pncag-horizontal", "pncag-optimal"]
     assert sorted(methods_for("bluesky")) == ["mvp", "none", "pncag", "pncag-3d"]
     assert "pncag-margin" in methods_for("campaign") and "pncag-margin" not in methods_for("compare")
@@ -66,7 +67,7 @@ def test_a_command_that_cannot_fly_a_method_names_those_it_can():
         resolve("vo", "traffic")
     text = str(err.value)
     assert "pncag traffic cannot fly 'vo'" in text and "vo flies on loop" in text
-    assert text.endswith("pncag traffic flies: none, pncag, mvp")
+    assert text.endswith("pncag traffic flies: none, pncag, mvp, daidalus, daidalus-pilot, daidalus-cylinder")
     with pytest.raises(InputError, match="expected each method once"):
         resolve_list("vo,vo", "compare")
 
@@ -172,7 +173,8 @@ def test_methods_prints_the_table_with_a_files_methods(tmp_path, capsys):
     assert rows[names.index("gentle")]["summary"] == "a gentle turn"
     assert main(["methods", "--command", "traffic"]) == 0
     text = capsys.readouterr().out
-    assert [line.split(" | ")[0].strip("| ") for line in text.splitlines()[2:]] == ["none", "pncag", "mvp"]
+    assert [line.split(" | ")[0].strip("| ") for line in text.splitlines()[2:]] == ["none", "pncag", "mvp", "daidalus",
+                                                                                   "daidalus-pilot", "daidalus-cylinder"]
     assert method_table("bluesky")[-1]["name"] == "mvp"
 
 

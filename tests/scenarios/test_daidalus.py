@@ -154,3 +154,55 @@ def test_pncag_compare_flies_a_daa_file_as_a_3d_set(tmp_path, capsys):
     assert (out / "report.md").read_text() == text
     assert main(["compare", "--daa", str(tmp_path / "none.daa")]) == 2
     assert "--daa: expected a DAIDALUS encounter file (.daa), found no such file" in capsys.readouterr().err
+
+
+def crossing_daa(single=False) -> str:
+    """The ownship east at 100 m/s; an intruder that first appears at t = 60 s 3 km east and 3 km north of the
+    ownship's start, flying north at 100 m/s, away from it. Extrapolated back to t = 0 it would cross the
+    ownship's position at t = 30 s."""
+    lines = ["NAME, sx, sy, sz, vx, vy, vz, time", "[none], [m], [m], [m], [m/s], [m/s], [m/s], [s]"]
+    for t in range(0, 181, 30):
+        lines.append(f"own, {100.0 * t}, 0, 1000, 100, 0, 0, {t}")
+        if t >= 60 and (not single or t == 60):
+            lines.append(f"late, 3000, {3000.0 + 100.0 * (t - 60)}, 1000, 0, 100, 0, {t}")
+    return "\n".join(lines) + "\n"
+
+
+@pytest.mark.parametrize("single", [False, True])
+def test_an_aircraft_that_appears_later_exists_only_from_its_first_state(tmp_path, capsys, single):
+    path = write(tmp_path, crossing_daa(single))
+    model = daa_encounters(path).intruder_model
+    p, v = model.state(59.9)
+    assert np.all(np.isnan(p)) and np.all(np.isnan(v))
+    p, v = model.state(90.0)
+    np.testing.assert_allclose(p[0], [3000.0, 6000.0, 1000.0], atol=1e-6)
+    np.testing.assert_allclose(v[0], [0.0, 100.0, 0.0], atol=1e-6)
+    out = tmp_path / "cmp"
+    assert main(["compare", "--n", "2", "--per-track", "1", "--methods", "none,pncag,vo,mvp", "--daa", str(path),
+                 "--out", str(out), "--json"]) == 0
+    capsys.readouterr()
+    import pandas as pd
+
+    rows = pd.read_parquet(out / "encounters.parquet")
+    rows = rows[rows["set"] == "daa"].set_index("method")
+    # the least separation is where it appears (3 km east and north of the ownship), not a collision at 30 s
+    assert rows.loc["none", "min_separation_m"] == pytest.approx(math.hypot(3000.0, 3000.0), abs=1.0)
+    for method in ("pncag", "vo", "mvp"):  # nothing to avoid: it appears diverging, far outside the cylinder
+        assert rows.loc[method, "avoidance_entries"] == 0, method
+        assert rows.loc[method, "min_separation_m"] == pytest.approx(math.hypot(3000.0, 3000.0), abs=1.0)
+
+
+def test_simulate_flies_a_daa_file_with_a_method_of_the_registry(tmp_path, capsys):
+    path = write(tmp_path, head_on_daa())
+    assert main(["simulate", str(path), "--method", "vo", "--out", str(tmp_path / "vo"), "--json"]) == 0
+    vo = json.loads(capsys.readouterr().out)
+    assert vo["los"] is False and vo["avoidance_time_s"] > 0
+    assert main(["simulate", str(path), "--method", "none", "--out", str(tmp_path / "none"), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["los"] is True
+    assert main(["simulate", str(path), "--method", "warp", "--out", str(tmp_path / "x")]) == 2
+    assert "warp" in capsys.readouterr().err
+    from pathlib import Path
+
+    example = Path(__file__).resolve().parents[2] / "examples" / "case_I.toml"
+    assert main(["simulate", str(example), "--method", "vo", "--out", str(tmp_path)]) == 2
+    assert "--method: expected it with a .daa file only" in capsys.readouterr().err

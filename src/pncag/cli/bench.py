@@ -9,13 +9,39 @@ HELP = "the compiled engine against the NumPy loop and scipy solve_ivp on the sa
 
 
 def add_arguments(p) -> None:
-    p.add_argument("--n", type=int, default=100_000, help="encounters for the engine (default 100000)")
+    p.add_argument("--n", type=int, default=None, help="encounters for the engine (default 100000)")
+    p.add_argument("--decision-cost", metavar="A,B,...", nargs="?", const="pncag,mvp,vo,daidalus",
+                   help="instead, the cost of one decision of each method (default pncag,mvp,vo,daidalus) in the "
+                        "NumPy loop, on --n generated conflicts in 2-D and in 3-D (--n default 40 here), against "
+                        "PNCAG's in the same run")
     p.add_argument("--json", action="store_true", help="print a JSON object")
+
+
+def _decision_cost(args) -> None:
+    from ..experiments.decision_cost import decision_cost
+    from ..policies.registry import resolve_list
+
+    names = [m.name for m in resolve_list(args.decision_cost, "compare", "--decision-cost")]
+    r = decision_cost(names, 40 if args.n is None else args.n, progress=lambda msg: say(msg))
+    if args.json:
+        print_json(r)
+        return
+    print(f"machine: {r['machine']}; {r['n']} generated conflicts per dimension, NumPy closed loop")
+    print("| method | dimension | decisions | us per decision | vs PNCAG | us per second of flight | vs PNCAG |")
+    print("|---|---|---|---|---|---|---|")
+    for q in r["rows"]:
+        print(f"| {q['method']} | {q['dimension']}-D | {q['decisions']} | {q['us_per_decision']:.3g} | "
+              f"{q['decision_vs_pncag']:.3g}x | {q['us_per_flight_second']:.3g} | {q['flight_second_vs_pncag']:.3g}x |")
 
 
 def run(args) -> None:
     from ..experiments.bench import run_benchmark
 
+    if args.decision_cost is not None:
+        _decision_cost(args)
+        return
+    if args.n is None:
+        args.n = 100_000
     if args.n < 20:
         raise CliError(f"--n: expected at least 20 encounters, found {args.n}")
     # reference subsets: 20 loop and 3 solve_ivp encounters at the default --n, fewer for small runs

@@ -9,6 +9,7 @@ from ..output import format_markdown, json_record
 from ..experiments.reproduce import run_daa, run_scenario, write_outputs, write_runs
 from ..scenarios.files import load_scenario
 from ..model.options import WELL_CLEAR
+from ..core.errors import InputError
 from .common import CliError, print_json, say
 from .options import GUIDANCE_OPTIONS, add_guidance, guidance_from
 
@@ -24,6 +25,9 @@ def add_arguments(p) -> None:
     p.add_argument("--json", action="store_true",
                    help="print a JSON object instead of the table (a list, one per intruder, for a .daa file with "
                         "several)")
+    p.add_argument("--method", default=None, metavar="NAME",
+                   help="with a .daa file: the method to fly (default pncag; `pncag methods --command compare` "
+                        "lists them, daidalus among them)")
     add_guidance(p, _DAA_OPTIONS, base=WELL_CLEAR, group="DAIDALUS files (a .toml file sets these in its [guidance])",
                  defaults={"safety_radius": f"{WELL_CLEAR.safety_radius:g}: DO-365's 4,000 ft",
                            "half_height": f"{WELL_CLEAR.half_height:g}: DO-365's 450 ft"})
@@ -34,6 +38,9 @@ def run(args) -> None:
     if args.file.suffix.lower() == ".daa":
         _run_daa(args)
         return
+    if args.method is not None:
+        raise CliError(f"--method: expected it with a .daa file only (a scenario file is flown by PNCAG), found it "
+                       f"with {args.file}")
     if given:
         option = GUIDANCE_OPTIONS[given[0]].flag
         raise CliError(f"{option}: expected it with a .daa file only (a scenario file sets it in [guidance]), "
@@ -51,13 +58,19 @@ def run(args) -> None:
 
 
 def _run_daa(args) -> None:
+    from ..policies.registry import resolve
     from ..scenarios.daidalus import daa_encounters
 
     guidance = guidance_from(args, base=WELL_CLEAR, names=_DAA_OPTIONS)
+    method = args.method or "pncag"
+    try:  # an unknown name is refused before the file is read
+        resolve(method, "compare")
+    except InputError as exc:
+        raise CliError(f"--method: {str(exc).removeprefix('method: ')}") from None
     encounters = daa_encounters(args.file)
-    say(f"simulating {args.file}: ownship {encounters.ownship.name} against "
+    say(f"simulating {args.file} with {method}: ownship {encounters.ownship.name} against "
         f"{', '.join(tr.name for tr in encounters.intruders)} ...")
-    result = run_daa(encounters, guidance)
+    result = run_daa(encounters, guidance, method=method)
     entries = [(f"{args.file.stem}_{tr.name}", result, i, None, encounters.goal[i])
                for i, tr in enumerate(encounters.intruders)]
     records = write_runs(entries, args.out)

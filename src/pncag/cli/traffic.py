@@ -13,7 +13,7 @@ from .common import CliError, ProgressBar, check_output_file, check_output_folde
 from ..scenarios.geometries import GEOMETRY_NAMES as GEOMETRIES
 
 NAME = "traffic"
-HELP = "many aircraft at once in the traffic engine (PNCAG, MVP or no resolution); from a .scn or drawn at random"
+HELP = "many aircraft at once in the traffic engine (PNCAG, MVP, DAIDALUS or no resolution); from a .scn or drawn at random"
 
 
 def add_arguments(p) -> None:

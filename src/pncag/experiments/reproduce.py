@@ -55,13 +55,22 @@ def run_scenarios(scenarios: list[Scenario]) -> SimulationResult:
 
 
 def run_daa(encounters, guidance: GuidanceConfig | None = None, simulation: SimulationConfig | None = None,
-            navigation: NavigationConfig | None = None) -> SimulationResult:
-    """Fly PNCAG in the encounters of a ``.daa`` file (:func:`pncag.scenarios.daidalus.daa_encounters`), one
-    per intruder, against the intruders' recorded states. ``guidance`` defaults to DO-365 well clear as the
-    protection cylinder (:data:`~pncag.model.options.WELL_CLEAR`)."""
+            navigation: NavigationConfig | None = None, method: str = "pncag") -> SimulationResult:
+    """Fly ``method`` (PNCAG by default; any method of the registry that ``pncag compare`` flies) in the
+    encounters of a ``.daa`` file (:func:`pncag.scenarios.daidalus.daa_encounters`), one per intruder,
+    against the intruders' recorded states. ``guidance`` defaults to DO-365 well clear as the protection
+    cylinder (:data:`~pncag.model.options.WELL_CLEAR`)."""
+    from ..policies.registry import resolve
+    from ..sim.loop import simulate
+
     guidance = guidance or WELL_CLEAR
-    return simulate_guided(encounters.ownship_position, encounters.ownship_velocity, encounters.goal,
-                           encounters.intruder_model, guidance, navigation, simulation)
+    if method == "pncag":
+        return simulate_guided(encounters.ownship_position, encounters.ownship_velocity, encounters.goal,
+                               encounters.intruder_model, guidance, navigation, simulation)
+    spec = resolve(method, "compare")
+    options = spec.options(guidance)
+    return simulate(spec.policy(options), encounters.ownship_position, encounters.ownship_velocity, encounters.goal,
+                    encounters.intruder_model, options, navigation=navigation, simulation=simulation, record=True)
 
 
 def scenario_weight(scenario: Scenario) -> float | None:

@@ -19,7 +19,9 @@ the positions and velocities of all ``M`` intruders at a time ``t``
   piecewise-cubic Hermite interpolant (PCHIP, :class:`scipy.interpolate.PchipInterpolator`).
   Its position and velocity are continuous and it never overshoots between
   reports. Before the first report and after the last the track is
-  extended at the velocity it has there.
+  extended at the velocity it has there;
+* :class:`AppearingIntruders`: another model whose intruders exist only from a time each (an aircraft that
+  first appears in a ``.daa`` file after the ownship's first state): absent (NaN) before it.
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ from scipy.interpolate import PchipInterpolator
 from ..core.errors import InputError
 from .validate import check_vectors
 
-__all__ = ["IntruderModel", "ConstantVelocityIntruders", "OtherAircraft", "RecordedIntruders",
+__all__ = ["AppearingIntruders", "IntruderModel", "ConstantVelocityIntruders", "OtherAircraft", "RecordedIntruders",
            "SampledTrajectories", "TrackedIntruders"]
 
 
@@ -309,3 +311,37 @@ class OtherAircraft(IntruderModel):
 
     def state(self, t: float):  # pragma: no cover - the loop gathers instead
         raise InputError("OtherAircraft: the intruders are the loop's own aircraft; simulate() gathers them")
+
+
+@dataclass(frozen=True)
+class AppearingIntruders(IntruderModel):
+    """The intruders of ``model``, each absent (position and velocity NaN) before its time ``start`` [s]
+    (M,) and ``model``'s from then on. An absent intruder is neither avoided nor scored: the loop holds a
+    single intruder's method off while it is absent and skips the pair's separation, as for an aircraft
+    that has left a scene."""
+
+    model: IntruderModel
+    start: np.ndarray
+
+    def __post_init__(self) -> None:
+        start = np.asarray(self.start, dtype=float)
+        if start.shape != (len(self.model),) or np.any(np.isnan(start)):
+            raise InputError(f"start: expected one time per intruder ({len(self.model)}), found {start.tolist()}")
+        object.__setattr__(self, "start", start)
+
+    def __len__(self) -> int:
+        return len(self.model)
+
+    def _mask(self, t: float, p: np.ndarray, v: np.ndarray):
+        absent = (t < self.start).reshape((-1,) + (1,) * (p.ndim - 1))
+        return np.where(absent, np.nan, p), np.where(absent, np.nan, v)
+
+    def state(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        return self._mask(t, *self.model.state(t))
+
+    def step(self, p_T: np.ndarray, v_T: np.ndarray, t: float, h: float):
+        """``model``'s step from its own state at ``t`` (an absent intruder has none in ``p_T``), masked at each
+        stage's time."""
+        stages, end = self.model.step(*self.model.state(t), t, h)
+        times = (t, t + 0.5 * h, t + 0.5 * h, t + h)
+        return tuple(self._mask(s, *x) for s, x in zip(times, stages)), self._mask(t + h, *end)

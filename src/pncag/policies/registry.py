@@ -61,6 +61,7 @@ from ..model.options import GuidanceConfig
 from .base import Policy
 from .mvp import ModifiedVoltagePotential
 from .nominal import NoAvoidance
+from .daidalus import DaidalusPolicy
 from .orca import ORCA
 from .pncag_law import PNCAGPolicy
 from .potential_field import PotentialField
@@ -169,6 +170,16 @@ _BUILT_IN = (
     MethodSpec("mvp", "Modified Voltage Potential (BlueSky's MVP)", lambda o: ModifiedVoltagePotential(),
                frozenset({"loop", "traffic", "bluesky"}), traffic="mvp", bluesky="MVP"),
     MethodSpec("apf", "artificial potential field", lambda o: PotentialField(), frozenset({"loop"})),
+    MethodSpec("daidalus", "NASA DAIDALUS's DO-365B guidance bands, flown at once (the daidalus extra)",
+               lambda o: DaidalusPolicy(plane=o.avoidance_plane), frozenset({"loop", "traffic"}), traffic="daidalus"),
+    MethodSpec("daidalus-pilot", "NASA DAIDALUS's DO-365B guidance, flown by DO-365's pilot model (5 s, then 3 s)",
+               lambda o: DaidalusPolicy(plane=o.avoidance_plane, pilot="do365"), frozenset({"loop", "traffic"}),
+               traffic="daidalus-pilot"),
+    MethodSpec("daidalus-cylinder", "NASA DAIDALUS's DO-365B guidance around the command's protection cylinder "
+               "(R_P by H_P, no modified tau) in place of DO-365 well clear",
+               lambda o: DaidalusPolicy(plane=o.avoidance_plane,
+                                        volume=(o.safety_radius, o.half_height or o.safety_radius)),
+               frozenset({"loop", "traffic"}), traffic="daidalus-cylinder"),
 )
 #: What each command flies when it is given no names, in this order
 DEFAULTS = {"compare": ("none", "pncag", "pncag-optimal", "pncag-direct", "vo", "orca", "mvp", "apf", "pncag-nearer"),

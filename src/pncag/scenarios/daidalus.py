@@ -20,7 +20,9 @@ north). :func:`daa_encounters` turns a
 file into one encounter per intruder: the ownship starts from its first state with its goal on its initial
 course, at the distance its recorded track covers; the intruder follows its recorded positions,
 interpolated (:class:`pncag.model.intruders.RecordedIntruders`), or, with a single state, flies on at its
-recorded velocity.
+recorded velocity. An intruder whose first state comes after the ownship's exists only from then
+(:class:`pncag.model.intruders.AppearingIntruders`): before it, no method sees it and no separation is
+scored; after its last state it flies on at its last velocity.
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ import numpy as np
 
 from ..core.errors import InputError
 from ..model.encounter import MAX_SPEED
-from ..model.intruders import ConstantVelocityIntruders, RecordedIntruders
+from ..model.intruders import AppearingIntruders, ConstantVelocityIntruders, RecordedIntruders
 
 __all__ = ["DaaFileError", "DaaTrack", "DaaEncounters", "UNITS", "daa_encounters", "read_daa"]
 
@@ -269,5 +271,8 @@ def daa_encounters(path) -> DaaEncounters:
         one = next(tr for tr in intruders if len(tr.t) == 1)
         raise DaaFileError(f"{path}: expected every intruder with one state or every one with several, found "
                            f"{one.name} with one among others with several")
+    first = np.array([tr.t[0] - start for tr in intruders])
+    if np.any(first > 0.0):  # an aircraft that appears after the start exists only from its first state
+        model = AppearingIntruders(model, first)
     return DaaEncounters(ownship=own, intruders=intruders, ownship_position=p0, ownship_velocity=v0, goal=goal,
                          intruder_model=model)

@@ -45,8 +45,8 @@ __all__ = ["run_sampled", "F_COLUMNS", "I_COLUMNS", "hermite", "tracked", "track
 
 # float results of an encounter
 (F_MIN_SEP, F_T_MIN, F_AVOID_T, F_A_INT, F_MAX_A, F_MAX_A_AVOID, F_MAX_XT, F_ARRIVAL, F_SPEED, F_FIRST_N,
- F_XI0, F_TRAVEL, F_END_T, F_MIN_H, F_Z_AT_MIN, F_PX, F_PY, F_PZ) = range(18)
-F_COLUMNS = 18
+ F_XI0, F_TRAVEL, F_END_T, F_MIN_H, F_Z_AT_MIN, F_PX, F_PY, F_PZ, F_WCV_T) = range(19)
+F_COLUMNS = 19
 # integer results
 (I_ENTRIES, I_EXITS, I_HWC, I_STEPS, I_FALLBACKS, I_CYL_LOS, I_CYL_NMAC) = range(7)
 I_COLUMNS = 7
@@ -144,6 +144,7 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
     min_sep2, t_min, avoid_t, a_int, travel = math.inf, 0.0, 0.0, 0.0, 0.0
     max_a, max_a_avoid, max_xt, arrival, end_t = 0.0, 0.0, 0.0, math.nan, 0.0
     first_N, xi0, min_h2, z_at_min = math.nan, math.nan, math.inf, 0.0
+    wcv_t = math.nan  # the first sample in violation of well clear
     entries, exits, hwc, steps, fallbacks, cyl_los, cyl_nmac = 0, 0, 0, 0, 0, 0, 0
     cx, cy, cz = gx - sx0, gy - sy0, gz - sz0
     course_len = _norm(cx, cy, cz)
@@ -194,6 +195,8 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
             max_a_avoid = max(max_a_avoid, mag1)
         # well clear, on the truth
         if well_clear(tx - px, ty - py, tz - pz, vx - tvx, vy - tvy, vz - tvz):
+            if hwc == 0:
+                wcv_t = t
             hwc = 1
         end_t = t
         if k == n_steps or not math.isnan(arrival):
@@ -268,6 +271,7 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
     F[i, F_FIRST_N], F[i, F_XI0], F[i, F_TRAVEL], F[i, F_END_T] = first_N, xi0, travel, end_t
     F[i, F_MIN_H], F[i, F_Z_AT_MIN] = math.sqrt(min_h2), z_at_min
     F[i, F_PX], F[i, F_PY], F[i, F_PZ] = px, py, pz
+    F[i, F_WCV_T] = wcv_t
     I[i, I_ENTRIES], I[i, I_EXITS], I[i, I_HWC], I[i, I_STEPS] = entries, exits, hwc, steps
     I[i, I_FALLBACKS], I[i, I_CYL_LOS], I[i, I_CYL_NMAC] = fallbacks, cyl_los, cyl_nmac
 

@@ -23,6 +23,8 @@ from .kernels3d import (_norm, cylinder_conflict, cylinder_conflict_within, gate
                         segment_min)
 
 METHOD_OFF, METHOD_PNCAG, METHOD_MVP = 0, 1, 2
+#: A method decided in Python at each detection (DAIDALUS), flown as a velocity command as MVP's is
+METHOD_VELOCITY = 3
 #: Neighbours kept per aircraft (the nearest, within the sensor range)
 MAX_NEIGHBOURS = 32
 #: Pairs an MVP aircraft remembers resolving
@@ -418,7 +420,7 @@ def stage_accel(px, py, pz, vx, vy, vz, gx, gy, gz, resolving, method, tpx, tpy,
     if resolving and method == METHOD_PNCAG:
         ax, ay, _ = pncag2(tpx - px, tpy - py, vx - tvx, vy - tvy, R, N, side, dt, a_lim)
         az = 0.0
-    elif resolving and method == METHOD_MVP:
+    elif resolving and (method == METHOD_MVP or method == METHOD_VELOCITY):
         ax, ay, az = (cvx - vx) / tau, (cvy - vy) / tau, (cvz - vz) / tau
     else:
         ax, ay, az = navigation3(px, py, pz, vx, vy, vz, gx, gy, gz, False, nav_gain, omega, a_lim)

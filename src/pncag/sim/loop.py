@@ -286,6 +286,7 @@ def simulate(
     max_avoid_accel = np.zeros(M)
     max_cross = np.zeros(M)
     well_clear = np.zeros(M, dtype=bool)
+    well_clear_time = np.full(M, np.nan)  # its first sample
     arrival = np.full(M, np.nan)
     steps = np.zeros(M, dtype=int)
     end_time = np.zeros(M)
@@ -350,7 +351,9 @@ def simulate(
         decision = policy.decide(t, p, v, view(pS), view(vS), active)
         policy_time += time.perf_counter() - t0
         decisions += int(active.sum())
-        now = np.asarray(decision.resolving, dtype=bool) & active & fly
+        # with no intruder present (one yet to appear: AppearingIntruders) there is nothing to resolve
+        present = np.any(np.isfinite(pS[..., 0]), axis=1)
+        now = np.asarray(decision.resolving, dtype=bool) & active & fly & present
         entries += now & ~resolving
         exits += active & resolving & ~now
         resolving = np.where(active, now, resolving)
@@ -368,7 +371,9 @@ def simulate(
         max_cross = np.where(active, np.maximum(max_cross, cross), max_cross)
         max_accel = np.where(active, np.maximum(max_accel, mag), max_accel)
         max_avoid_accel = np.where(active & resolving, np.maximum(max_avoid_accel, mag), max_avoid_accel)
-        well_clear |= active & np.any(well_clear_violation(pT - p[:, None], v[:, None] - vT), axis=1)
+        violated = active & np.any(well_clear_violation(pT - p[:, None], v[:, None] - vT), axis=1)
+        well_clear_time = np.where(violated & ~well_clear, t, well_clear_time)
+        well_clear |= violated
         end_time = np.where(active, t, end_time)
         if rec is not None:
             live = active[rec]
@@ -485,6 +490,7 @@ def simulate(
         final_position=p.copy(),
         theta_travel=theta_travel,
         well_clear_violation=well_clear,
+        well_clear_time=well_clear_time,
         steps=steps,
         end_time=end_time,
         decisions=decisions,

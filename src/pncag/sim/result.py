@@ -181,6 +181,9 @@ class SimulationResult:
         of aircraft, :class:`~pncag.model.intruders.OtherAircraft`): the minimum range to each intruder [m]
         and whether its protection volume (circle or cylinder) and the NMAC volume were entered. The
         per-ownship fields are over all intruders (the least range, any loss). None with one intruder.
+    well_clear_time : ndarray, shape (M,), or None
+        The time [s] of the first sample in violation of well clear (NaN for none), where the engine
+        records it (the NumPy loop and the sampled engine).
     multi_fallbacks : ndarray of int, shape (M,), or None
         PNCAG against several intruders: decisions at which no avoidance direction cleared every cone and
         the fallback of :func:`pncag.core.multi.choose_avoidance` was flown.
@@ -219,6 +222,7 @@ class SimulationResult:
     pair_los: np.ndarray | None = None
     pair_nmac: np.ndarray | None = None
     multi_fallbacks: np.ndarray | None = None
+    well_clear_time: np.ndarray | None = None
 
     @property
     def dimensions(self) -> int:

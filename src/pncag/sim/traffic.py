@@ -3,7 +3,9 @@
 :func:`simulate_traffic` flies a :class:`Traffic` (positions, velocities, routes, creation times) under
 one method, ``pncag`` (PNCAG against every intruder in its sensor's range, the closed loop's
 multi-intruder law in the horizontal plane), ``mvp`` (BlueSky's Modified Voltage Potential, summed over
-the pairs) or ``off``. It is compiled with numba (:mod:`pncag.sim.kernels_traffic`) and flies the closed
+the pairs), ``daidalus`` and its variants (NASA DAIDALUS's guidance, decided in Python at each detection by
+:class:`~pncag.policies.daidalus.DaidalusPolicy` and flown as a velocity command, by turns) or ``off``. It
+is compiled with numba (:mod:`pncag.sim.kernels_traffic`) and flies the closed
 loop of :func:`pncag.sim.loop.simulate` with the others as intruders
 (:class:`~pncag.model.intruders.OtherAircraft`), with these differences, each for scale:
 
@@ -46,12 +48,14 @@ from ..model import NavigationConfig
 from ..model.validate import check_positive
 from ..policies.base import AircraftLimits
 from .kernels3d import segment_min
-from .kernels_traffic import (MAX_NEIGHBOURS, MAX_PARTNERS, METHOD_MVP, METHOD_OFF, METHOD_PNCAG, all_pairs_neighbours,
+from .kernels_traffic import (MAX_NEIGHBOURS, MAX_PARTNERS, METHOD_MVP, METHOD_OFF, METHOD_PNCAG, METHOD_VELOCITY,
+                              all_pairs_neighbours,
                               build_grid, decide_all, grid_neighbours, pair_conflicts, pair_step, stage)
 
 __all__ = ["check_traffic_run", "MAX_AIRCRAFT", "MAX_DT", "MAX_STEPS", "METHODS", "MIN_DT", "Traffic", "TrafficConfig", "TrafficResult", "TRAFFIC_JSON_KEYS", "simulate_traffic"]
 
-METHODS = {"off": METHOD_OFF, "pncag": METHOD_PNCAG, "mvp": METHOD_MVP}
+METHODS = {"off": METHOD_OFF, "pncag": METHOD_PNCAG, "mvp": METHOD_MVP, "daidalus": METHOD_VELOCITY,
+           "daidalus-pilot": METHOD_VELOCITY, "daidalus-cylinder": METHOD_VELOCITY}
 #: The traffic engine's step [s]: at least 10 ms (a finer step gives nothing the dynamics need, and a
 #: runaway number of steps) and at most 5 s (the turn of a manoeuvre lasts a few seconds)
 MIN_DT, MAX_DT = 0.01, 5.0
@@ -160,7 +164,7 @@ class TrafficConfig:
 
     Attributes
     ----------
-    method : {"pncag", "mvp", "off"}
+    method : {"pncag", "mvp", "off", "daidalus", "daidalus-pilot", "daidalus-cylinder"}
     safety_radius, half_height : float
         The protection cylinder [m].
     sensor_range : float
@@ -343,6 +347,47 @@ def _route_step(S0, S1, h, t, alive, wp, n_wp, wp_i, goal, tol, wp_radius, arriv
             goal[i, 0], goal[i, 1], goal[i, 2] = wp[i, k + 1, 0], wp[i, k + 1, 1], wp[i, k + 1, 2]
 
 
+def _python_policy(c: TrafficConfig, goal: np.ndarray, speed0: np.ndarray, R_res: float):
+    """The NumPy policy of a method the engine decides in Python (DAIDALUS's, from the table of methods),
+    reset for the traffic: its preferred velocity is toward each aircraft's current waypoint (``goal``, which
+    the route updates in place), at its initial speed. ``daidalus-cylinder`` resolves against the cylinder
+    times the resolution margin (``R_res``, and the height times the same), ``daidalus`` and
+    ``daidalus-pilot`` against DO-365 well clear.
+
+    It turns only, as PNCAG does in this engine. With vertical resolutions, two aircraft at one level both
+    take the same sense (the nearer of up and down is up for both) and climb together: on 50 aircraft
+    (seed 1) that lost 4 of 10 conflict pairs that turns alone keep.
+    """
+    from ..model.options import GuidanceConfig
+    from ..policies.base import PolicyContext
+    from ..policies.registry import resolve
+
+    N = len(goal)
+    H_res = c.half_height * c.resolution_margin
+    policy = resolve(c.method).policy(GuidanceConfig(safety_radius=R_res, half_height=H_res,
+                                                     avoidance_plane="horizontal"))
+    policy.reset(PolicyContext(goal=goal, safety_radius=np.full(N, R_res), nominal_speed=speed0, limits=c.limits,
+                               navigation=c.navigation, dt=c.dt, half_height=np.full(N, H_res)))
+    return policy
+
+
+def _decide_policy(policy, t: float, S: np.ndarray, active: np.ndarray, nb: np.ndarray, nb_n: np.ndarray,
+                   vcmd: np.ndarray, resolving: np.ndarray) -> None:
+    """One detection's decisions by a NumPy policy: each active aircraft against its neighbours (NaN in the
+    unused slots, which the policy skips); the velocity command goes to ``vcmd``, held to the next detection
+    and tracked as MVP's is."""
+    N, kmax = nb.shape
+    p, v = S[:, :3].copy(), S[:, 3:].copy()
+    p_T = np.full((N, kmax, 3), np.nan)
+    v_T = np.full((N, kmax, 3), np.nan)
+    ii, kk = np.nonzero(np.arange(kmax)[None, :] < nb_n[:, None])
+    p_T[ii, kk] = p[nb[ii, kk]]
+    v_T[ii, kk] = v[nb[ii, kk]]
+    decision = policy.decide(t, p, v, p_T, v_T, active)
+    resolving[:] = decision.resolving & active
+    vcmd[:] = np.where(resolving[:, None], decision.velocity, v)
+
+
 def _warm() -> None:
     """Compile every kernel on two aircraft (numba caches them on disk)."""
     tr = Traffic(np.array([[0.0, 0.0, 0.0], [20000.0, 0.0, 0.0]]), np.array([[100.0, 0.0, 0.0], [-100.0, 0.0, 0.0]]),
@@ -439,6 +484,7 @@ def simulate_traffic(traffic: Traffic, config: TrafficConfig | None = None, *, d
     R_res = c.safety_radius * c.resolution_margin  # what the methods resolve against; the metrics use R_P
     detect_wall = 0.0
     detections = 0
+    python_policy = _python_policy(c, goal, speed0, R_res) if method == METHOD_VELOCITY else None
 
     def flush():
         """The finished interval's pair records of the current neighbour lists, then cleared."""
@@ -474,9 +520,12 @@ def simulate_traffic(traffic: Traffic, config: TrafficConfig | None = None, *, d
                 grid_neighbours(px, py, alive, start, order, cx, cy, mask, c.sensor_range, nb, nb_d, nb_n)
             else:
                 all_pairs_neighbours(px, py, alive, c.sensor_range, nb, nb_d, nb_n)
-            decide_all(method, px, py, pz, vx, vy, vz, alive, traffic.equipped, nb, nb_n, mode, target, side,
-                       fallbacks, partners, vcmd, resolving, R_res, c.half_height, c.sensor_range,
-                       c.look_ahead, nearer, v_min, v_max)
+            if method == METHOD_VELOCITY:
+                _decide_policy(python_policy, t, S, alive & traffic.equipped, nb, nb_n, vcmd, resolving)
+            else:
+                decide_all(method, px, py, pz, vx, vy, vz, alive, traffic.equipped, nb, nb_n, mode, target, side,
+                           fallbacks, partners, vcmd, resolving, R_res, c.half_height, c.sensor_range,
+                           c.look_ahead, nearer, v_min, v_max)
             pair_conflicts(px, py, pz, vx, vy, vz, alive, nb, nb_n, c.safety_radius, c.half_height,
                            c.look_ahead, slot_conflict)
             detect_wall += time.perf_counter() - td

@@ -31,9 +31,9 @@ def _delay(result, own: SampledTrajectories, t_end: float) -> np.ndarray:
     return behind / np.where(speed > 0, speed, np.inf)
 
 
-def _fly(method, cfg, enc, own, intr, perceived, a_lim, sim, margin_k):
+def _fly(method, cfg, enc, own, intr, perceived, a_lim, sim, margin_k, record=False):
     """One method on a chunk, on the engine the registry gives it in a campaign: the compiled engine on
-    sampled trajectories where it has one, else the NumPy loop."""
+    sampled trajectories where it has one, else the NumPy loop (which records the states with ``record``)."""
     from ...sim.sampled import simulate_sampled
 
     spec = resolve(method, "campaign")
@@ -47,16 +47,19 @@ def _fly(method, cfg, enc, own, intr, perceived, a_lim, sim, margin_k):
     from ...sim.loop import simulate
 
     return simulate(spec.policy(options), enc.own_p[:, 0], enc.own_v[:, 0], enc.own_p[:, -1], intr, options,
-                    limits=AircraftLimits.none(a_lim), simulation=sim, reference=own, perceived=perceived)
+                    limits=AircraftLimits.none(a_lim), simulation=sim, reference=own, perceived=perceived,
+                    record=True if record else None)
 
 
 def fly_chunk(cfg: CampaignConfig, model, start: int, n: int, timing: dict | None = None,
-              progress=None) -> pd.DataFrame:
+              progress=None, results: list | None = None) -> pd.DataFrame:
     """Encounters ``start .. start + n - 1`` of the campaign, flown unequipped and with every method and
     surveillance: their rows of the per-encounter table. Each encounter's streams derive from the seed and
     its index alone (:mod:`pncag.scenarios.model_encounters`, :func:`pncag.model.surveillance.track`), so a
     chunk's rows are the same whatever the chunking and wherever it runs. ``timing`` (seconds per stage
-    and method) is added to; ``progress(k)`` is called with the runs just done."""
+    and method) is added to; ``progress(k)`` is called with the runs just done. ``results``, a list, is given
+    each run's ``(method, surveillance, SimulationResult)``, with the states of every encounter flown on the
+    NumPy loop recorded (for a referee of the metrics: ``tests/daidalus/test_library.py``)."""
     from ...scenarios.model_encounters import build_encounters
     from ...sim.sampled import simulate_sampled
 
@@ -91,7 +94,9 @@ def fly_chunk(cfg: CampaignConfig, model, start: int, n: int, timing: dict | Non
         margin_k = robust_margin(surv, cfg.safety_radius, cfg.half_height)[0]
         for method in cfg.methods:
             t3 = time.perf_counter()
-            r = _fly(method, cfg, enc, own, intr, perceived, a_lim, sim, margin_k)
+            r = _fly(method, cfg, enc, own, intr, perceived, a_lim, sim, margin_k, record=results is not None)
+            if results is not None:
+                results.append((method, kind, r))
             timing[method] = timing.get(method, 0.0) + time.perf_counter() - t3
             if progress is not None:
                 progress(n)
@@ -100,6 +105,7 @@ def fly_chunk(cfg: CampaignConfig, model, start: int, n: int, timing: dict | Non
             t.insert(2, "surveillance", kind)
             t["nmac"] = r.nmac
             t["lowc"] = r.well_clear_violation
+            t["lowc_time_s"] = r.well_clear_time
             t["los"] = r.los
             t["min_separation_m"] = r.min_separation
             t["min_horizontal_separation_m"] = r.min_horizontal_separation
