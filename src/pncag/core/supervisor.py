@@ -186,6 +186,8 @@ def start_episode(r, v_rel, v_T, R_P, gains, volume: ProtectionVolume | None = N
         in 2-D the tangent, +1 or -1, instead of the nearer one; in 3-D a factor of the avoidance plane's
         normal (-1 flies the far generator of the plane). Default: the nearer side, the single law's.
 
+    Notes
+    -----
     In 3-D the episode latches the normal ``n`` of the avoidance plane, and (33)-(34) are solved in that
     plane: the vectors (in the sphere's frame) are expressed in the plane's axes ``e1`` (east made normal
     to ``n``) and ``e2 = n_up x e1`` (``n_up``: ``n`` turned upward), the obstacle's velocity projected on

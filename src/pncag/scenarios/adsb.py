@@ -230,6 +230,8 @@ def read_tracks(
         Receives one line for what the reader did that the user should know:
         the time unit it chose, and how many reports it put back in time order.
 
+    Notes
+    -----
     Exports grouped by flight or callsign rather than sorted by time are
     common: each aircraft's reports are sorted by time before any check. Two
     reports of one aircraft at the same time are rejected (a duplicate, or a
