@@ -194,12 +194,9 @@ def test_daidalus_in_the_traffic_engine_is_the_closed_loops_single_encounter(see
     # the traffic engine decides DAIDALUS in Python at each detection; with a detection every step it is the
     # loop's encounter, as it is for PNCAG and MVP (tests/sim/test_traffic.py)
     from pncag.sim.traffic import Traffic, TrafficConfig, simulate_traffic
+    from tests.sim.test_traffic import _two
 
-    rng = np.random.default_rng(seed)
-    p0, v0, g0 = np.array([0.0, 0.0, 3000.0]), np.array([0.0, 100.0, 0.0]), np.array([0.0, 20000.0, 3000.0])
-    ang = rng.uniform(0, 2 * np.pi)
-    vT = np.array([120 * np.cos(ang), 120 * np.sin(ang), 0.0])
-    pT = p0 + v0 * 60 + np.array([rng.uniform(-800, 800), 0.0, rng.uniform(-50, 50)]) - vT * 60
+    p0, v0, g0, pT, vT = _two(seed)
     limits = AircraftLimits.none(9.80665)
     traffic = Traffic(np.array([p0, pT]), np.array([v0, vT]), np.array([[g0], [pT + 1000 * vT]]), [1, 1], 0.0,
                       [True, False])
