@@ -11,6 +11,7 @@ nav:
   - Home: index.md
   - Theory: theory.md
   - Theory in 3-D: theory-3d.md
+  - The robust PNCAG: theory-robust.md
   - Paper notes: paper-notes.md
   - Reproduced results: results.md
   - Engine and benchmarks: engine.md

@@ -467,7 +467,8 @@ BLUESKY = [
     R("bluesky missing file", ["bluesky", "{d}/none.scn"], "{d}/none.scn: expected a BlueSky scenario file, found no such file"),
     R("bluesky no file", ["bluesky"], "the following arguments are required: SCENARIO.scn"),
     R("bluesky unknown reso", ["bluesky", SCN, "--reso", "orca"],
-      "--reso: expected one of OFF, PNCAG, PNCAG3D, MVP (BlueSky's names of the methods none, pncag, pncag-3d, mvp), "
+      "--reso: expected one of OFF, PNCAG, PNCAGROBUST, PNCAG3D, MVP (BlueSky's names of the methods none, pncag, "
+      "pncag-robust, pncag-3d, mvp), "
       "found 'ORCA'", {"bad.scn": scn(AC1, AC2, QUIT)}),
     R("bluesky a method BlueSky has not", ["bluesky", SCN, "--method", "vo"],
       "--method: pncag bluesky cannot fly 'vo'", {"bad.scn": scn(AC1, AC2, QUIT)}),
@@ -613,7 +614,8 @@ CAMPAIGN = [
       "--surveillance: expected one of perfect, adsb, radar, found 'lidar'"),
     R("campaign surveillance twice", [*CAMP, "--surveillance", "adsb,adsb"], "--surveillance: expected each of"),
     R("campaign unknown method", ["campaign", "--n", "5", "--methods", "pncag,rvo"],
-      "--methods: expected one of none, pncag, pncag-optimal, pncag-direct, pncag-margin, pncag-horizontal, "
+      "--methods: expected one of none, pncag, pncag-optimal, pncag-direct, pncag-margin, pncag-robust, "
+      "pncag-horizontal, "
       "pncag-nearer, pncag-3d, vo, orca, mvp, apf, daidalus, daidalus-pilot, daidalus-cylinder, or module:Class, found 'rvo'"),
     R("campaign no method", ["campaign", "--n", "5", "--methods", ","],
       "--methods: expected names among none, pncag, pncag-optimal, pncag-direct, pncag-margin"),
@@ -716,10 +718,10 @@ TRAFFIC = [
     R("traffic sensor range below the zone", [*GEN, "--sensor-range", "1"],
       "--sensor-range: expected at least the safety radius (9260 m), found 1000 m"),
     R("traffic unknown reso", [*GEN, "--reso", "SSD"],
-      "--reso: expected one of OFF, PNCAG, MVP (BlueSky's names of the methods none, pncag, mvp), found 'SSD'"),
+      "--reso: expected one of OFF, PNCAG, PNCAGROBUST, MVP (BlueSky's names of the methods none, pncag, pncag-robust, mvp), found 'SSD'"),
     R("traffic a method the engine has not", [*GEN, "--method", "vo"],
       "--method: pncag traffic cannot fly 'vo' (it flies on traffic; vo flies on loop, in pncag campaign, compare); "
-      "pncag traffic flies: none, pncag, mvp"),
+      "pncag traffic flies: none, pncag, pncag-robust, mvp"),
     R("traffic animation of another kind", [*GEN, "--animate", "{d}/a.avi"],
       "--animate: expected a file ending in .gif or .mp4, found 'a.avi'"),
     R("traffic not a .scn", ["traffic", "{d}/s.toml"], "SCENARIO: expected a BlueSky scenario file ending in .scn, "
@@ -821,7 +823,13 @@ METHOD_FILES = [
       {"methods.toml": '[methods.a]\nbase = "pncag-fast"\n'}),
     R("methods file unknown option", ["methods", "--method-file", MF],
       "{d}/methods.toml: [methods.a]: options: expected a table of nav_constant, weight, margin, detection_range, "
-      "look_ahead, avoidance_plane, found ['N']", {"methods.toml": '[methods.a]\nbase = "pncag"\noptions = {N = 4}\n'}),
+      "look_ahead, avoidance_plane, time_constant, one_sided, found ['N']", {"methods.toml": '[methods.a]\nbase = "pncag"\noptions = {N = 4}\n'}),
+    R("methods file one_sided not a boolean", ["methods", "--method-file", MF],
+      "{d}/methods.toml: [methods.a]: options.one_sided: expected true or false, found 1",
+      {"methods.toml": '[methods.a]\nbase = "pncag-robust"\noptions = {one_sided = 1}\n'}),
+    R("methods file time constant not positive", ["methods", "--method-file", MF],
+      "{d}/methods.toml: [methods.a]: options: time_constant: expected a time tau > 0 s (inf for the paper's law), "
+      "found -1", {"methods.toml": '[methods.a]\nbase = "pncag-robust"\noptions = {time_constant = -1.0}\n'}),
     R("methods file N below the bound", ["methods", "--method-file", MF],
       "{d}/methods.toml: [methods.a]: options: nav_constant: expected a navigation constant N > 1",
       {"methods.toml": '[methods.a]\nbase = "pncag"\noptions = {nav_constant = 0.5}\n'}),

@@ -74,8 +74,8 @@ def test_cli_json_and_errors(tmp_path, capsys):
     assert main(["bluesky", str(tmp_path / "absent.scn")]) == 2
     assert "no such file" in capsys.readouterr().err
     assert main(["bluesky", str(scenario_path("case_I")), "--reso", "ORCA"]) == 2
-    assert ("--reso: expected one of OFF, PNCAG, PNCAG3D, MVP (BlueSky's names of the methods none, pncag, pncag-3d, "
-            "mvp), found 'ORCA'") in capsys.readouterr().err
+    assert ("--reso: expected one of OFF, PNCAG, PNCAGROBUST, PNCAG3D, MVP (BlueSky's names of the methods none, pncag, "
+            "pncag-robust, pncag-3d, mvp), found 'ORCA'") in capsys.readouterr().err
     bad = tmp_path / "bad.scn"
     bad.write_text("00:00:00.00>CRE AC1 A320 52 4 0 FL200 250\n00:00:00.00>CRE AC2 A320 52 4.1 180 FL200 250\n"
                    "00:00:00.00>FLYTOTHEMOON AC1\n00:01:00.00>QUIT\n")
@@ -201,3 +201,12 @@ def test_a_resolution_line_that_agrees_with_the_flag_is_flown(tmp_path, capsys):
     assert main(["bluesky", str(scn), "--reso", "MVP", "--json"]) == 0
     r = json.loads(capsys.readouterr().out)
     assert r["reso"] == "MVP"
+
+
+def test_the_robust_pncag_resolves_in_bluesky_with_its_own_terms():
+    """``RESO PNCAGROBUST`` is the table's ``pncag-robust`` in BlueSky: the head-on pair is resolved, and (R1)
+    turns earlier than the paper's law, so the closest approach differs."""
+    robust = run_scenario(scenario_path("head_on"), "PNCAGROBUST")
+    paper = run_scenario(scenario_path("head_on"), "PNCAG")
+    assert robust.reso == "PNCAGROBUST" and robust.los == 0 and paper.los == 0
+    assert robust.min_separation_m != pytest.approx(paper.min_separation_m, rel=1e-6)

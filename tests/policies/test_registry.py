@@ -25,6 +25,7 @@ VARIANTS = {
     "pncag-horizontal": (FixedGain, "horizontal", None, "clear"),
     "pncag-nearer": (FixedGain, "any", None, "nearer"),
     "pncag-3d": (FixedGain, "any", None, "clear"),
+    "pncag-robust": (FixedGain, "any", None, "clear"),
 }
 
 
@@ -47,6 +48,13 @@ def test_every_variant_in_use_is_an_entry_with_its_policy():
             assert policy.gain.weight == 0.6
     for name in ("none", "vo", "orca", "mvp", "apf"):
         assert make_policy(name).name == name
+    # the robust PNCAG: (R1) at 3 s, (R2), a 120 s look-ahead and the robust margin; the paper's law elsewhere
+    robust = REGISTRY["pncag-robust"].policy(options)
+    assert (robust.time_constant, robust.one_sided, robust.look_ahead) == (3.0, True, 120.0)
+    assert REGISTRY["pncag-robust"].robust and not REGISTRY["pncag"].robust
+    for name in set(VARIANTS) - {"pncag-robust"}:
+        p = REGISTRY[name].policy(options)
+        assert (p.time_constant, p.one_sided) == (float("inf"), False), name
 
 
 def test_each_command_flies_exactly_the_entries_of_its_engines():
@@ -56,9 +64,10 @@ def test_each_command_flies_exactly_the_entries_of_its_engines():
         assert set(DEFAULTS[command]) <= set(methods_for(command))
     # by hand: what each engine flies
     assert sorted(methods_for("traffic")) == ["daidalus", "daidalus-cylinder", "daidalus-pilot", "mvp", "none",
-                                              "pncag"]
+                                              "pncag", "pncag-robust"]
     assert sorted(methods_for("batch")) == ["none", "pncag", "pncag-horizontal", "pncag-optimal"]
-    assert sorted(methods_for("bluesky")) == ["mvp", "none", "pncag", "pncag-3d"]
+    assert sorted(methods_for("bluesky")) == ["mvp", "none", "pncag", "pncag-3d", "pncag-robust"]
+    assert REGISTRY["pncag-robust"].engine_for("campaign") == "sampled"  # compiled where pncag is
     assert "pncag-margin" in methods_for("campaign") and "pncag-margin" not in methods_for("compare")
 
 
@@ -67,7 +76,8 @@ def test_a_command_that_cannot_fly_a_method_names_those_it_can():
         resolve("vo", "traffic")
     text = str(err.value)
     assert "pncag traffic cannot fly 'vo'" in text and "vo flies on loop" in text
-    assert text.endswith("pncag traffic flies: none, pncag, mvp, daidalus, daidalus-pilot, daidalus-cylinder")
+    assert text.endswith("pncag traffic flies: none, pncag, pncag-robust, mvp, daidalus, daidalus-pilot, "
+                         "daidalus-cylinder")
     with pytest.raises(InputError, match="expected each method once"):
         resolve_list("vo,vo", "compare")
 
@@ -110,11 +120,21 @@ def test_a_variant_of_a_built_in_flies_on_its_compiled_engines(tmp_path):
     read_method_file(_file(tmp_path, '[methods.pncag-n4]\nbase = "pncag"\noptions = {nav_constant = 4.0}\n'
                                      '[methods.late]\nbase = "pncag-optimal"\noptions = {weight = 0.3, look_ahead = 40}\n'))
     n4, late = REGISTRY["pncag-n4"], REGISTRY["late"]
-    assert n4.engines == REGISTRY["pncag"].engines and sorted(methods_for("batch"))[-1] == "pncag-optimal"
+    # traffic and bluesky fly the table's methods by name: a variant flies on the engines of guidance options
+    assert n4.engines == {"loop", "batch", "sampled"} and sorted(methods_for("batch"))[-1] == "pncag-optimal"
     assert "pncag-n4" in methods_for("batch") and "late" in methods_for("campaign")
     assert n4.options().gain == FixedGain(4.0)
     o = late.options(GuidanceConfig(weight=0.9))
     assert o.gain == PaperOptimalGain(0.3) and o.look_ahead == 40.0
+    # the robust PNCAG's terms: the loop and the engine on sampled trajectories fly them, the batch engine not
+    read_method_file(_file(tmp_path, '[methods.r1]\nbase = "pncag"\noptions = {time_constant = 2.0}\n'
+                                     '[methods.slow]\nbase = "pncag-robust"\noptions = {time_constant = 9.0}\n'))
+    for name in ("r1", "slow"):
+        assert REGISTRY[name].engines == {"loop", "sampled"} and REGISTRY[name].traffic is None
+    assert REGISTRY["r1"].options().time_constant == 2.0 and not REGISTRY["r1"].robust
+    assert REGISTRY["slow"].options().time_constant == 9.0 and REGISTRY["slow"].options().one_sided
+    with pytest.raises(InputError, match="pncag batch cannot fly 'r1'"):
+        resolve("r1", "batch")
 
 
 @pytest.mark.engine
@@ -173,8 +193,8 @@ def test_methods_prints_the_table_with_a_files_methods(tmp_path, capsys):
     assert rows[names.index("gentle")]["summary"] == "a gentle turn"
     assert main(["methods", "--command", "traffic"]) == 0
     text = capsys.readouterr().out
-    assert [line.split(" | ")[0].strip("| ") for line in text.splitlines()[2:]] == ["none", "pncag", "mvp", "daidalus",
-                                                                                   "daidalus-pilot", "daidalus-cylinder"]
+    assert [line.split(" | ")[0].strip("| ") for line in text.splitlines()[2:]] == [
+        "none", "pncag", "pncag-robust", "mvp", "daidalus", "daidalus-pilot", "daidalus-cylinder"]
     assert method_table("bluesky")[-1]["name"] == "mvp"
 
 

@@ -174,7 +174,7 @@ def test_pn_kernel_is_the_core_law(r, w, latched, tie):
     if tie:  # v_rel along r: the tie rule
         w = tuple(-0.05 * x for x in r)
     ref = pncag_command3(np.array([r]), np.array([w]), 1000.0, 3.0, np.array([latched]), 0.1, 4.0)
-    ax, ay, az, td = K3.pncag3(*r, *w, 1000.0, 3.0, *latched, 0.1, 4.0)
+    ax, ay, az, td = K3.pncag3(*r, *w, 1000.0, 3.0, *latched, 0.1, 4.0, math.inf, False)
     np.testing.assert_allclose([ax, ay, az], ref.accel_vec[0], rtol=1e-12, atol=1e-12)
     assert td == pytest.approx(float(ref.theta_dot[0]), rel=1e-12, abs=1e-15)
     n = K3.avoidance_normal(*r, *w, *latched, True)

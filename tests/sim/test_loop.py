@@ -84,7 +84,7 @@ def test_batch_equals_loop(method, seed):
 
 @pytest.mark.engine  # every method of the comparison: part of make test, not of make test-fast
 @settings(max_examples=8)
-@given(st.sampled_from(["pncag", "vo", "mvp", "apf"]), st.floats(-math.pi, math.pi),
+@given(st.sampled_from(["pncag", "pncag-robust", "vo", "mvp", "apf"]), st.floats(-math.pi, math.pi),
        st.tuples(st.floats(-5e4, 5e4), st.floats(-5e4, 5e4)), st.booleans())
 def test_rotation_translation_and_mirror_invariance(method, angle, shift, mirror):
     encounters = [c.encounter for c in paper_cases()[1:]] + _random_encounters(3, 17, "conflicts")

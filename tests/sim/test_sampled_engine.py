@@ -59,6 +59,17 @@ CONFIGS = {
                                 lambda: PNCAGPolicy(plane="horizontal"), "adsb"),
     "vertical plane, perfect": (dict(half_height=137.16, avoidance_plane="vertical", nav_constant=4.0),
                                 lambda: PNCAGPolicy(FixedGain(4.0), plane="vertical"), None),
+    # the robust PNCAG's (R1) and (R2) (pncag.core.robust), each alone and together, and its look-ahead
+    "robust: (R1), ADS-B": (dict(half_height=137.16, time_constant=3.0),
+                            lambda: PNCAGPolicy(time_constant=3.0), "adsb"),
+    "robust: (R2), radar": (dict(half_height=137.16, one_sided=True), lambda: PNCAGPolicy(one_sided=True), "radar"),
+    "robust: all, margin, look-ahead, ADS-B": (
+        dict(half_height=137.16, margin=1.6, time_constant=2.0, one_sided=True, look_ahead=40.0),
+        lambda: PNCAGPolicy(margin=1.6, time_constant=2.0, one_sided=True, look_ahead=40.0), "adsb"),
+    "robust: horizontal plane, ADS-B": (dict(half_height=137.16, avoidance_plane="horizontal", time_constant=3.0,
+                                             one_sided=True),
+                                        lambda: PNCAGPolicy(plane="horizontal", time_constant=3.0, one_sided=True),
+                                        "adsb"),
 }
 
 
@@ -148,8 +159,8 @@ def test_a_batch_equals_its_rows_and_a_translation_changes_nothing(encounters, s
 
 @settings(max_examples=6, deadline=None)
 @given(angle=st.floats(-math.pi, math.pi), mirror=st.booleans(),
-       rows=st.lists(st.integers(0, 49), min_size=1, max_size=6, unique=True))
-def test_a_rotation_about_the_vertical_or_a_mirror_changes_nothing(encounters, angle, mirror, rows):
+       rows=st.lists(st.integers(0, 49), min_size=1, max_size=6, unique=True), robust=st.booleans())
+def test_a_rotation_about_the_vertical_or_a_mirror_changes_nothing(encounters, angle, mirror, rows, robust):
     """The law is frame-free: turning every trajectory about the vertical axis, or mirroring it in a
     vertical plane, turns the run with it (away from the exact ties, which the right-turn rule breaks)."""
     e = encounters.subset(rows)
@@ -159,7 +170,9 @@ def test_a_rotation_about_the_vertical_or_a_mirror_changes_nothing(encounters, a
         T = T @ np.diag([-1.0, 1.0, 1.0])
 
     def fly(P1, V1, P2, V2):
-        return simulate_sampled(SampledTrajectories(P1, V1), SampledTrajectories(P2, V2), None, **engine_options(accel_limit=3.0, half_height=137.16), simulation=SIM)
+        terms = dict(time_constant=3.0, one_sided=True) if robust else {}  # the robust PNCAG's (R1), (R2)
+        return simulate_sampled(SampledTrajectories(P1, V1), SampledTrajectories(P2, V2), None,
+                                **engine_options(accel_limit=3.0, half_height=137.16, **terms), simulation=SIM)
 
     base = fly(e.own_p, e.own_v, e.intruder_p, e.intruder_v)
     moved = fly(e.own_p @ T.T, e.own_v @ T.T, e.intruder_p @ T.T, e.intruder_v @ T.T)

@@ -17,6 +17,7 @@ from pncag.model import GuidanceConfig, OtherAircraft, SimulationConfig
 from pncag.policies.base import AircraftLimits, clip_speed
 from pncag.policies.mvp import ModifiedVoltagePotential, mvp_velocity_change_3d
 from pncag.policies.pncag_law import PNCAGPolicy
+from pncag.policies.registry import resolve
 from pncag.scenarios.geometries import converging, head_on_crossing
 from pncag.scenarios.traffic import generate_traffic
 from pncag.sim import kernels_traffic as kt
@@ -40,7 +41,14 @@ def _two(seed):
     return p0, v0, g0, pT, vT
 
 
-@pytest.mark.parametrize("method", ["pncag", "mvp"])
+def _robust_policy(**kw):
+    """The loop's policy of ``pncag-robust`` in the traffic engine: the entry's (R1) and (R2), resolving
+    horizontally, with the test's gate."""
+    o = resolve("pncag-robust").options()
+    return PNCAGPolicy(plane="horizontal", time_constant=o.time_constant, one_sided=o.one_sided, **kw)
+
+
+@pytest.mark.parametrize("method", ["pncag", "pncag-robust", "mvp"])
 @pytest.mark.parametrize("seed", [0, 1])
 def test_two_aircraft_are_the_single_encounter_of_the_closed_loop(method, seed):
     p0, v0, g0, pT, vT = _two(seed)
@@ -50,8 +58,9 @@ def test_two_aircraft_are_the_single_encounter_of_the_closed_loop(method, seed):
     cfg = TrafficConfig(method=method, safety_radius=1000.0, half_height=300.0, sensor_range=1e6, look_ahead=look,
                         dt=0.1, detect_every=0.1, limits=LIMITS, resolution_margin=1.0)
     got = simulate_traffic(traffic, cfg, duration=400.0)
-    policy = PNCAGPolicy(plane="horizontal", detection_range=1e6) if method == "pncag" else \
-        ModifiedVoltagePotential(lookahead=300.0)
+    policy = {"pncag": lambda: PNCAGPolicy(plane="horizontal", detection_range=1e6),
+              "pncag-robust": lambda: _robust_policy(detection_range=1e6),
+              "mvp": lambda: ModifiedVoltagePotential(lookahead=300.0)}[method]()
     ref = simulate(policy, p0[None], v0[None], g0[None], (pT[None], vT[None]), guidance=GuidanceConfig(safety_radius=1000.0, half_height=300.0),
                    limits=LIMITS, simulation=SimulationConfig(dt=0.1, t_max=400))
     a = got.aircraft.iloc[0]
@@ -65,8 +74,9 @@ def test_two_aircraft_are_the_single_encounter_of_the_closed_loop(method, seed):
 
 @pytest.mark.parametrize("scene, method, rule", [
     (converging(4), "pncag", "nearer"), (head_on_crossing(), "pncag", "clear"), (converging(4), "mvp", "clear"),
-    (head_on_crossing(), "mvp", "clear")], ids=["converging-4-pncag-nearer", "head-on-crossing-pncag-clear",
-                                                "converging-4-mvp", "head-on-crossing-mvp"])
+    (head_on_crossing(), "mvp", "clear"), (converging(4), "pncag-robust", "nearer")],
+    ids=["converging-4-pncag-nearer", "head-on-crossing-pncag-clear", "converging-4-mvp", "head-on-crossing-mvp",
+         "converging-4-pncag-robust-nearer"])
 def test_a_scene_is_the_closed_loops_scene(scene, method, rule):
     N = len(scene)
     z = np.zeros((N, 1))
@@ -74,15 +84,16 @@ def test_a_scene_is_the_closed_loops_scene(scene, method, rule):
     cfg = TrafficConfig(method=method, safety_radius=1000.0, half_height=300.0, sensor_range=1e6, look_ahead=120.0,
                         dt=0.1, detect_every=0.1, limits=LIMITS, side_rule=rule, resolution_margin=1.0)
     got = simulate_traffic(Traffic(P, V, G[:, None], np.ones(N, int), 0.0, True), cfg, duration=220.0)
-    policy = PNCAGPolicy(plane="horizontal", detection_range=1e6, look_ahead=120.0, side_rule=rule) \
-        if method == "pncag" else ModifiedVoltagePotential(lookahead=120.0)
+    policy = {"pncag": lambda: PNCAGPolicy(plane="horizontal", detection_range=1e6, look_ahead=120.0, side_rule=rule),
+              "pncag-robust": lambda: _robust_policy(detection_range=1e6, look_ahead=120.0, side_rule=rule),
+              "mvp": lambda: ModifiedVoltagePotential(lookahead=120.0)}[method]()
     ref = simulate(policy, P, V, G, OtherAircraft.all_pairs(N), guidance=GuidanceConfig(safety_radius=1000.0, half_height=300.0), limits=LIMITS,
                    simulation=SimulationConfig(dt=0.1, t_max=220))
     np.testing.assert_allclose(got.aircraft.accel_integral_mps, ref.accel_integral, rtol=1e-9, atol=1e-9)
     np.testing.assert_array_equal(np.isnan(got.aircraft.arrived_s), np.isnan(ref.arrival_time))
     once = OtherAircraft.all_pairs(N).others > np.arange(N)[:, None]
     assert got.summary()["los_pairs"] == int((ref.pair_los & once).sum())
-    if method == "pncag":  # horizontal resolution: the horizontal separations are the same
+    if method != "mvp":  # horizontal resolution: the horizontal separations are the same
         assert got.summary()["min_separation_m"] == pytest.approx(float(ref.min_horizontal_separation.min()), rel=1e-9,
                                                                   abs=1e-9)
 

@@ -21,7 +21,7 @@ def add_arguments(p) -> None:
     which.add_argument("--method", default=None, metavar="NAME",
                        help="the method, from `pncag methods --command bluesky` (default pncag: BlueSky's RESO PNCAG)")
     which.add_argument("--reso", type=str.upper, default=None, metavar="RESO",
-                       help="the method by BlueSky's name (PNCAG, PNCAG3D, MVP, OFF)")
+                       help="the method by BlueSky's name (PNCAG, PNCAGROBUST, PNCAG3D, MVP, OFF)")
     p.add_argument("--duration", type=finite, metavar="S", help="simulated seconds (default: until QUIT)")
     p.add_argument("--pairs", type=Path, metavar="FILE.csv", help="write the minimum separation of every pair")
     p.add_argument("--force", action="store_true", help="overwrite an existing --pairs file")

@@ -27,6 +27,10 @@ Semantics
   another pair's cone are counted in :attr:`PNCAG.fallbacks`. The target is
   kept while it is in conflict, and chosen again among the current pairs when
   it is not. ``RESO PNCAG3D`` acts on the most urgent intruder only.
+* ``RESO PNCAGROBUST`` is ``RESO PNCAG`` with the robust PNCAG's (R1) and (R2)
+  (:func:`pncag.core.robust.robust_command`, at the ``pncag-robust`` entry's
+  time constant; docs/theory-robust.md). BlueSky's own look-ahead and zone
+  margin stand for its look-ahead and margin.
 * ``R_P`` is BlueSky's protected-zone radius with its resolution margin,
   ``rpz * resofach`` (the larger ``rpz`` of the pair).
 * Every ``asas_dt``, :meth:`PNCAG.resolve` evaluates the PN acceleration
@@ -51,6 +55,8 @@ Semantics
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 import bluesky as bs
@@ -61,12 +67,13 @@ from bluesky.traffic.asas import ConflictResolution
 import pymap3d
 
 from pncag.core.gains import FixedGain
-from pncag.core.guidance import avoidance_complete, pncag_command
+from pncag.core.guidance import avoidance_complete
 from pncag.core.guidance3d import ProtectionVolume, avoidance_complete3, from_sphere, pncag_command3, to_sphere
 from pncag.core.multi import choose_avoidance
+from pncag.core.robust import robust_command
 from pncag.core.supervisor import start_episode
 
-__all__ = ["init_plugin", "PNCAG", "PNCAG3D", "NAV_CONSTANT"]
+__all__ = ["init_plugin", "PNCAG", "PNCAG3D", "PNCAGROBUST", "NAV_CONSTANT"]
 
 #: Seconds of climb or descent ahead at which PNCAG3D sets BlueSky's altitude target, refreshed every
 #: ``asas_dt``; it is the commanded vertical speed that matters, as in BlueSky's MVP.
@@ -128,6 +135,10 @@ def _most_urgent(conf, ownship):
 
 class PNCAG(ConflictResolution):
     """Proportional-navigation collision avoidance guidance (Han & Bang, 2004) for BlueSky."""
+
+    #: (R1) and (R2) of the robust PNCAG (:class:`PNCAGROBUST`); the paper's law here
+    time_constant = math.inf
+    one_sided = False
 
     def __init__(self):
         super().__init__()
@@ -194,7 +205,7 @@ class PNCAG(ConflictResolution):
         N = np.array([self.episode[ownship.id[i]][2] for i in own])
         rt, vTt = r[rows, target], v_T[rows, target]
         dt = float(bs.settings.asas_dt)
-        cmd = pncag_command(rt, v - vTt, R[rows, target], N, side, dt=dt)
+        cmd = robust_command(rt, v - vTt, R[rows, target], N, side, dt, None, self.time_constant, self.one_sided)
         trk[own], tas[own] = _track_and_speed(ownship, own, cmd.accel_vec, dt)
         return trk, tas, ownship.ap.vs, ownship.ap.alt
 
@@ -285,3 +296,16 @@ class PNCAG3D(PNCAG):
         r, v_rel, _ = _relative3(ownship, intruder, i, j)
         vol = self._volume(conf, i, j)
         return avoidance_complete3(to_sphere(r, vol), to_sphere(v_rel, vol), vol.sphere_radius)
+
+
+class PNCAGROBUST(PNCAG):
+    """The robust PNCAG for BlueSky (``RESO PNCAGROBUST``): :class:`PNCAG` with the (R1) and (R2) of the
+    ``pncag-robust`` entry of the table of methods (docs/theory-robust.md)."""
+
+    def __init__(self):
+        super().__init__()
+        from pncag.policies.registry import resolve
+
+        options = resolve("pncag-robust").options()
+        self.time_constant = float(options.time_constant)
+        self.one_sided = bool(options.one_sided)

@@ -90,6 +90,11 @@ class GuidanceConfig:
     vertical_speed_limit, vertical_accel_limit : float
         In 3-D, bounds on ``|v_z|`` [m/s] and ``|a_z|`` [m/s^2] of the compiled engines
         (:class:`~pncag.policies.base.AircraftLimits` gives the loop's); inf for none.
+    time_constant : float
+        ``tau`` [s] of the robust PNCAG's (R1) (:mod:`pncag.core.robust`): the heading error's time constant
+        at most ``tau``; inf (default) for the paper's law.
+    one_sided : bool
+        The robust PNCAG's (R2): command only while the relative velocity is inside the cone; default False.
     """
 
     safety_radius: float = DEFAULT_SAFETY_RADIUS
@@ -103,6 +108,8 @@ class GuidanceConfig:
     accel_limit: float | None = None
     vertical_speed_limit: float = math.inf
     vertical_accel_limit: float = math.inf
+    time_constant: float = math.inf
+    one_sided: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "safety_radius", check_length("safety_radius", self.safety_radius,
@@ -120,7 +127,8 @@ class GuidanceConfig:
         for name, expected in (("detection_range", "a range > 0 m (inf for any)"),
                                ("look_ahead", "a time > 0 s (inf for any)"),
                                ("vertical_speed_limit", "a speed > 0 m/s (inf for none)"),
-                               ("vertical_accel_limit", "an acceleration > 0 m/s^2 (inf for none)")):
+                               ("vertical_accel_limit", "an acceleration > 0 m/s^2 (inf for none)"),
+                               ("time_constant", "a time tau > 0 s (inf for the paper's law)")):
             value = float(getattr(self, name))
             if value != math.inf:
                 value = check_positive(name, value, expected)
@@ -128,6 +136,8 @@ class GuidanceConfig:
         if self.avoidance_plane not in AVOIDANCE_PLANES:
             raise InputError(f"avoidance_plane: expected one of {', '.join(AVOIDANCE_PLANES)}, found "
                              f"{self.avoidance_plane!r}")
+        if not isinstance(self.one_sided, bool):
+            raise InputError(f"one_sided: expected True or False, found {self.one_sided!r}")
         if self.accel_limit is not None:
             object.__setattr__(self, "accel_limit", check_positive("accel_limit", self.accel_limit,
                                                                    "an acceleration > 0 m/s^2"))

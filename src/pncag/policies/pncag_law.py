@@ -48,14 +48,15 @@ import numpy as np
 
 from ..core.errors import InputError
 from ..core.gains import DirectOptimalGain, FixedGain, Gain, PaperOptimalGain
-from ..core.guidance import Mode, pncag_command
+from ..core.guidance import Mode
 from ..core.guidance3d import (AVOIDANCE_PLANES, CYLINDER_MARGIN, ProtectionVolume, avoidance_direction3,
                                avoidance_normal, cylinder_conflict,
                                from_sphere,
-                               norm3, pncag_command3, to_sphere, vertical_command, vertical_complete,
+                               norm3, to_sphere, vertical_command, vertical_complete,
                                vertical_conflict, vertical_sense)
 from ..core.geometry import avoidance_direction, norm
 from ..core.multi import SIDE_RULES, choose_avoidance, penetration
+from ..core.robust import robust_command, robust_command3
 from ..core.supervisor import conflict_gate, start_episode, transition
 from ..model.validate import check_positive
 from .base import ABSENT_DISTANCE, CommandKind, Decision, Policy, clip_norm, fill_absent
@@ -99,6 +100,13 @@ class PNCAGPolicy(Policy):
         always the nearer, the single law's, which both aircraft of a pair that run the law pick alike
         (docs/theory.md, "Several intruders": where every aircraft avoids, a side chosen for the other
         cones can make the two aircraft of a pair turn their relative velocity in opposite senses).
+    time_constant : float
+        ``tau`` [s] of (R1) (:func:`~pncag.core.robust.robust_command`): the heading error's time constant
+        is at most ``tau``; ``inf`` (default) is the paper's law. Not in the vertical plane, whose law is PN
+        on the zero-effort miss.
+    one_sided : bool
+        (R2) (:mod:`pncag.core.robust`): command only while the relative velocity is inside the cone;
+        default False, the paper's law. Not in the vertical plane.
 
     Attributes
     ----------
@@ -113,7 +121,7 @@ class PNCAGPolicy(Policy):
 
     def __init__(self, gain: Gain | list[Gain] | None = None, *, detection_range: float = math.inf,
                  look_ahead: float = math.inf, margin: float | None = None, plane: str = "any",
-                 side_rule: str = "clear"):
+                 side_rule: str = "clear", time_constant: float = math.inf, one_sided: bool = False):
         gain = FixedGain() if gain is None else gain
         gains = list(gain) if isinstance(gain, (list, tuple)) else [gain]
         for g in gains:
@@ -136,6 +144,11 @@ class PNCAGPolicy(Policy):
         if side_rule not in SIDE_RULES:
             raise InputError(f"side_rule: expected one of {', '.join(SIDE_RULES)}, found {side_rule!r}")
         self.side_rule = side_rule
+        self.time_constant = check_positive("time_constant", time_constant, "a time tau > 0 s (inf for the paper's law)") \
+            if not math.isinf(time_constant) else math.inf
+        if not isinstance(one_sided, (bool, np.bool_)):
+            raise InputError(f"one_sided: expected True or False, found {one_sided!r}")
+        self.one_sided = bool(one_sided)
 
     def __repr__(self) -> str:
         return f"PNCAGPolicy({self.gain!r})"
@@ -361,7 +374,8 @@ class PNCAGPolicy(Policy):
             rate = np.abs(cmd.accel_z) / (N * np.where(w > 0.0, w, 1.0))
             return a, np.where(avoid, rate, 0.0)
         if self._planar(r):
-            cmd = pncag_command(r[:, :2], v_rel[:, :2], ctx.safety_radius, N, self.side, ctx.dt, ctx.accel_limit)
+            cmd = robust_command(r[:, :2], v_rel[:, :2], ctx.safety_radius, N, self.side, ctx.dt, ctx.accel_limit,
+                                 self.time_constant, self.one_sided)
             a = cmd.accel_vec
             if r.shape[1] == 3:
                 a = np.concatenate([a, np.zeros((len(a), 1))], axis=1)
@@ -369,8 +383,8 @@ class PNCAGPolicy(Policy):
         vol = self.volume
         sphere = np.all(np.asarray(vol.half_height) == np.asarray(vol.radius))
         # in the sphere's frame; an ellipsoid maps the command back, and |a| is saturated there
-        cmd = pncag_command3(to_sphere(r, vol), to_sphere(v_rel, vol), vol.sphere_radius, N, self.normal, ctx.dt,
-                             ctx.accel_limit if sphere else None)
+        cmd = robust_command3(to_sphere(r, vol), to_sphere(v_rel, vol), vol.sphere_radius, N, self.normal, ctx.dt,
+                              ctx.accel_limit if sphere else None, self.time_constant, self.one_sided)
         a = cmd.accel_vec if sphere else clip_norm(from_sphere(cmd.accel_vec, vol), ctx.accel_limit)
         return a, np.where(avoid, np.abs(cmd.theta_dot), 0.0)
 

@@ -37,11 +37,14 @@ Users' methods join the same table (:func:`user_method`, :func:`read_method_file
       [methods.pncag-n4]
       base = "pncag"                            # a built-in entry
       options = { nav_constant = 4.0 }          # nav_constant, weight, margin, detection_range,
-                                                # look_ahead, avoidance_plane
+                                                # look_ahead, avoidance_plane, time_constant,
+                                                # one_sided
 
   A class whose constructor takes a parameter ``options`` is given the command's
   :class:`~pncag.model.options.GuidanceConfig` there (the protection radius, the gain ...). A variant of a
-  built-in keeps the base's engines, so the compiled engines fly it too.
+  built-in keeps the base's engines that fly guidance options, so the compiled engines fly it too: the loop,
+  the engine on sampled trajectories and, for the paper's law, the batch engine. ``traffic`` and
+  ``bluesky`` fly the table's own methods by name, so they do not fly a variant.
 """
 
 from __future__ import annotations
@@ -57,6 +60,7 @@ from typing import Callable
 
 from ..core.errors import InputError
 from ..core.gains import DirectOptimalGain, FixedGain, PaperOptimalGain
+from ..core.robust import DEFAULT_LOOK_AHEAD, DEFAULT_TIME_CONSTANT
 from ..model.options import GuidanceConfig
 from .base import Policy
 from .mvp import ModifiedVoltagePotential
@@ -76,7 +80,8 @@ COMMAND_ENGINES = {"compare": ("loop",), "campaign": ("sampled", "loop"), "batch
                    "traffic": ("traffic",), "bluesky": ("bluesky",)}
 ENTRY_POINT_GROUP = "pncag.policies"
 #: the guidance options a variant of a built-in (``base = ...`` in a method file) may set
-VARIANT_OPTIONS = ("nav_constant", "weight", "margin", "detection_range", "look_ahead", "avoidance_plane")
+VARIANT_OPTIONS = ("nav_constant", "weight", "margin", "detection_range", "look_ahead", "avoidance_plane",
+                   "time_constant", "one_sided")
 
 
 def _same(options: GuidanceConfig) -> GuidanceConfig:
@@ -132,7 +137,8 @@ class MethodSpec:
 def _pncag(side_rule: str = "clear"):
     def make(o: GuidanceConfig) -> Policy:
         return PNCAGPolicy(o.gain, detection_range=o.detection_range, look_ahead=o.look_ahead, margin=o.margin,
-                           plane=o.avoidance_plane, side_rule=side_rule)
+                           plane=o.avoidance_plane, side_rule=side_rule, time_constant=o.time_constant,
+                           one_sided=o.one_sided)
     return make
 
 
@@ -143,6 +149,15 @@ def _with(**changes):
 def _fixed(o: GuidanceConfig) -> GuidanceConfig:
     """The fixed-N PNCAG of ``o``: its gain where it is a FixedGain, else N = 3."""
     return o if isinstance(o.gain, FixedGain) else replace(o, gain=FixedGain())
+
+
+def _robust(o: GuidanceConfig) -> GuidanceConfig:
+    """The robust PNCAG of ``o`` (docs/theory-robust.md): fixed N, (R1) at ``o``'s time constant (default
+    :data:`~pncag.core.robust.DEFAULT_TIME_CONSTANT`), (R2), and ``o``'s look-ahead (default
+    :data:`~pncag.core.robust.DEFAULT_LOOK_AHEAD`)."""
+    tau = o.time_constant if math.isfinite(o.time_constant) else DEFAULT_TIME_CONSTANT
+    look_ahead = o.look_ahead if math.isfinite(o.look_ahead) else DEFAULT_LOOK_AHEAD
+    return replace(_fixed(o), time_constant=tau, one_sided=True, look_ahead=look_ahead)
 
 
 _COMPILED = frozenset({"loop", "batch", "sampled"})
@@ -158,6 +173,10 @@ _BUILT_IN = (
     MethodSpec("pncag-margin", "PNCAG at a fixed N around the cylinder inflated by the robust margin of "
                "its surveillance", _pncag(), frozenset({"sampled"}), dimensions=(3,), configure=_fixed,
                robust=True),
+    MethodSpec("pncag-robust", "PNCAG at a fixed N made for noisy states and well clear: a time constant of at "
+               "most tau (R1), a one-sided command (R2), a look-ahead, and the robust margin of its "
+               "surveillance (docs/theory-robust.md)", _pncag(), frozenset({"loop", "sampled", "traffic", "bluesky"}),
+               configure=_robust, robust=True, traffic="pncag-robust", bluesky="PNCAGROBUST"),
     MethodSpec("pncag-horizontal", "PNCAG at a fixed N resolving in the horizontal plane only", _pncag(),
                _COMPILED, dimensions=(3,), configure=lambda o: replace(_fixed(o), avoidance_plane="horizontal")),
     MethodSpec("pncag-nearer", "PNCAG at a fixed N taking the nearer side against several intruders",
@@ -354,11 +373,15 @@ def _variant(name: str, entry: dict, summary: str | None, where: str) -> MethodS
         raise InputError(f"{where}: options: expected a table of {', '.join(VARIANT_OPTIONS)}, found "
                          f"{sorted(set(opts) - set(VARIANT_OPTIONS)) if isinstance(opts, dict) else opts!r}")
     for key, value in opts.items():
-        ok = isinstance(value, str) if key == "avoidance_plane" else \
-            isinstance(value, (int, float)) and not isinstance(value, bool) and not math.isnan(value)
+        if key == "avoidance_plane":
+            ok, expected = isinstance(value, str), "a plane name"
+        elif key == "one_sided":
+            ok, expected = isinstance(value, bool), "true or false"
+        else:
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool) and not math.isnan(value)
+            expected = "a number"
         if not ok:
-            raise InputError(f"{where}: options.{key}: expected {'a plane name' if key == 'avoidance_plane' else 'a number'}, "
-                             f"found {value!r}")
+            raise InputError(f"{where}: options.{key}: expected {expected}, found {value!r}")
 
     def configure(o: GuidanceConfig) -> GuidanceConfig:
         o = base.configure(o)
@@ -369,7 +392,12 @@ def _variant(name: str, entry: dict, summary: str | None, where: str) -> MethodS
             changes["gain"] = type(o.gain)(opts["weight"])
         return replace(o, **changes)
 
-    spec = dataclasses.replace(base, name=name, summary=summary or f"{base.name} with {opts}", configure=configure, origin=f"{base.name} variant")
+    # traffic and bluesky fly the table's own methods by name, not its guidance options; the batch engine
+    # flies the paper's law only (not the robust PNCAG's terms)
+    engines = base.engines & ({"loop", "sampled"} if {"time_constant", "one_sided"} & set(opts) or base.name == "pncag-robust"
+                              else {"loop", "batch", "sampled"})
+    spec = dataclasses.replace(base, name=name, summary=summary or f"{base.name} with {opts}", configure=configure,
+                               origin=f"{base.name} variant", engines=frozenset(engines), traffic=None, bluesky=None)
     try:
         spec.policy()
     except (InputError, TypeError, ValueError) as exc:

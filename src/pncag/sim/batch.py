@@ -192,8 +192,14 @@ def _run_batch(
     avoidance_plane,
     vertical_speed_limit,
     vertical_accel_limit,
+    time_constant=math.inf,
+    one_sided=False,
 ) -> SimulationResult:
     """:func:`simulate_batch` with the guidance options unpacked (:func:`~pncag.sim.engine_checks.engine_arguments`)."""
+    if math.isfinite(time_constant) or one_sided:
+        raise InputError(f"guidance: expected the paper's law on the batch engine (time_constant inf, one_sided False), "
+                         f"found time_constant {time_constant:g}, one_sided {one_sided} (the robust PNCAG flies on "
+                         f"the NumPy loop, the engine on sampled trajectories and the traffic engine)")
     navigation = navigation or NavigationConfig()
     simulation = check_compiled_simulation(simulation or SimulationConfig())
     pos = check_vectors("ownship_position", ownship_position, None, dims=(2, 3))

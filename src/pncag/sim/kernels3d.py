@@ -146,11 +146,28 @@ def avoidance_normal(rx, ry, rz, wx, wy, wz, lx, ly, lz, latched):
     return qx / q, qy / q, qz / q
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _in_cone(rx, ry, rz, wx, wy, wz, R):
+    """:func:`pncag.core.guidance3d.in_obstacle_cone3` (with z = 0, the planar test)."""
+    cx, cy, cz = _cross(rx, ry, rz, wx, wy, wz)
+    return (rx * wx + ry * wy + rz * wz > 0.0) and (_norm(cx, cy, cz) < R * _norm(wx, wy, wz))
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def robust_gain(N, tangent_length, w, tau):
+    """:func:`pncag.core.robust.effective_nav_constant`, (R1): ``max(N, 1 + L / (w tau))``; N for an
+    infinite ``tau`` or ``w = 0``."""
+    if not (tau < math.inf) or not (w > 0.0):
+        return N
+    return max(N, 1.0 + tangent_length / (w * tau))
+
+
 @njit(cache=True, error_model="numpy")
-def pncag3(rx, ry, rz, wx, wy, wz, R, N, lx, ly, lz, dt, a_lim):
+def pncag3(rx, ry, rz, wx, wy, wz, R, N, lx, ly, lz, dt, a_lim, tau, one_sided):
     """:func:`pncag.core.guidance3d.pncag_command3` with a latched normal: ``(ax, ay, az, theta_dot)``.
 
-    ``a_lim`` saturates the magnitude (inf for none)."""
+    ``a_lim`` saturates the magnitude (inf for none). ``tau`` and ``one_sided`` are the robust PNCAG's
+    (R1) and (R2) (:meth:`pncag.policies.pncag_law.PNCAGPolicy.command`, :mod:`pncag.core.robust`)."""
     nx, ny, nz = avoidance_normal(rx, ry, rz, wx, wy, wz, lx, ly, lz, True)
     R_T = _norm(rx, ry, rz)
     safe_R = R_T if R_T > 0.0 else 1.0
@@ -161,10 +178,13 @@ def pncag3(rx, ry, rz, wx, wy, wz, R, N, lx, ly, lz, dt, a_lim):
     qx, qy, qz = _cross(nx, ny, nz, hx, hy, hz)
     ux, uy, uz = cos_g * hx + sin_g * qx, cos_g * hy + sin_g * qy, cos_g * hz + sin_g * qz
     w = _norm(wx, wy, wz)
+    N = robust_gain(N, tl, w, tau)
     L = max(max(tl, N * w * dt), LENGTH_GUARD * R)
     ox, oy, oz = _cross(wx, wy, wz, ux, uy, uz)
     td = (ox * nx + oy * ny + oz * nz) / L
     if not (rx * wx + ry * wy + rz * wz > 0.0):
+        td = 0.0
+    if one_sided and not _in_cone(rx, ry, rz, wx, wy, wz, R):
         td = 0.0
     a = min(max(N * w * td, -a_lim), a_lim)
     sw = w if w > 0.0 else 1.0
@@ -173,8 +193,9 @@ def pncag3(rx, ry, rz, wx, wy, wz, R, N, lx, ly, lz, dt, a_lim):
 
 
 @njit(cache=True, error_model="numpy")
-def pncag2(rx, ry, wx, wy, R, N, side, dt, a_lim):
-    """:func:`pncag.core.guidance.pncag_command` (planar): ``(ax, ay, theta_dot)``."""
+def pncag2(rx, ry, wx, wy, R, N, side, dt, a_lim, tau, one_sided):
+    """:func:`pncag.core.guidance.pncag_command` (planar): ``(ax, ay, theta_dot)``; ``tau`` and ``one_sided``
+    as for :func:`pncag3`."""
     w = math.sqrt(wx * wx + wy * wy)
     R_T = math.sqrt(rx * rx + ry * ry)
     safe_R = R_T if R_T > 0.0 else 1.0
@@ -184,20 +205,16 @@ def pncag2(rx, ry, wx, wy, R, N, side, dt, a_lim):
     hx, hy = rx / safe_R, ry / safe_R
     s_sin = side * sin_g
     ux, uy = cos_g * hx + s_sin * -hy, cos_g * hy + s_sin * hx
+    N = robust_gain(N, tl, w, tau)
     L = max(max(tl, N * w * dt), LENGTH_GUARD * R)
     td = (wx * uy - wy * ux) / L
     if not (rx * wx + ry * wy > 0.0):
         td = 0.0
+    if one_sided and not _in_cone(rx, ry, 0.0, wx, wy, 0.0, R):
+        td = 0.0
     a = min(max(N * w * td, -a_lim), a_lim)
     sw = w if w > 0.0 else 1.0
     return a * (-wy / sw), a * (wx / sw), td
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _in_cone(rx, ry, rz, wx, wy, wz, R):
-    """:func:`pncag.core.guidance3d.in_obstacle_cone3` (with z = 0, the planar test)."""
-    cx, cy, cz = _cross(rx, ry, rz, wx, wy, wz)
-    return (rx * wx + ry * wy + rz * wz > 0.0) and (_norm(cx, cy, cz) < R * _norm(wx, wy, wz))
 
 
 @njit(cache=True, error_model="numpy")
@@ -397,25 +414,29 @@ def vertical_accel(rx, ry, rz, wx, wy, wz, R, H, N, sense, dt, a_lim):
 
 @njit(cache=True, error_model="numpy")
 def accel3(px, py, pz, vx, vy, vz, tx, ty, tz, tvx, tvy, tvz, gx, gy, gz, resolving, plane, sphere, R_P,
-           R_law, scale, N, side, lx, ly, lz, a_lim, law_pn, nav_gain, omega, dt, vz_lim, az_lim, H_vert):
+           R_law, scale, N, side, lx, ly, lz, a_lim, law_pn, nav_gain, omega, dt, vz_lim, az_lim, H_vert,
+           tau, one_sided):
     """The acceleration flown at one RK4 stage and the rate integrated into ``theta_travel``: the loop's
     ``accel`` (:func:`pncag.sim.loop.simulate`) with PNCAG's command
     (:meth:`~pncag.policies.pncag_law.PNCAGPolicy.command`), the navigation law, the saturation and
-    :func:`~pncag.policies.base.vertical_limits`. ``H_vert`` is the half-height the vertical law aims at."""
+    :func:`~pncag.policies.base.vertical_limits`. ``H_vert`` is the half-height the vertical law aims at;
+    ``tau`` and ``one_sided`` the robust PNCAG's (R1) and (R2) (:func:`pncag3`), not in the vertical plane."""
     rate = 0.0
     if resolving:
         rx, ry, rz = tx - px, ty - py, tz - pz
         wx, wy, wz = vx - tvx, vy - tvy, vz - tvz
         if plane == PLANE_HORIZONTAL:
-            ax, ay, td = pncag2(rx, ry, wx, wy, R_P, N, side, dt, a_lim)
+            ax, ay, td = pncag2(rx, ry, wx, wy, R_P, N, side, dt, a_lim, tau, one_sided)
             az = 0.0
         elif plane == PLANE_VERTICAL:
             az, td = vertical_accel(rx, ry, rz, wx, wy, wz, R_P, H_vert, N, side, dt, a_lim)
             ax, ay = 0.0, 0.0
         elif sphere:
-            ax, ay, az, td = pncag3(rx, ry, rz * scale, wx, wy, wz * scale, R_law, N, lx, ly, lz, dt, a_lim)
+            ax, ay, az, td = pncag3(rx, ry, rz * scale, wx, wy, wz * scale, R_law, N, lx, ly, lz, dt, a_lim, tau,
+                                    one_sided)
         else:
-            ax, ay, az, td = pncag3(rx, ry, rz * scale, wx, wy, wz * scale, R_law, N, lx, ly, lz, dt, math.inf)
+            ax, ay, az, td = pncag3(rx, ry, rz * scale, wx, wy, wz * scale, R_law, N, lx, ly, lz, dt, math.inf,
+                                    tau, one_sided)
             az = az / scale
             # the policy clips the command mapped back from the sphere's frame, then the loop clips again
             n = _norm(ax, ay, az)
@@ -556,7 +577,7 @@ def exact_step(i, k, t, h, inp, S, Si, n_steps, dt, law_pn, nav_gain, omega, tol
     # the sample: the command at the start of the step is the first RK4 stage
     a1x, a1y, a1z, q1 = accel3(px, py, pz, vx, vy, vz, tx, ty, tz, tvx, tvy, tvz, gx, gy, gz, resolving,
                                plane, sphere, R_P, R_law, scale, N, side, lx, ly, lz, a_lim, law_pn,
-                               nav_gain, omega, dt, vz_lim, az_lim, H_vert)
+                               nav_gain, omega, dt, vz_lim, az_lim, H_vert, math.inf, False)
     sx, sy, sz = inp[i, IN_PX], inp[i, IN_PY], inp[i, IN_PZ]
     cx, cy, cz = gx - sx, gy - sy, gz - sz
     course_len = _norm(cx, cy, cz)
@@ -597,17 +618,17 @@ def exact_step(i, k, t, h, inp, S, Si, n_steps, dt, law_pn, nav_gain, omega, tol
     v2x, v2y, v2z = vx + 0.5 * h * a1x, vy + 0.5 * h * a1y, vz + 0.5 * h * a1z
     a2x, a2y, a2z, q2 = accel3(p2x, p2y, p2z, v2x, v2y, v2z, hx, hy, hz, tvx, tvy, tvz, gx, gy, gz, resolving,
                                plane, sphere, R_P, R_law, scale, N, side, lx, ly, lz, a_lim, law_pn,
-                               nav_gain, omega, dt, vz_lim, az_lim, H_vert)
+                               nav_gain, omega, dt, vz_lim, az_lim, H_vert, math.inf, False)
     p3x, p3y, p3z = px + 0.5 * h * v2x, py + 0.5 * h * v2y, pz + 0.5 * h * v2z
     v3x, v3y, v3z = vx + 0.5 * h * a2x, vy + 0.5 * h * a2y, vz + 0.5 * h * a2z
     a3x, a3y, a3z, q3 = accel3(p3x, p3y, p3z, v3x, v3y, v3z, hx, hy, hz, tvx, tvy, tvz, gx, gy, gz, resolving,
                                plane, sphere, R_P, R_law, scale, N, side, lx, ly, lz, a_lim, law_pn,
-                               nav_gain, omega, dt, vz_lim, az_lim, H_vert)
+                               nav_gain, omega, dt, vz_lim, az_lim, H_vert, math.inf, False)
     p4x, p4y, p4z = px + h * v3x, py + h * v3y, pz + h * v3z
     v4x, v4y, v4z = vx + h * a3x, vy + h * a3y, vz + h * a3z
     a4x, a4y, a4z, q4 = accel3(p4x, p4y, p4z, v4x, v4y, v4z, ex, ey, ez, tvx, tvy, tvz, gx, gy, gz, resolving,
                                plane, sphere, R_P, R_law, scale, N, side, lx, ly, lz, a_lim, law_pn,
-                               nav_gain, omega, dt, vz_lim, az_lim, H_vert)
+                               nav_gain, omega, dt, vz_lim, az_lim, H_vert, math.inf, False)
     w6 = h / 6.0
     npx = px + w6 * (vx + 2.0 * v2x + 2.0 * v3x + v4x)
     npy = py + w6 * (vy + 2.0 * v2y + 2.0 * v3y + v4y)

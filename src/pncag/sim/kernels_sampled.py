@@ -116,11 +116,13 @@ def track_accel(px, py, pz, vx, vy, vz, rpx, rpy, rpz, rvx, rvy, rvz, rax, ray, 
 
 @njit(cache=True, error_model="numpy")
 def _stage(px, py, pz, vx, vy, vz, sx, sy, sz, svx, svy, svz, ref, resolving, plane, sphere, R_P, R_law, scale, N,
-           side, lx, ly, lz, a_lim, dt, vz_lim, az_lim, H_vert, omega):
-    """The acceleration of one RK4 stage and the rate into ``theta_travel`` (the loop's ``accel``)."""
+           side, lx, ly, lz, a_lim, dt, vz_lim, az_lim, H_vert, omega, tau, one_sided):
+    """The acceleration of one RK4 stage and the rate into ``theta_travel`` (the loop's ``accel``); ``tau`` and
+    ``one_sided`` are the robust PNCAG's (R1) and (R2)."""
     if resolving:
         return accel3(px, py, pz, vx, vy, vz, sx, sy, sz, svx, svy, svz, 0.0, 0.0, 0.0, True, plane, sphere, R_P,
-                      R_law, scale, N, side, lx, ly, lz, a_lim, False, 0.0, 0.0, dt, vz_lim, az_lim, H_vert)
+                      R_law, scale, N, side, lx, ly, lz, a_lim, False, 0.0, 0.0, dt, vz_lim, az_lim, H_vert, tau,
+                      one_sided)
     ax, ay, az = track_accel(px, py, pz, vx, vy, vz, ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ref[6],
                              ref[7], ref[8], omega, a_lim, vz_lim, az_lim)
     return ax, ay, az, 0.0
@@ -130,6 +132,7 @@ def _stage(px, py, pz, vx, vy, vz, sx, sy, sz, svx, svy, svz, ref, resolving, pl
 def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracked, par, n_steps, dt, t_max,
          step, tol, avoidance, detection_range, look_ahead, plane, cylinder, vz_lim, az_lim, omega, F, I):
     R_P, H_law, margin, N_fixed, K, a_lim = par[i, 0], par[i, 1], par[i, 2], par[i, 3], par[i, 4], par[i, 5]
+    tau, one_sided = par[i, 6], par[i, 7] != 0.0
     scale = R_P / H_law
     R_law = margin * R_P
     sphere = H_law == R_P
@@ -181,7 +184,7 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
         N = N_ep if resolving else 2.0
         a1x, a1y, a1z, q1 = _stage(px, py, pz, vx, vy, vz, sx, sy, sz, svx, svy, svz, ref0, resolving, plane,
                                    sphere, R_P, R_law, scale, N, side, lx, ly, lz, a_lim, dt, vz_lim, az_lim,
-                                   H_vert, omega)
+                                   H_vert, omega, tau, one_sided)
         ox, oy, oz = px - sx0, py - sy0, pz - sz0
         if course_len > 0.0:
             qx, qy, qz = _cross(cx, cy, cz, ox, oy, oz)
@@ -220,17 +223,17 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
         v2x, v2y, v2z = vx + 0.5 * h * a1x, vy + 0.5 * h * a1y, vz + 0.5 * h * a1z
         a2x, a2y, a2z, q2 = _stage(p2x, p2y, p2z, v2x, v2y, v2z, mx, my, mz, mvx, mvy, mvz, ref_m, resolving,
                                    plane, sphere, R_P, R_law, scale, N, side, lx, ly, lz, a_lim, dt, vz_lim,
-                                   az_lim, H_vert, omega)
+                                   az_lim, H_vert, omega, tau, one_sided)
         p3x, p3y, p3z = px + 0.5 * h * v2x, py + 0.5 * h * v2y, pz + 0.5 * h * v2z
         v3x, v3y, v3z = vx + 0.5 * h * a2x, vy + 0.5 * h * a2y, vz + 0.5 * h * a2z
         a3x, a3y, a3z, q3 = _stage(p3x, p3y, p3z, v3x, v3y, v3z, mx, my, mz, mvx, mvy, mvz, ref_m, resolving,
                                    plane, sphere, R_P, R_law, scale, N, side, lx, ly, lz, a_lim, dt, vz_lim,
-                                   az_lim, H_vert, omega)
+                                   az_lim, H_vert, omega, tau, one_sided)
         p4x, p4y, p4z = px + h * v3x, py + h * v3y, pz + h * v3z
         v4x, v4y, v4z = vx + h * a3x, vy + h * a3y, vz + h * a3z
         a4x, a4y, a4z, q4 = _stage(p4x, p4y, p4z, v4x, v4y, v4z, ex, ey, ez, evx, evy, evz, ref_e, resolving,
                                    plane, sphere, R_P, R_law, scale, N, side, lx, ly, lz, a_lim, dt, vz_lim,
-                                   az_lim, H_vert, omega)
+                                   az_lim, H_vert, omega, tau, one_sided)
         w6 = h / 6.0
         npx = px + w6 * (vx + 2.0 * v2x + 2.0 * v3x + v4x)
         npy = py + w6 * (vy + 2.0 * v2y + 2.0 * v3y + v4y)
@@ -279,7 +282,8 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
 @njit(cache=True, parallel=True, error_model="numpy")
 def run_sampled(own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracked, par, n_steps, dt, t_max,
                 step, tol, avoidance, detection_range, look_ahead, plane, cylinder, vz_lim, az_lim, omega, F, I):
-    """Fly every encounter (rows of ``par``: R_P, the law's H, margin, N, K, acceleration limit) to the end."""
+    """Fly every encounter (rows of ``par``: R_P, the law's H, margin, N, K, acceleration limit, tau and
+    one_sided of the robust PNCAG) to the end."""
     for i in prange(par.shape[0]):
         # an int64 index: the prange index is int64 when numba first types the loop and unsigned in the
         # parallel body, and each type would compile _fly (and what it calls) once more

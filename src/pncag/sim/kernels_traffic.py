@@ -412,13 +412,14 @@ def decide_mvp(i, px, py, pz, vx, vy, vz, alive, nb, nb_n, partners, vcmd, R, H,
 
 @njit(cache=True, inline="always")
 def stage_accel(px, py, pz, vx, vy, vz, gx, gy, gz, resolving, method, tpx, tpy, tvx, tvy, R, N, side, dt,
-                cvx, cvy, cvz, tau, a_lim, envelope, v_min, v_max, nav_gain, omega):
+                cvx, cvy, cvz, tau, a_lim, envelope, v_min, v_max, nav_gain, omega, robust):
     """The acceleration flown at one RK4 stage: the loop's ``accel`` (:func:`pncag.sim.loop.simulate`) for
-    PNCAG (the planar command against the target at this stage, :func:`~pncag.sim.kernels3d.pncag2`) or
-    MVP (the velocity command tracked with ``tau``), the navigation law to the waypoint elsewhere, the
-    saturation and the speed envelope."""
+    PNCAG (the planar command against the target at this stage, :func:`~pncag.sim.kernels3d.pncag2`, with
+    ``robust``, the robust PNCAG's ``(time_constant, one_sided)``: one argument, as a call of more than 30
+    arguments is compiled by CPython to one that numba cannot inline) or MVP (the velocity command tracked with
+    ``tau``), the navigation law to the waypoint elsewhere, the saturation and the speed envelope."""
     if resolving and method == METHOD_PNCAG:
-        ax, ay, _ = pncag2(tpx - px, tpy - py, vx - tvx, vy - tvy, R, N, side, dt, a_lim)
+        ax, ay, _ = pncag2(tpx - px, tpy - py, vx - tvx, vy - tvy, R, N, side, dt, a_lim, robust[0], robust[1])
         az = 0.0
     elif resolving and (method == METHOD_MVP or method == METHOD_VELOCITY):
         ax, ay, az = (cvx - vx) / tau, (cvy - vy) / tau, (cvz - vz) / tau
@@ -440,7 +441,7 @@ def stage_accel(px, py, pz, vx, vy, vz, gx, gy, gz, resolving, method, tpx, tpy,
 
 @njit(cache=True, parallel=True)
 def stage(S, base, k_prev, frac, h, out_p, out_v, out_a, alive, resolving, method, target, side, goal, R, N, dt,
-          vcmd, tau, a_lim, envelope, v_min, v_max, nav_gain, omega):
+          vcmd, tau, a_lim, envelope, v_min, v_max, nav_gain, omega, robust):
     """One RK4 stage for every live aircraft: the stage state ``base + frac h k_prev`` (``frac`` 0 for the
     first stage, which is the state itself) and the acceleration there. ``S`` is the state (N, 6); the
     stage state goes to ``out_p``, ``out_v`` and its acceleration to ``out_a``; the target's stage state is
@@ -465,7 +466,7 @@ def stage(S, base, k_prev, frac, h, out_p, out_v, out_a, alive, resolving, metho
         ax, ay, az = stage_accel(out_p[i, 0], out_p[i, 1], out_p[i, 2], out_v[i, 0], out_v[i, 1], out_v[i, 2],
                                  goal[i, 0], goal[i, 1], goal[i, 2], res, method, tpx, tpy, tvx, tvy, R, N,
                                  side[i], dt, vcmd[i, 0], vcmd[i, 1], vcmd[i, 2], tau, a_lim, envelope, v_min[i],
-                                 v_max[i], nav_gain, omega)
+                                 v_max[i], nav_gain, omega, robust)
         if res and method == METHOD_PNCAG and not has_target:  # the target left this step: no command
             ax, ay, az = 0.0, 0.0, 0.0
         out_a[i, 0], out_a[i, 1], out_a[i, 2] = ax, ay, az

@@ -64,7 +64,7 @@ def simulate_sampled(
 
 def _run_sampled(reference, intruders, perceived, *, safety_radius, half_height, nav_constant, weight, margin,
                  accel_limit, avoidance, detection_range, look_ahead, avoidance_plane, vertical_speed_limit,
-                 vertical_accel_limit, simulation) -> SimulationResult:
+                 vertical_accel_limit, simulation, time_constant=math.inf, one_sided=False) -> SimulationResult:
     """:func:`simulate_sampled` with the guidance options unpacked (:func:`~pncag.sim.engine_checks.engine_arguments`)."""
     from . import kernels_sampled as KS
 
@@ -85,7 +85,8 @@ def _run_sampled(reference, intruders, perceived, *, safety_radius, half_height,
     cylinder, H, k, vz_lim, az_lim = check_volume_3d(M, R_P, half_height, margin, avoidance_plane, Kw,
                                                      vertical_speed_limit, vertical_accel_limit)
     gate = check_gate(detection_range, look_ahead)
-    par = np.ascontiguousarray(np.stack([R_P, H, np.full(M, k), N, Kw, a_lim], axis=1))
+    par = np.ascontiguousarray(np.stack([R_P, H, np.full(M, k), N, Kw, a_lim, np.full(M, float(time_constant)),
+                                         np.full(M, 1.0 if one_sided else 0.0)], axis=1))
     dt, t_max = simulation.dt, simulation.t_max
     n_steps = int(math.ceil(t_max / dt - 1e-9))
     F = np.zeros((M, KS.F_COLUMNS))
@@ -102,7 +103,7 @@ def _run_sampled(reference, intruders, perceived, *, safety_radius, half_height,
                    float(reference.step_s), -math.inf, bool(avoidance), gate[0], gate[1],
                    AVOIDANCE_PLANES.index(avoidance_plane), cylinder, vz_lim, az_lim, TRACK_OMEGA, F, I)
     return SimulationResult(
-        policy="pncag" if avoidance else "nominal",
+        policy=("pncag-robust" if math.isfinite(time_constant) or one_sided else "pncag") if avoidance else "nominal",
         safety_radius=R_P,
         min_separation=F[:, KS.F_MIN_SEP],
         t_min_separation=F[:, KS.F_T_MIN],

@@ -54,7 +54,8 @@ from .kernels_traffic import (MAX_NEIGHBOURS, MAX_PARTNERS, METHOD_MVP, METHOD_O
 
 __all__ = ["check_traffic_run", "MAX_AIRCRAFT", "MAX_DT", "MAX_STEPS", "METHODS", "MIN_DT", "Traffic", "TrafficConfig", "TrafficResult", "TRAFFIC_JSON_KEYS", "simulate_traffic"]
 
-METHODS = {"off": METHOD_OFF, "pncag": METHOD_PNCAG, "mvp": METHOD_MVP, "daidalus": METHOD_VELOCITY,
+METHODS = {"off": METHOD_OFF, "pncag": METHOD_PNCAG, "pncag-robust": METHOD_PNCAG, "mvp": METHOD_MVP,
+           "daidalus": METHOD_VELOCITY,
            "daidalus-pilot": METHOD_VELOCITY, "daidalus-cylinder": METHOD_VELOCITY}
 #: The traffic engine's step [s]: at least 10 ms (a finer step gives nothing the dynamics need, and a
 #: runaway number of steps) and at most 5 s (the turn of a manoeuvre lasts a few seconds)
@@ -164,7 +165,9 @@ class TrafficConfig:
 
     Attributes
     ----------
-    method : {"pncag", "mvp", "off", "daidalus", "daidalus-pilot", "daidalus-cylinder"}
+    method : {"pncag", "pncag-robust", "mvp", "off", "daidalus", "daidalus-pilot", "daidalus-cylinder"}
+        ``pncag-robust`` flies the registry entry's (R1) and (R2) (:func:`_pncag_terms`) with this
+        configuration's look-ahead and resolution margin.
     safety_radius, half_height : float
         The protection cylinder [m].
     sensor_range : float
@@ -371,6 +374,17 @@ def _python_policy(c: TrafficConfig, goal: np.ndarray, speed0: np.ndarray, R_res
     return policy
 
 
+def _pncag_terms(c: TrafficConfig) -> tuple[float, bool]:
+    """``(time_constant, one_sided)`` of the PNCAG the engine flies: the robust PNCAG's (R1) and (R2) from
+    its entry in the table of methods (:mod:`pncag.policies.registry`), the paper's (inf, False) otherwise."""
+    if c.method != "pncag-robust":
+        return math.inf, False
+    from ..policies.registry import resolve
+
+    options = resolve(c.method).options()
+    return float(options.time_constant), bool(options.one_sided)
+
+
 def _decide_policy(policy, t: float, S: np.ndarray, active: np.ndarray, nb: np.ndarray, nb_n: np.ndarray,
                    vcmd: np.ndarray, resolving: np.ndarray) -> None:
     """One detection's decisions by a NumPy policy: each active aircraft against its neighbours (NaN in the
@@ -485,6 +499,7 @@ def simulate_traffic(traffic: Traffic, config: TrafficConfig | None = None, *, d
     detect_wall = 0.0
     detections = 0
     python_policy = _python_policy(c, goal, speed0, R_res) if method == METHOD_VELOCITY else None
+    law_terms = _pncag_terms(c)
 
     def flush():
         """The finished interval's pair records of the current neighbour lists, then cleared."""
@@ -537,7 +552,7 @@ def simulate_traffic(traffic: Traffic, config: TrafficConfig | None = None, *, d
         # RK4: every aircraft's stage, then the accelerations there
         zero = np.zeros((N, 3))
         common = (alive, resolving, method, target, side, goal, R_res, c.nav_constant, dt, vcmd,
-                  lim.tracking_time_constant, a_lim, envelope, v_min, v_max, nav_gain, nav.max_turn_rate)
+                  lim.tracking_time_constant, a_lim, envelope, v_min, v_max, nav_gain, nav.max_turn_rate, law_terms)
         V0 = S[:, 3:]
         stage(S, zero, zero, 0.0, h, stage_p[0], stage_v[0], stage_a[0], *common)
         stage(S, V0, stage_a[0], 0.5, h, stage_p[1], stage_v[1], stage_a[1], *common)

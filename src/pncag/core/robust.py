@@ -1,0 +1,90 @@
+"""The terms of the robust PNCAG (``pncag-robust``, docs/theory-robust.md), pure and batched like the law's.
+
+Two terms change the paper's command (1), and each vanishes where the paper's assumptions hold:
+
+* **(R1) A bounded time constant.** Under (1) the heading error ``xi = theta - psi_rel`` obeys
+  ``xi_dot = (1 - N) |v_rel| sin(xi) / L`` (:func:`pncag.core.guidance.xi_dot`), ``L`` the tangent length:
+  its time constant ``L / ((N - 1) |v_rel|)`` is the time to the tangent point over ``N - 1``, 30 s for
+  N = 3 at a minute to go. The relative velocity then reaches the tangent only as the path grazes the
+  volume, and DO-365's modified tau (35 s) counts the whole approach as a loss of well clear. (R1) flies
+
+  .. math:: N_e = \\max\\left(N,\\; 1 + \\frac{L}{|v_{rel}|\\,\\tau}\\right) \\qquad (R1)
+
+  so the time constant is ``min(L / ((N - 1) |v_rel|), tau)``. ``N_e >= N > 1`` keeps (10), so ``xi``
+  still decays without changing sign and the tangent-length floor ``N_e |v_rel| dt`` still stops one step
+  short of the tangent: the guarantee (the volume never entered) is kept. ``tau = inf`` is the paper's law.
+* **(R2) A one-sided command.** (1) steers ``v_rel`` onto the tangent from either side: an estimate that
+  shows ``v_rel`` just outside the cone turns it back toward the intruder. (R2) commands only while
+  ``v_rel`` is inside the cone of the volume (:func:`pncag.core.geometry.in_obstacle_cone`). With exact
+  states and an intruder at constant velocity, (1) never takes ``v_rel`` out of the cone (the floor again),
+  so (R2) never acts and the law is the paper's; with a tracker's estimates it halves the effort that
+  answers noise.
+
+The third term of the method is a margin, the protection volume inflated by what the law cannot know
+(:func:`pncag.experiments.campaign.config.robust_margin`, the margin of ``pncag-margin``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .geometry import in_obstacle_cone, norm2, tangent_length
+from .guidance import PNCommand, pncag_command
+from .guidance3d import PNCommand3D, in_obstacle_cone3, norm3, pncag_command3
+
+__all__ = ["DEFAULT_LOOK_AHEAD", "DEFAULT_TIME_CONSTANT", "effective_nav_constant", "robust_command",
+           "robust_command3"]
+
+#: the look-ahead [s] of ``pncag-robust``: an episode opens only for a closest approach at most this far
+#: ahead, and closes once it is further (docs/theory-robust.md, "The look-ahead")
+DEFAULT_LOOK_AHEAD = 120.0
+#: tau of (R1) [s] flown by ``pncag-robust``: chosen on cor_v1 encounters of seeds below 1000
+#: (docs/theory-robust.md, "Choosing tau")
+DEFAULT_TIME_CONSTANT = 3.0
+
+
+def effective_nav_constant(N, tangent_length, speed, time_constant) -> np.ndarray:
+    """(R1): ``max(N, 1 + L / (|v_rel| tau))``, the navigation constant whose heading-error time constant
+    is at most ``tau`` [s]. ``tau = inf`` (or ``|v_rel| = 0``) gives ``N``."""
+    N = np.asarray(N, dtype=float)
+    L = np.asarray(tangent_length, dtype=float)
+    w = np.asarray(speed, dtype=float)
+    tau = np.asarray(time_constant, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        bound = 1.0 + L / (w * tau)
+    return np.where(np.isfinite(bound), np.maximum(N, bound), N)
+
+
+def robust_command(r, v_rel, R_P, N, side, dt: float = 0.0, accel_limit=None, time_constant: float = math.inf,
+                   one_sided: bool = False) -> PNCommand:
+    """The planar command (1) (:func:`pncag.core.guidance.pncag_command`, same arguments) with (R1) at
+    ``time_constant`` [s] and, with ``one_sided``, (R2). ``inf`` and False give :func:`pncag_command` itself."""
+    r = np.asarray(r, dtype=float)
+    v_rel = np.asarray(v_rel, dtype=float)
+    if math.isfinite(time_constant):
+        N = effective_nav_constant(N, tangent_length(norm2(r), R_P), norm2(v_rel), time_constant)
+    cmd = pncag_command(r, v_rel, R_P, N, side, dt, accel_limit)
+    if not one_sided:
+        return cmd
+    inside = in_obstacle_cone(r, v_rel, R_P)
+    return PNCommand(accel=np.where(inside, cmd.accel, 0.0), accel_vec=np.where(inside[..., None], cmd.accel_vec, 0.0),
+                     theta_dot=np.where(inside, cmd.theta_dot, 0.0))
+
+
+def robust_command3(r, v_rel, radius, N, normal=None, dt: float = 0.0, accel_limit=None,
+                    time_constant: float = math.inf, one_sided: bool = False) -> PNCommand3D:
+    """The 3-D command (:func:`pncag.core.guidance3d.pncag_command3`, same arguments, in the sphere's frame)
+    with (R1) and (R2) as for :func:`robust_command`."""
+    r = np.asarray(r, dtype=float)
+    v_rel = np.asarray(v_rel, dtype=float)
+    if math.isfinite(time_constant):
+        N = effective_nav_constant(N, tangent_length(norm3(r), radius), norm3(v_rel), time_constant)
+    cmd = pncag_command3(r, v_rel, radius, N, normal, dt, accel_limit)
+    if not one_sided:
+        return cmd
+    inside = in_obstacle_cone3(r, v_rel, radius)
+    return cmd._replace(accel_vec=np.where(inside[..., None], cmd.accel_vec, 0.0),
+                        theta_dot=np.where(inside, cmd.theta_dot, 0.0),
+                        omega=np.where(inside[..., None], cmd.omega, 0.0))

@@ -1,0 +1,144 @@
+"""The robust PNCAG's terms (pncag.core.robust, docs/theory-robust.md): by hand, their invariants, their
+compiled mirrors, and what each keeps of the paper's law with exact states and an intruder at constant
+velocity."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from pncag.core.errors import InputError
+from pncag.core.geometry import in_obstacle_cone
+from pncag.core.guidance import pncag_command
+from pncag.core.guidance3d import in_obstacle_cone3, pncag_command3
+from pncag.core.robust import effective_nav_constant, robust_command, robust_command3
+from pncag.metrics import LOS_TOLERANCE
+from pncag.model import FixedGain, GuidanceConfig, SimulationConfig
+from pncag.sim import kernels3d as K3
+from pncag.sim.encounter import simulate_encounters
+
+from ..conftest import conflicts
+
+SIM = SimulationConfig(dt=0.1, t_max=300.0)
+vec2 = st.tuples(st.floats(-2e4, 2e4), st.floats(-2e4, 2e4))
+vel2 = st.tuples(st.floats(-400, 400), st.floats(-400, 400))
+vec3 = st.tuples(st.floats(-2e4, 2e4), st.floats(-2e4, 2e4), st.floats(-3e3, 3e3))
+vel3 = st.tuples(st.floats(-400, 400), st.floats(-400, 400), st.floats(-50, 50))
+
+
+def test_the_effective_constant_by_hand():
+    # L = 6,000 m at 200 m/s with tau = 3 s: 1 + 6000 / 600 = 11; at L = 300 m the bound 1.5 is below N = 3
+    got = effective_nav_constant(3.0, [6000.0, 300.0, 6000.0, 6000.0], [200.0, 200.0, 200.0, 0.0],
+                                 [3.0, 3.0, math.inf, 3.0])
+    np.testing.assert_array_equal(got, [11.0, 3.0, 3.0, 3.0])
+
+
+@given(st.floats(1.05, 8.0), st.floats(0.0, 5e4), st.floats(0.5, 600.0), st.floats(0.2, 60.0))
+def test_the_time_constant_is_at_most_tau_and_n_at_least_the_papers(N, L, w, tau):
+    Ne = float(effective_nav_constant(N, L, w, tau))
+    assert Ne >= N
+    # the heading error's time constant under (1) is L / ((N - 1) |v_rel|) (pncag.core.guidance.xi_dot)
+    assert L / ((Ne - 1.0) * w) <= tau * (1.0 + 1e-12)
+    assert float(effective_nav_constant(N, L, w, math.inf)) == N
+
+
+@settings(max_examples=300, deadline=None)
+@given(vec2, vel2, st.floats(200.0, 3000.0), st.sampled_from([1.0, -1.0]), st.floats(0.5, 20.0))
+def test_the_one_sided_command_is_the_laws_inside_the_cone_and_zero_outside(r, w, R, side, tau):
+    r, w = np.array([r]), np.array([w])
+    got = robust_command(r, w, R, 3.0, side, 0.1, 5.0, tau, True)
+    two_sided = robust_command(r, w, R, 3.0, side, 0.1, 5.0, tau, False)
+    inside = bool(in_obstacle_cone(r, w, R)[0])
+    if inside:
+        np.testing.assert_array_equal(got.accel_vec, two_sided.accel_vec)
+    else:
+        assert np.all(got.accel_vec == 0.0) and got.theta_dot[0] == 0.0
+    # (R1) is (1) at N_e: the same command as the paper's function at that N
+    L = math.sqrt(max(float(np.sum(r * r)) - R * R, 0.0))
+    Ne = float(effective_nav_constant(3.0, L, float(np.hypot(*w[0])), tau))
+    np.testing.assert_allclose(two_sided.accel_vec, pncag_command(r, w, R, Ne, side, 0.1, 5.0).accel_vec, rtol=1e-12,
+                               atol=1e-15)
+
+
+@pytest.mark.engine
+@settings(max_examples=300, deadline=None)
+@given(vec2, vel2, st.floats(200.0, 3000.0), st.sampled_from([1.0, -1.0]), st.floats(0.5, 20.0), st.booleans())
+def test_the_planar_kernel_mirrors_the_robust_command(r, w, R, side, tau, one_sided):
+    assume(math.hypot(*r) > 1.0 and math.hypot(*w) > 0.1)
+    ref = robust_command(np.array([r]), np.array([w]), R, 3.0, side, 0.1, 4.0, tau, one_sided)
+    ax, ay, td = K3.pncag2(*r, *w, R, 3.0, side, 0.1, 4.0, tau, one_sided)
+    np.testing.assert_allclose([ax, ay], ref.accel_vec[0], rtol=1e-12, atol=1e-12)
+    assert td == pytest.approx(float(ref.theta_dot[0]), rel=1e-12, abs=1e-15)
+    assert K3.robust_gain(3.0, 5000.0, 250.0, tau) == float(effective_nav_constant(3.0, 5000.0, 250.0, tau))
+
+
+@pytest.mark.engine
+@settings(max_examples=300, deadline=None)
+@given(vec3, vel3, st.sampled_from([(0.0, 0.0, -1.0), (0.0, 0.0, 1.0), (0.6, 0.0, 0.8)]), st.floats(0.5, 20.0),
+       st.booleans())
+def test_the_3d_kernel_mirrors_the_robust_command(r, w, latched, tau, one_sided):
+    assume(math.dist(r, (0, 0, 0)) > 1.0 and math.dist(w, (0, 0, 0)) > 0.1)
+    ref = robust_command3(np.array([r]), np.array([w]), 1000.0, 3.0, np.array([latched]), 0.1, 4.0, tau, one_sided)
+    ax, ay, az, td = K3.pncag3(*r, *w, 1000.0, 3.0, *latched, 0.1, 4.0, tau, one_sided)
+    np.testing.assert_allclose([ax, ay, az], ref.accel_vec[0], rtol=1e-12, atol=1e-12)
+    assert td == pytest.approx(float(ref.theta_dot[0]), rel=1e-12, abs=1e-15)
+    if one_sided and not in_obstacle_cone3(np.array([r]), np.array([w]), 1000.0)[0]:
+        assert (ax, ay, az) == (0.0, 0.0, 0.0)
+    else:
+        paper = pncag_command3(np.array([r]), np.array([w]), 1000.0, 3.0, np.array([latched]), 0.1, 4.0)
+        if not math.isfinite(tau):
+            np.testing.assert_array_equal(ref.accel_vec, paper.accel_vec)
+
+
+@pytest.mark.slow
+@settings(max_examples=12, deadline=None)
+@given(conflicts(), st.floats(2.2, 5.0))
+def test_with_exact_states_the_one_sided_command_never_acts(enc, N):
+    """(R2) reduces to the paper's law: with exact states and a constant-velocity intruder, (1) never takes the
+    relative velocity out of the cone, so the one-sided run is the paper's, step for step."""
+    paper = simulate_encounters([enc], GuidanceConfig(gain=FixedGain(N)), simulation=SIM)
+    one_sided = simulate_encounters([enc], GuidanceConfig(gain=FixedGain(N), one_sided=True), simulation=SIM)
+    assert paper.avoidance_entries[0] >= 1
+    for name in ("min_separation", "accel_integral", "avoidance_time", "arrival_time", "theta_travel"):
+        np.testing.assert_array_equal(getattr(one_sided, name), getattr(paper, name), err_msg=name)
+
+
+@pytest.mark.slow
+@settings(max_examples=15, deadline=None)
+@given(conflicts(), st.floats(2.2, 5.0), st.floats(0.5, 10.0), st.booleans())
+def test_a_bounded_time_constant_keeps_the_guarantee(enc, N, tau, one_sided):
+    """(R1) keeps (10) and the tangent-length floor, so the volume is never entered; it turns earlier, so it
+    changes the run (against the paper's law) wherever the conflict starts far out."""
+    paper = simulate_encounters([enc], GuidanceConfig(gain=FixedGain(N)), simulation=SIM)
+    robust = simulate_encounters([enc], GuidanceConfig(gain=FixedGain(N), time_constant=tau, one_sided=one_sided),
+                                 simulation=SIM)
+    assert robust.avoidance_entries[0] >= 1
+    assert robust.min_separation[0] >= 1000.0 * (1.0 - LOS_TOLERANCE)
+    assert paper.min_separation[0] >= 1000.0 * (1.0 - LOS_TOLERANCE)
+
+
+def test_a_bounded_time_constant_turns_earlier_and_spends_less():
+    """On a head-on conflict a minute out, (R1) puts the relative velocity on the tangent within seconds: the
+    same miss for less effort (an early turn is cheaper than a late one)."""
+    from pncag.model import Encounter
+
+    enc = Encounter(ownship_position=(0.0, 0.0), ownship_velocity=(150.0, 0.0), goal=(30000.0, 0.0),
+                    obstacle_position=(18000.0, 300.0), obstacle_velocity=(-150.0, 0.0))
+    paper = simulate_encounters([enc], GuidanceConfig(), simulation=SIM)
+    robust = simulate_encounters([enc], GuidanceConfig(time_constant=3.0), simulation=SIM)
+    assert robust.accel_integral[0] < 0.9 * paper.accel_integral[0]
+    assert robust.min_separation[0] == pytest.approx(1000.0, rel=1e-3)
+
+
+@pytest.mark.parametrize("kw, message", [
+    (dict(time_constant=0.0), "time_constant: expected a time tau > 0 s (inf for the paper's law), found 0"),
+    (dict(time_constant=-2.0), "time_constant: expected a time tau > 0 s"),
+    (dict(one_sided="yes"), "one_sided: expected True or False, found 'yes'"),
+])
+def test_bad_robust_options_are_named(kw, message):
+    with pytest.raises(InputError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        GuidanceConfig(**kw)
