@@ -62,13 +62,16 @@ def test_a_scn_runs_and_the_flag_wins_over_its_reso(tmp_path, capsys):
     assert off["los_pairs"] == 6 and got["los_pairs"] < off["los_pairs"]
 
 
-def test_side_by_side_with_bluesky(tmp_path, capsys):
+@pytest.mark.parametrize("method", [None, "pncag-robust"])
+def test_side_by_side_with_bluesky(tmp_path, capsys, method):
+    flag = [] if method is None else ["--method", method]
     assert main(["traffic", "--generate", "120", "--seed", "4", "--duration", "240", "--out", str(tmp_path / "o"),
-                 "--bluesky", "--json"]) == 0
+                 "--bluesky", "--json", *flag]) == 0
     rows = json.loads(capsys.readouterr().out)
+    name = method or "pncag"  # the method named, beside MVP and no resolution, in both simulators
     assert [(r["simulator"], r["method"]) for r in rows] == [
-        ("pncag traffic", "pncag"), ("pncag traffic", "mvp"), ("pncag traffic", "off"), ("BlueSky 1.1.1", "mvp"),
-        ("BlueSky 1.1.1", "pncag")]
+        ("pncag traffic", name), ("pncag traffic", "mvp"), ("pncag traffic", "off"), ("BlueSky 1.1.1", "mvp"),
+        ("BlueSky 1.1.1", name)]
     for r in rows:
         assert list(r) == list(SIDE_BY_SIDE_KEYS) and r["aircraft"] == 120
     assert rows[3]["conflict_pairs"] > 0  # BlueSky flew the same traffic into conflicts

@@ -43,8 +43,9 @@ def add_arguments(p) -> None:
     p.add_argument("--out", type=Path, default=Path("out/traffic"), metavar="DIR", help="output folder (default out/traffic)")
     p.add_argument("--animate", type=Path, metavar="FILE", help="write an animation, FILE.gif or FILE.mp4")
     p.add_argument("--bluesky", action="store_true",
-                   help="also fly the same traffic through BlueSky 1.1.1 (RESO MVP and RESO PNCAG) and the engine's "
-                        "other method, and print the side-by-side table")
+                   help="also fly the same traffic with MVP and without resolution, and through BlueSky 1.1.1 "
+                        "(RESO MVP and the method's resolution; pncag for none and mvp), and print the side-by-side "
+                        "table")
     p.add_argument("--json", action="store_true", help="print a JSON object (a list with --bluesky)")
 
 
@@ -67,7 +68,6 @@ def _method(args, scenario_reso):
 
 
 def run(args) -> None:
-    import dataclasses
 
     from ..core.errors import InputError
     from ..sim.traffic import TRAFFIC_JSON_KEYS, TrafficConfig, simulate_traffic
@@ -169,7 +169,8 @@ def run(args) -> None:
     summary = result.summary()
     if args.bluesky:
         try:
-            rows = side_by_side(traffic, duration, dataclasses.replace(config, method="pncag"), progress=say)
+            rows = side_by_side(traffic, duration, config, progress=say,
+                                method="pncag" if spec.name in ("none", "mvp") else spec.name)
         except ImportError as exc:
             raise CliError(f"--bluesky: expected the optional BlueSky extra (pip install 'pncag[bluesky]'), "
                            f"found: {exc}") from None

@@ -52,7 +52,7 @@ def effective_nav_constant(N, tangent_length, speed, time_constant) -> np.ndarra
     L = np.asarray(tangent_length, dtype=float)
     w = np.asarray(speed, dtype=float)
     tau = np.asarray(time_constant, dtype=float)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # w = 0 or tau = inf: N
         bound = 1.0 + L / (w * tau)
     return np.where(np.isfinite(bound), np.maximum(N, bound), N)
 

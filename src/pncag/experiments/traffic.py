@@ -24,30 +24,37 @@ SIDE_BY_SIDE_KEYS = ("simulator", "method", "aircraft", "conflict_pairs", "los_p
 
 
 def side_by_side(traffic: Traffic, duration: float, config: TrafficConfig, bluesky: bool = True,
-                 progress: Callable[[str], None] | None = None) -> list[dict]:
-    """The same traffic through the traffic engine (PNCAG, MVP and no resolution) and, with ``bluesky``, BlueSky 1.1.1
-    (``RESO MVP`` and ``RESO PNCAG`` with the plugin, CStateBased detection, the same zone): one row each,
-    with :data:`SIDE_BY_SIDE_KEYS`. BlueSky's minimum separation is its pairs' least great-circle distance
-    sampled every ``asas_dt``, whatever their vertical separation (``pncag bluesky``'s), its NMAC pairs those
-    below 500 ft with less than 100 ft vertically at that least distance."""
+                 progress: Callable[[str], None] | None = None, method: str = "pncag") -> list[dict]:
+    """The same traffic through the traffic engine (``method``, an entry of the table of methods, then MVP and
+    no resolution) and, with ``bluesky``, BlueSky 1.1.1 (``RESO MVP`` and ``method``'s resolution with the
+    plugin, CStateBased detection, the same zone): one row each, with :data:`SIDE_BY_SIDE_KEYS`, named by the
+    table's names. BlueSky's minimum separation is its pairs' least great-circle distance sampled every
+    ``asas_dt``, whatever their vertical separation (``pncag bluesky``'s), its NMAC pairs those below 500 ft
+    with less than 100 ft vertically at that least distance."""
     import dataclasses
     import tempfile
 
+    from ..policies.registry import REGISTRY, resolve
+
+    spec = resolve(method, "traffic")
+    engine = list(dict.fromkeys([spec.name, "mvp", "none"]))
     rows = []
-    for method in ("pncag", "mvp", "off"):
+    for name in engine:
         if progress:
-            progress(f"traffic engine, {method} ...")
-        r = simulate_traffic(traffic, dataclasses.replace(config, method=method), duration=duration)
+            progress(f"traffic engine, {name} ...")
+        r = simulate_traffic(traffic, dataclasses.replace(config, method=REGISTRY[name].traffic), duration=duration)
         s = r.summary()
-        rows.append({"simulator": "pncag traffic", "method": method, "aircraft": s["aircraft"],
+        rows.append({"simulator": "pncag traffic", "method": "off" if name == "none" else name, "aircraft": s["aircraft"],
                      **{k: s[k] for k in SIDE_BY_SIDE_KEYS[3:]}, "wall_s": r.wall_s})
     if not bluesky:
         return rows
     from ..integrations.bluesky_runner import run_scenario
     from ..scenarios.traffic import write_scn
 
+    resos = [m for m in dict.fromkeys(["mvp", spec.name]) if REGISTRY[m].bluesky not in (None, "OFF")]
     with tempfile.TemporaryDirectory(prefix="pncag-side-by-side-") as folder:
-        for reso in ("MVP", "PNCAG"):
+        for name in resos:
+            reso = REGISTRY[name].bluesky
             path = Path(folder) / f"traffic_{reso}.scn"
             path.write_text(write_scn(traffic, reso, zone_radius=config.safety_radius, zone_height=config.half_height))
             if progress:
@@ -56,7 +63,7 @@ def side_by_side(traffic: Traffic, duration: float, config: TrafficConfig, blues
             res = run_scenario(path, reso, duration=duration)
             nmac = sum(1 for key, d in res.min_separation_per_pair_m.items()
                        if d < NMAC_DISTANCE and res_vertical(res, key) < NMAC_HEIGHT)
-            rows.append({"simulator": "BlueSky 1.1.1", "method": reso.lower(), "aircraft": len(traffic),
+            rows.append({"simulator": "BlueSky 1.1.1", "method": name, "aircraft": len(traffic),
                          "conflict_pairs": res.conflicts, "los_pairs": res.los, "nmac_pairs": nmac,
                          "min_separation_m": res.min_separation_m, "mean_path_stretch": res.path_stretch,
                          "wall_s": time.perf_counter() - t0})
