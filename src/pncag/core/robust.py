@@ -30,9 +30,9 @@ import math
 
 import numpy as np
 
-from .geometry import in_obstacle_cone, norm2, tangent_length
+from .geometry import in_obstacle_cone, norm, tangent_length
 from .guidance import PNCommand, pncag_command
-from .guidance3d import PNCommand3D, in_obstacle_cone3, norm3, pncag_command3
+from .guidance3d import PNCommand3D, in_obstacle_cone3, pncag_command3
 
 __all__ = ["DEFAULT_LOOK_AHEAD", "DEFAULT_TIME_CONSTANT", "effective_nav_constant", "robust_command",
            "robust_command3"]
@@ -57,20 +57,30 @@ def effective_nav_constant(N, tangent_length, speed, time_constant) -> np.ndarra
     return np.where(np.isfinite(bound), np.maximum(N, bound), N)
 
 
+def _robust_gain(N, r, v_rel, radius, time_constant):
+    """N of (1), or (R1)'s ``N_e`` for a finite ``time_constant``, from the range and speed of ``r``, ``v_rel``
+    (2-D, or 3-D in the sphere's frame) around the circle or sphere of ``radius``."""
+    if not math.isfinite(time_constant):
+        return N
+    return effective_nav_constant(N, tangent_length(norm(r), radius), norm(v_rel), time_constant)
+
+
+def _zero_outside(cmd, inside, fields):
+    """(R2): ``cmd`` with its ``fields`` set to 0 where ``v_rel`` is outside the cone (``~inside``)."""
+    return cmd._replace(**{f: np.where(inside.reshape(inside.shape + (1,) * (np.ndim(getattr(cmd, f)) - inside.ndim)),
+                                       getattr(cmd, f), 0.0) for f in fields})
+
+
 def robust_command(r, v_rel, R_P, N, side, dt: float = 0.0, accel_limit=None, time_constant: float = math.inf,
                    one_sided: bool = False) -> PNCommand:
     """The planar command (1) (:func:`pncag.core.guidance.pncag_command`, same arguments) with (R1) at
     ``time_constant`` [s] and, with ``one_sided``, (R2). ``inf`` and False give :func:`pncag_command` itself."""
     r = np.asarray(r, dtype=float)
     v_rel = np.asarray(v_rel, dtype=float)
-    if math.isfinite(time_constant):
-        N = effective_nav_constant(N, tangent_length(norm2(r), R_P), norm2(v_rel), time_constant)
-    cmd = pncag_command(r, v_rel, R_P, N, side, dt, accel_limit)
+    cmd = pncag_command(r, v_rel, R_P, _robust_gain(N, r, v_rel, R_P, time_constant), side, dt, accel_limit)
     if not one_sided:
         return cmd
-    inside = in_obstacle_cone(r, v_rel, R_P)
-    return PNCommand(accel=np.where(inside, cmd.accel, 0.0), accel_vec=np.where(inside[..., None], cmd.accel_vec, 0.0),
-                     theta_dot=np.where(inside, cmd.theta_dot, 0.0))
+    return _zero_outside(cmd, in_obstacle_cone(r, v_rel, R_P), ("accel", "accel_vec", "theta_dot"))
 
 
 def robust_command3(r, v_rel, radius, N, normal=None, dt: float = 0.0, accel_limit=None,
@@ -79,12 +89,7 @@ def robust_command3(r, v_rel, radius, N, normal=None, dt: float = 0.0, accel_lim
     with (R1) and (R2) as for :func:`robust_command`."""
     r = np.asarray(r, dtype=float)
     v_rel = np.asarray(v_rel, dtype=float)
-    if math.isfinite(time_constant):
-        N = effective_nav_constant(N, tangent_length(norm3(r), radius), norm3(v_rel), time_constant)
-    cmd = pncag_command3(r, v_rel, radius, N, normal, dt, accel_limit)
+    cmd = pncag_command3(r, v_rel, radius, _robust_gain(N, r, v_rel, radius, time_constant), normal, dt, accel_limit)
     if not one_sided:
         return cmd
-    inside = in_obstacle_cone3(r, v_rel, radius)
-    return cmd._replace(accel_vec=np.where(inside[..., None], cmd.accel_vec, 0.0),
-                        theta_dot=np.where(inside, cmd.theta_dot, 0.0),
-                        omega=np.where(inside[..., None], cmd.omega, 0.0))
+    return _zero_outside(cmd, in_obstacle_cone3(r, v_rel, radius), ("accel_vec", "theta_dot", "omega"))
