@@ -87,6 +87,34 @@ def test_bench_reports_ratios(capsys):
                                                        / r["model_loop_encounters_per_s"])
 
 
+def test_bench_campaign_flies_each_method_on_the_engine_and_the_loop(capsys):
+    """``pncag bench --campaign``: one row per method and surveillance, the engine's rate beside the loop's
+    on the same encounters, and the ratio between them."""
+    assert main(["bench", "--campaign", "pncag-robust,mvp,vo,apf", "--n", "24", "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert [(q["method"], q["surveillance"]) for q in r["rows"]] == [
+        (m, s) for s in ("perfect", "adsb") for m in ("pncag-robust", "mvp", "vo", "apf")]
+    for q in r["rows"]:
+        assert q["engine"] == "sampled" and q["n_engine"] == q["n_loop"] == 24
+        assert q["engine_per_s"] > 0 and q["loop_per_s"] > 0
+        assert q["speedup"] == pytest.approx(q["engine_per_s"] / q["loop_per_s"])
+    assert r["machine"] and r["threads"] >= 1 and set(r["track_per_s"]) == {"perfect", "adsb"}
+    assert main(["bench", "--campaign", "orca", "--n", "20"]) == 0  # a library: on the loop alone
+    out = capsys.readouterr().out
+    assert "| method | surveillance | engine |" in out and "| orca | perfect | — | — |" in out
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["--campaign", "nope"], "--campaign: expected"),
+    (["--campaign", "pncag", "--n", "5"], "--n: expected at least 20 encounters, found 5"),
+    (["--campaign", "--decision-cost"], "--campaign, --decision-cost: expected one of them, found both"),
+])
+def test_bench_campaign_bad_input_exits_2(capsys, args, fragment):
+    assert main(["bench", *args]) == 2
+    err = capsys.readouterr().err
+    assert fragment in err and "Traceback" not in err
+
+
 def test_progress_counts_encounters_over_both_passes():
     calls = []
     evaluate(40, 3, "conflicts", progress=lambda done, total: calls.append((done, total)))

@@ -345,7 +345,8 @@ def test_bad_states_and_files_are_named(tmp_path):
 
 @pytest.mark.engine
 def test_daidalus_recomputes_a_campaigns_losses_of_well_clear(referee):
-    """A campaign of 10^4 cor_v1 encounters (MVP, flown on the NumPy loop, which records its states): at every
+    """A campaign of 10^4 cor_v1 encounters (MVP, flown on the NumPy loop, which records its states, where a
+    chunk's ``results`` are asked for): at every
     sample of every encounter DAIDALUS's WCV_TAUMOD (the program above) judges well clear again; the losses
     and the time of the first loss it finds are the campaign's own columns ``lowc`` and ``lowc_time_s``."""
     from pncag.experiments.campaign.config import CampaignConfig

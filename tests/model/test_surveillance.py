@@ -52,6 +52,66 @@ def test_the_shared_gains_equal_filterpy_encounter_by_encounter():
     assert isinstance(KalmanFilter, type)
 
 
+def _radar_by_filterpy(truth, own, s, seed):
+    """The radar's tracks from filterpy's filter, encounter by encounter: the reports drawn again the way
+    track() draws them, the track started at the first report within range and coasted out of it."""
+    M, K = truth.p.shape[:2]
+    out = np.empty((M, K, 6))
+    H = np.zeros((3, 6))
+    H[0, 0] = H[1, 2] = H[2, 4] = 1.0
+    for i in range(M):
+        eps = np.random.default_rng([seed, i, 1]).standard_normal((K, 6))
+        O = own.p[i]
+        rel = truth.p[i] - O
+        rng_ = np.linalg.norm(rel, axis=1)
+        az, el = np.arctan2(rel[:, 0], rel[:, 1]), np.arcsin(rel[:, 2] / rng_)
+        rm, azm, elm = rng_ + s.range_sigma * eps[:, 0], az + s.azimuth_sigma * eps[:, 1], el + s.elevation_sigma * eps[:, 2]
+        for k in range(K):
+            out[i, k] = [0, 0, 0, 0, O[k, 2] - UNSEEN_DEPTH, 0]
+        kf = None
+        for k in range(K):
+            z = O[k] + rm[k] * np.array([np.cos(elm[k]) * np.sin(azm[k]), np.cos(elm[k]) * np.cos(azm[k]), np.sin(elm[k])])
+            ce, se, ca, sa, r = np.cos(elm[k]), np.sin(elm[k]), np.cos(azm[k]), np.sin(azm[k]), rm[k]
+            J = np.array([[ce * sa, r * ce * ca, -r * se * sa], [ce * ca, -r * ce * sa, -r * se * ca], [se, 0.0, r * ce]])
+            R = J @ np.diag([s.range_sigma ** 2, s.azimuth_sigma ** 2, s.elevation_sigma ** 2]) @ J.T
+            inside = rng_[k] <= s.detection_range
+            if kf is None and inside:
+                kf = _filter(s.period, s.accel_sigma, 3)
+                kf.H = H
+                kf.x = np.array([z[0], 0.0, z[1], 0.0, z[2], 0.0])
+                kf.P = np.diag([R[0, 0], 300.0 ** 2, R[1, 1], 300.0 ** 2, R[2, 2], 30.0 ** 2])
+            elif kf is not None:
+                kf.predict()
+                if inside:
+                    kf.update(z, R=R)
+            if kf is not None:
+                out[i, k] = kf.x
+    return out
+
+
+def test_the_batched_radar_tracker_equals_filterpy_encounter_by_encounter():
+    """Twelve intruders that start out of the radar's range, enter it, and some leave it again (the track
+    coasts); the batched filter's tracks equal filterpy's, run on each encounter's reports."""
+    K = 91
+    t = np.arange(K, dtype=float)
+    rng = np.random.default_rng(5)
+    own_v = np.tile([0.0, 120.0, 0.0], (12, 1))
+    own = SampledTrajectories(own_v[:, None] * t[None, :, None], np.repeat(own_v[:, None], K, axis=1))
+    start = np.column_stack([rng.uniform(-16e3, 16e3, 12), rng.uniform(-4e3, 20e3, 12), rng.uniform(-900, 900, 12)])
+    v = np.column_stack([rng.uniform(-250, 250, 12), rng.uniform(-250, 250, 12), rng.uniform(-10, 10, 12)])
+    truth = SampledTrajectories(start[:, None] + v[:, None] * t[None, :, None], np.repeat(v[:, None], K, axis=1))
+    s = Surveillance.named("radar")
+    tr = track(truth, s, 90.0, 6, np.arange(12), own)
+    want = _radar_by_filterpy(truth, own, s, 6)
+    np.testing.assert_allclose(tr.p, want[..., [0, 2, 4]], rtol=1e-9, atol=1e-6)
+    np.testing.assert_allclose(tr.v, want[..., [1, 3, 5]], rtol=1e-9, atol=1e-6)
+    rng_ = np.linalg.norm(truth.p - own.p, axis=2)
+    inside = rng_ <= s.detection_range
+    late = inside.any(axis=1) & ~inside[:, 0]
+    left = np.array([row.any() and not row[np.flatnonzero(row)[0]:].all() for row in inside])
+    assert late.sum() >= 3 and left.sum() >= 1 and (~inside.any(axis=1)).sum() >= 1  # every branch is flown
+
+
 def test_the_track_is_unbiased_and_better_than_one_report():
     M = 3000
     truth = _straight(M, seed=1)

@@ -53,6 +53,16 @@ def test_the_sampled_miss_distances_hold_at_the_closest_approach(enc):
     assert enc.tca_is_global.mean() > 0.9
 
 
+def test_the_least_range_is_the_least_of_the_sampled_ranges(enc):
+    """build_encounters takes each encounter's least horizontal range one fraction of a second at a time;
+    it is the least of horizontal_range's whole (n, 10 K) table, number for number."""
+    from pncag.scenarios.model_encounters import horizontal_range, min_horizontal_range
+
+    _, table = horizontal_range(enc.own_p, enc.own_v, enc.intruder_p, enc.intruder_v, enc.t)
+    np.testing.assert_array_equal(min_horizontal_range(enc.own_p, enc.own_v, enc.intruder_p, enc.intruder_v, enc.t),
+                                  table.min(axis=1))
+
+
 def test_the_approach_angle_and_the_speeds_are_the_sampled_ones(enc):
     k = int(enc.t_ca)
     psi1 = np.arctan2(enc.own_v[:, k, 0], enc.own_v[:, k, 1])

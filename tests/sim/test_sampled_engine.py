@@ -10,11 +10,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from pncag.core.errors import InputError
 from pncag.core.gains import FixedGain, PaperOptimalGain
 from pncag.core.navigation import TRACK_OMEGA, track_command
 from pncag.model import GuidanceConfig, SampledTrajectories, SimulationConfig, TrackedIntruders
 from pncag.model.surveillance import Surveillance, track
 from pncag.policies.base import AircraftLimits, clip_norm, vertical_limits
+from pncag.policies.mvp import ModifiedVoltagePotential
+from pncag.policies.potential_field import PotentialField
+from pncag.policies.velocity_obstacle import VelocityObstacle
 from pncag.policies.pncag_law import PNCAGPolicy
 from pncag.scenarios.encounter_model import bundled_model, read_model
 from pncag.scenarios.model_encounters import build_encounters
@@ -29,7 +33,7 @@ pytestmark = pytest.mark.engine
 SIM = SimulationConfig(dt=0.1, t_max=90.0)
 FLOATS = ("min_separation", "t_min_separation", "avoidance_time", "accel_integral", "max_accel", "max_avoidance_accel",
           "max_cross_track", "final_speed", "theta_travel", "min_horizontal_separation", "vertical_separation_at_min",
-          "final_position", "nav_constant", "end_time")
+          "final_position", "nav_constant", "end_time", "well_clear_time")
 COUNTS = ("avoidance_entries", "avoidance_exits", "steps", "gain_fallbacks", "cylinder_los", "cylinder_nmac",
           "well_clear_violation")
 
@@ -86,6 +90,36 @@ def test_the_engine_equals_the_loop(encounters, name):
                  limits=AircraftLimits.none(a_lim), simulation=SIM, reference=own, perceived=perceived)
     _compare(r, L)
     assert r.avoidance_entries.sum() > 10  # the configuration resolved conflicts
+
+
+BASELINES = {"mvp": ModifiedVoltagePotential, "vo": VelocityObstacle, "apf": PotentialField}
+
+
+@pytest.mark.parametrize("method", list(BASELINES))
+@pytest.mark.parametrize("surv, H", [(None, 137.16), ("adsb", 137.16), ("radar", 137.16), ("adsb", None)])
+def test_a_baseline_on_the_engine_equals_the_loop(encounters, method, surv, H):
+    """MVP, VO and the potential field (``method``): their decisions, their commands (velocity commands
+    flown through the tracker; the field's repulsion on the tracking law) and every metric, as the loop
+    flies their policies, around a cylinder or a sphere."""
+    e = encounters
+    own, intr = SampledTrajectories(e.own_p, e.own_v), SampledTrajectories(e.intruder_p, e.intruder_v)
+    perceived = None if surv is None else track(intr, Surveillance.named(surv), 90.0, 2, e.index, own)
+    kw = {} if H is None else dict(half_height=H)
+    r = simulate_sampled(own, intr, perceived, **engine_options(accel_limit=3.0, safety_radius=1219.2, **kw),
+                         simulation=SIM, method=method)
+    L = simulate(BASELINES[method](), e.own_p[:, 0], e.own_v[:, 0], e.own_p[:, -1], intr,
+                 GuidanceConfig(safety_radius=1219.2, half_height=H), limits=AircraftLimits.none(3.0), simulation=SIM,
+                 reference=own, perceived=perceived)
+    _compare(r, L)
+    assert r.policy == method and r.avoidance_entries.sum() > 10
+    assert np.isnan(r.nav_constant).all() and not r.theta_travel.any()
+
+
+def test_the_engine_refuses_a_method_it_does_not_fly(encounters):
+    e = encounters
+    own, intr = SampledTrajectories(e.own_p, e.own_v), SampledTrajectories(e.intruder_p, e.intruder_v)
+    with pytest.raises(InputError, match="method: expected one of pncag, mvp, vo, apf, found 'orca'"):
+        simulate_sampled(own, intr, None, **engine_options(half_height=137.16), simulation=SIM, method="orca")
 
 
 def test_unequipped_both_aircraft_fly_their_trajectories(encounters):

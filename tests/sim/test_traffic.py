@@ -11,11 +11,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from pncag.core.geometry import avoidance_direction, avoidance_side
-from pncag.core.guidance3d import cylinder_conflict
 from pncag.core.multi import choose_avoidance, penetration, time_to_circle
 from pncag.model import GuidanceConfig, OtherAircraft, SimulationConfig
-from pncag.policies.base import AircraftLimits, clip_speed
-from pncag.policies.mvp import ModifiedVoltagePotential, mvp_velocity_change_3d
+from pncag.policies.base import AircraftLimits
+from pncag.policies.mvp import ModifiedVoltagePotential
 from pncag.policies.pncag_law import PNCAGPolicy
 from pncag.policies.registry import resolve
 from pncag.scenarios.geometries import converging, head_on_crossing
@@ -128,21 +127,6 @@ def test_the_compiled_choice_is_choose_avoidance(others, vx0, vy0, rule):
     assert slot == int(c.index[0])
     if slot >= 0:
         assert side == float(c.side[0]) and fb == bool(c.fallback[0])
-
-
-@settings(max_examples=60, deadline=None)
-@given(finite, finite, st.floats(-600, 600), speed, speed, st.floats(-20, 20))
-def test_mvp_and_the_cylinder_are_the_numpy_functions(dx, dy, dz, ux, uy, uz):
-    d, u = np.array([[dx, dy, dz]]), np.array([[ux, uy, uz]])
-    R, H, T = 1000.0, 300.0, 300.0
-    got = kt.mvp_change(dx, dy, dz, ux, uy, uz, R, H, T)
-    want = mvp_velocity_change_3d(d, u, np.array([R]), np.array([H]), T)[0]
-    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9)
-    assert kt.cylinder_conflict_within(dx, dy, dz, -ux, -uy, -uz, R, H, T) == \
-        bool(cylinder_conflict(d, -u, R, H, T)[0])
-    c = kt.clip_speed3(ux, uy, uz, 50.0, 130.0, 1.0, 0.0, 0.0)
-    np.testing.assert_allclose(c, clip_speed(u, np.array([50.0]), np.array([130.0]), np.array([[1.0, 0.0, 0.0]]))[0],
-                               rtol=1e-12)
 
 
 @pytest.mark.parametrize("n, density", [(300, 4.0), (2000, 7.0), (3000, 2.0)])

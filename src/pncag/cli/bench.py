@@ -5,7 +5,7 @@ from __future__ import annotations
 from .common import CliError, print_json, say
 
 NAME = "bench"
-HELP = "the compiled engine against the NumPy loop and scipy solve_ivp on the same encounters"
+HELP = "the compiled engine against the NumPy loop and scipy solve_ivp on the same encounters (or a campaign's throughput)"
 
 
 def add_arguments(p) -> None:
@@ -14,6 +14,10 @@ def add_arguments(p) -> None:
                    help="instead, the cost of one decision of each method (default pncag,mvp,vo,daidalus) in the "
                         "NumPy loop, on --n generated conflicts in 2-D and in 3-D (--n default 40 here), against "
                         "PNCAG's in the same run")
+    p.add_argument("--campaign", metavar="A,B,...", nargs="?", const="pncag,pncag-margin,pncag-robust,mvp,vo",
+                   help="instead, a campaign's throughput: encounters/s of each method (default pncag,pncag-margin,"
+                        "pncag-robust,mvp,vo) with perfect and ADS-B surveillance, on the engine a campaign flies it "
+                        "on and on the NumPy loop, on the same cor_v1 encounters (--n, default 2000)")
     p.add_argument("--json", action="store_true", help="print a JSON object")
 
 
@@ -34,11 +38,41 @@ def _decision_cost(args) -> None:
               f"{q['decision_vs_pncag']:.3g}x | {q['us_per_flight_second']:.3g} | {q['flight_second_vs_pncag']:.3g}x |")
 
 
+def _campaign(args) -> None:
+    from ..experiments.campaign.bench import campaign_bench
+    from ..policies.registry import resolve_list
+
+    names = [m.name for m in resolve_list(args.campaign, "campaign", "--campaign")]
+    n = 2000 if args.n is None else args.n
+    if n < 20:
+        raise CliError(f"--n: expected at least 20 encounters, found {n}")
+    r = campaign_bench(names, n=n, loop_n=n, progress=lambda msg: say(msg))
+    if args.json:
+        print_json(r)
+        return
+    print(f"machine: {r['machine']}, numba threads: {r['threads']}; cor_v1, seed {r['seed']}, 90 s at dt = 0.1 s")
+    print(f"building the encounters: {r['build_per_s']:.3g}/s; tracking: "
+          + ", ".join(f"{k} {v:.3g}/s" for k, v in r["track_per_s"].items()))
+    print("| method | surveillance | engine | encounters/s on it | NumPy loop, encounters/s | engine speed-up |")
+    print("|---|---|---|---|---|---|")
+    for q in r["rows"]:
+        engine = "—" if q["engine"] is None else f"{q['engine']} ({q['n_engine']})"
+        rate = "—" if q["engine_per_s"] is None else f"{q['engine_per_s']:.3g}"
+        speedup = "—" if q["speedup"] is None else f"{q['speedup']:.0f}x"
+        print(f"| {q['method']} | {q['surveillance']} | {engine} | {rate} | {q['loop_per_s']:.3g} ({q['n_loop']}) | "
+              f"{speedup} |")
+
+
 def run(args) -> None:
     from ..experiments.bench import run_benchmark
 
+    if args.decision_cost is not None and args.campaign is not None:
+        raise CliError("--campaign, --decision-cost: expected one of them, found both")
     if args.decision_cost is not None:
         _decision_cost(args)
+        return
+    if args.campaign is not None:
+        _campaign(args)
         return
     if args.n is None:
         args.n = 100_000

@@ -32,8 +32,10 @@ Three kinds:
 The ADS-B filter's gains do not depend on the reports (linear, with the same noise for every encounter),
 so :func:`track` takes them from one :class:`~filterpy.kalman.KalmanFilter` and applies them to all
 encounters at once; ``tests/model/test_surveillance.py`` checks that this equals filterpy's
-``batch_filter`` encounter by encounter. The radar's noise rotates with the geometry, so it runs filterpy
-per encounter (slower: about 3 ms an encounter).
+``batch_filter`` encounter by encounter. The radar's noise rotates with the geometry, so its gains differ
+from encounter to encounter: :func:`track` evaluates filterpy's predict and update equations for every
+encounter at once, report by report (:func:`_radar_filter`), and the test checks them against filterpy's
+filter run encounter by encounter.
 
 Each encounter's noise comes from its own stream, ``default_rng([seed, index, 1])``.
 """
@@ -205,28 +207,57 @@ def track(truth: IntruderModel, s: Surveillance, duration: float, seed: int, ind
         H = np.zeros((3, 6))
         H[0, 0] = H[1, 2] = H[2, 4] = 1.0
         seen = rng_ <= s.detection_range
-        X = np.empty((M, K, 6))
-        for i in range(M):
-            first = int(np.argmax(seen[i])) if seen[i].any() else K
-            # no track before the first report within range: the intruder is placed far below the ownship,
-            # where no method sees a conflict
-            X[i, :first] = 0.0
-            X[i, :first, 4] = O[i, :first, 2] - UNSEEN_DEPTH
-            if first == K:
-                continue
-            kf = _filter(s.period, s.accel_sigma, 3)
-            kf.H = H
-            kf.x = np.array([Zp[i, first, 0], 0.0, Zp[i, first, 1], 0.0, Zp[i, first, 2], 0.0])
-            kf.P = np.diag([Rs[i, first, 0, 0], 300.0 ** 2, Rs[i, first, 1, 1], 300.0 ** 2, Rs[i, first, 2, 2],
-                            30.0 ** 2])
-            X[i, first] = kf.x
-            for k in range(first + 1, K):
-                kf.predict()
-                if seen[i, k]:  # out of range, the track coasts
-                    kf.update(Zp[i, k], R=Rs[i, k])
-                X[i, k] = kf.x
+        X = _radar_filter(Zp, Rs, seen, O[..., 2], s)
     axes = [0, 2] if planar else [0, 2, 4]
     return TrackedIntruders(X[..., axes], X[..., [a + 1 for a in axes]], s.period, s.latency)
+
+
+def _radar_filter(Zp: np.ndarray, Rs: np.ndarray, seen: np.ndarray, own_z: np.ndarray, s: Surveillance) -> np.ndarray:
+    """The radar's tracks (M, K, 6), state (x, vx, y, vy, z, vz): filterpy's ``KalmanFilter.predict`` and
+    ``update`` (the Joseph form of the covariance), the same equations evaluated for every encounter at once
+    report by report. Encounter ``i``'s track starts at its first report within range with the report's
+    position and variances (300 m/s and 30 m/s of velocity uncertainty), and coasts (predictions only) while
+    the intruder is out of range; before it starts the intruder is :data:`UNSEEN_DEPTH` below the ownship
+    (``own_z``). ``Zp`` (M, K, 3) are the converted reports and ``Rs`` (M, K, 3, 3) their covariances."""
+    M, K, _ = Zp.shape
+    kf = _filter(s.period, s.accel_sigma, 3)
+    F, Q = kf.F, kf.Q
+    pos = [0, 2, 4]
+    first = np.where(seen.any(axis=1), np.argmax(seen, axis=1), K)
+    X = np.zeros((M, K, 6))
+    X[..., 4] = own_z - UNSEEN_DEPTH
+    x = np.zeros((M, 6))
+    P = np.zeros((M, 6, 6))
+    eye = np.eye(6)
+    for k in range(K):
+        start = first == k
+        if start.any():
+            x[start] = 0.0
+            x[np.ix_(start, pos)] = Zp[start, k]
+            P[start] = 0.0
+            P[start, 0, 0], P[start, 2, 2], P[start, 4, 4] = Rs[start, k, 0, 0], Rs[start, k, 1, 1], Rs[start, k, 2, 2]
+            P[start, 1, 1], P[start, 3, 3], P[start, 5, 5] = 300.0 ** 2, 300.0 ** 2, 30.0 ** 2
+        going = first < k
+        if going.any():
+            xg = x[going] @ F.T  # predict
+            Pg = F @ P[going] @ F.T + Q
+            u = seen[going, k]  # update; out of range, the track coasts
+            if u.any():
+                xu, Pu, R = xg[u], Pg[u], Rs[going, k][u]
+                y = Zp[going, k][u] - xu[:, pos]
+                PHT = Pu[:, :, pos]
+                S = PHT[:, pos, :] + R
+                gain = PHT @ np.linalg.inv(S)
+                xu = xu + np.einsum("nij,nj->ni", gain, y)
+                KH = np.zeros((len(xu), 6, 6))
+                KH[:, :, pos] = gain
+                I_KH = eye - KH
+                Pu = I_KH @ Pu @ np.swapaxes(I_KH, 1, 2) + gain @ R @ np.swapaxes(gain, 1, 2)
+                xg[u], Pg[u] = xu, Pu
+            x[going], P[going] = xg, Pg
+        live = first <= k
+        X[live, k] = x[live]
+    return X
 
 
 def track_uncertainty(s: Surveillance, reports: int = 60) -> dict:

@@ -43,7 +43,10 @@ from ..core.geometry import dot2, norm2
 from ..core.guidance3d import cylinder_conflict
 from .base import CommandKind, Decision, Policy, clip_speed, fill_absent
 
-__all__ = ["ModifiedVoltagePotential", "mvp_velocity_change", "mvp_velocity_change_3d", "state_based_conflict"]
+__all__ = ["MVP_LOOKAHEAD", "ModifiedVoltagePotential", "mvp_velocity_change", "mvp_velocity_change_3d", "state_based_conflict"]
+
+#: The conflict look-ahead [s]: BlueSky's default
+MVP_LOOKAHEAD = 300.0
 
 
 def state_based_conflict(d_rel: np.ndarray, v_rel: np.ndarray, R: np.ndarray, lookahead: float) -> np.ndarray:
@@ -119,7 +122,7 @@ class ModifiedVoltagePotential(Policy):
     Parameters
     ----------
     lookahead : float
-        Conflict look-ahead [s]; BlueSky's default 300 s.
+        Conflict look-ahead [s]; default :data:`MVP_LOOKAHEAD`, BlueSky's 300 s.
     """
 
     name = "mvp"
@@ -127,7 +130,7 @@ class ModifiedVoltagePotential(Policy):
     dimensions = (2, 3)
     multi = True
 
-    def __init__(self, lookahead: float = 300.0):
+    def __init__(self, lookahead: float = MVP_LOOKAHEAD):
         if not lookahead > 0:
             raise InputError(f"lookahead: expected a time > 0 s, found {lookahead!r}")
         self.lookahead = float(lookahead)

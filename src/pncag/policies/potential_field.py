@@ -37,7 +37,10 @@ from ..core.geometry import norm
 from ..core.guidance3d import CYLINDER_MARGIN
 from .base import CommandKind, Decision, Policy, fill_absent
 
-__all__ = ["PotentialField"]
+__all__ = ["APF_INFLUENCE", "PotentialField"]
+
+#: ``rho_0`` as a multiple of ``R_P``, the default influence distance
+APF_INFLUENCE = 5.0
 
 
 class PotentialField(Policy):
@@ -47,7 +50,7 @@ class PotentialField(Policy):
     ----------
     influence : float
         ``rho_0`` as a multiple of ``R_P``: the repulsion acts within
-        ``rho_0 = influence R_P`` of the safety disc. Default 5.
+        ``rho_0 = influence R_P`` of the safety disc. Default :data:`APF_INFLUENCE`, 5.
     """
 
     name = "apf"
@@ -55,7 +58,7 @@ class PotentialField(Policy):
     dimensions = (2, 3)
     multi = True
 
-    def __init__(self, influence: float = 5.0):
+    def __init__(self, influence: float = APF_INFLUENCE):
         if not influence > 0:
             raise InputError(f"influence: expected a multiple of R_P > 0, found {influence!r}")
         self.influence = float(influence)

@@ -94,6 +94,8 @@ class MethodSpec:
 
     ``options(o)`` gives the guidance options this method flies, from the command's ``o``; ``make(o)``
     builds its NumPy policy from them. ``traffic`` and ``bluesky`` are its name in those engines.
+    ``sampled`` is its method in the engine on sampled trajectories (:data:`pncag.sim.sampled.SAMPLED_METHODS`:
+    ``"pncag"`` flies the entry's guidance options; ``"mvp"``, ``"vo"`` and ``"apf"`` the baselines).
     ``avoids`` is False for ``none`` (the compiled engines then fly without avoidance). ``robust``: it
     flies the robust margin of its surveillance (:func:`pncag.experiments.campaign.config.robust_margin`)
     where a command computes one. ``several_only``: flown only in the sets of several intruders.
@@ -110,6 +112,7 @@ class MethodSpec:
     robust: bool = False
     traffic: str | None = None
     bluesky: str | None = None
+    sampled: str = "pncag"
     several_only: bool = False
     origin: str = "built-in"
 
@@ -184,11 +187,12 @@ _BUILT_IN = (
                several_only=True),
     MethodSpec("pncag-3d", "PNCAG in 3-D against the most urgent intruder, in BlueSky (RESO PNCAG3D)", _pncag(),
                frozenset({"bluesky"}), dimensions=(3,), configure=_fixed, bluesky="PNCAG3D"),
-    MethodSpec("vo", "Velocity Obstacle", lambda o: VelocityObstacle(), frozenset({"loop"})),
+    MethodSpec("vo", "Velocity Obstacle", lambda o: VelocityObstacle(), frozenset({"loop", "sampled"}), sampled="vo"),
     MethodSpec("orca", "ORCA, RVO2 library (the orca extra)", lambda o: ORCA(), frozenset({"loop"})),
     MethodSpec("mvp", "Modified Voltage Potential (BlueSky's MVP)", lambda o: ModifiedVoltagePotential(),
-               frozenset({"loop", "traffic", "bluesky"}), traffic="mvp", bluesky="MVP"),
-    MethodSpec("apf", "artificial potential field", lambda o: PotentialField(), frozenset({"loop"})),
+               frozenset({"loop", "sampled", "traffic", "bluesky"}), traffic="mvp", bluesky="MVP", sampled="mvp"),
+    MethodSpec("apf", "artificial potential field", lambda o: PotentialField(), frozenset({"loop", "sampled"}),
+               sampled="apf"),
     MethodSpec("daidalus", "NASA DAIDALUS's DO-365B guidance bands, flown at once (the daidalus extra)",
                lambda o: DaidalusPolicy(plane=o.avoidance_plane), frozenset({"loop", "traffic"}), traffic="daidalus"),
     MethodSpec("daidalus-pilot", "NASA DAIDALUS's DO-365B guidance, flown by DO-365's pilot model (5 s, then 3 s)",

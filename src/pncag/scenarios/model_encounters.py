@@ -63,8 +63,8 @@ from .encounter_model import (
 )
 
 __all__ = ["ALTITUDE_LAYERS_FT", "FOOT", "KNOT", "NAUTICAL_MILE", "TRAJECTORY_COLUMNS", "EncounterStreams",
-           "ModelEncounters", "build_encounters", "encounters_table", "horizontal_range", "read_encounters",
-           "write_encounters"]
+           "ModelEncounters", "build_encounters", "encounters_table", "horizontal_range", "min_horizontal_range",
+           "read_encounters", "write_encounters"]
 
 #: The altitude layers of ``L`` [ft] (see the module docs).
 ALTITUDE_LAYERS_FT = ((1000.0, 3000.0), (3000.0, 10000.0), (10000.0, 18000.0), (18000.0, 29000.0),
@@ -182,6 +182,19 @@ def horizontal_range(own_p, own_v, intruder_p, intruder_v, t, fine: int = 10):
     return np.append(times, t[-1]), np.concatenate([d, last[:, None]], axis=1)
 
 
+def min_horizontal_range(own_p, own_v, intruder_p, intruder_v, t, fine: int = 10) -> np.ndarray:
+    """The least of :func:`horizontal_range`'s ranges of each encounter (n,), the same numbers taken one
+    fraction of a second at a time, without the (n, K, fine) array."""
+    h = np.diff(t)[0]
+    rel = SampledTrajectories((intruder_p - own_p)[..., :2], (intruder_v - own_v)[..., :2], step=float(h))
+    r0, m0, c2, c3 = rel.pieces()
+    least = np.hypot(*(intruder_p[:, -1, :2] - own_p[:, -1, :2]).T)
+    for s in np.arange(fine) / fine:
+        pts = r0 + s * (m0 + s * (c2 + s * c3))
+        least = np.minimum(least, np.hypot(pts[..., 0], pts[..., 1]).min(axis=1))
+    return least
+
+
 def _fly(speed0, accel, heading0, hdot, psidot, v_lo, v_hi):
     """Velocities (n, T + 1, 3) and positions from 0: speed, heading and vertical rate second by second."""
     n, T1 = hdot.shape
@@ -289,8 +302,7 @@ def build_encounters(model: EncounterModel, n: int, seed: int, *, first_index: i
     target = np.concatenate([p1[:, k_ca, :2] + d_h, (p1[:, k_ca, 2] + above * vmd)[:, None]], axis=1)
     p2 = p2 + (target - p2[:, k_ca])[:, None, :]
     t = np.arange(T + 1, dtype=float)
-    times, rng_h = horizontal_range(p1, v1, p2, v2, t)
-    closer = rng_h.min(axis=1) < hmd - 1.0
+    closer = min_horizontal_range(p1, v1, p2, v2, t) < hmd - 1.0
     tca_is_global = ~closer
     return ModelEncounters(index=rng.indices.copy(), t=t, own_p=p1, own_v=v1, intruder_p=p2, intruder_v=v2,
                            t_ca=float(k_ca), variables=variables, side=side, above=above, side_flipped=flipped,

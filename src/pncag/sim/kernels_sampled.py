@@ -1,7 +1,9 @@
 """numba kernel of the engine on sampled trajectories (see :mod:`pncag.sim.sampled`).
 
 The compiled copy of :func:`pncag.sim.loop.simulate` with PNCAG
-(:class:`~pncag.policies.pncag_law.PNCAGPolicy`) in 3-D where
+(:class:`~pncag.policies.pncag_law.PNCAGPolicy`), MVP (:class:`~pncag.policies.mvp.ModifiedVoltagePotential`),
+the velocity obstacle (:class:`~pncag.policies.velocity_obstacle.VelocityObstacle`) or the potential field
+(:class:`~pncag.policies.potential_field.PotentialField`) (``method``: :data:`METHOD_PNCAG` ...) in 3-D where
 
 * the intruder flies a trajectory given at whole steps (:class:`~pncag.model.SampledTrajectories`);
 * the ownship follows its own trajectory out of avoidance (``reference``, by
@@ -11,7 +13,8 @@ The compiled copy of :func:`pncag.sim.loop.simulate` with PNCAG
 
 It is built from the mirror functions of :mod:`pncag.sim.kernels3d` (the decision, the avoidance normal,
 the gains, the command, the separations), which ``tests/sim/test_engine_3d.py`` compares one by one with
-the NumPy functions they mirror; the functions here mirror the intruder models and the tracking law, and
+the NumPy functions they mirror; The baselines' functions are :mod:`pncag.sim.kernels_baselines`'s; the functions here mirror the intruder
+models, the tracking law and the loop's flight of a velocity command, and
 ``tests/sim/test_sampled_engine.py`` compares whole runs with the loop. Each encounter runs from start to
 end on one thread (``prange`` over the encounters): the trajectories differ in every lane, so there is
 no common step to vectorise across them.
@@ -37,11 +40,18 @@ from .kernels3d import (
     _separations,
     accel3,
     avoidance_normal,
+    cylinder_conflict_within,
     segment_min,
     well_clear,
 )
+from .kernels_baselines import apf_repulsion, clip_speed3, mvp_change, vo_choice3
 
-__all__ = ["run_sampled", "F_COLUMNS", "I_COLUMNS", "hermite", "tracked", "track_accel"]
+__all__ = ["run_sampled", "F_COLUMNS", "I_COLUMNS", "METHOD_APF", "METHOD_MVP", "METHOD_PNCAG", "METHOD_VO",
+           "apf_gain", "decide_mvp", "hermite", "tracked", "track_accel", "velocity_accel"]
+
+#: the methods the engine flies (``method`` of :func:`run_sampled`), in the order of
+#: :data:`pncag.sim.sampled.SAMPLED_METHODS`
+METHOD_PNCAG, METHOD_MVP, METHOD_VO, METHOD_APF = 0, 1, 2, 3
 
 # float results of an encounter
 (F_MIN_SEP, F_T_MIN, F_AVOID_T, F_A_INT, F_MAX_A, F_MAX_A_AVOID, F_MAX_XT, F_ARRIVAL, F_SPEED, F_FIRST_N,
@@ -95,14 +105,9 @@ def tracked(P, V, i, t, period, latency):
 
 
 @njit(cache=True, error_model="numpy")
-def track_accel(px, py, pz, vx, vy, vz, rpx, rpy, rpz, rvx, rvy, rvz, rax, ray, raz, omega, a_lim, vz_lim, az_lim):
-    """Out of avoidance: :func:`~pncag.core.navigation.track_command`, saturated at ``a_lim``
-    (:func:`~pncag.policies.base.clip_norm`) and the vertical limits
+def _limits(vz, ax, ay, az, a_lim, vz_lim, az_lim):
+    """``a`` saturated at ``a_lim`` (:func:`~pncag.policies.base.clip_norm`) and the vertical limits
     (:func:`~pncag.policies.base.vertical_limits`)."""
-    w2, w1 = omega * omega, 2.0 * omega
-    ax = rax + w1 * (rvx - vx) + w2 * (rpx - px)
-    ay = ray + w1 * (rvy - vy) + w2 * (rpy - py)
-    az = raz + w1 * (rvz - vz) + w2 * (rpz - pz)
     n = _norm(ax, ay, az)
     if n > a_lim:
         c = a_lim / n
@@ -115,10 +120,69 @@ def track_accel(px, py, pz, vx, vy, vz, rpx, rpy, rpz, rvx, rvy, rvz, rax, ray, 
 
 
 @njit(cache=True, error_model="numpy")
+def track_accel(px, py, pz, vx, vy, vz, rpx, rpy, rpz, rvx, rvy, rvz, rax, ray, raz, omega, a_lim, vz_lim, az_lim):
+    """Out of avoidance: :func:`~pncag.core.navigation.track_command`, saturated at ``a_lim``
+    (:func:`~pncag.policies.base.clip_norm`) and the vertical limits
+    (:func:`~pncag.policies.base.vertical_limits`)."""
+    ax, ay, az = _track_raw(px, py, pz, vx, vy, vz, rpx, rpy, rpz, rvx, rvy, rvz, rax, ray, raz, omega)
+    return _limits(vz, ax, ay, az, a_lim, vz_lim, az_lim)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _track_raw(px, py, pz, vx, vy, vz, rpx, rpy, rpz, rvx, rvy, rvz, rax, ray, raz, omega):
+    """:func:`~pncag.core.navigation.track_command`, unsaturated (the potential field's attraction)."""
+    w2, w1 = omega * omega, 2.0 * omega
+    return (rax + w1 * (rvx - vx) + w2 * (rpx - px), ray + w1 * (rvy - vy) + w2 * (rpy - py),
+            raz + w1 * (rvz - vz) + w2 * (rpz - pz))
+
+
+@njit(cache=True, error_model="numpy")
+def apf_gain(R_P, a_lim, influence):
+    """:meth:`pncag.policies.potential_field.PotentialField.reset`: ``(rho_0, eta)``, the influence distance
+    and the gain that makes the repulsion alone reach ``a_lim`` at ``rho_0 / 10``."""
+    rho_0 = influence * R_P
+    rho_s = rho_0 / 10.0
+    return rho_0, a_lim * rho_s * rho_s / (1.0 / rho_s - 1.0 / rho_0)
+
+
+@njit(cache=True, error_model="numpy")
+def velocity_accel(vx, vy, vz, cx, cy, cz, track_tau, a_lim, vz_lim, az_lim):
+    """A velocity command ``c`` flown as the loop flies it: ``a = (c - v) / tau`` (the aircraft's velocity
+    tracker, :attr:`~pncag.policies.base.AircraftLimits.tracking_time_constant`), saturated and limited
+    vertically as :func:`track_accel` is."""
+    return _limits(vz, (cx - vx) / track_tau, (cy - vy) / track_tau, (cz - vz) / track_tau, a_lim, vz_lim, az_lim)
+
+
+@njit(cache=True, error_model="numpy")
+def decide_mvp(rx, ry, rz, wx, wy, wz, vx, vy, vz, R, H, look_ahead, pair, cx, cy, cz):
+    """:meth:`pncag.policies.mvp.ModifiedVoltagePotential.decide` against one intruder (``r = p_T - p``,
+    ``w = v - v_T``, as the law's): a conflict of the cylinder within ``look_ahead`` sets the command
+    ``c = v - dv``; the pair is resolved (``pair`` True) from a conflict until the range opens outside the
+    cylinder. Returns ``pair`` and the command (held where there is no conflict), with no speed band: the
+    engine's aircraft have none (:meth:`~pncag.policies.base.AircraftLimits.none`)."""
+    conflict = cylinder_conflict_within(rx, ry, rz, wx, wy, wz, R, H, look_ahead)
+    if conflict:
+        dx, dy, dz = mvp_change(rx, ry, rz, -wx, -wy, -wz, R, H, look_ahead)
+        cx, cy, cz = clip_speed3(vx - dx, vy - dy, vz - dz, 0.0, math.inf, vx, vy, vz)
+    past = (-(rx * wx + ry * wy + rz * wz) > 0.0) and (math.sqrt(rx * rx + ry * ry) >= R or abs(rz) >= H)
+    return conflict or (pair and not past), cx, cy, cz
+
+
+@njit(cache=True, error_model="numpy")
 def _stage(px, py, pz, vx, vy, vz, sx, sy, sz, svx, svy, svz, ref, resolving, plane, sphere, R_P, R_law, scale, N,
-           side, lx, ly, lz, a_lim, dt, vz_lim, az_lim, H_vert, omega, tau, one_sided):
+           side, lx, ly, lz, a_lim, dt, vz_lim, az_lim, H_vert, omega, tau, one_sided, method, cmd, track_tau, base):
     """The acceleration of one RK4 stage and the rate into ``theta_travel`` (the loop's ``accel``); ``tau`` and
-    ``one_sided`` are the robust PNCAG's (R1) and (R2)."""
+    ``one_sided`` are the robust PNCAG's (R1) and (R2); ``cmd`` is MVP's or VO's velocity command, ``base``
+    the baselines' volume and the potential field's gains (``H``, ``k``, ``rho_0``, ``eta``)."""
+    if resolving and (method == METHOD_MVP or method == METHOD_VO):
+        ax, ay, az = velocity_accel(vx, vy, vz, cmd[0], cmd[1], cmd[2], track_tau, a_lim, vz_lim, az_lim)
+        return ax, ay, az, 0.0
+    if resolving and method == METHOD_APF:
+        nx, ny, nz = _track_raw(px, py, pz, vx, vy, vz, ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ref[6],
+                                ref[7], ref[8], omega)
+        qx, qy, qz = apf_repulsion(sx - px, sy - py, sz - pz, R_P, base[0], base[1], base[2], base[3], a_lim)
+        ax, ay, az = _limits(vz, nx + qx, ny + qy, nz + qz, a_lim, vz_lim, az_lim)
+        return ax, ay, az, 0.0
     if resolving:
         return accel3(px, py, pz, vx, vy, vz, sx, sy, sz, svx, svy, svz, 0.0, 0.0, 0.0, True, plane, sphere, R_P,
                       R_law, scale, N, side, lx, ly, lz, a_lim, False, 0.0, 0.0, dt, vz_lim, az_lim, H_vert, tau,
@@ -130,7 +194,8 @@ def _stage(px, py, pz, vx, vy, vz, sx, sy, sz, svx, svy, svz, ref, resolving, pl
 
 @njit(cache=True, error_model="numpy")
 def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracked, par, n_steps, dt, t_max,
-         step, tol, avoidance, detection_range, look_ahead, plane, cylinder, vz_lim, az_lim, omega, F, I):
+         step, tol, avoidance, detection_range, look_ahead, plane, cylinder, vz_lim, az_lim, omega, method, mvp_look,
+         track_tau, influence, F, I):
     R_P, H_law, margin, N_fixed, K, a_lim = par[i, 0], par[i, 1], par[i, 2], par[i, 3], par[i, 4], par[i, 5]
     tau, one_sided = par[i, 6], par[i, 7] != 0.0
     scale = R_P / H_law
@@ -144,6 +209,11 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
     vx, vy, vz = own_V[i, 0, 0], own_V[i, 0, 1], own_V[i, 0, 2]
     mode = 0
     side, lx, ly, lz, N_ep = 0.0, 0.0, 0.0, 0.0, 2.0
+    pair = False
+    cmd = np.zeros(3)  # MVP's or VO's velocity command
+    base = np.zeros(4)  # the baselines' H and k, the potential field's rho_0 and eta
+    base[0], base[1] = H_law, margin
+    base[2], base[3] = apf_gain(R_P, a_lim, influence)
     min_sep2, t_min, avoid_t, a_int, travel = math.inf, 0.0, 0.0, 0.0, 0.0
     max_a, max_a_avoid, max_xt, arrival, end_t = 0.0, 0.0, 0.0, math.nan, 0.0
     first_N, xi0, min_h2, z_at_min = math.nan, math.nan, math.inf, 0.0
@@ -164,9 +234,24 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
         # the decision, on what the law sees
         rx, ry, rz = sx - px, sy - py, sz - pz
         wx, wy, wz = vx - svx, vy - svy, vz - svz
-        new_mode = _decide(mode, rx, ry, rz, wx, wy, wz, R_P, H_law, R_law, scale, avoidance, detection_range,
-                           look_ahead, plane, H_vert)
-        if new_mode == 1 and mode == 0:
+        if method == METHOD_MVP:
+            if avoidance:
+                pair, cmd[0], cmd[1], cmd[2] = decide_mvp(rx, ry, rz, wx, wy, wz, vx, vy, vz, R_P, H_law, mvp_look,
+                                                          pair, cmd[0], cmd[1], cmd[2])
+            new_mode = 1 if pair else 0
+        elif method == METHOD_VO:
+            in_cone, cmd[0], cmd[1], cmd[2] = vo_choice3(rx, ry, rz, svx, svy, svz, ref0[3], ref0[4], ref0[5], R_P,
+                                                         H_law, margin, 0.0, math.inf)
+            new_mode = 1 if (in_cone and avoidance) else 0
+        elif method == METHOD_APF:
+            rho = _norm(rx, ry, rz * (R_P / H_law)) - margin * R_P
+            new_mode = 1 if (rho < base[2] and avoidance) else 0
+        else:
+            new_mode = _decide(mode, rx, ry, rz, wx, wy, wz, R_P, H_law, R_law, scale, avoidance, detection_range,
+                               look_ahead, plane, H_vert)
+        if new_mode == 1 and mode == 0 and method != METHOD_PNCAG:
+            entries += 1
+        elif new_mode == 1 and mode == 0:
             entries += 1
             side, lx, ly, lz, N_ep, xi_ep, fallback = _episode_start(plane, K, N_fixed, rx, ry, rz, wx, wy, wz, svx,
                                                                      svy, svz, R_P, H_vert, R_law, scale, dt, side,
@@ -177,14 +262,14 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
                 xi0 = xi_ep
         elif new_mode == 0 and mode == 1:
             exits += 1
-        elif new_mode == 1 and plane != PLANE_VERTICAL and plane != PLANE_HORIZONTAL:
+        elif new_mode == 1 and method == METHOD_PNCAG and plane != PLANE_VERTICAL and plane != PLANE_HORIZONTAL:
             lx, ly, lz = avoidance_normal(rx, ry, rz * scale, wx, wy, wz * scale, lx, ly, lz, True)
         mode = new_mode
         resolving = mode == 1
         N = N_ep if resolving else 2.0
         a1x, a1y, a1z, q1 = _stage(px, py, pz, vx, vy, vz, sx, sy, sz, svx, svy, svz, ref0, resolving, plane,
                                    sphere, R_P, R_law, scale, N, side, lx, ly, lz, a_lim, dt, vz_lim, az_lim,
-                                   H_vert, omega, tau, one_sided)
+                                   H_vert, omega, tau, one_sided, method, cmd, track_tau, base)
         ox, oy, oz = px - sx0, py - sy0, pz - sz0
         if course_len > 0.0:
             qx, qy, qz = _cross(cx, cy, cz, ox, oy, oz)
@@ -223,17 +308,17 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
         v2x, v2y, v2z = vx + 0.5 * h * a1x, vy + 0.5 * h * a1y, vz + 0.5 * h * a1z
         a2x, a2y, a2z, q2 = _stage(p2x, p2y, p2z, v2x, v2y, v2z, mx, my, mz, mvx, mvy, mvz, ref_m, resolving,
                                    plane, sphere, R_P, R_law, scale, N, side, lx, ly, lz, a_lim, dt, vz_lim,
-                                   az_lim, H_vert, omega, tau, one_sided)
+                                   az_lim, H_vert, omega, tau, one_sided, method, cmd, track_tau, base)
         p3x, p3y, p3z = px + 0.5 * h * v2x, py + 0.5 * h * v2y, pz + 0.5 * h * v2z
         v3x, v3y, v3z = vx + 0.5 * h * a2x, vy + 0.5 * h * a2y, vz + 0.5 * h * a2z
         a3x, a3y, a3z, q3 = _stage(p3x, p3y, p3z, v3x, v3y, v3z, mx, my, mz, mvx, mvy, mvz, ref_m, resolving,
                                    plane, sphere, R_P, R_law, scale, N, side, lx, ly, lz, a_lim, dt, vz_lim,
-                                   az_lim, H_vert, omega, tau, one_sided)
+                                   az_lim, H_vert, omega, tau, one_sided, method, cmd, track_tau, base)
         p4x, p4y, p4z = px + h * v3x, py + h * v3y, pz + h * v3z
         v4x, v4y, v4z = vx + h * a3x, vy + h * a3y, vz + h * a3z
         a4x, a4y, a4z, q4 = _stage(p4x, p4y, p4z, v4x, v4y, v4z, ex, ey, ez, evx, evy, evz, ref_e, resolving,
                                    plane, sphere, R_P, R_law, scale, N, side, lx, ly, lz, a_lim, dt, vz_lim,
-                                   az_lim, H_vert, omega, tau, one_sided)
+                                   az_lim, H_vert, omega, tau, one_sided, method, cmd, track_tau, base)
         w6 = h / 6.0
         npx = px + w6 * (vx + 2.0 * v2x + 2.0 * v3x + v4x)
         npy = py + w6 * (vy + 2.0 * v2y + 2.0 * v3y + v4y)
@@ -253,10 +338,11 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
         if d * d < min_sep2:
             min_sep2 = d * d
             t_min = t + frac * h
-        dg, frac_g = segment_min(px - gx, py - gy, pz - gz, vx, vy, vz, npx - gx, npy - gy, npz - gz, nvx, nvy,
-                                 nvz, h)
-        if math.isnan(arrival) and dg <= tol:
-            arrival = t + frac_g * h
+        if tol > -math.inf and math.isnan(arrival):  # a campaign's ownship has no goal (tol = -inf)
+            dg, frac_g = segment_min(px - gx, py - gy, pz - gz, vx, vy, vz, npx - gx, npy - gy, npz - gz, nvx, nvy,
+                                     nvz, h)
+            if dg <= tol:
+                arrival = t + frac_g * h
         if d_h * d_h < min_h2:
             min_h2 = d_h * d_h
             z_at_min = abs(dz)
@@ -281,11 +367,16 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def run_sampled(own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracked, par, n_steps, dt, t_max,
-                step, tol, avoidance, detection_range, look_ahead, plane, cylinder, vz_lim, az_lim, omega, F, I):
+                step, tol, avoidance, detection_range, look_ahead, plane, cylinder, vz_lim, az_lim, omega, method,
+                mvp_look, track_tau, influence, F, I):
     """Fly every encounter (rows of ``par``: R_P, the law's H, margin, N, K, acceleration limit, tau and
-    one_sided of the robust PNCAG) to the end."""
+    one_sided of the robust PNCAG) to the end, with PNCAG, MVP, VO or the potential field (``method``; MVP's
+    look-ahead ``mvp_look`` [s], the velocity commands tracked with the time constant ``track_tau`` [s], the
+    potential field's ``influence`` as a multiple of R_P). For the baselines the margin column is their
+    ellipsoid's ``k``."""
     for i in prange(par.shape[0]):
         # an int64 index: the prange index is int64 when numba first types the loop and unsigned in the
         # parallel body, and each type would compile _fly (and what it calls) once more
         _fly(np.int64(i), own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracked, par, n_steps, dt, t_max,
-             step, tol, avoidance, detection_range, look_ahead, plane, cylinder, vz_lim, az_lim, omega, F, I)
+             step, tol, avoidance, detection_range, look_ahead, plane, cylinder, vz_lim, az_lim, omega, method, mvp_look,
+             track_tau, influence, F, I)

@@ -1,5 +1,6 @@
 """Compiled kernels of the traffic engine (:mod:`pncag.sim.traffic`): the spatial grid, the neighbour lists,
-each aircraft's decision (PNCAG against several intruders, or MVP) and its acceleration.
+each aircraft's decision (PNCAG against several intruders, or MVP) and its acceleration. MVP's pair change
+is :mod:`pncag.sim.kernels_baselines`'s, shared with the engine on sampled trajectories.
 
 Every function mirrors a NumPy source, named in its docstring, and is tested against it unit by unit
 (``tests/sim/test_traffic.py``); the planar and 3-D helpers of the other engines are reused
@@ -21,6 +22,7 @@ from numba import njit, prange
 from .kernels import TIE_TOLERANCE
 from .kernels3d import (_norm, cylinder_conflict, cylinder_conflict_within, gate, navigation3, next_mode, pncag2,
                         segment_min)
+from .kernels_baselines import clip_speed3, mvp_change
 
 METHOD_OFF, METHOD_PNCAG, METHOD_MVP = 0, 1, 2
 #: A method decided in Python at each detection (DAIDALUS), flown as a velocity command as MVP's is
@@ -301,65 +303,6 @@ def decide_pncag(i, px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side,
 
 
 # --- MVP: pncag.policies.mvp ------------------------------------------------------------------------------
-
-@njit(cache=True)
-def mvp_change(dx, dy, dz, ux, uy, uz, R, H, look_ahead):
-    """:func:`pncag.policies.mvp.mvp_velocity_change_3d` of one pair (``d = p_T - p``, ``u = v_T - v``)."""
-    dist = math.sqrt(dx * dx + dy * dy)
-    w2 = ux * ux + uy * uy
-    t_cpa = -(dx * ux + dy * uy) / (w2 if w2 > 0.0 else 1.0)
-    cx, cy = dx + ux * t_cpa, dy + uy * t_cpa
-    d_abs = math.sqrt(cx * cx + cy * cy)
-    intrusion = R - d_abs
-    safe_dist = dist if dist > 0.0 else 1.0
-    if d_abs <= 10.0:
-        cx, cy = dy / safe_dist * 10.0, -dx / safe_dist * 10.0
-        d_abs = 10.0
-    if (R < dist) and (d_abs < dist):
-        erratum = math.cos(math.asin(min(R / safe_dist, 1.0)) - math.asin(min(d_abs / safe_dist, 1.0)))
-        push = R / erratum - d_abs
-    else:
-        push = intrusion
-    scale = push / (max(abs(t_cpa), 1e-9) * d_abs)
-    ax, ay = cx * scale, cy * scale
-    # the vertical (BlueSky's, halved): _entry_time, then the vertical intrusion and its time
-    a = ux * ux + uy * uy
-    b = dx * ux + dy * uy
-    c = dx * dx + dy * dy - R * R
-    root = math.sqrt(max(b * b - a * c, 0.0))
-    t_h = (-b - root) / a if a > 0.0 else 0.0
-    if uz != 0.0:
-        t1, t2 = (-H - dz) / uz, (H - dz) / uz
-        t_v0 = min(t1, t2)
-    else:
-        t_v0 = 0.0
-    t_los = max(max(t_h, t_v0), 0.0)
-    closing = abs(uz) > 0.0
-    i_v = H if closing else H - abs(dz)
-    t_v = abs(dz / uz) if closing else t_los
-    if t_v > look_ahead:
-        t_v = t_los
-        i_v = H
-    t_v = max(t_v, 1e-9)
-    if closing:
-        sgn = 1.0 if uz > 0.0 else (-1.0 if uz < 0.0 else 0.0)
-        az = 0.5 * ((i_v / t_v) * (-sgn))
-    else:
-        az = 0.5 * (i_v / t_v)
-    return ax, ay, az
-
-
-@njit(cache=True, inline="always")
-def clip_speed3(x, y, z, v_min, v_max, fx, fy, fz):
-    """:func:`pncag.policies.base.clip_speed` of one vector."""
-    s = _norm(x, y, z)
-    if not s > 0.0:
-        x, y, z = fx, fy, fz
-    ds = _norm(x, y, z)
-    target = min(max(s, v_min), v_max)
-    k = target / (ds if ds > 0.0 else 1.0)
-    return x * k, y * k, z * k
-
 
 @njit(cache=True)
 def decide_mvp(i, px, py, pz, vx, vy, vz, alive, nb, nb_n, partners, vcmd, R, H, look_ahead, v_min, v_max):

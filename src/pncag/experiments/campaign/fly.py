@@ -31,18 +31,20 @@ def _delay(result, own: SampledTrajectories, t_end: float) -> np.ndarray:
     return behind / np.where(speed > 0, speed, np.inf)
 
 
-def _fly(method, cfg, enc, own, intr, perceived, a_lim, sim, margin_k, record=False):
+def _fly(method, cfg, enc, own, intr, perceived, a_lim, sim, margin_k, record=False, engine=None):
     """One method on a chunk, on the engine the registry gives it in a campaign: the compiled engine on
-    sampled trajectories where it has one, else the NumPy loop (which records the states with ``record``)."""
+    sampled trajectories where it has one, else the NumPy loop (which records the states with ``record``).
+    ``engine="loop"`` flies it on the loop whatever the registry says (the throughput benchmark's reference:
+    :mod:`pncag.experiments.campaign.bench`)."""
     from ...sim.sampled import simulate_sampled
 
     spec = resolve(method, "campaign")
     options = spec.options(cfg.guidance())
     if spec.robust:
         options = replace(options, margin=margin_k)
-    if spec.engine_for("campaign") == "sampled":
+    if (engine or spec.engine_for("campaign")) == "sampled":
         return simulate_sampled(own, intr, perceived, guidance=options, per_encounter={"accel_limit": a_lim},
-                                avoidance=spec.avoids, simulation=sim)
+                                avoidance=spec.avoids, simulation=sim, method=spec.sampled)
     from ...policies.base import AircraftLimits
     from ...sim.loop import simulate
 
@@ -58,8 +60,9 @@ def fly_chunk(cfg: CampaignConfig, model, start: int, n: int, timing: dict | Non
     its index alone (:mod:`pncag.scenarios.model_encounters`, :func:`pncag.model.surveillance.track`), so a
     chunk's rows are the same whatever the chunking and wherever it runs. ``timing`` (seconds per stage
     and method) is added to; ``progress(k)`` is called with the runs just done. ``results``, a list, is given
-    each run's ``(method, surveillance, SimulationResult)``, with the states of every encounter flown on the
-    NumPy loop recorded (for a referee of the metrics: ``tests/daidalus/test_library.py``)."""
+    each run's ``(method, surveillance, SimulationResult)``, every method then flown on the NumPy loop with
+    the states of every encounter recorded (for a referee of the metrics: ``tests/daidalus/test_library.py``;
+    the engine's runs equal the loop's to rounding, ``tests/sim/test_sampled_engine.py``)."""
     from ...scenarios.model_encounters import build_encounters
     from ...sim.sampled import simulate_sampled
 
@@ -94,7 +97,8 @@ def fly_chunk(cfg: CampaignConfig, model, start: int, n: int, timing: dict | Non
         margin_k = robust_margin(surv, cfg.safety_radius, cfg.half_height)[0]
         for method in cfg.methods:
             t3 = time.perf_counter()
-            r = _fly(method, cfg, enc, own, intr, perceived, a_lim, sim, margin_k, record=results is not None)
+            r = _fly(method, cfg, enc, own, intr, perceived, a_lim, sim, margin_k, record=results is not None,
+                     engine="loop" if results is not None else None)
             if results is not None:
                 results.append((method, kind, r))
             timing[method] = timing.get(method, 0.0) + time.perf_counter() - t3

@@ -1,0 +1,96 @@
+"""The campaign's throughput: each method and kind of surveillance, on the engine a campaign flies it on
+and on the NumPy loop, on the same encounters in the same run (``pncag bench --campaign``).
+
+:func:`campaign_bench` builds ``n`` encounters of the bundled model (cor_v1) as a campaign does
+(:func:`pncag.experiments.campaign.fly_chunk`: the same trajectories, acceleration limits, tracks and
+margins), and flies every method on the first ``loop_n`` of them (default all) on the NumPy loop
+(:func:`pncag.sim.loop.simulate` with ``reference`` and ``perceived``) and, where the registry gives it one,
+on all ``n`` on the engine on sampled trajectories (:func:`pncag.sim.sampled.simulate_sampled`). Each rate is
+encounters per second of flying alone (the building and the tracking are timed apart, once per kind of
+surveillance). Before the first timed run each engine method flies a few encounters, so that the figures
+do not include numba's compilation or cache load. The machine and the thread count are named with them.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+import numpy as np
+
+from ...core.errors import InputError
+from ...model import SimulationConfig
+from ...model.intruders import SampledTrajectories
+from ...model.surveillance import Surveillance, track
+from ...output import machine_description
+from ...policies.registry import resolve
+from .config import CampaignConfig, robust_margin
+from .fly import _fly, _max_accel
+
+__all__ = ["BENCH_METHODS", "campaign_bench"]
+
+#: The methods of the 10^6 campaign (docs/campaign.md)
+BENCH_METHODS = ("pncag", "pncag-margin", "pncag-robust", "mvp", "vo")
+
+
+def campaign_bench(methods=BENCH_METHODS, surveillance=("perfect", "adsb"), n: int = 2000, loop_n: int | None = None,
+                   seed: int = 2004, progress: Callable[[str], None] | None = None) -> dict:
+    """Encounters per second of each method (see the module docs).
+
+    Returns ``rows`` (one per method and surveillance: ``engine`` (``"sampled"`` or None), ``engine_per_s``,
+    ``loop_per_s``, ``speedup`` and the counts), ``build_per_s``, ``track_per_s`` (per kind), the sizes, the
+    thread count and the machine.
+    """
+    from ...scenarios.encounter_model import bundled_model, read_model
+    from ...scenarios.model_encounters import build_encounters
+
+    say = progress or (lambda msg: None)
+    loop_n = n if loop_n is None else loop_n
+    if not (isinstance(loop_n, int) and isinstance(n, int) and 1 <= loop_n <= n):
+        raise InputError(f"loop_n: expected a whole number of loop encounters in [1, n = {n}], found {loop_n!r}")
+    cfg = CampaignConfig(model=str(bundled_model()), n=n, seed=seed, methods=tuple(methods),
+                         surveillance=tuple(surveillance))
+    sim = SimulationConfig(dt=cfg.dt, t_max=cfg.duration)
+    model = read_model(bundled_model())
+    t0 = time.perf_counter()
+    enc = build_encounters(model, n, seed, duration=cfg.duration, t_ca=cfg.t_ca, prior=cfg.prior, empty=cfg.empty,
+                           zero_bins=cfg.zero_bins)
+    build_s = time.perf_counter() - t0
+    sub = enc.subset(np.arange(loop_n))
+    sets = {}
+    for name, e in (("all", enc), ("loop", sub)):
+        own = SampledTrajectories(e.own_p, e.own_v)
+        sets[name] = (e, own, SampledTrajectories(e.intruder_p, e.intruder_v),
+                      np.maximum(cfg.accel_limit, 1.01 * _max_accel(own)))
+    rows, track_rate = [], {}
+    for kind in cfg.surveillance:
+        surv = Surveillance.named(kind)
+        margin_k = robust_margin(surv, cfg.safety_radius, cfg.half_height)[0]
+        t0 = time.perf_counter()
+        seen = {name: track(s[2], surv, cfg.duration, seed, s[0].index, s[1]) for name, s in sets.items()}
+        track_rate[kind] = (n + loop_n) / (time.perf_counter() - t0)
+        for m in cfg.methods:
+            engine = resolve(m, "campaign").engine_for("campaign")
+            row = {"method": m, "surveillance": kind, "engine": engine if engine != "loop" else None,
+                   "n_engine": n if engine == "sampled" else 0, "n_loop": loop_n}
+
+            def fly(name, on):
+                e, own, intr, a_lim = sets[name]
+                return _fly(m, cfg, e, own, intr, seen[name], a_lim, sim, margin_k, engine=on)
+
+            if engine == "sampled":
+                fly("loop", "sampled")  # compiled (or loaded from the cache) before it is timed
+                say(f"{m}, {kind}: {n} encounters on the engine ...")
+                t0 = time.perf_counter()
+                fly("all", "sampled")
+                row["engine_per_s"] = n / (time.perf_counter() - t0)
+            else:
+                row["engine_per_s"] = None
+            say(f"{m}, {kind}: {loop_n} encounters on the NumPy loop ...")
+            t0 = time.perf_counter()
+            fly("loop", "loop")
+            row["loop_per_s"] = loop_n / (time.perf_counter() - t0)
+            row["speedup"] = None if row["engine_per_s"] is None else row["engine_per_s"] / row["loop_per_s"]
+            rows.append(row)
+    return {"rows": rows, "build_per_s": n / build_s, "track_per_s": track_rate, "n": n, "loop_n": loop_n,
+            "seed": seed, "threads": int(__import__("numba").get_num_threads()), "machine": machine_description()}
