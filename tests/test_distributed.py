@@ -260,7 +260,7 @@ def test_the_running_figure_draws_each_method_and_survives_zero_estimates():
     assert 0 < ax.get_ylim()[0] <= 0.005
 
 
-def test_the_local_workers_run_without_the_profiler_and_the_eager_malloc_trim(monkeypatch):
+def test_the_local_workers_run_without_the_profiler_and_the_eager_malloc_trim_on_one_thread(monkeypatch):
     import dask.config
     from dask.distributed import Client, LocalCluster
 
@@ -272,8 +272,9 @@ def test_the_local_workers_run_without_the_profiler_and_the_eager_malloc_trim(mo
         cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0")
     with cluster, Client(cluster) as client:
         seen = client.run(lambda: (os.environ.get("MALLOC_TRIM_THRESHOLD_"), os.environ.get("OMP_NUM_THREADS"),
-                                   dask.config.get("distributed.worker.profile.enabled")))
-    assert list(seen.values()) == [(None, "1", False)]
+                                   dask.config.get("distributed.worker.profile.enabled"),
+                                   __import__("numba").get_num_threads()))
+    assert list(seen.values()) == [(None, "1", False, 1)]  # numba's kernels on one thread per worker
 
 
 def test_a_short_campaign_without_an_nmac_writes_its_report(tmp_path):

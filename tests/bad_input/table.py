@@ -720,7 +720,7 @@ TRAFFIC = [
     R("traffic unknown reso", [*GEN, "--reso", "SSD"],
       "--reso: expected one of OFF, PNCAG, PNCAGROBUST, MVP (BlueSky's names of the methods none, pncag, pncag-robust, mvp), found 'SSD'"),
     R("traffic a method the engine has not", [*GEN, "--method", "vo"],
-      "--method: pncag traffic cannot fly 'vo' (it flies on traffic; vo flies on loop, in pncag campaign, compare); "
+      "--method: pncag traffic cannot fly 'vo' (it flies on traffic; vo flies on loop, sampled, in pncag campaign, compare); "
       "pncag traffic flies: none, pncag, pncag-robust, mvp"),
     R("traffic animation of another kind", [*GEN, "--animate", "{d}/a.avi"],
       "--animate: expected a file ending in .gif or .mp4, found 'a.avi'"),
@@ -858,7 +858,7 @@ METHOD_FILES = [
       "--method: expected a method with a 2-D form (pncag batch flies generated planar encounters), found "
       "pncag-horizontal"),
     R("batch a loop method", ["batch", "--n", "5", "--seed", "1", "--method", "vo"],
-      "--method: pncag batch cannot fly 'vo' (it flies on batch; vo flies on loop, in pncag campaign, compare); "
+      "--method: pncag batch cannot fly 'vo' (it flies on batch; vo flies on loop, sampled, in pncag campaign, compare); "
       "pncag batch flies: none, pncag, pncag-optimal, pncag-horizontal"),
 ]
 

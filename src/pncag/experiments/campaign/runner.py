@@ -60,13 +60,16 @@ DEFAULT_CHUNK = 2_500
 #: ``MALLOC_TRIM_THRESHOLD_`` of 64 KiB (memory handed back to the system eagerly, so the NumPy loop's
 #: temporaries are mapped again and again) made a one-worker campaign 11 % slower than the in-process run;
 #: without them it is 3.5 % slower (docs/campaign.md, "On a Dask cluster"). BLAS and
-#: OpenMP stay at one thread per worker, as Dask sets them. The workers of a running scheduler keep their own.
+#: OpenMP stay at one thread per worker, as Dask sets them, and so do numba's kernels: a worker per core
+#: runs the engine's ``prange`` on one thread, not on as many threads as there are cores in each of them.
+#: The workers of a running scheduler keep their own.
 #: Seconds to wait for a scheduler given by its address.
 CONNECT_TIMEOUT_S = 10.0
 
 LOCAL_WORKER_CONFIG = {
     "distributed.worker.profile.enabled": False,
-    "distributed.nanny.pre-spawn-environ": {"OMP_NUM_THREADS": 1, "MKL_NUM_THREADS": 1, "OPENBLAS_NUM_THREADS": 1},
+    "distributed.nanny.pre-spawn-environ": {"OMP_NUM_THREADS": 1, "MKL_NUM_THREADS": 1, "OPENBLAS_NUM_THREADS": 1,
+                                            "NUMBA_NUM_THREADS": 1},
 }
 _FAIL_ENV = "PNCAG_FAIL_CHUNK"  # fault injection for the tests: a chunk starting here raises
 _SLOW_ENV = "PNCAG_CHUNK_SLEEP"  # and every chunk waits this many seconds first (an interrupt finds work left)
