@@ -62,7 +62,7 @@ F_COLUMNS = 19
 I_COLUMNS = 7
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def hermite(P, V, i, t, step, within):
     """:meth:`pncag.model.SampledTrajectories.kinematics` of trajectory ``i`` at ``t`` (``t0 = 0``), its
     piece picked by ``within``: position, velocity and acceleration, 9 numbers."""
@@ -75,13 +75,18 @@ def hermite(P, V, i, t, step, within):
         vx, vy, vz = V[i, j, 0], V[i, j, 1], V[i, j, 2]
         return (P[i, j, 0] + vx * (ds * h), P[i, j, 1] + vy * (ds * h), P[i, j, 2] + vz * (ds * h),
                 vx, vy, vz, 0.0, 0.0, 0.0)
-    xk = (within - 0.0) / h
-    k = int(min(max(math.floor(xk + 1e-9), 0), K - 2))
+    k = _piece(within, h, K)
     s = x - k
     px, vx, ax = _cubic(P[i, k, 0], P[i, k + 1, 0], V[i, k, 0], V[i, k + 1, 0], s, h)
     py, vy, ay = _cubic(P[i, k, 1], P[i, k + 1, 1], V[i, k, 1], V[i, k + 1, 1], s, h)
     pz, vz, az = _cubic(P[i, k, 2], P[i, k + 1, 2], V[i, k, 2], V[i, k + 1, 2], s, h)
     return px, py, pz, vx, vy, vz, ax, ay, az
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _piece(within, step, K):
+    """The Hermite piece that ``within`` picks among the ``K - 1`` of a trajectory sampled every ``step``."""
+    return int(min(max(math.floor((within - 0.0) / step + 1e-9), 0), K - 2))
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -94,7 +99,7 @@ def _cubic(p0, p1, v0, v1, s, h):
             (2.0 * c2 + 6.0 * s * c3) / (h * h))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def tracked(P, V, i, t, period, latency):
     """:meth:`pncag.model.TrackedIntruders.state` of intruder ``i`` at ``t``: position and velocity."""
     K = P.shape[1]
@@ -104,7 +109,7 @@ def tracked(P, V, i, t, period, latency):
             V[i, k, 0], V[i, k, 1], V[i, k, 2])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _limits(vz, ax, ay, az, a_lim, vz_lim, az_lim):
     """``a`` saturated at ``a_lim`` (:func:`~pncag.policies.base.clip_norm`) and the vertical limits
     (:func:`~pncag.policies.base.vertical_limits`)."""
@@ -119,7 +124,7 @@ def _limits(vz, ax, ay, az, a_lim, vz_lim, az_lim):
     return ax, ay, az
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def track_accel(px, py, pz, vx, vy, vz, rpx, rpy, rpz, rvx, rvy, rvz, rax, ray, raz, omega, a_lim, vz_lim, az_lim):
     """Out of avoidance: :func:`~pncag.core.navigation.track_command`, saturated at ``a_lim``
     (:func:`~pncag.policies.base.clip_norm`) and the vertical limits
@@ -145,7 +150,7 @@ def apf_gain(R_P, a_lim, influence):
     return rho_0, a_lim * rho_s * rho_s / (1.0 / rho_s - 1.0 / rho_0)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def velocity_accel(vx, vy, vz, cx, cy, cz, track_tau, a_lim, vz_lim, az_lim):
     """A velocity command ``c`` flown as the loop flies it: ``a = (c - v) / tau`` (the aircraft's velocity
     tracker, :attr:`~pncag.policies.base.AircraftLimits.tracking_time_constant`), saturated and limited
@@ -173,7 +178,8 @@ def _stage(px, py, pz, vx, vy, vz, sx, sy, sz, svx, svy, svz, ref, resolving, pl
            side, lx, ly, lz, a_lim, dt, vz_lim, az_lim, H_vert, omega, tau, one_sided, method, cmd, track_tau, base):
     """The acceleration of one RK4 stage and the rate into ``theta_travel`` (the loop's ``accel``); ``tau`` and
     ``one_sided`` are the robust PNCAG's (R1) and (R2); ``cmd`` is MVP's or VO's velocity command, ``base``
-    the baselines' volume and the potential field's gains (``H``, ``k``, ``rho_0``, ``eta``)."""
+    the baselines' volume and the potential field's gains (``H``, ``k``, ``rho_0``, ``eta``): tuples, so that
+    the call passes numbers, not arrays to count references to."""
     if resolving and (method == METHOD_MVP or method == METHOD_VO):
         ax, ay, az = velocity_accel(vx, vy, vz, cmd[0], cmd[1], cmd[2], track_tau, a_lim, vz_lim, az_lim)
         return ax, ay, az, 0.0
@@ -210,10 +216,9 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
     mode = 0
     side, lx, ly, lz, N_ep = 0.0, 0.0, 0.0, 0.0, 2.0
     pair = False
-    cmd = np.zeros(3)  # MVP's or VO's velocity command
-    base = np.zeros(4)  # the baselines' H and k, the potential field's rho_0 and eta
-    base[0], base[1] = H_law, margin
-    base[2], base[3] = apf_gain(R_P, a_lim, influence)
+    cmd = (0.0, 0.0, 0.0)  # MVP's or VO's velocity command
+    rho_0, eta = apf_gain(R_P, a_lim, influence)
+    base = (H_law, margin, rho_0, eta)  # the baselines' H and k, the potential field's rho_0 and eta
     min_sep2, t_min, avoid_t, a_int, travel = math.inf, 0.0, 0.0, 0.0, 0.0
     max_a, max_a_avoid, max_xt, arrival, end_t = 0.0, 0.0, 0.0, math.nan, 0.0
     first_N, xi0, min_h2, z_at_min = math.nan, math.nan, math.inf, 0.0
@@ -222,30 +227,35 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
     cx, cy, cz = gx - sx0, gy - sy0, gz - sz0
     course_len = _norm(cx, cy, cz)
     t = 0.0
-    # the intruder's true state, carried from the end of each step to the start of the next
+    # the intruder's true state, and its estimate, carried from the end of each step to the start of the next
     tr = hermite(int_P, int_V, i, t, step, t)
     tx, ty, tz, tvx, tvy, tvz = tr[0], tr[1], tr[2], tr[3], tr[4], tr[5]
+    ex, ey, ez, evx, evy, evz = tx, ty, tz, tvx, tvy, tvz
+    if is_tracked:
+        ex, ey, ez, evx, evy, evz = tracked(trk_P, trk_V, i, t, period, latency)
+    # the reference at the end of a step, and its piece: the next step's start where that is the same piece
+    ref_e = hermite(own_P, own_V, i, t, step, t)
+    piece_e = -1
     for k in range(n_steps + 1):
-        if is_tracked:
-            sx, sy, sz, svx, svy, svz = tracked(trk_P, trk_V, i, t, period, latency)
-        else:
-            sx, sy, sz, svx, svy, svz = tx, ty, tz, tvx, tvy, tvz
-        ref0 = hermite(own_P, own_V, i, t, step, t)
+        sx, sy, sz, svx, svy, svz = ex, ey, ez, evx, evy, evz
+        ref0 = ref_e if _piece(t, step, own_P.shape[1]) == piece_e else hermite(own_P, own_V, i, t, step, t)
         # the decision, on what the law sees
         rx, ry, rz = sx - px, sy - py, sz - pz
         wx, wy, wz = vx - svx, vy - svy, vz - svz
         if method == METHOD_MVP:
             if avoidance:
-                pair, cmd[0], cmd[1], cmd[2] = decide_mvp(rx, ry, rz, wx, wy, wz, vx, vy, vz, R_P, H_law, mvp_look,
-                                                          pair, cmd[0], cmd[1], cmd[2])
+                pair, c0, c1, c2 = decide_mvp(rx, ry, rz, wx, wy, wz, vx, vy, vz, R_P, H_law, mvp_look, pair, cmd[0],
+                                              cmd[1], cmd[2])
+                cmd = (c0, c1, c2)
             new_mode = 1 if pair else 0
         elif method == METHOD_VO:
-            in_cone, cmd[0], cmd[1], cmd[2] = vo_choice3(rx, ry, rz, svx, svy, svz, ref0[3], ref0[4], ref0[5], R_P,
-                                                         H_law, margin, 0.0, math.inf)
+            in_cone, c0, c1, c2 = vo_choice3(rx, ry, rz, svx, svy, svz, ref0[3], ref0[4], ref0[5], R_P, H_law,
+                                             margin, 0.0, math.inf)
+            cmd = (c0, c1, c2)
             new_mode = 1 if (in_cone and avoidance) else 0
         elif method == METHOD_APF:
             rho = _norm(rx, ry, rz * (R_P / H_law)) - margin * R_P
-            new_mode = 1 if (rho < base[2] and avoidance) else 0
+            new_mode = 1 if (rho < rho_0 and avoidance) else 0
         else:
             new_mode = _decide(mode, rx, ry, rz, wx, wy, wz, R_P, H_law, R_law, scale, avoidance, detection_range,
                                look_ahead, plane, H_vert)
@@ -304,6 +314,7 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
             ex, ey, ez, evx, evy, evz = ntx, nty, ntz, ntvx, ntvy, ntvz
         ref_m = hermite(own_P, own_V, i, tm, step, tm)
         ref_e = hermite(own_P, own_V, i, te, step, tm)
+        piece_e = _piece(tm, step, own_P.shape[1])
         p2x, p2y, p2z = px + 0.5 * h * vx, py + 0.5 * h * vy, pz + 0.5 * h * vz
         v2x, v2y, v2z = vx + 0.5 * h * a1x, vy + 0.5 * h * a1y, vz + 0.5 * h * a1z
         a2x, a2y, a2z, q2 = _stage(p2x, p2y, p2z, v2x, v2y, v2z, mx, my, mz, mvx, mvy, mvz, ref_m, resolving,
