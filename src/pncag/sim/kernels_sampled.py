@@ -13,8 +13,8 @@ the velocity obstacle (:class:`~pncag.policies.velocity_obstacle.VelocityObstacl
 
 It is built from the mirror functions of :mod:`pncag.sim.kernels3d` (the decision, the avoidance normal,
 the gains, the command, the separations), which ``tests/sim/test_engine_3d.py`` compares one by one with
-the NumPy functions they mirror; The baselines' functions are :mod:`pncag.sim.kernels_baselines`'s; the functions here mirror the intruder
-models, the tracking law and the loop's flight of a velocity command, and
+the NumPy functions they mirror, and of :mod:`pncag.sim.kernels_baselines` (the baselines'). The functions
+here mirror the intruder models, the tracking law and the loop's flight of a velocity command, and
 ``tests/sim/test_sampled_engine.py`` compares whole runs with the loop. Each encounter runs from start to
 end on one thread (``prange`` over the encounters): the trajectories differ in every lane, so there is
 no common step to vectorise across them.
