@@ -168,6 +168,7 @@ def crossing_daa(single=False) -> str:
     return "\n".join(lines) + "\n"
 
 
+@pytest.mark.slow  # a whole `pncag compare` with its figures: in `make test`, not in the fast tier
 @pytest.mark.parametrize("single", [False, True])
 def test_an_aircraft_that_appears_later_exists_only_from_its_first_state(tmp_path, capsys, single):
     path = write(tmp_path, crossing_daa(single))
