@@ -93,6 +93,20 @@ def _vo_inside(rx, ry, rz, vTx, vTy, vTz, cx, cy, cz, scale, R):
     return (rx * ex + ry * ey + rz * ez > 0.0) and (_norm(qx, qy, qz) < R * (1.0 - VO_SLACK) * _norm(ex, ey, ez))
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _vo_distance(cx, cy, cz, px_, py_, pz_, sx, sy, sz, tx, ty, tz, scale, R, v_min, v_max):
+    """How far the candidate ``c`` is from the preferred velocity, or inf where it is not feasible: not
+    finite, outside the speed band, or strictly inside the velocity obstacle (:func:`_vo_inside`)."""
+    if not (math.isfinite(cx) and math.isfinite(cy) and math.isfinite(cz)):
+        return math.inf
+    sp = _norm(cx, cy, cz)
+    if not (sp >= v_min * (1.0 - VO_SLACK) and sp <= v_max * (1.0 + VO_SLACK)):
+        return math.inf
+    if _vo_inside(sx, sy, sz, tx, ty, tz, cx, cy, cz, scale, R):
+        return math.inf
+    return _norm(cx - px_, cy - py_, cz - pz_)
+
+
 @njit(cache=True, error_model="numpy")
 def vo_choice3(rx, ry, rz, vTx, vTy, vTz, px_, py_, pz_, R_P, H, k, v_min, v_max):
     """:func:`pncag.policies.velocity_obstacle.velocity_obstacle_choice_3d` against one intruder
@@ -114,12 +128,8 @@ def vo_choice3(rx, ry, rz, vTx, vTy, vTz, px_, py_, pz_, R_P, H, k, v_min, v_max
     cos_g = math.sqrt(max((R_T - R) * (R_T + R), 0.0)) / safe_R
     sin_g = R / safe_R if R_T > R else 1.0
     hx, hy, hz = sx / safe_R, sy / safe_R, sz / safe_R
-    best = math.inf
     bx, by, bz = px_, py_, pz_
-    if not _vo_inside(sx, sy, sz, tx, ty, tz, px_, py_, pz_, scale, R):
-        sp = _norm(px_, py_, pz_)
-        if sp >= v_min * (1.0 - VO_SLACK) and sp <= v_max * (1.0 + VO_SLACK) and math.isfinite(sp):
-            best = 0.0
+    best = _vo_distance(px_, py_, pz_, px_, py_, pz_, sx, sy, sz, tx, ty, tz, scale, R, v_min, v_max)
     p0x = p0y = p0z = p1x = p1y = p1z = 0.0  # the two edge projections
     for e in range(2):
         sign = 1.0 if e == 0 else -1.0
@@ -145,14 +155,7 @@ def vo_choice3(rx, ry, rz, vTx, vTy, vTz, px_, py_, pz_, R_P, H, k, v_min, v_max
                 p0x, p0y, p0z = cx, cy, cz
             elif c == 0:
                 p1x, p1y, p1z = cx, cy, cz
-            if not (math.isfinite(cx) and math.isfinite(cy) and math.isfinite(cz)):
-                continue
-            sp = _norm(cx, cy, cz)
-            if not (sp >= v_min * (1.0 - VO_SLACK) and sp <= v_max * (1.0 + VO_SLACK)):
-                continue
-            if _vo_inside(sx, sy, sz, tx, ty, tz, cx, cy, cz, scale, R):
-                continue
-            d = _norm(cx - px_, cy - py_, cz - pz_)
+            d = _vo_distance(cx, cy, cz, px_, py_, pz_, sx, sy, sz, tx, ty, tz, scale, R, v_min, v_max)
             if d < best:
                 best, bx, by, bz = d, cx, cy, cz
     sp_pref = _norm(px_, py_, pz_)
@@ -160,14 +163,7 @@ def vo_choice3(rx, ry, rz, vTx, vTy, vTz, px_, py_, pz_, R_P, H, k, v_min, v_max
     for c in range(2):
         speed = v_min if c == 0 else v_max
         cx, cy, cz = px_ / up * speed, py_ / up * speed, pz_ / up * speed
-        if not (math.isfinite(cx) and math.isfinite(cy) and math.isfinite(cz)):
-            continue
-        sp = _norm(cx, cy, cz)
-        if not (sp >= v_min * (1.0 - VO_SLACK) and sp <= v_max * (1.0 + VO_SLACK)):
-            continue
-        if _vo_inside(sx, sy, sz, tx, ty, tz, cx, cy, cz, scale, R):
-            continue
-        d = _norm(cx - px_, cy - py_, cz - pz_)
+        d = _vo_distance(cx, cy, cz, px_, py_, pz_, sx, sy, sz, tx, ty, tz, scale, R, v_min, v_max)
         if d < best:
             best, bx, by, bz = d, cx, cy, cz
     if not best < math.inf:  # the nearer edge projection
