@@ -7,7 +7,8 @@ margins), and flies every method on the first ``loop_n`` of them (default all) o
 (:func:`pncag.sim.loop.simulate` with ``reference`` and ``perceived``) and, where the registry gives it one,
 on all ``n`` on the engine on sampled trajectories (:func:`pncag.sim.sampled.simulate_sampled`). Each rate is
 encounters per second of flying alone (the building and the tracking are timed apart, once per kind of
-surveillance). Before the first timed run each engine method flies a few encounters, so that the figures
+surveillance; the rate is the ``n`` encounters'). Before its timed run each engine method flies
+:data:`WARM_UP` encounters, so that the figures
 do not include numba's compilation or cache load. The machine and the thread count are named with them.
 """
 
@@ -31,6 +32,8 @@ __all__ = ["BENCH_METHODS", "campaign_bench"]
 
 #: The methods of the 10^6 campaign (docs/campaign.md)
 BENCH_METHODS = ("pncag", "pncag-margin", "pncag-robust", "mvp", "vo")
+#: Encounters an engine method flies before it is timed (its kernels compiled or loaded from the cache)
+WARM_UP = 8
 
 
 def campaign_bench(methods=BENCH_METHODS, surveillance=("perfect", "adsb"), n: int = 2000, loop_n: int | None = None,
@@ -56,39 +59,45 @@ def campaign_bench(methods=BENCH_METHODS, surveillance=("perfect", "adsb"), n: i
     enc = build_encounters(model, n, seed, duration=cfg.duration, t_ca=cfg.t_ca, prior=cfg.prior, empty=cfg.empty,
                            zero_bins=cfg.zero_bins)
     build_s = time.perf_counter() - t0
-    sub = enc.subset(np.arange(loop_n))
-    sets = {}
-    for name, e in (("all", enc), ("loop", sub)):
+    warm = min(WARM_UP, loop_n)
+
+    def first(k):
+        """The first ``k`` encounters, their trajectories and the ownship's acceleration limits."""
+        e = enc if k == n else enc.subset(np.arange(k))
         own = SampledTrajectories(e.own_p, e.own_v)
-        sets[name] = (e, own, SampledTrajectories(e.intruder_p, e.intruder_v),
-                      np.maximum(cfg.accel_limit, 1.01 * _max_accel(own)))
+        return e, own, SampledTrajectories(e.intruder_p, e.intruder_v), np.maximum(cfg.accel_limit,
+                                                                                  1.01 * _max_accel(own))
+
+    sets = {k: first(k) for k in {n, loop_n, warm}}  # one set where the sizes are the same
     rows, track_rate = [], {}
     for kind in cfg.surveillance:
         surv = Surveillance.named(kind)
         margin_k = robust_margin(surv, cfg.safety_radius, cfg.half_height)[0]
         t0 = time.perf_counter()
-        seen = {name: track(s[2], surv, cfg.duration, seed, s[0].index, s[1]) for name, s in sets.items()}
-        track_rate[kind] = (n + loop_n) / (time.perf_counter() - t0)
+        seen = {n: track(sets[n][2], surv, cfg.duration, seed, sets[n][0].index, sets[n][1])}
+        track_rate[kind] = n / (time.perf_counter() - t0)
+        for k in sets.keys() - {n}:
+            seen[k] = track(sets[k][2], surv, cfg.duration, seed, sets[k][0].index, sets[k][1])
         for m in cfg.methods:
             engine = resolve(m, "campaign").engine_for("campaign")
             row = {"method": m, "surveillance": kind, "engine": engine if engine != "loop" else None,
                    "n_engine": n if engine == "sampled" else 0, "n_loop": loop_n}
 
-            def fly(name, on):
-                e, own, intr, a_lim = sets[name]
-                return _fly(m, cfg, e, own, intr, seen[name], a_lim, sim, margin_k, engine=on)
+            def fly(k, on):
+                e, own, intr, a_lim = sets[k]
+                return _fly(m, cfg, e, own, intr, seen[k], a_lim, sim, margin_k, engine=on)
 
             if engine == "sampled":
-                fly("loop", "sampled")  # compiled (or loaded from the cache) before it is timed
+                fly(warm, "sampled")  # compiled (or loaded from the cache) before it is timed
                 say(f"{m}, {kind}: {n} encounters on the engine ...")
                 t0 = time.perf_counter()
-                fly("all", "sampled")
+                fly(n, "sampled")
                 row["engine_per_s"] = n / (time.perf_counter() - t0)
             else:
                 row["engine_per_s"] = None
             say(f"{m}, {kind}: {loop_n} encounters on the NumPy loop ...")
             t0 = time.perf_counter()
-            fly("loop", "loop")
+            fly(loop_n, "loop")
             row["loop_per_s"] = loop_n / (time.perf_counter() - t0)
             row["speedup"] = None if row["engine_per_s"] is None else row["engine_per_s"] / row["loop_per_s"]
             rows.append(row)
