@@ -131,10 +131,10 @@ def test_an_interrupted_campaign_leaves_the_earlier_results_whole(tmp_path, monk
     out = tmp_path / "camp"
     assert main(["campaign", "--n", "20", "--seed", "1", "--methods", "pncag", "--out", str(out), "--in-process"]) == 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
-    import pncag.experiments.campaign.fly as C
+    import pncag.sim.sampled as S
 
     calls = {"n": 0}
-    real = C._fly
+    real = S.simulate_sampled_methods  # a chunk's flights of the methods on the engine
 
     def interrupt_in_the_second_chunk(*args, **kwargs):
         calls["n"] += 1
@@ -142,7 +142,7 @@ def test_an_interrupted_campaign_leaves_the_earlier_results_whole(tmp_path, monk
             raise KeyboardInterrupt
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(C, "_fly", interrupt_in_the_second_chunk)
+    monkeypatch.setattr(S, "simulate_sampled_methods", interrupt_in_the_second_chunk)
     assert main(["campaign", "--n", "40", "--seed", "2", "--chunk", "20", "--methods", "pncag", "--out", str(out),
                  "--in-process"]) == 2
     err = capsys.readouterr().err

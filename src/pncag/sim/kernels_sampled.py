@@ -60,6 +60,10 @@ F_COLUMNS = 19
 # integer results
 (I_ENTRIES, I_EXITS, I_HWC, I_STEPS, I_FALLBACKS, I_CYL_LOS, I_CYL_NMAC) = range(7)
 I_COLUMNS = 7
+#: the numbers an encounter's flight carries from one step to the next before its method first acts (the
+#: prefix that :func:`run_sampled` shares between methods): t, the ownship's state, the intruder's true state
+#: and estimate, the reference at the end of the last step and its piece, and the metrics so far
+S_COLUMNS = 42
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -174,6 +178,26 @@ def decide_mvp(rx, ry, rz, wx, wy, wz, vx, vy, vz, R, H, look_ahead, pair, cx, c
 
 
 @njit(cache=True, error_model="numpy")
+def _engages(method, par, gate_row, mvp_look, influence, rx, ry, rz, wx, wy, wz, svx, svy, svz, pvx, pvy, pvz):
+    """Whether ``method`` (with its encounter's row ``par`` of :func:`run_sampled` and ``gate_row``: detection
+    range, look-ahead, plane, avoidance) first acts at this step of a flight on which it has not acted yet:
+    the decision of :func:`_fly` from its initial state (mode 0, MVP's pair unresolved). ``p`` is the
+    preferred (the reference's) velocity, VO's."""
+    if gate_row[3] == 0.0:
+        return False
+    R_P, H_law, margin = par[0], par[1], par[2]
+    if method == METHOD_MVP:
+        return cylinder_conflict_within(rx, ry, rz, wx, wy, wz, R_P, H_law, mvp_look)
+    if method == METHOD_VO:
+        return vo_choice3(rx, ry, rz, svx, svy, svz, pvx, pvy, pvz, R_P, H_law, margin, 0.0, math.inf)[0]
+    if method == METHOD_APF:
+        rho_0 = apf_gain(R_P, par[5], influence)[0]
+        return _norm(rx, ry, rz * (R_P / H_law)) - margin * R_P < rho_0
+    return _decide(0, rx, ry, rz, wx, wy, wz, R_P, H_law, margin * R_P, R_P / H_law, True, gate_row[0],
+                   gate_row[1], int(gate_row[2]), margin * H_law) == 1
+
+
+@njit(cache=True, error_model="numpy")
 def _stage(px, py, pz, vx, vy, vz, sx, sy, sz, svx, svy, svz, ref, resolving, plane, sphere, R_P, R_law, scale, N,
            side, lx, ly, lz, a_lim, dt, vz_lim, az_lim, H_vert, omega, tau, one_sided, method, cmd, track_tau, base):
     """The acceleration of one RK4 stage and the rate into ``theta_travel`` (the loop's ``accel``); ``tau`` and
@@ -201,7 +225,7 @@ def _stage(px, py, pz, vx, vy, vz, sx, sy, sz, svx, svy, svz, ref, resolving, pl
 @njit(cache=True, error_model="numpy")
 def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracked, par, n_steps, dt, t_max,
          step, tol, avoidance, detection_range, look_ahead, plane, cylinder, vz_lim, az_lim, omega, method, mvp_look,
-         track_tau, influence, F, I):
+         track_tau, influence, F, I, K0, S0, PM, PP, PG, KF, S, full):
     R_P, H_law, margin, N_fixed, K, a_lim = par[i, 0], par[i, 1], par[i, 2], par[i, 3], par[i, 4], par[i, 5]
     tau, one_sided = par[i, 6], par[i, 7] != 0.0
     scale = R_P / H_law
@@ -236,12 +260,43 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
     # the reference at the end of a step, and its piece: the next step's start where that is the same piece
     ref_e = hermite(own_P, own_V, i, t, step, t)
     piece_e = -1
-    for k in range(n_steps + 1):
+    k0 = 0
+    if K0.shape[0] > 0:  # resume where the method first acts, from the probe's state there
+        q = S0[i]
+        k0, t = K0[i], q[0]
+        px, py, pz, vx, vy, vz = q[1], q[2], q[3], q[4], q[5], q[6]
+        tx, ty, tz, tvx, tvy, tvz = q[7], q[8], q[9], q[10], q[11], q[12]
+        ex, ey, ez, evx, evy, evz = q[13], q[14], q[15], q[16], q[17], q[18]
+        ref_e = (q[19], q[20], q[21], q[22], q[23], q[24], q[25], q[26], q[27])
+        piece_e = int(q[28])
+        min_sep2, t_min, a_int, max_a, max_xt, end_t, min_h2, z_at_min, wcv_t = (q[29], q[30], q[31], q[32], q[33],
+                                                                                 q[34], q[35], q[36], q[37])
+        hwc, steps, cyl_los, cyl_nmac = int(q[38]), int(q[39]), int(q[40]), int(q[41])
+    n_probe = PM.shape[0]
+    for k in range(k0, n_steps + 1):
         sx, sy, sz, svx, svy, svz = ex, ey, ez, evx, evy, evz
         ref0 = ref_e if _piece(t, step, own_P.shape[1]) == piece_e else hermite(own_P, own_V, i, t, step, t)
         # the decision, on what the law sees
         rx, ry, rz = sx - px, sy - py, sz - pz
         wx, wy, wz = vx - svx, vy - svy, vz - svz
+        if n_probe > 0:
+            waiting = 0
+            for m in range(n_probe):
+                if KF[m, i] < 0:
+                    if _engages(PM[m], PP[m, i], PG[m], mvp_look, influence, rx, ry, rz, wx, wy, wz, svx, svy, svz,
+                                ref0[3], ref0[4], ref0[5]):
+                        KF[m, i] = k
+                        # the state at the top of this step (unchanged so far), from which the method resumes
+                        state = (t, px, py, pz, vx, vy, vz, tx, ty, tz, tvx, tvy, tvz, ex, ey, ez, evx, evy,
+                                 evz) + ref_e + (float(piece_e), min_sep2, t_min, a_int, max_a, max_xt, end_t,
+                                                 min_h2, z_at_min, wcv_t, float(hwc), float(steps),
+                                                 float(cyl_los), float(cyl_nmac))
+                        for j in range(S_COLUMNS):
+                            S[m, i, j] = state[j]
+                    else:
+                        waiting += 1
+            if waiting == 0 and not full:
+                break  # every method acts from here on: the rest of the probe's own flight is not needed
         if method == METHOD_MVP:
             if avoidance:
                 pair, c0, c1, c2 = decide_mvp(rx, ry, rz, wx, wy, wz, vx, vy, vz, R_P, H_law, mvp_look, pair, cmd[0],
@@ -379,15 +434,17 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
 @njit(cache=True, parallel=True, error_model="numpy")
 def run_sampled(own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracked, par, n_steps, dt, t_max,
                 step, tol, avoidance, detection_range, look_ahead, plane, cylinder, vz_lim, az_lim, omega, method,
-                mvp_look, track_tau, influence, F, I):
+                mvp_look, track_tau, influence, F, I, K0, S0, PM, PP, PG, KF, S, full):
     """Fly every encounter (rows of ``par``: R_P, the law's H, margin, N, K, acceleration limit, tau and
     one_sided of the robust PNCAG) to the end, with PNCAG, MVP, VO or the potential field (``method``; MVP's
     look-ahead ``mvp_look`` [s], the velocity commands tracked with the time constant ``track_tau`` [s], the
     potential field's ``influence`` as a multiple of R_P). For the baselines the margin column is their
     ellipsoid's ``k``."""
     for i in prange(par.shape[0]):
+        if K0.shape[0] > 0 and K0[i] < 0:
+            continue  # the method never acts: its flight is the probe's (the caller copies it)
         # an int64 index: the prange index is int64 when numba first types the loop and unsigned in the
         # parallel body, and each type would compile _fly (and what it calls) once more
         _fly(np.int64(i), own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracked, par, n_steps, dt, t_max,
              step, tol, avoidance, detection_range, look_ahead, plane, cylinder, vz_lim, az_lim, omega, method, mvp_look,
-             track_tau, influence, F, I)
+             track_tau, influence, F, I, K0, S0, PM, PP, PG, KF, S, full)

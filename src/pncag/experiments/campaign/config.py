@@ -154,9 +154,10 @@ def disk_estimate(cfg: CampaignConfig) -> int:
 
 def memory_estimate(cfg: CampaignConfig) -> int:
     """Bytes a campaign holds at its peak: a chunk's trajectories, tracks and random streams (about 24
-    arrays of ``duration + 1`` samples of 3 doubles per encounter, and 64 doubles of stream), and the
+    arrays of ``duration + 1`` samples of 3 doubles per encounter, 64 doubles of stream, and each method's
+    state where it first acts: :data:`pncag.sim.kernels_sampled.S_COLUMNS`, 42 doubles), and the
     per-encounter table (about 200 bytes a row)."""
-    per_encounter = 24 * (int(cfg.duration) + 1) * 3 * 8 + 64 * 8
+    per_encounter = 24 * (int(cfg.duration) + 1) * 3 * 8 + 64 * 8 + len(cfg.methods) * 42 * 8
     rows = cfg.n * len(cfg.methods) * len(cfg.surveillance)
     return int(min(cfg.chunk, cfg.n) * per_encounter + rows * 200)
 

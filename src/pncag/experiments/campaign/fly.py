@@ -31,6 +31,20 @@ def _delay(result, own: SampledTrajectories, t_end: float) -> np.ndarray:
     return behind / np.where(speed > 0, speed, np.inf)
 
 
+def _options(method, cfg, margin_k):
+    """A method's options in a campaign: the registry's from the campaign's, with the robust margin ``margin_k``
+    for the kind of surveillance where the method takes one."""
+    spec = resolve(method, "campaign")
+    options = spec.options(cfg.guidance())
+    return replace(options, margin=margin_k) if spec.robust else options
+
+
+def _engine_run(method, cfg, margin_k):
+    """A method's run on the engine, as :func:`~pncag.sim.sampled.simulate_sampled_methods` takes it."""
+    spec = resolve(method, "campaign")
+    return spec.sampled, _options(method, cfg, margin_k), spec.avoids
+
+
 def _fly(method, cfg, enc, own, intr, perceived, a_lim, sim, margin_k, record=False, engine=None):
     """One method on a chunk, on the engine the registry gives it in a campaign: the compiled engine on
     sampled trajectories where it has one, else the NumPy loop (which records the states with ``record``).
@@ -39,9 +53,7 @@ def _fly(method, cfg, enc, own, intr, perceived, a_lim, sim, margin_k, record=Fa
     from ...sim.sampled import simulate_sampled
 
     spec = resolve(method, "campaign")
-    options = spec.options(cfg.guidance())
-    if spec.robust:
-        options = replace(options, margin=margin_k)
+    options = _options(method, cfg, margin_k)
     if (engine or spec.engine_for("campaign")) == "sampled":
         return simulate_sampled(own, intr, perceived, guidance=options, per_encounter={"accel_limit": a_lim},
                                 avoidance=spec.avoids, simulation=sim, method=spec.sampled)
@@ -64,7 +76,7 @@ def fly_chunk(cfg: CampaignConfig, model, start: int, n: int, timing: dict | Non
     the states of every encounter recorded (for a referee of the metrics: ``tests/daidalus/test_library.py``;
     the engine's runs equal the loop's to rounding, ``tests/sim/test_sampled_engine.py``)."""
     from ...scenarios.model_encounters import build_encounters
-    from ...sim.sampled import simulate_sampled
+    from ...sim.sampled import simulate_sampled, simulate_sampled_methods
 
     timing = {} if timing is None else timing
     cfg.load_methods()
@@ -78,30 +90,52 @@ def fly_chunk(cfg: CampaignConfig, model, start: int, n: int, timing: dict | Non
     t1 = time.perf_counter()
     timing["build"] = timing.get("build", 0.0) + t1 - t0
     a_lim = np.maximum(cfg.accel_limit, 1.01 * _max_accel(own))
-    un = simulate_sampled(own, intr, None, guidance=cfg.guidance(), per_encounter={"accel_limit": a_lim},
-                          avoidance=False, simulation=sim)
-    timing["unequipped"] = timing.get("unequipped", 0.0) + time.perf_counter() - t1
-    if progress is not None:
-        progress(n)
-    base = pd.DataFrame({
-        "encounter": enc.index, "weight": 1.0, "hmd_m": enc.hmd, "vmd_m": enc.vmd,
-        "tca_is_global": enc.tca_is_global,
-        "nmac_unequipped": un.nmac, "lowc_unequipped": un.well_clear_violation, "los_unequipped": un.los,
-        "min_h_unequipped_m": un.min_horizontal_separation,
-    })
+    # the methods flown on the engine share the flight before each one first acts (simulate_sampled_methods);
+    # the first kind of surveillance's probe is the unequipped flight
+    engine = [m for m in cfg.methods if results is None and resolve(m, "campaign").engine_for("campaign") == "sampled"]
+    un, flown = None, {}
+    if not engine:
+        un = simulate_sampled(own, intr, None, guidance=cfg.guidance(), per_encounter={"accel_limit": a_lim},
+                              avoidance=False, simulation=sim)
+        timing["unequipped"] = timing.get("unequipped", 0.0) + time.perf_counter() - t1
+        if progress is not None:
+            progress(n)
     tables = []
     for kind, surv in survs.items():
         t2 = time.perf_counter()
         perceived = track(intr, surv, cfg.duration, cfg.seed, enc.index, own)
         timing["track"] = timing.get("track", 0.0) + time.perf_counter() - t2
         margin_k = robust_margin(surv, cfg.safety_radius, cfg.half_height)[0]
+        if engine:
+            runs = [_engine_run(m, cfg, margin_k) for m in engine]
+            shared = simulate_sampled_methods(own, intr, perceived, runs, per_encounter={"accel_limit": a_lim},
+                                              simulation=sim, unequipped=cfg.guidance() if un is None else None)
+            if un is None:
+                un = shared.unequipped
+                timing["unequipped"] = timing.get("unequipped", 0.0) + shared.probe_s
+                if progress is not None:
+                    progress(n)
+            else:
+                timing["probe"] = timing.get("probe", 0.0) + shared.probe_s
+            for m, r, sec in zip(engine, shared.results, shared.seconds):
+                flown[m] = r
+                timing[m] = timing.get(m, 0.0) + sec
+        base = pd.DataFrame({
+            "encounter": enc.index, "weight": 1.0, "hmd_m": enc.hmd, "vmd_m": enc.vmd,
+            "tca_is_global": enc.tca_is_global,
+            "nmac_unequipped": un.nmac, "lowc_unequipped": un.well_clear_violation, "los_unequipped": un.los,
+            "min_h_unequipped_m": un.min_horizontal_separation,
+        })
         for method in cfg.methods:
             t3 = time.perf_counter()
-            r = _fly(method, cfg, enc, own, intr, perceived, a_lim, sim, margin_k, record=results is not None,
-                     engine="loop" if results is not None else None)
+            if method in flown:
+                r = flown.pop(method)
+            else:
+                r = _fly(method, cfg, enc, own, intr, perceived, a_lim, sim, margin_k, record=results is not None,
+                         engine="loop" if results is not None else None)
+                timing[method] = timing.get(method, 0.0) + time.perf_counter() - t3
             if results is not None:
                 results.append((method, kind, r))
-            timing[method] = timing.get(method, 0.0) + time.perf_counter() - t3
             if progress is not None:
                 progress(n)
             t = base.copy()
@@ -153,6 +187,8 @@ def run_campaign(cfg: CampaignConfig, progress=None, model=None) -> Campaign:
 
 def throughput(cfg: CampaignConfig, timing: dict) -> dict:
     """Seconds and encounters per second of each stage and method (``timing``: seconds summed over chunks)."""
-    runs = {k: cfg.n * (len(cfg.surveillance) if k in cfg.methods else 1) for k in timing}
+    per_kind = {**{m: len(cfg.surveillance) for m in cfg.methods},
+                "probe": len(cfg.surveillance) - 1}
+    runs = {k: cfg.n * per_kind.get(k, 1) for k in timing}
     return {"seconds": {k: round(v, 3) for k, v in timing.items()},
             "encounters_per_s": {k: (round(runs[k] / v, 1) if v > 0 else None) for k, v in timing.items()}}
