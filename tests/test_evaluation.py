@@ -99,9 +99,18 @@ def test_bench_campaign_flies_each_method_on_the_engine_and_the_loop(capsys):
         assert q["engine_per_s"] > 0 and q["loop_per_s"] > 0
         assert q["speedup"] == pytest.approx(q["engine_per_s"] / q["loop_per_s"])
     assert r["machine"] and r["threads"] >= 1 and set(r["track_per_s"]) == {"perfect", "adsb"}
+    # the unequipped flight and the engine methods together, beside the same flights one after the other
+    # (their seconds summed: the unequipped flight's and each method's alone)
+    assert [(q["surveillance"], q["methods"]) for q in r["shared"]] == [
+        (s, ["pncag-robust", "mvp", "vo", "apf"]) for s in ("perfect", "adsb")]
+    for q in r["shared"]:
+        alone = [x["engine_per_s"] for x in r["rows"] if x["surveillance"] == q["surveillance"]]
+        assert q["alone_per_s"] == pytest.approx(1.0 / (1.0 / q["unequipped_per_s"] + sum(1.0 / x for x in alone)))
+        assert q["shared_per_s"] > 0 and q["speedup"] == pytest.approx(q["shared_per_s"] / q["alone_per_s"])
     assert main(["bench", "--campaign", "orca", "--n", "20"]) == 0  # a library: on the loop alone
     out = capsys.readouterr().out
     assert "| method | surveillance | engine |" in out and "| orca | perfect | — | — |" in out
+    assert "together, encounters/s" not in out  # no method on the engine: nothing flown together
 
 
 @pytest.mark.parametrize("args, fragment", [

@@ -99,6 +99,8 @@ def test_the_velocity_obstacle_is_the_numpy_choice(r, v_T, v_pref, H, band):
     in_cone, *got = kb.vo_choice3(*r, *v_T, *v_pref, R, R if H is None else H, k, v_min, v_max)
     assert in_cone == bool(cone[0])
     np.testing.assert_allclose(got, want[0], rtol=1e-9, atol=1e-9)
+    # the test alone, without the choice (the engine's first action, pncag.sim.sampled.simulate_sampled_methods)
+    assert kb.vo_in_cone3(*r, *v_T, *v_pref, R, R if H is None else H, k) == bool(cone[0])
 
 
 @settings(max_examples=200, deadline=None)

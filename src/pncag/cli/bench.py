@@ -61,6 +61,15 @@ def _campaign(args) -> None:
         speedup = "—" if q["speedup"] is None else f"{q['speedup']:.0f}x"
         print(f"| {q['method']} | {q['surveillance']} | {engine} | {rate} | {q['loop_per_s']:.3g} ({q['n_loop']}) | "
               f"{speedup} |")
+    if r["shared"]:
+        print()
+        print("the unequipped flight and the engine's methods: together (the flight before each method first "
+              "acts flown once), and one after the other")
+        print("| methods | surveillance | together, encounters/s | one after the other | speed-up |")
+        print("|---|---|---|---|---|")
+        for q in r["shared"]:
+            print(f"| {', '.join(q['methods'])} | {q['surveillance']} | {q['shared_per_s']:.3g} | "
+                  f"{q['alone_per_s']:.3g} | {q['speedup']:.2f}x |")
 
 
 def run(args) -> None:

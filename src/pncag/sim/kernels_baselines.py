@@ -17,7 +17,7 @@ from numba import njit
 
 from .kernels3d import _cross, _norm, avoidance_normal
 
-__all__ = ["VO_SLACK", "apf_repulsion", "clip_speed3", "mvp_change", "vo_choice3"]
+__all__ = ["VO_SLACK", "apf_repulsion", "clip_speed3", "mvp_change", "vo_choice3", "vo_in_cone3"]
 
 #: :data:`pncag.policies.velocity_obstacle._SLACK`: the relative slack of the cone edge and the speed band
 VO_SLACK = 1e-9
@@ -170,14 +170,30 @@ def vo_choice3(rx, ry, rz, vTx, vTy, vTz, px_, py_, pz_, R_P, H, k, v_min, v_max
         d0 = _norm(p0x - px_, p0y - py_, p0z - pz_)
         d1 = _norm(p1x - px_, p1y - py_, p1z - pz_)
         bx, by, bz = (p1x, p1y, p1z) if d1 < d0 else (p0x, p0y, p0z)
-    qx, qy, qz = _cross(sx, sy, sz, wx, wy, wz)
-    in_cone = (sx * wx + sy * wy + sz * wz > 0.0) and (_norm(qx, qy, qz) < R * _norm(wx, wy, wz))
+    in_cone = _vo_in_cone(sx, sy, sz, wx, wy, wz, R, R_T)
     if R_T <= R:  # inside the volume: straight away
         d = _norm(rx, ry, rz)
         sd = d if d > 0.0 else 1.0
         bx, by, bz = -rx / sd * sp_pref, -ry / sd * sp_pref, -rz / sd * sp_pref
-        in_cone = True
     return in_cone, bx, by, bz
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _vo_in_cone(sx, sy, sz, wx, wy, wz, R, R_T):
+    """Whether the preferred relative velocity ``w`` is in the collision cone of ``s`` (both in the frame where
+    the ellipsoid is the sphere of radius ``R``; ``R_T = |s|``), or the ownship inside the volume."""
+    qx, qy, qz = _cross(sx, sy, sz, wx, wy, wz)
+    return ((sx * wx + sy * wy + sz * wz > 0.0) and (_norm(qx, qy, qz) < R * _norm(wx, wy, wz))) or R_T <= R
+
+
+@njit(cache=True, error_model="numpy")
+def vo_in_cone3(rx, ry, rz, vTx, vTy, vTz, px_, py_, pz_, R_P, H, k):
+    """``in_cone`` of :func:`vo_choice3` (the same arguments, the speed band aside) without the choice: whether
+    the velocity obstacle acts."""
+    scale = R_P / H
+    sx, sy, sz = rx, ry, rz * scale
+    tx, ty, tz = vTx, vTy, vTz * scale
+    return _vo_in_cone(sx, sy, sz, px_ - tx, py_ - ty, pz_ * scale - tz, k * R_P, _norm(sx, sy, sz))
 
 
 # --- the potential field: pncag.policies.potential_field --------------------------------------------------

@@ -44,7 +44,7 @@ from .kernels3d import (
     segment_min,
     well_clear,
 )
-from .kernels_baselines import apf_repulsion, clip_speed3, mvp_change, vo_choice3
+from .kernels_baselines import apf_repulsion, clip_speed3, mvp_change, vo_choice3, vo_in_cone3
 
 __all__ = ["run_sampled", "F_COLUMNS", "I_COLUMNS", "METHOD_APF", "METHOD_MVP", "METHOD_PNCAG", "METHOD_VO",
            "apf_gain", "decide_mvp", "hermite", "tracked", "track_accel", "velocity_accel"]
@@ -189,7 +189,7 @@ def _engages(method, par, gate_row, mvp_look, influence, rx, ry, rz, wx, wy, wz,
     if method == METHOD_MVP:
         return cylinder_conflict_within(rx, ry, rz, wx, wy, wz, R_P, H_law, mvp_look)
     if method == METHOD_VO:
-        return vo_choice3(rx, ry, rz, svx, svy, svz, pvx, pvy, pvz, R_P, H_law, margin, 0.0, math.inf)[0]
+        return vo_in_cone3(rx, ry, rz, svx, svy, svz, pvx, pvy, pvz, R_P, H_law, margin)
     if method == METHOD_APF:
         rho_0 = apf_gain(R_P, par[5], influence)[0]
         return _norm(rx, ry, rz * (R_P / H_law)) - margin * R_P < rho_0

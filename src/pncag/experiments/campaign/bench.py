@@ -10,6 +10,12 @@ encounters per second of flying alone (the building and the tracking are timed a
 surveillance; the rate is the ``n`` encounters'). Before its timed run each engine method flies
 :data:`WARM_UP` encounters, so that the figures
 do not include numba's compilation or cache load. The machine and the thread count are named with them.
+
+A campaign flies its engine methods together, the flight before each first acts flown once
+(:func:`pncag.sim.sampled.simulate_sampled_methods`, the unequipped flight its probe). For each kind of
+surveillance, ``shared`` gives the encounters per second of that (the unequipped flight and every engine
+method) beside the same flights one after the other: the unequipped flight and each method alone, in the
+same run.
 """
 
 from __future__ import annotations
@@ -26,7 +32,7 @@ from ...model.surveillance import Surveillance, track
 from ...output import machine_description
 from ...policies.registry import resolve
 from .config import CampaignConfig, robust_margin
-from .fly import _fly, _max_accel
+from .fly import _engine_run, _fly, _max_accel
 
 __all__ = ["BENCH_METHODS", "campaign_bench"]
 
@@ -41,11 +47,13 @@ def campaign_bench(methods=BENCH_METHODS, surveillance=("perfect", "adsb"), n: i
     """Encounters per second of each method (see the module docs).
 
     Returns ``rows`` (one per method and surveillance: ``engine`` (``"sampled"`` or None), ``engine_per_s``,
-    ``loop_per_s``, ``speedup`` and the counts), ``build_per_s``, ``track_per_s`` (per kind), the sizes, the
-    thread count and the machine.
+    ``loop_per_s``, ``speedup`` and the counts), ``shared`` (one per surveillance where a method flies on the
+    engine: ``methods``, ``shared_per_s``, ``alone_per_s``, ``unequipped_per_s``, ``speedup``), ``build_per_s``,
+    ``track_per_s`` (per kind), the sizes, the thread count and the machine.
     """
     from ...scenarios.encounter_model import bundled_model, read_model
     from ...scenarios.model_encounters import build_encounters
+    from ...sim.sampled import simulate_sampled, simulate_sampled_methods
 
     say = progress or (lambda msg: None)
     loop_n = n if loop_n is None else loop_n
@@ -69,7 +77,7 @@ def campaign_bench(methods=BENCH_METHODS, surveillance=("perfect", "adsb"), n: i
                                                                                   1.01 * _max_accel(own))
 
     sets = {k: first(k) for k in {n, loop_n, warm}}  # one set where the sizes are the same
-    rows, track_rate = [], {}
+    rows, track_rate, shared = [], {}, []
     for kind in cfg.surveillance:
         surv = Surveillance.named(kind)
         margin_k = robust_margin(surv, cfg.safety_radius, cfg.half_height)[0]
@@ -101,5 +109,25 @@ def campaign_bench(methods=BENCH_METHODS, surveillance=("perfect", "adsb"), n: i
             row["loop_per_s"] = loop_n / (time.perf_counter() - t0)
             row["speedup"] = None if row["engine_per_s"] is None else row["engine_per_s"] / row["loop_per_s"]
             rows.append(row)
-    return {"rows": rows, "build_per_s": n / build_s, "track_per_s": track_rate, "n": n, "loop_n": loop_n,
+        on_engine = [q for q in rows if q["surveillance"] == kind and q["engine"] == "sampled"]
+        if on_engine:
+            names = [q["method"] for q in on_engine]
+            e, own, intr, a_lim = sets[n]
+            un = dict(per_encounter={"accel_limit": a_lim}, simulation=sim)
+            runs = [_engine_run(m, cfg, margin_k) for m in names]
+            simulate_sampled_methods(sets[warm][1], sets[warm][2], seen[warm], runs,
+                                     per_encounter={"accel_limit": sets[warm][3]}, simulation=sim,
+                                     unequipped=cfg.guidance())  # compiled before it is timed
+            say(f"unequipped, {kind}: {n} encounters on the engine ...")
+            t0 = time.perf_counter()
+            simulate_sampled(own, intr, None, guidance=cfg.guidance(), avoidance=False, **un)
+            unequipped_s = time.perf_counter() - t0
+            say(f"unequipped, {', '.join(names)}, {kind}: {n} encounters on the engine, together ...")
+            t0 = time.perf_counter()
+            simulate_sampled_methods(own, intr, seen[n], runs, unequipped=cfg.guidance(), **un)
+            together = n / (time.perf_counter() - t0)
+            alone = n / (unequipped_s + sum(n / q["engine_per_s"] for q in on_engine))
+            shared.append({"surveillance": kind, "methods": names, "shared_per_s": together, "alone_per_s": alone,
+                           "unequipped_per_s": n / unequipped_s, "speedup": together / alone})
+    return {"rows": rows, "shared": shared, "build_per_s": n / build_s, "track_per_s": track_rate, "n": n, "loop_n": loop_n,
             "seed": seed, "threads": int(__import__("numba").get_num_threads()), "machine": machine_description()}
