@@ -17,7 +17,8 @@ def add_arguments(p) -> None:
     p.add_argument("--campaign", metavar="A,B,...", nargs="?", const="pncag,pncag-margin,pncag-robust,mvp,vo",
                    help="instead, a campaign's throughput: encounters/s of each method (default pncag,pncag-margin,"
                         "pncag-robust,mvp,vo) with perfect and ADS-B surveillance, on the engine a campaign flies it "
-                        "on and on the NumPy loop, on the same cor_v1 encounters (--n, default 2000)")
+                        "on and on the NumPy loop, on the same cor_v1 encounters (--n, default 2000); then the "
+                        "unequipped flight and the engine's methods together, against one after the other")
     p.add_argument("--json", action="store_true", help="print a JSON object")
 
 

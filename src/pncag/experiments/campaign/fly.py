@@ -70,8 +70,10 @@ def fly_chunk(cfg: CampaignConfig, model, start: int, n: int, timing: dict | Non
     """Encounters ``start .. start + n - 1`` of the campaign, flown unequipped and with every method and
     surveillance: their rows of the per-encounter table. Each encounter's streams derive from the seed and
     its index alone (:mod:`pncag.scenarios.model_encounters`, :func:`pncag.model.surveillance.track`), so a
-    chunk's rows are the same whatever the chunking and wherever it runs. ``timing`` (seconds per stage
-    and method) is added to; ``progress(k)`` is called with the runs just done. ``results``, a list, is given
+    chunk's rows are the same whatever the chunking and wherever it runs. The methods on the engine fly
+    together for each kind of surveillance (:func:`~pncag.sim.sampled.simulate_sampled_methods`: the
+    flight before each first acts flown once; the first kind's probe is the unequipped flight, a later
+    kind's is the ``probe`` stage). ``timing`` (seconds per stage and method) is added to; ``progress(k)`` is called with the runs just done. ``results``, a list, is given
     each run's ``(method, surveillance, SimulationResult)``, every method then flown on the NumPy loop with
     the states of every encounter recorded (for a referee of the metrics: ``tests/daidalus/test_library.py``;
     the engine's runs equal the loop's to rounding, ``tests/sim/test_sampled_engine.py``)."""
