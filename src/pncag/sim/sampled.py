@@ -123,8 +123,8 @@ def simulate_sampled_methods(
     at every step until that method first acts, and keeps its own state there (the 42 numbers of
     :data:`~pncag.sim.kernels_sampled.S_COLUMNS`). Each method is then flown from that step and state on; in
     an encounter where a method never acts, the probe's flight is its result. On the campaign's encounters
-    methods first act at a median 4 to 10 s of 90, and 23 to 57 % never do, so the methods fly about 35 to 65 %
-    fewer steps.
+    methods first act at a median 4 to 10 s of 90, and 23 to 57 % never do, so the methods fly 32 to 64 %
+    fewer steps (``docs/engine.md``).
 
     Parameters
     ----------
