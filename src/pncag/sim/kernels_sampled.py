@@ -177,6 +177,13 @@ def decide_mvp(rx, ry, rz, wx, wy, wz, vx, vy, vz, R, H, look_ahead, pair, cx, c
     return conflict or (pair and not past), cx, cy, cz
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _apf_within(rx, ry, rz, R_P, H_law, margin, rho_0):
+    """Whether the intruder at ``r`` is within the potential field's range of influence ``rho_0`` of its
+    ellipsoid (semi-axes ``margin R_P`` and ``margin H_law``): where the field acts."""
+    return _norm(rx, ry, rz * (R_P / H_law)) - margin * R_P < rho_0
+
+
 @njit(cache=True, error_model="numpy")
 def _engages(method, par, gate_row, mvp_look, influence, rx, ry, rz, wx, wy, wz, svx, svy, svz, pvx, pvy, pvz):
     """Whether ``method`` (with its encounter's row ``par`` of :func:`run_sampled` and ``gate_row``: detection
@@ -191,8 +198,7 @@ def _engages(method, par, gate_row, mvp_look, influence, rx, ry, rz, wx, wy, wz,
     if method == METHOD_VO:
         return vo_in_cone3(rx, ry, rz, svx, svy, svz, pvx, pvy, pvz, R_P, H_law, margin)
     if method == METHOD_APF:
-        rho_0 = apf_gain(R_P, par[5], influence)[0]
-        return _norm(rx, ry, rz * (R_P / H_law)) - margin * R_P < rho_0
+        return _apf_within(rx, ry, rz, R_P, H_law, margin, apf_gain(R_P, par[5], influence)[0])
     return _decide(0, rx, ry, rz, wx, wy, wz, R_P, H_law, margin * R_P, R_P / H_law, True, gate_row[0],
                    gate_row[1], int(gate_row[2]), margin * H_law) == 1
 
@@ -309,8 +315,7 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
             cmd = (c0, c1, c2)
             new_mode = 1 if (in_cone and avoidance) else 0
         elif method == METHOD_APF:
-            rho = _norm(rx, ry, rz * (R_P / H_law)) - margin * R_P
-            new_mode = 1 if (rho < rho_0 and avoidance) else 0
+            new_mode = 1 if (_apf_within(rx, ry, rz, R_P, H_law, margin, rho_0) and avoidance) else 0
         else:
             new_mode = _decide(mode, rx, ry, rz, wx, wy, wz, R_P, H_law, R_law, scale, avoidance, detection_range,
                                look_ahead, plane, H_vert)
@@ -439,7 +444,14 @@ def run_sampled(own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tr
     one_sided of the robust PNCAG) to the end, with PNCAG, MVP, VO or the potential field (``method``; MVP's
     look-ahead ``mvp_look`` [s], the velocity commands tracked with the time constant ``track_tau`` [s], the
     potential field's ``influence`` as a multiple of R_P). For the baselines the margin column is their
-    ellipsoid's ``k``."""
+    ellipsoid's ``k``.
+
+    The shared prefix (:func:`pncag.sim.sampled.simulate_sampled_methods`; empty arrays where unused):
+    ``K0`` (M,) and ``S0`` (M, :data:`S_COLUMNS`) resume each encounter at step ``K0`` from the state ``S0``
+    (``K0 < 0``: not flown). ``PM`` (P,), ``PP`` (P, M, 8) and ``PG`` (P, 4): the method, the ``par`` rows and
+    the gate (detection range, look-ahead, plane, avoidance) of P runs whose first action this flight looks
+    for; each one's first step goes into ``KF`` (P, M, -1 where it never acts) and its state there into
+    ``S`` (P, M, :data:`S_COLUMNS`). ``full`` False stops an encounter's flight once every run has acted."""
     for i in prange(par.shape[0]):
         if K0.shape[0] > 0 and K0[i] < 0:
             continue  # the method never acts: its flight is the probe's (the caller copies it)

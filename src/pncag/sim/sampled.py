@@ -153,7 +153,11 @@ def simulate_sampled_methods(
                                     default=WELL_CLEAR))
     shared = [f for f in flights if _same_flight(f, probe)]
     t0 = time.perf_counter()
-    F0, I0, KF, S = probe.fly(probes=shared, full=unequipped is not None) if shared else (*probe.fly(), None, None)
+    if shared:
+        F0, I0, KF, S = probe.fly(probes=shared, full=unequipped is not None)
+    elif unequipped is not None:
+        F0, I0 = probe.fly()
+    # else no run shares the probe's flight, and no unequipped flight is asked for: there is nothing to fly
     probe_s = time.perf_counter() - t0
     results, seconds, first = [], [], []
     for f in flights:

@@ -129,5 +129,6 @@ def campaign_bench(methods=BENCH_METHODS, surveillance=("perfect", "adsb"), n: i
             alone = n / (unequipped_s + sum(n / q["engine_per_s"] for q in on_engine))
             shared.append({"surveillance": kind, "methods": names, "shared_per_s": together, "alone_per_s": alone,
                            "unequipped_per_s": n / unequipped_s, "speedup": together / alone})
-    return {"rows": rows, "shared": shared, "build_per_s": n / build_s, "track_per_s": track_rate, "n": n, "loop_n": loop_n,
-            "seed": seed, "threads": int(__import__("numba").get_num_threads()), "machine": machine_description()}
+    return {"rows": rows, "shared": shared, "build_per_s": n / build_s, "track_per_s": track_rate, "n": n,
+            "loop_n": loop_n, "seed": seed, "threads": int(__import__("numba").get_num_threads()),
+            "machine": machine_description()}

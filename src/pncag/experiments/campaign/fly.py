@@ -73,7 +73,8 @@ def fly_chunk(cfg: CampaignConfig, model, start: int, n: int, timing: dict | Non
     chunk's rows are the same whatever the chunking and wherever it runs. The methods on the engine fly
     together for each kind of surveillance (:func:`~pncag.sim.sampled.simulate_sampled_methods`: the
     flight before each first acts flown once; the first kind's probe is the unequipped flight, a later
-    kind's is the ``probe`` stage). ``timing`` (seconds per stage and method) is added to; ``progress(k)`` is called with the runs just done. ``results``, a list, is given
+    kind's is the ``probe`` stage). ``timing`` (seconds per stage and method) is added to; ``progress(k)``
+    is called with the runs just done. ``results``, a list, is given
     each run's ``(method, surveillance, SimulationResult)``, every method then flown on the NumPy loop with
     the states of every encounter recorded (for a referee of the metrics: ``tests/daidalus/test_library.py``;
     the engine's runs equal the loop's to rounding, ``tests/sim/test_sampled_engine.py``)."""
@@ -95,7 +96,7 @@ def fly_chunk(cfg: CampaignConfig, model, start: int, n: int, timing: dict | Non
     # the methods flown on the engine share the flight before each one first acts (simulate_sampled_methods);
     # the first kind of surveillance's probe is the unequipped flight
     engine = [m for m in cfg.methods if results is None and resolve(m, "campaign").engine_for("campaign") == "sampled"]
-    un, flown = None, {}
+    un, base, flown = None, None, {}
     if not engine:
         un = simulate_sampled(own, intr, None, guidance=cfg.guidance(), per_encounter={"accel_limit": a_lim},
                               avoidance=False, simulation=sim)
@@ -122,12 +123,13 @@ def fly_chunk(cfg: CampaignConfig, model, start: int, n: int, timing: dict | Non
             for m, r, sec in zip(engine, shared.results, shared.seconds):
                 flown[m] = r
                 timing[m] = timing.get(m, 0.0) + sec
-        base = pd.DataFrame({
-            "encounter": enc.index, "weight": 1.0, "hmd_m": enc.hmd, "vmd_m": enc.vmd,
-            "tca_is_global": enc.tca_is_global,
-            "nmac_unequipped": un.nmac, "lowc_unequipped": un.well_clear_violation, "los_unequipped": un.los,
-            "min_h_unequipped_m": un.min_horizontal_separation,
-        })
+        if base is None:  # once the unequipped flight is flown
+            base = pd.DataFrame({
+                "encounter": enc.index, "weight": 1.0, "hmd_m": enc.hmd, "vmd_m": enc.vmd,
+                "tca_is_global": enc.tca_is_global,
+                "nmac_unequipped": un.nmac, "lowc_unequipped": un.well_clear_violation, "los_unequipped": un.los,
+                "min_h_unequipped_m": un.min_horizontal_separation,
+            })
         for method in cfg.methods:
             t3 = time.perf_counter()
             if method in flown:
