@@ -104,3 +104,37 @@ def test_ctrl_c_on_traffic(tmp_path, delay):
     code, err = _interrupt(["traffic", "--generate", "300", "--seed", "1", "--duration", "3000", "--out",
                             str(tmp_path / "t")], delay)
     _one_error_line(code, err)
+
+
+_SWALLOWED = """
+import sys, time, weakref
+import pncag.cli
+
+class Thing:
+    pass
+
+def cb(ref):  # where the import system's module locks are freed, Python prints and swallows an exception
+    raise KeyboardInterrupt
+
+def main(argv):
+    thing = Thing()
+    ref = weakref.ref(thing, cb)
+    del thing
+    time.sleep(10)
+    return 0
+
+pncag.cli.main = main
+sys.argv = ["pncag"]
+from pncag.__main__ import console
+console()
+"""
+
+
+def test_a_ctrl_c_that_python_would_swallow_is_sent_again():
+    """A KeyboardInterrupt raised in a weak reference's callback (as a Ctrl-C arriving while the import system
+    frees a module lock) is not printed as ignored: the same interruption ends the run with one line."""
+    proc = subprocess.run([sys.executable, "-c", _SWALLOWED], capture_output=True, text=True, timeout=60,
+                          preexec_fn=_as_from_a_terminal)
+    assert proc.returncode == 2, proc.stderr
+    assert "Exception ignored" not in proc.stderr
+    _one_error_line(proc.returncode, proc.stderr)

@@ -16,13 +16,28 @@ def _on_sigint(signum, frame):
     _SEEN.append(signum)
     if _in_a_c_callback(frame):
         # a KeyboardInterrupt raised in a ctypes callback (llvmlite's object cache, while numba compiles or
-        # loads its cache) or a finaliser is printed and swallowed there; the same Ctrl-C is sent again a
-        # moment later
-        import threading
-
-        threading.Timer(0.1, os.kill, (os.getpid(), signal.SIGINT)).start()
+        # loads its cache) or a finaliser would be printed and swallowed there: the same Ctrl-C is sent again
+        # a moment later
+        _send_again()
         return
     raise KeyboardInterrupt
+
+
+def _send_again() -> None:
+    import threading
+
+    threading.Timer(0.1, os.kill, (os.getpid(), signal.SIGINT)).start()
+
+
+def _on_unraisable(unraisable) -> None:
+    """``sys.unraisablehook``: a KeyboardInterrupt that Python could not raise where it came (a weak
+    reference's callback, such as the import system's module locks; a finaliser; a ctypes callback that
+    ``_in_a_c_callback`` does not know) is not printed but sent again a moment later; anything else is
+    reported as Python reports it."""
+    if isinstance(unraisable.exc_value, KeyboardInterrupt):
+        _send_again()
+        return
+    sys.__unraisablehook__(unraisable)
 
 
 def _in_a_c_callback(frame) -> bool:
@@ -48,6 +63,7 @@ def console() -> None:
     """Run ``pncag`` with the process's arguments and exit with its code."""
     if signal.getsignal(signal.SIGINT) is signal.default_int_handler:  # not where SIGINT is ignored
         signal.signal(signal.SIGINT, _on_sigint)
+        sys.unraisablehook = _on_unraisable
     try:
         from .cli import main
 
