@@ -823,7 +823,12 @@ METHOD_FILES = [
       {"methods.toml": '[methods.a]\nbase = "pncag-fast"\n'}),
     R("methods file unknown option", ["methods", "--method-file", MF],
       "{d}/methods.toml: [methods.a]: options: expected a table of nav_constant, weight, margin, detection_range, "
-      "look_ahead, avoidance_plane, time_constant, one_sided, found ['N']", {"methods.toml": '[methods.a]\nbase = "pncag"\noptions = {N = 4}\n'}),
+      "look_ahead, avoidance_plane, time_constant, one_sided, side_release, found ['N']",
+      {"methods.toml": '[methods.a]\nbase = "pncag"\noptions = {N = 4}\n'}),
+    R("methods file side release negative", ["methods", "--method-file", MF],
+      "{d}/methods.toml: [methods.a]: options: side_release: expected a fraction rho >= 0 of the law's radius (inf "
+      "for the paper's law), found -0.5",
+      {"methods.toml": '[methods.a]\nbase = "pncag-robust"\noptions = {side_release = -0.5}\n'}),
     R("methods file one_sided not a boolean", ["methods", "--method-file", MF],
       "{d}/methods.toml: [methods.a]: options.one_sided: expected true or false, found 1",
       {"methods.toml": '[methods.a]\nbase = "pncag-robust"\noptions = {one_sided = 1}\n'}),

@@ -14,8 +14,10 @@ from hypothesis import strategies as st
 from pncag.core.errors import InputError
 from pncag.core.geometry import in_obstacle_cone
 from pncag.core.guidance import pncag_command
-from pncag.core.guidance3d import in_obstacle_cone3, pncag_command3
-from pncag.core.robust import effective_nav_constant, robust_command, robust_command3
+from pncag.core.geometry import cross2
+from pncag.core.guidance3d import cross3, dot3, in_obstacle_cone3, norm3, pncag_command3
+from pncag.core.robust import (effective_nav_constant, released_normal, released_side, robust_command,
+                               robust_command3)
 from pncag.metrics import LOS_TOLERANCE
 from pncag.model import FixedGain, GuidanceConfig, SimulationConfig
 from pncag.sim import kernels3d as K3
@@ -134,7 +136,84 @@ def test_a_bounded_time_constant_turns_earlier_and_spends_less():
     assert robust.min_separation[0] == pytest.approx(1000.0, rel=1e-3)
 
 
+def test_the_side_is_released_by_hand():
+    # r = (1000, 0), v_rel = (100, 10): cross2 = 10,000, so v_rel is on the side +1, with a miss of
+    # 10,000 / |v_rel| = 99.50 m
+    r, w = np.array([[1000.0, 0.0]] * 4), np.array([[100.0, 10.0]] * 4)
+    got = released_side(r, w, np.array([-1.0, -1.0, 1.0, -1.0]), np.array([50.0, 100.0, 50.0, math.inf]))
+    np.testing.assert_array_equal(got, [1.0, -1.0, 1.0, -1.0])
+    # in 3-D: the same geometry in the plane z = 0 (r x v_rel = 10,000 z); a latched normal -z is released
+    # to +z, one on its side is kept
+    r3, w3 = np.array([[1000.0, 0.0, 0.0]] * 3), np.array([[100.0, 10.0, 0.0]] * 3)
+    latched = np.array([[0.0, 0.0, -1.0], [0.0, 0.0, -1.0], [0.0, 0.6, 0.8]])
+    got3 = released_normal(r3, w3, latched, np.array([50.0, 100.0, 0.0]))
+    np.testing.assert_array_equal(got3, [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0], [0.0, 0.6, 0.8]])
+
+
+def _rotate(x, angle):
+    c, s = math.cos(angle), math.sin(angle)
+    rest = [x[..., 2]] if x.shape[-1] == 3 else []
+    return np.stack([c * x[..., 0] - s * x[..., 1], s * x[..., 0] + c * x[..., 1], *rest], axis=-1)
+
+
+@settings(max_examples=300, deadline=None)
+@given(vec3, vel3, st.sampled_from([(0.0, 0.0, -1.0), (0.0, 0.0, 1.0), (0.6, 0.0, 0.8)]), st.floats(0.0, 2e3),
+       st.floats(-math.pi, math.pi))
+def test_the_release_turns_with_the_scene_and_a_mirror_swaps_the_side(r, w, latched, release, angle):
+    """(R3) is frame-free: rotating the scene about the vertical rotates the normal it returns, and a mirror
+    (y -> -y) mirrors it (a normal is a pseudovector: its x and z flip); in the plane the mirror swaps the
+    side."""
+    r, w, latched = np.array([r]), np.array([w]), np.array([latched])
+    assume(float(norm3(cross3(r, w))[0]) > 1e-3 * float(norm3(r)[0] * norm3(w)[0]) + 1e-9)
+    for miss in (float(norm3(cross3(r, w))[0] / norm3(w)[0]), abs(float(cross2(r[:, :2], w[:, :2])[0])) / max(
+            float(np.hypot(*w[0, :2])), 1e-300)):
+        assume(abs(miss - release) > 1e-9 * (miss + release) + 1e-9)  # not on the threshold itself
+    c = cross3(r, w)
+    assume(abs(float(dot3(c, latched)[0])) > 1e-9 * float(norm3(c)[0]))  # nor on the side's boundary
+    got = released_normal(r, w, latched, release)
+    np.testing.assert_allclose(released_normal(_rotate(r, angle), _rotate(w, angle), _rotate(latched, angle), release),
+                               _rotate(got, angle), atol=1e-9)
+    flip, pseudo = np.array([1.0, -1.0, 1.0]), np.array([-1.0, 1.0, -1.0])
+    np.testing.assert_allclose(released_normal(r * flip, w * flip, latched * pseudo, release), got * pseudo, atol=1e-12)
+    r2, w2 = r[:, :2], w[:, :2]
+    off_the_line = abs(float(cross2(r2, w2)[0])) > 1e-6 * float(np.hypot(*r2[0]) * np.hypot(*w2[0])) + 1e-9
+    for side in (1.0, -1.0):
+        planar = released_side(r2, w2, side, release)
+        np.testing.assert_array_equal(released_side(r2 * flip[:2], w2 * flip[:2], -side, release), -planar)
+        if off_the_line:  # v_rel along r: the side a rotation's rounding gives it is either
+            np.testing.assert_array_equal(released_side(_rotate(r2, angle), _rotate(w2, angle), side, release), planar)
+
+
+@pytest.mark.engine
+@settings(max_examples=300, deadline=None)
+@given(vec3, vel3, st.sampled_from([(0.0, 0.0, -1.0), (0.0, 0.0, 1.0), (0.6, 0.0, 0.8)]), st.floats(0.0, 3e3),
+       st.sampled_from([1.0, -1.0]))
+def test_the_kernels_mirror_the_release(r, w, latched, release, side):
+    ref = released_normal(np.array([r]), np.array([w]), np.array([latched]), release)[0]
+    np.testing.assert_allclose(K3.released_normal(*r, *w, *latched, release), ref, rtol=1e-15, atol=0.0)
+    assert K3.released_side(r[0], r[1], w[0], w[1], side, release) == float(
+        released_side(np.array([r[:2]]), np.array([w[:2]]), side, release)[0])
+
+
+@pytest.mark.slow
+@settings(max_examples=12, deadline=None)
+@given(conflicts(), st.floats(2.2, 5.0), st.booleans())
+def test_with_exact_states_the_side_is_never_released(enc, N, robust):
+    """(R3) reduces to the paper's law: with exact states and a constant-velocity intruder, xi keeps its sign
+    under (1) ((10)), so the relative velocity never reaches the other side of the line of sight, and a
+    release at any miss (rho = 0) leaves the run as it is, step for step."""
+    terms = dict(time_constant=3.0, one_sided=True) if robust else {}
+    paper = simulate_encounters([enc], GuidanceConfig(gain=FixedGain(N), **terms), simulation=SIM)
+    released = simulate_encounters([enc], GuidanceConfig(gain=FixedGain(N), side_release=0.0, **terms), simulation=SIM)
+    assert paper.avoidance_entries[0] >= 1
+    for name in ("min_separation", "accel_integral", "avoidance_time", "arrival_time", "theta_travel"):
+        np.testing.assert_array_equal(getattr(released, name), getattr(paper, name), err_msg=name)
+
+
 @pytest.mark.parametrize("kw, message", [
+    (dict(side_release=-0.1), "side_release: expected a fraction rho >= 0 of the law's radius (inf for the paper's "
+                              "law), found -0.1"),
+    (dict(side_release="half"), "side_release: expected a fraction rho >= 0 of the law's radius"),
     (dict(time_constant=0.0), "time_constant: expected a time tau > 0 s (inf for the paper's law), found 0"),
     (dict(time_constant=-2.0), "time_constant: expected a time tau > 0 s"),
     (dict(one_sided="yes"), "one_sided: expected True or False, found 'yes'"),

@@ -4,6 +4,9 @@ users' methods with their parameters."""
 from __future__ import annotations
 
 import json
+import math
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -135,6 +138,12 @@ def test_a_variant_of_a_built_in_flies_on_its_compiled_engines(tmp_path):
     assert REGISTRY["slow"].options().time_constant == 9.0 and REGISTRY["slow"].options().one_sided
     with pytest.raises(InputError, match="pncag batch cannot fly 'r1'"):
         resolve("r1", "batch")
+    # (R3), the side released: a variant's option, to its policy
+    read_method_file(_file(tmp_path, '[methods.r3]\nbase = "pncag-robust"\noptions = {side_release = 0.25}\n'))
+    assert REGISTRY["r3"].engines == {"loop", "sampled"} and REGISTRY["r3"].policy().side_release == 0.25
+    assert REGISTRY["r3"].options().one_sided and REGISTRY["pncag-robust"].policy().side_release == math.inf
+    with pytest.raises(InputError, match="options: side_release: expected a fraction rho >= 0 of the law's radius"):
+        read_method_file(_file(tmp_path, '[methods.r3x]\nbase = "pncag"\noptions = {side_release = -1}\n'))
 
 
 @pytest.mark.engine
@@ -206,3 +215,21 @@ def test_the_table_in_the_docs_is_the_commands(capsys):
     docs = (Path(__file__).parents[2] / "docs" / "methods.md").read_text().splitlines()
     start = docs.index(printed[0])
     assert docs[start:start + len(printed)] == printed, "docs/methods.md: paste `pncag methods` again"
+
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+@pytest.mark.parametrize("name", ["robust-ablation.toml", "robust-tau.toml"])
+def test_the_example_method_files_read_and_their_commands_name_their_methods(name):
+    """Every variant of the example files reads, and the commands their comments give name only the file's
+    methods and the built-ins."""
+    text = (EXAMPLES / name).read_text()
+    added = {m.name for m in read_method_file(EXAMPLES / name)}
+    for listed in re.findall(r"--methods ([\w.,-]+)", text.replace("\\\n#", " ")):
+        for method in listed.split(","):
+            assert method in added or REGISTRY[method].origin == "built-in", (name, method)
+    if name == "robust-ablation.toml":  # (R3): rho = 0.1 on pncag-robust and on the paper's law
+        r3, paper_r3 = REGISTRY["robust-r3"].policy(), REGISTRY["r3"].policy()
+        assert (r3.side_release, r3.one_sided, r3.time_constant) == (0.1, True, 3.0)
+        assert (paper_r3.side_release, paper_r3.one_sided, paper_r3.time_constant) == (0.1, False, math.inf)

@@ -166,3 +166,20 @@ def test_mvp_sums_and_vo_clears_the_union_of_cones():
     assert in_cone[0]
     for k in range(2):
         assert not strictly_inside_cone(pT[:, k] - p, v_cmd - vT[:, k], np.array([1000.0]))[0]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("D", [2, 3])
+def test_against_several_intruders_the_targets_side_is_released(D):
+    """(R3) against several intruders: while the target is kept, its side is released as against one. Against
+    three manoeuvre-free intruders the relative velocity does reach the target's other side (the other
+    cones and the changes of target turn it), so the release changes some flights, and every flight ends."""
+    p, v, goal, pT, vT = k_intruder_encounters(20, 3, 11)
+    if D == 3:
+        p, v, goal = (np.concatenate([x, np.zeros((len(x), 1))], axis=1) for x in (p, v, goal))
+        pT, vT = (np.concatenate([x, np.zeros(x.shape[:2] + (1,))], axis=2) for x in (pT, vT))
+    robust = dict(time_constant=3.0, one_sided=True, look_ahead=120.0)
+    runs = [simulate(PNCAGPolicy(side_release=rho, **robust), p, v, goal, (pT, vT), simulation=SIM)
+            for rho in (0.0, float("inf"))]
+    assert np.sum(runs[0].min_separation != runs[1].min_separation) >= 1
+    assert np.all(np.isfinite(runs[0].min_separation))

@@ -74,6 +74,13 @@ CONFIGS = {
                                              one_sided=True),
                                         lambda: PNCAGPolicy(plane="horizontal", time_constant=3.0, one_sided=True),
                                         "adsb"),
+    # (R3), the side released, in 3-D and in the horizontal plane
+    "robust: (R3) with the rest, ADS-B": (
+        dict(half_height=137.16, margin=1.6, time_constant=3.0, one_sided=True, side_release=0.1),
+        lambda: PNCAGPolicy(margin=1.6, time_constant=3.0, one_sided=True, side_release=0.1), "adsb"),
+    "robust: (R3) alone, horizontal plane, radar": (
+        dict(half_height=137.16, avoidance_plane="horizontal", side_release=0.0),
+        lambda: PNCAGPolicy(plane="horizontal", side_release=0.0), "radar"),
 }
 
 
@@ -90,6 +97,18 @@ def test_the_engine_equals_the_loop(encounters, name):
                  limits=AircraftLimits.none(a_lim), simulation=SIM, reference=own, perceived=perceived)
     _compare(r, L)
     assert r.avoidance_entries.sum() > 10  # the configuration resolved conflicts
+
+
+@pytest.mark.parametrize("name", [n for n in CONFIGS if "(R3)" in n])
+def test_the_side_release_acts_on_these_encounters(encounters, name):
+    """The cases of (R3) above compare flights in which it acts: without it, some encounter flies otherwise."""
+    kw, _, surv = CONFIGS[name]
+    e = encounters
+    own, intr = SampledTrajectories(e.own_p, e.own_v), SampledTrajectories(e.intruder_p, e.intruder_v)
+    perceived = track(intr, Surveillance.named(surv), 90.0, 2, e.index, own)
+    runs = [simulate_sampled(own, intr, perceived, **engine_options(accel_limit=3.0, safety_radius=1219.2, **k),
+                             simulation=SIM) for k in (kw, {**kw, "side_release": math.inf})]
+    assert np.sum(runs[0].min_separation != runs[1].min_separation) >= 1
 
 
 BASELINES = {"mvp": ModifiedVoltagePotential, "vo": VelocityObstacle, "apf": PotentialField}

@@ -1,6 +1,6 @@
 """The terms of the robust PNCAG (``pncag-robust``, docs/theory-robust.md), pure and batched like the law's.
 
-Two terms change the paper's command (1), and each vanishes where the paper's assumptions hold:
+Three terms change the paper's command (1) or its side, and each vanishes where the paper's assumptions hold:
 
 * **(R1) A bounded time constant.** Under (1) the heading error ``xi = theta - psi_rel`` obeys
   ``xi_dot = (1 - N) |v_rel| sin(xi) / L`` (:func:`pncag.core.guidance.xi_dot`), ``L`` the tangent length:
@@ -20,7 +20,17 @@ Two terms change the paper's command (1), and each vanishes where the paper's as
   so (R2) never acts and the law is the paper's; with a tracker's estimates it halves the effort that
   answers noise.
 
-The third term of the method is a margin, the protection volume inflated by what the law cannot know
+* **(R3) A side that follows the geometry.** The paper latches the side (in 3-D, the avoidance plane's
+  normal) when an episode opens. Where the estimate that opened it was wrong (a track's first seconds),
+  the latched tangent is the far one, and the law turns ``v_rel`` across the whole cone, through the
+  intruder's altitude or heading, to reach it. (R3) releases the side once ``v_rel`` lies on the other
+  side of the line of sight with a straight-line miss there of at least ``rho R`` (``R`` the law's
+  radius): the nearer tangent is then the other one, and the episode takes it
+  (:func:`released_side`, :func:`released_normal`). With exact states and an intruder at constant
+  velocity, ``xi`` keeps its sign under (1) ((10)), so ``v_rel`` never reaches the other side and (R3)
+  never acts: the law is the paper's. ``rho = inf`` is the paper's law at any state.
+
+The fourth term of the method is a margin, the protection volume inflated by what the law cannot know
 (:func:`pncag.experiments.campaign.config.robust_margin`, the margin of ``pncag-margin``).
 """
 
@@ -30,12 +40,12 @@ import math
 
 import numpy as np
 
-from .geometry import in_obstacle_cone, norm, tangent_length
+from .geometry import cross2, in_obstacle_cone, norm, tangent_length
 from .guidance import PNCommand, pncag_command
-from .guidance3d import PNCommand3D, in_obstacle_cone3, pncag_command3
+from .guidance3d import PNCommand3D, cross3, dot3, in_obstacle_cone3, norm3, pncag_command3
 
-__all__ = ["DEFAULT_LOOK_AHEAD", "DEFAULT_TIME_CONSTANT", "effective_nav_constant", "robust_command",
-           "robust_command3"]
+__all__ = ["DEFAULT_LOOK_AHEAD", "DEFAULT_TIME_CONSTANT", "effective_nav_constant", "released_normal",
+           "released_side", "robust_command", "robust_command3"]
 
 #: the look-ahead [s] of ``pncag-robust``: an episode opens only for a closest approach at most this far
 #: ahead, and closes once it is further (docs/theory-robust.md, "The look-ahead")
@@ -93,3 +103,30 @@ def robust_command3(r, v_rel, radius, N, normal=None, dt: float = 0.0, accel_lim
     if not one_sided:
         return cmd
     return _zero_outside(cmd, in_obstacle_cone3(r, v_rel, radius), ("accel_vec", "theta_dot", "omega"))
+
+
+def released_side(r, v_rel, side, release) -> np.ndarray:
+    """(R3) in the plane: the episode's ``side`` (+1 or -1, of :func:`pncag.core.guidance.pncag_command`),
+    or the other one where ``v_rel`` lies on the other side of the line of sight ``r`` (``side *
+    cross2(r, v_rel) < 0``) with a straight-line miss ``|cross2(r, v_rel)| / |v_rel|`` above ``release``
+    [m] (``rho R``; ``inf`` never releases)."""
+    r = np.asarray(r, dtype=float)
+    v_rel = np.asarray(v_rel, dtype=float)
+    side = np.asarray(side, dtype=float)
+    c = cross2(r, v_rel)
+    other = (side * c < 0.0) & (np.abs(c) > np.asarray(release, dtype=float) * norm(v_rel))
+    return np.where(other, -side, side)
+
+
+def released_normal(r, v_rel, normal, release) -> np.ndarray:
+    """(R3) in 3-D, in the sphere's frame: the episode's plane normal ``normal`` (shape (..., 3)), or the
+    unit ``r x v_rel`` where that lies on the other side (``(r x v_rel) . normal < 0``) with a straight-line
+    miss ``|r x v_rel| / |v_rel|`` above ``release`` [m]. :func:`pncag.core.guidance3d.avoidance_normal`
+    then keeps the plane on the returned normal's side."""
+    r = np.asarray(r, dtype=float)
+    v_rel = np.asarray(v_rel, dtype=float)
+    normal = np.asarray(normal, dtype=float)
+    c = cross3(r, v_rel)
+    size = norm3(c)
+    other = (dot3(c, normal) < 0.0) & (size > np.asarray(release, dtype=float) * norm3(v_rel))
+    return np.where(other[..., None], c / np.where(size > 0.0, size, 1.0)[..., None], normal)

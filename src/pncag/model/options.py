@@ -25,7 +25,7 @@ from ..core.gains import (DEFAULT_NAV_CONSTANT, DirectOptimalGain, FixedGain, Ga
                           check_weight)
 from ..core.guidance3d import AVOIDANCE_PLANES
 from ..core.navigation import NavigationLaw
-from .validate import check_length, check_positive
+from .validate import check_at_least_zero, check_length, check_positive
 
 __all__ = [
     "DEFAULT_NAV_CONSTANT",
@@ -95,6 +95,10 @@ class GuidanceConfig:
         at most ``tau``; inf (default) for the paper's law.
     one_sided : bool
         The robust PNCAG's (R2): command only while the relative velocity is inside the cone; default False.
+    side_release : float
+        ``rho`` of the robust PNCAG's (R3) (:func:`pncag.core.robust.released_side`): a running episode takes
+        the other side once the relative velocity lies there with a miss of ``rho`` times the law's radius;
+        inf (default) for the paper's law, whose side is latched for the episode.
     """
 
     safety_radius: float = DEFAULT_SAFETY_RADIUS
@@ -110,6 +114,7 @@ class GuidanceConfig:
     vertical_accel_limit: float = math.inf
     time_constant: float = math.inf
     one_sided: bool = False
+    side_release: float = math.inf
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "safety_radius", check_length("safety_radius", self.safety_radius,
@@ -138,6 +143,8 @@ class GuidanceConfig:
                              f"{self.avoidance_plane!r}")
         if not isinstance(self.one_sided, bool):
             raise InputError(f"one_sided: expected True or False, found {self.one_sided!r}")
+        object.__setattr__(self, "side_release", check_at_least_zero(
+            "side_release", self.side_release, "a fraction rho >= 0 of the law's radius (inf for the paper's law)"))
         if self.accel_limit is not None:
             object.__setattr__(self, "accel_limit", check_positive("accel_limit", self.accel_limit,
                                                                    "an acceleration > 0 m/s^2"))

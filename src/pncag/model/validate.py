@@ -13,7 +13,7 @@ import math
 import numpy as np
 from ..core.errors import InputError
 
-__all__ = ["MemoryEstimateError", "available_memory", "check_memory_need", "check_count", "check_seed", "check_per_encounter", "check_positive", "check_vector", "check_vectors"]
+__all__ = ["MemoryEstimateError", "check_at_least_zero", "available_memory", "check_memory_need", "check_count", "check_seed", "check_per_encounter", "check_positive", "check_vector", "check_vectors"]
 
 
 class MemoryEstimateError(InputError):
@@ -46,6 +46,17 @@ def check_positive(name: str, value: float, expected: str = "a finite number > 0
     """``value`` as a float, or an InputError naming ``name`` (and saying ``expected``) unless it is finite and > 0."""
     value = float(value)
     if not math.isfinite(value) or value <= 0.0:
+        raise InputError(f"{name}: expected {expected}, found {value:g}")
+    return value
+
+
+def check_at_least_zero(name: str, value, expected: str) -> float:
+    """``value`` as a float, or an InputError naming ``name`` unless it is >= 0 (``inf`` included)."""
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name}: expected {expected}, found {value!r}") from None
+    if math.isnan(value) or value < 0.0:
         raise InputError(f"{name}: expected {expected}, found {value:g}")
     return value
 

@@ -56,9 +56,9 @@ from ..core.guidance3d import (AVOIDANCE_PLANES, CYLINDER_MARGIN, ProtectionVolu
                                vertical_conflict, vertical_sense)
 from ..core.geometry import avoidance_direction, norm
 from ..core.multi import SIDE_RULES, choose_avoidance, penetration
-from ..core.robust import robust_command, robust_command3
+from ..core.robust import released_normal, released_side, robust_command, robust_command3
 from ..core.supervisor import conflict_gate, start_episode, transition
-from ..model.validate import check_positive
+from ..model.validate import check_at_least_zero, check_positive
 from .base import ABSENT_DISTANCE, CommandKind, Decision, Policy, clip_norm, fill_absent
 
 __all__ = ["PNCAGPolicy"]
@@ -107,6 +107,12 @@ class PNCAGPolicy(Policy):
     one_sided : bool
         (R2) (:mod:`pncag.core.robust`): command only while the relative velocity is inside the cone;
         default False, the paper's law. Not in the vertical plane.
+    side_release : float
+        ``rho`` of (R3) (:func:`~pncag.core.robust.released_side`): a running episode takes the other side
+        (in 3-D, the other side of its plane) once the relative velocity lies there with a straight-line
+        miss of at least ``rho`` times the law's radius; ``inf`` (default) latches the side for the
+        episode, the paper's law. Against several intruders it acts on the target's side while the target
+        is kept. Not in the vertical plane, whose sense is latched.
 
     Attributes
     ----------
@@ -121,7 +127,8 @@ class PNCAGPolicy(Policy):
 
     def __init__(self, gain: Gain | list[Gain] | None = None, *, detection_range: float = math.inf,
                  look_ahead: float = math.inf, margin: float | None = None, plane: str = "any",
-                 side_rule: str = "clear", time_constant: float = math.inf, one_sided: bool = False):
+                 side_rule: str = "clear", time_constant: float = math.inf, one_sided: bool = False,
+                 side_release: float = math.inf):
         gain = FixedGain() if gain is None else gain
         gains = list(gain) if isinstance(gain, (list, tuple)) else [gain]
         for g in gains:
@@ -149,6 +156,8 @@ class PNCAGPolicy(Policy):
         if not isinstance(one_sided, (bool, np.bool_)):
             raise InputError(f"one_sided: expected True or False, found {one_sided!r}")
         self.one_sided = bool(one_sided)
+        self.side_release = check_at_least_zero("side_release", side_release,
+                                                "a fraction rho >= 0 of the law's radius (inf for the paper's law)")
 
     def __repr__(self) -> str:
         return f"PNCAGPolicy({self.gain!r})"
@@ -302,11 +311,16 @@ class PNCAGPolicy(Policy):
                 self.target[idx] = jj
                 self._start(idx, rp[idx, jj], wp[idx, jj], vTp[idx, jj], side=side)
         keep = avoiding & ~exit_ & ~choose
-        if D == 3 and not planar and keep.any():
+        if keep.any():
             jk = np.maximum(self.target, 0)
-            n = avoidance_normal(to_sphere(r[rows, jk], self.volume), to_sphere(v_rel[rows, jk], self.volume),
-                                 self.normal)
-            self.normal = np.where(keep[:, None], n, self.normal)
+            if D == 3 and not planar:
+                rs, ws = to_sphere(r[rows, jk], self.volume), to_sphere(v_rel[rows, jk], self.volume)
+                latched = released_normal(rs, ws, self.normal, self.side_release * self.volume.sphere_radius)
+                n = avoidance_normal(rs, ws, np.where(keep[:, None], latched, self.normal))
+                self.normal = np.where(keep[:, None], n, self.normal)
+            elif self.side_release < math.inf:
+                side = released_side(rp[rows, jk], wp[rows, jk], self.side, self.side_release * R_P)
+                self.side = np.where(keep, side, self.side)
         new_mode = np.where(active, np.where(choose | keep, _AVOID, 0), self.mode).astype(np.int8)
         self.target = np.where(new_mode == _AVOID, self.target, -1)
         self.mode = new_mode
@@ -329,12 +343,18 @@ class PNCAGPolicy(Policy):
             r, v_rel, v_T = r[:, :2], v_rel[:, :2], v_T[:, :2]
         else:
             new_mode, entering, _ = transition(self.mode, r, v_rel, R_P, active, volume=self.volume, **gate)
+        going = (self.mode == _AVOID) & (new_mode == _AVOID)
+        if r.shape[1] == 3 and going.any():
             # the plane of a running episode follows the geometry: its normal is r x v_rel now, on the side
-            # of the last step's normal (pncag.core.guidance3d.avoidance_normal)
-            going = (self.mode == _AVOID) & (new_mode == _AVOID)
-            if r.shape[1] == 3 and going.any():
-                n = avoidance_normal(to_sphere(r, self.volume), to_sphere(v_rel, self.volume), self.normal)
-                self.normal = np.where(going[:, None], n, self.normal)
+            # of the last step's normal (pncag.core.guidance3d.avoidance_normal), or on the other side
+            # where (R3) releases it
+            rs, ws = to_sphere(r, self.volume), to_sphere(v_rel, self.volume)
+            latched = released_normal(rs, ws, self.normal, self.side_release * self.volume.sphere_radius)
+            n = avoidance_normal(rs, ws, np.where(going[:, None], latched, self.normal))
+            self.normal = np.where(going[:, None], n, self.normal)
+        elif going.any() and self.side_release < math.inf:  # (R3) in the plane
+            side = released_side(r, v_rel, self.side, self.side_release * np.asarray(R_P, dtype=float))
+            self.side = np.where(going, side, self.side)
         if entering.any():
             idx = np.flatnonzero(entering)
             self._start(idx, r[idx], v_rel[idx], v_T[idx])

@@ -38,7 +38,7 @@ Users' methods join the same table (:func:`user_method`, :func:`read_method_file
       base = "pncag"                            # a built-in entry
       options = { nav_constant = 4.0 }          # nav_constant, weight, margin, detection_range,
                                                 # look_ahead, avoidance_plane, time_constant,
-                                                # one_sided
+                                                # one_sided, side_release
 
   A class whose constructor takes a parameter ``options`` is given the command's
   :class:`~pncag.model.options.GuidanceConfig` there (the protection radius, the gain ...). A variant of a
@@ -81,7 +81,7 @@ COMMAND_ENGINES = {"compare": ("loop",), "campaign": ("sampled", "loop"), "batch
 ENTRY_POINT_GROUP = "pncag.policies"
 #: the guidance options a variant of a built-in (``base = ...`` in a method file) may set
 VARIANT_OPTIONS = ("nav_constant", "weight", "margin", "detection_range", "look_ahead", "avoidance_plane",
-                   "time_constant", "one_sided")
+                   "time_constant", "one_sided", "side_release")
 
 
 def _same(options: GuidanceConfig) -> GuidanceConfig:
@@ -141,7 +141,7 @@ def _pncag(side_rule: str = "clear"):
     def make(o: GuidanceConfig) -> Policy:
         return PNCAGPolicy(o.gain, detection_range=o.detection_range, look_ahead=o.look_ahead, margin=o.margin,
                            plane=o.avoidance_plane, side_rule=side_rule, time_constant=o.time_constant,
-                           one_sided=o.one_sided)
+                           one_sided=o.one_sided, side_release=o.side_release)
     return make
 
 
@@ -398,8 +398,8 @@ def _variant(name: str, entry: dict, summary: str | None, where: str) -> MethodS
 
     # traffic and bluesky fly the table's own methods by name, not its guidance options; the batch engine
     # flies the paper's law only (not the robust PNCAG's terms)
-    engines = base.engines & ({"loop", "sampled"} if {"time_constant", "one_sided"} & set(opts) or base.name == "pncag-robust"
-                              else {"loop", "batch", "sampled"})
+    robust_terms = {"time_constant", "one_sided", "side_release"} & set(opts) or base.name == "pncag-robust"
+    engines = base.engines & ({"loop", "sampled"} if robust_terms else {"loop", "batch", "sampled"})
     spec = dataclasses.replace(base, name=name, summary=summary or f"{base.name} with {opts}", configure=configure,
                                origin=f"{base.name} variant", engines=frozenset(engines), traffic=None, bluesky=None)
     try:

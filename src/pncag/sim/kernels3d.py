@@ -147,6 +147,27 @@ def avoidance_normal(rx, ry, rz, wx, wy, wz, lx, ly, lz, latched):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def released_normal(rx, ry, rz, wx, wy, wz, lx, ly, lz, release):
+    """:func:`pncag.core.robust.released_normal`, (R3): the latched normal, or the unit ``r x v_rel`` where
+    that lies on its other side with a miss above ``release``."""
+    cx, cy, cz = _cross(rx, ry, rz, wx, wy, wz)
+    size = _norm(cx, cy, cz)
+    if cx * lx + cy * ly + cz * lz < 0.0 and size > release * _norm(wx, wy, wz):
+        d = size if size > 0.0 else 1.0
+        return cx / d, cy / d, cz / d
+    return lx, ly, lz
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def released_side(rx, ry, wx, wy, side, release):
+    """:func:`pncag.core.robust.released_side`, (R3) in the plane."""
+    c = rx * wy - ry * wx
+    if side * c < 0.0 and abs(c) > release * math.sqrt(wx * wx + wy * wy):
+        return -side
+    return side
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def _in_cone(rx, ry, rz, wx, wy, wz, R):
     """:func:`pncag.core.guidance3d.in_obstacle_cone3` (with z = 0, the planar test)."""
     cx, cy, cz = _cross(rx, ry, rz, wx, wy, wz)

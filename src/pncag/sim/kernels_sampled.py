@@ -41,12 +41,14 @@ from .kernels3d import (
     accel3,
     avoidance_normal,
     cylinder_conflict_within,
+    released_normal,
+    released_side,
     segment_min,
     well_clear,
 )
 from .kernels_baselines import apf_repulsion, clip_speed3, mvp_change, vo_choice3, vo_in_cone3
 
-__all__ = ["run_sampled", "F_COLUMNS", "I_COLUMNS", "METHOD_APF", "METHOD_MVP", "METHOD_PNCAG", "METHOD_VO",
+__all__ = ["run_sampled", "F_COLUMNS", "I_COLUMNS", "PAR_COLUMNS", "METHOD_APF", "METHOD_MVP", "METHOD_PNCAG", "METHOD_VO",
            "apf_gain", "decide_mvp", "hermite", "tracked", "track_accel", "velocity_accel"]
 
 #: the methods the engine flies (``method`` of :func:`run_sampled`), in the order of
@@ -64,6 +66,9 @@ I_COLUMNS = 7
 #: prefix that :func:`run_sampled` shares between methods): t, the ownship's state, the intruder's true state
 #: and estimate, the reference at the end of the last step and its piece, and the metrics so far
 S_COLUMNS = 42
+#: the columns of ``par``, a row per encounter: R_P, the law's H, margin, N, K, acceleration limit, and the
+#: robust PNCAG's tau (R1), one_sided (R2) and side_release (R3)
+PAR_COLUMNS = 9
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -233,7 +238,7 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
          step, tol, avoidance, detection_range, look_ahead, plane, cylinder, vz_lim, az_lim, omega, method, mvp_look,
          track_tau, influence, F, I, K0, S0, PM, PP, PG, KF, S, full):
     R_P, H_law, margin, N_fixed, K, a_lim = par[i, 0], par[i, 1], par[i, 2], par[i, 3], par[i, 4], par[i, 5]
-    tau, one_sided = par[i, 6], par[i, 7] != 0.0
+    tau, one_sided, release = par[i, 6], par[i, 7] != 0.0, par[i, 8]
     scale = R_P / H_law
     R_law = margin * R_P
     sphere = H_law == R_P
@@ -332,7 +337,10 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
                 xi0 = xi_ep
         elif new_mode == 0 and mode == 1:
             exits += 1
-        elif new_mode == 1 and method == METHOD_PNCAG and plane != PLANE_VERTICAL and plane != PLANE_HORIZONTAL:
+        elif new_mode == 1 and method == METHOD_PNCAG and plane == PLANE_HORIZONTAL:
+            side = released_side(rx, ry, wx, wy, side, release * R_P)  # (R3)
+        elif new_mode == 1 and method == METHOD_PNCAG and plane != PLANE_VERTICAL:
+            lx, ly, lz = released_normal(rx, ry, rz * scale, wx, wy, wz * scale, lx, ly, lz, release * R_law)  # (R3)
             lx, ly, lz = avoidance_normal(rx, ry, rz * scale, wx, wy, wz * scale, lx, ly, lz, True)
         mode = new_mode
         resolving = mode == 1
@@ -440,15 +448,15 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
 def run_sampled(own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracked, par, n_steps, dt, t_max,
                 step, tol, avoidance, detection_range, look_ahead, plane, cylinder, vz_lim, az_lim, omega, method,
                 mvp_look, track_tau, influence, F, I, K0, S0, PM, PP, PG, KF, S, full):
-    """Fly every encounter (rows of ``par``: R_P, the law's H, margin, N, K, acceleration limit, tau and
-    one_sided of the robust PNCAG) to the end, with PNCAG, MVP, VO or the potential field (``method``; MVP's
+    """Fly every encounter (rows of ``par``, :data:`PAR_COLUMNS`: R_P, the law's H, margin, N, K,
+    acceleration limit, and tau, one_sided and side_release of the robust PNCAG) to the end, with PNCAG, MVP, VO or the potential field (``method``; MVP's
     look-ahead ``mvp_look`` [s], the velocity commands tracked with the time constant ``track_tau`` [s], the
     potential field's ``influence`` as a multiple of R_P). For the baselines the margin column is their
     ellipsoid's ``k``.
 
     The shared prefix (:func:`pncag.sim.sampled.simulate_sampled_methods`; empty arrays where unused):
     ``K0`` (M,) and ``S0`` (M, :data:`S_COLUMNS`) resume each encounter at step ``K0`` from the state ``S0``
-    (``K0 < 0``: not flown). ``PM`` (P,), ``PP`` (P, M, 8) and ``PG`` (P, 4): the method, the ``par`` rows and
+    (``K0 < 0``: not flown). ``PM`` (P,), ``PP`` (P, M, :data:`PAR_COLUMNS`) and ``PG`` (P, 4): the method, the ``par`` rows and
     the gate (detection range, look-ahead, plane, avoidance) of P runs whose first action this flight looks
     for; each one's first step goes into ``KF`` (P, M, -1 where it never acts) and its state there into
     ``S`` (P, M, :data:`S_COLUMNS`). ``full`` False stops an encounter's flight once every run has acted."""

@@ -193,7 +193,8 @@ class _Run:
 
     def __init__(self, reference, intruders, perceived, *, safety_radius, half_height, nav_constant, weight, margin,
                  accel_limit, avoidance, detection_range, look_ahead, avoidance_plane, vertical_speed_limit,
-                 vertical_accel_limit, simulation, time_constant=math.inf, one_sided=False, method="pncag"):
+                 vertical_accel_limit, simulation, time_constant=math.inf, one_sided=False, side_release=math.inf,
+                 method="pncag"):
         for name, tr in (("reference", reference), ("intruders", intruders)):
             if not isinstance(tr, SampledTrajectories) or tr.p.shape[2] != 3:
                 raise InputError(f"{name}: expected SampledTrajectories in 3-D, found {type(tr).__name__}")
@@ -215,7 +216,8 @@ class _Run:
             k = CYLINDER_MARGIN if cylinder else 1.0
         self.par = np.ascontiguousarray(np.stack([R_P, H, np.full(M, k), N, Kw, a_lim,
                                                   np.full(M, float(time_constant)),
-                                                  np.full(M, 1.0 if one_sided else 0.0)], axis=1))
+                                                  np.full(M, 1.0 if one_sided else 0.0),
+                                                  np.full(M, float(side_release))], axis=1))
         dt, t_max = simulation.dt, simulation.t_max
         n_steps = int(math.ceil(t_max / dt - 1e-9))
         if perceived is None:
@@ -241,7 +243,8 @@ class _Run:
         if method != "pncag":
             self.name = method
         else:
-            self.name = "pncag-robust" if math.isfinite(time_constant) or one_sided else "pncag"
+            self.name = "pncag-robust" if math.isfinite(time_constant) or one_sided or math.isfinite(side_release) \
+                else "pncag"
         self.name = self.name if avoidance else "nominal"
 
     def fly(self, K0=None, S0=None, probes=(), full=True):
@@ -257,7 +260,7 @@ class _Run:
         K0 = np.zeros(0, dtype=np.int64) if K0 is None else K0
         S0 = np.zeros((0, KS.S_COLUMNS)) if S0 is None else S0
         PM = np.array([p.method for p in probes], dtype=np.int64)
-        PP = np.ascontiguousarray(np.stack([p.par for p in probes])) if n else np.zeros((0, M, 8))
+        PP = np.ascontiguousarray(np.stack([p.par for p in probes])) if n else np.zeros((0, M, KS.PAR_COLUMNS))
         PG = np.ascontiguousarray(np.stack([p.gate_row for p in probes])) if n else np.zeros((0, 4))
         KF = np.full((n, M), -1, dtype=np.int64)
         S = np.zeros((n, M, KS.S_COLUMNS))
