@@ -214,6 +214,13 @@ class PNCAGPolicy(Policy):
         self.mode = new_mode
         return Decision(resolving=new_mode == _AVOID)
 
+    def _released_normal(self, rs, ws) -> np.ndarray:
+        """The episodes' plane normals after (R3), on ``rs``, ``ws`` in the sphere's frame (the latched ones
+        where ``side_release`` is inf)."""
+        if self.side_release == math.inf:
+            return self.normal
+        return released_normal(rs, ws, self.normal, self.side_release * self.volume.sphere_radius)
+
     def _planar(self, x: np.ndarray) -> bool:
         return x.shape[-1] == 2 or self.plane == "horizontal"
 
@@ -315,8 +322,7 @@ class PNCAGPolicy(Policy):
             jk = np.maximum(self.target, 0)
             if D == 3 and not planar:
                 rs, ws = to_sphere(r[rows, jk], self.volume), to_sphere(v_rel[rows, jk], self.volume)
-                latched = released_normal(rs, ws, self.normal, self.side_release * self.volume.sphere_radius)
-                n = avoidance_normal(rs, ws, np.where(keep[:, None], latched, self.normal))
+                n = avoidance_normal(rs, ws, self._released_normal(rs, ws))
                 self.normal = np.where(keep[:, None], n, self.normal)
             elif self.side_release < math.inf:
                 side = released_side(rp[rows, jk], wp[rows, jk], self.side, self.side_release * R_P)
@@ -349,8 +355,7 @@ class PNCAGPolicy(Policy):
             # of the last step's normal (pncag.core.guidance3d.avoidance_normal), or on the other side
             # where (R3) releases it
             rs, ws = to_sphere(r, self.volume), to_sphere(v_rel, self.volume)
-            latched = released_normal(rs, ws, self.normal, self.side_release * self.volume.sphere_radius)
-            n = avoidance_normal(rs, ws, np.where(going[:, None], latched, self.normal))
+            n = avoidance_normal(rs, ws, self._released_normal(rs, ws))
             self.normal = np.where(going[:, None], n, self.normal)
         elif going.any() and self.side_release < math.inf:  # (R3) in the plane
             side = released_side(r, v_rel, self.side, self.side_release * np.asarray(R_P, dtype=float))

@@ -449,16 +449,16 @@ def run_sampled(own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tr
                 step, tol, avoidance, detection_range, look_ahead, plane, cylinder, vz_lim, az_lim, omega, method,
                 mvp_look, track_tau, influence, F, I, K0, S0, PM, PP, PG, KF, S, full):
     """Fly every encounter (rows of ``par``, :data:`PAR_COLUMNS`: R_P, the law's H, margin, N, K,
-    acceleration limit, and tau, one_sided and side_release of the robust PNCAG) to the end, with PNCAG, MVP, VO or the potential field (``method``; MVP's
-    look-ahead ``mvp_look`` [s], the velocity commands tracked with the time constant ``track_tau`` [s], the
-    potential field's ``influence`` as a multiple of R_P). For the baselines the margin column is their
+    acceleration limit, and tau, one_sided and side_release of the robust PNCAG) to the end, with PNCAG, MVP,
+    VO or the potential field (``method``; MVP's look-ahead ``mvp_look`` [s], the velocity commands tracked
+    with the time constant ``track_tau`` [s], the potential field's ``influence`` as a multiple of R_P). For the baselines the margin column is their
     ellipsoid's ``k``.
 
     The shared prefix (:func:`pncag.sim.sampled.simulate_sampled_methods`; empty arrays where unused):
     ``K0`` (M,) and ``S0`` (M, :data:`S_COLUMNS`) resume each encounter at step ``K0`` from the state ``S0``
-    (``K0 < 0``: not flown). ``PM`` (P,), ``PP`` (P, M, :data:`PAR_COLUMNS`) and ``PG`` (P, 4): the method, the ``par`` rows and
-    the gate (detection range, look-ahead, plane, avoidance) of P runs whose first action this flight looks
-    for; each one's first step goes into ``KF`` (P, M, -1 where it never acts) and its state there into
+    (``K0 < 0``: not flown). ``PM`` (P,), ``PP`` (P, M, :data:`PAR_COLUMNS`) and ``PG`` (P, 4): the method,
+    the ``par`` rows and the gate (detection range, look-ahead, plane, avoidance) of P runs whose first action
+    this flight looks for; each one's first step goes into ``KF`` (P, M, -1 where it never acts) and its state there into
     ``S`` (P, M, :data:`S_COLUMNS`). ``full`` False stops an encounter's flight once every run has acted."""
     for i in prange(par.shape[0]):
         if K0.shape[0] > 0 and K0[i] < 0:
