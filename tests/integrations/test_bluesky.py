@@ -2,7 +2,9 @@
 
 import json
 import math
+from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
 from pncag.cli import main
@@ -210,3 +212,44 @@ def test_the_robust_pncag_resolves_in_bluesky_with_its_own_terms():
     paper = run_scenario(scenario_path("head_on"), "PNCAG")
     assert robust.reso == "PNCAGROBUST" and robust.los == 0 and paper.los == 0
     assert robust.min_separation_m != pytest.approx(paper.min_separation_m, rel=1e-6)
+
+
+def _traffic(east_north, velocity):
+    """BlueSky's traffic arrays for aircraft at ``east_north`` [m] (around 52 N, 4 E, at 6,000 m) flying
+    ``velocity`` (east, north) [m/s], as :meth:`PNCAG.resolve` reads them."""
+    import pymap3d
+
+    lat, lon, _ = pymap3d.enu2geodetic(east_north[:, 0], east_north[:, 1], 0.0, 52.0, 4.0, 0.0)
+    n = len(east_north)
+    trk = np.degrees(np.arctan2(velocity[:, 0], velocity[:, 1])) % 360
+    alt = np.full(n, 6000.0)
+    return SimpleNamespace(id=[f"AC{k}" for k in range(n)], lat=lat, lon=lon, alt=alt, vs=np.zeros(n),
+                           gseast=velocity[:, 0].copy(), gsnorth=velocity[:, 1].copy(),
+                           ap=SimpleNamespace(trk=trk, tas=np.hypot(velocity[:, 0], velocity[:, 1]), vs=np.zeros(n),
+                                              alt=alt),
+                           perf=SimpleNamespace(vmin=np.full(n, 1.0), vmax=np.full(n, 1000.0)))
+
+
+@pytest.mark.parametrize("reso, east_speed, flips", [("PNCAGROBUST", 60.0, True), ("PNCAGROBUST", 20.0, False),
+                                                     ("PNCAG", 60.0, False)])
+def test_the_robust_pncags_side_follows_the_geometry_in_bluesky(reso, east_speed, flips):
+    """(R3) in the plugin: AC1 20 km north and 600 m east of AC0, head-on at 200 m/s each. Then
+    ``v_rel = (0, 400)`` and ``r x v_rel = 600 * 400 > 0``: the episode opens on side +1. AC1 then flies
+    ``east_speed`` m/s west. ``v_rel = (east_speed, 400)`` then passes ``|600 * 400 - 20000 * east_speed| /
+    |v_rel|`` on the other side of the line of sight: 2,373 m at 60 m/s and 400 m at 20 m/s. With
+    BlueSky's zone of 5,556 m and its resolution factor, rho R is about 580 m, so only the first releases
+    the side, and only for ``RESO PNCAGROBUST``."""
+    from pncag.integrations.bluesky_runner import _init_bluesky
+
+    _init_bluesky()
+    from pncag.integrations import bluesky_plugin
+
+    method = getattr(bluesky_plugin, reso)()
+    assert method.side_release == (0.1 if reso == "PNCAGROBUST" else math.inf)
+    assert 5556.0 * method.resofach * 0.1 == pytest.approx(583, abs=30)
+    conf = SimpleNamespace(confpairs=[("AC0", "AC1")], rpz=np.array([5556.0, 5556.0]))
+    at = np.array([[0.0, 0.0], [600.0, 20000.0]])
+    method.resolve(conf, *[_traffic(at, np.array([[0.0, 200.0], [0.0, -200.0]]))] * 2)
+    assert method.episode["AC0"][1] == 1.0
+    method.resolve(conf, *[_traffic(at, np.array([[0.0, 200.0], [-east_speed, -200.0]]))] * 2)
+    assert method.episode["AC0"][1] == (-1.0 if flips else 1.0)

@@ -51,13 +51,14 @@ def test_every_variant_in_use_is_an_entry_with_its_policy():
             assert policy.gain.weight == 0.6
     for name in ("none", "vo", "orca", "mvp", "apf"):
         assert make_policy(name).name == name
-    # the robust PNCAG: (R1) at 3 s, (R2), a 120 s look-ahead and the robust margin; the paper's law elsewhere
+    # the robust PNCAG: (R1) at 3 s, (R2), (R3) at 0.1 R, a 120 s look-ahead and the robust margin; the
+    # paper's law elsewhere
     robust = REGISTRY["pncag-robust"].policy(options)
-    assert (robust.time_constant, robust.one_sided, robust.look_ahead) == (3.0, True, 120.0)
+    assert (robust.time_constant, robust.one_sided, robust.side_release, robust.look_ahead) == (3.0, True, 0.1, 120.0)
     assert REGISTRY["pncag-robust"].robust and not REGISTRY["pncag"].robust
     for name in set(VARIANTS) - {"pncag-robust"}:
         p = REGISTRY[name].policy(options)
-        assert (p.time_constant, p.one_sided) == (float("inf"), False), name
+        assert (p.time_constant, p.one_sided, p.side_release) == (math.inf, False, math.inf), name
 
 
 def test_each_command_flies_exactly_the_entries_of_its_engines():
@@ -141,7 +142,7 @@ def test_a_variant_of_a_built_in_flies_on_its_compiled_engines(tmp_path):
     # (R3), the side released: a variant's option, to its policy
     read_method_file(_file(tmp_path, '[methods.r3]\nbase = "pncag-robust"\noptions = {side_release = 0.25}\n'))
     assert REGISTRY["r3"].engines == {"loop", "sampled"} and REGISTRY["r3"].policy().side_release == 0.25
-    assert REGISTRY["r3"].options().one_sided and REGISTRY["pncag-robust"].policy().side_release == math.inf
+    assert REGISTRY["r3"].options().one_sided and REGISTRY["pncag"].policy().side_release == math.inf
     with pytest.raises(InputError, match="options: side_release: expected a fraction rho >= 0 of the law's radius"):
         read_method_file(_file(tmp_path, '[methods.r3x]\nbase = "pncag"\noptions = {side_release = -1}\n'))
 
@@ -229,7 +230,13 @@ def test_the_example_method_files_read_and_their_commands_name_their_methods(nam
     for listed in re.findall(r"--methods ([\w.,-]+)", text.replace("\\\n#", " ")):
         for method in listed.split(","):
             assert method in added or REGISTRY[method].origin == "built-in", (name, method)
-    if name == "robust-ablation.toml":  # (R3): rho = 0.1 on pncag-robust and on the paper's law
-        r3, paper_r3 = REGISTRY["robust-r3"].policy(), REGISTRY["r3"].policy()
-        assert (r3.side_release, r3.one_sided, r3.time_constant) == (0.1, True, 3.0)
+    if name == "robust-ablation.toml":  # (R3): rho = 0.1 on the paper's law, and left out of pncag-robust
+        latched, paper_r3 = REGISTRY["robust-no-r3"].policy(), REGISTRY["r3"].policy()
+        assert (latched.side_release, latched.one_sided, latched.time_constant) == (math.inf, True, 3.0)
         assert (paper_r3.side_release, paper_r3.one_sided, paper_r3.time_constant) == (0.1, False, math.inf)
+        no_margin = REGISTRY["robust-no-margin"].options()
+        robust = REGISTRY["pncag-robust"].options()
+        assert (no_margin.time_constant, no_margin.one_sided, no_margin.side_release, no_margin.look_ahead) == (
+            robust.time_constant, robust.one_sided, robust.side_release, robust.look_ahead)
+    else:  # tau as it was chosen: without (R3)
+        assert all(REGISTRY[f"tau-{t}"].policy().side_release == math.inf for t in (1, 2, 3, 5, 10))

@@ -168,18 +168,50 @@ def test_mvp_sums_and_vo_clears_the_union_of_cones():
         assert not strictly_inside_cone(pT[:, k] - p, v_cmd - vT[:, k], np.array([1000.0]))[0]
 
 
-@pytest.mark.slow
+def _context(D=2, M=1):
+    from pncag.model import NavigationConfig
+    from pncag.policies.base import PolicyContext
+
+    return PolicyContext(goal=np.tile([60000.0] + [0.0] * (D - 1), (M, 1)), safety_radius=np.full(M, 1000.0),
+                         nominal_speed=np.full(M, 100.0), limits=AircraftLimits.none(), navigation=NavigationConfig(),
+                         dt=0.1, half_height=None if D == 2 else np.full(M, 1000.0))
+
+
 @pytest.mark.parametrize("D", [2, 3])
-def test_against_several_intruders_the_targets_side_is_released(D):
-    """(R3) against several intruders: while the target is kept, its side is released as against one. Against
-    three manoeuvre-free intruders the relative velocity does reach the target's other side (the other
-    cones and the changes of target turn it), so the release changes some flights, and every flight ends."""
-    p, v, goal, pT, vT = k_intruder_encounters(20, 3, 11)
-    if D == 3:
-        p, v, goal = (np.concatenate([x, np.zeros((len(x), 1))], axis=1) for x in (p, v, goal))
-        pT, vT = (np.concatenate([x, np.zeros(x.shape[:2] + (1,))], axis=2) for x in (pT, vT))
+def test_against_several_intruders_r3_releases_a_nearer_side_and_keeps_a_far_one(D):
+    """(R3) against several intruders acts on the kept target's side, and only on a side that was the
+    target's nearer one when chosen. The ownship flies east at 100 m/s; A, 6 km ahead and 519 m right, flies
+    west at 100 m/s: ``r x v_rel = 6000 * 0 - (-519) * 200 > 0``, so A's nearer tangent is the left one (+1).
+
+    * With B (5,453 m ahead, 332 m left, at (-40, -15) m/s) the left tangent's plan enters B's cone, so
+      the side rule takes A's right tangent (-1), the far one. On the same states at the next decision the
+      relative velocity still lies on the left, beyond rho R = 0: the side is kept.
+    * With A alone the side is the nearer one (+1). Once the ownship flies at (100, -40) m/s, ``v_rel = (200,
+      -40)`` passes ``|6000 * (-40) + 519 * 200| / |v_rel| = 668 m`` on the right (``r x v_rel < 0``), above
+      rho R = 100 m: the side is released to -1. With rho = 0.7 (700 m) it is kept.
+
+    In 3-D (every altitude 0, a sphere of 1,000 m) the side is the plane's normal, ``+z`` for the left."""
+    lift = (lambda x: np.asarray(x, dtype=float)) if D == 2 else (lambda x: np.append(np.asarray(x, dtype=float), 0.0))
+    p = lift([0.0, 0.0])[None]
+    v = lift([100.0, 0.0])[None]
+    A, vA = lift([6000.0, -519.0]), lift([-100.0, 0.0])
+    B, vB = lift([5453.0, 332.0]), lift([-40.0, -15.0])
+    side = (lambda pol: pol.side[0]) if D == 2 else (lambda pol: float(np.sign(pol.normal[0, 2])))
     robust = dict(time_constant=3.0, one_sided=True, look_ahead=120.0)
-    runs = [simulate(PNCAGPolicy(side_release=rho, **robust), p, v, goal, (pT, vT), simulation=SIM)
-            for rho in (0.0, float("inf"))]
-    assert np.sum(runs[0].min_separation != runs[1].min_separation) >= 1
-    assert np.all(np.isfinite(runs[0].min_separation))
+    on = np.array([True])
+    pol = PNCAGPolicy(side_release=0.0, **robust)
+    pol.reset(_context(D))
+    pT, vT = np.stack([A, B])[None], np.stack([vA, vB])[None]
+    c = choose_avoidance(pT, v, vT, 1000.0)
+    assert c.index[0] == 0 and c.side[0] == -1.0 and not c.fallback[0]  # the far side, clear of B's cone
+    pol.decide(0.0, p, v, pT, vT, on)
+    assert (pol.target[0], side(pol)) == (0, -1.0)
+    pol.decide(0.1, p, v, pT, vT, on)
+    assert pol.mode[0] == 1 and (pol.target[0], side(pol)) == (0, -1.0)
+    for rho, released in ((0.1, True), (0.7, False)):
+        pol = PNCAGPolicy(side_release=rho, **robust)
+        pol.reset(_context(D))
+        pol.decide(0.0, p, v, A[None, None], vA[None, None], on)
+        assert (pol.target[0], side(pol)) == (0, 1.0)
+        pol.decide(0.1, p, lift([100.0, -40.0])[None], A[None, None], vA[None, None], on)
+        assert pol.mode[0] == 1 and side(pol) == (-1.0 if released else 1.0), rho

@@ -17,7 +17,7 @@ from pncag.policies.base import AircraftLimits
 from pncag.policies.mvp import ModifiedVoltagePotential
 from pncag.policies.pncag_law import PNCAGPolicy
 from pncag.policies.registry import resolve
-from pncag.scenarios.geometries import converging, head_on_crossing
+from pncag.scenarios.geometries import circle, converging, head_on_crossing
 from pncag.scenarios.traffic import generate_traffic
 from pncag.sim import kernels_traffic as kt
 from pncag.sim.loop import simulate
@@ -41,9 +41,10 @@ def _two(seed):
 
 
 def _robust_policy(**kw):
-    """The loop's policy of ``pncag-robust`` in the traffic engine: the entry's (R1) and (R2), resolving
-    horizontally, with the test's gate."""
+    """The loop's policy of ``pncag-robust`` in the traffic engine: the entry's (R1), (R2) and (R3),
+    resolving horizontally, with the test's gate."""
     o = resolve("pncag-robust").options()
+    kw.setdefault("side_release", o.side_release)
     return PNCAGPolicy(plane="horizontal", time_constant=o.time_constant, one_sided=o.one_sided, **kw)
 
 
@@ -73,9 +74,10 @@ def test_two_aircraft_are_the_single_encounter_of_the_closed_loop(method, seed):
 
 @pytest.mark.parametrize("scene, method, rule", [
     (converging(4), "pncag", "nearer"), (head_on_crossing(), "pncag", "clear"), (converging(4), "mvp", "clear"),
-    (head_on_crossing(), "mvp", "clear"), (converging(4), "pncag-robust", "nearer")],
+    (head_on_crossing(), "mvp", "clear"), (converging(4), "pncag-robust", "nearer"),
+    (circle(20), "pncag-robust", "clear")],
     ids=["converging-4-pncag-nearer", "head-on-crossing-pncag-clear", "converging-4-mvp", "head-on-crossing-mvp",
-         "converging-4-pncag-robust-nearer"])
+         "converging-4-pncag-robust-nearer", "circle-20-pncag-robust-clear"])
 def test_a_scene_is_the_closed_loops_scene(scene, method, rule):
     N = len(scene)
     z = np.zeros((N, 1))
@@ -95,6 +97,12 @@ def test_a_scene_is_the_closed_loops_scene(scene, method, rule):
     if method != "mvp":  # horizontal resolution: the horizontal separations are the same
         assert got.summary()["min_separation_m"] == pytest.approx(float(ref.min_horizontal_separation.min()), rel=1e-9,
                                                                   abs=1e-9)
+    if method == "pncag-robust" and rule == "clear":  # (R3) acts in this scene: its side is released
+        latched = simulate(_robust_policy(detection_range=1e6, look_ahead=120.0, side_rule=rule, side_release=math.inf),
+                           P, V, G, OtherAircraft.all_pairs(N),
+                           guidance=GuidanceConfig(safety_radius=1000.0, half_height=300.0), limits=LIMITS,
+                           simulation=SimulationConfig(dt=0.1, t_max=220))
+        assert abs(latched.accel_integral.sum() - ref.accel_integral.sum()) > 1.0
 
 
 @settings(max_examples=60, deadline=None)

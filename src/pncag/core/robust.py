@@ -28,7 +28,9 @@ Three terms change the paper's command (1) or its side, and each vanishes where 
   radius): the nearer tangent is then the other one, and the episode takes it
   (:func:`released_side`, :func:`released_normal`). With exact states and an intruder at constant
   velocity, ``xi`` keeps its sign under (1) ((10)), so ``v_rel`` never reaches the other side and (R3)
-  never acts: the law is the paper's. ``rho = inf`` is the paper's law at any state.
+  never acts: the law is the paper's. ``rho = inf`` is the paper's law at any state. Against several
+  intruders the policy releases only a side that was its target's nearer one when chosen; a far side that
+  the side rule took to clear the other cones is kept.
 
 The fourth term of the method is a margin, the protection volume inflated by what the law cannot know
 (:func:`pncag.experiments.campaign.config.robust_margin`, the margin of ``pncag-margin``).
@@ -44,7 +46,7 @@ from .geometry import cross2, in_obstacle_cone, norm, tangent_length
 from .guidance import PNCommand, pncag_command
 from .guidance3d import PNCommand3D, cross3, dot3, in_obstacle_cone3, norm3, pncag_command3
 
-__all__ = ["DEFAULT_LOOK_AHEAD", "DEFAULT_TIME_CONSTANT", "effective_nav_constant", "released_normal",
+__all__ = ["DEFAULT_LOOK_AHEAD", "DEFAULT_SIDE_RELEASE", "DEFAULT_TIME_CONSTANT", "effective_nav_constant", "released_normal",
            "released_side", "robust_command", "robust_command3"]
 
 #: the look-ahead [s] of ``pncag-robust``: an episode opens only for a closest approach at most this far
@@ -53,6 +55,9 @@ DEFAULT_LOOK_AHEAD = 120.0
 #: tau of (R1) [s] flown by ``pncag-robust``: chosen on cor_v1 encounters of seeds below 1000
 #: (docs/theory-robust.md, "Choosing tau")
 DEFAULT_TIME_CONSTANT = 3.0
+#: rho of (R3) flown by ``pncag-robust``: chosen on cor_v1 encounters of seed 5 (docs/theory-robust.md,
+#: "(R3) A side that follows the geometry")
+DEFAULT_SIDE_RELEASE = 0.1
 
 
 def effective_nav_constant(N, tangent_length, speed, time_constant) -> np.ndarray:

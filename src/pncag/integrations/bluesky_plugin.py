@@ -29,8 +29,10 @@ Semantics
   it is not. ``RESO PNCAG3D`` acts on the most urgent intruder only.
 * ``RESO PNCAGROBUST`` is ``RESO PNCAG`` with the robust PNCAG's (R1) and (R2)
   (:func:`pncag.core.robust.robust_command`, at the ``pncag-robust`` entry's
-  time constant; docs/theory-robust.md). BlueSky's own look-ahead and zone
-  margin stand for its look-ahead and margin.
+  time constant) and (R3) on the kept target
+  (:func:`pncag.core.robust.released_side`, at the entry's ``side_release``;
+  docs/theory-robust.md). BlueSky's own look-ahead and zone margin stand for
+  its look-ahead and margin.
 * ``R_P`` is BlueSky's protected-zone radius with its resolution margin,
   ``rpz * resofach`` (the larger ``rpz`` of the pair).
 * Every ``asas_dt``, :meth:`PNCAG.resolve` evaluates the PN acceleration
@@ -70,7 +72,7 @@ from pncag.core.gains import FixedGain
 from pncag.core.guidance import avoidance_complete
 from pncag.core.guidance3d import ProtectionVolume, avoidance_complete3, from_sphere, pncag_command3, to_sphere
 from pncag.core.multi import choose_avoidance
-from pncag.core.robust import robust_command
+from pncag.core.robust import released_side, robust_command
 from pncag.core.supervisor import start_episode
 
 __all__ = ["init_plugin", "PNCAG", "PNCAG3D", "PNCAGROBUST", "NAV_CONSTANT"]
@@ -136,9 +138,10 @@ def _most_urgent(conf, ownship):
 class PNCAG(ConflictResolution):
     """Proportional-navigation collision avoidance guidance (Han & Bang, 2004) for BlueSky."""
 
-    #: (R1) and (R2) of the robust PNCAG (:class:`PNCAGROBUST`); the paper's law here
+    #: (R1), (R2) and (R3) of the robust PNCAG (:class:`PNCAGROBUST`); the paper's law here
     time_constant = math.inf
     one_sided = False
+    side_release = math.inf
 
     def __init__(self):
         super().__init__()
@@ -204,6 +207,14 @@ class PNCAG(ConflictResolution):
         side = np.array([self.episode[ownship.id[i]][1] for i in own])
         N = np.array([self.episode[ownship.id[i]][2] for i in own])
         rt, vTt = r[rows, target], v_T[rows, target]
+        # (R3): a running episode's side follows the geometry (every side here was the nearer one when chosen,
+        # by the nearer rule, so every side may be released)
+        if self.side_release < math.inf and (~new).any():
+            released = np.where(new, side, released_side(rt, v - vTt, side, self.side_release * R[rows, target]))
+            for m in np.flatnonzero(released != side):
+                acid = ownship.id[own[m]]
+                self.episode[acid] = (self.episode[acid][0], float(released[m]), self.episode[acid][2])
+            side = released
         dt = float(bs.settings.asas_dt)
         cmd = robust_command(rt, v - vTt, R[rows, target], N, side, dt, None, self.time_constant, self.one_sided)
         trk[own], tas[own] = _track_and_speed(ownship, own, cmd.accel_vec, dt)
@@ -299,8 +310,8 @@ class PNCAG3D(PNCAG):
 
 
 class PNCAGROBUST(PNCAG):
-    """The robust PNCAG for BlueSky (``RESO PNCAGROBUST``): :class:`PNCAG` with the (R1) and (R2) of the
-    ``pncag-robust`` entry of the table of methods (docs/theory-robust.md)."""
+    """The robust PNCAG for BlueSky (``RESO PNCAGROBUST``): :class:`PNCAG` with the (R1), (R2) and (R3) of
+    the ``pncag-robust`` entry of the table of methods (docs/theory-robust.md)."""
 
     def __init__(self):
         super().__init__()
@@ -309,3 +320,4 @@ class PNCAGROBUST(PNCAG):
         options = resolve("pncag-robust").options()
         self.time_constant = float(options.time_constant)
         self.one_sided = bool(options.one_sided)
+        self.side_release = float(options.side_release)

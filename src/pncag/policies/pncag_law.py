@@ -54,7 +54,7 @@ from ..core.guidance3d import (AVOIDANCE_PLANES, CYLINDER_MARGIN, ProtectionVolu
                                from_sphere,
                                norm3, to_sphere, vertical_command, vertical_complete,
                                vertical_conflict, vertical_sense)
-from ..core.geometry import avoidance_direction, norm
+from ..core.geometry import avoidance_direction, avoidance_side, norm
 from ..core.multi import SIDE_RULES, choose_avoidance, penetration
 from ..core.robust import released_normal, released_side, robust_command, robust_command3
 from ..core.supervisor import conflict_gate, start_episode, transition
@@ -112,7 +112,8 @@ class PNCAGPolicy(Policy):
         (in 3-D, the other side of its plane) once the relative velocity lies there with a straight-line
         miss of at least ``rho`` times the law's radius; ``inf`` (default) latches the side for the
         episode, the paper's law. Against several intruders it acts on the target's side while the target
-        is kept. Not in the vertical plane, whose sense is latched.
+        is kept, and only where that side was the target's nearer one when chosen: a far side that the side
+        rule took to clear the other cones is kept. Not in the vertical plane, whose sense is latched.
 
     Attributes
     ----------
@@ -167,6 +168,7 @@ class PNCAGPolicy(Policy):
         M = len(context)
         self.mode = np.zeros(M, dtype=np.int8)
         self.side = -np.ones(M)
+        self._chose_nearer = np.ones(M, dtype=bool)  # whether each episode's side was its target's nearer one
         self.normal = np.tile([0.0, 0.0, -1.0], (M, 1))
         self.N = np.full(M, np.nan)
         self.first_N = np.full(M, np.nan)
@@ -235,6 +237,14 @@ class PNCAGPolicy(Policy):
                                       np.broadcast_to(self.volume.margin, (M,))[idx])
         ep = start_episode(r, v_rel, v_T, R_idx, gains, volume, side=side)
         self.side[idx] = ep.side
+        # the side rule's choice against several intruders: in the plane a tangent, in 3-D +1 for the
+        # nearer plane (pncag.core.multi.choose_avoidance); the single law's is always the nearer
+        if side is None:
+            self._chose_nearer[idx] = True
+        elif r.shape[-1] == 2:
+            self._chose_nearer[idx] = np.asarray(side) == avoidance_side(r, v_rel)
+        else:
+            self._chose_nearer[idx] = np.asarray(side) > 0
         if ep.normal is not None:
             self.normal[idx] = ep.normal
         self.N[idx] = ep.nav_constant
@@ -320,13 +330,19 @@ class PNCAGPolicy(Policy):
         keep = avoiding & ~exit_ & ~choose
         if keep.any():
             jk = np.maximum(self.target, 0)
+            # (R3) releases only a side that was the nearer one when its target was chosen: a far side
+            # that the side rule took to clear the other cones is kept
+            releasable = keep & self._chose_nearer
             if D == 3 and not planar:
                 rs, ws = to_sphere(r[rows, jk], self.volume), to_sphere(v_rel[rows, jk], self.volume)
-                n = avoidance_normal(rs, ws, self._released_normal(rs, ws))
+                latched = self.normal
+                if self.side_release < math.inf:
+                    latched = np.where(releasable[:, None], self._released_normal(rs, ws), self.normal)
+                n = avoidance_normal(rs, ws, latched)
                 self.normal = np.where(keep[:, None], n, self.normal)
             elif self.side_release < math.inf:
                 side = released_side(rp[rows, jk], wp[rows, jk], self.side, self.side_release * R_P)
-                self.side = np.where(keep, side, self.side)
+                self.side = np.where(releasable, side, self.side)
         new_mode = np.where(active, np.where(choose | keep, _AVOID, 0), self.mode).astype(np.int8)
         self.target = np.where(new_mode == _AVOID, self.target, -1)
         self.mode = new_mode

@@ -60,7 +60,7 @@ from typing import Callable
 
 from ..core.errors import InputError
 from ..core.gains import DirectOptimalGain, FixedGain, PaperOptimalGain
-from ..core.robust import DEFAULT_LOOK_AHEAD, DEFAULT_TIME_CONSTANT
+from ..core.robust import DEFAULT_LOOK_AHEAD, DEFAULT_SIDE_RELEASE, DEFAULT_TIME_CONSTANT
 from ..model.options import GuidanceConfig
 from .base import Policy
 from .mvp import ModifiedVoltagePotential
@@ -156,11 +156,14 @@ def _fixed(o: GuidanceConfig) -> GuidanceConfig:
 
 def _robust(o: GuidanceConfig) -> GuidanceConfig:
     """The robust PNCAG of ``o`` (docs/theory-robust.md): fixed N, (R1) at ``o``'s time constant (default
-    :data:`~pncag.core.robust.DEFAULT_TIME_CONSTANT`), (R2), and ``o``'s look-ahead (default
-    :data:`~pncag.core.robust.DEFAULT_LOOK_AHEAD`)."""
+    :data:`~pncag.core.robust.DEFAULT_TIME_CONSTANT`), (R2), (R3) at ``o``'s side release (default
+    :data:`~pncag.core.robust.DEFAULT_SIDE_RELEASE`), and ``o``'s look-ahead (default
+    :data:`~pncag.core.robust.DEFAULT_LOOK_AHEAD`). A variant's options apply after these, so ``inf``
+    there leaves a term out."""
     tau = o.time_constant if math.isfinite(o.time_constant) else DEFAULT_TIME_CONSTANT
+    release = o.side_release if math.isfinite(o.side_release) else DEFAULT_SIDE_RELEASE
     look_ahead = o.look_ahead if math.isfinite(o.look_ahead) else DEFAULT_LOOK_AHEAD
-    return replace(_fixed(o), time_constant=tau, one_sided=True, look_ahead=look_ahead)
+    return replace(_fixed(o), time_constant=tau, one_sided=True, side_release=release, look_ahead=look_ahead)
 
 
 _COMPILED = frozenset({"loop", "batch", "sampled"})
@@ -177,8 +180,9 @@ _BUILT_IN = (
                "its surveillance", _pncag(), frozenset({"sampled"}), dimensions=(3,), configure=_fixed,
                robust=True),
     MethodSpec("pncag-robust", "PNCAG at a fixed N made for noisy states and well clear: a time constant of at "
-               "most tau (R1), a one-sided command (R2), a look-ahead, and the robust margin of its "
-               "surveillance (docs/theory-robust.md)", _pncag(), frozenset({"loop", "sampled", "traffic", "bluesky"}),
+               "most tau (R1), a one-sided command (R2), a side that follows the geometry (R3), a look-ahead, "
+               "and the robust margin of its surveillance (docs/theory-robust.md)", _pncag(),
+               frozenset({"loop", "sampled", "traffic", "bluesky"}),
                configure=_robust, robust=True, traffic="pncag-robust", bluesky="PNCAGROBUST"),
     MethodSpec("pncag-horizontal", "PNCAG at a fixed N resolving in the horizontal plane only", _pncag(),
                _COMPILED, dimensions=(3,), configure=lambda o: replace(_fixed(o), avoidance_plane="horizontal")),

@@ -21,7 +21,7 @@ from numba import njit, prange
 
 from .kernels import TIE_TOLERANCE
 from .kernels3d import (_norm, cylinder_conflict, cylinder_conflict_within, gate, navigation3, next_mode, pncag2,
-                        segment_min)
+                        released_side, segment_min)
 from .kernels_baselines import clip_speed3, mvp_change
 
 METHOD_OFF, METHOD_PNCAG, METHOD_MVP = 0, 1, 2
@@ -237,11 +237,14 @@ def choose2(i, px, py, vx, vy, nb, nb_n, known, R, nearer_rule):
 
 
 @njit(cache=True)
-def decide_pncag(i, px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side, fallbacks, R, H,
-                 detection_range, look_ahead, nearer_rule, known, enter):
+def decide_pncag(i, px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side, chose_nearer, fallbacks, R, H,
+                 detection_range, look_ahead, nearer_rule, release, known, enter):
     """One aircraft's decision: :meth:`pncag.policies.pncag_law.PNCAGPolicy.decide` with several intruders,
-    ``plane="horizontal"`` (its ``_decide_multi``). Updates ``mode``, ``target``, ``side`` and ``fallbacks``
-    of aircraft ``i``; ``known`` and ``enter`` are scratch space of the neighbour count."""
+    ``plane="horizontal"`` (its ``_decide_multi``). Updates ``mode``, ``target``, ``side``, ``chose_nearer``
+    (whether the side was the target's nearer one when chosen) and ``fallbacks`` of aircraft ``i``;
+    ``release`` [m] is (R3)'s ``rho R`` (:func:`pncag.core.robust.released_side`, on the kept target, for a
+    side chosen as the nearer; inf for the paper's law); ``known`` and ``enter`` are scratch space of the
+    neighbour count."""
     K = nb_n[i]
     any_enter = False
     for k in range(K):
@@ -292,9 +295,13 @@ def decide_pncag(i, px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side,
         else:
             target[i] = jj
             side[i] = s
+            chose_nearer[i] = s == side2(px[jj] - px[i], py[jj] - py[i], vx[i] - vx[jj], vy[i] - vy[jj])
             if fb:
                 fallbacks[i] += 1
     keep = avoiding and (not leave) and (not choose)
+    if keep and release < math.inf and chose_nearer[i]:  # (R3) on the kept target
+        rx, ry = px[t] - px[i], py[t] - py[i]
+        side[i] = released_side(rx, ry, vx[i] - vx[t], vy[i] - vy[t], side[i], release)
     if choose or keep:
         mode[i] = 1
     else:
@@ -416,9 +423,11 @@ def stage(S, base, k_prev, frac, h, out_p, out_v, out_a, alive, resolving, metho
 
 
 @njit(cache=True, parallel=True)
-def decide_all(method, px, py, pz, vx, vy, vz, alive, equipped, nb, nb_n, mode, target, side, fallbacks,
-               partners, vcmd, resolving, R, H, detection_range, look_ahead, nearer_rule, v_min, v_max):
-    """Every live, equipped aircraft's decision (:func:`decide_pncag` or :func:`decide_mvp`)."""
+def decide_all(method, px, py, pz, vx, vy, vz, alive, equipped, nb, nb_n, mode, target, side, chose_nearer,
+               fallbacks, partners, vcmd, resolving, R, H, detection_range, look_ahead, nearer_rule, release, v_min,
+               v_max):
+    """Every live, equipped aircraft's decision (:func:`decide_pncag`, with (R3)'s ``release`` [m], or
+    :func:`decide_mvp`)."""
     Nn = len(px)
     kmax = nb.shape[1]
     for i in prange(Nn):
@@ -428,8 +437,8 @@ def decide_all(method, px, py, pz, vx, vy, vz, alive, equipped, nb, nb_n, mode, 
         if method == METHOD_PNCAG:
             known = np.zeros(kmax, dtype=np.bool_)
             enter = np.zeros(kmax, dtype=np.bool_)
-            decide_pncag(np.int64(i), px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side, fallbacks, R, H,
-                         detection_range, look_ahead, nearer_rule, known, enter)
+            decide_pncag(np.int64(i), px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side, chose_nearer,
+                         fallbacks, R, H, detection_range, look_ahead, nearer_rule, release, known, enter)
             resolving[i] = mode[i] == 1
         elif method == METHOD_MVP:
             resolving[i] = decide_mvp(np.int64(i), px, py, pz, vx, vy, vz, alive, nb, nb_n, partners, vcmd, R, H,

@@ -166,7 +166,7 @@ class TrafficConfig:
     Attributes
     ----------
     method : {"pncag", "pncag-robust", "mvp", "off", "daidalus", "daidalus-pilot", "daidalus-cylinder"}
-        ``pncag-robust`` flies the registry entry's (R1) and (R2) (:func:`_pncag_terms`) with this
+        ``pncag-robust`` flies the registry entry's (R1), (R2) and (R3) (:func:`_pncag_terms`) with this
         configuration's look-ahead and resolution margin.
     safety_radius, half_height : float
         The protection cylinder [m].
@@ -374,15 +374,16 @@ def _python_policy(c: TrafficConfig, goal: np.ndarray, speed0: np.ndarray, R_res
     return policy
 
 
-def _pncag_terms(c: TrafficConfig) -> tuple[float, bool]:
-    """``(time_constant, one_sided)`` of the PNCAG the engine flies: the robust PNCAG's (R1) and (R2) from
-    its entry in the table of methods (:mod:`pncag.policies.registry`), the paper's (inf, False) otherwise."""
+def _pncag_terms(c: TrafficConfig) -> tuple[float, bool, float]:
+    """``(time_constant, one_sided, side_release)`` of the PNCAG the engine flies: the robust PNCAG's (R1),
+    (R2) and (R3) from its entry in the table of methods (:mod:`pncag.policies.registry`), the paper's
+    (inf, False, inf) otherwise."""
     if c.method != "pncag-robust":
-        return math.inf, False
+        return math.inf, False, math.inf
     from ..policies.registry import resolve
 
     options = resolve(c.method).options()
-    return float(options.time_constant), bool(options.one_sided)
+    return float(options.time_constant), bool(options.one_sided), float(options.side_release)
 
 
 def _decide_policy(policy, t: float, S: np.ndarray, active: np.ndarray, nb: np.ndarray, nb_n: np.ndarray,
@@ -475,6 +476,7 @@ def simulate_traffic(traffic: Traffic, config: TrafficConfig | None = None, *, d
     mode = np.zeros(N, dtype=np.int8)
     target = -np.ones(N, dtype=np.int64)
     side = -np.ones(N)
+    chose_nearer = np.ones(N, dtype=np.bool_)  # (R3) releases only a side chosen as the target's nearer
     fallbacks = np.zeros(N, dtype=np.int64)
     partners = -np.ones((N, MAX_PARTNERS), dtype=np.int64)
     vcmd = traffic.velocity.copy()
@@ -499,7 +501,9 @@ def simulate_traffic(traffic: Traffic, config: TrafficConfig | None = None, *, d
     detect_wall = 0.0
     detections = 0
     python_policy = _python_policy(c, goal, speed0, R_res) if method == METHOD_VELOCITY else None
-    law_terms = _pncag_terms(c)
+    tau, one_sided, side_release = _pncag_terms(c)
+    law_terms = (tau, one_sided)  # (R1) and (R2), in the command
+    release = side_release * R_res  # (R3), in the decision
 
     def flush():
         """The finished interval's pair records of the current neighbour lists, then cleared."""
@@ -539,8 +543,8 @@ def simulate_traffic(traffic: Traffic, config: TrafficConfig | None = None, *, d
                 _decide_policy(python_policy, t, S, alive & traffic.equipped, nb, nb_n, vcmd, resolving)
             else:
                 decide_all(method, px, py, pz, vx, vy, vz, alive, traffic.equipped, nb, nb_n, mode, target, side,
-                           fallbacks, partners, vcmd, resolving, R_res, c.half_height, c.sensor_range,
-                           c.look_ahead, nearer, v_min, v_max)
+                           chose_nearer, fallbacks, partners, vcmd, resolving, R_res, c.half_height, c.sensor_range,
+                           c.look_ahead, nearer, release, v_min, v_max)
             pair_conflicts(px, py, pz, vx, vy, vz, alive, nb, nb_n, c.safety_radius, c.half_height,
                            c.look_ahead, slot_conflict)
             detect_wall += time.perf_counter() - td
