@@ -46,8 +46,8 @@ from .geometry import cross2, in_obstacle_cone, norm, tangent_length
 from .guidance import PNCommand, pncag_command
 from .guidance3d import PNCommand3D, cross3, dot3, in_obstacle_cone3, norm3, pncag_command3
 
-__all__ = ["DEFAULT_LOOK_AHEAD", "DEFAULT_SIDE_RELEASE", "DEFAULT_TIME_CONSTANT", "effective_nav_constant", "released_normal",
-           "released_side", "robust_command", "robust_command3"]
+__all__ = ["DEFAULT_LOOK_AHEAD", "DEFAULT_SIDE_RELEASE", "DEFAULT_TIME_CONSTANT", "effective_nav_constant",
+           "released_normal", "released_side", "robust_command", "robust_command3"]
 
 #: the look-ahead [s] of ``pncag-robust``: an episode opens only for a closest approach at most this far
 #: ahead, and closes once it is further (docs/theory-robust.md, "The look-ahead")
