@@ -81,6 +81,31 @@ def test_the_report_says_where_another_method_does_better():
     assert "loses the protection cylinder less often" not in text
 
 
+def test_a_variant_of_pncag_is_judged_as_pncag_not_as_another_method(tmp_path):
+    """A method file's variant of a PNCAG (here of pncag-robust) is one of ours: the report judges it against
+    MVP's variant, and does not say it beats the paper's law."""
+    from pncag.policies.registry import flies_pncag, forget_added, read_method_file
+
+    f = tmp_path / "m.toml"
+    f.write_text('[methods.slow]\nbase = "pncag-robust"\noptions = {time_constant = 9.0}\n'
+                 '[methods.mvp-late]\nbase = "mvp"\n')
+    try:
+        read_method_file(f)
+        assert flies_pncag("pncag") and flies_pncag("pncag-robust") and flies_pncag("slow")
+        assert not flies_pncag("mvp") and not flies_pncag("mvp-late") and not flies_pncag("vo")
+        row = dict(surveillance="adsb", risk_ratio=0.1, lowc_ratio=0.7, induced_nmac=2, effort_mean=40.0,
+                   induced_lowc=50, los_equipped=10, delay_mean_s=5.0)
+        rows = [dict(row, method="pncag"), dict(row, method="slow", lowc_ratio=0.4, effort_mean=20.0),
+                dict(row, method="mvp-late", lowc_ratio=0.5)]
+        text = " ".join(shortfalls(rows))
+        assert "slow beats" not in text and "slow spends less effort" not in text
+        assert "mvp-late beats pncag on the LoWC ratio with adsb surveillance: 0.500 against 0.700." in text
+        assert "mvp-late beats slow" not in text  # 0.5 is not below slow's 0.4
+        assert "pncag spends less effort than slow" not in text  # pncag is ours too
+    finally:
+        forget_added()
+
+
 def test_the_command_writes_the_table_the_report_and_the_json(tmp_path, capsys):
     out = tmp_path / "camp"
     code = main(["campaign", "--n", "60", "--seed", "2", "--methods", "pncag,vo", "--surveillance", "adsb",

@@ -69,6 +69,23 @@ def test_report_files(comparison, tmp_path):
     assert len(table) == len(comparison.table)
 
 
+def test_the_report_says_where_another_method_beats_the_robust_pncag_too(tmp_path):
+    """With ``pncag-robust`` flown, the report gives the shortfalls of each PNCAG against every other method
+    flown: VO's effort on the generated set, beside the paper's law's, is judged against both."""
+    c = run_comparison(8, seed=3, methods=["none", "pncag", "pncag-robust", "vo"], tracks=TrackSource(per_track=1))
+    write_report(c, tmp_path)
+    text = (tmp_path / "report.md").read_text()
+    part = text[text.index("## Where another method beats PNCAG"):text.index("## Figures")]
+    assert "### Against `pncag`" in part and "### Against `pncag-robust`" in part
+    robust = part[part.index("### Against `pncag-robust`"):]
+    for set_name in ("generated", "recorded", "cases", "generated_3d"):
+        lines = beats_pncag(c.summary, set_name, reference="pncag-robust")
+        expected = " ".join(lines) if lines else "no method beats pncag-robust on any metric."
+        assert f"**{set_name}**: {expected}" in robust
+    assert any("beats pncag-robust" in line for s in ("generated", "recorded", "cases", "generated_3d")
+               for line in beats_pncag(c.summary, s, reference="pncag-robust"))
+
+
 def test_beats_pncag_counts_cheaper_methods_only_when_they_are_as_safe():
     rows = []
     for method, los, effort in (("none", 1.0, 0.0), ("pncag", 0.1, 10.0), ("vo", 0.0, 12.0), ("apf", 0.5, 5.0),

@@ -333,6 +333,11 @@ _BETTER = {  # metric -> (higher is better?, label, format)
 _SAFETY = ("los_rate", "nmac_rate", "min_separation_p01_m")
 
 
+#: The PNCAGs whose shortfalls the report gives, each against every other method flown: the paper's law and
+#: the robust PNCAG (docs/theory-robust.md)
+REPORT_REFERENCES = ("pncag", "pncag-robust")
+
+
 def beats_pncag(summary: pd.DataFrame, set_name: str, reference: str = "pncag", safety_radius: float = DEFAULT_SAFETY_RADIUS) -> list[str]:
     """Sentences naming each metric on which another method does better than ``reference`` on one set.
 
@@ -557,11 +562,20 @@ def report_markdown(comparison: Comparison, figures: dict[str, str], command: st
     if st["weight"] is not None and abs((1.0 + 1.0 / math.sqrt(1.0 - st["weight"])) - st["nav_constant"]) < 1e-12:
         parts += [f"pncag-direct flies N = 1 + 1/sqrt(1 - K) = {st['nav_constant']:g} for K = {st['weight']:g}, "
                   "the same N as pncag, so the two rows are the same run twice.", ""]
-    for set_name in ("generated", "recorded", "cases", "generated_3d") + (("daa",) if st.get("daa") else ()) + (
-            MULTI_SETS if comparison.scene is not None else ()):
-        lines = beats_pncag(comparison.summary, set_name, safety_radius=st["safety_radius_m"])
-        parts.append(f"**{set_name}**: " + (" ".join(lines) if lines else "no method beats pncag on any metric."))
-        parts.append("")
+    flown = set(comparison.summary["method"])
+    references = [m for m in REPORT_REFERENCES if m in flown] or ["pncag"]
+    for reference in references:
+        if len(references) > 1:
+            parts += [f"### Against `{reference}`", ""]
+        for set_name in ("generated", "recorded", "cases", "generated_3d") + (("daa",) if st.get("daa") else ()) + (
+                MULTI_SETS if comparison.scene is not None else ()):
+            in_set = comparison.summary[comparison.summary["set"] == set_name]["method"]
+            if len(references) > 1 and reference not in set(in_set):
+                continue
+            lines = beats_pncag(comparison.summary, set_name, reference=reference, safety_radius=st["safety_radius_m"])
+            parts.append(f"**{set_name}**: " + (" ".join(lines) if lines else
+                                                f"no method beats {reference} on any metric."))
+            parts.append("")
     parts += ["## Figures", ""]
     for title, name in figures.items():
         parts += [f"### {title}", "", f"![{title}]({name})", ""]

@@ -72,7 +72,8 @@ from .potential_field import PotentialField
 from .velocity_obstacle import VelocityObstacle
 
 __all__ = ["COMMAND_ENGINES", "DEFAULTS", "ENGINES", "ENTRY_POINT_GROUP", "MethodSpec", "REGISTRY", "default_methods",
-           "from_bluesky", "method_table", "methods_for", "read_method_file", "forget_added", "resolve", "resolve_list", "user_method"]
+           "flies_pncag", "from_bluesky", "method_table", "methods_for", "read_method_file", "forget_added", "resolve",
+           "resolve_list", "user_method"]
 
 ENGINES = ("loop", "batch", "sampled", "traffic", "bluesky")
 #: the engines each command flies on, in the order it prefers them
@@ -314,6 +315,16 @@ def from_bluesky(reso: str, command: str, where: str = "--reso") -> MethodSpec:
 def methods_for(command: str) -> list[str]:
     """The names in the table that ``command`` can fly."""
     return [m.name for m in REGISTRY.values() if m.engine_for(command) is not None]
+
+
+def flies_pncag(name: str) -> bool:
+    """Whether ``name`` flies PNCAG: a built-in entry whose name starts with ``pncag``, or a method file's
+    variant of one (whose base is a built-in). A report judges these against the other methods, not against
+    each other."""
+    spec = REGISTRY.get(name)
+    if spec is not None and spec.origin.endswith(" variant"):
+        return spec.origin[:-len(" variant")].startswith("pncag")
+    return name.startswith("pncag")
 
 
 def default_methods(command: str) -> tuple[str, ...]:

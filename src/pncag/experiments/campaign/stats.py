@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 
 from ...risk import event_ratio
+from ...policies.registry import flies_pncag
 
 #: the keys of each method's object in ``pncag campaign --json``
 JSON_KEYS = ("method", "surveillance", "encounters", "nmac_unequipped", "nmac_equipped", "risk_ratio",
@@ -53,14 +54,15 @@ def _mean_ci(x: np.ndarray) -> list[float]:
 
 
 def shortfalls(summary: list[dict]) -> list[str]:
-    """Where a method that is not PNCAG does better than each PNCAG variant, surveillance by surveillance:
+    """Where a method that is not PNCAG does better than each PNCAG (the built-in ones and a method file's
+    variants of them, :func:`pncag.policies.registry.flies_pncag`), surveillance by surveillance:
     a lower risk ratio or LoWC ratio, fewer induced NMACs or losses of well clear, fewer losses of the
     protection cylinder (point estimates), or a lower mean effort or delay by more than 1 %."""
     out = []
     for surv in dict.fromkeys(r["surveillance"] for r in summary):
         rows = [r for r in summary if r["surveillance"] == surv]
-        ours = [r for r in rows if r["method"].startswith("pncag")]
-        others = [r for r in rows if not r["method"].startswith("pncag")]
+        ours = [r for r in rows if flies_pncag(r["method"])]
+        others = [r for r in rows if not flies_pncag(r["method"])]
         for p in ours:
             for o in others:
                 for key, label in (("risk_ratio", "risk ratio"), ("lowc_ratio", "LoWC ratio")):
