@@ -335,9 +335,7 @@ class PNCAGPolicy(Policy):
             releasable = keep & self._chose_nearer
             if D == 3 and not planar:
                 rs, ws = to_sphere(r[rows, jk], self.volume), to_sphere(v_rel[rows, jk], self.volume)
-                latched = self.normal
-                if self.side_release < math.inf:
-                    latched = np.where(releasable[:, None], self._released_normal(rs, ws), self.normal)
+                latched = np.where(releasable[:, None], self._released_normal(rs, ws), self.normal)
                 n = avoidance_normal(rs, ws, latched)
                 self.normal = np.where(keep[:, None], n, self.normal)
             elif self.side_release < math.inf:
