@@ -86,6 +86,17 @@ def test_the_report_says_where_another_method_beats_the_robust_pncag_too(tmp_pat
                for line in beats_pncag(c.summary, s, reference="pncag-robust"))
 
 
+def test_a_report_without_a_pncag_says_it_compares_nothing(tmp_path):
+    """Without ``pncag`` or ``pncag-robust`` flown, the section says there is no reference, instead of
+    saying that no method beats one that was not flown."""
+    c = run_comparison(4, seed=3, methods=["none", "vo", "mvp"], tracks=TrackSource(per_track=1))
+    write_report(c, tmp_path)
+    text = (tmp_path / "report.md").read_text()
+    part = text[text.index("## Where another method beats PNCAG"):text.index("## Figures")]
+    assert "Neither pncag nor pncag-robust was flown, so there is nothing to compare here." in part
+    assert "no method beats" not in part and "pncag-direct flies" not in part
+
+
 def test_beats_pncag_counts_cheaper_methods_only_when_they_are_as_safe():
     rows = []
     for method, los, effort in (("none", 1.0, 0.0), ("pncag", 0.1, 10.0), ("vo", 0.0, 12.0), ("apf", 0.5, 5.0),

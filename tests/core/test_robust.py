@@ -5,6 +5,7 @@ velocity."""
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -210,7 +211,43 @@ def test_with_exact_states_the_side_is_never_released(enc, N, robust):
         np.testing.assert_array_equal(getattr(released, name), getattr(paper, name), err_msg=name)
 
 
+@pytest.mark.slow
+@settings(max_examples=12, deadline=None)
+@given(conflicts(), st.floats(2.2, 5.0), st.floats(1.0, 1.5), st.booleans())
+def test_a_larger_volume_is_the_laws_around_it_and_keeps_the_guarantee_there(enc, N, f, robust):
+    """(R4) is the law flown for the volume scaled by f: the run equals the one given the radius f R_P
+    itself, step for step, so the paper's guarantee holds on the larger volume (never entered), while the
+    result keeps R_P, the volume the metrics judge."""
+    terms = dict(time_constant=3.0, one_sided=True, side_release=0.1) if robust else {}
+    given_radius = simulate_encounters([enc], GuidanceConfig(safety_radius=f * 1000.0, gain=FixedGain(N), **terms),
+                                       simulation=SIM)
+    larger = simulate_encounters([enc], GuidanceConfig(gain=FixedGain(N), resolution_margin=f, **terms),
+                                 simulation=SIM)
+    assert larger.avoidance_entries[0] >= 1
+    for name in ("min_separation", "accel_integral", "avoidance_time", "arrival_time", "theta_travel"):
+        np.testing.assert_array_equal(getattr(larger, name), getattr(given_radius, name), err_msg=name)
+    assert larger.min_separation[0] >= f * 1000.0 * (1.0 - LOS_TOLERANCE)
+    assert np.all(larger.safety_radius == 1000.0) and np.all(given_radius.safety_radius == f * 1000.0)
+
+
+def test_a_larger_volume_avoids_a_near_miss_the_papers_law_leaves():
+    """A head-on pass 1,030 m abeam is no conflict of R_P = 1000 m, so the paper's law never acts; at
+    f = 1.05 the law's radius is 1,050 m, and it turns until the miss is 1,050 m."""
+    from pncag.model import Encounter
+
+    enc = Encounter(ownship_position=(0.0, 0.0), ownship_velocity=(150.0, 0.0), goal=(30000.0, 0.0),
+                    obstacle_position=(12000.0, 1030.0), obstacle_velocity=(-150.0, 0.0))
+    paper = simulate_encounters([enc], GuidanceConfig(), simulation=SIM)
+    larger = simulate_encounters([enc], GuidanceConfig(resolution_margin=1.05), simulation=SIM)
+    assert paper.avoidance_entries[0] == 0 and paper.min_separation[0] == pytest.approx(1030.0, abs=1.0)
+    assert larger.avoidance_entries[0] == 1
+    assert larger.min_separation[0] == pytest.approx(1050.0, rel=2e-3)
+
+
 @pytest.mark.parametrize("kw, message", [
+    (dict(resolution_margin=0.95), "resolution_margin: expected a factor in [1, 2], found 0.95"),
+    (dict(resolution_margin=2.5), "resolution_margin: expected a factor in [1, 2], found 2.5"),
+    (dict(resolution_margin="wide"), "resolution_margin: expected a factor in [1, 2], found 'wide'"),
     (dict(side_release=-0.1), "side_release: expected a fraction rho >= 0 of the law's radius (inf for the paper's "
                               "law), found -0.1"),
     (dict(side_release="half"), "side_release: expected a fraction rho >= 0 of the law's radius"),
@@ -219,5 +256,5 @@ def test_with_exact_states_the_side_is_never_released(enc, N, robust):
     (dict(one_sided="yes"), "one_sided: expected True or False, found 'yes'"),
 ])
 def test_bad_robust_options_are_named(kw, message):
-    with pytest.raises(InputError, match=message.replace("(", r"\(").replace(")", r"\)")):
+    with pytest.raises(InputError, match=re.escape(message)):
         GuidanceConfig(**kw)

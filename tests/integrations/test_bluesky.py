@@ -253,3 +253,22 @@ def test_the_robust_pncags_side_follows_the_geometry_in_bluesky(reso, east_speed
     assert method.episode["AC0"][1] == 1.0
     method.resolve(conf, *[_traffic(at, np.array([[0.0, 200.0], [-east_speed, -200.0]]))] * 2)
     assert method.episode["AC0"][1] == (-1.0 if flips else 1.0)
+
+
+@pytest.mark.parametrize("resofach", [1.0, 1.05, 1.2])
+def test_the_robust_pncag_resolves_at_least_at_its_own_factor_in_bluesky(resofach):
+    """(R4) in the plugin: ``RESO PNCAGROBUST`` resolves around ``rpz`` times the larger of BlueSky's
+    ``resofach`` and the entry's 1.05; ``RESO PNCAG`` around ``rpz * resofach``."""
+    from pncag.integrations.bluesky_runner import _init_bluesky
+
+    _init_bluesky()
+    from pncag.integrations import bluesky_plugin
+
+    conf = SimpleNamespace(rpz=np.array([5556.0, 4000.0]))
+    robust, paper = bluesky_plugin.PNCAGROBUST(), bluesky_plugin.PNCAG()
+    assert robust.resolution_margin == 1.05 and paper.resolution_margin == 1.0
+    for method in (robust, paper):
+        method.resofach = resofach
+    i, j = np.array([0]), np.array([1])
+    assert robust._zone(conf, i, j)[0] == pytest.approx(5556.0 * max(resofach, 1.05), rel=1e-12)
+    assert paper._zone(conf, i, j)[0] == pytest.approx(5556.0 * resofach, rel=1e-12)

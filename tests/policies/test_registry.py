@@ -51,14 +51,18 @@ def test_every_variant_in_use_is_an_entry_with_its_policy():
             assert policy.gain.weight == 0.6
     for name in ("none", "vo", "orca", "mvp", "apf"):
         assert make_policy(name).name == name
-    # the robust PNCAG: (R1) at 3 s, (R2), (R3) at 0.1 R, a 120 s look-ahead and the robust margin; the
-    # paper's law elsewhere
+    # the robust PNCAG: (R1) at 3 s, (R2), (R3) at 0.1 R, (R4) at 1.05, a 120 s look-ahead and the robust
+    # margin; the paper's law elsewhere
     robust = REGISTRY["pncag-robust"].policy(options)
-    assert (robust.time_constant, robust.one_sided, robust.side_release, robust.look_ahead) == (3.0, True, 0.1, 120.0)
+    assert (robust.time_constant, robust.one_sided, robust.side_release, robust.resolution_margin,
+            robust.look_ahead) == (3.0, True, 0.1, 1.05, 120.0)
     assert REGISTRY["pncag-robust"].robust and not REGISTRY["pncag"].robust
+    # a command's own resolution margin, where it gives one, is flown in place of the default
+    assert REGISTRY["pncag-robust"].policy(GuidanceConfig(resolution_margin=1.2)).resolution_margin == 1.2
     for name in set(VARIANTS) - {"pncag-robust"}:
         p = REGISTRY[name].policy(options)
-        assert (p.time_constant, p.one_sided, p.side_release) == (math.inf, False, math.inf), name
+        assert (p.time_constant, p.one_sided, p.side_release, p.resolution_margin) == (math.inf, False, math.inf,
+                                                                                       1.0), name
 
 
 def test_each_command_flies_exactly_the_entries_of_its_engines():
@@ -145,6 +149,11 @@ def test_a_variant_of_a_built_in_flies_on_its_compiled_engines(tmp_path):
     assert REGISTRY["r3"].options().one_sided and REGISTRY["pncag"].policy().side_release == math.inf
     with pytest.raises(InputError, match="options: side_release: expected a fraction rho >= 0 of the law's radius"):
         read_method_file(_file(tmp_path, '[methods.r3x]\nbase = "pncag"\noptions = {side_release = -1}\n'))
+    # (R4), the larger volume: a variant's option, to its policy; the batch engine flies the paper's law only
+    read_method_file(_file(tmp_path, '[methods.r4]\nbase = "pncag"\noptions = {resolution_margin = 1.1}\n'))
+    assert REGISTRY["r4"].engines == {"loop", "sampled"} and REGISTRY["r4"].policy().resolution_margin == 1.1
+    with pytest.raises(InputError, match=r"options: resolution_margin: expected a factor in \[1, 2\], found 0.9"):
+        read_method_file(_file(tmp_path, '[methods.r4x]\nbase = "pncag"\noptions = {resolution_margin = 0.9}\n'))
 
 
 @pytest.mark.engine
@@ -236,7 +245,18 @@ def test_the_example_method_files_read_and_their_commands_name_their_methods(nam
         assert (paper_r3.side_release, paper_r3.one_sided, paper_r3.time_constant) == (0.1, False, math.inf)
         no_margin = REGISTRY["robust-no-margin"].options()
         robust = REGISTRY["pncag-robust"].options()
-        assert (no_margin.time_constant, no_margin.one_sided, no_margin.side_release, no_margin.look_ahead) == (
-            robust.time_constant, robust.one_sided, robust.side_release, robust.look_ahead)
-    else:  # tau as it was chosen: without (R3)
+        terms = ("time_constant", "one_sided", "side_release", "resolution_margin", "look_ahead")
+        assert [getattr(no_margin, t) for t in terms] == [getattr(robust, t) for t in terms]
+        # (R4): f = 1.05 on the paper's law, and left out of pncag-robust; rho and the one-plane variants as
+        # they were chosen, without it
+        assert REGISTRY["r4"].options().resolution_margin == robust.resolution_margin == 1.05
+        assert not REGISTRY["r4"].options().one_sided
+        no_r4 = REGISTRY["robust-no-r4"].options()
+        assert no_r4.resolution_margin == 1.0 and [getattr(no_r4, t) for t in terms if t != "resolution_margin"] == [
+            getattr(robust, t) for t in terms if t != "resolution_margin"]
+        for name in ("robust-r3-inf", "robust-r3-0", "robust-r3-0.3", "robust-r3-0.6", "robust-horizontal",
+                     "robust-vertical"):
+            assert REGISTRY[name].options().resolution_margin == 1.0, name
+    else:  # tau as it was chosen: without (R3) and (R4)
         assert all(REGISTRY[f"tau-{t}"].policy().side_release == math.inf for t in (1, 2, 3, 5, 10))
+        assert all(REGISTRY[f"tau-{t}"].policy().resolution_margin == 1.0 for t in (1, 2, 3, 5, 10))

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from pncag.core.errors import InputError
 from pncag.scenarios.cases import paper_cases
 from pncag.scenarios.generator import generate_encounters
 from pncag.sim.batch import MemoryEstimateError, check_memory, simulate_batch
@@ -175,3 +176,15 @@ def test_engine_converges_as_dt_shrinks_on_10000_encounters():
         np.testing.assert_allclose(pct[dt], pct[0.1], rtol=1e-3)
     # the finer step grazes R_P more closely
     assert abs(pct[0.02][0] - 1000.0) < abs(pct[0.1][0] - 1000.0)
+
+
+@pytest.mark.parametrize("terms, found", [
+    (dict(resolution_margin=1.05), "resolution_margin 1.05"), (dict(time_constant=3.0), "time_constant 3"),
+    (dict(side_release=0.1), "side_release 0.1")])
+def test_the_batch_engine_refuses_the_robust_terms(terms, found):
+    """The batch engine flies the paper's law: a robust term, the larger volume of (R4) among them, is
+    refused with what it flies and where the robust PNCAG flies."""
+    enc = generate_encounters(4, np.random.default_rng(1))
+    with pytest.raises(InputError, match=rf"expected the paper's law on the batch engine .*found .*{found}.* \(the "
+                                         r"robust PNCAG flies on"):
+        simulate_batch(*enc.states(), GuidanceConfig(**terms))

@@ -81,6 +81,14 @@ CONFIGS = {
     "robust: (R3) alone, horizontal plane, radar": (
         dict(half_height=137.16, avoidance_plane="horizontal", side_release=0.0),
         lambda: PNCAGPolicy(plane="horizontal", side_release=0.0), "radar"),
+    # (R4), the law around a larger volume: alone around the sphere, and with the rest around the cylinder
+    "robust: (R4) alone, sphere, perfect": (dict(resolution_margin=1.08),
+                                            lambda: PNCAGPolicy(resolution_margin=1.08), None),
+    "robust: (R4) with the rest, ADS-B": (
+        dict(half_height=137.16, margin=1.6, time_constant=3.0, one_sided=True, side_release=0.1,
+             look_ahead=120.0, resolution_margin=1.05),
+        lambda: PNCAGPolicy(margin=1.6, time_constant=3.0, one_sided=True, side_release=0.1, look_ahead=120.0,
+                            resolution_margin=1.05), "adsb"),
 }
 
 
@@ -99,16 +107,28 @@ def test_the_engine_equals_the_loop(encounters, name):
     assert r.avoidance_entries.sum() > 10  # the configuration resolved conflicts
 
 
-@pytest.mark.parametrize("name", [n for n in CONFIGS if "(R3)" in n])
-def test_the_side_release_acts_on_these_encounters(encounters, name):
-    """The cases of (R3) above compare flights in which it acts: without it, some encounter flies otherwise."""
+@pytest.mark.parametrize("name, term, off", [(n, "side_release", math.inf) for n in CONFIGS if "(R3)" in n]
+                         + [(n, "resolution_margin", 1.0) for n in CONFIGS if "(R4)" in n])
+def test_the_robust_terms_act_on_these_encounters(encounters, name, term, off):
+    """The cases of (R3) and (R4) above compare flights in which the term acts: without it, some encounter
+    flies otherwise."""
     kw, _, surv = CONFIGS[name]
     e = encounters
     own, intr = SampledTrajectories(e.own_p, e.own_v), SampledTrajectories(e.intruder_p, e.intruder_v)
-    perceived = track(intr, Surveillance.named(surv), 90.0, 2, e.index, own)
+    perceived = None if surv is None else track(intr, Surveillance.named(surv), 90.0, 2, e.index, own)
     runs = [simulate_sampled(own, intr, perceived, **engine_options(accel_limit=3.0, safety_radius=1219.2, **k),
-                             simulation=SIM) for k in (kw, {**kw, "side_release": math.inf})]
+                             simulation=SIM) for k in (kw, {**kw, term: off})]
     assert np.sum(runs[0].min_separation != runs[1].min_separation) >= 1
+
+
+def test_the_engine_refuses_a_larger_volume_in_one_plane(encounters):
+    """(R4) flies on the engine in the plane "any" alone; elsewhere the message says where it does fly."""
+    e = encounters
+    own, intr = SampledTrajectories(e.own_p, e.own_v), SampledTrajectories(e.intruder_p, e.intruder_v)
+    with pytest.raises(InputError, match=r"resolution_margin: expected 1 with avoidance_plane 'horizontal' .*"
+                                         r"found 1.05"):
+        simulate_sampled(own, intr, None, **engine_options(half_height=137.16, avoidance_plane="horizontal",
+                                                           resolution_margin=1.05), simulation=SIM)
 
 
 BASELINES = {"mvp": ModifiedVoltagePotential, "vo": VelocityObstacle, "apf": PotentialField}
@@ -223,7 +243,8 @@ def test_a_rotation_about_the_vertical_or_a_mirror_changes_nothing(encounters, a
         T = T @ np.diag([-1.0, 1.0, 1.0])
 
     def fly(P1, V1, P2, V2):
-        terms = dict(time_constant=3.0, one_sided=True) if robust else {}  # the robust PNCAG's (R1), (R2)
+        # the robust PNCAG's (R1), (R2), (R3) and (R4)
+        terms = dict(time_constant=3.0, one_sided=True, side_release=0.1, resolution_margin=1.05) if robust else {}
         return simulate_sampled(SampledTrajectories(P1, V1), SampledTrajectories(P2, V2), None,
                                 **engine_options(accel_limit=3.0, half_height=137.16, **terms), simulation=SIM)
 

@@ -41,10 +41,12 @@ def _two(seed):
 
 
 def _robust_policy(**kw):
-    """The loop's policy of ``pncag-robust`` in the traffic engine: the entry's (R1), (R2) and (R3),
-    resolving horizontally, with the test's gate."""
+    """The loop's policy of ``pncag-robust`` in the traffic engine: the entry's (R1), (R2), (R3) and (R4),
+    resolving horizontally, with the test's gate. The tests' traffic resolves at a factor of 1, so the engine
+    flies the entry's larger (R4)."""
     o = resolve("pncag-robust").options()
     kw.setdefault("side_release", o.side_release)
+    kw.setdefault("resolution_margin", o.resolution_margin)
     return PNCAGPolicy(plane="horizontal", time_constant=o.time_constant, one_sided=o.one_sided, **kw)
 
 
@@ -103,6 +105,12 @@ def test_a_scene_is_the_closed_loops_scene(scene, method, rule):
                            guidance=GuidanceConfig(safety_radius=1000.0, half_height=300.0), limits=LIMITS,
                            simulation=SimulationConfig(dt=0.1, t_max=220))
         assert abs(latched.accel_integral.sum() - ref.accel_integral.sum()) > 1.0
+    if method == "pncag-robust":  # (R4) acts: the law around R_P itself flies otherwise
+        paper_volume = simulate(_robust_policy(detection_range=1e6, look_ahead=120.0, side_rule=rule,
+                                               resolution_margin=1.0), P, V, G, OtherAircraft.all_pairs(N),
+                                guidance=GuidanceConfig(safety_radius=1000.0, half_height=300.0), limits=LIMITS,
+                                simulation=SimulationConfig(dt=0.1, t_max=220))
+        assert abs(paper_volume.accel_integral.sum() - ref.accel_integral.sum()) > 1.0
 
 
 @settings(max_examples=60, deadline=None)

@@ -1,6 +1,7 @@
 """The terms of the robust PNCAG (``pncag-robust``, docs/theory-robust.md), pure and batched like the law's.
 
-Three terms change the paper's command (1) or its side, and each vanishes where the paper's assumptions hold:
+Three terms change the paper's command (1) or its side, and each vanishes where the paper's assumptions hold;
+a fourth moves the volume the law steers around:
 
 * **(R1) A bounded time constant.** Under (1) the heading error ``xi = theta - psi_rel`` obeys
   ``xi_dot = (1 - N) |v_rel| sin(xi) / L`` (:func:`pncag.core.guidance.xi_dot`), ``L`` the tangent length:
@@ -32,8 +33,17 @@ Three terms change the paper's command (1) or its side, and each vanishes where 
   intruders the policy releases only a side that was its target's nearer one when chosen; a far side that
   the side rule took to clear the other cones is kept.
 
-The fourth term of the method is a margin, the protection volume inflated by what the law cannot know
-(:func:`pncag.experiments.campaign.config.robust_margin`, the margin of ``pncag-margin``).
+* **(R4) A margin against the graze.** The law's guarantee is a graze: with exact states the miss
+  converges on the volume's surface, and any error of the state or any intruder that does not fly the
+  predicted line takes the pass inside. (R4) flies the law around the volume scaled by a factor ``f``
+  (``R_P`` and ``H_P`` times ``f``; the metrics judge the volume itself), BlueSky's resolution margin
+  ``resofach``: the guarantee then holds on the larger volume, ``(f - 1) R_P`` outside the one judged.
+  ``f = 1`` is the paper's law. The traffic engine and BlueSky already resolve every method at their
+  own factor; there the larger of theirs and ``f`` is flown.
+
+The method's margin on the encounter model is the protection volume inflated by what the law cannot know
+(:func:`pncag.experiments.campaign.config.robust_margin`, the margin of ``pncag-margin``), on which (R4)
+acts as on the volume.
 """
 
 from __future__ import annotations
@@ -46,7 +56,7 @@ from .geometry import cross2, in_obstacle_cone, norm, tangent_length
 from .guidance import PNCommand, pncag_command
 from .guidance3d import PNCommand3D, cross3, dot3, in_obstacle_cone3, norm3, pncag_command3
 
-__all__ = ["DEFAULT_LOOK_AHEAD", "DEFAULT_SIDE_RELEASE", "DEFAULT_TIME_CONSTANT", "effective_nav_constant",
+__all__ = ["DEFAULT_LOOK_AHEAD", "DEFAULT_RESOLUTION_MARGIN", "DEFAULT_SIDE_RELEASE", "DEFAULT_TIME_CONSTANT", "effective_nav_constant",
            "released_normal", "released_side", "robust_command", "robust_command3"]
 
 #: the look-ahead [s] of ``pncag-robust``: an episode opens only for a closest approach at most this far
@@ -58,6 +68,9 @@ DEFAULT_TIME_CONSTANT = 3.0
 #: rho of (R3) flown by ``pncag-robust``: chosen on cor_v1 encounters of seed 5 (docs/theory-robust.md,
 #: "(R3) A side that follows the geometry")
 DEFAULT_SIDE_RELEASE = 0.1
+#: f of (R4) flown by ``pncag-robust``: BlueSky's resolution margin, chosen on cor_v1 encounters of seed 5 and
+#: the three-intruder sets of seeds 3 and 4 (docs/theory-robust.md, "(R4) A margin against the graze")
+DEFAULT_RESOLUTION_MARGIN = 1.05
 
 
 def effective_nav_constant(N, tangent_length, speed, time_constant) -> np.ndarray:

@@ -559,11 +559,14 @@ def report_markdown(comparison: Comparison, figures: dict[str, str], command: st
         "and compute time by more than 20 %, and these only for methods whose LoS rate is no higher than PNCAG's.",
         "",
     ]
-    if st["weight"] is not None and abs((1.0 + 1.0 / math.sqrt(1.0 - st["weight"])) - st["nav_constant"]) < 1e-12:
+    flown = set(comparison.summary["method"])
+    if st["weight"] is not None and abs((1.0 + 1.0 / math.sqrt(1.0 - st["weight"])) - st["nav_constant"]) < 1e-12 \
+            and {"pncag", "pncag-direct"} <= flown:
         parts += [f"pncag-direct flies N = 1 + 1/sqrt(1 - K) = {st['nav_constant']:g} for K = {st['weight']:g}, "
                   "the same N as pncag, so the two rows are the same run twice.", ""]
-    flown = set(comparison.summary["method"])
-    references = [m for m in REPORT_REFERENCES if m in flown] or ["pncag"]
+    references = [m for m in REPORT_REFERENCES if m in flown]
+    if not references:
+        parts += [f"Neither {' nor '.join(REPORT_REFERENCES)} was flown, so there is nothing to compare here.", ""]
     for reference in references:
         if len(references) > 1:
             parts += [f"### Against `{reference}`", ""]

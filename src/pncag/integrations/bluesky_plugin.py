@@ -32,7 +32,8 @@ Semantics
   time constant) and (R3) on the kept target
   (:func:`pncag.core.robust.released_side`, at the entry's ``side_release``;
   docs/theory-robust.md). BlueSky's own look-ahead and zone margin stand for
-  its look-ahead and margin.
+  its look-ahead and margin; its (R4), the entry's ``resolution_margin``,
+  replaces ``resofach`` where it is larger.
 * ``R_P`` is BlueSky's protected-zone radius with its resolution margin,
   ``rpz * resofach`` (the larger ``rpz`` of the pair).
 * Every ``asas_dt``, :meth:`PNCAG.resolve` evaluates the PN acceleration
@@ -138,10 +139,11 @@ def _most_urgent(conf, ownship):
 class PNCAG(ConflictResolution):
     """Proportional-navigation collision avoidance guidance (Han & Bang, 2004) for BlueSky."""
 
-    #: (R1), (R2) and (R3) of the robust PNCAG (:class:`PNCAGROBUST`); the paper's law here
+    #: (R1), (R2), (R3) and (R4) of the robust PNCAG (:class:`PNCAGROBUST`); the paper's law here
     time_constant = math.inf
     one_sided = False
     side_release = math.inf
+    resolution_margin = 1.0
 
     def __init__(self):
         super().__init__()
@@ -159,7 +161,7 @@ class PNCAG(ConflictResolution):
         self.fallbacks = 0
 
     def _zone(self, conf, i, j):
-        return np.maximum(conf.rpz[i], conf.rpz[j]) * self.resofach
+        return np.maximum(conf.rpz[i], conf.rpz[j]) * max(self.resofach, self.resolution_margin)
 
     def resolve(self, conf, ownship, intruder):
         """Track and speed commands for every aircraft (used where ``self.active``): PNCAG against all of
@@ -310,8 +312,8 @@ class PNCAG3D(PNCAG):
 
 
 class PNCAGROBUST(PNCAG):
-    """The robust PNCAG for BlueSky (``RESO PNCAGROBUST``): :class:`PNCAG` with the (R1), (R2) and (R3) of
-    the ``pncag-robust`` entry of the table of methods (docs/theory-robust.md)."""
+    """The robust PNCAG for BlueSky (``RESO PNCAGROBUST``): :class:`PNCAG` with the (R1), (R2), (R3) and
+    (R4) of the ``pncag-robust`` entry of the table of methods (docs/theory-robust.md)."""
 
     def __init__(self):
         super().__init__()
@@ -321,3 +323,4 @@ class PNCAGROBUST(PNCAG):
         self.time_constant = float(options.time_constant)
         self.one_sided = bool(options.one_sided)
         self.side_release = float(options.side_release)
+        self.resolution_margin = float(options.resolution_margin)

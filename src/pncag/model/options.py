@@ -25,7 +25,7 @@ from ..core.gains import (DEFAULT_NAV_CONSTANT, DirectOptimalGain, FixedGain, Ga
                           check_weight)
 from ..core.guidance3d import AVOIDANCE_PLANES
 from ..core.navigation import NavigationLaw
-from .validate import check_at_least_zero, check_length, check_positive
+from .validate import check_at_least_zero, check_length, check_positive, check_resolution_margin
 
 __all__ = [
     "DEFAULT_NAV_CONSTANT",
@@ -99,6 +99,12 @@ class GuidanceConfig:
         ``rho`` of the robust PNCAG's (R3) (:func:`pncag.core.robust.released_side`): a running episode takes
         the other side once the relative velocity lies there with a miss of ``rho`` times the law's radius;
         inf (default) for the paper's law, whose side is latched for the episode.
+    resolution_margin : float
+        The law resolves against its volume scaled by this factor in [1, 2] (``R_P`` and ``H_P`` times it;
+        the metrics keep the volume itself): the robust PNCAG's margin against grazing, which BlueSky calls
+        ``resofach``. 1 (default) is the paper's law. The traffic engine and BlueSky resolve every method
+        against their own factor (:attr:`pncag.sim.traffic.TrafficConfig.resolution_margin`, ``resofach``),
+        and fly the larger of theirs and this.
     """
 
     safety_radius: float = DEFAULT_SAFETY_RADIUS
@@ -115,6 +121,7 @@ class GuidanceConfig:
     time_constant: float = math.inf
     one_sided: bool = False
     side_release: float = math.inf
+    resolution_margin: float = 1.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "safety_radius", check_length("safety_radius", self.safety_radius,
@@ -145,6 +152,7 @@ class GuidanceConfig:
             raise InputError(f"one_sided: expected True or False, found {self.one_sided!r}")
         object.__setattr__(self, "side_release", check_at_least_zero(
             "side_release", self.side_release, "a fraction rho >= 0 of the law's radius (inf for the paper's law)"))
+        object.__setattr__(self, "resolution_margin", check_resolution_margin(self.resolution_margin))
         if self.accel_limit is not None:
             object.__setattr__(self, "accel_limit", check_positive("accel_limit", self.accel_limit,
                                                                    "an acceleration > 0 m/s^2"))

@@ -13,7 +13,7 @@ import math
 import numpy as np
 from ..core.errors import InputError
 
-__all__ = ["MemoryEstimateError", "check_at_least_zero", "available_memory", "check_memory_need", "check_count", "check_seed", "check_per_encounter", "check_positive", "check_vector", "check_vectors"]
+__all__ = ["MemoryEstimateError", "check_at_least_zero", "check_resolution_margin", "available_memory", "check_memory_need", "check_count", "check_seed", "check_per_encounter", "check_positive", "check_vector", "check_vectors"]
 
 
 class MemoryEstimateError(InputError):
@@ -58,6 +58,17 @@ def check_at_least_zero(name: str, value, expected: str) -> float:
         raise InputError(f"{name}: expected {expected}, found {value!r}") from None
     if math.isnan(value) or value < 0.0:
         raise InputError(f"{name}: expected {expected}, found {value:g}")
+    return value
+
+
+def check_resolution_margin(value, name: str = "resolution_margin") -> float:
+    """A resolution margin, the factor on the volume a method resolves against: a number in [1, 2]."""
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name}: expected a factor in [1, 2], found {value!r}") from None
+    if not 1.0 <= value <= 2.0:
+        raise InputError(f"{name}: expected a factor in [1, 2], found {value:g}")
     return value
 
 

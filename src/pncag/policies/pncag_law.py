@@ -43,6 +43,7 @@ single law's, bit for bit.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -58,7 +59,7 @@ from ..core.geometry import avoidance_direction, avoidance_side, norm
 from ..core.multi import SIDE_RULES, choose_avoidance, penetration
 from ..core.robust import released_normal, released_side, robust_command, robust_command3
 from ..core.supervisor import conflict_gate, start_episode, transition
-from ..model.validate import check_at_least_zero, check_positive
+from ..model.validate import check_at_least_zero, check_positive, check_resolution_margin
 from .base import ABSENT_DISTANCE, CommandKind, Decision, Policy, clip_norm, fill_absent
 
 __all__ = ["PNCAGPolicy"]
@@ -114,6 +115,11 @@ class PNCAGPolicy(Policy):
         episode, the paper's law. Against several intruders it acts on the target's side while the target
         is kept, and only where that side was the target's nearer one when chosen: a far side that the side
         rule took to clear the other cones is kept. Not in the vertical plane, whose sense is latched.
+    resolution_margin : float
+        The law resolves against the context's volume scaled by this factor in [1, 2]: ``R_P`` and ``H_P``
+        times it, in the conflict test, the law, its gain and (R3). 1 (default) is the paper's law, which
+        grazes ``R_P``; a larger volume keeps the law's graze off the volume the metrics judge
+        (docs/theory-robust.md, "(R4)").
 
     Attributes
     ----------
@@ -129,7 +135,7 @@ class PNCAGPolicy(Policy):
     def __init__(self, gain: Gain | list[Gain] | None = None, *, detection_range: float = math.inf,
                  look_ahead: float = math.inf, margin: float | None = None, plane: str = "any",
                  side_rule: str = "clear", time_constant: float = math.inf, one_sided: bool = False,
-                 side_release: float = math.inf):
+                 side_release: float = math.inf, resolution_margin: float = 1.0):
         gain = FixedGain() if gain is None else gain
         gains = list(gain) if isinstance(gain, (list, tuple)) else [gain]
         for g in gains:
@@ -159,11 +165,17 @@ class PNCAGPolicy(Policy):
         self.one_sided = bool(one_sided)
         self.side_release = check_at_least_zero("side_release", side_release,
                                                 "a fraction rho >= 0 of the law's radius (inf for the paper's law)")
+        self.resolution_margin = check_resolution_margin(resolution_margin)
 
     def __repr__(self) -> str:
         return f"PNCAGPolicy({self.gain!r})"
 
     def reset(self, context) -> None:
+        if self.resolution_margin != 1.0:  # the law's volume, scaled (R4); the metrics judge the context's own
+            f = self.resolution_margin
+            context = replace(context, safety_radius=f * np.asarray(context.safety_radius, dtype=float),
+                              half_height=None if context.half_height is None
+                              else f * np.asarray(context.half_height, dtype=float))
         super().reset(context)
         M = len(context)
         self.mode = np.zeros(M, dtype=np.int8)

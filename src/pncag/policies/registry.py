@@ -38,7 +38,8 @@ Users' methods join the same table (:func:`user_method`, :func:`read_method_file
       base = "pncag"                            # a built-in entry
       options = { nav_constant = 4.0 }          # nav_constant, weight, margin, detection_range,
                                                 # look_ahead, avoidance_plane, time_constant,
-                                                # one_sided, side_release
+                                                # one_sided, side_release,
+                                                # resolution_margin
 
   A class whose constructor takes a parameter ``options`` is given the command's
   :class:`~pncag.model.options.GuidanceConfig` there (the protection radius, the gain ...). A variant of a
@@ -60,7 +61,8 @@ from typing import Callable
 
 from ..core.errors import InputError
 from ..core.gains import DirectOptimalGain, FixedGain, PaperOptimalGain
-from ..core.robust import DEFAULT_LOOK_AHEAD, DEFAULT_SIDE_RELEASE, DEFAULT_TIME_CONSTANT
+from ..core.robust import (DEFAULT_LOOK_AHEAD, DEFAULT_RESOLUTION_MARGIN, DEFAULT_SIDE_RELEASE,
+                           DEFAULT_TIME_CONSTANT)
 from ..model.options import GuidanceConfig
 from .base import Policy
 from .mvp import ModifiedVoltagePotential
@@ -82,7 +84,7 @@ COMMAND_ENGINES = {"compare": ("loop",), "campaign": ("sampled", "loop"), "batch
 ENTRY_POINT_GROUP = "pncag.policies"
 #: the guidance options a variant of a built-in (``base = ...`` in a method file) may set
 VARIANT_OPTIONS = ("nav_constant", "weight", "margin", "detection_range", "look_ahead", "avoidance_plane",
-                   "time_constant", "one_sided", "side_release")
+                   "time_constant", "one_sided", "side_release", "resolution_margin")
 
 
 def _same(options: GuidanceConfig) -> GuidanceConfig:
@@ -142,7 +144,8 @@ def _pncag(side_rule: str = "clear"):
     def make(o: GuidanceConfig) -> Policy:
         return PNCAGPolicy(o.gain, detection_range=o.detection_range, look_ahead=o.look_ahead, margin=o.margin,
                            plane=o.avoidance_plane, side_rule=side_rule, time_constant=o.time_constant,
-                           one_sided=o.one_sided, side_release=o.side_release)
+                           one_sided=o.one_sided, side_release=o.side_release,
+                           resolution_margin=o.resolution_margin)
     return make
 
 
@@ -158,13 +161,16 @@ def _fixed(o: GuidanceConfig) -> GuidanceConfig:
 def _robust(o: GuidanceConfig) -> GuidanceConfig:
     """The robust PNCAG of ``o`` (docs/theory-robust.md): fixed N, (R1) at ``o``'s time constant (default
     :data:`~pncag.core.robust.DEFAULT_TIME_CONSTANT`), (R2), (R3) at ``o``'s side release (default
-    :data:`~pncag.core.robust.DEFAULT_SIDE_RELEASE`), and ``o``'s look-ahead (default
+    :data:`~pncag.core.robust.DEFAULT_SIDE_RELEASE`), (R4) at ``o``'s resolution margin (default, where
+    ``o``'s is 1, :data:`~pncag.core.robust.DEFAULT_RESOLUTION_MARGIN`), and ``o``'s look-ahead (default
     :data:`~pncag.core.robust.DEFAULT_LOOK_AHEAD`). A variant's options apply after these, so ``inf``
-    there leaves a term out."""
+    (or a resolution margin of 1) there leaves a term out."""
     tau = o.time_constant if math.isfinite(o.time_constant) else DEFAULT_TIME_CONSTANT
     release = o.side_release if math.isfinite(o.side_release) else DEFAULT_SIDE_RELEASE
     look_ahead = o.look_ahead if math.isfinite(o.look_ahead) else DEFAULT_LOOK_AHEAD
-    return replace(_fixed(o), time_constant=tau, one_sided=True, side_release=release, look_ahead=look_ahead)
+    factor = o.resolution_margin if o.resolution_margin != 1.0 else DEFAULT_RESOLUTION_MARGIN
+    return replace(_fixed(o), time_constant=tau, one_sided=True, side_release=release, look_ahead=look_ahead,
+                   resolution_margin=factor)
 
 
 _COMPILED = frozenset({"loop", "batch", "sampled"})
@@ -181,8 +187,8 @@ _BUILT_IN = (
                "its surveillance", _pncag(), frozenset({"sampled"}), dimensions=(3,), configure=_fixed,
                robust=True),
     MethodSpec("pncag-robust", "PNCAG at a fixed N made for noisy states and well clear: a time constant of at "
-               "most tau (R1), a one-sided command (R2), a side that follows the geometry (R3), a look-ahead, "
-               "and the robust margin of its surveillance (docs/theory-robust.md)", _pncag(),
+               "most tau (R1), a one-sided command (R2), a side that follows the geometry (R3), the volume "
+               "5 % larger (R4), a look-ahead, and the robust margin of its surveillance (docs/theory-robust.md)", _pncag(),
                frozenset({"loop", "sampled", "traffic", "bluesky"}),
                configure=_robust, robust=True, traffic="pncag-robust", bluesky="PNCAGROBUST"),
     MethodSpec("pncag-horizontal", "PNCAG at a fixed N resolving in the horizontal plane only", _pncag(),
@@ -413,7 +419,7 @@ def _variant(name: str, entry: dict, summary: str | None, where: str) -> MethodS
 
     # traffic and bluesky fly the table's own methods by name, not its guidance options; the batch engine
     # flies the paper's law only (not the robust PNCAG's terms)
-    robust_terms = {"time_constant", "one_sided", "side_release"} & set(opts) or base.name == "pncag-robust"
+    robust_terms = {"time_constant", "one_sided", "side_release", "resolution_margin"} & set(opts) or base.name == "pncag-robust"
     engines = base.engines & ({"loop", "sampled"} if robust_terms else {"loop", "batch", "sampled"})
     spec = dataclasses.replace(base, name=name, summary=summary or f"{base.name} with {opts}", configure=configure,
                                origin=f"{base.name} variant", engines=frozenset(engines), traffic=None, bluesky=None)

@@ -195,12 +195,14 @@ def _run_batch(
     time_constant=math.inf,
     one_sided=False,
     side_release=math.inf,
+    resolution_margin=1.0,
 ) -> SimulationResult:
     """:func:`simulate_batch` with the guidance options unpacked (:func:`~pncag.sim.engine_checks.engine_arguments`)."""
-    if math.isfinite(time_constant) or one_sided or math.isfinite(side_release):
+    if math.isfinite(time_constant) or one_sided or math.isfinite(side_release) or resolution_margin != 1.0:
         raise InputError(f"guidance: expected the paper's law on the batch engine (time_constant inf, one_sided False, "
-                         f"side_release inf), found time_constant {time_constant:g}, one_sided {one_sided}, "
-                         f"side_release {side_release:g} (the robust PNCAG flies on "
+                         f"side_release inf, resolution_margin 1), found time_constant {time_constant:g}, one_sided "
+                         f"{one_sided}, side_release {side_release:g}, resolution_margin {resolution_margin:g} (the "
+                         f"robust PNCAG flies on "
                          f"the NumPy loop, the engine on sampled trajectories and the traffic engine)")
     navigation = navigation or NavigationConfig()
     simulation = check_compiled_simulation(simulation or SimulationConfig())

@@ -194,7 +194,7 @@ class _Run:
     def __init__(self, reference, intruders, perceived, *, safety_radius, half_height, nav_constant, weight, margin,
                  accel_limit, avoidance, detection_range, look_ahead, avoidance_plane, vertical_speed_limit,
                  vertical_accel_limit, simulation, time_constant=math.inf, one_sided=False, side_release=math.inf,
-                 method="pncag"):
+                 resolution_margin=1.0, method="pncag"):
         for name, tr in (("reference", reference), ("intruders", intruders)):
             if not isinstance(tr, SampledTrajectories) or tr.p.shape[2] != 3:
                 raise InputError(f"{name}: expected SampledTrajectories in 3-D, found {type(tr).__name__}")
@@ -214,6 +214,15 @@ class _Run:
         gate = check_gate(detection_range, look_ahead)
         if method != "pncag":  # the baselines' ellipsoid: the one around the cylinder, or the sphere
             k = CYLINDER_MARGIN if cylinder else 1.0
+        elif resolution_margin != 1.0:
+            # (R4): the ellipsoid of the volume scaled by f is the ellipsoid of k f around the volume, and in
+            # the plane "any" the law, its gate, gain and (R3) see the volume through that ellipsoid alone
+            # (its semi-axes and R_P / H), as the loop's law does with the scaled context
+            if avoidance_plane != "any":
+                raise InputError(f"resolution_margin: expected 1 with avoidance_plane {avoidance_plane!r} on the "
+                                 f"engine on sampled trajectories (it flies a larger volume in the plane 'any'; "
+                                 f"the NumPy loop flies it in every plane), found {resolution_margin:g}")
+            k = k * resolution_margin
         self.par = np.ascontiguousarray(np.stack([R_P, H, np.full(M, k), N, Kw, a_lim,
                                                   np.full(M, float(time_constant)),
                                                   np.full(M, 1.0 if one_sided else 0.0),

@@ -45,7 +45,7 @@ from numba import njit, prange
 from ..core.constants import NMAC_DISTANCE, NMAC_HEIGHT, ZONE_HEIGHT, ZONE_RADIUS
 from ..core.errors import InputError
 from ..model import NavigationConfig
-from ..model.validate import check_positive
+from ..model.validate import check_positive, check_resolution_margin
 from ..policies.base import AircraftLimits
 from .kernels3d import segment_min
 from .kernels_traffic import (MAX_NEIGHBOURS, MAX_PARTNERS, METHOD_MVP, METHOD_OFF, METHOD_PNCAG, METHOD_VELOCITY,
@@ -166,8 +166,8 @@ class TrafficConfig:
     Attributes
     ----------
     method : {"pncag", "pncag-robust", "mvp", "off", "daidalus", "daidalus-pilot", "daidalus-cylinder"}
-        ``pncag-robust`` flies the registry entry's (R1), (R2) and (R3) (:func:`_pncag_terms`) with this
-        configuration's look-ahead and resolution margin.
+        ``pncag-robust`` flies the registry entry's (R1), (R2), (R3) and (R4) (:func:`_pncag_terms`) with
+        this configuration's look-ahead, and the larger of this configuration's resolution margin and (R4).
     safety_radius, half_height : float
         The protection cylinder [m].
     sensor_range : float
@@ -190,8 +190,9 @@ class TrafficConfig:
         Distance [m] at which an intermediate waypoint counts as passed.
     resolution_margin : float
         The methods resolve against the cylinder's radius times this (BlueSky's ``resofach``, 1.05 by
-        default for every method); the metrics use the cylinder itself. 1 flies the paper's law, which
-        grazes ``R_P``.
+        default for every method), or times the method's own (R4) where that is larger
+        (:attr:`pncag.model.options.GuidanceConfig.resolution_margin` of its entry); the metrics use the
+        cylinder itself. 1 flies the paper's law, which grazes ``R_P``.
     neighbours : {"grid", "all-pairs"}
         How neighbours are found (all-pairs: the O(N^2) reference).
     max_neighbours : int
@@ -233,8 +234,7 @@ class TrafficConfig:
         if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
             raise InputError(f"detect_every: expected a whole number of steps of dt = {self.dt:g} s, found "
                              f"{self.detect_every:g} s")
-        if not 1.0 <= self.resolution_margin <= 2.0:
-            raise InputError(f"resolution_margin: expected a factor in [1, 2], found {self.resolution_margin!r}")
+        object.__setattr__(self, "resolution_margin", check_resolution_margin(self.resolution_margin))
         if self.sensor_range < self.safety_radius:
             raise InputError(f"sensor_range: expected at least the safety radius ({self.safety_radius:g} m), "
                              f"found {self.sensor_range:g} m")
@@ -374,16 +374,17 @@ def _python_policy(c: TrafficConfig, goal: np.ndarray, speed0: np.ndarray, R_res
     return policy
 
 
-def _pncag_terms(c: TrafficConfig) -> tuple[float, bool, float]:
-    """``(time_constant, one_sided, side_release)`` of the PNCAG the engine flies: the robust PNCAG's (R1),
-    (R2) and (R3) from its entry in the table of methods (:mod:`pncag.policies.registry`), the paper's
-    (inf, False, inf) otherwise."""
+def _pncag_terms(c: TrafficConfig) -> tuple[float, bool, float, float]:
+    """``(time_constant, one_sided, side_release, resolution_margin)`` of the PNCAG the engine flies: the
+    robust PNCAG's (R1), (R2), (R3) and (R4) from its entry in the table of methods
+    (:mod:`pncag.policies.registry`), the paper's (inf, False, inf, 1) otherwise."""
     if c.method != "pncag-robust":
-        return math.inf, False, math.inf
+        return math.inf, False, math.inf, 1.0
     from ..policies.registry import resolve
 
     options = resolve(c.method).options()
-    return float(options.time_constant), bool(options.one_sided), float(options.side_release)
+    return (float(options.time_constant), bool(options.one_sided), float(options.side_release),
+            float(options.resolution_margin))
 
 
 def _decide_policy(policy, t: float, S: np.ndarray, active: np.ndarray, nb: np.ndarray, nb_n: np.ndarray,
@@ -497,11 +498,13 @@ def simulate_traffic(traffic: Traffic, config: TrafficConfig | None = None, *, d
     tracks, track_times = [], []
     rec_every = None if record_every is None else max(1, int(round(record_every / dt)))
     nearer = c.side_rule == "nearer"
-    R_res = c.safety_radius * c.resolution_margin  # what the methods resolve against; the metrics use R_P
+    tau, one_sided, side_release, law_margin = _pncag_terms(c)
+    # what the methods resolve against: the configuration's factor, or the method's (R4) where it is larger;
+    # the metrics use R_P
+    R_res = c.safety_radius * max(c.resolution_margin, law_margin)
     detect_wall = 0.0
     detections = 0
     python_policy = _python_policy(c, goal, speed0, R_res) if method == METHOD_VELOCITY else None
-    tau, one_sided, side_release = _pncag_terms(c)
     law_terms = (tau, one_sided)  # (R1) and (R2), in the command
     release = side_release * R_res  # (R3), in the decision
 
