@@ -22,14 +22,14 @@ demo: $(STAMP)
 daidalus: $(STAMP)
 	$(BIN)/python -m pncag.daidalus
 
-# the whole suite (CI) on both cores, then the documentation site with --strict
+# the whole suite (CI) on both cores, a long test taken by whichever core is free (worksteal), then the documentation site with --strict
 test: $(STAMP) daidalus
-	$(BIN)/python -m pytest -q -n 2 --durations=25
+	$(BIN)/python -m pytest -q -n 2 --dist worksteal --durations=25
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --quiet --site-dir site
 
 # the edit loop: everything that neither compiles the engine nor runs the comparisons or BlueSky, on both cores
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest -q -n 2 -m "not engine and not slow"
+	$(BIN)/python -m pytest -q -n 2 --dist worksteal -m "not engine and not slow"
 
 docs: $(STAMP)
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --site-dir site

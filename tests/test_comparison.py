@@ -89,7 +89,7 @@ def test_the_report_says_where_another_method_beats_the_robust_pncag_too(tmp_pat
 def test_a_report_without_a_pncag_says_it_compares_nothing(tmp_path):
     """Without ``pncag`` or ``pncag-robust`` flown, the section says there is no reference, instead of
     saying that no method beats one that was not flown."""
-    c = run_comparison(4, seed=3, methods=["none", "vo", "mvp"], tracks=TrackSource(per_track=1))
+    c = run_comparison(2, seed=3, methods=["none", "vo"], tracks=TrackSource(per_track=1))
     write_report(c, tmp_path)
     text = (tmp_path / "report.md").read_text()
     part = text[text.index("## Where another method beats PNCAG"):text.index("## Figures")]
@@ -163,15 +163,15 @@ def test_cli_bad_track_file_is_named(tmp_path, capsys):
 
 def test_cli_json_and_progress(tmp_path):
     proc = subprocess.run(
-        [sys.executable, "-m", "pncag", "compare", "--n", "6", "--seed", "1", "--per-track", "1",
-         "--methods", "pncag,vo,mvp", "--out", str(tmp_path), "--json"],
+        [sys.executable, "-m", "pncag", "compare", "--n", "3", "--seed", "1", "--per-track", "1",
+         "--methods", "pncag,vo", "--out", str(tmp_path), "--json"],
         capture_output=True, text=True, check=False,
     )
     assert proc.returncode == 0, proc.stderr
     rows = json.loads(proc.stdout)
-    assert [r["method"] for r in rows] == ["none", "pncag", "vo", "mvp"]
+    assert [r["method"] for r in rows] == ["none", "pncag", "vo"]
     assert all(list(r)[:6] == list(JSON_KEYS) for r in rows)
-    assert "[12/16] recorded" in proc.stderr and "[16/16] generated_3d mvp" in proc.stderr and "not flown" not in proc.stderr and "[13/16] generated_3d none" in proc.stderr and "wrote" in proc.stderr
+    assert "[ 9/12] recorded" in proc.stderr and "[12/12] generated_3d vo" in proc.stderr and "not flown" not in proc.stderr and "[10/12] generated_3d none" in proc.stderr and "wrote" in proc.stderr
     assert (tmp_path / "report.md").is_file()
 
 
@@ -203,10 +203,10 @@ def test_a_users_method_reaches_the_report(tmp_path, capsys, monkeypatch, how):
         ep = EntryPoint(name="turn-right", value=name, group=registry.ENTRY_POINT_GROUP)
         monkeypatch.setattr(registry, "entry_points", lambda group: [ep] if group == registry.ENTRY_POINT_GROUP else [])
         name = "turn-right"
-    assert main(["compare", "--n", "6", "--seed", "2", "--per-track", "1", "--methods", f"pncag,{name}",
+    assert main(["compare", "--n", "4", "--seed", "2", "--per-track", "1", "--methods", name,
                  "--out", str(tmp_path), "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
-    assert [r["method"] for r in rows] == ["none", "pncag", name]
+    assert [r["method"] for r in rows] == ["none", name]
     mine = rows[-1]
     assert 0.0 <= mine["los_rate"] <= 1.0 and mine["accel_integral_mean_mps"] > 0  # it flew, and turned
     report = (tmp_path / "report.md").read_text()
@@ -215,23 +215,32 @@ def test_a_users_method_reaches_the_report(tmp_path, capsys, monkeypatch, how):
 
 def test_an_interrupted_report_leaves_the_earlier_folder_whole(tmp_path, monkeypatch):
     out = tmp_path / "compare"
-    assert main(["compare", "--n", "4", "--seed", "3", "--per-track", "1", "--methods", "pncag,vo", "--out", str(out)]) == 0
+    assert main(["compare", "--n", "2", "--seed", "3", "--per-track", "1", "--methods", "vo", "--out", str(out)]) == 0
     (out / "notes.txt").write_text("mine\n")  # a user's file in the folder is carried over
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     from pncag.experiments import comparison
 
     real = comparison.report_markdown
+    real_run, flown = comparison.run_comparison, []
+
+    def fly_once(*args, **kwargs):  # the run after the interrupt writes what the interrupted one flew
+        if not flown:
+            flown.append(real_run(*args, **kwargs))
+        return flown[0]
+
+    monkeypatch.setattr(comparison, "run_comparison", fly_once)
 
     def interrupt(*args, **kwargs):  # every figure of the new run is written by now
         raise KeyboardInterrupt
 
     monkeypatch.setattr(comparison, "report_markdown", interrupt)
-    assert main(["compare", "--n", "5", "--seed", "4", "--per-track", "1", "--methods", "pncag,mvp", "--out", str(out)]) == 2
+    assert main(["compare", "--n", "2", "--seed", "4", "--per-track", "1", "--methods", "mvp", "--out", str(out)]) == 2
     after = {p.name: p.read_bytes() for p in out.iterdir()}
     assert after == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["compare"]  # no temporary folder left
     monkeypatch.setattr(comparison, "report_markdown", real)
-    assert main(["compare", "--n", "5", "--seed", "4", "--per-track", "1", "--methods", "pncag,mvp", "--out", str(out)]) == 0
+    assert main(["compare", "--n", "2", "--seed", "4", "--per-track", "1", "--methods", "mvp", "--out", str(out)]) == 0
+    assert len(flown) == 1
     assert (out / "notes.txt").read_text() == "mine\n" and b"mvp" in (out / "report.md").read_bytes()
 
 

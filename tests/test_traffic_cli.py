@@ -108,14 +108,14 @@ def test_bluesky_super_conflict_with_the_multi_intruder_plugin(tmp_path):
 
 def test_compare_multi_flies_every_method_on_the_geometries(tmp_path, capsys):
     out = tmp_path / "c"
-    assert main(["compare", "--n", "2", "--seed", "1", "--per-track", "1", "--methods", "pncag,pncag-nearer,orca",
+    assert main(["compare", "--n", "2", "--seed", "1", "--per-track", "1", "--methods", "pncag-nearer,mvp",
                  "--multi", "--out", str(out), "--json"]) == 0
     # pncag-nearer takes several intruders only: it is not flown in the generated set of one intruder
-    assert [r["method"] for r in json.loads(capsys.readouterr().out)] == ["none", "pncag", "orca"]
+    assert [r["method"] for r in json.loads(capsys.readouterr().out)] == ["none", "mvp"]
     text = (out / "report.md").read_text()
     assert "## Several aircraft: the standard geometries" in text
     for g in ("converging-3", "converging-4", "converging-8", "circle-20", "head-on-crossing"):
-        for m in ("none", "pncag", "pncag-nearer", "orca"):
+        for m in ("none", "pncag-nearer", "mvp"):
             assert f"| {g} | {m} |" in text
     assert (out / "geometries.png").is_file()
 

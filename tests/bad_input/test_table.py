@@ -84,7 +84,7 @@ def test_track_files_as_users_have_them_are_read_and_the_reading_is_said(tmp_pat
     path = tmp_path / "tracks.csv"
     path.write_text(text)
     out_dir = tmp_path / "out"
-    assert main(["compare", "--n", "2", "--methods", "pncag", "--tracks", str(path), "--out", str(out_dir), *extra]) == 0
+    assert main(["compare", "--n", "2", "--methods", "none", "--tracks", str(path), "--out", str(out_dir), *extra]) == 0
     err = capsys.readouterr().err
     assert fragment in err and "Traceback" not in err
     assert (out_dir / "report.md").is_file()

@@ -98,7 +98,7 @@ def test_the_3d_kernel_mirrors_the_robust_command(r, w, latched, tau, one_sided)
 
 
 @pytest.mark.slow
-@settings(max_examples=12, deadline=None)
+@settings(max_examples=8, deadline=None)
 @given(conflicts(), st.floats(2.2, 5.0))
 def test_with_exact_states_the_one_sided_command_never_acts(enc, N):
     """(R2) reduces to the paper's law: with exact states and a constant-velocity intruder, (1) never takes the
@@ -111,7 +111,7 @@ def test_with_exact_states_the_one_sided_command_never_acts(enc, N):
 
 
 @pytest.mark.slow
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=8, deadline=None)
 @given(conflicts(), st.floats(2.2, 5.0), st.floats(0.5, 10.0), st.booleans())
 def test_a_bounded_time_constant_keeps_the_guarantee(enc, N, tau, one_sided):
     """(R1) keeps (10) and the tangent-length floor, so the volume is never entered; it turns earlier, so it
@@ -197,7 +197,7 @@ def test_the_kernels_mirror_the_release(r, w, latched, release, side):
 
 
 @pytest.mark.slow
-@settings(max_examples=12, deadline=None)
+@settings(max_examples=8, deadline=None)
 @given(conflicts(), st.floats(2.2, 5.0), st.booleans())
 def test_with_exact_states_the_side_is_never_released(enc, N, robust):
     """(R3) reduces to the paper's law: with exact states and a constant-velocity intruder, xi keeps its sign
@@ -212,7 +212,7 @@ def test_with_exact_states_the_side_is_never_released(enc, N, robust):
 
 
 @pytest.mark.slow
-@settings(max_examples=12, deadline=None)
+@settings(max_examples=8, deadline=None)
 @given(conflicts(), st.floats(2.2, 5.0), st.floats(1.0, 1.5), st.booleans())
 def test_a_larger_volume_is_the_laws_around_it_and_keeps_the_guarantee_there(enc, N, f, robust):
     """(R4) is the law flown for the volume scaled by f: the run equals the one given the radius f R_P

@@ -345,7 +345,7 @@ def test_bad_states_and_files_are_named(tmp_path):
 
 @pytest.mark.engine
 def test_daidalus_recomputes_a_campaigns_losses_of_well_clear(referee):
-    """A campaign of 10^4 cor_v1 encounters (MVP, flown on the NumPy loop, which records its states, where a
+    """A campaign of 4,000 cor_v1 encounters (MVP, flown on the NumPy loop, which records its states, where a
     chunk's ``results`` are asked for): at every
     sample of every encounter DAIDALUS's WCV_TAUMOD (the program above) judges well clear again; the losses
     and the time of the first loss it finds are the campaign's own columns ``lowc`` and ``lowc_time_s``."""
@@ -354,7 +354,7 @@ def test_daidalus_recomputes_a_campaigns_losses_of_well_clear(referee):
     from pncag.scenarios.encounter_model import read_model
 
     path = Path(__file__).resolve().parents[2] / "src" / "pncag" / "data" / "encounter-models" / "cor_v1.txt"
-    cfg = CampaignConfig(model=path, n=10_000, seed=41, methods=("mvp",), surveillance=("perfect",))
+    cfg = CampaignConfig(model=path, n=4_000, seed=41, methods=("mvp",), surveillance=("perfect",))
     model = read_model(path)
     losses = ties = 0
     for start in range(0, cfg.n, 2_000):

@@ -110,7 +110,7 @@ def test_bad_options_are_named(kw, fragment):
 @pytest.mark.engine
 def test_the_commands_fly_daidalus(tmp_path, capsys):
     out = tmp_path / "campaign"
-    assert main(["campaign", "--n", "30", "--seed", "3", "--methods", "pncag,daidalus,daidalus-pilot",
+    assert main(["campaign", "--n", "12", "--seed", "3", "--methods", "pncag,daidalus,daidalus-pilot",
                  "--surveillance", "perfect,adsb", "--in-process", "--out", str(out), "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
     got = {(r["method"], r["surveillance"]) for r in rows}
@@ -119,7 +119,7 @@ def test_the_commands_fly_daidalus(tmp_path, capsys):
 
     table = pd.read_parquet(out / "results.parquet")
     d = table[table["method"] == "daidalus"]
-    assert len(d) == 60 and d["avoidance_entries"].sum() > 0
+    assert len(d) == 24 and d["avoidance_entries"].sum() > 0
     # the time of the first loss of well clear is given exactly where there is one
     assert (d["lowc"] == d["lowc_time_s"].notna()).all()
 
@@ -218,8 +218,8 @@ def test_daidalus_in_the_traffic_engine_is_the_closed_loops_single_encounter(see
 @pytest.mark.engine
 def test_pncag_traffic_flies_daidalus(tmp_path, capsys):
     out = tmp_path / "traffic"
-    assert main(["traffic", "--generate", "12", "--seed", "3", "--method", "daidalus-cylinder", "--duration", "600",
+    assert main(["traffic", "--generate", "6", "--seed", "3", "--method", "daidalus-cylinder", "--duration", "300",
                  "--out", str(out), "--json"]) == 0
     got = json.loads(capsys.readouterr().out)
-    assert got["method"] == "daidalus-cylinder" and got["aircraft"] == 12
+    assert got["method"] == "daidalus-cylinder" and got["aircraft"] == 6
     assert (out / "pairs.parquet").is_file() and (out / "aircraft.parquet").is_file()

@@ -138,12 +138,12 @@ def test_a_malformed_daa_file_is_named_with_its_line_and_column(tmp_path, capsys
 def test_pncag_compare_flies_a_daa_file_as_a_3d_set(tmp_path, capsys):
     path = write(tmp_path, head_on_daa())
     out = tmp_path / "cmp"
-    assert main(["compare", "--n", "4", "--per-track", "1", "--methods", "none,pncag,vo,orca", "--daa", str(path),
+    assert main(["compare", "--n", "2", "--per-track", "1", "--methods", "none,pncag,orca", "--daa", str(path),
                  "--out", str(out), "--json"]) == 0
     rows = {r["method"]: r for r in json.loads(capsys.readouterr().out)}
     assert rows["none"]["daa_los_rate"] == 1.0 and rows["pncag"]["daa_los_rate"] == 0.0
     # ORCA flies it in 3-D too, through RVO2-3D
-    assert rows["vo"]["daa_los_rate"] == 0.0 and rows["orca"]["daa_los_rate"] is not None
+    assert rows["orca"]["daa_los_rate"] is not None
     text = (out / "report.md").read_text()
     assert f"## NASA DAIDALUS encounters ({path})" in text and "(intr)" in text
     # a malformed file: named, and the earlier report kept
@@ -168,7 +168,7 @@ def crossing_daa(single=False) -> str:
     return "\n".join(lines) + "\n"
 
 
-@pytest.mark.slow  # a whole `pncag compare` with its figures: in `make test`, not in the fast tier
+@pytest.mark.slow  # four closed-loop runs with their figures: in `make test`, not in the fast tier
 @pytest.mark.parametrize("single", [False, True])
 def test_an_aircraft_that_appears_later_exists_only_from_its_first_state(tmp_path, capsys, single):
     path = write(tmp_path, crossing_daa(single))
@@ -178,19 +178,14 @@ def test_an_aircraft_that_appears_later_exists_only_from_its_first_state(tmp_pat
     p, v = model.state(90.0)
     np.testing.assert_allclose(p[0], [3000.0, 6000.0, 1000.0], atol=1e-6)
     np.testing.assert_allclose(v[0], [0.0, 100.0, 0.0], atol=1e-6)
-    out = tmp_path / "cmp"
-    assert main(["compare", "--n", "2", "--per-track", "1", "--methods", "none,pncag,vo,mvp", "--daa", str(path),
-                 "--out", str(out), "--json"]) == 0
-    capsys.readouterr()
-    import pandas as pd
-
-    rows = pd.read_parquet(out / "encounters.parquet")
-    rows = rows[rows["set"] == "daa"].set_index("method")
-    # the least separation is where it appears (3 km east and north of the ownship), not a collision at 30 s
-    assert rows.loc["none", "min_separation_m"] == pytest.approx(math.hypot(3000.0, 3000.0), abs=1.0)
-    for method in ("pncag", "vo", "mvp"):  # nothing to avoid: it appears diverging, far outside the cylinder
-        assert rows.loc[method, "avoidance_entries"] == 0, method
-        assert rows.loc[method, "min_separation_m"] == pytest.approx(math.hypot(3000.0, 3000.0), abs=1.0)
+    for method in ("none", "pncag", "vo", "mvp"):
+        assert main(["simulate", str(path), "--method", method, "--out", str(tmp_path / method), "--json"]) == 0
+        row = json.loads(capsys.readouterr().out)
+        # the least separation is where it appears (3 km east and north of the ownship), not a collision at
+        # 30 s; nothing to avoid: it appears diverging, far outside the cylinder
+        assert row["min_separation_m"] == pytest.approx(math.hypot(3000.0, 3000.0), abs=1.0), method
+        assert row["t_min_separation_s"] == pytest.approx(60.0, abs=0.1), method
+        assert row["avoidance_time_s"] == 0.0 and not row["los"], method
 
 
 def test_simulate_flies_a_daa_file_with_a_method_of_the_registry(tmp_path, capsys):

@@ -95,8 +95,9 @@ def test_rotation_translation_and_mirror_invariance(method, angle, shift, mirror
         encounters = encounters[2:]
     moved = [e.transformed(angle, shift, mirror) for e in encounters]
     sim = SimulationConfig(t_max=250.0)
-    a = simulate(make_policy(method), *_arrays(encounters), limits=AircraftLimits(), simulation=sim)
-    b = simulate(make_policy(method), *_arrays(moved), limits=AircraftLimits(), simulation=sim)
+    # the encounters and their images in one batch: a batch's rows are its encounters flown alone
+    both = simulate(make_policy(method), *_arrays(encounters + moved), limits=AircraftLimits(), simulation=sim)
+    a, b = both.take(np.arange(len(encounters))), both.take(np.arange(len(encounters), 2 * len(encounters)))
     np.testing.assert_allclose(b.min_separation, a.min_separation, rtol=1e-6, atol=1e-3)
     np.testing.assert_allclose(b.accel_integral, a.accel_integral, rtol=1e-6, atol=1e-6)
     np.testing.assert_allclose(b.arrival_time, a.arrival_time, rtol=1e-9, atol=1e-6)

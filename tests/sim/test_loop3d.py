@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from pncag.core.gains import DirectOptimalGain, FixedGain, PaperOptimalGain
 from pncag.core.guidance3d import CYLINDER_MARGIN
-from pncag.model import GuidanceConfig
+from pncag.model import GuidanceConfig, SimulationConfig
 from pncag.policies import AircraftLimits, PNCAGPolicy
 from pncag.scenarios.cases import paper_cases
 from pncag.scenarios.generator import generate_encounters, generate_encounters_3d
@@ -173,8 +173,10 @@ def test_a_sphere_encounter_is_invariant_under_rotation_translation_and_mirrorin
     P, V, G, PT, VT = g.states()
     Q = rotation(q) @ (np.diag([1.0, 1.0, -1.0]) if mirror else np.eye(3))
     d = np.asarray(shift)
-    base = simulate(PNCAGPolicy(), P, V, G, (PT, VT))
-    moved = simulate(PNCAGPolicy(), P @ Q.T + d, V @ Q.T, G @ Q.T + d, (PT @ Q.T + d, VT @ Q.T))
+    # the encounters and their images in one batch: a batch's rows are its encounters flown alone
+    both = simulate(PNCAGPolicy(), *(np.concatenate([x, x @ Q.T + s]) for x, s in ((P, d), (V, 0.0), (G, d))),
+                    tuple(np.concatenate([x, x @ Q.T + s]) for x, s in ((PT, d), (VT, 0.0))))
+    base, moved = both.take(np.arange(4)), both.take(np.arange(4, 8))
     for f in ("min_separation", "accel_integral", "arrival_time", "avoidance_time", "theta_travel"):
         np.testing.assert_allclose(getattr(moved, f), getattr(base, f), rtol=1e-7, atol=1e-6, err_msg=f)
     np.testing.assert_array_equal(moved.los, base.los)
@@ -274,11 +276,12 @@ def test_vertical_resolution_is_invariant_under_rotation_translation_and_mirror(
     c, s = np.cos(angle), np.sin(angle)
     rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ (np.diag([1.0, -1.0, 1.0]) if mirror else np.eye(3))
     d = np.array([shift])
-    kw = dict(guidance=GuidanceConfig(half_height=137.16))
-    base = simulate(PNCAGPolicy(plane="vertical"), p, v, goal, (pT, vT), **kw)
-    moved = simulate(PNCAGPolicy(plane="vertical"), p @ rot.T + d, v @ rot.T, goal @ rot.T + d,
-                     (pT @ rot.T + d, vT @ rot.T), **kw)
-    assert base.avoidance_entries[0] == 1 and not base.los[0]
+    # the encounter and its image in one batch: a batch's rows are its encounters flown alone
+    both = simulate(PNCAGPolicy(plane="vertical"), *(np.concatenate([x, x @ rot.T + s]) for x, s in
+                    ((p, d), (v, 0.0), (goal, d))), tuple(np.concatenate([x, x @ rot.T + s]) for x, s in ((pT, d), (vT, 0.0))),
+                    guidance=GuidanceConfig(half_height=137.16), simulation=SimulationConfig(t_max=250.0))
+    base, moved = both.take([0]), both.take([1])  # 100 s past the closest approach: the episode is over
+    assert base.avoidance_entries[0] == 1 and base.avoidance_exits[0] == 1 and not base.los[0]
     for name in ("min_separation", "min_horizontal_separation", "vertical_separation_at_min", "accel_integral"):
         np.testing.assert_allclose(getattr(moved, name), getattr(base, name), rtol=1e-6, atol=1e-6, err_msg=name)
 
