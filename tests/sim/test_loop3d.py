@@ -164,6 +164,15 @@ def rotation(q):
     ])
 
 
+def _with_images(Q, d, p, v, goal, p_T, v_T):
+    """The encounters and their images under ``x -> Q x + d`` in one batch, as :func:`simulate` takes them
+    (a batch's rows are its encounters flown alone): the first half the encounters, the second their images."""
+    def both(x, shift):
+        return np.concatenate([x, x @ Q.T + shift])
+
+    return both(p, d), both(v, 0.0), both(goal, d), (both(p_T, d), both(v_T, 0.0))
+
+
 @pytest.mark.slow
 @settings(max_examples=6, deadline=None)
 @given(q=st.lists(st.floats(-1, 1), min_size=4, max_size=4).filter(lambda q: sum(c * c for c in q) > 0.1),
@@ -173,9 +182,7 @@ def test_a_sphere_encounter_is_invariant_under_rotation_translation_and_mirrorin
     P, V, G, PT, VT = g.states()
     Q = rotation(q) @ (np.diag([1.0, 1.0, -1.0]) if mirror else np.eye(3))
     d = np.asarray(shift)
-    # the encounters and their images in one batch: a batch's rows are its encounters flown alone
-    both = simulate(PNCAGPolicy(), *(np.concatenate([x, x @ Q.T + s]) for x, s in ((P, d), (V, 0.0), (G, d))),
-                    tuple(np.concatenate([x, x @ Q.T + s]) for x, s in ((PT, d), (VT, 0.0))))
+    both = simulate(PNCAGPolicy(), *_with_images(Q, d, P, V, G, PT, VT))
     base, moved = both.take(np.arange(4)), both.take(np.arange(4, 8))
     for f in ("min_separation", "accel_integral", "arrival_time", "avoidance_time", "theta_travel"):
         np.testing.assert_allclose(getattr(moved, f), getattr(base, f), rtol=1e-7, atol=1e-6, err_msg=f)
@@ -276,9 +283,7 @@ def test_vertical_resolution_is_invariant_under_rotation_translation_and_mirror(
     c, s = np.cos(angle), np.sin(angle)
     rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ (np.diag([1.0, -1.0, 1.0]) if mirror else np.eye(3))
     d = np.array([shift])
-    # the encounter and its image in one batch: a batch's rows are its encounters flown alone
-    both = simulate(PNCAGPolicy(plane="vertical"), *(np.concatenate([x, x @ rot.T + s]) for x, s in
-                    ((p, d), (v, 0.0), (goal, d))), tuple(np.concatenate([x, x @ rot.T + s]) for x, s in ((pT, d), (vT, 0.0))),
+    both = simulate(PNCAGPolicy(plane="vertical"), *_with_images(rot, d, p, v, goal, pT, vT),
                     guidance=GuidanceConfig(half_height=137.16), simulation=SimulationConfig(t_max=250.0))
     base, moved = both.take([0]), both.take([1])  # 100 s past the closest approach: the episode is over
     assert base.avoidance_entries[0] == 1 and base.avoidance_exits[0] == 1 and not base.los[0]

@@ -61,14 +61,14 @@ def check_at_least_zero(name: str, value, expected: str) -> float:
     return value
 
 
-def check_resolution_margin(value, name: str = "resolution_margin") -> float:
+def check_resolution_margin(value) -> float:
     """A resolution margin, the factor on the volume a method resolves against: a number in [1, 2]."""
     try:
         value = float(value)
     except (TypeError, ValueError):
-        raise InputError(f"{name}: expected a factor in [1, 2], found {value!r}") from None
+        raise InputError(f"resolution_margin: expected a factor in [1, 2], found {value!r}") from None
     if not 1.0 <= value <= 2.0:
-        raise InputError(f"{name}: expected a factor in [1, 2], found {value:g}")
+        raise InputError(f"resolution_margin: expected a factor in [1, 2], found {value:g}")
     return value
 
 
