@@ -823,7 +823,8 @@ METHOD_FILES = [
       {"methods.toml": '[methods.a]\nbase = "pncag-fast"\n'}),
     R("methods file unknown option", ["methods", "--method-file", MF],
       "{d}/methods.toml: [methods.a]: options: expected a table of nav_constant, weight, margin, detection_range, "
-      "look_ahead, avoidance_plane, time_constant, one_sided, side_release, resolution_margin, found ['N']",
+      "look_ahead, avoidance_plane, time_constant, one_sided, side_release, resolution_margin, graze_tolerance, "
+      "reachable_side, found ['N']",
       {"methods.toml": '[methods.a]\nbase = "pncag"\noptions = {N = 4}\n'}),
     R("methods file side release negative", ["methods", "--method-file", MF],
       "{d}/methods.toml: [methods.a]: options: side_release: expected a fraction rho >= 0 of the law's radius (inf "
@@ -832,6 +833,12 @@ METHOD_FILES = [
     R("methods file resolution margin below 1", ["methods", "--method-file", MF],
       "{d}/methods.toml: [methods.a]: options: resolution_margin: expected a factor in [1, 2], found 0.95",
       {"methods.toml": '[methods.a]\nbase = "pncag-robust"\noptions = {resolution_margin = 0.95}\n'}),
+    R("methods file graze tolerance above one half", ["methods", "--method-file", MF],
+      "{d}/methods.toml: [methods.a]: options: graze_tolerance: expected a fraction in [0, 0.5] of the law's radius, "
+      "found 0.7", {"methods.toml": '[methods.a]\nbase = "pncag-robust"\noptions = {graze_tolerance = 0.7}\n'}),
+    R("methods file reachable_side not a boolean", ["methods", "--method-file", MF],
+      "{d}/methods.toml: [methods.a]: options.reachable_side: expected true or false, found 'yes'",
+      {"methods.toml": '[methods.a]\nbase = "pncag-robust"\noptions = {reachable_side = "yes"}\n'}),
     R("methods file one_sided not a boolean", ["methods", "--method-file", MF],
       "{d}/methods.toml: [methods.a]: options.one_sided: expected true or false, found 1",
       {"methods.toml": '[methods.a]\nbase = "pncag-robust"\noptions = {one_sided = 1}\n'}),

@@ -244,7 +244,33 @@ def test_a_larger_volume_avoids_a_near_miss_the_papers_law_leaves():
     assert larger.min_separation[0] == pytest.approx(1050.0, rel=2e-3)
 
 
+@pytest.mark.slow
+@settings(max_examples=8, deadline=None)
+@given(conflicts(), st.floats(2.2, 5.0), st.booleans())
+def test_with_one_intruder_the_choice_of_r5_is_the_laws(enc, N, robust):
+    """(R5) acts only in the choice among several intruders: flown in the several-intruder form with one
+    intruder (an (M, 1, 2) scene, the form every multi-aircraft simulator uses), the graze and the reachable
+    side leave the run as it is, step for step, with or without the other terms."""
+    from pncag.policies import AircraftLimits
+    from pncag.policies.pncag_law import PNCAGPolicy
+    from pncag.sim.loop import simulate
+
+    terms = dict(time_constant=3.0, one_sided=True, side_release=0.1, resolution_margin=1.05) if robust else {}
+    scene = (np.array(enc.ownship_position)[None], np.array(enc.ownship_velocity)[None], np.array(enc.goal)[None],
+             (np.array(enc.obstacle_position)[None, None], np.array(enc.obstacle_velocity)[None, None]))
+    runs = [simulate(PNCAGPolicy(FixedGain(N), **terms, **r5), *scene, GuidanceConfig(), limits=AircraftLimits(),
+                     simulation=SIM)
+            for r5 in ({}, dict(graze_tolerance=0.5, reachable_side=True))]
+    assert runs[0].avoidance_entries[0] >= 1
+    for name in ("min_separation", "accel_integral", "avoidance_time", "arrival_time", "theta_travel"):
+        np.testing.assert_array_equal(getattr(runs[1], name), getattr(runs[0], name), err_msg=name)
+
+
 @pytest.mark.parametrize("kw, message", [
+    (dict(graze_tolerance=-0.01), "graze_tolerance: expected a fraction in [0, 0.5] of the law's radius, found -0.01"),
+    (dict(graze_tolerance=0.6), "graze_tolerance: expected a fraction in [0, 0.5] of the law's radius, found 0.6"),
+    (dict(graze_tolerance="tiny"), "graze_tolerance: expected a fraction in [0, 0.5] of the law's radius, found 'tiny'"),
+    (dict(reachable_side="yes"), "reachable_side: expected True or False, found 'yes'"),
     (dict(resolution_margin=0.95), "resolution_margin: expected a factor in [1, 2], found 0.95"),
     (dict(resolution_margin=2.5), "resolution_margin: expected a factor in [1, 2], found 2.5"),
     (dict(resolution_margin="wide"), "resolution_margin: expected a factor in [1, 2], found 'wide'"),

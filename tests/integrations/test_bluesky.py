@@ -272,3 +272,23 @@ def test_the_robust_pncag_resolves_at_least_at_its_own_factor_in_bluesky(resofac
     i, j = np.array([0]), np.array([1])
     assert robust._zone(conf, i, j)[0] == pytest.approx(5556.0 * max(resofach, 1.05), rel=1e-12)
     assert paper._zone(conf, i, j)[0] == pytest.approx(5556.0 * resofach, rel=1e-12)
+
+
+@pytest.mark.parametrize("reso, target", [("PNCAGROBUST", "AC2"), ("PNCAG", "AC1")])
+def test_the_robust_pncags_grazed_target_yields_in_bluesky(reso, target):
+    """(R5)'s graze in the plugin: AC1 head-on 30 km north, passing 0.995 of the zone abeam (a graze of
+    0.5 %, reached in about 60 s); AC2 from the east on a collision course, reached in about 130 s.
+    ``RESO PNCAG`` takes AC1, the first reached; ``RESO PNCAGROBUST``, at the entry's 0.01, the deeper AC2."""
+    from pncag.integrations.bluesky_runner import _init_bluesky
+
+    _init_bluesky()
+    from pncag.integrations import bluesky_plugin
+
+    method = getattr(bluesky_plugin, reso)()
+    assert method.graze_tolerance == (0.01 if reso == "PNCAGROBUST" else 0.0)
+    R = 5556.0 * max(method.resofach, method.resolution_margin)
+    conf = SimpleNamespace(confpairs=[("AC0", "AC1"), ("AC0", "AC2")], rpz=np.full(3, 5556.0))
+    at = np.array([[0.0, 0.0], [0.995 * R, 30000.0], [30000.0, 30000.0]])
+    velocity = np.array([[0.0, 200.0], [0.0, -200.0], [-200.0, 0.0]])
+    method.resolve(conf, *[_traffic(at, velocity)] * 2)
+    assert method.episode["AC0"][0] == target

@@ -51,18 +51,19 @@ def test_every_variant_in_use_is_an_entry_with_its_policy():
             assert policy.gain.weight == 0.6
     for name in ("none", "vo", "orca", "mvp", "apf"):
         assert make_policy(name).name == name
-    # the robust PNCAG: (R1) at 3 s, (R2), (R3) at 0.1 R, (R4) at 1.05, a 120 s look-ahead and the robust
-    # margin; the paper's law elsewhere
+    # the robust PNCAG: (R1) at 3 s, (R2), (R3) at 0.1 R, (R4) at 1.05, (R5) at 0.01 R with the reachable
+    # side, a 120 s look-ahead and the robust margin; the paper's law elsewhere
     robust = REGISTRY["pncag-robust"].policy(options)
     assert (robust.time_constant, robust.one_sided, robust.side_release, robust.resolution_margin,
-            robust.look_ahead) == (3.0, True, 0.1, 1.05, 120.0)
+            robust.graze_tolerance, robust.reachable_side, robust.look_ahead) == (3.0, True, 0.1, 1.05, 0.01, True,
+                                                                                  120.0)
     assert REGISTRY["pncag-robust"].robust and not REGISTRY["pncag"].robust
     # a command's own resolution margin, where it gives one, is flown in place of the default
     assert REGISTRY["pncag-robust"].policy(GuidanceConfig(resolution_margin=1.2)).resolution_margin == 1.2
     for name in set(VARIANTS) - {"pncag-robust"}:
         p = REGISTRY[name].policy(options)
-        assert (p.time_constant, p.one_sided, p.side_release, p.resolution_margin) == (math.inf, False, math.inf,
-                                                                                       1.0), name
+        assert (p.time_constant, p.one_sided, p.side_release, p.resolution_margin, p.graze_tolerance,
+                p.reachable_side) == (math.inf, False, math.inf, 1.0, 0.0, False), name
 
 
 def test_each_command_flies_exactly_the_entries_of_its_engines():
@@ -154,6 +155,15 @@ def test_a_variant_of_a_built_in_flies_on_its_compiled_engines(tmp_path):
     assert REGISTRY["r4"].engines == {"loop", "sampled"} and REGISTRY["r4"].policy().resolution_margin == 1.1
     with pytest.raises(InputError, match=r"options: resolution_margin: expected a factor in \[1, 2\], found 0.9"):
         read_method_file(_file(tmp_path, '[methods.r4x]\nbase = "pncag"\noptions = {resolution_margin = 0.9}\n'))
+    # (R5): a variant's options, to its policy; a graze tolerance of 0 and false leave it out of pncag-robust
+    read_method_file(_file(tmp_path, '[methods.r5]\nbase = "pncag"\noptions = {graze_tolerance = 0.02, '
+                                     'reachable_side = true}\n'))
+    r5 = REGISTRY["r5"].policy()
+    assert REGISTRY["r5"].engines == {"loop", "sampled"} and (r5.graze_tolerance, r5.reachable_side) == (0.02, True)
+    read_method_file(_file(tmp_path, '[methods.no-r5]\nbase = "pncag-robust"\noptions = {graze_tolerance = 0.0, '
+                                     'reachable_side = false}\n'))
+    no_r5 = REGISTRY["no-r5"].policy()
+    assert (no_r5.graze_tolerance, no_r5.reachable_side, no_r5.resolution_margin) == (0.0, False, 1.05)
 
 
 @pytest.mark.engine
@@ -246,7 +256,8 @@ def test_the_example_method_files_read_and_their_commands_name_their_methods(nam
         no_margin = REGISTRY["robust-no-margin"].options()
         robust = REGISTRY["pncag-robust"].options()
         terms = ("time_constant", "one_sided", "side_release", "resolution_margin", "look_ahead")
-        assert [getattr(no_margin, t) for t in terms] == [getattr(robust, t) for t in terms]
+        assert [getattr(no_margin, t) for t in terms + ("graze_tolerance", "reachable_side")] == [
+            getattr(robust, t) for t in terms + ("graze_tolerance", "reachable_side")]
         # (R4): f = 1.05 on the paper's law, and left out of pncag-robust; rho and the one-plane variants as
         # they were chosen, without it
         assert REGISTRY["r4"].options().resolution_margin == robust.resolution_margin == 1.05
@@ -257,6 +268,18 @@ def test_the_example_method_files_read_and_their_commands_name_their_methods(nam
         for name in ("robust-r3-inf", "robust-r3-0", "robust-r3-0.3", "robust-r3-0.6", "robust-horizontal",
                      "robust-vertical"):
             assert REGISTRY[name].options().resolution_margin == 1.0, name
+        # (R5): on the paper's law alone, out of pncag-robust whole and by parts; (R4)'s sweep without it
+        r5, no_r5 = REGISTRY["r5"].options(), REGISTRY["robust-no-r5"].options()
+        assert (r5.graze_tolerance, r5.reachable_side, r5.one_sided) == (0.01, True, False)
+        assert (no_r5.graze_tolerance, no_r5.reachable_side) == (0.0, False)
+        assert [getattr(no_r5, t) for t in terms] == [getattr(robust, t) for t in terms]
+        assert REGISTRY["robust-no-graze"].options().graze_tolerance == 0.0
+        assert REGISTRY["robust-no-graze"].options().reachable_side
+        assert not REGISTRY["robust-no-reach"].options().reachable_side
+        assert REGISTRY["robust-no-reach"].options().graze_tolerance == 0.01
+        for f in ("1.00", "1.03", "1.05", "1.08", "1.10"):
+            o = REGISTRY[f"robust-r4-{f}"].options()
+            assert (o.resolution_margin, o.graze_tolerance, o.reachable_side) == (float(f), 0.0, False), f
     else:  # tau as it was chosen: without (R3) and (R4)
         assert all(REGISTRY[f"tau-{t}"].policy().side_release == math.inf for t in (1, 2, 3, 5, 10))
         assert all(REGISTRY[f"tau-{t}"].policy().resolution_margin == 1.0 for t in (1, 2, 3, 5, 10))

@@ -4,14 +4,16 @@ the chosen velocity out of the other cones."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from pncag.core.guidance3d import ProtectionVolume, avoidance_direction3, avoidance_normal, to_sphere
-from pncag.core.geometry import avoidance_direction
-from pncag.core.multi import choose_avoidance, penetration
+from pncag.core.geometry import avoidance_direction, avoidance_side
+from pncag.core.multi import choose_avoidance, penetration, time_to_circle
 from pncag.model import GuidanceConfig, SimulationConfig
 from pncag.policies import AircraftLimits, make_policy
 from pncag.policies.pncag_law import PNCAGPolicy
@@ -105,22 +107,26 @@ vel = st.floats(-250, 250, allow_nan=False)
 
 @settings(max_examples=80, deadline=None)
 @given(st.lists(st.tuples(vec, vec, vec, vel, vel, vel), min_size=2, max_size=5), vel, vel, vel,
-       st.sampled_from([2, 3]))
-def test_a_clear_side_keeps_the_chosen_velocity_out_of_every_other_cone(intruders, vx, vy, vz, D):
+       st.sampled_from([2, 3]), st.sampled_from([0.0, 0.05]), st.sampled_from([None, 9.80665, 1.0]))
+def test_a_clear_side_keeps_the_chosen_velocity_out_of_every_other_cone(intruders, vx, vy, vz, D, graze, accel):
+    """Also with (R5): a side that is not the fallback clears every other cone, and a far side taken under
+    an acceleration limit is one the law turns onto before the target's circle."""
     arr = np.array(intruders)
     r = arr[None, :, :D]
     vT = arr[None, :, 3:3 + D]
     v = np.array([[vx, vy, vz][:D]])
     R = 1500.0
-    c = choose_avoidance(r, v, vT, R)
+    c = choose_avoidance(r, v, vT, R, graze=graze, accel_limit=accel)
     if c.index[0] < 0:
         return
     j = int(c.index[0])
     w = v - vT[:, j]
     if D == 2:
         u = avoidance_direction(r[:, j], R, c.side)
+        far = c.side[0] != avoidance_side(r[:, j], w)[0]
     else:
         u = avoidance_direction3(r[:, j], R, c.side[:, None] * avoidance_normal(r[:, j], w))
+        far = c.side[0] < 0
     target = vT[:, j] + np.linalg.norm(w, axis=1)[:, None] * u
     d = penetration(r, target[:, None] - vT, R)[0]
     others = np.delete(d, j)
@@ -129,6 +135,10 @@ def test_a_clear_side_keeps_the_chosen_velocity_out_of_every_other_cone(intruder
         assert c.worst[0] == 0.0
     else:
         assert c.worst[0] == pytest.approx(others.max(), rel=1e-9, abs=1e-9)
+    if accel is not None and far:
+        speed = np.linalg.norm(w[0])
+        turn = math.acos(min(max(float(np.dot(w[0], u[0])) / speed, -1.0), 1.0)) * speed / accel
+        assert turn <= time_to_circle(r[0, j], w[0], R) + 1e-9
 
 
 def test_the_3d_choice_flies_the_single_laws_plane_with_one_intruder():
@@ -215,3 +225,23 @@ def test_against_several_intruders_r3_releases_a_nearer_side_and_keeps_a_far_one
         assert (pol.target[0], side(pol)) == (0, 1.0)
         pol.decide(0.1, p, lift([100.0, -40.0])[None], A[None, None], vA[None, None], on)
         assert pol.mode[0] == 1 and side(pol) == (-1.0 if released else 1.0), rho
+
+
+def test_r5_keeps_clear_where_the_far_side_was_taken_at_the_circle():
+    """One ownship against three intruders (encounter 81 of seed 3): without (R5) the robust law rides
+    intruder 0's circle of 1,050 m for 22 s; when intruder 1's cone blocks that tangent, it takes intruder
+    0's far side from the circle itself, turns through the cone and passes 313 m from it. With (R5) that
+    side is out of reach (the straight path is at the circle, the turn takes seconds), and no intruder
+    comes within R_P."""
+    from pncag.policies.registry import resolve
+
+    p, v, goal, pT, vT = (x[81:82] for x in k_intruder_encounters(82, 3, 3, 1000.0))
+    runs = {}
+    for name, r5 in (("with", {}), ("without", dict(graze_tolerance=0.0, reachable_side=False))):
+        o = resolve("pncag-robust").options()
+        policy = PNCAGPolicy(o.gain, look_ahead=o.look_ahead, time_constant=o.time_constant, one_sided=True,
+                             side_release=o.side_release, resolution_margin=o.resolution_margin,
+                             **{"graze_tolerance": o.graze_tolerance, "reachable_side": o.reachable_side, **r5})
+        runs[name] = simulate(policy, p, v, goal, (pT, vT), GuidanceConfig(), limits=AircraftLimits())
+    assert runs["without"].min_separation[0] < 400.0
+    assert runs["with"].min_separation[0] >= 1000.0

@@ -41,12 +41,12 @@ def _two(seed):
 
 
 def _robust_policy(**kw):
-    """The loop's policy of ``pncag-robust`` in the traffic engine: the entry's (R1), (R2), (R3) and (R4),
-    resolving horizontally, with the test's gate. The tests' traffic resolves at a factor of 1, so the engine
-    flies the entry's larger (R4)."""
+    """The loop's policy of ``pncag-robust`` in the traffic engine: the entry's (R1) to (R5), resolving
+    horizontally, with the test's gate. The tests' traffic resolves at a factor of 1, so the engine flies
+    the entry's larger (R4)."""
     o = resolve("pncag-robust").options()
-    kw.setdefault("side_release", o.side_release)
-    kw.setdefault("resolution_margin", o.resolution_margin)
+    for name in ("side_release", "resolution_margin", "graze_tolerance", "reachable_side"):
+        kw.setdefault(name, getattr(o, name))
     return PNCAGPolicy(plane="horizontal", time_constant=o.time_constant, one_sided=o.one_sided, **kw)
 
 
@@ -111,6 +111,12 @@ def test_a_scene_is_the_closed_loops_scene(scene, method, rule):
                                 guidance=GuidanceConfig(safety_radius=1000.0, half_height=300.0), limits=LIMITS,
                                 simulation=SimulationConfig(dt=0.1, t_max=220))
         assert abs(paper_volume.accel_integral.sum() - ref.accel_integral.sum()) > 1.0
+    if method == "pncag-robust" and rule == "clear":  # (R5) acts in this scene: the choice without it differs
+        plain_choice = simulate(_robust_policy(detection_range=1e6, look_ahead=120.0, side_rule=rule,
+                                               graze_tolerance=0.0, reachable_side=False), P, V, G,
+                                OtherAircraft.all_pairs(N), guidance=GuidanceConfig(safety_radius=1000.0, half_height=300.0),
+                                limits=LIMITS, simulation=SimulationConfig(dt=0.1, t_max=220))
+        assert abs(plain_choice.accel_integral.sum() - ref.accel_integral.sum()) > 1.0
 
 
 @settings(max_examples=60, deadline=None)
@@ -127,8 +133,8 @@ def test_planar_helpers_are_the_numpy_functions(rx, ry, wx, wy, R):
 
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.tuples(finite, finite, speed, speed), min_size=1, max_size=5), speed, speed,
-       st.sampled_from(["clear", "nearer"]))
-def test_the_compiled_choice_is_choose_avoidance(others, vx0, vy0, rule):
+       st.sampled_from(["clear", "nearer"]), st.sampled_from([0.0, 0.01, 0.2]), st.sampled_from([math.inf, 9.8, 0.5]))
+def test_the_compiled_choice_is_choose_avoidance(others, vx0, vy0, rule, graze, accel):
     K = len(others)
     px = np.array([0.0] + [o[0] for o in others])
     py = np.array([0.0] + [o[1] for o in others])
@@ -136,10 +142,11 @@ def test_the_compiled_choice_is_choose_avoidance(others, vx0, vy0, rule):
     vy = np.array([vy0] + [o[3] for o in others])
     nb = np.arange(1, K + 1)[None, :]
     known = np.ones(K, dtype=bool)
-    slot, side, fb = kt.choose2(0, px, py, vx, vy, nb, np.array([K]), known, 1000.0, rule == "nearer")
+    slot, side, fb = kt.choose2(0, px, py, vx, vy, nb, np.array([K]), known, 1000.0, rule == "nearer", graze, accel)
     r = np.stack([px[1:], py[1:]], axis=1)[None]
     vT = np.stack([vx[1:], vy[1:]], axis=1)[None]
-    c = choose_avoidance(r, np.array([[vx0, vy0]]), vT, 1000.0, rule=rule)
+    c = choose_avoidance(r, np.array([[vx0, vy0]]), vT, 1000.0, rule=rule, graze=graze,
+                         accel_limit=None if accel == math.inf else accel)
     assert slot == int(c.index[0])
     if slot >= 0:
         assert side == float(c.side[0]) and fb == bool(c.fallback[0])

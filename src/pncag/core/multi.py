@@ -23,6 +23,20 @@ The choice made here (:func:`choose_avoidance`):
 With one intruder this is the planar law's choice exactly: the most urgent is that intruder and the
 nearer side is clear of the empty set of other cones.
 
+Two refinements, the robust PNCAG's (R5) (docs/theory-robust.md), both off by default:
+
+* **The graze** (``graze`` = ``epsilon``): an intruder whose straight-line miss falls short of its radius by
+  at most ``epsilon R`` is not the most urgent while another is deeper in conflict. The one-sided command
+  of (R2) holds ``v_rel`` on the target's tangent, a hair inside the cone; without the tolerance the
+  grazed target stays the earliest to be reached, and a second intruder, deep in conflict behind the
+  plan, waits until it is nearer than the law can turn.
+* **The reachable side** (``accel_limit`` = ``a``): PNCAG turns ``v_rel`` at constant length, at a rate of
+  at most ``a / |v_rel|``, so the target's side ``s`` takes at least ``T_s = phi_s |v_rel| / a``,
+  ``phi_s`` the angle from ``v_rel`` to the tangent ``u_s``. The far side is taken (step 3 or 4) only
+  where ``T_far`` is no longer than the straight path takes to the target's circle
+  (:func:`time_to_circle`; 0 on it). Near the circle the far tangent lies almost behind ``v_rel``, and a
+  turn onto it flies through the intruder.
+
 **In 3-D** (vectors of 3 components, in the frame where the protection volume is a sphere:
 :func:`~pncag.core.guidance3d.to_sphere`) the cone's generators form a circle, and the single law flies the
 one in the plane of ``r`` and ``v_rel``, the avoidance plane of normal ``n``
@@ -89,7 +103,8 @@ def time_to_circle(r: np.ndarray, w: np.ndarray, R) -> np.ndarray:
     return np.where(c <= 0.0, 0.0, np.where(hits, np.maximum(t, 0.0), np.inf))
 
 
-def choose_avoidance(r: np.ndarray, v: np.ndarray, v_T: np.ndarray, R, active=None, rule: str = "clear") -> MultiChoice:
+def choose_avoidance(r: np.ndarray, v: np.ndarray, v_T: np.ndarray, R, active=None, rule: str = "clear",
+                     graze: float = 0.0, accel_limit=None) -> MultiChoice:
     """The intruder to steer around and the side (see the module docs).
 
     Parameters
@@ -107,6 +122,12 @@ def choose_avoidance(r: np.ndarray, v: np.ndarray, v_T: np.ndarray, R, active=No
     rule : {"clear", "nearer"}
         ``"clear"``: steps 3-4 of the module docs. ``"nearer"``: always the nearer side (step 3 skipped);
         the fallback flags where it is not clear of the other cones.
+    graze : float
+        ``epsilon`` >= 0 of the graze (module docs): the most urgent is chosen among the intruders that
+        penetrate by more than ``epsilon R``, where one does. 0 (default): among all in conflict.
+    accel_limit : float or ndarray, shape (M,), optional
+        ``a`` [m/s^2] of the reachable side (module docs): the far side only where the turn onto it at ``a``
+        ends before the target's circle. None (default): every side is reachable.
 
     Returns
     -------
@@ -123,8 +144,12 @@ def choose_avoidance(r: np.ndarray, v: np.ndarray, v_T: np.ndarray, R, active=No
     w = v[:, None, :] - v_T
     deficit = penetration(r, w, R)
     conflict = active & (deficit > 0.0)
-    t_hit = np.where(conflict, time_to_circle(r, w, R), np.inf)
-    rng_ = np.where(conflict, norm(r), np.inf)
+    urgent = conflict
+    if graze > 0.0:  # a grazed intruder is not the most urgent while another is deeper in conflict
+        deep = conflict & (deficit > graze * R)
+        urgent = np.where(deep.any(axis=1, keepdims=True), deep, conflict)
+    t_hit = np.where(urgent, time_to_circle(r, w, R), np.inf)
+    rng_ = np.where(urgent, norm(r), np.inf)
     # the most urgent: the earliest entry, then the nearest (lexicographic), then the lowest index
     order = np.lexsort((np.arange(K)[None, :].repeat(M, 0), rng_, t_hit), axis=1)
     j = order[:, 0]
@@ -139,17 +164,26 @@ def choose_avoidance(r: np.ndarray, v: np.ndarray, v_T: np.ndarray, R, active=No
         n = avoidance_normal(rj, wj)
         direction = lambda side: avoidance_direction3(rj, Rj, side[:, None] * n)  # noqa: E731
     speed = norm(wj)[:, None]
-    worst = {}
+    worst, turn = {}, {}
     for s in (1.0, -1.0):
         side = np.full(M, s)
-        target = vTj + speed * direction(side)  # the ownship's velocity on side s
+        u = direction(side)
+        target = vTj + speed * u  # the ownship's velocity on side s
         d = penetration(r, target[:, None, :] - v_T, R)
         others = active & (np.arange(K)[None, :] != j[:, None])
         worst[s] = np.where(others, d, 0.0).max(axis=1) if K > 1 else np.zeros(M)
+        turn[s] = np.arccos(np.clip(dot(wj, u) / np.where(speed[:, 0] > 0.0, speed[:, 0], 1.0), -1.0, 1.0))
     near_worst = np.where(nearer > 0, worst[1.0], worst[-1.0])
     far_worst = np.where(nearer > 0, worst[-1.0], worst[1.0])
     near_clear = near_worst <= 0.0
     far_clear = far_worst <= 0.0
+    if accel_limit is not None:  # the far side only where the turn onto it ends before the target's circle
+        far_turn = np.where(nearer > 0, turn[-1.0], turn[1.0])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t_turn = np.where(far_turn > 0.0, far_turn * speed[:, 0] / np.asarray(accel_limit, dtype=float), 0.0)
+        reachable = t_turn <= time_to_circle(rj, wj, Rj)
+        far_clear = far_clear & reachable
+        far_worst = np.where(reachable, far_worst, np.inf)
     take_far = (~near_clear & far_clear) | (~near_clear & ~far_clear & (far_worst < near_worst))
     if rule == "nearer":
         take_far = np.zeros(M, dtype=bool)

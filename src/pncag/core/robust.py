@@ -56,7 +56,7 @@ from .geometry import cross2, in_obstacle_cone, norm, tangent_length
 from .guidance import PNCommand, pncag_command
 from .guidance3d import PNCommand3D, cross3, dot3, in_obstacle_cone3, norm3, pncag_command3
 
-__all__ = ["DEFAULT_LOOK_AHEAD", "DEFAULT_RESOLUTION_MARGIN", "DEFAULT_SIDE_RELEASE", "DEFAULT_TIME_CONSTANT", "effective_nav_constant",
+__all__ = ["DEFAULT_GRAZE_TOLERANCE", "DEFAULT_LOOK_AHEAD", "DEFAULT_RESOLUTION_MARGIN", "DEFAULT_SIDE_RELEASE", "DEFAULT_TIME_CONSTANT", "effective_nav_constant",
            "released_normal", "released_side", "robust_command", "robust_command3"]
 
 #: the look-ahead [s] of ``pncag-robust``: an episode opens only for a closest approach at most this far
@@ -71,6 +71,9 @@ DEFAULT_SIDE_RELEASE = 0.1
 #: f of (R4) flown by ``pncag-robust``: BlueSky's resolution margin, chosen on cor_v1 encounters of seed 5 and
 #: the three-intruder sets of seeds 3 and 4 (docs/theory-robust.md, "(R4) A margin against the graze")
 DEFAULT_RESOLUTION_MARGIN = 1.05
+#: epsilon of (R5)'s graze flown by ``pncag-robust``: chosen on the three-intruder sets of seeds 3 to 6
+#: (docs/theory-robust.md, "(R5) A choice that sees the graze and the turn")
+DEFAULT_GRAZE_TOLERANCE = 0.01
 
 
 def effective_nav_constant(N, tangent_length, speed, time_constant) -> np.ndarray:

@@ -33,7 +33,9 @@ Semantics
   (:func:`pncag.core.robust.released_side`, at the entry's ``side_release``;
   docs/theory-robust.md). BlueSky's own look-ahead and zone margin stand for
   its look-ahead and margin; its (R4), the entry's ``resolution_margin``,
-  replaces ``resofach`` where it is larger.
+  replaces ``resofach`` where it is larger. Of (R5), the graze acts where a
+  target is chosen (the entry's ``graze_tolerance``); the reachable side does
+  not arise, since the nearer side is always taken.
 * ``R_P`` is BlueSky's protected-zone radius with its resolution margin,
   ``rpz * resofach`` (the larger ``rpz`` of the pair).
 * Every ``asas_dt``, :meth:`PNCAG.resolve` evaluates the PN acceleration
@@ -139,11 +141,12 @@ def _most_urgent(conf, ownship):
 class PNCAG(ConflictResolution):
     """Proportional-navigation collision avoidance guidance (Han & Bang, 2004) for BlueSky."""
 
-    #: (R1), (R2), (R3) and (R4) of the robust PNCAG (:class:`PNCAGROBUST`); the paper's law here
+    #: (R1), (R2), (R3), (R4) and (R5)'s graze of the robust PNCAG (:class:`PNCAGROBUST`); the paper's law here
     time_constant = math.inf
     one_sided = False
     side_release = math.inf
     resolution_margin = 1.0
+    graze_tolerance = 0.0
 
     def __init__(self):
         super().__init__()
@@ -196,7 +199,8 @@ class PNCAG(ConflictResolution):
                 target[m] = int(np.flatnonzero(others[m] == index[ep[0]])[0])
         new = target < 0
         if new.any():
-            c = choose_avoidance(r[new], v[new], v_T[new], R[new], present[new], rule="nearer")
+            c = choose_avoidance(r[new], v[new], v_T[new], R[new], present[new], rule="nearer",
+                                 graze=self.graze_tolerance)
             slots = np.where(c.index >= 0, c.index, 0)
             rows = np.flatnonzero(new)
             target[new] = slots
@@ -312,8 +316,8 @@ class PNCAG3D(PNCAG):
 
 
 class PNCAGROBUST(PNCAG):
-    """The robust PNCAG for BlueSky (``RESO PNCAGROBUST``): :class:`PNCAG` with the (R1), (R2), (R3) and
-    (R4) of the ``pncag-robust`` entry of the table of methods (docs/theory-robust.md)."""
+    """The robust PNCAG for BlueSky (``RESO PNCAGROBUST``): :class:`PNCAG` with the (R1), (R2), (R3), (R4)
+    and (R5)'s graze of the ``pncag-robust`` entry of the table of methods (docs/theory-robust.md)."""
 
     def __init__(self):
         super().__init__()
@@ -324,3 +328,4 @@ class PNCAGROBUST(PNCAG):
         self.one_sided = bool(options.one_sided)
         self.side_release = float(options.side_release)
         self.resolution_margin = float(options.resolution_margin)
+        self.graze_tolerance = float(options.graze_tolerance)

@@ -25,7 +25,7 @@ from ..core.gains import (DEFAULT_NAV_CONSTANT, DirectOptimalGain, FixedGain, Ga
                           check_weight)
 from ..core.guidance3d import AVOIDANCE_PLANES
 from ..core.navigation import NavigationLaw
-from .validate import check_at_least_zero, check_length, check_positive, check_resolution_margin
+from .validate import check_at_least_zero, check_graze_tolerance, check_length, check_positive, check_resolution_margin
 
 __all__ = [
     "DEFAULT_NAV_CONSTANT",
@@ -33,6 +33,7 @@ __all__ = [
     "DEFAULT_WEIGHT",
     "MAX_DT",
     "MAX_STEPS",
+    "ROBUST_TERMS",
     "DirectOptimalGain",
     "FixedGain",
     "Gain",
@@ -105,6 +106,16 @@ class GuidanceConfig:
         ``resofach``. 1 (default) is the paper's law. The traffic engine and BlueSky resolve every method
         against their own factor (:attr:`pncag.sim.traffic.TrafficConfig.resolution_margin`, ``resofach``),
         and fly the larger of theirs and this.
+    graze_tolerance : float
+        ``epsilon`` in [0, 0.5] of the robust PNCAG's (R5) graze, against several intruders
+        (:func:`pncag.core.multi.choose_avoidance`): an intruder whose straight-line miss falls short of the
+        law's radius by at most ``epsilon`` times it is not the most urgent while another is deeper in
+        conflict. 0 (default): the choice as it is without (R5).
+    reachable_side : bool
+        The robust PNCAG's (R5) reachable side, against several intruders: the far side of the target only
+        where the turn onto it at the acceleration limit ends before the target's circle. Default False.
+        Both (R5) terms act in the choice of a target among several intruders (the loop, the traffic engine,
+        BlueSky); the engines of one intruder have no such choice, and fly the same with or without them.
     """
 
     safety_radius: float = DEFAULT_SAFETY_RADIUS
@@ -122,6 +133,8 @@ class GuidanceConfig:
     one_sided: bool = False
     side_release: float = math.inf
     resolution_margin: float = 1.0
+    graze_tolerance: float = 0.0
+    reachable_side: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "safety_radius", check_length("safety_radius", self.safety_radius,
@@ -153,6 +166,9 @@ class GuidanceConfig:
         object.__setattr__(self, "side_release", check_at_least_zero(
             "side_release", self.side_release, "a fraction rho >= 0 of the law's radius (inf for the paper's law)"))
         object.__setattr__(self, "resolution_margin", check_resolution_margin(self.resolution_margin))
+        object.__setattr__(self, "graze_tolerance", check_graze_tolerance(self.graze_tolerance))
+        if not isinstance(self.reachable_side, bool):
+            raise InputError(f"reachable_side: expected True or False, found {self.reachable_side!r}")
         if self.accel_limit is not None:
             object.__setattr__(self, "accel_limit", check_positive("accel_limit", self.accel_limit,
                                                                    "an acceleration > 0 m/s^2"))
@@ -163,6 +179,9 @@ class GuidanceConfig:
         return self.gain.nav_constant if isinstance(self.gain, FixedGain) else None
 
 
+#: The robust PNCAG's terms among the options (docs/theory-robust.md); their defaults are the paper's law
+ROBUST_TERMS = ("time_constant", "one_sided", "side_release", "resolution_margin", "graze_tolerance",
+                "reachable_side")
 #: The paper's options: R_P = 1000 m, N = 3, no limit (note 5 of docs/paper-notes.md)
 PAPER = GuidanceConfig()
 #: DO-365's well-clear cylinder, 4,000 ft by 450 ft (DMOD, ZTHR), as the protection volume

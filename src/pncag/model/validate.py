@@ -13,7 +13,7 @@ import math
 import numpy as np
 from ..core.errors import InputError
 
-__all__ = ["MemoryEstimateError", "check_at_least_zero", "check_resolution_margin", "available_memory", "check_memory_need", "check_count", "check_seed", "check_per_encounter", "check_positive", "check_vector", "check_vectors"]
+__all__ = ["MemoryEstimateError", "check_at_least_zero", "check_graze_tolerance", "check_resolution_margin", "available_memory", "check_memory_need", "check_count", "check_seed", "check_per_encounter", "check_positive", "check_vector", "check_vectors"]
 
 
 class MemoryEstimateError(InputError):
@@ -69,6 +69,17 @@ def check_resolution_margin(value) -> float:
         raise InputError(f"resolution_margin: expected a factor in [1, 2], found {value!r}") from None
     if not 1.0 <= value <= 2.0:
         raise InputError(f"resolution_margin: expected a factor in [1, 2], found {value:g}")
+    return value
+
+
+def check_graze_tolerance(value) -> float:
+    """(R5)'s graze tolerance, a fraction of the law's radius: a number in [0, 0.5]."""
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"graze_tolerance: expected a fraction in [0, 0.5] of the law's radius, found {value!r}") from None
+    if not 0.0 <= value <= 0.5:
+        raise InputError(f"graze_tolerance: expected a fraction in [0, 0.5] of the law's radius, found {value:g}")
     return value
 
 

@@ -59,7 +59,7 @@ from ..core.geometry import avoidance_direction, avoidance_side, norm
 from ..core.multi import SIDE_RULES, choose_avoidance, penetration
 from ..core.robust import released_normal, released_side, robust_command, robust_command3
 from ..core.supervisor import conflict_gate, start_episode, transition
-from ..model.validate import check_at_least_zero, check_positive, check_resolution_margin
+from ..model.validate import check_at_least_zero, check_graze_tolerance, check_positive, check_resolution_margin
 from .base import ABSENT_DISTANCE, CommandKind, Decision, Policy, clip_norm, fill_absent
 
 __all__ = ["PNCAGPolicy"]
@@ -120,6 +120,14 @@ class PNCAGPolicy(Policy):
         times it, in the conflict test, the law, its gain and (R3). 1 (default) is the paper's law, which
         grazes ``R_P``; a larger volume keeps the law's graze off the volume the metrics judge
         (docs/theory-robust.md, "(R4)").
+    graze_tolerance : float
+        ``epsilon`` of (R5)'s graze against several intruders (:func:`~pncag.core.multi.choose_avoidance`):
+        an intruder whose straight-line miss falls short of the law's radius by at most ``epsilon`` times it
+        is not the most urgent while another is deeper in conflict. 0 (default): every conflict counts.
+    reachable_side : bool
+        (R5)'s reachable side against several intruders (:func:`~pncag.core.multi.choose_avoidance`): the
+        side rule takes the target's far side only where turning the relative velocity onto it at the
+        acceleration limit ends before the target's circle. False (default): every side is reachable.
 
     Attributes
     ----------
@@ -135,7 +143,8 @@ class PNCAGPolicy(Policy):
     def __init__(self, gain: Gain | list[Gain] | None = None, *, detection_range: float = math.inf,
                  look_ahead: float = math.inf, margin: float | None = None, plane: str = "any",
                  side_rule: str = "clear", time_constant: float = math.inf, one_sided: bool = False,
-                 side_release: float = math.inf, resolution_margin: float = 1.0):
+                 side_release: float = math.inf, resolution_margin: float = 1.0, graze_tolerance: float = 0.0,
+                 reachable_side: bool = False):
         gain = FixedGain() if gain is None else gain
         gains = list(gain) if isinstance(gain, (list, tuple)) else [gain]
         for g in gains:
@@ -166,6 +175,10 @@ class PNCAGPolicy(Policy):
         self.side_release = check_at_least_zero("side_release", side_release,
                                                 "a fraction rho >= 0 of the law's radius (inf for the paper's law)")
         self.resolution_margin = check_resolution_margin(resolution_margin)
+        self.graze_tolerance = check_graze_tolerance(graze_tolerance)
+        if not isinstance(reachable_side, (bool, np.bool_)):
+            raise InputError(f"reachable_side: expected True or False, found {reachable_side!r}")
+        self.reachable_side = bool(reachable_side)
 
     def __repr__(self) -> str:
         return f"PNCAGPolicy({self.gain!r})"
@@ -330,7 +343,9 @@ class PNCAGPolicy(Policy):
         choose = active & enter.any(axis=1) & ((self.mode != _AVOID) | (lost & ~exit_))
         if choose.any():
             idx = np.flatnonzero(choose)
-            c = choose_avoidance(cr[idx], cv[idx], cvT[idx], cR[idx], known[idx], rule=self.side_rule)
+            a_lim = np.broadcast_to(self.context.accel_limit, (M,))[idx] if self.reachable_side else None
+            c = choose_avoidance(cr[idx], cv[idx], cvT[idx], cR[idx], known[idx], rule=self.side_rule,
+                                 graze=self.graze_tolerance, accel_limit=a_lim)
             jj = np.where(c.index >= 0, c.index, np.argmax(enter[idx], axis=1))
             same = avoiding[idx] & ~resolved[idx] & (jj == self.target[idx])  # the same target: its side is kept
             choose[idx[same]] = False

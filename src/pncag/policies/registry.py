@@ -61,9 +61,9 @@ from typing import Callable
 
 from ..core.errors import InputError
 from ..core.gains import DirectOptimalGain, FixedGain, PaperOptimalGain
-from ..core.robust import (DEFAULT_LOOK_AHEAD, DEFAULT_RESOLUTION_MARGIN, DEFAULT_SIDE_RELEASE,
-                           DEFAULT_TIME_CONSTANT)
-from ..model.options import GuidanceConfig
+from ..core.robust import (DEFAULT_GRAZE_TOLERANCE, DEFAULT_LOOK_AHEAD, DEFAULT_RESOLUTION_MARGIN,
+                           DEFAULT_SIDE_RELEASE, DEFAULT_TIME_CONSTANT)
+from ..model.options import ROBUST_TERMS, GuidanceConfig
 from .base import Policy
 from .mvp import ModifiedVoltagePotential
 from .nominal import NoAvoidance
@@ -83,8 +83,7 @@ COMMAND_ENGINES = {"compare": ("loop",), "campaign": ("sampled", "loop"), "batch
                    "traffic": ("traffic",), "bluesky": ("bluesky",)}
 ENTRY_POINT_GROUP = "pncag.policies"
 #: the guidance options a variant of a built-in (``base = ...`` in a method file) may set
-VARIANT_OPTIONS = ("nav_constant", "weight", "margin", "detection_range", "look_ahead", "avoidance_plane",
-                   "time_constant", "one_sided", "side_release", "resolution_margin")
+VARIANT_OPTIONS = ("nav_constant", "weight", "margin", "detection_range", "look_ahead", "avoidance_plane") + ROBUST_TERMS
 
 
 def _same(options: GuidanceConfig) -> GuidanceConfig:
@@ -145,7 +144,8 @@ def _pncag(side_rule: str = "clear"):
         return PNCAGPolicy(o.gain, detection_range=o.detection_range, look_ahead=o.look_ahead, margin=o.margin,
                            plane=o.avoidance_plane, side_rule=side_rule, time_constant=o.time_constant,
                            one_sided=o.one_sided, side_release=o.side_release,
-                           resolution_margin=o.resolution_margin)
+                           resolution_margin=o.resolution_margin, graze_tolerance=o.graze_tolerance,
+                           reachable_side=o.reachable_side)
     return make
 
 
@@ -162,15 +162,18 @@ def _robust(o: GuidanceConfig) -> GuidanceConfig:
     """The robust PNCAG of ``o`` (docs/theory-robust.md): fixed N, (R1) at ``o``'s time constant (default
     :data:`~pncag.core.robust.DEFAULT_TIME_CONSTANT`), (R2), (R3) at ``o``'s side release (default
     :data:`~pncag.core.robust.DEFAULT_SIDE_RELEASE`), (R4) at ``o``'s resolution margin (default, where
-    ``o``'s is 1, :data:`~pncag.core.robust.DEFAULT_RESOLUTION_MARGIN`), and ``o``'s look-ahead (default
+    ``o``'s is 1, :data:`~pncag.core.robust.DEFAULT_RESOLUTION_MARGIN`), (R5) against several intruders:
+    the reachable side and ``o``'s graze tolerance (default, where ``o``'s is 0,
+    :data:`~pncag.core.robust.DEFAULT_GRAZE_TOLERANCE`), and ``o``'s look-ahead (default
     :data:`~pncag.core.robust.DEFAULT_LOOK_AHEAD`). A variant's options apply after these, so ``inf``
-    (or a resolution margin of 1) there leaves a term out."""
+    (a resolution margin of 1, a graze tolerance of 0, ``false``) there leaves a term out."""
     tau = o.time_constant if math.isfinite(o.time_constant) else DEFAULT_TIME_CONSTANT
     release = o.side_release if math.isfinite(o.side_release) else DEFAULT_SIDE_RELEASE
     look_ahead = o.look_ahead if math.isfinite(o.look_ahead) else DEFAULT_LOOK_AHEAD
     factor = o.resolution_margin if o.resolution_margin != 1.0 else DEFAULT_RESOLUTION_MARGIN
+    graze = o.graze_tolerance if o.graze_tolerance != 0.0 else DEFAULT_GRAZE_TOLERANCE
     return replace(_fixed(o), time_constant=tau, one_sided=True, side_release=release, look_ahead=look_ahead,
-                   resolution_margin=factor)
+                   resolution_margin=factor, graze_tolerance=graze, reachable_side=True)
 
 
 _COMPILED = frozenset({"loop", "batch", "sampled"})
@@ -188,7 +191,7 @@ _BUILT_IN = (
                robust=True),
     MethodSpec("pncag-robust", "PNCAG at a fixed N made for noisy states and well clear: a time constant of at "
                "most tau (R1), a one-sided command (R2), a side that follows the geometry (R3), the volume "
-               "5 % larger (R4), a look-ahead, and the robust margin of its surveillance (docs/theory-robust.md)", _pncag(),
+               "5 % larger (R4), a choice among several intruders that sees the graze and the turn (R5), a look-ahead, and the robust margin of its surveillance (docs/theory-robust.md)", _pncag(),
                frozenset({"loop", "sampled", "traffic", "bluesky"}),
                configure=_robust, robust=True, traffic="pncag-robust", bluesky="PNCAGROBUST"),
     MethodSpec("pncag-horizontal", "PNCAG at a fixed N resolving in the horizontal plane only", _pncag(),
@@ -400,7 +403,7 @@ def _variant(name: str, entry: dict, summary: str | None, where: str) -> MethodS
     for key, value in opts.items():
         if key == "avoidance_plane":
             ok, expected = isinstance(value, str), "a plane name"
-        elif key == "one_sided":
+        elif key in ("one_sided", "reachable_side"):
             ok, expected = isinstance(value, bool), "true or false"
         else:
             ok = isinstance(value, (int, float)) and not isinstance(value, bool) and not math.isnan(value)
@@ -419,7 +422,7 @@ def _variant(name: str, entry: dict, summary: str | None, where: str) -> MethodS
 
     # traffic and bluesky fly the table's own methods by name, not its guidance options; the batch engine
     # flies the paper's law only (not the robust PNCAG's terms)
-    robust_terms = {"time_constant", "one_sided", "side_release", "resolution_margin"} & set(opts) or base.name == "pncag-robust"
+    robust_terms = set(ROBUST_TERMS) & set(opts) or base.name == "pncag-robust"
     engines = base.engines & ({"loop", "sampled"} if robust_terms else {"loop", "batch", "sampled"})
     spec = dataclasses.replace(base, name=name, summary=summary or f"{base.name} with {opts}", configure=configure,
                                origin=f"{base.name} variant", engines=frozenset(engines), traffic=None, bluesky=None)

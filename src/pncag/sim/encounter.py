@@ -110,11 +110,12 @@ def simulate_guided(
     guidances = _as_sequence(guidance or GuidanceConfig(), M, GuidanceConfig, "guidance")
     a_lim = tuple(np.inf if g.accel_limit is None else g.accel_limit for g in guidances)
     shared = {(g.detection_range, g.look_ahead, g.avoidance_plane, g.margin, g.half_height is None,
-               g.vertical_speed_limit, g.vertical_accel_limit, g.time_constant, g.one_sided, g.side_release, g.resolution_margin)
+               g.vertical_speed_limit, g.vertical_accel_limit, g.time_constant, g.one_sided, g.side_release, g.resolution_margin,
+               g.graze_tolerance, g.reachable_side)
               for g in guidances}
     if len(shared) > 1:
         raise InputError("guidance: expected the same detection_range, look_ahead, avoidance_plane, margin, "
-                         "vertical limits, time_constant, one_sided, side_release, resolution_margin and a half_height in all or none of the "
+                         "vertical limits, the robust terms and a half_height in all or none of the "
                          "encounters, found them differing")
     g0 = guidances[0]
     volume = {"safety_radius": np.array([g.safety_radius for g in guidances])}
@@ -124,7 +125,8 @@ def simulate_guided(
         PNCAGPolicy([g.gain for g in guidances], detection_range=g0.detection_range, look_ahead=g0.look_ahead,
                     margin=g0.margin, plane=g0.avoidance_plane, time_constant=g0.time_constant,
                     one_sided=g0.one_sided, side_release=g0.side_release,
-                    resolution_margin=g0.resolution_margin),
+                    resolution_margin=g0.resolution_margin, graze_tolerance=g0.graze_tolerance,
+                    reachable_side=g0.reachable_side),
         ownship_position,
         ownship_velocity,
         goal,

@@ -191,9 +191,19 @@ def direction2(rx, ry, R, side):
 
 
 @njit(cache=True)
-def choose2(i, px, py, vx, vy, nb, nb_n, known, R, nearer_rule):
+def choose2(i, px, py, vx, vy, nb, nb_n, known, R, nearer_rule, graze, accel):
     """:func:`pncag.core.multi.choose_avoidance` for aircraft ``i`` against its neighbours ``known``:
-    ``(slot, side, fallback)``, slot -1 where no known cone holds its relative velocity."""
+    ``(slot, side, fallback)``, slot -1 where no known cone holds its relative velocity. ``graze`` is
+    (R5)'s ``epsilon`` (0 for none), ``accel`` its reachable side's acceleration [m/s^2] (inf for every side
+    reachable)."""
+    # the most urgent among those penetrating by more than graze R, where one does; else among all in conflict
+    any_deep = False
+    for k in range(nb_n[i]):
+        if known[k]:
+            j = nb[i, k]
+            if penetration2(px[j] - px[i], py[j] - py[i], vx[i] - vx[j], vy[i] - vy[j], R) > graze * R:
+                any_deep = True
+    floor = graze * R if (graze > 0.0 and any_deep) else 0.0
     best = -1
     best_t, best_r = math.inf, math.inf
     for k in range(nb_n[i]):
@@ -202,7 +212,7 @@ def choose2(i, px, py, vx, vy, nb, nb_n, known, R, nearer_rule):
         j = nb[i, k]
         rx, ry = px[j] - px[i], py[j] - py[i]
         wx, wy = vx[i] - vx[j], vy[i] - vy[j]
-        if penetration2(rx, ry, wx, wy, R) <= 0.0:
+        if penetration2(rx, ry, wx, wy, R) <= floor:
             continue
         t = time_to_circle2(rx, ry, wx, wy, R)
         rr = math.sqrt(rx * rx + ry * ry)
@@ -215,7 +225,7 @@ def choose2(i, px, py, vx, vy, nb, nb_n, known, R, nearer_rule):
     wx, wy = vx[i] - vx[j], vy[i] - vy[j]
     nearer = side2(rx, ry, wx, wy)
     speed = math.sqrt(wx * wx + wy * wy)
-    worst_near, worst_far = 0.0, 0.0
+    worst_near, worst_far, turn_far = 0.0, 0.0, 0.0
     for s in (1.0, -1.0):
         ux, uy = direction2(rx, ry, R, s)
         tx, ty = vx[j] + speed * ux, vy[j] + speed * uy
@@ -229,8 +239,15 @@ def choose2(i, px, py, vx, vy, nb, nb_n, known, R, nearer_rule):
             worst_near = worst
         else:
             worst_far = worst
+            safe = speed if speed > 0.0 else 1.0
+            turn_far = math.acos(min(max((wx * ux + wy * uy) / safe, -1.0), 1.0))
     near_clear = worst_near <= 0.0
     far_clear = worst_far <= 0.0 and not nearer_rule
+    if accel < math.inf:  # (R5): the far side only where the turn onto it ends before the target's circle
+        t_turn = turn_far * speed / accel if turn_far > 0.0 else 0.0
+        if not t_turn <= time_to_circle2(rx, ry, wx, wy, R):
+            far_clear = False
+            worst_far = math.inf
     take_far = (not near_clear) and (far_clear or worst_far < worst_near) and not nearer_rule
     fallback = (not near_clear) and (not far_clear)
     return best, (-nearer if take_far else nearer), fallback
@@ -238,13 +255,13 @@ def choose2(i, px, py, vx, vy, nb, nb_n, known, R, nearer_rule):
 
 @njit(cache=True)
 def decide_pncag(i, px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side, chose_nearer, fallbacks, R, H,
-                 detection_range, look_ahead, nearer_rule, release, known, enter):
+                 detection_range, look_ahead, nearer_rule, release, graze, accel, known, enter):
     """One aircraft's decision: :meth:`pncag.policies.pncag_law.PNCAGPolicy.decide` with several intruders,
     ``plane="horizontal"`` (its ``_decide_multi``). Updates ``mode``, ``target``, ``side``, ``chose_nearer``
     (whether the side was the target's nearer one when chosen) and ``fallbacks`` of aircraft ``i``;
     ``release`` [m] is (R3)'s ``rho R`` (:func:`pncag.core.robust.released_side`, on the kept target, for a
-    side chosen as the nearer; inf for the paper's law); ``known`` and ``enter`` are scratch space of the
-    neighbour count."""
+    side chosen as the nearer; inf for the paper's law); ``graze`` and ``accel`` are (R5)'s (:func:`choose2`);
+    ``known`` and ``enter`` are scratch space of the neighbour count."""
     K = nb_n[i]
     any_enter = False
     for k in range(K):
@@ -283,7 +300,7 @@ def decide_pncag(i, px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side,
     leave = avoiding and resolved and not any_enter
     choose = any_enter and ((not avoiding) or (lost and not leave))
     if choose:
-        slot, s, fb = choose2(i, px, py, vx, vy, nb, nb_n, known, R, nearer_rule)
+        slot, s, fb = choose2(i, px, py, vx, vy, nb, nb_n, known, R, nearer_rule, graze, accel)
         if slot < 0:
             for k in range(K):  # not reached: a cone in conflict is a known one
                 if known[k]:
@@ -424,10 +441,10 @@ def stage(S, base, k_prev, frac, h, out_p, out_v, out_a, alive, resolving, metho
 
 @njit(cache=True, parallel=True)
 def decide_all(method, px, py, pz, vx, vy, vz, alive, equipped, nb, nb_n, mode, target, side, chose_nearer,
-               fallbacks, partners, vcmd, resolving, R, H, detection_range, look_ahead, nearer_rule, release, v_min,
-               v_max):
-    """Every live, equipped aircraft's decision (:func:`decide_pncag`, with (R3)'s ``release`` [m], or
-    :func:`decide_mvp`)."""
+               fallbacks, partners, vcmd, resolving, R, H, detection_range, look_ahead, nearer_rule, release, graze,
+               accel, v_min, v_max):
+    """Every live, equipped aircraft's decision (:func:`decide_pncag`, with (R3)'s ``release`` [m] and
+    (R5)'s ``graze`` and ``accel``, or :func:`decide_mvp`)."""
     Nn = len(px)
     kmax = nb.shape[1]
     for i in prange(Nn):
@@ -438,7 +455,8 @@ def decide_all(method, px, py, pz, vx, vy, vz, alive, equipped, nb, nb_n, mode, 
             known = np.zeros(kmax, dtype=np.bool_)
             enter = np.zeros(kmax, dtype=np.bool_)
             decide_pncag(np.int64(i), px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side, chose_nearer,
-                         fallbacks, R, H, detection_range, look_ahead, nearer_rule, release, known, enter)
+                         fallbacks, R, H, detection_range, look_ahead, nearer_rule, release, graze, accel, known,
+                         enter)
             resolving[i] = mode[i] == 1
         elif method == METHOD_MVP:
             resolving[i] = decide_mvp(np.int64(i), px, py, pz, vx, vy, vz, alive, nb, nb_n, partners, vcmd, R, H,

@@ -166,8 +166,8 @@ class TrafficConfig:
     Attributes
     ----------
     method : {"pncag", "pncag-robust", "mvp", "off", "daidalus", "daidalus-pilot", "daidalus-cylinder"}
-        ``pncag-robust`` flies the registry entry's (R1), (R2), (R3) and (R4) (:func:`_pncag_terms`) with
-        this configuration's look-ahead, and the larger of this configuration's resolution margin and (R4).
+        ``pncag-robust`` flies the registry entry's (R1) to (R5) (:func:`_pncag_terms`) with this
+        configuration's look-ahead, and the larger of this configuration's resolution margin and (R4).
     safety_radius, half_height : float
         The protection cylinder [m].
     sensor_range : float
@@ -374,17 +374,17 @@ def _python_policy(c: TrafficConfig, goal: np.ndarray, speed0: np.ndarray, R_res
     return policy
 
 
-def _pncag_terms(c: TrafficConfig) -> tuple[float, bool, float, float]:
-    """``(time_constant, one_sided, side_release, resolution_margin)`` of the PNCAG the engine flies: the
-    robust PNCAG's (R1), (R2), (R3) and (R4) from its entry in the table of methods
-    (:mod:`pncag.policies.registry`), the paper's (inf, False, inf, 1) otherwise."""
+def _pncag_terms(c: TrafficConfig) -> tuple[float, bool, float, float, float, bool]:
+    """``(time_constant, one_sided, side_release, resolution_margin, graze_tolerance, reachable_side)`` of the
+    PNCAG the engine flies: the robust PNCAG's (R1) to (R5) from its entry in the table of methods
+    (:mod:`pncag.policies.registry`), the paper's (inf, False, inf, 1, 0, False) otherwise."""
     if c.method != "pncag-robust":
-        return math.inf, False, math.inf, 1.0
+        return math.inf, False, math.inf, 1.0, 0.0, False
     from ..policies.registry import resolve
 
     options = resolve(c.method).options()
     return (float(options.time_constant), bool(options.one_sided), float(options.side_release),
-            float(options.resolution_margin))
+            float(options.resolution_margin), float(options.graze_tolerance), bool(options.reachable_side))
 
 
 def _decide_policy(policy, t: float, S: np.ndarray, active: np.ndarray, nb: np.ndarray, nb_n: np.ndarray,
@@ -498,7 +498,7 @@ def simulate_traffic(traffic: Traffic, config: TrafficConfig | None = None, *, d
     tracks, track_times = [], []
     rec_every = None if record_every is None else max(1, int(round(record_every / dt)))
     nearer = c.side_rule == "nearer"
-    tau, one_sided, side_release, law_margin = _pncag_terms(c)
+    tau, one_sided, side_release, law_margin, graze, reachable = _pncag_terms(c)
     # what the methods resolve against: the configuration's factor, or the method's (R4) where it is larger;
     # the metrics use R_P
     R_res = c.safety_radius * max(c.resolution_margin, law_margin)
@@ -507,6 +507,7 @@ def simulate_traffic(traffic: Traffic, config: TrafficConfig | None = None, *, d
     python_policy = _python_policy(c, goal, speed0, R_res) if method == METHOD_VELOCITY else None
     law_terms = (tau, one_sided)  # (R1) and (R2), in the command
     release = side_release * R_res  # (R3), in the decision
+    accel = float(c.limits.accel_limit) if reachable else math.inf  # (R5), in the decision
 
     def flush():
         """The finished interval's pair records of the current neighbour lists, then cleared."""
@@ -547,7 +548,7 @@ def simulate_traffic(traffic: Traffic, config: TrafficConfig | None = None, *, d
             else:
                 decide_all(method, px, py, pz, vx, vy, vz, alive, traffic.equipped, nb, nb_n, mode, target, side,
                            chose_nearer, fallbacks, partners, vcmd, resolving, R_res, c.half_height, c.sensor_range,
-                           c.look_ahead, nearer, release, v_min, v_max)
+                           c.look_ahead, nearer, release, graze, accel, v_min, v_max)
             pair_conflicts(px, py, pz, vx, vy, vz, alive, nb, nb_n, c.safety_radius, c.half_height,
                            c.look_ahead, slot_conflict)
             detect_wall += time.perf_counter() - td
