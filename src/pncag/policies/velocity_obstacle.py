@@ -57,14 +57,16 @@ def _edge_candidates(v_T, u, v_pref, v_min, v_max):
     b = dot2(v_T, u)
     c = dot2(v_T, v_T)
     ss = [np.maximum(dot2(v_pref - v_T, u), 0.0), np.zeros_like(b)]
-    for speed in (v_min, v_max):
-        # |v_T + s u|^2 = speed^2  ->  s^2 + 2 b s + (c - speed^2) = 0
-        disc = b * b - (c - speed * speed)
-        root = np.sqrt(np.maximum(disc, 0.0))
-        for s in (-b - root, -b + root):
-            ss.append(np.where((disc >= 0.0) & (s >= 0.0), s, np.nan))
+    with np.errstate(invalid="ignore"):  # an unbounded band (inf) gives no crossing: its NaN is masked
+        for speed in (v_min, v_max):
+            # |v_T + s u|^2 = speed^2  ->  s^2 + 2 b s + (c - speed^2) = 0
+            disc = b * b - (c - speed * speed)
+            root = np.sqrt(np.maximum(disc, 0.0))
+            for s in (-b - root, -b + root):
+                ss.append(np.where((disc >= 0.0) & (s >= 0.0), s, np.nan))
     s = np.stack(ss, axis=1)
-    return v_T[:, None, :] + s[..., None] * u[:, None, :], s
+    with np.errstate(invalid="ignore"):  # inf * 0 on an unbounded band: not finite, so never feasible
+        return v_T[:, None, :] + s[..., None] * u[:, None, :], s
 
 
 def _edges_2d(r, v_T, v_pref, R_P, v_min, v_max):
@@ -99,13 +101,16 @@ def _edges_3d(r_real, v_T, v_pref, vol, v_min, v_max):
         # s on v_T + s a: the projection of v_pref (in the sphere's frame), the apex, the band's crossings
         ss = [np.maximum(dot3(w, u), 0.0), np.zeros(len(r))]
         aa, ab, bb = dot3(a, a), dot3(a, v_T), dot3(v_T, v_T)
-        for speed in (v_min, v_max):
-            disc = ab * ab - aa * (bb - speed * speed)
-            root = np.sqrt(np.maximum(disc, 0.0))
-            for sv in ((-ab - root) / aa, (-ab + root) / aa):
-                ss.append(np.where((disc >= 0.0) & (sv >= 0.0), sv, np.nan))
+        # an unbounded band (inf) or an absent intruder's NaN gives no crossing: the NaN it makes is masked
+        with np.errstate(invalid="ignore"):
+            for speed in (v_min, v_max):
+                disc = ab * ab - aa * (bb - speed * speed)
+                root = np.sqrt(np.maximum(disc, 0.0))
+                for sv in ((-ab - root) / aa, (-ab + root) / aa):
+                    ss.append(np.where((disc >= 0.0) & (sv >= 0.0), sv, np.nan))
         sarr = np.stack(ss, axis=1)
-        pts = v_T[:, None, :] + sarr[..., None] * a[:, None, :]
+        with np.errstate(invalid="ignore"):  # inf * 0 on an unbounded band: not finite, so never feasible
+            pts = v_T[:, None, :] + sarr[..., None] * a[:, None, :]
         cands.append(pts)
         projections.append(pts[:, 0, :])
     scale = np.broadcast_to(vol.vertical_scale(), (len(r),))
