@@ -285,6 +285,7 @@ def test_the_robust_pncags_grazed_target_yields_in_bluesky(reso, target):
     from pncag.integrations import bluesky_plugin
 
     method = getattr(bluesky_plugin, reso)()
+    method.reset()  # BlueSky keeps one resolution entity: an earlier test's episode of AC0 would be kept
     assert method.graze_tolerance == (0.01 if reso == "PNCAGROBUST" else 0.0)
     R = 5556.0 * max(method.resofach, method.resolution_margin)
     conf = SimpleNamespace(confpairs=[("AC0", "AC1"), ("AC0", "AC2")], rpz=np.full(3, 5556.0))
