@@ -233,15 +233,15 @@ def test_r5_keeps_clear_where_the_far_side_was_taken_at_the_circle():
     0's far side from the circle itself, turns through the cone and passes 313 m from it. With (R5) that
     side is out of reach (the straight path is at the circle, the turn takes seconds), and no intruder
     comes within R_P."""
+    from dataclasses import replace
+
     from pncag.policies.registry import resolve
 
     p, v, goal, pT, vT = (x[81:82] for x in k_intruder_encounters(82, 3, 3, 1000.0))
+    robust = resolve("pncag-robust")
     runs = {}
     for name, r5 in (("with", {}), ("without", dict(graze_tolerance=0.0, reachable_side=False))):
-        o = resolve("pncag-robust").options()
-        policy = PNCAGPolicy(o.gain, look_ahead=o.look_ahead, time_constant=o.time_constant, one_sided=True,
-                             side_release=o.side_release, resolution_margin=o.resolution_margin,
-                             **{"graze_tolerance": o.graze_tolerance, "reachable_side": o.reachable_side, **r5})
+        policy = robust.make(replace(robust.options(), **r5))
         runs[name] = simulate(policy, p, v, goal, (pT, vT), GuidanceConfig(), limits=AircraftLimits())
     assert runs["without"].min_separation[0] < 400.0
     assert runs["with"].min_separation[0] >= 1000.0

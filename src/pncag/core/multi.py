@@ -164,24 +164,23 @@ def choose_avoidance(r: np.ndarray, v: np.ndarray, v_T: np.ndarray, R, active=No
         n = avoidance_normal(rj, wj)
         direction = lambda side: avoidance_direction3(rj, Rj, side[:, None] * n)  # noqa: E731
     speed = norm(wj)[:, None]
-    worst, turn = {}, {}
+    worst, u = {}, {}
     for s in (1.0, -1.0):
-        side = np.full(M, s)
-        u = direction(side)
-        target = vTj + speed * u  # the ownship's velocity on side s
+        u[s] = direction(np.full(M, s))
+        target = vTj + speed * u[s]  # the ownship's velocity on side s
         d = penetration(r, target[:, None, :] - v_T, R)
         others = active & (np.arange(K)[None, :] != j[:, None])
         worst[s] = np.where(others, d, 0.0).max(axis=1) if K > 1 else np.zeros(M)
-        turn[s] = np.arccos(np.clip(dot(wj, u) / np.where(speed[:, 0] > 0.0, speed[:, 0], 1.0), -1.0, 1.0))
     near_worst = np.where(nearer > 0, worst[1.0], worst[-1.0])
     far_worst = np.where(nearer > 0, worst[-1.0], worst[1.0])
     near_clear = near_worst <= 0.0
     far_clear = far_worst <= 0.0
     if accel_limit is not None:  # the far side only where the turn onto it ends before the target's circle
-        far_turn = np.where(nearer > 0, turn[-1.0], turn[1.0])
+        u_far = np.where((nearer > 0)[:, None], u[-1.0], u[1.0])
+        far_turn = np.arccos(np.clip(dot(wj, u_far) / np.where(speed[:, 0] > 0.0, speed[:, 0], 1.0), -1.0, 1.0))
         with np.errstate(divide="ignore", invalid="ignore"):
             t_turn = np.where(far_turn > 0.0, far_turn * speed[:, 0] / np.asarray(accel_limit, dtype=float), 0.0)
-        reachable = t_turn <= time_to_circle(rj, wj, Rj)
+        reachable = t_turn <= t_hit[rows, j]  # the target's time to its circle (inf where there is no target)
         far_clear = far_clear & reachable
         far_worst = np.where(reachable, far_worst, np.inf)
     take_far = (~near_clear & far_clear) | (~near_clear & ~far_clear & (far_worst < near_worst))

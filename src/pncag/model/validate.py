@@ -61,26 +61,25 @@ def check_at_least_zero(name: str, value, expected: str) -> float:
     return value
 
 
-def check_resolution_margin(value) -> float:
-    """A resolution margin, the factor on the volume a method resolves against: a number in [1, 2]."""
+def _check_between(name: str, value, low: float, high: float, expected: str) -> float:
+    """``value`` as a float in [``low``, ``high``]; the error names ``name`` and what was ``expected``."""
     try:
         value = float(value)
     except (TypeError, ValueError):
-        raise InputError(f"resolution_margin: expected a factor in [1, 2], found {value!r}") from None
-    if not 1.0 <= value <= 2.0:
-        raise InputError(f"resolution_margin: expected a factor in [1, 2], found {value:g}")
+        raise InputError(f"{name}: expected {expected}, found {value!r}") from None
+    if not low <= value <= high:
+        raise InputError(f"{name}: expected {expected}, found {value:g}")
     return value
+
+
+def check_resolution_margin(value) -> float:
+    """A resolution margin, the factor on the volume a method resolves against: a number in [1, 2]."""
+    return _check_between("resolution_margin", value, 1.0, 2.0, "a factor in [1, 2]")
 
 
 def check_graze_tolerance(value) -> float:
     """(R5)'s graze tolerance, a fraction of the law's radius: a number in [0, 0.5]."""
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"graze_tolerance: expected a fraction in [0, 0.5] of the law's radius, found {value!r}") from None
-    if not 0.0 <= value <= 0.5:
-        raise InputError(f"graze_tolerance: expected a fraction in [0, 0.5] of the law's radius, found {value:g}")
-    return value
+    return _check_between("graze_tolerance", value, 0.0, 0.5, "a fraction in [0, 0.5] of the law's radius")
 
 
 #: The largest protection radius or half-height the package takes [m]: 1,000 km

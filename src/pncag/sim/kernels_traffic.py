@@ -196,28 +196,27 @@ def choose2(i, px, py, vx, vy, nb, nb_n, known, R, nearer_rule, graze, accel):
     ``(slot, side, fallback)``, slot -1 where no known cone holds its relative velocity. ``graze`` is
     (R5)'s ``epsilon`` (0 for none), ``accel`` its reachable side's acceleration [m/s^2] (inf for every side
     reachable)."""
-    # the most urgent among those penetrating by more than graze R, where one does; else among all in conflict
-    any_deep = False
-    for k in range(nb_n[i]):
-        if known[k]:
-            j = nb[i, k]
-            if penetration2(px[j] - px[i], py[j] - py[i], vx[i] - vx[j], vy[i] - vy[j], R) > graze * R:
-                any_deep = True
-    floor = graze * R if (graze > 0.0 and any_deep) else 0.0
-    best = -1
-    best_t, best_r = math.inf, math.inf
+    # the most urgent among those penetrating by more than graze R (deep), where one does; else among all in
+    # conflict: both in one pass
+    best, deep = -1, -1
+    best_t, best_r, deep_t, deep_r = math.inf, math.inf, math.inf, math.inf
     for k in range(nb_n[i]):
         if not known[k]:
             continue
         j = nb[i, k]
         rx, ry = px[j] - px[i], py[j] - py[i]
         wx, wy = vx[i] - vx[j], vy[i] - vy[j]
-        if penetration2(rx, ry, wx, wy, R) <= floor:
+        pen = penetration2(rx, ry, wx, wy, R)
+        if pen <= 0.0:
             continue
         t = time_to_circle2(rx, ry, wx, wy, R)
         rr = math.sqrt(rx * rx + ry * ry)
         if t < best_t or (t == best_t and rr < best_r):
             best, best_t, best_r = k, t, rr
+        if pen > graze * R and (t < deep_t or (t == deep_t and rr < deep_r)):
+            deep, deep_t, deep_r = k, t, rr
+    if deep >= 0:
+        best, best_t = deep, deep_t
     if best < 0:
         return -1, 1.0, False
     j = nb[i, best]
@@ -225,7 +224,7 @@ def choose2(i, px, py, vx, vy, nb, nb_n, known, R, nearer_rule, graze, accel):
     wx, wy = vx[i] - vx[j], vy[i] - vy[j]
     nearer = side2(rx, ry, wx, wy)
     speed = math.sqrt(wx * wx + wy * wy)
-    worst_near, worst_far, turn_far = 0.0, 0.0, 0.0
+    worst_near, worst_far = 0.0, 0.0
     for s in (1.0, -1.0):
         ux, uy = direction2(rx, ry, R, s)
         tx, ty = vx[j] + speed * ux, vy[j] + speed * uy
@@ -239,13 +238,13 @@ def choose2(i, px, py, vx, vy, nb, nb_n, known, R, nearer_rule, graze, accel):
             worst_near = worst
         else:
             worst_far = worst
-            safe = speed if speed > 0.0 else 1.0
-            turn_far = math.acos(min(max((wx * ux + wy * uy) / safe, -1.0), 1.0))
     near_clear = worst_near <= 0.0
     far_clear = worst_far <= 0.0 and not nearer_rule
     if accel < math.inf:  # (R5): the far side only where the turn onto it ends before the target's circle
+        ux, uy = direction2(rx, ry, R, -nearer)
+        turn_far = math.acos(min(max((wx * ux + wy * uy) / (speed if speed > 0.0 else 1.0), -1.0), 1.0))
         t_turn = turn_far * speed / accel if turn_far > 0.0 else 0.0
-        if not t_turn <= time_to_circle2(rx, ry, wx, wy, R):
+        if not t_turn <= best_t:  # best_t: the target's time to its circle
             far_clear = False
             worst_far = math.inf
     take_far = (not near_clear) and (far_clear or worst_far < worst_near) and not nearer_rule
