@@ -824,7 +824,7 @@ METHOD_FILES = [
     R("methods file unknown option", ["methods", "--method-file", MF],
       "{d}/methods.toml: [methods.a]: options: expected a table of nav_constant, weight, margin, detection_range, "
       "look_ahead, avoidance_plane, time_constant, one_sided, side_release, resolution_margin, graze_tolerance, "
-      "reachable_side, found ['N']",
+      "reachable_side, union_fallback, found ['N']",
       {"methods.toml": '[methods.a]\nbase = "pncag"\noptions = {N = 4}\n'}),
     R("methods file side release negative", ["methods", "--method-file", MF],
       "{d}/methods.toml: [methods.a]: options: side_release: expected a fraction rho >= 0 of the law's radius (inf "
@@ -839,6 +839,9 @@ METHOD_FILES = [
     R("methods file reachable_side not a boolean", ["methods", "--method-file", MF],
       "{d}/methods.toml: [methods.a]: options.reachable_side: expected true or false, found 'yes'",
       {"methods.toml": '[methods.a]\nbase = "pncag-robust"\noptions = {reachable_side = "yes"}\n'}),
+    R("methods file union_fallback not a boolean", ["methods", "--method-file", MF],
+      "{d}/methods.toml: [methods.a]: options.union_fallback: expected true or false, found 'on'",
+      {"methods.toml": '[methods.a]\nbase = "pncag-robust"\noptions = {union_fallback = "on"}\n'}),
     R("methods file one_sided not a boolean", ["methods", "--method-file", MF],
       "{d}/methods.toml: [methods.a]: options.one_sided: expected true or false, found 1",
       {"methods.toml": '[methods.a]\nbase = "pncag-robust"\noptions = {one_sided = 1}\n'}),

@@ -247,10 +247,11 @@ def test_a_larger_volume_avoids_a_near_miss_the_papers_law_leaves():
 @pytest.mark.slow
 @settings(max_examples=8, deadline=None)
 @given(conflicts(), st.floats(2.2, 5.0), st.booleans())
-def test_with_one_intruder_the_choice_of_r5_is_the_laws(enc, N, robust):
-    """(R5) acts only in the choice among several intruders: flown in the several-intruder form with one
-    intruder (an (M, 1, 2) scene, the form every multi-aircraft simulator uses), the graze and the reachable
-    side leave the run as it is, step for step, with or without the other terms."""
+def test_with_one_intruder_the_choice_of_r5_and_r6_is_the_laws(enc, N, robust):
+    """(R5) and (R6) act only in the choice among several intruders: flown in the several-intruder form with
+    one intruder (an (M, 1, 2) scene, the form every multi-aircraft simulator uses), the graze, the reachable
+    side and the union's velocity at a fallback leave the run as it is, step for step, with or without the
+    other terms (one intruder has no other cone, so its choice is never a fallback)."""
     from pncag.policies import AircraftLimits
     from pncag.policies.pncag_law import PNCAGPolicy
     from pncag.sim.loop import simulate
@@ -260,7 +261,7 @@ def test_with_one_intruder_the_choice_of_r5_is_the_laws(enc, N, robust):
              (np.array(enc.obstacle_position)[None, None], np.array(enc.obstacle_velocity)[None, None]))
     runs = [simulate(PNCAGPolicy(FixedGain(N), **terms, **r5), *scene, GuidanceConfig(), limits=AircraftLimits(),
                      simulation=SIM)
-            for r5 in ({}, dict(graze_tolerance=0.5, reachable_side=True))]
+            for r5 in ({}, dict(graze_tolerance=0.5, reachable_side=True, union_fallback=True))]
     assert runs[0].avoidance_entries[0] >= 1
     for name in ("min_separation", "accel_integral", "avoidance_time", "arrival_time", "theta_travel"):
         np.testing.assert_array_equal(getattr(runs[1], name), getattr(runs[0], name), err_msg=name)
@@ -271,6 +272,7 @@ def test_with_one_intruder_the_choice_of_r5_is_the_laws(enc, N, robust):
     (dict(graze_tolerance=0.6), "graze_tolerance: expected a fraction in [0, 0.5] of the law's radius, found 0.6"),
     (dict(graze_tolerance="tiny"), "graze_tolerance: expected a fraction in [0, 0.5] of the law's radius, found 'tiny'"),
     (dict(reachable_side="yes"), "reachable_side: expected True or False, found 'yes'"),
+    (dict(union_fallback=1), "union_fallback: expected True or False, found 1"),
     (dict(resolution_margin=0.95), "resolution_margin: expected a factor in [1, 2], found 0.95"),
     (dict(resolution_margin=2.5), "resolution_margin: expected a factor in [1, 2], found 2.5"),
     (dict(resolution_margin="wide"), "resolution_margin: expected a factor in [1, 2], found 'wide'"),

@@ -118,3 +118,23 @@ def test_reference_and_policy_fall_back_the_same_way():
     res = simulate(policy, *(np.array([x]) for x in NO_ROOT[:3]), (np.array([NO_ROOT[3]]), np.array([NO_ROOT[4]])))
     assert policy.fallbacks == 1
     np.testing.assert_allclose(res.min_separation[0], ref.min_separation[0], rtol=1e-9)
+
+
+def test_the_look_ahead_sees_a_slow_conflict_by_its_time_to_the_circle():
+    """By hand: an intruder 12 km ahead and 5 km abeam, closing at 17 m/s along the line of sight's
+    x-axis. ``t_cpa = 12000 / 17 = 706 s``, beyond a 300 s look-ahead; the straight path enters the circle
+    of 9,260 m at ``(12000 - sqrt(9260^2 - 5000^2)) / 17 = 247 s``, within it. With the radius the gate
+    opens, and the transition starts avoidance; without it, it does not. A conflict 30 km out at the same
+    speed (its circle 1,310 s ahead) stays shut either way."""
+    from pncag.core.supervisor import conflict_gate
+
+    r, w = np.array([[12000.0, 5000.0], [30000.0, 5000.0]]), np.array([[17.0, 0.0], [17.0, 0.0]])
+    t_in = (12000.0 - math.sqrt(9260.0 ** 2 - 5000.0 ** 2)) / 17.0
+    assert 246.0 < t_in < 248.0
+    assert conflict_gate(r, w, look_ahead=300.0).tolist() == [False, False]
+    assert conflict_gate(r, w, look_ahead=300.0, radius=9260.0).tolist() == [True, False]
+    assert conflict_gate(r, w, look_ahead=t_in - 0.5, radius=9260.0).tolist() == [False, False]
+    _, entering, _ = transition(np.zeros(2, dtype=np.int8), r, w, 9260.0, look_ahead=300.0)
+    assert entering.tolist() == [True, False]
+    # inside the circle the gate is open at any look-ahead
+    assert conflict_gate(np.array([[9000.0, 0.0]]), np.array([[1.0, 0.0]]), look_ahead=1.0, radius=9260.0)[0]

@@ -214,6 +214,29 @@ def test_the_robust_pncag_resolves_in_bluesky_with_its_own_terms():
     assert robust.min_separation_m != pytest.approx(paper.min_separation_m, rel=1e-6)
 
 
+@pytest.fixture(autouse=True)
+def _reset_resolution_methods(monkeypatch):
+    """BlueSky keeps one resolution entity between runs: a method a test makes and calls directly is reset
+    before and after the test, so its episodes, union and resolution pairs do not reach a later run."""
+    made = []
+    from pncag.integrations.bluesky_runner import _init_bluesky
+
+    _init_bluesky()
+    from pncag.integrations import bluesky_plugin
+
+    for cls in (bluesky_plugin.PNCAG, bluesky_plugin.PNCAG3D, bluesky_plugin.PNCAGROBUST):
+        init = cls.__init__
+
+        def tracked(self, _init=init):
+            _init(self)
+            made.append(self)
+        monkeypatch.setattr(cls, "__init__", tracked)
+    yield
+    monkeypatch.undo()
+    for method in made:
+        method.reset()
+
+
 def _traffic(east_north, velocity):
     """BlueSky's traffic arrays for aircraft at ``east_north`` [m] (around 52 N, 4 E, at 6,000 m) flying
     ``velocity`` (east, north) [m/s], as :meth:`PNCAG.resolve` reads them."""
@@ -293,3 +316,64 @@ def test_the_robust_pncags_grazed_target_yields_in_bluesky(reso, target):
     velocity = np.array([[0.0, 200.0], [0.0, -200.0], [-200.0, 0.0]])
     method.resolve(conf, *[_traffic(at, velocity)] * 2)
     assert method.episode["AC0"][0] == target
+
+
+@pytest.mark.parametrize("reso", ["PNCAGROBUST", "PNCAG"])
+def test_the_robust_pncag_flies_outside_the_union_at_a_fallback_in_bluesky(reso):
+    """(R6) in the plugin: AC1 head-on 30 km north and 300 m east, whose nearer tangent the choice takes; AC2
+    ahead of AC0 on that tangent's plan, still (about 120 s from its zone, AC1 about 60 s), so the plan
+    enters AC2's cone and the choice falls back. ``RESO PNCAGROBUST`` then commands a velocity outside both
+    zones' cones (checked here from the positions and velocities themselves); ``RESO PNCAG`` flies the law
+    against AC1, whose velocity one step on is still inside AC1's cone, turning towards the blocked tangent."""
+    from pncag.core.geometry import avoidance_direction
+    from pncag.integrations.bluesky_runner import _init_bluesky
+
+    _init_bluesky()
+    from pncag.integrations import bluesky_plugin
+
+    method = getattr(bluesky_plugin, reso)()
+    method.reset()
+    R = 5556.0 * max(method.resofach, method.resolution_margin)
+    r1, v0, v1 = np.array([300.0, 30000.0]), np.array([0.0, 200.0]), np.array([0.0, -200.0])
+    u = avoidance_direction(r1[None], R, np.array([1.0]))[0]  # r x v_rel = 300 * 400 > 0: side +1
+    plan = v1 + np.linalg.norm(v0 - v1) * u
+    at = np.array([[0.0, 0.0], r1, plan * 150.0])
+    velocity = np.array([v0, v1, [0.0, 0.0]])
+    conf = SimpleNamespace(confpairs=[("AC0", "AC1"), ("AC0", "AC2")], rpz=np.full(3, 5556.0), hpz=np.full(3, 304.8),
+                           dtlookahead=np.full(3, 300.0))
+    trk, tas, _, _ = method.resolve(conf, *[_traffic(at, velocity)] * 2)
+    assert method.fallbacks == 1 and method.episode["AC0"][0] == "AC1"
+    cmd = tas[0] * np.array([np.sin(np.radians(trk[0])), np.cos(np.radians(trk[0]))])
+
+    def inside(k):
+        r, w = at[k], cmd - velocity[k]
+        return r @ w > 0 and abs(r[0] * w[1] - r[1] * w[0]) / np.linalg.norm(w) < R * (1 - 1e-3)
+
+    if reso == "PNCAGROBUST":
+        assert "AC0" in method.union
+        assert not inside(1) and not inside(2)
+    else:
+        assert not method.union and inside(1)
+
+
+def test_the_union_of_the_robust_pncag_in_bluesky_sees_aircraft_not_yet_in_conflict():
+    """(R6)'s intruders in the plugin are every aircraft within the zone's height whose closest approach or
+    entry into the zone is within the look-ahead, closing, conflict pair or not:
+    AC1 20 km ahead head-on (its zone 36 s away) is one; AC2 the same 600 m above (outside 1,000 ft) is not;
+    AC3 20 km behind, flying away (its closest approach past, its cone behind), is not; AC4 200 km ahead,
+    closing at 400 m/s (its zone 486 s away, its closest approach 500 s, beyond 300 s), is not."""
+    from pncag.integrations.bluesky_runner import _init_bluesky
+
+    _init_bluesky()
+    from pncag.integrations import bluesky_plugin
+
+    method = bluesky_plugin.PNCAGROBUST()
+    at = np.array([[0.0, 0.0], [0.0, 20000.0], [0.0, 20000.0], [0.0, -20000.0], [0.0, 200000.0]])
+    velocity = np.array([[0.0, 200.0], [0.0, -200.0], [0.0, -200.0], [0.0, -200.0], [0.0, -200.0]])
+    traffic = _traffic(at, velocity)
+    traffic.alt = np.array([6000.0, 6000.0, 6600.0, 6000.0, 6000.0])
+    conf = SimpleNamespace(hpz=np.full(5, 304.8), dtlookahead=np.full(5, 300.0))
+    pT, vT = method._known(conf, traffic, traffic, np.array([0]), np.array([[0.0, 200.0]]), np.array([5556.0]))
+    seen = pT[0][np.all(np.isfinite(pT[0]), axis=1)]
+    assert len(seen) == 1 and seen[0] == pytest.approx([0.0, 20000.0], abs=50.0)
+    assert vT[0, 0] == pytest.approx([0.0, -200.0], abs=1e-6)

@@ -52,18 +52,18 @@ def test_every_variant_in_use_is_an_entry_with_its_policy():
     for name in ("none", "vo", "orca", "mvp", "apf"):
         assert make_policy(name).name == name
     # the robust PNCAG: (R1) at 3 s, (R2), (R3) at 0.1 R, (R4) at 1.05, (R5) at 0.01 R with the reachable
-    # side, a 120 s look-ahead and the robust margin; the paper's law elsewhere
+    # side, (R6), a 120 s look-ahead and the robust margin; the paper's law elsewhere
     robust = REGISTRY["pncag-robust"].policy(options)
     assert (robust.time_constant, robust.one_sided, robust.side_release, robust.resolution_margin,
-            robust.graze_tolerance, robust.reachable_side, robust.look_ahead) == (3.0, True, 0.1, 1.05, 0.01, True,
-                                                                                  120.0)
+            robust.graze_tolerance, robust.reachable_side, robust.union_fallback, robust.look_ahead) == (
+        3.0, True, 0.1, 1.05, 0.01, True, True, 120.0)
     assert REGISTRY["pncag-robust"].robust and not REGISTRY["pncag"].robust
     # a command's own resolution margin, where it gives one, is flown in place of the default
     assert REGISTRY["pncag-robust"].policy(GuidanceConfig(resolution_margin=1.2)).resolution_margin == 1.2
     for name in set(VARIANTS) - {"pncag-robust"}:
         p = REGISTRY[name].policy(options)
         assert (p.time_constant, p.one_sided, p.side_release, p.resolution_margin, p.graze_tolerance,
-                p.reachable_side) == (math.inf, False, math.inf, 1.0, 0.0, False), name
+                p.reachable_side, p.union_fallback) == (math.inf, False, math.inf, 1.0, 0.0, False, False), name
 
 
 def test_each_command_flies_exactly_the_entries_of_its_engines():
@@ -164,6 +164,12 @@ def test_a_variant_of_a_built_in_flies_on_its_compiled_engines(tmp_path):
                                      'reachable_side = false}\n'))
     no_r5 = REGISTRY["no-r5"].policy()
     assert (no_r5.graze_tolerance, no_r5.reachable_side, no_r5.resolution_margin) == (0.0, False, 1.05)
+    # (R6): a variant's option, to its policy; false leaves it out of pncag-robust
+    read_method_file(_file(tmp_path, '[methods.r6]\nbase = "pncag"\noptions = {union_fallback = true}\n'))
+    assert REGISTRY["r6"].engines == {"loop", "sampled"} and REGISTRY["r6"].policy().union_fallback
+    read_method_file(_file(tmp_path, '[methods.no-r6]\nbase = "pncag-robust"\noptions = {union_fallback = false}\n'))
+    no_r6 = REGISTRY["no-r6"].policy()
+    assert (no_r6.union_fallback, no_r6.graze_tolerance, no_r6.reachable_side) == (False, 0.01, True)
 
 
 @pytest.mark.engine
@@ -256,8 +262,8 @@ def test_the_example_method_files_read_and_their_commands_name_their_methods(nam
         no_margin = REGISTRY["robust-no-margin"].options()
         robust = REGISTRY["pncag-robust"].options()
         terms = ("time_constant", "one_sided", "side_release", "resolution_margin", "look_ahead")
-        assert [getattr(no_margin, t) for t in terms + ("graze_tolerance", "reachable_side")] == [
-            getattr(robust, t) for t in terms + ("graze_tolerance", "reachable_side")]
+        choice = ("graze_tolerance", "reachable_side", "union_fallback")
+        assert [getattr(no_margin, t) for t in terms + choice] == [getattr(robust, t) for t in terms + choice]
         # (R4): f = 1.05 on the paper's law, and left out of pncag-robust; rho and the one-plane variants as
         # they were chosen, without it
         assert REGISTRY["r4"].options().resolution_margin == robust.resolution_margin == 1.05
@@ -273,13 +279,25 @@ def test_the_example_method_files_read_and_their_commands_name_their_methods(nam
         assert (r5.graze_tolerance, r5.reachable_side, r5.one_sided) == (0.01, True, False)
         assert (no_r5.graze_tolerance, no_r5.reachable_side) == (0.0, False)
         assert [getattr(no_r5, t) for t in terms] == [getattr(robust, t) for t in terms]
+        assert no_r5.union_fallback  # the method without (R5) alone
         assert REGISTRY["robust-no-graze"].options().graze_tolerance == 0.0
         assert REGISTRY["robust-no-graze"].options().reachable_side
         assert not REGISTRY["robust-no-reach"].options().reachable_side
         assert REGISTRY["robust-no-reach"].options().graze_tolerance == 0.01
+        # epsilon and (R5)'s parts as they were chosen: without (R6)
+        for name in ("robust-no-graze", "robust-no-reach", "robust-graze-0.003", "robust-graze-0.01",
+                     "robust-graze-0.03", "robust-graze-0.1"):
+            assert not REGISTRY[name].options().union_fallback, name
+        assert REGISTRY["robust-graze-0.01"].options().graze_tolerance == robust.graze_tolerance
         for f in ("1.00", "1.03", "1.05", "1.08", "1.10"):
             o = REGISTRY[f"robust-r4-{f}"].options()
-            assert (o.resolution_margin, o.graze_tolerance, o.reachable_side) == (float(f), 0.0, False), f
+            assert (o.resolution_margin, o.graze_tolerance, o.reachable_side, o.union_fallback) == (
+                float(f), 0.0, False, False), f
+        # (R6): on the paper's law alone, and out of pncag-robust
+        r6, no_r6 = REGISTRY["r6"].options(), REGISTRY["robust-no-r6"].options()
+        assert (r6.union_fallback, r6.one_sided, r6.graze_tolerance) == (True, False, 0.0)
+        assert not no_r6.union_fallback and [getattr(no_r6, t) for t in terms + choice[:2]] == [
+            getattr(robust, t) for t in terms + choice[:2]]
     else:  # tau as it was chosen: without (R3) and (R4)
         assert all(REGISTRY[f"tau-{t}"].policy().side_release == math.inf for t in (1, 2, 3, 5, 10))
         assert all(REGISTRY[f"tau-{t}"].policy().resolution_margin == 1.0 for t in (1, 2, 3, 5, 10))

@@ -188,7 +188,8 @@ def test_pn_kernel_is_the_core_law(r, w, latched, tie):
 def test_mode_gate_and_conflict_kernels_are_the_supervisors(r, w, mode, R, D, T):
     r_, w_ = np.array([r]), np.array([w])
     gate = bool(conflict_gate(r_, w_, D, T)[0])
-    assert K3.gate(*r, *w, *r, D, T) == gate
+    assert K3.gate(*r, *w, *r, D, T, 0.0) == gate
+    assert K3.gate(*r, *w, *r, D, T, R) == bool(conflict_gate(r_, w_, D, T, radius=R)[0])
     assert K3.next_mode(mode, *r, *w, R, gate) == int(next_mode3(np.array([mode]), r_, w_, R, gate)[0])
     assert K3.cylinder_conflict(*r, *w, R, 0.2 * R) == bool(cylinder_conflict(r_, w_, R, 0.2 * R)[0])
     assert K3.well_clear(*r, *w) == bool(well_clear_violation(r_, w_)[0])

@@ -115,8 +115,9 @@ def test_the_86_km_head_on_with_a_look_ahead_reaches_its_goal(dimension):
     s = sensed.trajectories.series(0)
     first = s["t"][np.argmax(s["mode"] == 1)]
     r_then = np.linalg.norm((s["p_T"] - s["p"])[np.argmax(s["mode"] == 1)])
-    assert 2000.0 < r_then <= 12000.0 + 200.0 * 0.1  # entered at the look-ahead: 60 s at 200 m/s closing
-    assert 370.0 < first < 430.0
+    # entered at the look-ahead: 60 s at 200 m/s closing from the circle of 1,000 m (within one step)
+    assert 13000.0 - 200.0 * 0.1 <= r_then <= 13000.0 + 200.0 * 0.1
+    assert first == pytest.approx((86000.0 - 13000.0) / 200.0, abs=0.11)
     assert sensed.arrived[0] and sensed.avoidance_time[0] < 100.0
     assert not sensed.los[0] and sensed.min_separation[0] == pytest.approx(1000.0, rel=1e-4)
     assert sensed.max_accel[0] > paper.max_accel[0]  # acting later costs a harder turn

@@ -232,7 +232,7 @@ def test_r5_keeps_clear_where_the_far_side_was_taken_at_the_circle():
     intruder 0's circle of 1,050 m for 22 s; when intruder 1's cone blocks that tangent, it takes intruder
     0's far side from the circle itself, turns through the cone and passes 313 m from it. With (R5) that
     side is out of reach (the straight path is at the circle, the turn takes seconds), and no intruder
-    comes within R_P."""
+    comes within R_P. Both runs leave (R6) out, which acts at the fallback this choice makes."""
     from dataclasses import replace
 
     from pncag.policies.registry import resolve
@@ -241,7 +241,71 @@ def test_r5_keeps_clear_where_the_far_side_was_taken_at_the_circle():
     robust = resolve("pncag-robust")
     runs = {}
     for name, r5 in (("with", {}), ("without", dict(graze_tolerance=0.0, reachable_side=False))):
-        policy = robust.make(replace(robust.options(), **r5))
+        policy = robust.make(replace(robust.options(), union_fallback=False, **r5))
         runs[name] = simulate(policy, p, v, goal, (pT, vT), GuidanceConfig(), limits=AircraftLimits())
     assert runs["without"].min_separation[0] < 400.0
     assert runs["with"].min_separation[0] >= 1000.0
+
+
+def test_r6_keeps_clear_where_no_side_of_the_target_clears_the_others():
+    """One ownship against three intruders (encounter 41 of seed 3): the choice falls back (no side of the
+    target's tangent clears the other cones), and the law, flown against the target alone, passes 547 m from
+    an intruder. With (R6) the ownship flies the velocity nearest its own outside the union of the cones
+    for those steps, and no intruder comes within R_P."""
+    from dataclasses import replace
+
+    from pncag.policies.registry import resolve
+
+    p, v, goal, pT, vT = (x[41:42] for x in k_intruder_encounters(42, 3, 3, 1000.0))
+    robust = resolve("pncag-robust")
+    runs, policies = {}, {}
+    for name, on in (("with", True), ("without", False)):
+        policies[name] = robust.make(replace(robust.options(), union_fallback=on))
+        runs[name] = simulate(policies[name], p, v, goal, (pT, vT), GuidanceConfig(), limits=AircraftLimits())
+    assert runs["without"].multi_fallbacks[0] >= 1 and policies["without"].union_steps[0] == 0
+    assert runs["without"].min_separation[0] < 600.0
+    assert policies["with"].union_steps[0] > 0
+    assert runs["with"].min_separation[0] >= 1000.0
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_r6_flies_a_velocity_outside_every_known_cone(seed):
+    """At a decision that falls back, (R6)'s velocity is checked against an enumeration of the band (41
+    speeds by 720 headings): where some velocity of the grid clears every cone, (R6)'s clears them too, lies
+    in the band, and is no farther from the ownship's velocity than the nearest clear one of the grid.
+    Random scenes of three intruders that close on the ownship, the band [50, 150] m/s."""
+    from pncag.model import NavigationConfig
+    from pncag.policies.base import PolicyContext
+
+    rng = np.random.default_rng(seed)
+    M, K, R = 64, 3, 1000.0
+    v = np.tile([0.0, 100.0], (M, 1))
+    p = np.zeros((M, 2))
+    t_hit = rng.uniform(20, 60, (M, K))
+    vT = rng.uniform(-150, 150, (M, K, 2))
+    pT = (v[:, None] - vT) * t_hit[..., None] + rng.normal(0, 400, (M, K, 2))
+    policy = PNCAGPolicy(union_fallback=True)
+    policy.reset(PolicyContext(goal=np.tile([0.0, 60000.0], (M, 1)), safety_radius=np.full(M, R),
+                               nominal_speed=np.full(M, 100.0),
+                               limits=AircraftLimits(min_speed_ratio=0.5, max_speed_ratio=1.5),
+                               navigation=NavigationConfig(), dt=0.1))
+    policy.decide(0.0, p, v, pT, vT, np.ones(M, dtype=bool))
+    u = np.flatnonzero(policy.union)
+    assert np.all(policy.multi_fallbacks[u] == 1)
+    speeds, headings = np.linspace(50.0, 150.0, 41), np.linspace(0.0, 2 * np.pi, 720, endpoint=False)
+    grid = (speeds[:, None, None] * np.stack([np.cos(headings), np.sin(headings)], axis=-1)[None]).reshape(-1, 2)
+    for i in u:
+        got = policy.union_velocity[i]
+        clear = np.ones(len(grid), dtype=bool)
+        for k in range(K):
+            r, w = pT[i, k] - p[i], grid - vT[i, k]
+            miss = np.abs(r[0] * w[:, 1] - r[1] * w[:, 0]) / np.linalg.norm(w, axis=1)
+            clear &= ~((w @ r > 0.0) & (miss < R * (1 - 1e-6)))
+        if not clear.any() or np.any(np.linalg.norm(pT[i] - p[i], axis=1) <= R):
+            continue  # inside a circle VO's choice is the speed straight away from the intruder
+        for k in range(K):
+            assert not strictly_inside_cone(pT[i, k][None] - p[i][None], (got - vT[i, k])[None], R)[0], (i, k)
+        assert 50.0 * (1 - 1e-9) <= np.linalg.norm(got) <= 150.0 * (1 + 1e-9)
+        # the nearest such velocity: no clear velocity of the grid is nearer the ownship's own
+        assert np.linalg.norm(got - v[i]) <= np.min(np.linalg.norm(grid[clear] - v[i], axis=1)) + 1e-6, i

@@ -41,11 +41,11 @@ def _two(seed):
 
 
 def _robust_policy(**kw):
-    """The loop's policy of ``pncag-robust`` in the traffic engine: the entry's (R1) to (R5), resolving
+    """The loop's policy of ``pncag-robust`` in the traffic engine: the entry's (R1) to (R6), resolving
     horizontally, with the test's gate. The tests' traffic resolves at a factor of 1, so the engine flies
     the entry's larger (R4)."""
     o = resolve("pncag-robust").options()
-    for name in ("side_release", "resolution_margin", "graze_tolerance", "reachable_side"):
+    for name in ("side_release", "resolution_margin", "graze_tolerance", "reachable_side", "union_fallback"):
         kw.setdefault(name, getattr(o, name))
     return PNCAGPolicy(plane="horizontal", time_constant=o.time_constant, one_sided=o.one_sided, **kw)
 
@@ -117,6 +117,12 @@ def test_a_scene_is_the_closed_loops_scene(scene, method, rule):
                                 OtherAircraft.all_pairs(N), guidance=GuidanceConfig(safety_radius=1000.0, half_height=300.0),
                                 limits=LIMITS, simulation=SimulationConfig(dt=0.1, t_max=220))
         assert abs(plain_choice.accel_integral.sum() - ref.accel_integral.sum()) > 1.0
+    if method == "pncag-robust" and rule == "clear":  # (R6) acts in this scene: the fallback's law differs
+        law_fallback = simulate(_robust_policy(detection_range=1e6, look_ahead=120.0, side_rule=rule,
+                                               union_fallback=False), P, V, G, OtherAircraft.all_pairs(N),
+                                guidance=GuidanceConfig(safety_radius=1000.0, half_height=300.0), limits=LIMITS,
+                                simulation=SimulationConfig(dt=0.1, t_max=220))
+        assert abs(law_fallback.accel_integral.sum() - ref.accel_integral.sum()) > 1.0
 
 
 @settings(max_examples=60, deadline=None)
@@ -213,3 +219,28 @@ def test_routes_creation_times_and_arrivals():
     assert 0.9 < a.path_stretch[0] < 1.0 and a.path_stretch[1] == pytest.approx(1.0, abs=1e-3)
     assert np.isnan(r.tracks[0, 1, 0]) and np.isfinite(r.tracks[4, 1, 0])
     assert a.delay_s[1] == pytest.approx(0.0, abs=1.0)
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(st.tuples(finite, finite, speed, speed, st.booleans()), min_size=1, max_size=6), speed, speed,
+       st.sampled_from([(0.0, math.inf), (50.0, 150.0), (90.0, 110.0)]))
+def test_the_compiled_union_velocity_is_vo_choice(others, vx0, vy0, band):
+    """(R6)'s velocity in the traffic engine (:func:`kt.union_velocity2`) is
+    :func:`velocity_obstacle_choice_multi` on the known neighbours (the others absent), from the aircraft's own
+    velocity, to the last bit where no two candidates tie."""
+    from pncag.policies.velocity_obstacle import velocity_obstacle_choice_multi
+
+    K = len(others)
+    px = np.array([0.0] + [o[0] for o in others])
+    py = np.array([0.0] + [o[1] for o in others])
+    vx = np.array([vx0] + [o[2] for o in others])
+    vy = np.array([vy0] + [o[3] for o in others])
+    known = np.array([o[4] for o in others])
+    nb = np.arange(1, K + 1)[None, :]
+    got = kt.union_velocity2(0, px, py, vx, vy, nb, np.array([K]), known, 1000.0, band[0], band[1])
+    pT = np.stack([px[1:], py[1:]], axis=1)[None]
+    vT = np.stack([vx[1:], vy[1:]], axis=1)[None]
+    pT = np.where(known[None, :, None], pT, np.nan)
+    want, _ = velocity_obstacle_choice_multi(np.zeros((1, 2)), pT, vT, np.array([[vx0, vy0]]), np.array([1000.0]),
+                                             np.array([band[0]]), np.array([band[1]]))
+    np.testing.assert_allclose(got, want[0], rtol=1e-12, atol=1e-9)

@@ -83,11 +83,16 @@ class Episode(NamedTuple):
     normal: np.ndarray | None = None
 
 
-def conflict_gate(r, v_rel, detection_range=math.inf, look_ahead=math.inf, r_real=None) -> np.ndarray:
+def conflict_gate(r, v_rel, detection_range=math.inf, look_ahead=math.inf, r_real=None, radius=None) -> np.ndarray:
     """Where a conflict may start avoidance: the intruder is within ``detection_range`` (of the real line
     of sight ``r_real``, default ``r``), and the straight-line closest approach ``t_cpa = r . v_rel /
-    |v_rel|^2`` is at most ``look_ahead`` seconds ahead. Any dimension; True everywhere by default (the
-    paper's aircraft sees every intruder at any range and acts on any conflict)."""
+    |v_rel|^2`` is at most ``look_ahead`` seconds ahead, or, given the ``radius`` of the circle (sphere) in
+    the frame of ``r``, the straight path enters it within ``look_ahead`` (the time to the loss of
+    separation, BlueSky's ``tin``). Without the second, two aircraft that close slowly are each other's
+    conflict only once they are inside the circle, where no episode starts: at 17 m/s of closure and a
+    miss of 5 km, the circle of 9,260 m is reached 450 s before the closest approach. Any dimension; True
+    everywhere by default (the paper's aircraft sees every intruder at any range and acts on any
+    conflict)."""
     r = np.asarray(r, dtype=float)
     v_rel = np.asarray(v_rel, dtype=float)
     gate = np.ones(r.shape[:-1], dtype=bool)
@@ -96,7 +101,14 @@ def conflict_gate(r, v_rel, detection_range=math.inf, look_ahead=math.inf, r_rea
         gate &= np.sqrt(np.sum(rr * rr, axis=-1)) <= detection_range
     if math.isfinite(look_ahead):
         w2 = np.sum(v_rel * v_rel, axis=-1)
-        gate &= np.sum(r * v_rel, axis=-1) <= look_ahead * w2
+        b = np.sum(r * v_rel, axis=-1)
+        soon = b <= look_ahead * w2
+        if radius is not None:  # or the circle entered within the look-ahead
+            c = np.sum(r * r, axis=-1) - np.asarray(radius, dtype=float) ** 2
+            disc = b * b - w2 * c
+            t_in = (b - np.sqrt(np.maximum(disc, 0.0))) / np.where(w2 > 0.0, w2, 1.0)
+            soon |= (c <= 0.0) | ((w2 > 0.0) & (b > 0.0) & (disc >= 0.0) & (t_in <= look_ahead))
+        gate &= soon
     return gate
 
 
@@ -134,10 +146,10 @@ def transition(mode, r, v_rel, R_P, active=True, *, volume: ProtectionVolume | N
     if r.shape[-1] == 3:
         volume = ProtectionVolume.sphere(R_P) if volume is None else volume
         rs, vs = to_sphere(r, volume), to_sphere(v_rel, volume)
-        gate = conflict_gate(rs, vs, detection_range, look_ahead, r_real=r) & may_enter
+        gate = conflict_gate(rs, vs, detection_range, look_ahead, r_real=r, radius=volume.sphere_radius) & may_enter
         proposed = next_mode3(mode, rs, vs, volume.sphere_radius, gate)
     else:
-        gate = conflict_gate(r, v_rel, detection_range, look_ahead) & may_enter
+        gate = conflict_gate(r, v_rel, detection_range, look_ahead, radius=R_P) & may_enter
         proposed = next_mode(mode, r, v_rel, R_P, gate)
     new_mode = np.where(active, proposed, mode).astype(np.int8)
     entering = (new_mode == _AVOID) & (mode != _AVOID)

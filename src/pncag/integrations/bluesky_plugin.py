@@ -35,7 +35,14 @@ Semantics
   its look-ahead and margin; its (R4), the entry's ``resolution_margin``,
   replaces ``resofach`` where it is larger. Of (R5), the graze acts where a
   target is chosen (the entry's ``graze_tolerance``); the reachable side does
-  not arise, since the nearer side is always taken.
+  not arise, since the nearer side is always taken. (R6): where the nearer
+  tangent of a new target enters another pair's cone (a fallback), the
+  aircraft flies the velocity nearest its own outside the union of the cones
+  of every aircraft within the zone's height whose closest approach or
+  entry into the zone is within BlueSky's look-ahead
+  (:func:`pncag.policies.velocity_obstacle.velocity_obstacle_choice_multi`,
+  the target pair's zone, the performance limits as the band) until it
+  chooses a target again without a fallback or resumes.
 * ``R_P`` is BlueSky's protected-zone radius with its resolution margin,
   ``rpz * resofach`` (the larger ``rpz`` of the pair).
 * Every ``asas_dt``, :meth:`PNCAG.resolve` evaluates the PN acceleration
@@ -76,7 +83,9 @@ from pncag.core.guidance import avoidance_complete
 from pncag.core.guidance3d import ProtectionVolume, avoidance_complete3, from_sphere, pncag_command3, to_sphere
 from pncag.core.multi import choose_avoidance
 from pncag.core.robust import released_side, robust_command
-from pncag.core.supervisor import start_episode
+from pncag.core.supervisor import conflict_gate, start_episode
+from pncag.policies.velocity_obstacle import velocity_obstacle_choice_multi
+from pncag.sim.kernels_traffic import MAX_NEIGHBOURS
 
 __all__ = ["init_plugin", "PNCAG", "PNCAG3D", "PNCAGROBUST", "NAV_CONSTANT"]
 
@@ -141,12 +150,14 @@ def _most_urgent(conf, ownship):
 class PNCAG(ConflictResolution):
     """Proportional-navigation collision avoidance guidance (Han & Bang, 2004) for BlueSky."""
 
-    #: (R1), (R2), (R3), (R4) and (R5)'s graze of the robust PNCAG (:class:`PNCAGROBUST`); the paper's law here
+    #: (R1), (R2), (R3), (R4), (R5)'s graze and (R6) of the robust PNCAG (:class:`PNCAGROBUST`); the paper's law
+    #: here
     time_constant = math.inf
     one_sided = False
     side_release = math.inf
     resolution_margin = 1.0
     graze_tolerance = 0.0
+    union_fallback = False
 
     def __init__(self):
         super().__init__()
@@ -155,12 +166,15 @@ class PNCAG(ConflictResolution):
         # supervisor. Not a traffic array: BlueSky 1.1.1 resizes every traffic array of a subclass twice
         # when it is created with traffic present.
         self.episode = {}
+        #: (R6): the callsigns whose choice fell back, flying the velocity outside the union of their pairs' cones
+        self.union = set()
         #: Choices where the nearer tangent of the target entered another conflict pair's cone
         self.fallbacks = 0
 
     def reset(self):
         super().reset()
         self.episode.clear()
+        self.union.clear()
         self.fallbacks = 0
 
     def _zone(self, conf, i, j):
@@ -207,8 +221,13 @@ class PNCAG(ConflictResolution):
             w = v[new] - v_T[rows, slots]
             ep = start_episode(r[rows, slots], w, v_T[rows, slots], R[rows, slots], self.gain, side=c.side)
             self.fallbacks += int(np.sum(c.fallback))
-            for m, s, n in zip(rows, ep.side, ep.nav_constant):
-                self.episode[ownship.id[own[m]]] = (ownship.id[others[m, target[m]]], float(s), float(n))
+            for m, s, n, fb in zip(rows, ep.side, ep.nav_constant, c.fallback):
+                acid = ownship.id[own[m]]
+                self.episode[acid] = (ownship.id[others[m, target[m]]], float(s), float(n))
+                if fb and self.union_fallback:
+                    self.union.add(acid)
+                else:
+                    self.union.discard(acid)
         rows = np.arange(len(own))
         side = np.array([self.episode[ownship.id[i]][1] for i in own])
         N = np.array([self.episode[ownship.id[i]][2] for i in own])
@@ -224,7 +243,43 @@ class PNCAG(ConflictResolution):
         dt = float(bs.settings.asas_dt)
         cmd = robust_command(rt, v - vTt, R[rows, target], N, side, dt, None, self.time_constant, self.one_sided)
         trk[own], tas[own] = _track_and_speed(ownship, own, cmd.accel_vec, dt)
+        flying = np.array([ownship.id[i] in self.union for i in own], dtype=bool)
+        if flying.any():  # (R6): the velocity nearest the aircraft's own outside the union of the known cones
+            u = np.flatnonzero(flying)
+            lo = vcas2tas(ownship.perf.vmin[own[u]], ownship.alt[own[u]])
+            hi = np.maximum(vcas2tas(ownship.perf.vmax[own[u]], ownship.alt[own[u]]), lo)
+            pT, vT = self._known(conf, ownship, intruder, own[u], v[u], R[u, target[u]])
+            v_cmd, _ = velocity_obstacle_choice_multi(np.zeros((len(u), 2)), pT, vT, v[u], R[u, target[u]], lo, hi)
+            trk[own[u]] = np.degrees(np.arctan2(v_cmd[:, 0], v_cmd[:, 1])) % 360.0
+            tas[own[u]] = np.clip(np.hypot(v_cmd[:, 0], v_cmd[:, 1]), lo, hi)
         return trk, tas, ownship.ap.vs, ownship.ap.alt
+
+    def _known(self, conf, ownship, intruder, own, v, R):
+        """(R6)'s intruders of the aircraft ``own``: every other aircraft within the zone's height
+        (``hpz * resofacv``, level), closing, whose closest approach or entry into the zone of ``R`` is within
+        BlueSky's look-ahead (:func:`pncag.core.supervisor.conflict_gate`; the largest of those aircraft's),
+        the nearest :data:`~pncag.sim.kernels_traffic.MAX_NEIGHBOURS` of them: not only the conflict pairs, so
+        that the union's velocity does not turn into an aircraft that is not in conflict yet. Returns the lines
+        of sight and the velocities, (len(own), K, 2), NaN in the unused slots."""
+        n = len(ownship.id)
+        i = np.repeat(own, n)
+        j = np.tile(np.arange(n), len(own))
+        r, _, v_T = _relative(ownship, intruder, i, j)
+        alt = np.asarray(intruder.alt, dtype=float)
+        high = np.maximum(conf.hpz[i], conf.hpz[j]) * self.resofacv
+        seen = (i != j) & (np.abs(alt[j] - np.asarray(ownship.alt, dtype=float)[i]) < high)
+        w = np.repeat(v, n, axis=0) - v_T
+        seen &= conflict_gate(r, w, look_ahead=float(np.max(conf.dtlookahead[own])), radius=np.repeat(R, n))
+        seen &= np.sum(r * w, axis=1) > 0.0  # closing: a receding aircraft's cone lies behind
+        seen = seen.reshape(len(own), n)
+        # the nearest MAX_NEIGHBOURS, as the traffic engine keeps (the choice's cost grows as K^3)
+        rng = np.where(seen, np.hypot(r[:, 0], r[:, 1]).reshape(len(own), n), np.inf)
+        K = max(1, min(MAX_NEIGHBOURS, int(seen.sum(axis=1).max())))
+        order = np.sort(np.argsort(rng, axis=1, kind="stable")[:, :K], axis=1)  # in index order
+        rows = np.arange(len(own))[:, None]
+        keep = seen[rows, order]
+        r, v_T = r.reshape(len(own), n, 2)[rows, order], v_T.reshape(len(own), n, 2)[rows, order]
+        return np.where(keep[..., None], r, np.nan), np.where(keep[..., None], v_T, np.nan)
 
     def _complete(self, conf, ownship, intruder, i, j):
         """Conditions 1-3 of the paper for the pairs ``(i, j)``."""
@@ -258,6 +313,7 @@ class PNCAG(ConflictResolution):
             self.active[own_i] = active
             if not active:
                 self.episode.pop(ownship.id[own_i], None)
+                self.union.discard(ownship.id[own_i])
                 route = bs.traf.ap.route[own_i]
                 iwp = route.findact(own_i)
                 if iwp != -1:
@@ -316,8 +372,8 @@ class PNCAG3D(PNCAG):
 
 
 class PNCAGROBUST(PNCAG):
-    """The robust PNCAG for BlueSky (``RESO PNCAGROBUST``): :class:`PNCAG` with the (R1), (R2), (R3), (R4)
-    and (R5)'s graze of the ``pncag-robust`` entry of the table of methods (docs/theory-robust.md)."""
+    """The robust PNCAG for BlueSky (``RESO PNCAGROBUST``): :class:`PNCAG` with the (R1), (R2), (R3), (R4),
+    (R5)'s graze and (R6) of the ``pncag-robust`` entry of the table of methods (docs/theory-robust.md)."""
 
     def __init__(self):
         super().__init__()
@@ -329,3 +385,4 @@ class PNCAGROBUST(PNCAG):
         self.side_release = float(options.side_release)
         self.resolution_margin = float(options.resolution_margin)
         self.graze_tolerance = float(options.graze_tolerance)
+        self.union_fallback = bool(options.union_fallback)

@@ -116,6 +116,11 @@ class GuidanceConfig:
         where the turn onto it at the acceleration limit ends before the target's circle. Default False.
         Both (R5) terms act in the choice of a target among several intruders (the loop, the traffic engine,
         BlueSky); the engines of one intruder have no such choice, and fly the same with or without them.
+    union_fallback : bool
+        The robust PNCAG's (R6), against several intruders: where no side of the target clears the other known
+        cones, fly the velocity nearest the ownship's own outside their union until a target is chosen
+        without a fallback (:class:`pncag.policies.pncag_law.PNCAGPolicy`). Default False. Like (R5), it acts
+        only where there are several intruders.
     """
 
     safety_radius: float = DEFAULT_SAFETY_RADIUS
@@ -135,6 +140,7 @@ class GuidanceConfig:
     resolution_margin: float = 1.0
     graze_tolerance: float = 0.0
     reachable_side: bool = False
+    union_fallback: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "safety_radius", check_length("safety_radius", self.safety_radius,
@@ -167,8 +173,9 @@ class GuidanceConfig:
             "side_release", self.side_release, "a fraction rho >= 0 of the law's radius (inf for the paper's law)"))
         object.__setattr__(self, "resolution_margin", check_resolution_margin(self.resolution_margin))
         object.__setattr__(self, "graze_tolerance", check_graze_tolerance(self.graze_tolerance))
-        if not isinstance(self.reachable_side, bool):
-            raise InputError(f"reachable_side: expected True or False, found {self.reachable_side!r}")
+        for name in ("reachable_side", "union_fallback"):
+            if not isinstance(getattr(self, name), bool):
+                raise InputError(f"{name}: expected True or False, found {getattr(self, name)!r}")
         if self.accel_limit is not None:
             object.__setattr__(self, "accel_limit", check_positive("accel_limit", self.accel_limit,
                                                                    "an acceleration > 0 m/s^2"))
@@ -181,7 +188,7 @@ class GuidanceConfig:
 
 #: The robust PNCAG's terms among the options (docs/theory-robust.md); their defaults are the paper's law
 ROBUST_TERMS = ("time_constant", "one_sided", "side_release", "resolution_margin", "graze_tolerance",
-                "reachable_side")
+                "reachable_side", "union_fallback")
 #: The paper's options: R_P = 1000 m, N = 3, no limit (note 5 of docs/paper-notes.md)
 PAPER = GuidanceConfig()
 #: DO-365's well-clear cylinder, 4,000 ft by 450 ft (DMOD, ZTHR), as the protection volume

@@ -36,8 +36,11 @@ also resolved once its closest approach is more than the look-ahead away, outsid
 look-ahead closes an episode as it opens one (without it, two aircraft that both avoid can end up flying
 side by side with a small relative velocity, never passing and never leaving avoidance). It does
 not wait for condition 3 against an intruder that is not in conflict: that would hold avoidance as long
-as any aircraft is ahead, which in traffic is always. With one intruder (``K = 1``) every decision is the
-single law's, bit for bit.
+as any aircraft is ahead, which in traffic is always. With ``union_fallback`` ((R6)), a choice that falls
+back flies the velocity nearest the ownship's own outside the union of the known cones
+(:meth:`PNCAGPolicy._union_velocity`), held over the step and tracked, until a target is chosen without a
+fallback; that episode ends only once the preferred velocity clears every known cone. With one intruder
+(``K = 1``) every decision is the single law's, bit for bit.
 """
 
 from __future__ import annotations
@@ -61,6 +64,7 @@ from ..core.robust import released_normal, released_side, robust_command, robust
 from ..core.supervisor import conflict_gate, start_episode, transition
 from ..model.validate import check_at_least_zero, check_graze_tolerance, check_positive, check_resolution_margin
 from .base import ABSENT_DISTANCE, CommandKind, Decision, Policy, clip_norm, fill_absent
+from .velocity_obstacle import velocity_obstacle_choice_multi
 
 __all__ = ["PNCAGPolicy"]
 
@@ -128,6 +132,15 @@ class PNCAGPolicy(Policy):
         (R5)'s reachable side against several intruders (:func:`~pncag.core.multi.choose_avoidance`): the
         side rule takes the target's far side only where turning the relative velocity onto it at the
         acceleration limit ends before the target's circle. False (default): every side is reachable.
+    union_fallback : bool
+        (R6) against several intruders (docs/theory-robust.md, "(R6)"): where the choice is a fallback (no
+        side of the target's tangent clears the other known cones), the ownship flies the velocity nearest
+        its own outside the union of the known cones and within the speed band
+        (:func:`~pncag.policies.velocity_obstacle.velocity_obstacle_choice_multi`, ``v_pref`` the ownship's
+        velocity, the law's radius), chosen at each decision and tracked with the aircraft's time constant,
+        until a target is chosen again without a fallback or the episode ends; such an episode ends only
+        once the preferred velocity (straight at the goal) clears every known cone, as VO's does. False
+        (default): the fallback flies the law against its target.
 
     Attributes
     ----------
@@ -144,7 +157,7 @@ class PNCAGPolicy(Policy):
                  look_ahead: float = math.inf, margin: float | None = None, plane: str = "any",
                  side_rule: str = "clear", time_constant: float = math.inf, one_sided: bool = False,
                  side_release: float = math.inf, resolution_margin: float = 1.0, graze_tolerance: float = 0.0,
-                 reachable_side: bool = False):
+                 reachable_side: bool = False, union_fallback: bool = False):
         gain = FixedGain() if gain is None else gain
         gains = list(gain) if isinstance(gain, (list, tuple)) else [gain]
         for g in gains:
@@ -179,6 +192,9 @@ class PNCAGPolicy(Policy):
         if not isinstance(reachable_side, (bool, np.bool_)):
             raise InputError(f"reachable_side: expected True or False, found {reachable_side!r}")
         self.reachable_side = bool(reachable_side)
+        if not isinstance(union_fallback, (bool, np.bool_)):
+            raise InputError(f"union_fallback: expected True or False, found {union_fallback!r}")
+        self.union_fallback = bool(union_fallback)
 
     def __repr__(self) -> str:
         return f"PNCAGPolicy({self.gain!r})"
@@ -202,6 +218,9 @@ class PNCAGPolicy(Policy):
         self.target = -np.ones(M, dtype=int)
         self.multi_fallbacks = np.zeros(M, dtype=int)
         self.multi_run = False
+        self.union = np.zeros(M, dtype=bool)  # (R6): the rows that fly the union's velocity
+        self.union_velocity = np.zeros((M, 3 if context.goal.shape[1] == 3 else 2))
+        self.union_steps = np.zeros(M, dtype=int)
         if isinstance(self.gain, (list, tuple)) and len(self.gain) != M:
             raise InputError(f"gain: expected one gain or {M}, one per encounter, found {len(self.gain)}")
         if self.plane == "vertical":
@@ -317,7 +336,7 @@ class PNCAGPolicy(Policy):
         else:
             cr, cv, cvT, cR = rp, vp, vTp, np.broadcast_to(R_P[:, None], (M, K))
         cw = cv[:, None] - cvT
-        known = present & conflict_gate(cr, cw, r_real=rp, **gate)  # the range the transition gates on
+        known = present & conflict_gate(cr, cw, r_real=rp, radius=cR, **gate)  # the range the transition gates on
         if D == 3 and planar:  # in the horizontal plane, only the intruders whose cylinder is in conflict
             known &= np.asarray(may).reshape(M, K)
         rows = np.arange(M)
@@ -340,6 +359,11 @@ class PNCAGPolicy(Policy):
         blocked = (np.where(others, penetration(cr, plan[:, None] - cvT, cR), 0.0) > 0.0).any(axis=1)
         lost = avoiding & (resolved | blocked)
         exit_ = avoiding & resolved & ~enter.any(axis=1)
+        if self.union.any():  # (R6) ends only once the preferred velocity clears every known cone
+            pref = self.context.preferred_velocity(p)
+            pref = pref[:, :2] if planar else (pref if D == 2 else to_sphere(pref, self.volume))
+            held = (known & (penetration(cr, pref[:, None] - cvT, cR) > 0.0)).any(axis=1)
+            exit_ &= ~(self.union & held)
         choose = active & enter.any(axis=1) & ((self.mode != _AVOID) | (lost & ~exit_))
         if choose.any():
             idx = np.flatnonzero(choose)
@@ -352,6 +376,7 @@ class PNCAGPolicy(Policy):
             idx, jj, side, fb = idx[~same], jj[~same], c.side[~same], c.fallback[~same]
             if len(idx):
                 self.multi_fallbacks[idx] += fb
+                self.union[idx] = fb & self.union_fallback
                 self.target[idx] = jj
                 self._start(idx, rp[idx, jj], wp[idx, jj], vTp[idx, jj], side=side)
         keep = avoiding & ~exit_ & ~choose
@@ -371,7 +396,30 @@ class PNCAGPolicy(Policy):
         new_mode = np.where(active, np.where(choose | keep, _AVOID, 0), self.mode).astype(np.int8)
         self.target = np.where(new_mode == _AVOID, self.target, -1)
         self.mode = new_mode
+        self.union &= new_mode == _AVOID
+        if self.union.any():
+            self._union_velocity(p, v, p_T, v_T, known, planar)
         return Decision(resolving=new_mode == _AVOID)
+
+    def _union_velocity(self, p, v, p_T, v_T, known, planar) -> None:
+        """(R6): for the rows of ``union``, the velocity nearest the ownship's own outside the union of the known
+        intruders' cones of the law's radius, within the speed band (in 3-D outside the plane: around VO's
+        ellipsoid of the cylinder), held over the step."""
+        u = np.flatnonzero(self.union)
+        ctx = self.context
+        M = len(self.mode)
+        D = p.shape[1]
+        d = 2 if planar else D
+        pT = np.where(known[u][..., None], p_T[u, :, :d], np.nan)
+        band = [np.broadcast_to(np.asarray(x, dtype=float), (M,))[u] for x in (ctx.safety_radius, ctx.min_speed,
+                                                                              ctx.max_speed)]
+        H = None if (planar or ctx.half_height is None) else np.broadcast_to(ctx.half_height, (M,))[u]
+        vel, _ = velocity_obstacle_choice_multi(p[u, :d], pT, v_T[u, :, :d], v[u, :d], *band, half_height=H)
+        self.union_velocity[u] = 0.0
+        self.union_velocity[u, :d] = vel
+        if d < D:  # in the horizontal plane the vertical is held
+            self.union_velocity[u, d:] = v[u, d:]
+        self.union_steps[u] += 1
 
     def decide(self, t, p, v, p_T, v_T, active) -> Decision:
         if p_T.ndim == 3:
@@ -428,7 +476,13 @@ class PNCAGPolicy(Policy):
             p_T = np.where(gone[:, None], p + ABSENT_DISTANCE, p_T)
             v_T = np.where(gone[:, None], v, v_T)
             a, rate = self.command(p, v, p_T, v_T, a_nav)
-            return np.where(avoid[:, None], a, 0.0), np.where(avoid, rate, 0.0)
+            a, rate = np.where(avoid[:, None], a, 0.0), np.where(avoid, rate, 0.0)
+            if self.union.any():  # (R6): the union's velocity, tracked; the law's line-of-sight rate is not flown
+                tau = self.context.limits.tracking_time_constant
+                u = self.union & (self.mode == _AVOID)
+                a = np.where(u[:, None], (self.union_velocity - v) / tau, a)
+                rate = np.where(u, 0.0, rate)
+            return a, rate
         r, v_rel = p_T - p, v - v_T
         if r.shape[1] == 3 and self.plane == "vertical":
             cmd = vertical_command(r, v_rel, ctx.safety_radius, self._vertical_height(), N, self.side, ctx.dt,

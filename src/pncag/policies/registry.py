@@ -142,10 +142,7 @@ class MethodSpec:
 def _pncag(side_rule: str = "clear"):
     def make(o: GuidanceConfig) -> Policy:
         return PNCAGPolicy(o.gain, detection_range=o.detection_range, look_ahead=o.look_ahead, margin=o.margin,
-                           plane=o.avoidance_plane, side_rule=side_rule, time_constant=o.time_constant,
-                           one_sided=o.one_sided, side_release=o.side_release,
-                           resolution_margin=o.resolution_margin, graze_tolerance=o.graze_tolerance,
-                           reachable_side=o.reachable_side)
+                           plane=o.avoidance_plane, side_rule=side_rule, **{t: getattr(o, t) for t in ROBUST_TERMS})
     return make
 
 
@@ -164,7 +161,8 @@ def _robust(o: GuidanceConfig) -> GuidanceConfig:
     :data:`~pncag.core.robust.DEFAULT_SIDE_RELEASE`), (R4) at ``o``'s resolution margin (default, where
     ``o``'s is 1, :data:`~pncag.core.robust.DEFAULT_RESOLUTION_MARGIN`), (R5) against several intruders:
     the reachable side and ``o``'s graze tolerance (default, where ``o``'s is 0,
-    :data:`~pncag.core.robust.DEFAULT_GRAZE_TOLERANCE`), and ``o``'s look-ahead (default
+    :data:`~pncag.core.robust.DEFAULT_GRAZE_TOLERANCE`), (R6)'s velocity outside the union of the cones at a
+    fallback, and ``o``'s look-ahead (default
     :data:`~pncag.core.robust.DEFAULT_LOOK_AHEAD`). A variant's options apply after these, so ``inf``
     (a resolution margin of 1, a graze tolerance of 0, ``false``) there leaves a term out."""
     tau = o.time_constant if math.isfinite(o.time_constant) else DEFAULT_TIME_CONSTANT
@@ -173,7 +171,7 @@ def _robust(o: GuidanceConfig) -> GuidanceConfig:
     factor = o.resolution_margin if o.resolution_margin != 1.0 else DEFAULT_RESOLUTION_MARGIN
     graze = o.graze_tolerance if o.graze_tolerance != 0.0 else DEFAULT_GRAZE_TOLERANCE
     return replace(_fixed(o), time_constant=tau, one_sided=True, side_release=release, look_ahead=look_ahead,
-                   resolution_margin=factor, graze_tolerance=graze, reachable_side=True)
+                   resolution_margin=factor, graze_tolerance=graze, reachable_side=True, union_fallback=True)
 
 
 _COMPILED = frozenset({"loop", "batch", "sampled"})
@@ -191,7 +189,7 @@ _BUILT_IN = (
                robust=True),
     MethodSpec("pncag-robust", "PNCAG at a fixed N made for noisy states and well clear: a time constant of at "
                "most tau (R1), a one-sided command (R2), a side that follows the geometry (R3), the volume "
-               "5 % larger (R4), a choice among several intruders that sees the graze and the turn (R5), a look-ahead, and the robust margin of its surveillance (docs/theory-robust.md)", _pncag(),
+               "5 % larger (R4), a choice among several intruders that sees the graze and the turn (R5), the velocity outside the union of the cones where no side clears them (R6), a look-ahead, and the robust margin of its surveillance (docs/theory-robust.md)", _pncag(),
                frozenset({"loop", "sampled", "traffic", "bluesky"}),
                configure=_robust, robust=True, traffic="pncag-robust", bluesky="PNCAGROBUST"),
     MethodSpec("pncag-horizontal", "PNCAG at a fixed N resolving in the horizontal plane only", _pncag(),
@@ -403,7 +401,7 @@ def _variant(name: str, entry: dict, summary: str | None, where: str) -> MethodS
     for key, value in opts.items():
         if key == "avoidance_plane":
             ok, expected = isinstance(value, str), "a plane name"
-        elif key in ("one_sided", "reachable_side"):
+        elif key in ("one_sided", "reachable_side", "union_fallback"):
             ok, expected = isinstance(value, bool), "true or false"
         else:
             ok = isinstance(value, (int, float)) and not isinstance(value, bool) and not math.isnan(value)

@@ -126,12 +126,39 @@ def _edges_3d(r_real, v_T, v_pref, vol, v_min, v_max):
     return np.concatenate(cands, axis=1), projections, inside
 
 
+def _edge_crossings(p, p_T, v_T, present, R_P):
+    """The points where an edge of one intruder's cone crosses an edge of another's, (M, 4 K (K - 1) / 2, 2):
+    for each pair ``k < m`` and sides ``(-1, -1), (-1, 1), (1, -1), (1, 1)``, ``v_Tk + s u_k = v_Tm + t u_m``
+    with ``s, t >= 0``; NaN where the edges are parallel or do not cross, or a slot is absent."""
+    M, K, _ = p_T.shape
+    r = p_T - p[:, None]
+    R = np.broadcast_to(np.asarray(R_P, dtype=float), (M,))
+    # u[:, k, side]: the edge directions, side -1 then +1
+    u = np.stack([avoidance_direction(r, R[:, None], np.full((M, K), side)) for side in (-1.0, 1.0)], axis=2)
+    kk, mm = np.triu_indices(K, 1)
+    u1 = u[:, kk][:, :, :, None, :]  # (M, P, 2, 1, 2): the first edge's side
+    u2 = u[:, mm][:, :, None, :, :]  # (M, P, 1, 2, 2): the second's
+    d = (v_T[:, mm] - v_T[:, kk])[:, :, None, None, :]
+    det = cross2(u1, u2)
+    safe = np.where(det != 0.0, det, 1.0)
+    s_ = cross2(d, u2) / safe
+    t_ = cross2(d, u1) / safe
+    ok = (det != 0.0) & (s_ >= 0.0) & (t_ >= 0.0) & (present[:, kk] & present[:, mm])[:, :, None, None]
+    pts = v_T[:, kk][:, :, None, None, :] + s_[..., None] * u1
+    return np.where(ok[..., None], pts, np.nan).reshape(M, -1, 2)
+
+
 def velocity_obstacle_choice_multi(p, p_T, v_T, v_pref, R_P, v_min, v_max, half_height=None):
     """The velocity nearest ``v_pref`` outside the union of the intruders' velocity obstacles, within the
     speed band; ``p_T`` and ``v_T`` of shape (M, K, D) (an all-NaN slot is absent).
 
-    The candidates are those of every intruder's edges (the single choice's, :func:`velocity_obstacle_choice`
-    and :func:`velocity_obstacle_choice_3d`), and one is feasible when it lies inside none of the cones.
+    The candidates are those of every present intruder's edges (the single choice's,
+    :func:`velocity_obstacle_choice` and :func:`velocity_obstacle_choice_3d`) and, in the plane, the points
+    where two intruders' edges cross (:func:`_edge_crossings`: the corners of the union, where the nearest
+    feasible velocity lies when it is on no single edge's projection and no speed circle); one is feasible when
+    it lies inside none of the cones. In the plane the choice is then exact: the boundary of the feasible set
+    is made of cone edges and speed circles, and the nearest point of it is a projection onto one of them or
+    a corner where two meet.
     Where none is, the edge projection inside the fewest other cones, the nearest among those; inside an
     intruder's disc (volume), the preferred speed straight away from the nearest such intruder. With one
     intruder this is the single choice, number for number. Returns ``(v_cmd, in_cone)``.
@@ -156,7 +183,7 @@ def velocity_obstacle_choice_multi(p, p_T, v_T, v_pref, R_P, v_min, v_max, half_
             pts, proj, inside = _edges_3d(r, v_T[:, k], v_pref, vol, v_min, v_max)
             in_cone |= present[:, k] & in_obstacle_cone3(to_sphere(r, vol), to_sphere(v_pref - v_T[:, k], vol),
                                                          vol.sphere_radius)
-        cands.append(pts)
+        cands.append(np.where(present[:, k, None, None], pts, np.nan))  # an absent slot offers no candidate
         projections += [(k, x) for x in proj]
         tests.append(inside)
     speed_pref = norm(v_pref)
@@ -164,11 +191,14 @@ def velocity_obstacle_choice_multi(p, p_T, v_T, v_pref, R_P, v_min, v_max, half_
     for speed in (v_min, v_max):
         with np.errstate(invalid="ignore"):  # an unbounded speed gives inf * 0: such candidates are not feasible
             cands.append((unit_pref * speed[:, None])[:, None, :])
+    if D == 2 and K > 1:  # where two edges cross: a corner of the union, where the nearest point can lie
+        cands.append(_edge_crossings(p, p_T, v_T, present, R_P))
     cand = np.concatenate(cands, axis=1)  # (M, C, D)
     speed = norm(cand)
     inside_any = np.zeros(cand.shape[:2], dtype=bool)
-    for k, inside in enumerate(tests):
-        inside_any |= present[:, k:k + 1] & inside(cand)
+    with np.errstate(invalid="ignore"):  # an unbounded band's candidates (inf) are tested, and not feasible
+        for k, inside in enumerate(tests):
+            inside_any |= present[:, k:k + 1] & inside(cand)
     with np.errstate(invalid="ignore"):
         in_band = (speed >= v_min[:, None] * (1 - _SLACK)) & (speed <= v_max[:, None] * (1 + _SLACK))
     feasible = ~inside_any & in_band & np.all(np.isfinite(cand), axis=2)

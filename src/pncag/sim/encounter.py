@@ -20,6 +20,7 @@ import numpy as np
 from ..core.errors import InputError
 from ..model import Encounter, GuidanceConfig, NavigationConfig, SimulationConfig
 from ..model.intruders import ConstantVelocityIntruders, IntruderModel
+from ..model.options import ROBUST_TERMS
 from ..policies.base import AircraftLimits
 from ..policies.pncag_law import PNCAGPolicy
 from .loop import simulate
@@ -110,8 +111,7 @@ def simulate_guided(
     guidances = _as_sequence(guidance or GuidanceConfig(), M, GuidanceConfig, "guidance")
     a_lim = tuple(np.inf if g.accel_limit is None else g.accel_limit for g in guidances)
     shared = {(g.detection_range, g.look_ahead, g.avoidance_plane, g.margin, g.half_height is None,
-               g.vertical_speed_limit, g.vertical_accel_limit, g.time_constant, g.one_sided, g.side_release, g.resolution_margin,
-               g.graze_tolerance, g.reachable_side)
+               g.vertical_speed_limit, g.vertical_accel_limit) + tuple(getattr(g, t) for t in ROBUST_TERMS)
               for g in guidances}
     if len(shared) > 1:
         raise InputError("guidance: expected the same detection_range, look_ahead, avoidance_plane, margin, "
@@ -123,10 +123,7 @@ def simulate_guided(
         volume["half_height"] = np.array([g.half_height for g in guidances])
     return simulate(
         PNCAGPolicy([g.gain for g in guidances], detection_range=g0.detection_range, look_ahead=g0.look_ahead,
-                    margin=g0.margin, plane=g0.avoidance_plane, time_constant=g0.time_constant,
-                    one_sided=g0.one_sided, side_release=g0.side_release,
-                    resolution_margin=g0.resolution_margin, graze_tolerance=g0.graze_tolerance,
-                    reachable_side=g0.reachable_side),
+                    margin=g0.margin, plane=g0.avoidance_plane, **{t: getattr(g0, t) for t in ROBUST_TERMS}),
         ownship_position,
         ownship_velocity,
         goal,

@@ -737,8 +737,14 @@ def run_tiles(tile_lo, tile_hi, px, py, vx, vy, tx, ty, tvx, tvy, f_side, f_n, f
                 w2 = wx * wx + wy * wy
                 in_cone = (dot > 0.0) & (cr * cr < R_P * R_P * w2)
                 # pncag.core.supervisor.conflict_gate: the intruder within the detection range (squared) and
-                # the closest approach within the look-ahead time (inf * w2 is inf, as w2 > 0 in the cone)
-                seen = (rx * rx + ry * ry <= detection2) & (dot <= look_ahead * w2)
+                # the closest approach within the look-ahead time (inf * w2 is inf, as w2 > 0 in the cone), or
+                # the circle entered within it
+                c_in = rx * rx + ry * ry - R_P * R_P
+                disc = dot * dot - w2 * c_in
+                t_in = (dot - math.sqrt(max(disc, 0.0))) / (w2 if w2 > 0.0 else 1.0)
+                soon = (dot <= look_ahead * w2) | (c_in <= 0.0) | ((w2 > 0.0) & (dot > 0.0) & (disc >= 0.0)
+                                                                  & (t_in <= look_ahead))
+                seen = (rx * rx + ry * ry <= detection2) & soon
                 leave = (rx * rx + ry * ry >= R_P * R_P) & (in_cone == False) & (dot < 0.0)  # noqa: E712
                 mode = (0 if leave else 1) if mode0 == 1 else (1 if (in_cone & avoidance & seen) else 0)
                 mode = mode if act else mode0

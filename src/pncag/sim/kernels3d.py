@@ -249,14 +249,22 @@ def next_mode(mode, rx, ry, rz, wx, wy, wz, R, may_enter):
 
 
 @njit(cache=True, error_model="numpy")
-def gate(rx, ry, rz, wx, wy, wz, range_x, range_y, range_z, detection_range, look_ahead):
-    """:func:`pncag.core.supervisor.conflict_gate`, with the real line of sight ``range_*``."""
+def gate(rx, ry, rz, wx, wy, wz, range_x, range_y, range_z, detection_range, look_ahead, radius):
+    """:func:`pncag.core.supervisor.conflict_gate`, with the real line of sight ``range_*``; ``radius`` <= 0
+    for none."""
     ok = True
     if detection_range < math.inf:
         ok = math.sqrt(range_x * range_x + range_y * range_y + range_z * range_z) <= detection_range
     if look_ahead < math.inf:
         w2 = wx * wx + wy * wy + wz * wz
-        ok = ok and (rx * wx + ry * wy + rz * wz <= look_ahead * w2)
+        b = rx * wx + ry * wy + rz * wz
+        soon = b <= look_ahead * w2
+        if radius > 0.0 and not soon:
+            c = rx * rx + ry * ry + rz * rz - radius * radius
+            disc = b * b - w2 * c
+            t_in = (b - math.sqrt(max(disc, 0.0))) / (w2 if w2 > 0.0 else 1.0)
+            soon = c <= 0.0 or (w2 > 0.0 and b > 0.0 and disc >= 0.0 and t_in <= look_ahead)
+        ok = ok and soon
     return ok
 
 
@@ -487,13 +495,13 @@ def _decide(mode, rx, ry, rz, wx, wy, wz, R_P, H_law, R_law, scale, avoidance, d
             leave = (rx * wx + ry * wy < 0.0) and (rx * rx + ry * ry >= R_P * R_P)
             return 0 if leave else 1
         may = avoidance and cylinder_conflict(rx, ry, rz, wx, wy, wz, R_P, H_vert)
-        may = may and gate(rx, ry, rz, wx, wy, wz, rx, ry, rz, detection_range, look_ahead)
+        may = may and gate(rx, ry, rz, wx, wy, wz, rx, ry, rz, detection_range, look_ahead, 0.0)
         return 1 if may else 0
     if plane == PLANE_HORIZONTAL:
         may = avoidance and cylinder_conflict(rx, ry, rz, wx, wy, wz, R_P, H_law)
-        may = may and gate(rx, ry, 0.0, wx, wy, 0.0, rx, ry, 0.0, detection_range, look_ahead)
+        may = may and gate(rx, ry, 0.0, wx, wy, 0.0, rx, ry, 0.0, detection_range, look_ahead, R_P)
         return next_mode(mode, rx, ry, 0.0, wx, wy, 0.0, R_P, may)
-    may = avoidance and gate(rx, ry, rz * scale, wx, wy, wz * scale, rx, ry, rz, detection_range, look_ahead)
+    may = avoidance and gate(rx, ry, rz * scale, wx, wy, wz * scale, rx, ry, rz, detection_range, look_ahead, R_law)
     return next_mode(mode, rx, ry, rz * scale, wx, wy, wz * scale, R_law, may)
 
 

@@ -252,12 +252,163 @@ def choose2(i, px, py, vx, vy, nb, nb_n, known, R, nearer_rule, graze, accel):
     return best, (-nearer if take_far else nearer), fallback
 
 
+_SLACK = 1e-9  # pncag.policies.velocity_obstacle._SLACK
+
+
+@njit(cache=True, inline="always")
+def _inside_cone(rx, ry, wx, wy, R):
+    """:func:`pncag.policies.velocity_obstacle.strictly_inside_cone`."""
+    return (rx * wx + ry * wy > 0.0) and abs(rx * wy - ry * wx) < R * (1.0 - _SLACK) * math.sqrt(wx * wx + wy * wy)
+
+
+@njit(cache=True)
+def union_velocity2(i, px, py, vx, vy, nb, nb_n, known, R, v_min, v_max):
+    """(R6): :func:`pncag.policies.velocity_obstacle.velocity_obstacle_choice_multi` in the plane for aircraft
+    ``i`` against its ``known`` neighbours, ``v_pref`` its own velocity: the velocity nearest it outside the
+    union of their cones and within ``[v_min, v_max]`` (among the same candidates: v_pref, each edge's, the
+    band's and where two edges cross); where none is, the edge projection inside the fewest
+    other cones, the nearest among those; inside a circle, the speed straight away from the nearest such
+    neighbour. The candidates are tested in the NumPy order, so that ties go alike."""
+    qx, qy = vx[i], vy[i]
+    K = nb_n[i]
+    best_x, best_y, best_d = 0.0, 0.0, math.inf
+    for c in range(-1, 2 * K + 1):  # -1: v_pref; 0..2K-1: the edges of slot c // 2; 2K: the band's speeds
+        if c == 2 * K:
+            n_cand = 2
+        elif c < 0:
+            n_cand = 1
+        else:
+            if not known[c // 2]:
+                continue
+            n_cand = 6
+        if 0 <= c < 2 * K:
+            j = nb[i, c // 2]
+            rx, ry = px[j] - px[i], py[j] - py[i]
+            ux, uy = direction2(rx, ry, R, -1.0 if c % 2 == 0 else 1.0)
+            b = vx[j] * ux + vy[j] * uy
+            cc = vx[j] * vx[j] + vy[j] * vy[j]
+        for e in range(n_cand):
+            if c < 0:
+                cx, cy = qx, qy
+            elif c == 2 * K:
+                sp = math.sqrt(qx * qx + qy * qy)
+                spd = v_min if e == 0 else v_max
+                den = sp if sp > 0.0 else 1.0
+                cx, cy = qx / den * spd, qy / den * spd
+            else:
+                if e == 0:
+                    sv = max((qx - vx[j]) * ux + (qy - vy[j]) * uy, 0.0)
+                elif e == 1:
+                    sv = 0.0
+                else:
+                    speed = v_min if e < 4 else v_max
+                    disc = b * b - (cc - speed * speed)
+                    root = math.sqrt(max(disc, 0.0))
+                    sv = -b - root if e % 2 == 0 else -b + root
+                    if not (disc >= 0.0 and sv >= 0.0):
+                        continue
+                cx, cy = vx[j] + sv * ux, vy[j] + sv * uy
+            if not (math.isfinite(cx) and math.isfinite(cy)):
+                continue
+            speed_c = math.sqrt(cx * cx + cy * cy)
+            if not (speed_c >= v_min * (1 - _SLACK) and speed_c <= v_max * (1 + _SLACK)):
+                continue
+            ok = True
+            for k in range(K):
+                if known[k]:
+                    m = nb[i, k]
+                    if _inside_cone(px[m] - px[i], py[m] - py[i], cx - vx[m], cy - vy[m], R):
+                        ok = False
+                        break
+            if not ok:
+                continue
+            d = math.sqrt((cx - qx) * (cx - qx) + (cy - qy) * (cy - qy))
+            if d < best_d:
+                best_x, best_y, best_d = cx, cy, d
+    for k in range(K):  # where two edges cross (pncag.policies.velocity_obstacle._edge_crossings)
+        if not known[k]:
+            continue
+        j = nb[i, k]
+        for m2 in range(k + 1, K):
+            if not known[m2]:
+                continue
+            jm = nb[i, m2]
+            dx, dy = vx[jm] - vx[j], vy[jm] - vy[j]
+            for s1 in (-1.0, 1.0):
+                u1x, u1y = direction2(px[j] - px[i], py[j] - py[i], R, s1)
+                for s2 in (-1.0, 1.0):
+                    u2x, u2y = direction2(px[jm] - px[i], py[jm] - py[i], R, s2)
+                    det = u1x * u2y - u1y * u2x
+                    if det == 0.0:
+                        continue
+                    sv = (dx * u2y - dy * u2x) / det
+                    tv = (dx * u1y - dy * u1x) / det
+                    if not (sv >= 0.0 and tv >= 0.0):
+                        continue
+                    cx, cy = vx[j] + sv * u1x, vy[j] + sv * u1y
+                    if not (math.isfinite(cx) and math.isfinite(cy)):
+                        continue
+                    speed_c = math.sqrt(cx * cx + cy * cy)
+                    if not (speed_c >= v_min * (1 - _SLACK) and speed_c <= v_max * (1 + _SLACK)):
+                        continue
+                    ok = True
+                    for kk in range(K):
+                        if known[kk]:
+                            mm = nb[i, kk]
+                            if _inside_cone(px[mm] - px[i], py[mm] - py[i], cx - vx[mm], cy - vy[mm], R):
+                                ok = False
+                                break
+                    if not ok:
+                        continue
+                    d = math.sqrt((cx - qx) * (cx - qx) + (cy - qy) * (cy - qy))
+                    if d < best_d:
+                        best_x, best_y, best_d = cx, cy, d
+    if not best_d < math.inf:  # the edge projection inside the fewest other cones, then the nearest
+        best_s = math.inf
+        for c in range(2 * K):
+            k0 = c // 2
+            if not known[k0]:
+                continue
+            j = nb[i, k0]
+            rx, ry = px[j] - px[i], py[j] - py[i]
+            ux, uy = direction2(rx, ry, R, -1.0 if c % 2 == 0 else 1.0)
+            sv = max((qx - vx[j]) * ux + (qy - vy[j]) * uy, 0.0)
+            cx, cy = vx[j] + sv * ux, vy[j] + sv * uy
+            count = 0
+            for k in range(K):
+                if k != k0 and known[k]:
+                    m = nb[i, k]
+                    if _inside_cone(px[m] - px[i], py[m] - py[i], cx - vx[m], cy - vy[m], R):
+                        count += 1
+            score = count * 1e30 + math.sqrt((cx - qx) * (cx - qx) + (cy - qy) * (cy - qy))
+            if score < best_s:
+                best_x, best_y, best_s = cx, cy, score
+    near, near_r = -1, math.inf  # inside a circle: straight away from the nearest such neighbour
+    for k in range(K):
+        if known[k]:
+            m = nb[i, k]
+            rx, ry = px[m] - px[i], py[m] - py[i]
+            rr = math.sqrt(rx * rx + ry * ry)
+            if rr <= R and rr < near_r:
+                near, near_r = m, rr
+    if near >= 0:
+        rx, ry = px[near] - px[i], py[near] - py[i]
+        size = near_r if near_r > 0.0 else 1.0
+        sp = math.sqrt(qx * qx + qy * qy)
+        best_x, best_y = -rx / size * sp, -ry / size * sp
+    return best_x, best_y
+
+
 @njit(cache=True)
 def decide_pncag(i, px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side, chose_nearer, fallbacks, R, H,
-                 detection_range, look_ahead, nearer_rule, release, graze, accel, known, enter):
+                 detection_range, look_ahead, nearer_rule, release, graze, accel, union, union_on, prefx, prefy,
+                 known, enter):
     """One aircraft's decision: :meth:`pncag.policies.pncag_law.PNCAGPolicy.decide` with several intruders,
     ``plane="horizontal"`` (its ``_decide_multi``). Updates ``mode``, ``target``, ``side``, ``chose_nearer``
-    (whether the side was the target's nearer one when chosen) and ``fallbacks`` of aircraft ``i``;
+    (whether the side was the target's nearer one when chosen), ``fallbacks`` and ``union`` (whether it flies
+    (R6)'s velocity outside the union of the cones: where ``union_on``, the choice was a fallback) of aircraft
+    ``i``; ``(prefx, prefy)`` is its preferred velocity, and an episode of ``union`` ends only once it clears every
+    known cone;
     ``release`` [m] is (R3)'s ``rho R`` (:func:`pncag.core.robust.released_side`, on the kept target, for a
     side chosen as the nearer; inf for the paper's law); ``graze`` and ``accel`` are (R5)'s (:func:`choose2`);
     ``known`` and ``enter`` are scratch space of the neighbour count."""
@@ -267,7 +418,7 @@ def decide_pncag(i, px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side,
         j = nb[i, k]
         rx, ry, rz = px[j] - px[i], py[j] - py[i], pz[j] - pz[i]
         wx, wy, wz = vx[i] - vx[j], vy[i] - vy[j], vz[i] - vz[j]
-        g = gate(rx, ry, 0.0, wx, wy, 0.0, rx, ry, 0.0, detection_range, look_ahead)
+        g = gate(rx, ry, 0.0, wx, wy, 0.0, rx, ry, 0.0, detection_range, look_ahead, R)
         may = cylinder_conflict(rx, ry, rz, wx, wy, wz, R, H)
         known[k] = g and may
         enter[k] = next_mode(0, rx, ry, 0.0, wx, wy, 0.0, R, g and may) == 1
@@ -297,6 +448,12 @@ def decide_pncag(i, px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side,
                     blocked = True
     lost = avoiding and (resolved or blocked)
     leave = avoiding and resolved and not any_enter
+    if leave and union[i]:  # (R6) ends only once the preferred velocity clears every known cone
+        for k in range(K):
+            m = nb[i, k]
+            if known[k] and penetration2(px[m] - px[i], py[m] - py[i], prefx - vx[m], prefy - vy[m], R) > 0.0:
+                leave = False
+                break
     choose = any_enter and ((not avoiding) or (lost and not leave))
     if choose:
         slot, s, fb = choose2(i, px, py, vx, vy, nb, nb_n, known, R, nearer_rule, graze, accel)
@@ -314,6 +471,7 @@ def decide_pncag(i, px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side,
             chose_nearer[i] = s == side2(px[jj] - px[i], py[jj] - py[i], vx[i] - vx[jj], vy[i] - vy[jj])
             if fb:
                 fallbacks[i] += 1
+            union[i] = fb and union_on
     keep = avoiding and (not leave) and (not choose)
     if keep and release < math.inf and chose_nearer[i]:  # (R3) on the kept target
         rx, ry = px[t] - px[i], py[t] - py[i]
@@ -323,6 +481,7 @@ def decide_pncag(i, px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side,
     else:
         mode[i] = 0
         target[i] = -1
+        union[i] = False
 
 
 # --- MVP: pncag.policies.mvp ------------------------------------------------------------------------------
@@ -407,11 +566,12 @@ def stage_accel(px, py, pz, vx, vy, vz, gx, gy, gz, resolving, method, tpx, tpy,
 
 @njit(cache=True, parallel=True)
 def stage(S, base, k_prev, frac, h, out_p, out_v, out_a, alive, resolving, method, target, side, goal, R, N, dt,
-          vcmd, tau, a_lim, envelope, v_min, v_max, nav_gain, omega, robust):
+          vcmd, tau, a_lim, envelope, v_min, v_max, nav_gain, omega, robust, union):
     """One RK4 stage for every live aircraft: the stage state ``base + frac h k_prev`` (``frac`` 0 for the
     first stage, which is the state itself) and the acceleration there. ``S`` is the state (N, 6); the
     stage state goes to ``out_p``, ``out_v`` and its acceleration to ``out_a``; the target's stage state is
-    read from the same stage (every aircraft's is written first)."""
+    read from the same stage (every aircraft's is written first). A PNCAG aircraft of ``union`` ((R6)) tracks
+    ``vcmd`` as MVP does."""
     Nn = S.shape[0]
     for i in prange(Nn):
         if not alive[i]:
@@ -429,11 +589,12 @@ def stage(S, base, k_prev, frac, h, out_p, out_v, out_a, alive, resolving, metho
         else:
             tpx, tpy, tvx, tvy = 0.0, 0.0, 0.0, 0.0
         res = resolving[i]
+        m = METHOD_VELOCITY if (method == METHOD_PNCAG and union[i]) else method
         ax, ay, az = stage_accel(out_p[i, 0], out_p[i, 1], out_p[i, 2], out_v[i, 0], out_v[i, 1], out_v[i, 2],
-                                 goal[i, 0], goal[i, 1], goal[i, 2], res, method, tpx, tpy, tvx, tvy, R, N,
+                                 goal[i, 0], goal[i, 1], goal[i, 2], res, m, tpx, tpy, tvx, tvy, R, N,
                                  side[i], dt, vcmd[i, 0], vcmd[i, 1], vcmd[i, 2], tau, a_lim, envelope, v_min[i],
                                  v_max[i], nav_gain, omega, robust)
-        if res and method == METHOD_PNCAG and not has_target:  # the target left this step: no command
+        if res and m == METHOD_PNCAG and not has_target:  # the target left this step: no command
             ax, ay, az = 0.0, 0.0, 0.0
         out_a[i, 0], out_a[i, 1], out_a[i, 2] = ax, ay, az
 
@@ -441,9 +602,10 @@ def stage(S, base, k_prev, frac, h, out_p, out_v, out_a, alive, resolving, metho
 @njit(cache=True, parallel=True)
 def decide_all(method, px, py, pz, vx, vy, vz, alive, equipped, nb, nb_n, mode, target, side, chose_nearer,
                fallbacks, partners, vcmd, resolving, R, H, detection_range, look_ahead, nearer_rule, release, graze,
-               accel, v_min, v_max):
+               accel, union, union_on, goal, speed0, v_min, v_max):
     """Every live, equipped aircraft's decision (:func:`decide_pncag`, with (R3)'s ``release`` [m] and
-    (R5)'s ``graze`` and ``accel``, or :func:`decide_mvp`)."""
+    (R5)'s ``graze`` and ``accel``, and (R6)'s velocity :func:`union_velocity2` into ``vcmd`` where ``union``,
+    or :func:`decide_mvp`)."""
     Nn = len(px)
     kmax = nb.shape[1]
     for i in prange(Nn):
@@ -453,10 +615,17 @@ def decide_all(method, px, py, pz, vx, vy, vz, alive, equipped, nb, nb_n, mode, 
         if method == METHOD_PNCAG:
             known = np.zeros(kmax, dtype=np.bool_)
             enter = np.zeros(kmax, dtype=np.bool_)
+            # the preferred velocity: the nominal speed straight at the waypoint (PolicyContext.preferred_velocity)
+            dx, dy, dz = goal[i, 0] - px[i], goal[i, 1] - py[i], goal[i, 2] - pz[i]
+            dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+            f = speed0[i] / dist if dist > 0.0 else 0.0
             decide_pncag(np.int64(i), px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side, chose_nearer,
-                         fallbacks, R, H, detection_range, look_ahead, nearer_rule, release, graze, accel, known,
-                         enter)
+                         fallbacks, R, H, detection_range, look_ahead, nearer_rule, release, graze, accel, union,
+                         union_on, dx * f, dy * f, known, enter)
             resolving[i] = mode[i] == 1
+            if union[i]:
+                cx, cy = union_velocity2(np.int64(i), px, py, vx, vy, nb, nb_n, known, R, v_min[i], v_max[i])
+                vcmd[i, 0], vcmd[i, 1], vcmd[i, 2] = cx, cy, vz[i]
         elif method == METHOD_MVP:
             resolving[i] = decide_mvp(np.int64(i), px, py, pz, vx, vy, vz, alive, nb, nb_n, partners, vcmd, R, H,
                                       look_ahead, v_min[i], v_max[i])

@@ -166,7 +166,7 @@ class TrafficConfig:
     Attributes
     ----------
     method : {"pncag", "pncag-robust", "mvp", "off", "daidalus", "daidalus-pilot", "daidalus-cylinder"}
-        ``pncag-robust`` flies the registry entry's (R1) to (R5) (:func:`_pncag_terms`) with this
+        ``pncag-robust`` flies the registry entry's (R1) to (R6) (:func:`_pncag_terms`) with this
         configuration's look-ahead, and the larger of this configuration's resolution margin and (R4).
     safety_radius, half_height : float
         The protection cylinder [m].
@@ -374,17 +374,19 @@ def _python_policy(c: TrafficConfig, goal: np.ndarray, speed0: np.ndarray, R_res
     return policy
 
 
-def _pncag_terms(c: TrafficConfig) -> tuple[float, bool, float, float, float, bool]:
-    """``(time_constant, one_sided, side_release, resolution_margin, graze_tolerance, reachable_side)`` of the
-    PNCAG the engine flies: the robust PNCAG's (R1) to (R5) from its entry in the table of methods
-    (:mod:`pncag.policies.registry`), the paper's (inf, False, inf, 1, 0, False) otherwise."""
+def _pncag_terms(c: TrafficConfig) -> tuple[float, bool, float, float, float, bool, bool]:
+    """``(time_constant, one_sided, side_release, resolution_margin, graze_tolerance, reachable_side,
+    union_fallback)`` of the PNCAG the engine flies (:data:`pncag.model.options.ROBUST_TERMS`): the robust
+    PNCAG's (R1) to (R6) from its entry in the table of methods (:mod:`pncag.policies.registry`), the paper's
+    (inf, False, inf, 1, 0, False, False) otherwise."""
     if c.method != "pncag-robust":
-        return math.inf, False, math.inf, 1.0, 0.0, False
+        return math.inf, False, math.inf, 1.0, 0.0, False, False
     from ..policies.registry import resolve
 
     options = resolve(c.method).options()
     return (float(options.time_constant), bool(options.one_sided), float(options.side_release),
-            float(options.resolution_margin), float(options.graze_tolerance), bool(options.reachable_side))
+            float(options.resolution_margin), float(options.graze_tolerance), bool(options.reachable_side),
+            bool(options.union_fallback))
 
 
 def _decide_policy(policy, t: float, S: np.ndarray, active: np.ndarray, nb: np.ndarray, nb_n: np.ndarray,
@@ -479,6 +481,7 @@ def simulate_traffic(traffic: Traffic, config: TrafficConfig | None = None, *, d
     side = -np.ones(N)
     chose_nearer = np.ones(N, dtype=np.bool_)  # (R3) releases only a side chosen as the target's nearer
     fallbacks = np.zeros(N, dtype=np.int64)
+    union = np.zeros(N, dtype=np.bool_)  # (R6): the PNCAG aircraft that fly the velocity outside the union
     partners = -np.ones((N, MAX_PARTNERS), dtype=np.int64)
     vcmd = traffic.velocity.copy()
     resolving = np.zeros(N, dtype=bool)
@@ -498,7 +501,7 @@ def simulate_traffic(traffic: Traffic, config: TrafficConfig | None = None, *, d
     tracks, track_times = [], []
     rec_every = None if record_every is None else max(1, int(round(record_every / dt)))
     nearer = c.side_rule == "nearer"
-    tau, one_sided, side_release, law_margin, graze, reachable = _pncag_terms(c)
+    tau, one_sided, side_release, law_margin, graze, reachable, union_on = _pncag_terms(c)
     # what the methods resolve against: the configuration's factor, or the method's (R4) where it is larger;
     # the metrics use R_P
     R_res = c.safety_radius * max(c.resolution_margin, law_margin)
@@ -548,7 +551,7 @@ def simulate_traffic(traffic: Traffic, config: TrafficConfig | None = None, *, d
             else:
                 decide_all(method, px, py, pz, vx, vy, vz, alive, traffic.equipped, nb, nb_n, mode, target, side,
                            chose_nearer, fallbacks, partners, vcmd, resolving, R_res, c.half_height, c.sensor_range,
-                           c.look_ahead, nearer, release, graze, accel, v_min, v_max)
+                           c.look_ahead, nearer, release, graze, accel, union, union_on, goal, speed0, v_min, v_max)
             pair_conflicts(px, py, pz, vx, vy, vz, alive, nb, nb_n, c.safety_radius, c.half_height,
                            c.look_ahead, slot_conflict)
             detect_wall += time.perf_counter() - td
@@ -560,7 +563,8 @@ def simulate_traffic(traffic: Traffic, config: TrafficConfig | None = None, *, d
         # RK4: every aircraft's stage, then the accelerations there
         zero = np.zeros((N, 3))
         common = (alive, resolving, method, target, side, goal, R_res, c.nav_constant, dt, vcmd,
-                  lim.tracking_time_constant, a_lim, envelope, v_min, v_max, nav_gain, nav.max_turn_rate, law_terms)
+                  lim.tracking_time_constant, a_lim, envelope, v_min, v_max, nav_gain, nav.max_turn_rate, law_terms,
+                  union)
         V0 = S[:, 3:]
         stage(S, zero, zero, 0.0, h, stage_p[0], stage_v[0], stage_a[0], *common)
         stage(S, V0, stage_a[0], 0.5, h, stage_p[1], stage_v[1], stage_a[1], *common)
