@@ -116,9 +116,11 @@ def _line(p0, v, K=91):
 
 def test_the_first_action_is_where_the_decision_puts_it():
     """Head on at 50 m/s each from 10 km, and a parallel pair 20 km apart. PNCAG with a look-ahead of 40.05 s acts
-    once ``r . w <= 40.05 |w|^2``: a range of 4005 m, at t = 59.95 s, so at step 600 (t = 60.0). The potential
-    field acts once the range is inside ``(k + influence) R_P``; MVP (300 s ahead) and VO (a cone, no horizon) at
-    once. None acts against the parallel aircraft."""
+    once the straight path enters the law's sphere (radius ``k R_P = sqrt(2) 1219.2 = 1724 m``) within 40.05 s,
+    before its closest approach is that near (``r . w <= 40.05 |w|^2``, a range of 4005 m): at a range of
+    5729 m, t = 42.71 s, so at step 428 (t = 42.8). The potential field acts once the range is inside
+    ``(k + influence) R_P``; MVP (300 s ahead) and VO (a cone, no horizon) at once. None acts against the
+    parallel aircraft."""
     op, ov = _line([0.0, 0.0, 1000.0], [50.0, 0.0, 0.0])
     hp, hv = _line([10000.0, 0.0, 1000.0], [-50.0, 0.0, 0.0])
     pp, pv = _line([0.0, 20000.0, 1000.0], [50.0, 0.0, 0.0])
@@ -131,7 +133,9 @@ def test_the_first_action_is_where_the_decision_puts_it():
     t = np.arange(901) * 0.1
     apf_step = int(np.argmax(10000.0 - 100.0 * t < reach))
     assert apf_step > 0
-    assert [int(f[0]) for f in shared.first_step] == [600, 0, 0, apf_step]
+    pncag_step = int(np.argmax(10000.0 - 100.0 * t - CYLINDER_MARGIN * CYL.safety_radius <= 40.05 * 100.0))
+    assert pncag_step == 428
+    assert [int(f[0]) for f in shared.first_step] == [pncag_step, 0, 0, apf_step]
     assert [int(f[1]) for f in shared.first_step] == [-1, -1, -1, -1]
 
 
