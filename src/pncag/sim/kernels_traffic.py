@@ -261,6 +261,24 @@ def _inside_cone(rx, ry, wx, wy, R):
     return (rx * wx + ry * wy > 0.0) and abs(rx * wy - ry * wx) < R * (1.0 - _SLACK) * math.sqrt(wx * wx + wy * wy)
 
 
+@njit(cache=True, inline="always")
+def _feasible(i, cx, cy, px, py, vx, vy, nb, K, known, R, v_min, v_max):
+    """Whether the velocity ``(cx, cy)`` of aircraft ``i`` is a feasible candidate of
+    :func:`union_velocity2`: finite, within ``[v_min, v_max]`` (with VO's slack) and strictly inside no cone
+    of its ``known`` neighbours (the NumPy choice's ``feasible``)."""
+    if not (math.isfinite(cx) and math.isfinite(cy)):
+        return False
+    speed = math.sqrt(cx * cx + cy * cy)
+    if not (speed >= v_min * (1 - _SLACK) and speed <= v_max * (1 + _SLACK)):
+        return False
+    for k in range(K):
+        if known[k]:
+            m = nb[i, k]
+            if _inside_cone(px[m] - px[i], py[m] - py[i], cx - vx[m], cy - vy[m], R):
+                return False
+    return True
+
+
 @njit(cache=True)
 def union_velocity2(i, px, py, vx, vy, nb, nb_n, known, R, v_min, v_max):
     """(R6): :func:`pncag.policies.velocity_obstacle.velocity_obstacle_choice_multi` in the plane for aircraft
@@ -308,19 +326,7 @@ def union_velocity2(i, px, py, vx, vy, nb, nb_n, known, R, v_min, v_max):
                     if not (disc >= 0.0 and sv >= 0.0):
                         continue
                 cx, cy = vx[j] + sv * ux, vy[j] + sv * uy
-            if not (math.isfinite(cx) and math.isfinite(cy)):
-                continue
-            speed_c = math.sqrt(cx * cx + cy * cy)
-            if not (speed_c >= v_min * (1 - _SLACK) and speed_c <= v_max * (1 + _SLACK)):
-                continue
-            ok = True
-            for k in range(K):
-                if known[k]:
-                    m = nb[i, k]
-                    if _inside_cone(px[m] - px[i], py[m] - py[i], cx - vx[m], cy - vy[m], R):
-                        ok = False
-                        break
-            if not ok:
+            if not _feasible(i, cx, cy, px, py, vx, vy, nb, K, known, R, v_min, v_max):
                 continue
             d = math.sqrt((cx - qx) * (cx - qx) + (cy - qy) * (cy - qy))
             if d < best_d:
@@ -346,19 +352,7 @@ def union_velocity2(i, px, py, vx, vy, nb, nb_n, known, R, v_min, v_max):
                     if not (sv >= 0.0 and tv >= 0.0):
                         continue
                     cx, cy = vx[j] + sv * u1x, vy[j] + sv * u1y
-                    if not (math.isfinite(cx) and math.isfinite(cy)):
-                        continue
-                    speed_c = math.sqrt(cx * cx + cy * cy)
-                    if not (speed_c >= v_min * (1 - _SLACK) and speed_c <= v_max * (1 + _SLACK)):
-                        continue
-                    ok = True
-                    for kk in range(K):
-                        if known[kk]:
-                            mm = nb[i, kk]
-                            if _inside_cone(px[mm] - px[i], py[mm] - py[i], cx - vx[mm], cy - vy[mm], R):
-                                ok = False
-                                break
-                    if not ok:
+                    if not _feasible(i, cx, cy, px, py, vx, vy, nb, K, known, R, v_min, v_max):
                         continue
                     d = math.sqrt((cx - qx) * (cx - qx) + (cy - qy) * (cy - qy))
                     if d < best_d:
