@@ -12,7 +12,7 @@ venv: $(STAMP)
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,docs,bluesky,orca,dask,daidalus]'
+	$(BIN)/python -m pip install --quiet -e '.[test,docs,bluesky,orca,dask,daidalus,envs,learn]'
 	touch $(STAMP)
 
 demo: $(STAMP)

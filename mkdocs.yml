@@ -23,6 +23,7 @@ nav:
   - Encounter models: encounter-model.md
   - Safety campaigns: campaign.md
   - Traffic: traffic.md
+  - Learning environments: learning.md
   - Command line: cli.md
   - Command-line reference: cli-reference.md
   - What pncag rejects: rejects.md

@@ -116,7 +116,7 @@ def test_bench_campaign_flies_each_method_on_the_engine_and_the_loop(capsys):
 @pytest.mark.parametrize("args, fragment", [
     (["--campaign", "nope"], "--campaign: expected"),
     (["--campaign", "pncag", "--n", "5"], "--n: expected at least 20 encounters, found 5"),
-    (["--campaign", "--decision-cost"], "--campaign, --decision-cost: expected one of them, found both"),
+    (["--campaign", "--decision-cost"], "--campaign, --decision-cost: expected one of them, found 2"),
 ])
 def test_bench_campaign_bad_input_exits_2(capsys, args, fragment):
     assert main(["bench", *args]) == 2

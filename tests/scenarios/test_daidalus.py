@@ -188,6 +188,7 @@ def test_an_aircraft_that_appears_later_exists_only_from_its_first_state(tmp_pat
         assert row["avoidance_time_s"] == 0.0 and not row["los"], method
 
 
+@pytest.mark.slow  # seconds of the NumPy loop: in make test, not in make test-fast
 def test_simulate_flies_a_daa_file_with_a_method_of_the_registry(tmp_path, capsys):
     path = write(tmp_path, head_on_daa())
     assert main(["simulate", str(path), "--method", "vo", "--out", str(tmp_path / "vo"), "--json"]) == 0

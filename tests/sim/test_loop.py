@@ -133,6 +133,7 @@ def test_bad_input_is_named():
         AircraftLimits(accel_limit=0.0)
 
 
+@pytest.mark.slow  # seconds of the NumPy loop: in make test, not in make test-fast
 def test_the_loop_takes_the_volume_and_the_limits_from_the_guidance_options():
     # a GuidanceConfig's volume and limits are the keywords they replace: the same run, bit for bit
     encounters = [c.encounter for c in paper_cases()] + _random_encounters(20, 11)
@@ -179,6 +180,7 @@ def test_a_run_ends_at_its_first_exit_on_the_loop_only():
         SimulationConfig(stop_after_avoidance="yes")
 
 
+@pytest.mark.slow  # seconds of the NumPy loop: in make test, not in make test-fast
 def test_in_a_scene_only_the_equipped_aircraft_avoid():
     from pncag.model import OtherAircraft
 

@@ -227,6 +227,7 @@ def test_against_several_intruders_r3_releases_a_nearer_side_and_keeps_a_far_one
         assert pol.mode[0] == 1 and side(pol) == (-1.0 if released else 1.0), rho
 
 
+@pytest.mark.slow  # seconds of the NumPy loop: in make test, not in make test-fast
 def test_r5_keeps_clear_where_the_far_side_was_taken_at_the_circle():
     """One ownship against three intruders (encounter 81 of seed 3): without (R5) the robust law rides
     intruder 0's circle of 1,050 m for 22 s; when intruder 1's cone blocks that tangent, it takes intruder
@@ -247,6 +248,7 @@ def test_r5_keeps_clear_where_the_far_side_was_taken_at_the_circle():
     assert runs["with"].min_separation[0] >= 1000.0
 
 
+@pytest.mark.slow  # seconds of the NumPy loop: in make test, not in make test-fast
 def test_r6_keeps_clear_where_no_side_of_the_target_clears_the_others():
     """One ownship against three intruders (encounter 41 of seed 3): the choice falls back (no side of the
     target's tangent clears the other cones), and the law, flown against the target alone, passes 547 m from
@@ -268,6 +270,7 @@ def test_r6_keeps_clear_where_no_side_of_the_target_clears_the_others():
     assert runs["with"].min_separation[0] >= 1000.0
 
 
+@pytest.mark.slow  # seconds of the NumPy loop: in make test, not in make test-fast
 @settings(max_examples=25, deadline=None)
 @given(st.integers(0, 2**32 - 1))
 def test_r6_flies_a_velocity_outside_every_known_cone(seed):

@@ -19,6 +19,11 @@ def add_arguments(p) -> None:
                         "pncag-robust,mvp,vo) with perfect and ADS-B surveillance, on the engine a campaign flies it "
                         "on and on the NumPy loop, on the same cor_v1 encounters (--n, default 2000); then the "
                         "unequipped flight and the engine's methods together, against one after the other")
+    p.add_argument("--envs", action="store_true",
+                   help="instead, environment steps/s of pncag/Encounter-v0 (one and vector environments) against "
+                        "bluesky-gym's HorizontalCREnv-v0 on a comparable task, in this run (needs pncag[envs]; "
+                        "bluesky-gym from pncag[learn])")
+    p.add_argument("--seconds", type=float, default=10.0, help="with --envs: seconds timed per row (default 10)")
     p.add_argument("--json", action="store_true", help="print a JSON object")
 
 
@@ -73,11 +78,38 @@ def _campaign(args) -> None:
                   f"{q['alone_per_s']:.3g} | {q['speedup']:.2f}x |")
 
 
+def _envs(args) -> None:
+    import math
+
+    if not (math.isfinite(args.seconds) and 0.1 <= args.seconds <= 600):
+        raise CliError(f"--seconds: expected a time in [0.1, 600] s, found {args.seconds:g}")
+    try:
+        from ..envs.bench import run_env_benchmark
+    except ImportError as exc:
+        raise CliError(f"--envs: expected the environments' extra (pip install 'pncag[envs]'), found {exc}") from None
+    r = run_env_benchmark(args.seconds, progress=lambda msg: say(msg))
+    if args.json:
+        print_json(r)
+        return
+    print(f"machine: {r['machine']}; {r['task']}; {r['seconds']:g} s a row")
+    if "note" in r["reference"]:
+        print(f"reference: {r['reference']['note']}")
+    print("| environment | steps/s | simulated s per s | steps vs bluesky-gym |\n|---|---|---|---|")
+    for q in r["rows"]:
+        ratio = "—" if q["vs_reference"] is None else f"{q['vs_reference']:.3g}x"
+        print(f"| {q['what']} | {q['steps_per_s']:.3g} | {q['sim_s_per_s']:.3g} | {ratio} |")
+
+
 def run(args) -> None:
     from ..experiments.bench import run_benchmark
 
-    if args.decision_cost is not None and args.campaign is not None:
-        raise CliError("--campaign, --decision-cost: expected one of them, found both")
+    chosen = [name for name, on in (("--campaign", args.campaign is not None),
+                                    ("--decision-cost", args.decision_cost is not None), ("--envs", args.envs)) if on]
+    if len(chosen) > 1:
+        raise CliError(f"{', '.join(chosen)}: expected one of them, found {len(chosen)}")
+    if args.envs:
+        _envs(args)
+        return
     if args.decision_cost is not None:
         _decision_cost(args)
         return

@@ -231,16 +231,24 @@ class SimulationConfig:
     ``stop_after_avoidance`` the end of the first avoidance episode (the closed-loop gain optimiser's runs,
     :mod:`pncag.sim.tuning`; the NumPy loop only, the compiled engines refuse it).
 
+    ``command_hold``: the command is decided once per step, at its start, and held over the four RK4 stages
+    (a zero-order hold at the decision rate, as a flight computer issues it and as a learning environment's
+    action is, :mod:`pncag.envs`); the aircraft's limits still act at each stage. Default False: an
+    acceleration-kind method (PNCAG) is evaluated at every stage, as the paper integrates it. The NumPy loop
+    only; the compiled engines refuse it.
+
     ``dt`` is at most :data:`MAX_DT` and ``t_max / dt`` at most :data:`MAX_STEPS` (their comments say why).
     """
 
     dt: float = 0.1
     t_max: float = 600.0
     stop_after_avoidance: bool = False
+    command_hold: bool = False
 
     def __post_init__(self) -> None:
-        if not isinstance(self.stop_after_avoidance, bool):
-            raise InputError(f"stop_after_avoidance: expected True or False, found {self.stop_after_avoidance!r}")
+        for name in ("stop_after_avoidance", "command_hold"):
+            if not isinstance(getattr(self, name), bool):
+                raise InputError(f"{name}: expected True or False, found {getattr(self, name)!r}")
         object.__setattr__(self, "dt", check_positive("dt", self.dt))
         object.__setattr__(self, "t_max", check_positive("t_max", self.t_max))
         if self.dt >= self.t_max:

@@ -46,6 +46,16 @@ Users' methods join the same table (:func:`user_method`, :func:`read_method_file
   built-in keeps the base's engines that fly guidance options, so the compiled engines fly it too: the loop,
   the engine on sampled trajectories and, for the paper's law, the batch engine. ``traffic`` and
   ``bluesky`` fly the table's own methods by name, so they do not fly a variant.
+
+* a callable on the learning environments' observations (:func:`observation_method`; a trained policy,
+  :mod:`pncag.envs`), flown on the loop::
+
+      [methods.learned]
+      observation = "my_agent:load"            # module:callable
+      params = { path = "ppo.zip" }            # with params: a factory, called once, returning the callable
+      slots = 1                                # the observation it was trained on: intruder slots, their
+      order = "identity"                       # order and its dimensions
+      dimensions = 2
 """
 
 from __future__ import annotations
@@ -67,6 +77,7 @@ from ..model.options import ROBUST_TERMS, GuidanceConfig
 from .base import Policy
 from .mvp import ModifiedVoltagePotential
 from .nominal import NoAvoidance
+from .observation import ObservationPolicy
 from .daidalus import DaidalusPolicy
 from .orca import ORCA
 from .pncag_law import PNCAGPolicy
@@ -74,8 +85,8 @@ from .potential_field import PotentialField
 from .velocity_obstacle import VelocityObstacle
 
 __all__ = ["COMMAND_ENGINES", "DEFAULTS", "ENGINES", "ENTRY_POINT_GROUP", "MethodSpec", "REGISTRY", "default_methods",
-           "flies_pncag", "from_bluesky", "method_table", "methods_for", "read_method_file", "forget_added", "resolve",
-           "resolve_list", "user_method"]
+           "flies_pncag", "from_bluesky", "method_table", "methods_for", "observation_method", "read_method_file",
+           "forget_added", "resolve", "resolve_list", "user_method"]
 
 ENGINES = ("loop", "batch", "sampled", "traffic", "bluesky")
 #: the engines each command flies on, in the order it prefers them
@@ -272,6 +283,57 @@ def user_method(name: str, cls_name: str | None = None, params: dict | None = No
     return spec
 
 
+def _load_object(name: str, where: str):
+    """The object ``module:attr`` names (or an entry point's), loaded."""
+    registered = _entry_points()
+    if name in registered:
+        return registered[name].load()
+    module, sep, attr = name.partition(":")
+    if not sep or not module or not attr:
+        raise InputError(f"{where}: expected module:callable, found {name!r}")
+    try:
+        obj = importlib.import_module(module)
+        for part in attr.split("."):
+            obj = getattr(obj, part)
+    except (ImportError, AttributeError) as exc:
+        raise InputError(f"{where}: cannot load {name!r} as module:callable ({exc})") from None
+    return obj
+
+
+def observation_method(name: str, act, slots: int = 1, order: str = "identity", params: dict | None = None,
+                       summary: str | None = None, where: str = "method", dimensions: int = 2) -> MethodSpec:
+    """An entry for a callable on the learning environments' observations (a trained policy), flown on the
+    loop as :class:`~pncag.policies.observation.ObservationPolicy` flies it.
+
+    ``act`` is the callable, or ``"module:callable"``; with ``params`` that callable is a factory, called
+    once with them, that returns the one to fly (say, one that loads a saved model). ``slots``, ``order``
+    and ``dimensions`` are the observation's the policy was trained on."""
+    if isinstance(act, str):
+        origin = act
+        act = _load_object(act, where)
+        if params:
+            try:
+                act = act(**params)
+            except Exception as exc:  # a user's factory: its error, named
+                raise InputError(f"{where}: {origin}({', '.join(f'{k}=' for k in params)}) fails: {exc}") from None
+    else:
+        origin = getattr(act, "__qualname__", type(act).__name__)
+        if params:
+            raise InputError(f"{where}: params: expected none with a callable given as an object, found {sorted(params)}")
+    if not callable(act):
+        raise InputError(f"{where}: expected a callable on observations, found {type(act).__name__}")
+
+    def make(o: GuidanceConfig) -> Policy:
+        try:
+            return ObservationPolicy(act, slots=slots, name=name, order=order, dimensions=dimensions)
+        except InputError as exc:
+            raise InputError(f"{where}: {exc}") from None
+
+    make(GuidanceConfig())  # a bad slots, order or dimensions fails now, with its name
+    return MethodSpec(name, summary or f"a policy on observations ({origin})", make, frozenset({"loop"}),
+                      dimensions=(dimensions,), multi=True, origin=origin)
+
+
 def resolve(name: str, command: str | None = None) -> MethodSpec:
     """The entry called ``name``: a built-in, a method added by a method file, an entry point, or
     ``module:Class``. With ``command``, it must be one that command can fly (:data:`COMMAND_ENGINES`);
@@ -367,16 +429,25 @@ def read_method_file(path) -> list[MethodSpec]:
         if not name or "," in name or any(c.isspace() for c in name):
             raise InputError(f"{where}: expected a name without commas or spaces, found {name!r}")
         keys = set(entry)
-        if ("class" in keys) == ("base" in keys):
-            raise InputError(f"{where}: expected exactly one of class = \"module:Class\" or base = \"<built-in>\", "
-                             f"found {sorted(keys & {'class', 'base'}) or 'neither'}")
-        allowed = {"class", "params", "summary"} if "class" in keys else {"base", "options", "summary"}
+        kinds = sorted(keys & {"class", "base", "observation"})
+        if len(kinds) != 1:
+            raise InputError(f"{where}: expected exactly one of class = \"module:Class\", base = \"<built-in>\" or "
+                             f"observation = \"module:callable\", found {kinds or 'none'}")
+        allowed = {"class": {"class", "params", "summary"}, "base": {"base", "options", "summary"},
+                   "observation": {"observation", "params", "slots", "order", "dimensions", "summary"}}[kinds[0]]
         if keys - allowed:
             raise InputError(f"{where}: expected keys among {', '.join(sorted(allowed))}, found {sorted(keys - allowed)}")
         summary = entry.get("summary")
         if summary is not None and not isinstance(summary, str):
             raise InputError(f"{where}: summary: expected a string, found {summary!r}")
-        if "class" in keys:
+        if "observation" in keys:
+            params = entry.get("params", {})
+            if not isinstance(entry["observation"], str) or not isinstance(params, dict):
+                raise InputError(f"{where}: expected observation a string and params a table, found "
+                                 f"{entry['observation']!r}, {params!r}")
+            spec = observation_method(name, entry["observation"], entry.get("slots", 1), entry.get("order", "identity"),
+                                      params, summary, where=where, dimensions=entry.get("dimensions", 2))
+        elif "class" in keys:
             params = entry.get("params", {})
             if not isinstance(entry["class"], str) or not isinstance(params, dict):
                 raise InputError(f"{where}: expected class a string and params a table, found {entry['class']!r}, "

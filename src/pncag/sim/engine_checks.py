@@ -53,8 +53,12 @@ def engine_arguments(guidance: GuidanceConfig | None, per_encounter=None, defaul
 
 
 def check_compiled_simulation(simulation):
-    """``simulation`` as the compiled engines fly it: every run to ``t_max`` (``stop_after_avoidance`` is the
-    NumPy loop's)."""
+    """``simulation`` as the compiled engines fly it: every run to ``t_max``, every command evaluated at each
+    RK4 stage (``stop_after_avoidance`` and ``command_hold`` are the NumPy loop's)."""
+    if simulation.command_hold:
+        raise InputError("simulation.command_hold: expected False on the compiled engines (they evaluate the "
+                         "command at every RK4 stage; the NumPy loop, pncag.sim.loop.simulate, holds it over the "
+                         "step), found True")
     if simulation.stop_after_avoidance:
         raise InputError("simulation.stop_after_avoidance: expected False on the compiled engines (they fly every "
                          "run to t_max; the NumPy loop, pncag.sim.loop.simulate, ends a run at its first exit), "

@@ -12,8 +12,9 @@ velocity, integrated in the RK4 state as (35)-(38) do; or a recorded track, foll
 
 1. the policy decides from the states at the start of the step (for PNCAG, the supervisor of Table 1:
    :mod:`pncag.core.supervisor`);
-2. where it is resolving, its command flies the ownship: an acceleration evaluated at every RK4 stage,
-   or a velocity held over the step and tracked with ``a = (v_cmd - v) / tau`` (speed clipped to the band
+2. where it is resolving, its command flies the ownship: an acceleration evaluated at every RK4 stage
+   (with ``SimulationConfig.command_hold``, at the first and held over the step), or a velocity held
+   over the step and tracked with ``a = (v_cmd - v) / tau`` (speed clipped to the band
    first); elsewhere the navigation law of :mod:`pncag.core.navigation` flies it to its goal;
 3. every acceleration is saturated at the aircraft's limit, and at the edge of the speed band its
    along-track part is removed (:func:`speed_envelope`), whichever method commands it
@@ -294,8 +295,12 @@ def simulate(
     policy_time = 0.0
     log_t, log_y, log_mode, log_a, log_o = [], [], [], [], []
 
-    def accel(ps: np.ndarray, vs: np.ndarray, v_cmd, pT_s, vT_s, ref_s=None):
-        """The acceleration flown at one stage (M, 2) and the policy's integrated rate (M,) or None."""
+    def accel(ps: np.ndarray, vs: np.ndarray, v_cmd, pT_s, vT_s, ref_s=None, held=None):
+        """The acceleration flown at one stage (M, 2), the policy's integrated rate (M,) or None, and the
+        command before the aircraft's limits; with ``held`` (the first stage's ``(rate, command)``,
+        ``simulation.command_hold``) that command, limited at this stage."""
+        if held is not None:
+            return limit(vs, held[1]), held[0], held[1]
         nonlocal policy_time
         if ref_s is None:
             _, a_nav = navigation_command(ps, vs, goal, navigation.law, navigation.gain, navigation.max_turn_rate,
@@ -306,7 +311,7 @@ def simulate(
             a_track = (ctx.preferred_velocity(ps) - vs) / tau  # not reached with a reference
             a_nav = np.where(np.isfinite(a_nav), a_nav, a_track)
         if not resolving.any():
-            return vertical_limits(vs, clip_norm(a_nav, a_max), limits), None
+            return limit(vs, a_nav), None, a_nav
         rate = None
         if kind is CommandKind.ACCELERATION:
             t0 = time.perf_counter()
@@ -319,9 +324,16 @@ def simulate(
             i = int(np.flatnonzero(bad)[0])
             raise InputError(f"{type(policy).__name__}: expected a finite command, found {a_res[i].tolist()} for "
                              f"encounter {i} at t = {t:g} s")
-        a = clip_norm(np.where((resolving & fly)[:, None], a_res, a_nav), a_max)
+        raw = np.where((resolving & fly)[:, None], a_res, a_nav)
+        return limit(vs, raw), rate, raw
+
+    def limit(vs: np.ndarray, raw: np.ndarray) -> np.ndarray:
+        """A command ``raw`` as the aircraft flies it at a stage of velocity ``vs``: saturated, within the
+        speed band and the vertical limits, whoever commands it (the navigation law too: in 3-D its climb
+        has an along-track part)."""
+        a = clip_norm(raw, a_max)
         a = speed_envelope(vs, a, v_lo, v_hi) if envelope else a
-        return vertical_limits(vs, a, limits), rate
+        return vertical_limits(vs, a, limits)
 
     n_steps = int(math.ceil(simulation.t_max / dt - 1e-9))
     # with a trajectory of its own the ownship has no goal to arrive at: every run lasts t_max
@@ -362,7 +374,8 @@ def simulate(
             v_cmd = clip_speed(np.asarray(decision.velocity, dtype=float), ctx.min_speed, ctx.max_speed, v)
 
         # the sample: the command at the start of the step is also the first RK4 stage
-        a1, rate1 = accel(p, v, v_cmd, pS, vS, ref0)
+        a1, rate1, raw1 = accel(p, v, v_cmd, pS, vS, ref0)
+        held = (rate1, raw1) if simulation.command_hold else None
         a_sample = np.where(resolving, _signed(a1, v - vS[:, 0]), _signed(a1, v)) if K == 1 else _signed(a1, v)
         offset = p - start
         off_line = np.abs(cross2(course, offset)) if D == 2 else norm3(cross3(course, offset))
@@ -407,11 +420,11 @@ def simulate(
         # in a scene the intruders' stages are the other aircraft's, gathered as each stage is computed
         stage = (lambda i, ps, vs: stages[i]) if scene is None else (lambda i, ps, vs: scene.gather(ps, vs, active))
         p2, v2 = p + 0.5 * h * v, v + 0.5 * h * a1
-        a2, rate2 = accel(p2, v2, v_cmd, *stage(1, p2, v2), refs[0])
+        a2, rate2, _ = accel(p2, v2, v_cmd, *stage(1, p2, v2), refs[0], held)
         p3, v3 = p + 0.5 * h * v2, v + 0.5 * h * a2
-        a3, rate3 = accel(p3, v3, v_cmd, *stage(2, p3, v3), refs[1])
+        a3, rate3, _ = accel(p3, v3, v_cmd, *stage(2, p3, v3), refs[1], held)
         p4, v4 = p + h * v3, v + h * a3
-        a4, rate4 = accel(p4, v4, v_cmd, *stage(3, p4, v4), refs[2])
+        a4, rate4, _ = accel(p4, v4, v_cmd, *stage(3, p4, v4), refs[2], held)
         w = h / 6.0
         p_next = p + w * (v + 2.0 * v2 + 2.0 * v3 + v4)
         v_next = v + w * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
