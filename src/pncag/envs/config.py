@@ -19,7 +19,7 @@ from ..model.surveillance import SURVEILLANCE, Surveillance
 from ..policies.base import AircraftLimits
 from ..policies.observation import SLOT_ORDERS
 
-__all__ = ["ACTIONS", "ENGINES", "SOURCES", "EnvConfig", "RewardConfig", "config_from"]
+__all__ = ["ACTIONS", "ENGINES", "SOURCES", "EnvConfig", "RewardConfig", "check_aircraft_and_reward", "config_from"]
 
 #: Where the encounters come from: the generator (2-D or 3-D, one or several intruders), the encounter model
 #: (3-D, one intruder on its sampled trajectory) or recorded tracks (2-D, one intruder on its track)
@@ -180,18 +180,7 @@ class EnvConfig:
         SimulationConfig(dt=self.dt, t_max=self.t_max)  # dt > 0, at most MAX_DT, below t_max
         object.__setattr__(self, "dt", float(self.dt))
         object.__setattr__(self, "t_max", float(self.t_max))
-        for name, cls in (("limits", AircraftLimits), ("navigation", NavigationConfig), ("reward", RewardConfig)):
-            x = getattr(self, name)
-            if isinstance(x, dict):
-                x = config_from(cls, x, name)
-            if not isinstance(x, cls):
-                raise InputError(f"{name}: expected a {cls.__name__} or a table of its fields, found "
-                                 f"{type(x).__name__}")
-            object.__setattr__(self, name, x)
-        a = self.limits.accel_limit
-        if not (isinstance(a, float) and math.isfinite(a)):
-            raise InputError(f"limits.accel_limit: expected one finite number (the action is a fraction of it), "
-                             f"found {a!r}")
+        check_aircraft_and_reward(self)
         for name in ("model_file", "tracks_file"):
             x = getattr(self, name)
             if x is not None:
@@ -212,6 +201,22 @@ class EnvConfig:
     def discrete_actions(self) -> int:
         """The size of the discrete action space: every turn rate, with every climb change in 3-D."""
         return len(self.turn_rates) * (len(self.climb_changes) if self.dimensions == 3 else 1)
+
+
+def check_aircraft_and_reward(config) -> None:
+    """``config.limits``, ``navigation`` and ``reward`` (an environment's options, frozen) made objects from
+    tables where given so, each checked; the acceleration limit finite (the action is a fraction of it)."""
+    for name, cls in (("limits", AircraftLimits), ("navigation", NavigationConfig), ("reward", RewardConfig)):
+        x = getattr(config, name)
+        if isinstance(x, dict):
+            x = config_from(cls, x, name)
+        if not isinstance(x, cls):
+            raise InputError(f"{name}: expected a {cls.__name__} or a table of its fields, found {type(x).__name__}")
+        object.__setattr__(config, name, x)
+    a = config.limits.accel_limit
+    if not (isinstance(a, float) and math.isfinite(a)):
+        raise InputError(f"limits.accel_limit: expected one finite number (the action is a fraction of it), "
+                         f"found {a!r}")
 
 
 def config_from(cls, table: dict, where: str = "options"):

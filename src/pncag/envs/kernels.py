@@ -15,8 +15,9 @@ import math
 import numba as nb
 import numpy as np
 
-from ..core.constants import DMOD, HMD_STAR, NMAC_DISTANCE, NMAC_HEIGHT, TAU_MOD_STAR, ZTHR
+from ..core.constants import NMAC_DISTANCE, NMAC_HEIGHT
 from ..metrics import LOS_TOLERANCE
+from ..sim.kernels3d import _entered, segment_min, well_clear
 from ..model.intruders import ConstantVelocityIntruders
 from ..policies.base import AircraftLimits
 
@@ -55,60 +56,12 @@ def _limit(v, a, out, a_max, v_lo, v_hi, envelope, vs_lim, va_lim):
 
 
 @nb.njit(cache=True)
-def _segment_min(x0, d0v, x1, d1v, h):
-    """:func:`pncag.core.geometry.segment_min_distance` of one path (D,): ``(distance, fraction)``."""
-    D = x0.shape[0]
-    g0 = 0.0
-    g1 = 0.0
-    n0 = 0.0
-    n1 = 0.0
-    for d in range(D):
-        g0 += x0[d] * (h * d0v[d])
-        g1 += x1[d] * (h * d1v[d])
-        n0 += x0[d] * x0[d]
-        n1 += x1[d] * x1[d]
-    dist0 = math.sqrt(n0)
-    dist1 = math.sqrt(n1)
-    end_min = min(dist0, dist1)
-    end_frac = 1.0 if dist1 < dist0 else 0.0
-    if not (g0 < 0.0 and g1 > 0.0):
-        return end_min, end_frac
-    s = min(max(g0 / (g0 - g1), 0.0), 1.0)
-    for _ in range(6):
-        g = 0.0
-        dd = 0.0
-        xdd = 0.0
-        for d in range(D):
-            m0 = h * d0v[d]
-            m1 = h * d1v[d]
-            c2 = 3.0 * (x1[d] - x0[d]) - 2.0 * m0 - m1
-            c3 = 2.0 * (x0[d] - x1[d]) + m0 + m1
-            x = x0[d] + s * (m0 + s * (c2 + s * c3))
-            dx = m0 + s * (2.0 * c2 + 3.0 * s * c3)
-            ddx = 2.0 * c2 + 6.0 * s * c3
-            g += x * dx
-            dd += dx * dx
-            xdd += x * ddx
-        dg = dd + xdd
-        step = g / dg if dg > 0.0 else 0.0
-        s = min(max(s - step, 0.0), 1.0)
-    nm = 0.0
-    for d in range(D):
-        m0 = h * d0v[d]
-        m1 = h * d1v[d]
-        c2 = 3.0 * (x1[d] - x0[d]) - 2.0 * m0 - m1
-        c3 = 2.0 * (x0[d] - x1[d]) + m0 + m1
-        x = x0[d] + s * (m0 + s * (c2 + s * c3))
-        nm += x * x
-    d_mid = math.sqrt(nm)
-    distance = min(end_min, d_mid)
-    fraction = s if d_mid <= end_min else end_frac
-    return distance, fraction
-
-
-@nb.njit(cache=True)
-def _cylinder(hor, ver, radius, half_height):
-    return hor < radius * (1.0 - LOS_TOLERANCE) and abs(ver) < half_height * (1.0 - LOS_TOLERANCE)
+def _segment_min(x0, d0v, x1, d1v, h, D):
+    """:func:`pncag.sim.kernels3d.segment_min` of the first ``D`` components of one path (z = 0 in the plane):
+    ``(distance, fraction)``."""
+    if D == 2:
+        return segment_min(x0[0], x0[1], 0.0, d0v[0], d0v[1], 0.0, x1[0], x1[1], 0.0, d1v[0], d1v[1], 0.0, h)
+    return segment_min(x0[0], x0[1], x0[2], d0v[0], d0v[1], d0v[2], x1[0], x1[1], x1[2], d1v[0], d1v[1], d1v[2], h)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -160,7 +113,7 @@ def step_kernel(p, v, goal, pT, vT, a_cmd, v_lo, v_hi, arrival, min_sep, t, h, r
             g_before += (goal[i, d] - p[i, d]) ** 2
             g_after += (goal[i, d] - p1[d]) ** 2
         out_gained[i] = math.sqrt(g_before) - math.sqrt(g_after)
-        dg, fg = _segment_min(x0, v[i], x1, v1, h)
+        dg, fg = _segment_min(x0, v[i], x1, v1, h, D)
         out_arrived[i] = False
         if math.isnan(arrival[i]) and dg <= tol:
             arrival[i] = t[i] + fg * h
@@ -177,7 +130,7 @@ def step_kernel(p, v, goal, pT, vT, a_cmd, v_lo, v_hi, arrival, min_sep, t, h, r
                 w0[d] = vT[i, k, d] - v[i, d]
                 w1[d] = vT[i, k, d] - v1[d]
                 pT[i, k, d] = tk1
-            dmin, _ = _segment_min(r0, w0, r1, w1, h)
+            dmin, _ = _segment_min(r0, w0, r1, w1, h, D)
             if dmin < min_sep[i, k]:
                 min_sep[i, k] = dmin
             if D == 2 or H_P < 0.0:
@@ -186,25 +139,19 @@ def step_kernel(p, v, goal, pT, vT, a_cmd, v_lo, v_hi, arrival, min_sep, t, h, r
                 if dmin < R_P * (1.0 - LOS_TOLERANCE):
                     los = True
             if D == 3:
-                dh, fh = _segment_min(r0[:2], w0[:2], r1[:2], w1[:2], h)
+                dh, fh = _segment_min(r0, w0, r1, w1, h, 2)
                 m0 = h * w0[2]
                 m1 = h * w1[2]
                 c2 = 3.0 * (r1[2] - r0[2]) - 2.0 * m0 - m1
                 c3 = 2.0 * (r0[2] - r1[2]) + m0 + m1
                 dz = r0[2] + fh * (m0 + fh * (c2 + fh * c3))
                 he = math.sqrt(r1[0] * r1[0] + r1[1] * r1[1])
-                if _cylinder(dh, dz, NMAC_DISTANCE, NMAC_HEIGHT) or _cylinder(he, r1[2], NMAC_DISTANCE, NMAC_HEIGHT):
+                if _entered(dh, dz, NMAC_DISTANCE, NMAC_HEIGHT) or _entered(he, r1[2], NMAC_DISTANCE, NMAC_HEIGHT):
                     nmac = True
-                if H_P > 0.0 and (_cylinder(dh, dz, R_P, H_P) or _cylinder(he, r1[2], R_P, H_P)):
+                if H_P > 0.0 and (_entered(dh, dz, R_P, H_P) or _entered(he, r1[2], R_P, H_P)):
                     los = True
             # DO-365 well clear at the step's end: r = intruder - ownship, v_rel = ownship - intruder
-            R2 = r1[0] * r1[0] + r1[1] * r1[1]
-            dot = r1[0] * (-w1[0]) + r1[1] * (-w1[1])
-            w2 = w1[0] * w1[0] + w1[1] * w1[1]
-            cross = r1[0] * (-w1[1]) - r1[1] * (-w1[0])
-            near = R2 <= DMOD * DMOD
-            closing = dot > 0.0 and R2 - DMOD * DMOD <= TAU_MOD_STAR * dot and cross * cross <= HMD_STAR ** 2 * w2
-            if (near or closing) and (D == 2 or abs(r1[2]) <= ZTHR):
+            if well_clear(r1[0], r1[1], r1[2] if D == 3 else 0.0, -w1[0], -w1[1], -w1[2] if D == 3 else 0.0):
                 wc = True
         out_nmac[i] = nmac
         out_los[i] = los

@@ -42,7 +42,7 @@ from ..scenarios.geometries import GEOMETRY_NAMES, geometry
 from ..scenarios.traffic import generate_traffic
 from ..sim.kernels_traffic import build_grid, grid_neighbours
 from ..sim.loop import speed_envelope
-from .config import RewardConfig, config_from
+from .config import RewardConfig, check_aircraft_and_reward, config_from
 from .encounter import reward_of
 from .world import held_rk4
 
@@ -96,17 +96,7 @@ class TrafficEnvConfig:
             raise InputError(f"sensor_range: expected a range of at least the safety radius ({self.safety_radius:g} "
                              f"m), found {self.sensor_range!r}")
         SimulationConfig(dt=self.dt, t_max=self.t_max)
-        for name, cls in (("limits", AircraftLimits), ("navigation", NavigationConfig), ("reward", RewardConfig)):
-            x = getattr(self, name)
-            if isinstance(x, dict):
-                x = config_from(cls, x, name)
-            if not isinstance(x, cls):
-                raise InputError(f"{name}: expected a {cls.__name__} or a table of its fields, found {type(x).__name__}")
-            object.__setattr__(self, name, x)
-        a = self.limits.accel_limit
-        if not (isinstance(a, float) and math.isfinite(a)):
-            raise InputError(f"limits.accel_limit: expected one finite number (the action is a fraction of it), "
-                             f"found {a!r}")
+        check_aircraft_and_reward(self)
 
     @property
     def steps(self) -> int:

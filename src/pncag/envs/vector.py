@@ -112,10 +112,10 @@ class EncounterVectorEnv(VectorEnv):
         p, v, goal, pT, vT = encounters
         lim = self.config.limits
         self.p[rows], self.v[rows], self.goal[rows], self.pT[rows], self.vT[rows] = p, v, goal, pT, vT
-        s = np.linalg.norm(v, axis=1)
-        if np.any(s <= 0.0):
+        speed = np.sqrt(np.sum(v * v, axis=1))  # as the NumPy world's norm
+        if np.any(speed <= 0.0):
             raise InputError("encounters: expected ownship speeds > 0, found 0")
-        self.speed0[rows] = np.sqrt(np.sum(v * v, axis=1))
+        self.speed0[rows] = speed
         self.v_lo[rows], self.v_hi[rows] = lim.min_speed_ratio * self.speed0[rows], lim.max_speed_ratio * self.speed0[rows]
         self.arrival[rows], self.t[rows], self.min_sep[rows], self.steps[rows] = np.nan, 0.0, np.inf, 0
         self.done[rows] = False
