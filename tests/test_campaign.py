@@ -60,6 +60,47 @@ def test_the_summary_has_the_json_keys_and_consistent_counts(campaign):
     assert any(r["effort_mean"] > 0 for r in summary)
 
 
+def _delay_table(delays) -> pd.DataFrame:
+    n = len(delays)
+    zeros = np.zeros(n, dtype=bool)
+    return pd.DataFrame({"method": "m", "surveillance": "perfect", "encounter": np.arange(n), "weight": 1.0,
+                         "nmac": zeros, "nmac_unequipped": zeros, "lowc": zeros, "lowc_unequipped": zeros,
+                         "los": zeros, "los_unequipped": zeros, "effort_mps": 0.0, "delay_s": delays,
+                         "avoidance_entries": 0})
+
+
+def test_the_summary_gives_the_delays_percentiles_and_the_share_delayed():
+    """101 delays of 0, 1, ..., 100 s in a shuffled order, and one NaN: the p-th percentile is p s, and 90 of
+    the 101 are above 10 s."""
+    from pncag.experiments.campaign.stats import DELAY_PERCENTILES, DELAY_THRESHOLD_S
+
+    delays = np.random.default_rng(4).permutation(np.append(np.arange(101.0), np.nan))
+    (r,) = summarize_campaign(_delay_table(delays))
+    assert DELAY_THRESHOLD_S == 10.0
+    assert r["delay_percentiles_s"] == pytest.approx([float(p) for p in DELAY_PERCENTILES], abs=1e-12)
+    assert r["delayed_share"] == pytest.approx(90 / 101)
+    # one encounter far behind moves the mean, not the share
+    (s,) = summarize_campaign(_delay_table(np.array([0.0, 0.0, 0.0, 400.0])))
+    assert s["delayed_share"] == 0.25 and s["delay_percentiles_s"][50] == 0.0 and s["delay_percentiles_s"][100] == 400.0
+
+
+def test_the_delay_figure_draws_each_records_share_delayed_by_more():
+    import matplotlib.pyplot as plt
+
+    from pncag.output.figures import plot_campaign_delay
+
+    rows = [dict(method="a", surveillance="perfect", delay_percentiles_s=list(np.linspace(0.0, 50.0, 101))),
+            dict(method="a", surveillance="adsb", delay_percentiles_s=list(np.linspace(0.0, 5.0, 101))),
+            dict(method="b", surveillance="perfect", delay_percentiles_s=None)]
+    fig, ax = plot_campaign_delay(rows)
+    assert len(ax.lines) == 2  # b has no delays
+    x, y = ax.lines[0].get_data()
+    np.testing.assert_allclose(x, np.linspace(0.0, 50.0, 101))
+    np.testing.assert_allclose(y, 1.0 - np.arange(101) / 100.0)  # half the encounters beyond the median
+    assert ax.lines[0].get_color() == ax.lines[1].get_color() and ax.lines[1].get_linestyle() == "--"
+    plt.close(fig)
+
+
 def test_the_robust_margin_grows_with_the_uncertainty():
     k0, dh0, dv0 = robust_margin(Surveillance.named("perfect"), 1219.2, 137.16)
     k1, dh1, dv1 = robust_margin(Surveillance.named("adsb"), 1219.2, 137.16)
@@ -118,8 +159,9 @@ def test_the_command_writes_the_table_the_report_and_the_json(tmp_path, capsys):
     assert len(table) == 120 and set(table.surveillance) == {"adsb"}
     report = (out / "report.md").read_text()
     assert "| pncag | adsb |" in report and "## Where PNCAG falls short" in report
-    for name in ("ratios.png", "effort.png", "separation_nmac.png", "summary.json"):
+    for name in ("ratios.png", "effort.png", "delay.png", "separation_nmac.png", "summary.json"):
         assert (out / name).stat().st_size > 0
+    assert "| mean delay [s] | delayed > 10 s |" in report
     # a later failing run leaves these files as they were
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     bad = tmp_path / "bad.txt"

@@ -82,7 +82,7 @@ def test_the_default_command_runs_on_dask_and_reports_what_the_in_process_run_re
     report = (d / "report.md").read_text()
     assert "| pncag | adsb |" in report and "## How it ran" in report and "3 chunks of 200" in report
     assert "![The running estimate of the risk ratio" in report and "Peak resident memory: the client" in report
-    for name in ("ratios.png", "effort.png", "separation_nmac.png", "running_risk.png"):
+    for name in ("ratios.png", "effort.png", "delay.png", "separation_nmac.png", "running_risk.png"):
         assert (d / name).stat().st_size > 10_000
     running = full_dask["running"]  # chunk after chunk in the encounters' order
     assert [r["encounters"] for r in running if r["method"] == "pncag" and r["surveillance"] == "adsb"] == [

@@ -12,7 +12,7 @@ import numpy as np
 from ..core.guidance import Mode
 from ..core.constants import NMAC_DISTANCE
 
-__all__ = ["plot_campaign_effort", "plot_campaign_ratios", "plot_campaign_separation", "plot_case_overlay",
+__all__ = ["plot_campaign_delay", "plot_campaign_effort", "plot_campaign_ratios", "plot_campaign_separation", "plot_case_overlay",
            "plot_effort_vs_separation", "plot_encounter", "plot_encounter_3d", "plot_separation_distribution"]
 
 
@@ -382,6 +382,37 @@ def plot_campaign_effort(summary: list[dict]):
     ax.set_ylabel("mean extra integral |a| dt [m/s]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig, ax
+
+
+def plot_campaign_delay(summary: list[dict]):
+    """The share of encounters delayed by more than a given time, per method and surveillance, from each
+    record's ``delay_percentiles_s`` (:func:`pncag.experiments.campaign.summarize_campaign`): where the mean
+    delay comes from. Solid lines are perfect surveillance, dashed ones noisy; a method keeps its colour."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    colours = {m: f"C{k % 10}" for k, m in enumerate(dict.fromkeys(r["method"] for r in summary))}
+    drawn = 0
+    for r in summary:
+        q = r.get("delay_percentiles_s")
+        if not q:
+            continue
+        x = np.asarray(q, dtype=float)
+        above = 1.0 - np.linspace(0.0, 1.0, len(x))
+        ax.plot(x, above, color=colours[r["method"]], ls="-" if r["surveillance"] == "perfect" else "--",
+                label=f"{r['method']} ({r['surveillance']})")
+        drawn += 1
+    ax.set_xscale("symlog", linthresh=1.0)
+    ax.set_xlim(left=0.0)
+    ax.set_ylim(0.0, 1.0)
+    ax.set_xlabel("delay at the end of the encounter [s]")
+    ax.set_ylabel("share of encounters delayed by more")
+    ax.grid(alpha=0.3)
+    if drawn:
+        ax.legend(fontsize=7)
+    else:
+        ax.text(0.5, 0.5, "no delay measured", transform=ax.transAxes, ha="center")
     fig.tight_layout()
     return fig, ax
 

@@ -9,7 +9,7 @@ from dataclasses import asdict
 import pandas as pd
 
 from .config import Campaign, CampaignConfig
-from .stats import shortfalls, summarize_campaign
+from .stats import DELAY_THRESHOLD_S, shortfalls, summarize_campaign
 
 
 def _fmt_ratio(r: dict, key: str) -> str:
@@ -20,18 +20,23 @@ def _fmt_ratio(r: dict, key: str) -> str:
     return f"{v:.3f} [{(lo or 0.0):.3f}, {hi_s}]"
 
 
+def _fmt_share(x) -> str:
+    return "-" if x is None else f"{100.0 * x:.1f} %"
+
+
 def summary_table(summary: list[dict]) -> str:
     """The campaign's table in Markdown."""
     head = ("| method | surveillance | NMAC unequipped | NMAC equipped | risk ratio [95 % CI] | LoWC ratio [95 % CI] "
-            "| induced NMAC | induced LoWC | LoS (R_P) | mean effort [m/s] [95 % CI] | mean delay [s] |\n"
-            "|---|---|---|---|---|---|---|---|---|---|---|")
+            "| induced NMAC | induced LoWC | LoS (R_P) | mean effort [m/s] [95 % CI] | mean delay [s] "
+            f"| delayed > {DELAY_THRESHOLD_S:g} s |\n"
+            "|---|---|---|---|---|---|---|---|---|---|---|---|")
     rows = [head]
     for r in summary:
         e_lo, e_hi = r["effort_ci95"]
         rows.append(f"| {r['method']} | {r['surveillance']} | {r['nmac_unequipped']} | {r['nmac_equipped']} | "
                     f"{_fmt_ratio(r, 'risk_ratio')} | {_fmt_ratio(r, 'lowc_ratio')} | {r['induced_nmac']} | "
                     f"{r['induced_lowc']} | {r['los_equipped']} | {r['effort_mean']:.2f} [{e_lo:.2f}, {e_hi:.2f}] | "
-                    f"{r['delay_mean_s']:.2f} |")
+                    f"{r['delay_mean_s']:.2f} | {_fmt_share(r.get('delayed_share'))} |")
     return "\n".join(rows)
 
 
@@ -104,13 +109,16 @@ def write_report(folder, cfg: CampaignConfig, summary: list[dict], separation: p
 
     import matplotlib.pyplot as plt
 
-    from ...output.figures import plot_campaign_effort, plot_campaign_ratios, plot_campaign_separation, plot_running_risk
+    from ...output.figures import (plot_campaign_delay, plot_campaign_effort, plot_campaign_ratios,
+                                   plot_campaign_separation, plot_running_risk)
     from ...output import finite_or_none, write_figure_atomic, write_text_atomic
 
     folder = Path(folder)
     names, figures = [], {}
     plots = [(lambda: plot_campaign_ratios(summary)[0], "ratios.png", "Risk and LoWC ratios"),
              (lambda: plot_campaign_effort(summary)[0], "effort.png", "Effort against LoWC ratio"),
+             (lambda: plot_campaign_delay(summary)[0], "delay.png",
+              "The share of encounters delayed by more than a given time"),
              (lambda: plot_campaign_separation(separation)[0], "separation_nmac.png",
               "Least horizontal separation in the unequipped NMACs")]
     if running:

@@ -14,11 +14,17 @@ from ...policies.registry import flies_pncag
 #: the keys of each method's object in ``pncag campaign --json``
 JSON_KEYS = ("method", "surveillance", "encounters", "nmac_unequipped", "nmac_equipped", "risk_ratio",
              "risk_ratio_ci95", "lowc_ratio", "lowc_ratio_ci95", "induced_nmac", "effort_mean")
+#: the percentiles of the delay each record carries (``delay_percentiles_s``), for the delay figure
+DELAY_PERCENTILES = tuple(range(101))
+#: the delay [s] beyond which an encounter counts in ``delayed_share``
+DELAY_THRESHOLD_S = 10.0
 
 
 def summarize_campaign(table: pd.DataFrame, seed: int = 0) -> list[dict]:
     """One record per method (and surveillance): the counts, the ratios with their 95 % intervals, induced
-    NMACs, the effort and the delay. The keys of :data:`JSON_KEYS` first. A ``weight`` column weights the
+    NMACs, the effort and the delay: its mean, its percentiles (:data:`DELAY_PERCENTILES`, linear between
+    order statistics) and the share of encounters delayed by more than :data:`DELAY_THRESHOLD_S` (a mean
+    delay can come from a few encounters). The keys of :data:`JSON_KEYS` first. A ``weight`` column weights the
     ratios (the model's samples all weigh 1; a table re-weighted by the user keeps its weights, and its
     intervals become a paired bootstrap's, :mod:`pncag.risk`); the counts are unweighted."""
     out = []
@@ -36,10 +42,20 @@ def summarize_campaign(table: pd.DataFrame, seed: int = 0) -> list[dict]:
             "los_equipped": int(g["los"].sum()), "los_unequipped": int(g["los_unequipped"].sum()),
             "effort_ci95": _mean_ci(g["effort_mps"].to_numpy()),
             "delay_mean_s": float(g["delay_s"].mean()), "delay_ci95": _mean_ci(g["delay_s"].to_numpy()),
+            **_delay_distribution(g["delay_s"].to_numpy(dtype=float)),
             "alerted": float((g["avoidance_entries"] > 0).mean()), "interval": rr.method,
         })
         out.append(rec)
     return out
+
+
+def _delay_distribution(delay: np.ndarray) -> dict:
+    """``delay_percentiles_s`` and ``delayed_share`` of a group's delays (NaN ones left out; None for none)."""
+    delay = delay[np.isfinite(delay)]
+    if not len(delay):
+        return {"delay_percentiles_s": None, "delayed_share": None}
+    return {"delay_percentiles_s": [float(q) for q in np.percentile(delay, DELAY_PERCENTILES)],
+            "delayed_share": float(np.mean(delay > DELAY_THRESHOLD_S))}
 
 
 def _mean_ci(x: np.ndarray) -> list[float]:
