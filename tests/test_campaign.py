@@ -92,8 +92,9 @@ def test_the_delay_figure_draws_each_records_share_delayed_by_more():
     rows = [dict(method="a", surveillance="perfect", delay_percentiles_s=list(np.linspace(0.0, 50.0, 101))),
             dict(method="a", surveillance="adsb", delay_percentiles_s=list(np.linspace(0.0, 5.0, 101))),
             dict(method="b", surveillance="perfect", delay_percentiles_s=None)]
-    fig, ax = plot_campaign_delay(rows)
-    assert len(ax.lines) == 2  # b has no delays
+    fig, ax = plot_campaign_delay(rows, threshold=10.0)
+    assert len(ax.lines) == 3  # b has no delays; the last line marks the threshold
+    np.testing.assert_allclose(ax.lines[2].get_xdata(), [10.0, 10.0])
     x, y = ax.lines[0].get_data()
     np.testing.assert_allclose(x, np.linspace(0.0, 50.0, 101))
     np.testing.assert_allclose(y, 1.0 - np.arange(101) / 100.0)  # half the encounters beyond the median
@@ -120,6 +121,12 @@ def test_the_report_says_where_another_method_does_better():
     assert "mvp induces fewer losses of well clear than pncag with adsb surveillance: 20 against 50" in text
     assert "mvp delays the ownship less than pncag with adsb surveillance: 4.00 against 5.00 s" in text
     assert "loses the protection cylinder less often" not in text
+    assert "delays fewer encounters" not in text  # neither record has the share
+    rows[0]["delayed_share"], rows[1]["delayed_share"] = 0.172, 0.028
+    assert ("mvp delays fewer encounters by more than 10 s than pncag with adsb surveillance: 2.8 % against 17.2 %."
+            in " ".join(shortfalls(rows)))
+    rows[1]["delayed_share"] = 0.171  # within 1 %: not a shortfall
+    assert "delays fewer encounters" not in " ".join(shortfalls(rows))
 
 
 def test_a_variant_of_pncag_is_judged_as_pncag_not_as_another_method(tmp_path):

@@ -386,10 +386,11 @@ def plot_campaign_effort(summary: list[dict]):
     return fig, ax
 
 
-def plot_campaign_delay(summary: list[dict]):
+def plot_campaign_delay(summary: list[dict], threshold: float | None = None):
     """The share of encounters delayed by more than a given time, per method and surveillance, from each
     record's ``delay_percentiles_s`` (:func:`pncag.experiments.campaign.summarize_campaign`): where the mean
-    delay comes from. Solid lines are perfect surveillance, dashed ones noisy; a method keeps its colour."""
+    delay comes from. Solid lines are perfect surveillance, dashed ones noisy; a method keeps its colour.
+    ``threshold`` [s], if given, is marked (the report's share delayed by more)."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     colours = {m: f"C{k % 10}" for k, m in enumerate(dict.fromkeys(r["method"] for r in summary))}
@@ -403,6 +404,8 @@ def plot_campaign_delay(summary: list[dict]):
         ax.plot(x, above, color=colours[r["method"]], ls="-" if r["surveillance"] == "perfect" else "--",
                 label=f"{r['method']} ({r['surveillance']})")
         drawn += 1
+    if threshold is not None:
+        ax.axvline(threshold, color="0.5", lw=0.8, ls=":")
     ax.set_xscale("symlog", linthresh=1.0)
     ax.set_xlim(left=0.0)
     ax.set_ylim(0.0, 1.0)

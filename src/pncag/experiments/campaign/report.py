@@ -117,7 +117,7 @@ def write_report(folder, cfg: CampaignConfig, summary: list[dict], separation: p
     names, figures = [], {}
     plots = [(lambda: plot_campaign_ratios(summary)[0], "ratios.png", "Risk and LoWC ratios"),
              (lambda: plot_campaign_effort(summary)[0], "effort.png", "Effort against LoWC ratio"),
-             (lambda: plot_campaign_delay(summary)[0], "delay.png",
+             (lambda: plot_campaign_delay(summary, DELAY_THRESHOLD_S)[0], "delay.png",
               "The share of encounters delayed by more than a given time"),
              (lambda: plot_campaign_separation(separation)[0], "separation_nmac.png",
               "Least horizontal separation in the unequipped NMACs")]

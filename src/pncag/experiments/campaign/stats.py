@@ -73,7 +73,8 @@ def shortfalls(summary: list[dict]) -> list[str]:
     """Where a method that is not PNCAG does better than each PNCAG (the built-in ones and a method file's
     variants of them, :func:`pncag.policies.registry.flies_pncag`), surveillance by surveillance:
     a lower risk ratio or LoWC ratio, fewer induced NMACs or losses of well clear, fewer losses of the
-    protection cylinder (point estimates), or a lower mean effort or delay by more than 1 %."""
+    protection cylinder (point estimates), or a lower mean effort or delay, or fewer encounters delayed by more
+    than :data:`DELAY_THRESHOLD_S`, by more than 1 %."""
     out = []
     for surv in dict.fromkeys(r["surveillance"] for r in summary):
         rows = [r for r in summary if r["surveillance"] == surv]
@@ -103,4 +104,9 @@ def shortfalls(summary: list[dict]) -> list[str]:
                         and o["delay_mean_s"] < 0.99 * p["delay_mean_s"]:
                     out.append(f"{o['method']} delays the ownship less than {p['method']} with {surv} surveillance: "
                                f"{o['delay_mean_s']:.2f} against {p['delay_mean_s']:.2f} s.")
+                if o.get("delayed_share") is not None and p.get("delayed_share") is not None \
+                        and o["delayed_share"] < 0.99 * p["delayed_share"]:
+                    out.append(f"{o['method']} delays fewer encounters by more than {DELAY_THRESHOLD_S:g} s than "
+                               f"{p['method']} with {surv} surveillance: {100.0 * o['delayed_share']:.1f} % against "
+                               f"{100.0 * p['delayed_share']:.1f} %.")
     return out
