@@ -12,8 +12,9 @@ import numpy as np
 from ..core.guidance import Mode
 from ..core.constants import NMAC_DISTANCE
 
-__all__ = ["plot_campaign_delay", "plot_campaign_effort", "plot_campaign_ratios", "plot_campaign_separation", "plot_case_overlay",
-           "plot_effort_vs_separation", "plot_encounter", "plot_encounter_3d", "plot_separation_distribution"]
+__all__ = ["plot_campaign_delay", "plot_campaign_effort", "plot_campaign_ratios", "plot_campaign_separation",
+           "plot_case_overlay", "plot_effort_vs_separation", "plot_encounter", "plot_encounter_3d",
+           "plot_separation_distribution"]
 
 
 def _pyplot():

@@ -32,6 +32,7 @@ def summarize_campaign(table: pd.DataFrame, seed: int = 0) -> list[dict]:
         w = g["weight"].to_numpy() if "weight" in g else None
         rr = event_ratio(g["nmac"].to_numpy(), g["nmac_unequipped"].to_numpy(), weights=w, seed=seed)
         lr = event_ratio(g["lowc"].to_numpy(), g["lowc_unequipped"].to_numpy(), weights=w, seed=seed)
+        delay = g["delay_s"].to_numpy(dtype=float)
         rec = {"method": method, "surveillance": surveillance, "encounters": int(len(g)),
                "nmac_unequipped": int(g["nmac_unequipped"].sum()), "nmac_equipped": int(g["nmac"].sum()),
                **rr.as_dict("risk_ratio"), **lr.as_dict("lowc_ratio"), "induced_nmac": int(rr.induced),
@@ -41,8 +42,8 @@ def summarize_campaign(table: pd.DataFrame, seed: int = 0) -> list[dict]:
             "lowc_equipped": int(g["lowc"].sum()), "induced_lowc": int(lr.induced),
             "los_equipped": int(g["los"].sum()), "los_unequipped": int(g["los_unequipped"].sum()),
             "effort_ci95": _mean_ci(g["effort_mps"].to_numpy()),
-            "delay_mean_s": float(g["delay_s"].mean()), "delay_ci95": _mean_ci(g["delay_s"].to_numpy()),
-            **_delay_distribution(g["delay_s"].to_numpy(dtype=float)),
+            "delay_mean_s": float(g["delay_s"].mean()), "delay_ci95": _mean_ci(delay),
+            **_delay_distribution(delay),
             "alerted": float((g["avoidance_entries"] > 0).mean()), "interval": rr.method,
         })
         out.append(rec)
