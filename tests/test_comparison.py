@@ -67,6 +67,16 @@ def test_report_files(comparison, tmp_path):
     assert "Every method flew it." in text
     table = pd.read_parquet(tmp_path / "encounters.parquet")
     assert len(table) == len(comparison.table)
+    # each row's share delayed by more than 10 s, counted here from the encounters' delays
+    assert "| mean arrival delay [s] | delayed > 10 s | arrived |" in text
+    for set_name in ("generated", "recorded"):
+        t = comparison.table[comparison.table["set"] == set_name]
+        for m, g in t.groupby("method", sort=False):
+            d = g["arrival_delay_s"].dropna()
+            share = f"{(d > 10.0).sum() / len(d):.1%}"
+            row = next(line for line in text.splitlines() if line.startswith(f"| {m} | ")
+                       and f"| {g['arrival_delay_s'].mean():.2f} |" in line)
+            assert f"| {share} |" in row, (set_name, m, row)
 
 
 def test_the_report_says_where_another_method_beats_the_robust_pncag_too(tmp_path):
@@ -114,6 +124,22 @@ def test_beats_pncag_counts_cheaper_methods_only_when_they_are_as_safe():
     # above R_P, more separation is not better
     above = pd.DataFrame(rows).assign(min_separation_p01_m=lambda d: 1000.0 + (d["method"] == "vo"))
     assert not any("min separation" in line for line in beats_pncag(above, "generated"))
+
+
+def test_beats_pncag_names_a_method_that_delays_fewer_encounters_by_more_than_10_s():
+    """The same mean delay, but 2.8 % of the encounters delayed by more than 10 s against 17.2 %: the report
+    says so; 17.1 % against 17.2 % is within the 1 % and is not said."""
+    rows = []
+    for method, share in (("none", 0.0), ("pncag-robust", 0.172), ("vo", 0.028), ("mvp", 0.171)):
+        rows.append({"set": "generated", "method": method, "los_rate": 0.0, "los_rate_ci95": [0.0, 0.1],
+                     "nmac_rate": 0.0, "nmac_rate_ci95": [0.0, 0.1], "min_separation_p01_m": 1000.0,
+                     "accel_integral_mean_mps": 10.0, "max_cross_track_mean_m": 100.0, "arrival_delay_mean_s": 1.0,
+                     "arrival_delayed_share": share, "time_per_decision_us": 1.0})
+    lines = beats_pncag(pd.DataFrame(rows), "generated", reference="pncag-robust")
+    assert lines == ["vo beats pncag-robust on share delayed by more than 10 s: 2.8% against 17.2%."]
+    # a summary without the share (written before it was) is judged on the rest
+    old = pd.DataFrame(rows).drop(columns="arrival_delayed_share")
+    assert beats_pncag(old, "generated", reference="pncag-robust") == []
 
 
 def test_bad_arguments():
@@ -173,6 +199,9 @@ def test_cli_json_and_progress(tmp_path):
     assert all(list(r)[:6] == list(JSON_KEYS) for r in rows)
     assert "[ 9/12] recorded" in proc.stderr and "[12/12] generated_3d vo" in proc.stderr and "not flown" not in proc.stderr and "[10/12] generated_3d none" in proc.stderr and "wrote" in proc.stderr
     assert (tmp_path / "report.md").is_file()
+    for r in rows:  # the share of the encounters delayed by more than 10 s, beside the mean
+        assert r["arrival_delayed_share"] is None or 0.0 <= r["arrival_delayed_share"] <= 1.0
+    assert rows[0]["arrival_delayed_share"] == 0.0  # none is its own baseline
 
 
 def test_cli_gap_in_tracks_is_rejected_or_split(tmp_path, capsys):

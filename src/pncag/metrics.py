@@ -43,7 +43,9 @@ __all__ = [
     "NMAC_HEIGHT",
     "TAU_MOD_STAR",
     "ZTHR",
+    "DELAY_THRESHOLD_S",
     "cylinder_entered",
+    "delayed_share",
     "horizontal_well_clear_violation",
     "well_clear_violation",
     "loss_of_separation",
@@ -55,6 +57,20 @@ __all__ = [
 ]
 
 LOS_TOLERANCE = 1e-4
+#: The delay [s] beyond which an encounter counts as delayed (:func:`delayed_share`), in the reports of
+#: ``pncag compare`` and ``pncag campaign``: a mean delay can come from a few encounters, and this says how many
+DELAY_THRESHOLD_S = 10.0
+
+
+def delayed_share(delay, threshold: float = DELAY_THRESHOLD_S) -> float | None:
+    """The share of the finite ``delay`` values [s] above ``threshold`` [s]; None where none is finite.
+
+    A NaN delay (an encounter with no delay to measure, such as one that did not arrive) is left out of both
+    the count and the total.
+    """
+    delay = np.asarray(delay, dtype=float)
+    delay = delay[np.isfinite(delay)]
+    return float(np.mean(delay > threshold)) if len(delay) else None
 
 
 def sampled_min_separation(r) -> np.ndarray:
@@ -147,7 +163,9 @@ def summarize(table) -> dict:
     ``table`` is :meth:`pncag.sim.result.SimulationResult.to_pandas` (with an ``arrival_delay_s`` column
     where there is a baseline): rates with 95 % Wilson intervals (``los``, ``nmac``,
     ``well_clear_violation``), separation percentiles, means of effort, deviation, time in avoidance and
-    arrival delay, the arrival rate and the share of encounters with more than one avoidance episode.
+    arrival delay, the share of encounters delayed by more than :data:`DELAY_THRESHOLD_S`
+    (``arrival_delayed_share``, :func:`delayed_share`), the arrival rate and the share of encounters with more
+    than one avoidance episode.
     """
     n = len(table)
     if n == 0:
@@ -167,5 +185,6 @@ def summarize(table) -> dict:
     out["max_cross_track_mean_m"] = float(table["max_cross_track_m"].mean())
     delay = table["arrival_delay_s"].to_numpy(dtype=float) if "arrival_delay_s" in table else np.full(n, np.nan)
     out["arrival_delay_mean_s"] = float(np.nanmean(delay)) if np.isfinite(delay).any() else None
+    out["arrival_delayed_share"] = delayed_share(delay)
     out["repeat_avoidance_rate"] = float((table["avoidance_entries"] > 1).mean())
     return out

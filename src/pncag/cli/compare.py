@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..metrics import DELAY_THRESHOLD_S
 from ..model.validate import check_count, check_positive
 from ..policies.base import AircraftLimits
 from ..scenarios.adsb import EPOCH_UNITS, TrackSource, check_per_track
@@ -77,10 +78,11 @@ def run(args) -> None:
     if args.json:
         print_json(rows)
         return
-    print("| method | LoS rate [95 % CI] | NMAC rate | min sep p1 [m] | mean int \\|a\\| dt [m/s] | mean delay [s] |\n"
-          "|---|---|---|---|---|---|")
+    print("| method | LoS rate [95 % CI] | NMAC rate | min sep p1 [m] | mean int \\|a\\| dt [m/s] | mean delay [s] "
+          f"| delayed > {DELAY_THRESHOLD_S:g} s |\n|---|---|---|---|---|---|---|")
     for r in rows:
         lo, hi = r["los_rate_ci95"]
         delay = "-" if r["arrival_delay_mean_s"] is None else f"{r['arrival_delay_mean_s']:.2f}"
+        share = "-" if r.get("arrival_delayed_share") is None else f"{r['arrival_delayed_share']:.1%}"
         print(f"| {r['method']} | {r['los_rate']:.2%} [{lo:.2%}, {hi:.2%}] | {r['nmac_rate']:.2%} | "
-              f"{r['min_separation_p01_m']:.1f} | {r['accel_integral_mean_mps']:.2f} | {delay} |")
+              f"{r['min_separation_p01_m']:.1f} | {r['accel_integral_mean_mps']:.2f} | {delay} | {share} |")

@@ -45,7 +45,7 @@ import pandas as pd
 from ..core.errors import InputError
 from ..model.validate import check_count, check_seed
 from ..core.gains import FixedGain
-from ..metrics import LOS_TOLERANCE, summarize
+from ..metrics import DELAY_THRESHOLD_S, LOS_TOLERANCE, summarize
 from ..model.options import GuidanceConfig
 from ..policies import AircraftLimits
 from ..policies.registry import DEFAULTS, MethodSpec, resolve
@@ -328,6 +328,7 @@ _BETTER = {  # metric -> (higher is better?, label, format)
     "accel_integral_mean_mps": (False, "mean integral |a| dt", "{:.2f} m/s"),
     "max_cross_track_mean_m": (False, "mean max deviation", "{:.0f} m"),
     "arrival_delay_mean_s": (False, "mean arrival delay", "{:.2f} s"),
+    "arrival_delayed_share": (False, f"share delayed by more than {DELAY_THRESHOLD_S:g} s", "{:.1%}"),
     "time_per_decision_us": (False, "compute time per decision", "{:.2f} us"),
 }
 _SAFETY = ("los_rate", "nmac_rate", "min_separation_p01_m")
@@ -350,9 +351,10 @@ def beats_pncag(summary: pd.DataFrame, set_name: str, reference: str = "pncag", 
       reference's is a loss of separation, and only by more than the LoS
       tolerance (separation beyond ``R_P`` buys nothing); not in a 3-D set,
       where the 3-D range says nothing of the cylinder;
-    * effort, deviation and delay by more than 1 %, and compute time by more
-      than 20 % (timings are noisy), and only for methods whose LoS rate is
-      no higher than the reference's: flying straight through is not a
+    * effort, deviation, delay and the share delayed by more than
+      :data:`~pncag.metrics.DELAY_THRESHOLD_S` by more than 1 %, and compute time
+      by more than 20 % (timings are noisy), and only for methods whose LoS rate
+      is no higher than the reference's: flying straight through is not a
       cheaper way of avoiding.
     """
     s = summary[summary["set"] == set_name].set_index("method")
@@ -362,6 +364,8 @@ def beats_pncag(summary: pd.DataFrame, set_name: str, reference: str = "pncag", 
     floor = safety_radius * (1.0 - LOS_TOLERANCE)
     lines = []
     for metric, (higher, label, fmt) in _BETTER.items():
+        if metric not in s.columns:  # a summary written before the metric was
+            continue
         r = ref[metric]
         if r is None or (isinstance(r, float) and math.isnan(r)):
             continue
@@ -411,15 +415,17 @@ def _fmt(x, spec):
 def _set_table(summary: pd.DataFrame, set_name: str) -> str:
     s = summary[summary["set"] == set_name]
     head = ("| method | LoS rate [95 % CI] | NMAC rate | min sep p1 [m] | min sep p50 [m] | mean int \\|a\\| dt [m/s] "
-            "| mean max deviation [m] | mean arrival delay [s] | arrived | time per decision [us] |\n"
-            "|---|---|---|---|---|---|---|---|---|---|")
+            f"| mean max deviation [m] | mean arrival delay [s] | delayed > {DELAY_THRESHOLD_S:g} s | arrived "
+            "| time per decision [us] |\n"
+            "|---|---|---|---|---|---|---|---|---|---|---|")
     lines = [head]
     for _, r in s.iterrows():
         lo, hi = r["los_rate_ci95"]
         lines.append(
             f"| {r['method']} | {r['los_rate']:.2%} [{lo:.2%}, {hi:.2%}] | {r['nmac_rate']:.2%} | "
             f"{r['min_separation_p01_m']:.1f} | {r['min_separation_p50_m']:.1f} | {r['accel_integral_mean_mps']:.2f} | "
-            f"{r['max_cross_track_mean_m']:.0f} | {_fmt(r['arrival_delay_mean_s'], '{:.2f}')} | {r['arrived_rate']:.0%} | "
+            f"{r['max_cross_track_mean_m']:.0f} | {_fmt(r['arrival_delay_mean_s'], '{:.2f}')} | "
+            f"{_fmt(r.get('arrival_delayed_share'), '{:.1%}')} | {r['arrived_rate']:.0%} | "
             f"{r['time_per_decision_us']:.2f} |"
         )
     return "\n".join(lines)
@@ -489,7 +495,9 @@ def report_markdown(comparison: Comparison, figures: dict[str, str], command: st
         f"RK4 at dt = {st['dt_s']:g} s for at most {st['t_max_s']:g} s. R_P = {st['safety_radius_m']:g} m; "
         f"pncag uses N = {st['nav_constant']:g}, pncag-optimal and pncag-direct K = {st['weight']:g}. "
         "LoS: minimum separation below R_P (relative tolerance 1e-4); NMAC: below 152.4 m. "
-        "The arrival delay is against the same encounter flown without avoidance (none). "
+        "The arrival delay is against the same encounter flown without avoidance (none); \"delayed > "
+        f"{DELAY_THRESHOLD_S:g} s\" is the share of the encounters with a delay that are delayed by more than "
+        "that, since a mean delay can come from a few encounters. "
         "The time per decision is the wall time inside the method per encounter and step.",
         "",
         f"## Generated encounters ({st['n']} {st['encounter_set']}, seed {st['seed']})",
@@ -555,7 +563,8 @@ def report_markdown(comparison: Comparison, figures: dict[str, str], command: st
         "## Where another method beats PNCAG",
         "",
         "Rates are compared by their point estimates (with their 95 % intervals); the 1st percentile of the "
-        "minimum separation only while PNCAG's is a loss of separation; effort, deviation and delay by more than 1 % "
+        "minimum separation only while PNCAG's is a loss of separation; effort, deviation, delay and the share "
+        f"delayed by more than {DELAY_THRESHOLD_S:g} s by more than 1 % "
         "and compute time by more than 20 %, and these only for methods whose LoS rate is no higher than PNCAG's.",
         "",
     ]

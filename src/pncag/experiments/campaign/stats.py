@@ -8,16 +8,19 @@ import math
 import numpy as np
 import pandas as pd
 
+from ...metrics import DELAY_THRESHOLD_S, delayed_share
 from ...risk import event_ratio
 from ...policies.registry import flies_pncag
+
+__all__ = ["DELAY_PERCENTILES", "DELAY_THRESHOLD_S", "JSON_KEYS", "shortfalls", "summarize_campaign"]
 
 #: the keys of each method's object in ``pncag campaign --json``
 JSON_KEYS = ("method", "surveillance", "encounters", "nmac_unequipped", "nmac_equipped", "risk_ratio",
              "risk_ratio_ci95", "lowc_ratio", "lowc_ratio_ci95", "induced_nmac", "effort_mean")
 #: the percentiles of the delay each record carries (``delay_percentiles_s``), for the delay figure
 DELAY_PERCENTILES = tuple(range(101))
-#: the delay [s] beyond which an encounter counts in ``delayed_share``
-DELAY_THRESHOLD_S = 10.0
+# DELAY_THRESHOLD_S, the delay [s] beyond which an encounter counts in ``delayed_share``, is
+# pncag.metrics's: the same in ``pncag compare``
 
 
 def summarize_campaign(table: pd.DataFrame, seed: int = 0) -> list[dict]:
@@ -56,7 +59,7 @@ def _delay_distribution(delay: np.ndarray) -> dict:
     if not len(delay):
         return {"delay_percentiles_s": None, "delayed_share": None}
     return {"delay_percentiles_s": [float(q) for q in np.percentile(delay, DELAY_PERCENTILES)],
-            "delayed_share": float(np.mean(delay > DELAY_THRESHOLD_S))}
+            "delayed_share": delayed_share(delay)}
 
 
 def _mean_ci(x: np.ndarray) -> list[float]:
