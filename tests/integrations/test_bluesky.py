@@ -278,6 +278,53 @@ def test_the_robust_pncags_side_follows_the_geometry_in_bluesky(reso, east_speed
     assert method.episode["AC0"][1] == (-1.0 if flips else 1.0)
 
 
+@pytest.mark.parametrize("reso", ["PNCAGROBUST", "PNCAG"])
+def test_a_pair_bluesky_no_longer_flags_is_still_resolved(reso, monkeypatch):
+    """AC1 20 km north and 600 m east of AC0, head-on at 200 m/s each: inside the cone, so the law turns AC0
+    off its route's track (north). Once that turn pushes the predicted miss past ``rpz``, BlueSky's detection
+    drops the pair while conditions 1-3 do not hold yet (``resopairs`` keeps it). AC0's command is then the
+    law's against AC1, the same as with the pair flagged, not the route's track; and BlueSky's step calls
+    ``resolve`` with no pair flagged at all. A pair BlueSky flags later is chosen among all the aircraft's
+    pairs, while a kept target BlueSky still flags stays. ``RESO PNCAG3D`` keeps acting on flagged pairs
+    only."""
+    from pncag.integrations.bluesky_runner import _init_bluesky
+
+    _init_bluesky()
+    from pncag.integrations import bluesky_plugin
+
+    method = getattr(bluesky_plugin, reso)()
+    method.reset()
+    at = np.array([[0.0, 0.0], [600.0, 20000.0]])
+    traffic = _traffic(at, np.array([[0.0, 200.0], [0.0, -200.0]]))
+    both = [("AC0", "AC1"), ("AC1", "AC0")]
+    flagged = SimpleNamespace(confpairs=both, rpz=np.full(2, 5556.0))
+    trk, tas, _, _ = method.resolve(flagged, traffic, traffic)
+    assert abs((trk[0] - traffic.ap.trk[0] + 180.0) % 360.0 - 180.0) > 1.0  # the law turns AC0 off north
+    method.resopairs.update(both)
+    dropped = SimpleNamespace(confpairs=[], rpz=np.full(2, 5556.0))
+    trk2, tas2, _, _ = method.resolve(dropped, traffic, traffic)
+    np.testing.assert_allclose([trk2[0], tas2[0]], [trk[0], tas[0]], rtol=0, atol=1e-9)
+    assert method.episode["AC0"][0] == "AC1"
+    # AC2, 5 km east and 5 km north flying west at 200 m/s, on a collision course reached in 25 s (AC1: 50 s).
+    # Flagged with AC0 while AC1 is not, it is chosen among AC0's pairs; with AC1 flagged too, AC1 is kept.
+    at3 = np.array([[0.0, 0.0], [600.0, 20000.0], [5000.0, 5000.0]])
+    traffic3 = _traffic(at3, np.array([[0.0, 200.0], [0.0, -200.0], [-200.0, 0.0]]))
+    new_pair = [("AC0", "AC2"), ("AC2", "AC0")]
+    method.resolve(SimpleNamespace(confpairs=both + new_pair, rpz=np.full(3, 5556.0)), traffic3, traffic3)
+    assert method.episode["AC0"][0] == "AC1"
+    method.resolve(SimpleNamespace(confpairs=new_pair, rpz=np.full(3, 5556.0)), traffic3, traffic3)
+    assert method.episode["AC0"][0] == "AC2"
+    calls = []
+    monkeypatch.setattr(method, "resolve", lambda *a: calls.append(a) or (trk2, tas2, traffic.ap.vs, traffic.ap.alt))
+    monkeypatch.setattr(method, "resumenav", lambda *a: None)
+    method.update(dropped, traffic, traffic)
+    assert len(calls) == 1 and method.trk is trk2
+    assert not bluesky_plugin.PNCAG3D.keep_resolving_pairs and bluesky_plugin.PNCAGROBUST.keep_resolving_pairs
+    three = bluesky_plugin.PNCAG3D()
+    three.resopairs.update(both)
+    assert three._pairs(dropped) == [] and method._pairs(dropped) == sorted(both)
+
+
 @pytest.mark.parametrize("resofach", [1.0, 1.05, 1.2])
 def test_the_robust_pncag_resolves_at_least_at_its_own_factor_in_bluesky(resofach):
     """(R4) in the plugin: ``RESO PNCAGROBUST`` resolves around ``rpz`` times the larger of BlueSky's

@@ -19,14 +19,21 @@ Registering it with BlueSky 1.1.1 (``pip install pncag[bluesky]``):
 
 Semantics
 ---------
-* Each aircraft in conflict runs horizontal PNCAG against all of its conflict
-  pairs at once (:func:`pncag.core.multi.choose_avoidance`): the target is the
+* Each aircraft in conflict runs horizontal PNCAG against all of its pairs
+  at once (:func:`pncag.core.multi.choose_avoidance`): the target is the
   intruder it would reach first, with the nearer tangent (``rule="nearer"``:
   in BlueSky every aircraft runs the method, and the nearer side is the one
   both aircraft of a pair pick alike); decisions where that tangent enters
   another pair's cone are counted in :attr:`PNCAG.fallbacks`. The target is
-  kept while it is in conflict, and chosen again among the current pairs when
-  it is not. ``RESO PNCAG3D`` acts on the most urgent intruder only.
+  kept while BlueSky flags its pair, or while it flags none of the
+  aircraft's pairs and the pair is still being resolved, and chosen again
+  among the current pairs when neither holds. The pairs an aircraft resolves are BlueSky's conflict pairs and
+  the pairs it is still resolving (``resopairs``, until conditions 1-3 hold
+  for them; see Resume): once PNCAG has pushed a pair's predicted miss past
+  ``rpz``, BlueSky's detection drops the pair, and the aircraft keeps flying
+  the law against it instead of BlueSky's route track, which would turn it
+  back into the pair's zone. ``RESO PNCAG3D`` acts on the most urgent
+  intruder of BlueSky's conflict pairs only.
 * ``RESO PNCAGROBUST`` is ``RESO PNCAG`` with the robust PNCAG's (R1) and (R2)
   (:func:`pncag.core.robust.robust_command`, at the ``pncag-robust`` entry's
   time constant) and (R3) on the kept target
@@ -171,11 +178,32 @@ class PNCAG(ConflictResolution):
         #: Choices where the nearer tangent of the target entered another conflict pair's cone
         self.fallbacks = 0
 
+    #: Whether :meth:`resolve` keeps resolving the pairs of ``resopairs`` that BlueSky's detection no longer
+    #: flags (the horizontal law; not :class:`PNCAG3D`)
+    keep_resolving_pairs = True
+
     def reset(self):
         super().reset()
         self.episode.clear()
         self.union.clear()
         self.fallbacks = 0
+
+    def update(self, conf, ownship, intruder):
+        """BlueSky's step of the resolution: :meth:`resolve`, then :meth:`resumenav`. BlueSky 1.1.1 calls
+        ``resolve`` only while it detects some conflict pair; here it is called while an aircraft is still
+        resolving a pair too, so that its commands are not left as they were when the last pair dropped out."""
+        if conf.confpairs or (self.keep_resolving_pairs and self.resopairs):
+            self.trk, self.tas, self.vs, self.alt = self.resolve(conf, ownship, intruder)
+        self.resumenav(conf, ownship, intruder)
+
+    def _pairs(self, conf) -> list:
+        """The (ownship, intruder) callsign pairs to resolve: BlueSky's conflict pairs, then the pairs still
+        being resolved that it no longer flags (see the module docs)."""
+        pairs = list(conf.confpairs)
+        if self.keep_resolving_pairs:
+            known = set(pairs)
+            pairs += sorted(p for p in self.resopairs if p not in known)
+        return pairs
 
     def _zone(self, conf, i, j):
         return np.maximum(conf.rpz[i], conf.rpz[j]) * max(self.resofach, self.resolution_margin)
@@ -185,10 +213,11 @@ class PNCAG(ConflictResolution):
         each aircraft's conflict pairs (see the module docs)."""
         trk = np.array(ownship.ap.trk, dtype=float)
         tas = np.array(ownship.ap.tas, dtype=float)
-        if not conf.confpairs:
+        pairs = self._pairs(conf)
+        if not pairs:
             return trk, tas, ownship.ap.vs, ownship.ap.alt
         index = {acid: k for k, acid in enumerate(ownship.id)}
-        idx = np.array([(index.get(a, -1), index.get(b, -1)) for a, b in conf.confpairs], dtype=int).reshape(-1, 2)
+        idx = np.array([(index.get(a, -1), index.get(b, -1)) for a, b in pairs], dtype=int).reshape(-1, 2)
         idx = idx[(idx[:, 0] >= 0) & (idx[:, 1] >= 0)]
         if len(idx) == 0:
             return trk, tas, ownship.ap.vs, ownship.ap.alt
@@ -207,9 +236,15 @@ class PNCAG(ConflictResolution):
         v = np.stack([ownship.gseast[own], ownship.gsnorth[own]], axis=1)
         R = self._zone(conf, ii.ravel(), jj.ravel()).reshape(len(own), K)
         target = np.full(len(own), -1)
-        for m, i in enumerate(own):  # a running episode keeps its target while that pair is in conflict
-            ep = self.episode.get(ownship.id[i])
-            if ep is not None and ep[0] in index and index[ep[0]] in others[m]:
+        flagged = set(conf.confpairs)
+        in_conflict = {a for a, _ in flagged}
+        for m, i in enumerate(own):
+            # a running episode keeps its target while BlueSky flags that pair, or while it flags none of the
+            # aircraft's pairs and the pair is still being resolved; a newly flagged pair is chosen among all
+            acid = ownship.id[i]
+            ep = self.episode.get(acid)
+            if ep is not None and ep[0] in index and index[ep[0]] in others[m] \
+                    and ((acid, ep[0]) in flagged or acid not in in_conflict):
                 target[m] = int(np.flatnonzero(others[m] == index[ep[0]])[0])
         new = target < 0
         if new.any():
@@ -329,6 +364,8 @@ class PNCAG3D(PNCAG):
     clipping to ``[vsmin, vsmax]``, as BlueSky's MVP does, forces a climb) with an altitude target :data:`ALTITUDE_LEAD` seconds ahead at that
     rate; it resumes when conditions 1-3 hold in the ellipsoid's frame for every intruder, as
     :meth:`PNCAG.resumenav` does."""
+
+    keep_resolving_pairs = False
 
     def _volume(self, conf, i, j):
         R = np.maximum(conf.rpz[i], conf.rpz[j]) * self.resofach
