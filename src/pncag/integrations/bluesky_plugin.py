@@ -27,8 +27,8 @@ Semantics
   another pair's cone are counted in :attr:`PNCAG.fallbacks`. The target is
   kept while BlueSky flags its pair, or while it flags none of the
   aircraft's pairs and the pair is still being resolved, and chosen again
-  among the current pairs when neither holds. The pairs an aircraft resolves are BlueSky's conflict pairs and
-  the pairs it is still resolving (``resopairs``, until conditions 1-3 hold
+  among the current pairs when neither holds. The pairs an aircraft resolves
+  are BlueSky's conflict pairs and the pairs it is still resolving (``resopairs``, until conditions 1-3 hold
   for them; see Resume): once PNCAG has pushed a pair's predicted miss past
   ``rpz``, BlueSky's detection drops the pair, and the aircraft keeps flying
   the law against it instead of BlueSky's route track, which would turn it
@@ -165,6 +165,9 @@ class PNCAG(ConflictResolution):
     resolution_margin = 1.0
     graze_tolerance = 0.0
     union_fallback = False
+    #: Whether :meth:`resolve` keeps resolving the pairs of ``resopairs`` that BlueSky's detection no longer
+    #: flags (the horizontal law; not :class:`PNCAG3D`)
+    keep_resolving_pairs = True
 
     def __init__(self):
         super().__init__()
@@ -177,10 +180,6 @@ class PNCAG(ConflictResolution):
         self.union = set()
         #: Choices where the nearer tangent of the target entered another conflict pair's cone
         self.fallbacks = 0
-
-    #: Whether :meth:`resolve` keeps resolving the pairs of ``resopairs`` that BlueSky's detection no longer
-    #: flags (the horizontal law; not :class:`PNCAG3D`)
-    keep_resolving_pairs = True
 
     def reset(self):
         super().reset()
