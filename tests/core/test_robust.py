@@ -18,8 +18,10 @@ from pncag.core.guidance import pncag_command
 from pncag.core.geometry import cross2
 from pncag.core.guidance3d import cross3, dot3, in_obstacle_cone3, norm3, pncag_command3
 from pncag.core.robust import (effective_nav_constant, released_normal, released_side, robust_command,
-                               robust_command3)
+                               robust_command3, yielded_side)
 from pncag.metrics import LOS_TOLERANCE
+from dataclasses import replace as replace_options
+
 from pncag.model import FixedGain, GuidanceConfig, SimulationConfig
 from pncag.sim import kernels3d as K3
 from pncag.sim.encounter import simulate_encounters
@@ -267,7 +269,87 @@ def test_with_one_intruder_the_choice_of_r5_and_r6_is_the_laws(enc, N, robust):
         np.testing.assert_array_equal(getattr(runs[1], name), getattr(runs[0], name), err_msg=name)
 
 
+def test_the_yield_by_hand():
+    # v_rel = (0, 100) and a target accelerating at (1, 0): the target's own change of v_rel is -a_T, which
+    # rotates v_rel at cross2(v_rel, -a_T) / |v_rel|^2 = 100 / 10,000 = +0.01 rad/s (counter-clockwise)
+    w, a = np.array([[0.0, 100.0]] * 6), np.array([[1.0, 0.0]] * 5 + [[math.nan, math.nan]])
+    side = np.array([-1.0, 1.0, -1.0, -1.0, -1.0, -1.0])
+    nearer = np.array([False, False, True, False, False, False])
+    rate = np.array([0.003, 0.003, 0.003, 0.02, math.inf, 0.003])
+    got_side, got_nearer = yielded_side(w, a, side, nearer, rate)
+    # a far side against the rotation yields; one with it, a nearer side, a faster threshold, inf and an
+    # unknown acceleration do not
+    np.testing.assert_array_equal(got_side, [1.0, 1.0, -1.0, -1.0, -1.0, -1.0])
+    np.testing.assert_array_equal(got_nearer, [True, False, True, False, False, False])
+    # v_rel = 0: no rotation to yield to
+    assert yielded_side(np.zeros((1, 2)), np.ones((1, 2)), np.array([1.0]), np.array([False]), 0.0)[0][0] == 1.0
+
+
+@settings(max_examples=300, deadline=None)
+@given(vel2, st.tuples(st.floats(-20, 20), st.floats(-20, 20)), st.sampled_from([1.0, -1.0]), st.booleans(),
+       st.floats(0.0, 0.1), st.floats(-math.pi, math.pi))
+def test_the_yield_turns_with_the_scene_and_a_mirror_swaps_the_side(w, a, side, nearer, rate, angle):
+    """(R7) is frame-free: a rotation of the scene leaves it as it is, and a mirror (y -> -y) swaps the
+    side it is given and the side it returns."""
+    w, a = np.array([w]), np.array([a])
+    w2 = float(np.sum(w * w))
+    assume(w2 > 1.0)
+    turn = float(cross2(w, -a)[0]) / w2
+    assume(abs(abs(turn) - rate) > 1e-9)  # not on the threshold itself
+    got = yielded_side(w, a, side, nearer, rate)
+    rotated = yielded_side(_rotate(w, angle), _rotate(a, angle), side, nearer, rate)
+    flip = np.array([1.0, -1.0])
+    mirrored = yielded_side(w * flip, a * flip, -side, nearer, rate)
+    for x, y in ((rotated, got), ((-mirrored[0], mirrored[1]), got)):
+        np.testing.assert_array_equal(x[0], y[0])
+        np.testing.assert_array_equal(x[1], y[1])
+
+
+@pytest.mark.slow
+def test_against_intruders_at_constant_velocity_the_yield_never_acts():
+    """(R7) reads the target's acceleration: against intruders at constant velocity it is zero, and the
+    method flies the same as without (R7), step for step (one ownship against three intruders)."""
+    from pncag.policies import AircraftLimits
+    from pncag.policies.registry import resolve
+    from pncag.scenarios.geometries import k_intruder_encounters
+    from pncag.sim.loop import simulate
+
+    p, v, goal, pT, vT = k_intruder_encounters(12, 3, 11)
+    entry = resolve("pncag-robust")
+    runs = [simulate(entry.make(replace_options(entry.options(), yield_rate=rate)), p, v, goal, (pT, vT),
+                     GuidanceConfig(), limits=AircraftLimits(), simulation=SIM)
+            for rate in (0.003, 0.0, math.inf)]
+    assert np.all(runs[0].avoidance_entries >= 1)
+    for run in runs[1:]:
+        for name in ("min_separation", "accel_integral", "avoidance_time", "arrival_time"):
+            np.testing.assert_array_equal(getattr(run, name), getattr(runs[0], name), err_msg=name)
+
+
+@pytest.mark.slow
+def test_a_far_side_that_yields_ends_the_opposite_senses_of_a_head_on():
+    """In ``head-on-crossing`` (every aircraft avoiding) the two head-on aircraft turn their relative velocity
+    in opposite senses, one of them on a far side; with (R7) that side yields, and the three aircraft spend
+    less than a fifth of the effort, lose no separation and arrive sooner."""
+    from pncag.policies import AircraftLimits
+    from pncag.policies.registry import resolve
+    from pncag.scenarios.geometries import head_on_crossing
+    from pncag.sim.loop import simulate
+
+    sc = head_on_crossing()
+    entry = resolve("pncag-robust")
+    runs = {rate: simulate(entry.make(replace_options(entry.options(), yield_rate=rate)), sc.position, sc.velocity,
+                           sc.goal, sc.intruders, GuidanceConfig(), limits=AircraftLimits(),
+                           simulation=SimulationConfig(dt=0.1, t_max=600.0))
+            for rate in (0.003, math.inf)}
+    yielded, latched = runs[0.003], runs[math.inf]
+    assert yielded.accel_integral.sum() < 0.2 * latched.accel_integral.sum()
+    assert yielded.min_separation.min() >= 1000.0 - LOS_TOLERANCE
+    assert np.all(yielded.arrived) and yielded.arrival_time.max() < latched.arrival_time.max() - 60.0
+
+
 @pytest.mark.parametrize("kw, message", [
+    (dict(yield_rate=-0.01), "yield_rate: expected a rate omega_y >= 0 rad/s (inf for the paper's law), found -0.01"),
+    (dict(yield_rate="fast"), "yield_rate: expected a rate omega_y >= 0 rad/s"),
     (dict(graze_tolerance=-0.01), "graze_tolerance: expected a fraction in [0, 0.5] of the law's radius, found -0.01"),
     (dict(graze_tolerance=0.6), "graze_tolerance: expected a fraction in [0, 0.5] of the law's radius, found 0.6"),
     (dict(graze_tolerance="tiny"), "graze_tolerance: expected a fraction in [0, 0.5] of the law's radius, found 'tiny'"),

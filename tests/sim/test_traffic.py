@@ -41,11 +41,12 @@ def _two(seed):
 
 
 def _robust_policy(**kw):
-    """The loop's policy of ``pncag-robust`` in the traffic engine: the entry's (R1) to (R6), resolving
+    """The loop's policy of ``pncag-robust`` in the traffic engine: the entry's (R1) to (R7), resolving
     horizontally, with the test's gate. The tests' traffic resolves at a factor of 1, so the engine flies
     the entry's larger (R4)."""
     o = resolve("pncag-robust").options()
-    for name in ("side_release", "resolution_margin", "graze_tolerance", "reachable_side", "union_fallback"):
+    for name in ("side_release", "resolution_margin", "graze_tolerance", "reachable_side", "union_fallback",
+                 "yield_rate"):
         kw.setdefault(name, getattr(o, name))
     return PNCAGPolicy(plane="horizontal", time_constant=o.time_constant, one_sided=o.one_sided, **kw)
 
@@ -123,6 +124,12 @@ def test_a_scene_is_the_closed_loops_scene(scene, method, rule):
                                 guidance=GuidanceConfig(safety_radius=1000.0, half_height=300.0), limits=LIMITS,
                                 simulation=SimulationConfig(dt=0.1, t_max=220))
         assert abs(law_fallback.accel_integral.sum() - ref.accel_integral.sum()) > 1.0
+    if method == "pncag-robust" and rule == "clear":  # (R7) acts in this scene: a far side yields
+        no_yield = simulate(_robust_policy(detection_range=1e6, look_ahead=120.0, side_rule=rule,
+                                           yield_rate=math.inf), P, V, G, OtherAircraft.all_pairs(N),
+                            guidance=GuidanceConfig(safety_radius=1000.0, half_height=300.0), limits=LIMITS,
+                            simulation=SimulationConfig(dt=0.1, t_max=220))
+        assert abs(no_yield.accel_integral.sum() - ref.accel_integral.sum()) > 1.0
 
 
 @settings(max_examples=60, deadline=None)

@@ -41,6 +41,16 @@ a fourth moves the volume the law steers around:
   ``f = 1`` is the paper's law. The traffic engine and BlueSky already resolve every method at their
   own factor; there the larger of theirs and ``f`` is flown.
 
+* **(R7) A far side that yields.** Against several intruders, the side rule takes the target's far tangent
+  where another cone blocks the nearer one. Where the target avoids too, its own choice can rotate the
+  relative velocity the other way, and the two commands cancel: the pair turns together and the relative
+  velocity stays on the line of sight. (R7) gives up a far side once the target's own acceleration ``a_T``
+  rotates ``v_rel`` against it faster than ``omega_y``: ``side * (v_rel x (-a_T)) / |v_rel|^2 < -omega_y``
+  (:func:`yielded_side`). The nearer side it then takes is the one the target's rotation already turns
+  ``v_rel`` toward. With one intruder no far side is taken, and against intruders at constant velocity
+  ``a_T = 0``: in both cases (R7) never acts and the run is the paper's (or the other terms'). ``omega_y =
+  inf`` is the paper's law.
+
 The method's margin on the encounter model is the protection volume inflated by what the law cannot know
 (:func:`pncag.experiments.campaign.config.robust_margin`, the margin of ``pncag-margin``), on which (R4)
 acts as on the volume.
@@ -56,8 +66,9 @@ from .geometry import cross2, in_obstacle_cone, norm, tangent_length
 from .guidance import PNCommand, pncag_command
 from .guidance3d import PNCommand3D, cross3, dot3, in_obstacle_cone3, norm3, pncag_command3
 
-__all__ = ["DEFAULT_GRAZE_TOLERANCE", "DEFAULT_LOOK_AHEAD", "DEFAULT_RESOLUTION_MARGIN", "DEFAULT_SIDE_RELEASE", "DEFAULT_TIME_CONSTANT", "effective_nav_constant",
-           "released_normal", "released_side", "robust_command", "robust_command3"]
+__all__ = ["DEFAULT_GRAZE_TOLERANCE", "DEFAULT_LOOK_AHEAD", "DEFAULT_RESOLUTION_MARGIN", "DEFAULT_SIDE_RELEASE",
+           "DEFAULT_TIME_CONSTANT", "DEFAULT_YIELD_RATE", "effective_nav_constant", "released_normal",
+           "released_side", "robust_command", "robust_command3", "yielded_side"]
 
 #: the look-ahead [s] of ``pncag-robust``: an episode opens only for a closest approach at most this far
 #: ahead, and closes once it is further (docs/theory-robust.md, "The look-ahead")
@@ -74,6 +85,9 @@ DEFAULT_RESOLUTION_MARGIN = 1.05
 #: epsilon of (R5)'s graze flown by ``pncag-robust``: chosen on the three-intruder sets of seeds 3 to 6
 #: (docs/theory-robust.md, "(R5) A choice that sees the graze and the turn")
 DEFAULT_GRAZE_TOLERANCE = 0.01
+#: omega_y of (R7) [rad/s] flown by ``pncag-robust``: chosen on the standard geometries
+#: (docs/theory-robust.md, "(R7) A far side that yields")
+DEFAULT_YIELD_RATE = 0.003
 
 
 def effective_nav_constant(N, tangent_length, speed, time_constant) -> np.ndarray:
@@ -151,3 +165,20 @@ def released_normal(r, v_rel, normal, release) -> np.ndarray:
     size = norm3(c)
     other = (dot3(c, normal) < 0.0) & (size > np.asarray(release, dtype=float) * norm3(v_rel))
     return np.where(other[..., None], c / np.where(size > 0.0, size, 1.0)[..., None], normal)
+
+
+def yielded_side(v_rel, target_accel, side, chose_nearer, rate):
+    """(R7) in the plane: ``(side, chose_nearer)`` after the yield. Where the episode flies its target's far
+    side (``~chose_nearer``) and the target's acceleration ``target_accel`` rotates ``v_rel`` against ``side``
+    faster than ``rate`` [rad/s] (``side * cross2(v_rel, -a_T) / |v_rel|^2 < -rate``), the other side, now
+    counted as the nearer; elsewhere unchanged. ``rate = inf`` never yields; a NaN acceleration (no previous
+    velocity) does not either."""
+    v_rel = np.asarray(v_rel, dtype=float)
+    a_T = np.asarray(target_accel, dtype=float)
+    side = np.asarray(side, dtype=float)
+    chose_nearer = np.asarray(chose_nearer, dtype=bool)
+    w2 = np.sum(v_rel * v_rel, axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        turn = np.where(w2 > 0.0, cross2(v_rel, -a_T) / np.where(w2 > 0.0, w2, 1.0), 0.0)
+        yields = ~chose_nearer & (side * turn < -np.asarray(rate, dtype=float))
+    return np.where(yields, -side, side), chose_nearer | yields

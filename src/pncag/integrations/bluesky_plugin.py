@@ -409,7 +409,9 @@ class PNCAG3D(PNCAG):
 
 class PNCAGROBUST(PNCAG):
     """The robust PNCAG for BlueSky (``RESO PNCAGROBUST``): :class:`PNCAG` with the (R1), (R2), (R3), (R4),
-    (R5)'s graze and (R6) of the ``pncag-robust`` entry of the table of methods (docs/theory-robust.md)."""
+    (R5)'s graze and (R6) of the ``pncag-robust`` entry of the table of methods (docs/theory-robust.md). Its
+    sides are chosen by the nearer rule, as the traffic engine's by default, so (R7), which acts on a far
+    side only, never acts here."""
 
     def __init__(self):
         super().__init__()

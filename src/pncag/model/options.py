@@ -121,6 +121,12 @@ class GuidanceConfig:
         cones, fly the velocity nearest the ownship's own outside their union until a target is chosen
         without a fallback (:class:`pncag.policies.pncag_law.PNCAGPolicy`). Default False. Like (R5), it acts
         only where there are several intruders.
+    yield_rate : float
+        ``omega_y`` [rad/s] >= 0 of the robust PNCAG's (R7), against several intruders
+        (:func:`pncag.core.robust.yielded_side`): an episode on its target's far side takes the other side
+        once the target's own acceleration rotates the relative velocity against it faster than this; inf
+        (default) for the paper's law. Like (R5), it acts only where there are several intruders, and only
+        where a far side is taken (the side rule ``"clear"``).
     """
 
     safety_radius: float = DEFAULT_SAFETY_RADIUS
@@ -141,6 +147,7 @@ class GuidanceConfig:
     graze_tolerance: float = 0.0
     reachable_side: bool = False
     union_fallback: bool = False
+    yield_rate: float = math.inf
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "safety_radius", check_length("safety_radius", self.safety_radius,
@@ -173,6 +180,8 @@ class GuidanceConfig:
             "side_release", self.side_release, "a fraction rho >= 0 of the law's radius (inf for the paper's law)"))
         object.__setattr__(self, "resolution_margin", check_resolution_margin(self.resolution_margin))
         object.__setattr__(self, "graze_tolerance", check_graze_tolerance(self.graze_tolerance))
+        object.__setattr__(self, "yield_rate", check_at_least_zero(
+            "yield_rate", self.yield_rate, "a rate omega_y >= 0 rad/s (inf for the paper's law)"))
         for name in ("reachable_side", "union_fallback"):
             if not isinstance(getattr(self, name), bool):
                 raise InputError(f"{name}: expected True or False, found {getattr(self, name)!r}")
@@ -188,7 +197,7 @@ class GuidanceConfig:
 
 #: The robust PNCAG's terms among the options (docs/theory-robust.md); their defaults are the paper's law
 ROBUST_TERMS = ("time_constant", "one_sided", "side_release", "resolution_margin", "graze_tolerance",
-                "reachable_side", "union_fallback")
+                "reachable_side", "union_fallback", "yield_rate")
 #: The paper's options: R_P = 1000 m, N = 3, no limit (note 5 of docs/paper-notes.md)
 PAPER = GuidanceConfig()
 #: DO-365's well-clear cylinder, 4,000 ft by 450 ft (DMOD, ZTHR), as the protection volume

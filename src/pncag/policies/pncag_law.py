@@ -60,7 +60,7 @@ from ..core.guidance3d import (AVOIDANCE_PLANES, CYLINDER_MARGIN, ProtectionVolu
                                vertical_conflict, vertical_sense)
 from ..core.geometry import avoidance_direction, avoidance_side, norm
 from ..core.multi import SIDE_RULES, choose_avoidance, penetration
-from ..core.robust import released_normal, released_side, robust_command, robust_command3
+from ..core.robust import released_normal, released_side, robust_command, robust_command3, yielded_side
 from ..core.supervisor import conflict_gate, start_episode, transition
 from ..model.validate import check_at_least_zero, check_graze_tolerance, check_positive, check_resolution_margin
 from .base import ABSENT_DISTANCE, CommandKind, Decision, Policy, clip_norm, fill_absent
@@ -141,6 +141,12 @@ class PNCAGPolicy(Policy):
         until a target is chosen again without a fallback or the episode ends; such an episode ends only
         once the preferred velocity (straight at the goal) clears every known cone, as VO's does. False
         (default): the fallback flies the law against its target.
+    yield_rate : float
+        ``omega_y`` [rad/s] of (R7) against several intruders (:func:`~pncag.core.robust.yielded_side`): an
+        episode on its target's far side takes the other side once the target's acceleration, from its
+        velocity at the last decision, rotates the relative velocity against the episode's side faster than
+        this. ``inf`` (default) is the paper's law. In the plane only (with several intruders in 3-D, the
+        horizontal plane).
 
     Attributes
     ----------
@@ -157,7 +163,7 @@ class PNCAGPolicy(Policy):
                  look_ahead: float = math.inf, margin: float | None = None, plane: str = "any",
                  side_rule: str = "clear", time_constant: float = math.inf, one_sided: bool = False,
                  side_release: float = math.inf, resolution_margin: float = 1.0, graze_tolerance: float = 0.0,
-                 reachable_side: bool = False, union_fallback: bool = False):
+                 reachable_side: bool = False, union_fallback: bool = False, yield_rate: float = math.inf):
         gain = FixedGain() if gain is None else gain
         gains = list(gain) if isinstance(gain, (list, tuple)) else [gain]
         for g in gains:
@@ -195,6 +201,8 @@ class PNCAGPolicy(Policy):
         if not isinstance(union_fallback, (bool, np.bool_)):
             raise InputError(f"union_fallback: expected True or False, found {union_fallback!r}")
         self.union_fallback = bool(union_fallback)
+        self.yield_rate = check_at_least_zero("yield_rate", yield_rate,
+                                              "a rate omega_y >= 0 rad/s (inf for the paper's law)")
 
     def __repr__(self) -> str:
         return f"PNCAGPolicy({self.gain!r})"
@@ -221,6 +229,7 @@ class PNCAGPolicy(Policy):
         self.union = np.zeros(M, dtype=bool)  # (R6): the rows that fly the union's velocity
         self.union_velocity = np.zeros((M, 3 if context.goal.shape[1] == 3 else 2))
         self.union_steps = np.zeros(M, dtype=int)
+        self._last_v_T = None  # (R7): the intruders' velocities at the last decision
         if isinstance(self.gain, (list, tuple)) and len(self.gain) != M:
             raise InputError(f"gain: expected one gain or {M}, one per encounter, found {len(self.gain)}")
         if self.plane == "vertical":
@@ -393,6 +402,13 @@ class PNCAGPolicy(Policy):
             elif self.side_release < math.inf:
                 side = released_side(rp[rows, jk], wp[rows, jk], self.side, self.side_release * R_P)
                 self.side = np.where(releasable, side, self.side)
+            if (D == 2 or planar) and self.yield_rate < math.inf and self._last_v_T is not None:
+                # (R7): a far side yields to the target's own turn
+                a_T = (vTp[rows, jk] - self._last_v_T[rows, jk]) / self.context.dt
+                side, nearer = yielded_side(wp[rows, jk], a_T, self.side, self._chose_nearer, self.yield_rate)
+                self.side = np.where(keep, side, self.side)
+                self._chose_nearer = np.where(keep, nearer, self._chose_nearer)
+        self._last_v_T = vTp.copy()
         new_mode = np.where(active, np.where(choose | keep, _AVOID, 0), self.mode).astype(np.int8)
         self.target = np.where(new_mode == _AVOID, self.target, -1)
         self.mode = new_mode

@@ -39,7 +39,9 @@ Users' methods join the same table (:func:`user_method`, :func:`read_method_file
       options = { nav_constant = 4.0 }          # nav_constant, weight, margin, detection_range,
                                                 # look_ahead, avoidance_plane, time_constant,
                                                 # one_sided, side_release,
-                                                # resolution_margin
+                                                # resolution_margin, graze_tolerance,
+                                                # reachable_side, union_fallback,
+                                                # yield_rate
 
   A class whose constructor takes a parameter ``options`` is given the command's
   :class:`~pncag.model.options.GuidanceConfig` there (the protection radius, the gain ...). A variant of a
@@ -72,7 +74,7 @@ from typing import Callable
 from ..core.errors import InputError
 from ..core.gains import DirectOptimalGain, FixedGain, PaperOptimalGain
 from ..core.robust import (DEFAULT_GRAZE_TOLERANCE, DEFAULT_LOOK_AHEAD, DEFAULT_RESOLUTION_MARGIN,
-                           DEFAULT_SIDE_RELEASE, DEFAULT_TIME_CONSTANT)
+                           DEFAULT_SIDE_RELEASE, DEFAULT_TIME_CONSTANT, DEFAULT_YIELD_RATE)
 from ..model.options import ROBUST_TERMS, GuidanceConfig
 from .base import Policy
 from .mvp import ModifiedVoltagePotential
@@ -173,16 +175,18 @@ def _robust(o: GuidanceConfig) -> GuidanceConfig:
     ``o``'s is 1, :data:`~pncag.core.robust.DEFAULT_RESOLUTION_MARGIN`), (R5) against several intruders:
     the reachable side and ``o``'s graze tolerance (default, where ``o``'s is 0,
     :data:`~pncag.core.robust.DEFAULT_GRAZE_TOLERANCE`), (R6)'s velocity outside the union of the cones at a
-    fallback, and ``o``'s look-ahead (default
-    :data:`~pncag.core.robust.DEFAULT_LOOK_AHEAD`). A variant's options apply after these, so ``inf``
+    fallback, (R7) at ``o``'s yield rate (default :data:`~pncag.core.robust.DEFAULT_YIELD_RATE`), and ``o``'s
+    look-ahead (default :data:`~pncag.core.robust.DEFAULT_LOOK_AHEAD`). A variant's options apply after these, so ``inf``
     (a resolution margin of 1, a graze tolerance of 0, ``false``) there leaves a term out."""
     tau = o.time_constant if math.isfinite(o.time_constant) else DEFAULT_TIME_CONSTANT
     release = o.side_release if math.isfinite(o.side_release) else DEFAULT_SIDE_RELEASE
     look_ahead = o.look_ahead if math.isfinite(o.look_ahead) else DEFAULT_LOOK_AHEAD
+    yield_rate = o.yield_rate if math.isfinite(o.yield_rate) else DEFAULT_YIELD_RATE
     factor = o.resolution_margin if o.resolution_margin != 1.0 else DEFAULT_RESOLUTION_MARGIN
     graze = o.graze_tolerance if o.graze_tolerance != 0.0 else DEFAULT_GRAZE_TOLERANCE
     return replace(_fixed(o), time_constant=tau, one_sided=True, side_release=release, look_ahead=look_ahead,
-                   resolution_margin=factor, graze_tolerance=graze, reachable_side=True, union_fallback=True)
+                   resolution_margin=factor, graze_tolerance=graze, reachable_side=True, union_fallback=True,
+                   yield_rate=yield_rate)
 
 
 _COMPILED = frozenset({"loop", "batch", "sampled"})
@@ -200,7 +204,7 @@ _BUILT_IN = (
                robust=True),
     MethodSpec("pncag-robust", "PNCAG at a fixed N made for noisy states and well clear: a time constant of at "
                "most tau (R1), a one-sided command (R2), a side that follows the geometry (R3), the volume "
-               "5 % larger (R4), a choice among several intruders that sees the graze and the turn (R5), the velocity outside the union of the cones where no side clears them (R6), a look-ahead, and the robust margin of its surveillance (docs/theory-robust.md)", _pncag(),
+               "5 % larger (R4), a choice among several intruders that sees the graze and the turn (R5), the velocity outside the union of the cones where no side clears them (R6), a far side that yields to the target's own turn (R7), a look-ahead, and the robust margin of its surveillance (docs/theory-robust.md)", _pncag(),
                frozenset({"loop", "sampled", "traffic", "bluesky"}),
                configure=_robust, robust=True, traffic="pncag-robust", bluesky="PNCAGROBUST"),
     MethodSpec("pncag-horizontal", "PNCAG at a fixed N resolving in the horizontal plane only", _pncag(),

@@ -396,7 +396,7 @@ def union_velocity2(i, px, py, vx, vy, nb, nb_n, known, R, v_min, v_max):
 @njit(cache=True)
 def decide_pncag(i, px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side, chose_nearer, fallbacks, R, H,
                  detection_range, look_ahead, nearer_rule, release, graze, accel, union, union_on, prefx, prefy,
-                 known, enter):
+                 known, enter, last_vx, last_vy, interval, yield_rate):
     """One aircraft's decision: :meth:`pncag.policies.pncag_law.PNCAGPolicy.decide` with several intruders,
     ``plane="horizontal"`` (its ``_decide_multi``). Updates ``mode``, ``target``, ``side``, ``chose_nearer``
     (whether the side was the target's nearer one when chosen), ``fallbacks`` and ``union`` (whether it flies
@@ -405,7 +405,9 @@ def decide_pncag(i, px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side,
     known cone;
     ``release`` [m] is (R3)'s ``rho R`` (:func:`pncag.core.robust.released_side`, on the kept target, for a
     side chosen as the nearer; inf for the paper's law); ``graze`` and ``accel`` are (R5)'s (:func:`choose2`);
-    ``known`` and ``enter`` are scratch space of the neighbour count."""
+    ``known`` and ``enter`` are scratch space of the neighbour count; ``yield_rate`` [rad/s] is (R7)'s
+    (:func:`pncag.core.robust.yielded_side`, on the kept target, for a far side; inf for the paper's law), with
+    the target's acceleration from its velocity ``(last_vx, last_vy)`` one decision ``interval`` [s] before."""
     K = nb_n[i]
     any_enter = False
     for k in range(K):
@@ -470,6 +472,13 @@ def decide_pncag(i, px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side,
     if keep and release < math.inf and chose_nearer[i]:  # (R3) on the kept target
         rx, ry = px[t] - px[i], py[t] - py[i]
         side[i] = released_side(rx, ry, vx[i] - vx[t], vy[i] - vy[t], side[i], release)
+    if keep and yield_rate < math.inf and not chose_nearer[i]:  # (R7): a far side yields to the target's turn
+        wx, wy = vx[i] - vx[t], vy[i] - vy[t]
+        ax, ay = (vx[t] - last_vx[t]) / interval, (vy[t] - last_vy[t]) / interval
+        w2 = wx * wx + wy * wy
+        if w2 > 0.0 and side[i] * (wx * (-ay) - wy * (-ax)) / w2 < -yield_rate:
+            side[i] = -side[i]
+            chose_nearer[i] = True
     if choose or keep:
         mode[i] = 1
     else:
@@ -596,10 +605,11 @@ def stage(S, base, k_prev, frac, h, out_p, out_v, out_a, alive, resolving, metho
 @njit(cache=True, parallel=True)
 def decide_all(method, px, py, pz, vx, vy, vz, alive, equipped, nb, nb_n, mode, target, side, chose_nearer,
                fallbacks, partners, vcmd, resolving, R, H, detection_range, look_ahead, nearer_rule, release, graze,
-               accel, union, union_on, goal, speed0, v_min, v_max):
-    """Every live, equipped aircraft's decision (:func:`decide_pncag`, with (R3)'s ``release`` [m] and
-    (R5)'s ``graze`` and ``accel``, and (R6)'s velocity :func:`union_velocity2` into ``vcmd`` where ``union``,
-    or :func:`decide_mvp`)."""
+               accel, union, union_on, goal, speed0, v_min, v_max, last_vx, last_vy, interval, yield_rate):
+    """Every live, equipped aircraft's decision (:func:`decide_pncag`, with (R3)'s ``release`` [m],
+    (R5)'s ``graze`` and ``accel``, (R7)'s ``yield_rate`` on the velocities ``last_vx``, ``last_vy`` of the
+    decision ``interval`` [s] before, and (R6)'s velocity :func:`union_velocity2` into ``vcmd`` where
+    ``union``, or :func:`decide_mvp`)."""
     Nn = len(px)
     kmax = nb.shape[1]
     for i in prange(Nn):
@@ -615,7 +625,7 @@ def decide_all(method, px, py, pz, vx, vy, vz, alive, equipped, nb, nb_n, mode, 
             f = speed0[i] / dist if dist > 0.0 else 0.0
             decide_pncag(np.int64(i), px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side, chose_nearer,
                          fallbacks, R, H, detection_range, look_ahead, nearer_rule, release, graze, accel, union,
-                         union_on, dx * f, dy * f, known, enter)
+                         union_on, dx * f, dy * f, known, enter, last_vx, last_vy, interval, yield_rate)
             resolving[i] = mode[i] == 1
             if union[i]:
                 cx, cy = union_velocity2(np.int64(i), px, py, vx, vy, nb, nb_n, known, R, v_min[i], v_max[i])

@@ -166,7 +166,7 @@ class TrafficConfig:
     Attributes
     ----------
     method : {"pncag", "pncag-robust", "mvp", "off", "daidalus", "daidalus-pilot", "daidalus-cylinder"}
-        ``pncag-robust`` flies the registry entry's (R1) to (R6) (:func:`_pncag_terms`) with this
+        ``pncag-robust`` flies the registry entry's (R1) to (R7) (:func:`_pncag_terms`) with this
         configuration's look-ahead, and the larger of this configuration's resolution margin and (R4).
     safety_radius, half_height : float
         The protection cylinder [m].
@@ -374,19 +374,19 @@ def _python_policy(c: TrafficConfig, goal: np.ndarray, speed0: np.ndarray, R_res
     return policy
 
 
-def _pncag_terms(c: TrafficConfig) -> tuple[float, bool, float, float, float, bool, bool]:
+def _pncag_terms(c: TrafficConfig) -> tuple[float, bool, float, float, float, bool, bool, float]:
     """``(time_constant, one_sided, side_release, resolution_margin, graze_tolerance, reachable_side,
-    union_fallback)`` of the PNCAG the engine flies (:data:`pncag.model.options.ROBUST_TERMS`): the robust
-    PNCAG's (R1) to (R6) from its entry in the table of methods (:mod:`pncag.policies.registry`), the paper's
-    (inf, False, inf, 1, 0, False, False) otherwise."""
+    union_fallback, yield_rate)`` of the PNCAG the engine flies (:data:`pncag.model.options.ROBUST_TERMS`): the
+    robust PNCAG's (R1) to (R7) from its entry in the table of methods (:mod:`pncag.policies.registry`), the
+    paper's (inf, False, inf, 1, 0, False, False, inf) otherwise."""
     if c.method != "pncag-robust":
-        return math.inf, False, math.inf, 1.0, 0.0, False, False
+        return math.inf, False, math.inf, 1.0, 0.0, False, False, math.inf
     from ..policies.registry import resolve
 
     options = resolve(c.method).options()
     return (float(options.time_constant), bool(options.one_sided), float(options.side_release),
             float(options.resolution_margin), float(options.graze_tolerance), bool(options.reachable_side),
-            bool(options.union_fallback))
+            bool(options.union_fallback), float(options.yield_rate))
 
 
 def _decide_policy(policy, t: float, S: np.ndarray, active: np.ndarray, nb: np.ndarray, nb_n: np.ndarray,
@@ -484,6 +484,7 @@ def simulate_traffic(traffic: Traffic, config: TrafficConfig | None = None, *, d
     union = np.zeros(N, dtype=np.bool_)  # (R6): the PNCAG aircraft that fly the velocity outside the union
     partners = -np.ones((N, MAX_PARTNERS), dtype=np.int64)
     vcmd = traffic.velocity.copy()
+    last_vx, last_vy = traffic.velocity[:, 0].copy(), traffic.velocity[:, 1].copy()  # (R7): at the last decision
     resolving = np.zeros(N, dtype=bool)
     kmax = int(c.max_neighbours)
     nb = np.zeros((N, kmax), dtype=np.int64)
@@ -501,7 +502,7 @@ def simulate_traffic(traffic: Traffic, config: TrafficConfig | None = None, *, d
     tracks, track_times = [], []
     rec_every = None if record_every is None else max(1, int(round(record_every / dt)))
     nearer = c.side_rule == "nearer"
-    tau, one_sided, side_release, law_margin, graze, reachable, union_on = _pncag_terms(c)
+    tau, one_sided, side_release, law_margin, graze, reachable, union_on, yield_rate = _pncag_terms(c)
     # what the methods resolve against: the configuration's factor, or the method's (R4) where it is larger;
     # the metrics use R_P
     R_res = c.safety_radius * max(c.resolution_margin, law_margin)
@@ -551,7 +552,9 @@ def simulate_traffic(traffic: Traffic, config: TrafficConfig | None = None, *, d
             else:
                 decide_all(method, px, py, pz, vx, vy, vz, alive, traffic.equipped, nb, nb_n, mode, target, side,
                            chose_nearer, fallbacks, partners, vcmd, resolving, R_res, c.half_height, c.sensor_range,
-                           c.look_ahead, nearer, release, graze, accel, union, union_on, goal, speed0, v_min, v_max)
+                           c.look_ahead, nearer, release, graze, accel, union, union_on, goal, speed0, v_min, v_max,
+                           last_vx, last_vy, every * dt, yield_rate)
+                last_vx[:], last_vy[:] = vx, vy
             pair_conflicts(px, py, pz, vx, vy, vz, alive, nb, nb_n, c.safety_radius, c.half_height,
                            c.look_ahead, slot_conflict)
             detect_wall += time.perf_counter() - td
