@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 
 from pncag.core.geometry import avoidance_direction, avoidance_side
 from pncag.core.multi import choose_avoidance, penetration, time_to_circle
+from pncag.core.robust import yielded_side
 from pncag.model import GuidanceConfig, OtherAircraft, SimulationConfig
 from pncag.policies.base import AircraftLimits
 from pncag.policies.mvp import ModifiedVoltagePotential
@@ -142,6 +143,15 @@ def test_planar_helpers_are_the_numpy_functions(rx, ry, wx, wy, R):
     for s in (1.0, -1.0):
         assert kt.direction2(rx, ry, R, s) == pytest.approx(tuple(avoidance_direction(r, R, np.array([s]))[0]),
                                                             abs=1e-12)
+
+
+@settings(max_examples=300, deadline=None)
+@given(speed, speed, st.floats(-20, 20), st.floats(-20, 20), st.sampled_from([1.0, -1.0]),
+       st.sampled_from([0.0, 0.003, 0.03, math.inf]))
+def test_the_compiled_yield_is_yielded_side(wx, wy, ax, ay, side, rate):
+    got_side, got_nearer = yielded_side(np.array([[wx, wy]]), np.array([[ax, ay]]), side, False, rate)
+    assert kt.yielded_side2(wx, wy, ax, ay, side, rate) == float(got_side[0])
+    assert (kt.yielded_side2(wx, wy, ax, ay, side, rate) != side) == bool(got_nearer[0])
 
 
 @settings(max_examples=60, deadline=None)

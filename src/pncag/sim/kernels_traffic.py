@@ -394,6 +394,17 @@ def union_velocity2(i, px, py, vx, vy, nb, nb_n, known, R, v_min, v_max):
 
 
 @njit(cache=True)
+def yielded_side2(wx, wy, ax, ay, side, rate):
+    """(R7) for a far side: :func:`pncag.core.robust.yielded_side` of one episode whose side was chosen as the
+    far one, the side after the yield (the other one where the target's acceleration ``(ax, ay)`` rotates
+    ``(wx, wy)`` against ``side`` faster than ``rate``)."""
+    w2 = wx * wx + wy * wy
+    if w2 > 0.0 and side * (wx * (-ay) - wy * (-ax)) / w2 < -rate:
+        return -side
+    return side
+
+
+@njit(cache=True)
 def decide_pncag(i, px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side, chose_nearer, fallbacks, R, H,
                  detection_range, look_ahead, nearer_rule, release, graze, accel, union, union_on, prefx, prefy,
                  known, enter, last_vx, last_vy, interval, yield_rate):
@@ -473,12 +484,10 @@ def decide_pncag(i, px, py, pz, vx, vy, vz, alive, nb, nb_n, mode, target, side,
         rx, ry = px[t] - px[i], py[t] - py[i]
         side[i] = released_side(rx, ry, vx[i] - vx[t], vy[i] - vy[t], side[i], release)
     if keep and yield_rate < math.inf and not chose_nearer[i]:  # (R7): a far side yields to the target's turn
-        wx, wy = vx[i] - vx[t], vy[i] - vy[t]
         ax, ay = (vx[t] - last_vx[t]) / interval, (vy[t] - last_vy[t]) / interval
-        w2 = wx * wx + wy * wy
-        if w2 > 0.0 and side[i] * (wx * (-ay) - wy * (-ax)) / w2 < -yield_rate:
-            side[i] = -side[i]
-            chose_nearer[i] = True
+        s = yielded_side2(vx[i] - vx[t], vy[i] - vy[t], ax, ay, side[i], yield_rate)
+        chose_nearer[i] = s != side[i]
+        side[i] = s
     if choose or keep:
         mode[i] = 1
     else:
