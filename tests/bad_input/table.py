@@ -843,7 +843,7 @@ METHOD_FILES = [
     R("methods file unknown option", ["methods", "--method-file", MF],
       "{d}/methods.toml: [methods.a]: options: expected a table of nav_constant, weight, margin, detection_range, "
       "look_ahead, avoidance_plane, time_constant, one_sided, side_release, resolution_margin, graze_tolerance, "
-      "reachable_side, union_fallback, yield_rate, found ['N']",
+      "reachable_side, union_fallback, yield_rate, reachable_sense, found ['N']",
       {"methods.toml": '[methods.a]\nbase = "pncag"\noptions = {N = 4}\n'}),
     R("methods file side release negative", ["methods", "--method-file", MF],
       "{d}/methods.toml: [methods.a]: options: side_release: expected a fraction rho >= 0 of the law's radius (inf "

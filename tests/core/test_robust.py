@@ -16,9 +16,10 @@ from pncag.core.errors import InputError
 from pncag.core.geometry import in_obstacle_cone
 from pncag.core.guidance import pncag_command
 from pncag.core.geometry import cross2
-from pncag.core.guidance3d import cross3, dot3, in_obstacle_cone3, norm3, pncag_command3
-from pncag.core.robust import (effective_nav_constant, released_normal, released_side, robust_command,
-                               robust_command3, yielded_side)
+from pncag.core.guidance3d import (cross3, dot3, in_obstacle_cone3, norm3, pncag_command3, vertical_deficit,
+                                   vertical_sense)
+from pncag.core.robust import (effective_nav_constant, reachable_sense, released_normal, released_side,
+                               robust_command, robust_command3, yielded_side)
 from pncag.metrics import LOS_TOLERANCE
 from dataclasses import replace as replace_options
 
@@ -305,6 +306,133 @@ def test_the_yield_turns_with_the_scene_and_a_mirror_swaps_the_side(w, a, side, 
         np.testing.assert_array_equal(x[1], y[1])
 
 
+def test_the_reachable_sense_by_hand():
+    """(R8) on a head-on at 200 m/s closing from 10 km, the circle of 1 km entered at 45 s and left at 55 s,
+    the intruder 100 m below and climbing 1 m/s faster than the ownship's 7 m/s (``v_rel,z = -1``). Above,
+    the relative altitude ``z = -100 + t`` must be at most -100 m: a change of +1 m/s at either end. Below
+    (at least +100 m): -155 / 45 = -3.444 m/s at the entry. The smaller change is the climb; PN at N = 3
+    makes 1.5 times it, ending at 8.5 m/s, past a limit of 7.62 m/s, while the descent ends at
+    7 - 1.5 * 3.444 = 1.83 m/s."""
+    r, w = np.array([[10000.0, 0.0, -100.0]]), np.array([[200.0, 0.0, -1.0]])
+    up, t_in = vertical_deficit(r, w, 1000.0, 100.0, 1.0)
+    down, _ = vertical_deficit(r, w, 1000.0, 100.0, -1.0)
+    assert (up[0], down[0], t_in[0]) == pytest.approx((1.0, -155.0 / 45.0, 45.0), rel=1e-12)
+    assert vertical_sense(r, w, 1000.0, 100.0)[0] == 1.0
+
+    def sense(limit, N=3.0, v_z=7.0):
+        return reachable_sense(r, w, 1000.0, 100.0, np.array([v_z]), limit, np.array([N]))[0]
+
+    assert sense(math.inf) == 1.0  # no limit: the smaller change
+    assert sense(7.62) == -1.0  # the climb ends past the limit, the descent within it
+    assert sense(8.6) == 1.0  # both within it
+    assert sense(8.6, N=2.0) == -1.0  # at N = 2 PN makes twice the change: the climb ends at 9 m/s
+    # both past the limit: the one past it by less (the climb by 8.5 - 2 = 6.5 m/s, the descent by
+    # |7 - 5.17| - 2 = -0.17, within)
+    assert sense(2.0) == -1.0
+    # an ownship descending at 20 m/s: both end past 5 m/s, the climb (|-18.5|) by less than the descent
+    assert sense(5.0, v_z=-20.0) == 1.0
+
+
+#: a vertical conflict: the horizontal path crosses the circle of 1 km (a miss of at most 0.9 of it) from
+#: 3 to 20 km, at any bearing, with a relative altitude and vertical speed of either sign
+vertical_conflicts = st.builds(
+    lambda rng, bearing, speed, miss, r_z, w_z: (
+        (rng * math.cos(bearing), rng * math.sin(bearing), r_z),
+        (speed * math.cos(bearing + math.asin(miss * 1000.0 / rng)),
+         speed * math.sin(bearing + math.asin(miss * 1000.0 / rng)), w_z)),
+    st.floats(3000.0, 2e4), st.floats(-math.pi, math.pi), st.floats(50.0, 400.0), st.floats(-0.9, 0.9),
+    st.floats(-500.0, 500.0), st.floats(-20.0, 20.0))
+
+
+@settings(max_examples=300, deadline=None)
+@given(vertical_conflicts, st.floats(-15.0, 15.0), st.floats(1.0, 20.0), st.floats(1.2, 6.0),
+       st.floats(-math.pi, math.pi))
+def test_the_reachable_sense_turns_with_the_scene_and_a_mirror_swaps_it(rw, v_z, limit, N, angle):
+    """(R8) is frame-free: a rotation about the vertical leaves the sense as it is, and a mirror in the
+    horizontal plane (z -> -z) swaps it (away from ties); with no limit it is the sense without (R8); and
+    the sense it takes ends within the limit wherever one does."""
+    r, w = rw
+    r, w = np.array([r]), np.array([w])
+    args = (1000.0, 150.0)
+    up, _ = vertical_deficit(r, w, *args, 1.0)
+    down, _ = vertical_deficit(r, w, *args, -1.0)
+    f = N / (N - 1.0)
+    over_up, over_down = max(abs(v_z + f * up[0]) - limit, 0.0), max(abs(v_z + f * down[0]) - limit, 0.0)
+    assume(abs(abs(up[0]) - abs(down[0])) > 1e-9 and (over_up == over_down or abs(over_up - over_down) > 1e-9))
+    got = reachable_sense(r, w, *args, np.array([v_z]), limit, np.array([N]))[0]
+    turn = np.array([[math.cos(angle), -math.sin(angle), 0.0], [math.sin(angle), math.cos(angle), 0.0],
+                     [0.0, 0.0, 1.0]])
+    assert reachable_sense(r @ turn.T, w @ turn.T, *args, np.array([v_z]), limit, np.array([N]))[0] == got
+    flip = np.array([1.0, 1.0, -1.0])
+    assert reachable_sense(r * flip, w * flip, *args, np.array([-v_z]), limit, np.array([N]))[0] == -got
+    assert reachable_sense(r, w, *args, np.array([v_z]), math.inf, np.array([N]))[0] == vertical_sense(r, w, *args)[0]
+    if min(over_up, over_down) == 0.0:
+        assert (over_up if got > 0 else over_down) == 0.0
+
+
+@pytest.mark.engine
+@settings(max_examples=300, deadline=None)
+@given(vertical_conflicts, st.floats(-15.0, 15.0), st.floats(1.0, 20.0), st.floats(1.2, 6.0))
+def test_the_kernel_mirrors_the_reachable_sense(rw, v_z, limit, N):
+    r, w = rw
+    want = reachable_sense(np.array([r]), np.array([w]), 1000.0, 150.0, np.array([v_z]), limit, np.array([N]),
+                           N * 0.1)[0]
+    assert K3.reachable_sense(*r, *w, 1000.0, 150.0, N * 0.1, v_z, limit, N) == want
+
+
+def _vertical_runs(limits, senses=(True, False), n=100, seed=11):
+    from pncag.policies.pncag_law import PNCAGPolicy
+    from pncag.scenarios.generator import generate_encounters_3d
+    from pncag.sim.loop import simulate
+
+    e = generate_encounters_3d(n, np.random.default_rng(seed), "conflicts", 1000.0, 137.16)
+    g = GuidanceConfig(half_height=137.16)
+    p, v, goal, p_T, v_T = e.states()
+    return e, [simulate(PNCAGPolicy(plane="vertical", reachable_sense=s), p, v, goal, (p_T, v_T), g, limits=limits,
+                        simulation=SimulationConfig(dt=0.1, t_max=400.0)) for s in senses]
+
+
+@pytest.mark.slow
+def test_the_reachable_sense_keeps_the_cylinder_clear_under_a_transports_limits():
+    """Under a transport's vertical limits (7.62 m/s, 0.25 g) the vertical law without (R8) enters the cylinder
+    where the sense that needs the smaller change takes the ownship past 7.62 m/s; with (R8) none does."""
+    from pncag.policies import AircraftLimits
+
+    e, (reach, smaller) = _vertical_runs(AircraftLimits.transport())
+    assert smaller.cylinder_los.sum() >= 10
+    assert reach.cylinder_los.sum() == 0 and reach.cylinder_nmac.sum() == 0
+
+
+@pytest.mark.slow
+def test_without_a_vertical_limit_the_reachable_sense_changes_nothing():
+    """With no vertical limit (R8) takes the sense that needs the smaller change: the runs are equal."""
+    from pncag.policies import AircraftLimits
+
+    _, (reach, smaller) = _vertical_runs(AircraftLimits(), n=60)
+    assert reach.avoidance_entries.sum() >= 60
+    for name in ("min_separation", "vertical_separation_at_min", "accel_integral", "avoidance_time", "arrival_time"):
+        np.testing.assert_array_equal(getattr(reach, name), getattr(smaller, name), err_msg=name)
+
+
+@pytest.mark.slow
+def test_the_vertical_limits_example_prints_its_table(capsys):
+    """examples/vertical_limits.py, the docs' command for (R8)'s table, on eight conflicts: the paper's law
+    enters the cylinder once, from a climb past the transport's limit; pncag-robust does not."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "examples" / "vertical_limits.py"
+    spec = importlib.util.spec_from_file_location("vertical_limits", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    module.main(["--n", "8", "--seed", "4"])
+    rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines()[2:]]
+    assert [r[0] for r in rows] == ["| pncag", "| pncag-robust without (R8)", "| pncag-robust"]
+    assert (rows[0][1], rows[0][2], rows[2][1]) == ("1 of 8", "1", "0 of 8")
+    with pytest.raises(SystemExit):
+        module.main(["--n", "0"])
+
+
 @pytest.mark.slow
 def test_against_intruders_at_constant_velocity_the_yield_never_acts():
     """(R7) reads the target's acceleration: against intruders at constant velocity it is zero, and the
@@ -355,6 +483,7 @@ def test_a_far_side_that_yields_ends_the_opposite_senses_of_a_head_on():
     (dict(graze_tolerance="tiny"), "graze_tolerance: expected a fraction in [0, 0.5] of the law's radius, found 'tiny'"),
     (dict(reachable_side="yes"), "reachable_side: expected True or False, found 'yes'"),
     (dict(union_fallback=1), "union_fallback: expected True or False, found 1"),
+    (dict(reachable_sense="yes"), "reachable_sense: expected True or False, found 'yes'"),
     (dict(resolution_margin=0.95), "resolution_margin: expected a factor in [1, 2], found 0.95"),
     (dict(resolution_margin=2.5), "resolution_margin: expected a factor in [1, 2], found 2.5"),
     (dict(resolution_margin="wide"), "resolution_margin: expected a factor in [1, 2], found 'wide'"),

@@ -52,19 +52,19 @@ def test_every_variant_in_use_is_an_entry_with_its_policy():
     for name in ("none", "vo", "orca", "mvp", "apf"):
         assert make_policy(name).name == name
     # the robust PNCAG: (R1) at 3 s, (R2), (R3) at 0.1 R, (R4) at 1.05, (R5) at 0.01 R with the reachable
-    # side, (R6), (R7) at 0.003 rad/s, a 120 s look-ahead and the robust margin; the paper's law elsewhere
+    # side, (R6), (R7) at 0.003 rad/s, (R8), a 120 s look-ahead and the robust margin; the paper's law elsewhere
     robust = REGISTRY["pncag-robust"].policy(options)
     assert (robust.time_constant, robust.one_sided, robust.side_release, robust.resolution_margin,
             robust.graze_tolerance, robust.reachable_side, robust.union_fallback, robust.yield_rate,
-            robust.look_ahead) == (3.0, True, 0.1, 1.05, 0.01, True, True, 0.003, 120.0)
+            robust.reachable_sense, robust.look_ahead) == (3.0, True, 0.1, 1.05, 0.01, True, True, 0.003, True, 120.0)
     assert REGISTRY["pncag-robust"].robust and not REGISTRY["pncag"].robust
     # a command's own resolution margin, where it gives one, is flown in place of the default
     assert REGISTRY["pncag-robust"].policy(GuidanceConfig(resolution_margin=1.2)).resolution_margin == 1.2
     for name in set(VARIANTS) - {"pncag-robust"}:
         p = REGISTRY[name].policy(options)
         assert (p.time_constant, p.one_sided, p.side_release, p.resolution_margin, p.graze_tolerance,
-                p.reachable_side, p.union_fallback, p.yield_rate) == (
-            math.inf, False, math.inf, 1.0, 0.0, False, False, math.inf), name
+                p.reachable_side, p.union_fallback, p.yield_rate, p.reachable_sense) == (
+            math.inf, False, math.inf, 1.0, 0.0, False, False, math.inf, False), name
 
 
 def test_each_command_flies_exactly_the_entries_of_its_engines():
@@ -307,6 +307,11 @@ def test_the_example_method_files_read_and_their_commands_name_their_methods(nam
         for rate in ("0.001", "0.01", "0.03"):
             o = REGISTRY[f"robust-yield-{rate}"].options()
             assert o.yield_rate == float(rate) and o.union_fallback, rate
+        # (R8): out of pncag-robust, and out of the one-plane variant as the method was then
+        no_r8 = REGISTRY["robust-no-r8"].options()
+        assert robust.reachable_sense and not no_r8.reachable_sense
+        assert [getattr(no_r8, t) for t in terms + choice] == [getattr(robust, t) for t in terms + choice]
+        assert not REGISTRY["robust-vertical"].options().reachable_sense
     else:  # tau as it was chosen: without (R3) and (R4)
         assert all(REGISTRY[f"tau-{t}"].policy().side_release == math.inf for t in (1, 2, 3, 5, 10))
         assert all(REGISTRY[f"tau-{t}"].policy().resolution_margin == 1.0 for t in (1, 2, 3, 5, 10))

@@ -180,7 +180,7 @@ def test_engine_converges_as_dt_shrinks_on_10000_encounters():
 
 @pytest.mark.parametrize("terms, found", [
     (dict(resolution_margin=1.05), "resolution_margin 1.05"), (dict(time_constant=3.0), "time_constant 3"),
-    (dict(side_release=0.1), "side_release 0.1")])
+    (dict(side_release=0.1), "side_release 0.1"), (dict(reachable_sense=True), "reachable_sense True")])
 def test_the_batch_engine_refuses_the_robust_terms(terms, found):
     """The batch engine flies the paper's law: a robust term, the larger volume of (R4) among them, is
     refused with what it flies and where the robust PNCAG flies."""

@@ -89,6 +89,16 @@ CONFIGS = {
              look_ahead=120.0, resolution_margin=1.05),
         lambda: PNCAGPolicy(margin=1.6, time_constant=3.0, one_sided=True, side_release=0.1, look_ahead=120.0,
                             resolution_margin=1.05), "adsb"),
+    # (R8), the sense the vertical-speed limit lets the aircraft fly, in the vertical plane
+    "robust: (R8), vertical plane, perfect": (
+        dict(half_height=137.16, avoidance_plane="vertical", reachable_sense=True, vertical_speed_limit=3.0,
+             vertical_accel_limit=2.0),
+        lambda: PNCAGPolicy(plane="vertical", reachable_sense=True), None),
+    "robust: (R8) with the rest, vertical plane, ADS-B": (
+        dict(half_height=137.16, avoidance_plane="vertical", reachable_sense=True, time_constant=3.0, one_sided=True,
+             side_release=0.1, look_ahead=120.0, vertical_speed_limit=3.0, vertical_accel_limit=2.0),
+        lambda: PNCAGPolicy(plane="vertical", reachable_sense=True, time_constant=3.0, one_sided=True,
+                            side_release=0.1, look_ahead=120.0), "adsb"),
 }
 
 
@@ -101,16 +111,19 @@ def test_the_engine_equals_the_loop(encounters, name):
     a_lim = 3.0
     r = simulate_sampled(own, intr, perceived, **engine_options(accel_limit=a_lim, safety_radius=1219.2, **kw), simulation=SIM)
     H = kw.get("half_height")
+    limits = AircraftLimits.none(a_lim, kw.get("vertical_speed_limit", math.inf),
+                                 kw.get("vertical_accel_limit", math.inf))
     L = simulate(policy(), e.own_p[:, 0], e.own_v[:, 0], e.own_p[:, -1], intr, GuidanceConfig(safety_radius=1219.2, half_height=H),
-                 limits=AircraftLimits.none(a_lim), simulation=SIM, reference=own, perceived=perceived)
+                 limits=limits, simulation=SIM, reference=own, perceived=perceived)
     _compare(r, L)
     assert r.avoidance_entries.sum() > 10  # the configuration resolved conflicts
 
 
 @pytest.mark.parametrize("name, term, off", [(n, "side_release", math.inf) for n in CONFIGS if "(R3)" in n]
-                         + [(n, "resolution_margin", 1.0) for n in CONFIGS if "(R4)" in n])
+                         + [(n, "resolution_margin", 1.0) for n in CONFIGS if "(R4)" in n]
+                         + [(n, "reachable_sense", False) for n in CONFIGS if "(R8)" in n])
 def test_the_robust_terms_act_on_these_encounters(encounters, name, term, off):
-    """The cases of (R3) and (R4) above compare flights in which the term acts: without it, some encounter
+    """The cases of (R3), (R4) and (R8) above compare flights in which the term acts: without it, some encounter
     flies otherwise."""
     kw, _, surv = CONFIGS[name]
     e = encounters

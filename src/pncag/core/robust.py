@@ -51,6 +51,20 @@ a fourth moves the volume the law steers around:
   ``a_T = 0``: in both cases (R7) never acts and the run is the paper's (or the other terms'). ``omega_y =
   inf`` is the paper's law.
 
+* **(R8) A vertical sense the aircraft can fly.** In the vertical plane the sense is latched when an episode
+  opens: the one that needs the smaller change of vertical speed (:func:`pncag.core.guidance3d.vertical_sense`).
+  That change can take the ownship past its vertical-speed limit, where the limit removes the command and
+  the climb or descent it needs never comes. PN on the zero-effort miss removes a deficit ``Delta`` (the
+  change of vertical speed still needed, :func:`pncag.core.guidance3d.vertical_deficit`) as
+  ``Delta ~ t_go^(N-1)`` with ``a_z = N Delta / t_go``; its whole change of vertical speed is then
+
+  .. math:: \\int a_z\\,dt = \\frac{N}{N - 1}\\,\\Delta_0 \\qquad (R8)
+
+  so a sense ``s`` ends at ``u_s = v_z + N Delta_s / (N - 1)``. (R8) takes the sense whose ``u_s`` exceeds the
+  limit ``v_max`` by less, ``max(|u_s| - v_max, 0)``, and where both are within it (or both exceed it by as
+  much) the smaller change, the sense as it is without (R8) (:func:`reachable_sense`). With no vertical
+  limit both are within it and the sense is the one without (R8): the run is unchanged.
+
 The method's margin on the encounter model is the protection volume inflated by what the law cannot know
 (:func:`pncag.experiments.campaign.config.robust_margin`, the margin of ``pncag-margin``), on which (R4)
 acts as on the volume.
@@ -64,11 +78,11 @@ import numpy as np
 
 from .geometry import cross2, in_obstacle_cone, norm, tangent_length
 from .guidance import PNCommand, pncag_command
-from .guidance3d import PNCommand3D, cross3, dot3, in_obstacle_cone3, norm3, pncag_command3
+from .guidance3d import PNCommand3D, cross3, dot3, in_obstacle_cone3, norm3, pncag_command3, vertical_deficit
 
 __all__ = ["DEFAULT_GRAZE_TOLERANCE", "DEFAULT_LOOK_AHEAD", "DEFAULT_RESOLUTION_MARGIN", "DEFAULT_SIDE_RELEASE",
-           "DEFAULT_TIME_CONSTANT", "DEFAULT_YIELD_RATE", "effective_nav_constant", "released_normal",
-           "released_side", "robust_command", "robust_command3", "yielded_side"]
+           "DEFAULT_TIME_CONSTANT", "DEFAULT_YIELD_RATE", "effective_nav_constant", "reachable_sense",
+           "released_normal", "released_side", "robust_command", "robust_command3", "yielded_side"]
 
 #: the look-ahead [s] of ``pncag-robust``: an episode opens only for a closest approach at most this far
 #: ahead, and closes once it is further (docs/theory-robust.md, "The look-ahead")
@@ -182,3 +196,25 @@ def yielded_side(v_rel, target_accel, side, chose_nearer, rate):
         turn = np.where(w2 > 0.0, cross2(v_rel, -a_T) / np.where(w2 > 0.0, w2, 1.0), 0.0)
         yields = ~chose_nearer & (side * turn < -np.asarray(rate, dtype=float))
     return np.where(yields, -side, side), chose_nearer | yields
+
+
+def reachable_sense(r, v_rel, radius, half_height, v_z, v_z_limit, N, t_floor=0.0) -> np.ndarray:
+    """(R8): the sense of a vertical resolution (+1 above the intruder, -1 below) that the ownship's
+    vertical-speed limit lets it fly. Each sense ``s`` needs the change ``Delta_s`` of vertical speed
+    (:func:`~pncag.core.guidance3d.vertical_deficit`), which PN at ``N > 1`` makes as ``N / (N - 1)`` times
+    ``Delta_s`` in all (module docs), ending at ``u_s = v_z + N Delta_s / (N - 1)``. The sense whose excess
+    ``max(|u_s| - v_z_limit, 0)`` is the smaller; where the two excesses are equal (both 0: both within the
+    limit), the one that needs the smaller change, a tie to the climb, as
+    :func:`~pncag.core.guidance3d.vertical_sense` chooses. ``v_z_limit = inf`` is that function's choice.
+    ``N <= 1`` takes the factor 1 (the change itself)."""
+    v_z = np.asarray(v_z, dtype=float)
+    limit = np.asarray(v_z_limit, dtype=float)
+    N = np.asarray(N, dtype=float)
+    factor = np.where(N > 1.0, N / np.where(N > 1.0, N - 1.0, 1.0), 1.0)
+    up, _ = vertical_deficit(r, v_rel, radius, half_height, 1.0, t_floor)
+    down, _ = vertical_deficit(r, v_rel, radius, half_height, -1.0, t_floor)
+    with np.errstate(invalid="ignore"):
+        over_up = np.maximum(np.abs(v_z + factor * up) - limit, 0.0)
+        over_down = np.maximum(np.abs(v_z + factor * down) - limit, 0.0)
+    smaller = np.where(np.abs(down) < np.abs(up), -1.0, 1.0)
+    return np.where(over_down < over_up, -1.0, np.where(over_up < over_down, 1.0, smaller))

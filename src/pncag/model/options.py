@@ -127,6 +127,11 @@ class GuidanceConfig:
         once the target's own acceleration rotates the relative velocity against it faster than this; inf
         (default) for the paper's law. Like (R5), it acts only where there are several intruders, and only
         where a far side is taken (the side rule ``"clear"``).
+    reachable_sense : bool
+        The robust PNCAG's (R8), in the vertical plane (:func:`pncag.core.robust.reachable_sense`): the sense
+        of a vertical resolution is the one the aircraft's vertical-speed limit lets it fly, where only one
+        is. Default False: the sense that needs the smaller change. It acts only with
+        ``avoidance_plane="vertical"`` and a finite vertical-speed limit.
     """
 
     safety_radius: float = DEFAULT_SAFETY_RADIUS
@@ -148,6 +153,7 @@ class GuidanceConfig:
     reachable_side: bool = False
     union_fallback: bool = False
     yield_rate: float = math.inf
+    reachable_sense: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "safety_radius", check_length("safety_radius", self.safety_radius,
@@ -182,7 +188,7 @@ class GuidanceConfig:
         object.__setattr__(self, "graze_tolerance", check_graze_tolerance(self.graze_tolerance))
         object.__setattr__(self, "yield_rate", check_at_least_zero(
             "yield_rate", self.yield_rate, "a rate omega_y >= 0 rad/s (inf for the paper's law)"))
-        for name in ("reachable_side", "union_fallback"):
+        for name in ("reachable_side", "union_fallback", "reachable_sense"):
             if not isinstance(getattr(self, name), bool):
                 raise InputError(f"{name}: expected True or False, found {getattr(self, name)!r}")
         if self.accel_limit is not None:
@@ -197,7 +203,7 @@ class GuidanceConfig:
 
 #: The robust PNCAG's terms among the options (docs/theory-robust.md); their defaults are the paper's law
 ROBUST_TERMS = ("time_constant", "one_sided", "side_release", "resolution_margin", "graze_tolerance",
-                "reachable_side", "union_fallback", "yield_rate")
+                "reachable_side", "union_fallback", "yield_rate", "reachable_sense")
 #: The paper's options: R_P = 1000 m, N = 3, no limit (note 5 of docs/paper-notes.md)
 PAPER = GuidanceConfig()
 #: DO-365's well-clear cylinder, 4,000 ft by 450 ft (DMOD, ZTHR), as the protection volume

@@ -60,7 +60,8 @@ from ..core.guidance3d import (AVOIDANCE_PLANES, CYLINDER_MARGIN, ProtectionVolu
                                vertical_conflict, vertical_sense)
 from ..core.geometry import avoidance_direction, avoidance_side, norm
 from ..core.multi import SIDE_RULES, choose_avoidance, penetration
-from ..core.robust import released_normal, released_side, robust_command, robust_command3, yielded_side
+from ..core.robust import (reachable_sense, released_normal, released_side, robust_command, robust_command3,
+                           yielded_side)
 from ..core.supervisor import conflict_gate, start_episode, transition
 from ..model.validate import check_at_least_zero, check_graze_tolerance, check_positive, check_resolution_margin
 from .base import ABSENT_DISTANCE, CommandKind, Decision, Policy, clip_norm, fill_absent
@@ -147,6 +148,12 @@ class PNCAGPolicy(Policy):
         velocity at the last decision, rotates the relative velocity against the episode's side faster than
         this. ``inf`` (default) is the paper's law. In the plane only (with several intruders in 3-D, the
         horizontal plane).
+    reachable_sense : bool
+        (R8) in the vertical plane (:func:`~pncag.core.robust.reachable_sense`): the sense latched at the start
+        is the one whose climb or descent the aircraft's vertical-speed limit (the context's
+        :class:`~pncag.policies.base.AircraftLimits`) lets PN fly, where only one is. False (default): the
+        sense that needs the smaller change, whatever the limit. Without a vertical-speed limit both are
+        the same.
 
     Attributes
     ----------
@@ -163,7 +170,8 @@ class PNCAGPolicy(Policy):
                  look_ahead: float = math.inf, margin: float | None = None, plane: str = "any",
                  side_rule: str = "clear", time_constant: float = math.inf, one_sided: bool = False,
                  side_release: float = math.inf, resolution_margin: float = 1.0, graze_tolerance: float = 0.0,
-                 reachable_side: bool = False, union_fallback: bool = False, yield_rate: float = math.inf):
+                 reachable_side: bool = False, union_fallback: bool = False, yield_rate: float = math.inf,
+                 reachable_sense: bool = False):
         gain = FixedGain() if gain is None else gain
         gains = list(gain) if isinstance(gain, (list, tuple)) else [gain]
         for g in gains:
@@ -203,6 +211,9 @@ class PNCAGPolicy(Policy):
         self.union_fallback = bool(union_fallback)
         self.yield_rate = check_at_least_zero("yield_rate", yield_rate,
                                               "a rate omega_y >= 0 rad/s (inf for the paper's law)")
+        if not isinstance(reachable_sense, (bool, np.bool_)):
+            raise InputError(f"reachable_sense: expected True or False, found {reachable_sense!r}")
+        self.reachable_sense = bool(reachable_sense)
 
     def __repr__(self) -> str:
         return f"PNCAGPolicy({self.gain!r})"
@@ -249,7 +260,7 @@ class PNCAGPolicy(Policy):
         """The half-height the vertical law aims at: ``k H_P`` (``k`` the margin; ``H_P = R_P`` for a sphere)."""
         return np.asarray(self.volume.margin, dtype=float) * np.asarray(self.volume.half_height, dtype=float)
 
-    def _decide_vertical(self, r, v_rel, active):
+    def _decide_vertical(self, r, v_rel, v_z, active):
         R_P = self.context.safety_radius
         H = self._vertical_height()
         seen = conflict_gate(r, v_rel, self.detection_range, self.look_ahead)
@@ -261,8 +272,14 @@ class PNCAGPolicy(Policy):
         if entering.any():
             idx = np.flatnonzero(entering)
             Hb = np.broadcast_to(H, entering.shape)[idx]
-            self.side[idx] = vertical_sense(r[idx], v_rel[idx], np.broadcast_to(R_P, entering.shape)[idx], Hb,
-                                            self.context.dt * self.N_fixed[idx])
+            Rb = np.broadcast_to(R_P, entering.shape)[idx]
+            t_floor = self.context.dt * self.N_fixed[idx]
+            v_max = self.context.limits.vertical_speed_limit
+            if self.reachable_sense and math.isfinite(v_max):  # (R8)
+                self.side[idx] = reachable_sense(r[idx], v_rel[idx], Rb, Hb, v_z[idx], v_max, self.N_fixed[idx],
+                                                 t_floor)
+            else:
+                self.side[idx] = vertical_sense(r[idx], v_rel[idx], Rb, Hb, t_floor)
             self.N[idx] = self.N_fixed[idx]
             fresh = np.isnan(self.first_N[idx])
             self.first_N[idx[fresh]] = self.N_fixed[idx[fresh]]
@@ -445,7 +462,7 @@ class PNCAGPolicy(Policy):
         R_P = self.context.safety_radius
         gate = dict(detection_range=self.detection_range, look_ahead=self.look_ahead)
         if r.shape[1] == 3 and self.plane == "vertical":
-            return self._decide_vertical(r, v_rel, active)
+            return self._decide_vertical(r, v_rel, v[:, 2], active)
         if r.shape[1] == 3 and self.plane == "horizontal":
             # a conflict of the cylinder starts it; the planar law resolves it in the horizontal plane
             conflict = cylinder_conflict(r, v_rel, R_P, self.volume.half_height)

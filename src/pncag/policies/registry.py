@@ -41,7 +41,7 @@ Users' methods join the same table (:func:`user_method`, :func:`read_method_file
                                                 # one_sided, side_release,
                                                 # resolution_margin, graze_tolerance,
                                                 # reachable_side, union_fallback,
-                                                # yield_rate
+                                                # yield_rate, reachable_sense
 
   A class whose constructor takes a parameter ``options`` is given the command's
   :class:`~pncag.model.options.GuidanceConfig` there (the protection radius, the gain ...). A variant of a
@@ -175,7 +175,8 @@ def _robust(o: GuidanceConfig) -> GuidanceConfig:
     ``o``'s is 1, :data:`~pncag.core.robust.DEFAULT_RESOLUTION_MARGIN`), (R5) against several intruders:
     the reachable side and ``o``'s graze tolerance (default, where ``o``'s is 0,
     :data:`~pncag.core.robust.DEFAULT_GRAZE_TOLERANCE`), (R6)'s velocity outside the union of the cones at a
-    fallback, (R7) at ``o``'s yield rate (default :data:`~pncag.core.robust.DEFAULT_YIELD_RATE`), and ``o``'s
+    fallback, (R7) at ``o``'s yield rate (default :data:`~pncag.core.robust.DEFAULT_YIELD_RATE`), (R8)'s
+    reachable vertical sense, and ``o``'s
     look-ahead (default :data:`~pncag.core.robust.DEFAULT_LOOK_AHEAD`). A variant's options apply after these, so ``inf``
     (a resolution margin of 1, a graze tolerance of 0, ``false``) there leaves a term out."""
     tau = o.time_constant if math.isfinite(o.time_constant) else DEFAULT_TIME_CONSTANT
@@ -186,7 +187,7 @@ def _robust(o: GuidanceConfig) -> GuidanceConfig:
     graze = o.graze_tolerance if o.graze_tolerance != 0.0 else DEFAULT_GRAZE_TOLERANCE
     return replace(_fixed(o), time_constant=tau, one_sided=True, side_release=release, look_ahead=look_ahead,
                    resolution_margin=factor, graze_tolerance=graze, reachable_side=True, union_fallback=True,
-                   yield_rate=yield_rate)
+                   yield_rate=yield_rate, reachable_sense=True)
 
 
 _COMPILED = frozenset({"loop", "batch", "sampled"})
@@ -204,7 +205,7 @@ _BUILT_IN = (
                robust=True),
     MethodSpec("pncag-robust", "PNCAG at a fixed N made for noisy states and well clear: a time constant of at "
                "most tau (R1), a one-sided command (R2), a side that follows the geometry (R3), the volume "
-               "5 % larger (R4), a choice among several intruders that sees the graze and the turn (R5), the velocity outside the union of the cones where no side clears them (R6), a far side that yields to the target's own turn (R7), a look-ahead, and the robust margin of its surveillance (docs/theory-robust.md)", _pncag(),
+               "5 % larger (R4), a choice among several intruders that sees the graze and the turn (R5), the velocity outside the union of the cones where no side clears them (R6), a far side that yields to the target's own turn (R7), a vertical sense the aircraft can fly (R8), a look-ahead, and the robust margin of its surveillance (docs/theory-robust.md)", _pncag(),
                frozenset({"loop", "sampled", "traffic", "bluesky"}),
                configure=_robust, robust=True, traffic="pncag-robust", bluesky="PNCAGROBUST"),
     MethodSpec("pncag-horizontal", "PNCAG at a fixed N resolving in the horizontal plane only", _pncag(),
@@ -476,7 +477,7 @@ def _variant(name: str, entry: dict, summary: str | None, where: str) -> MethodS
     for key, value in opts.items():
         if key == "avoidance_plane":
             ok, expected = isinstance(value, str), "a plane name"
-        elif key in ("one_sided", "reachable_side", "union_fallback"):
+        elif key in ("one_sided", "reachable_side", "union_fallback", "reachable_sense"):
             ok, expected = isinstance(value, bool), "true or false"
         else:
             ok = isinstance(value, (int, float)) and not isinstance(value, bool) and not math.isnan(value)

@@ -196,12 +196,15 @@ def _run_batch(
     one_sided=False,
     side_release=math.inf,
     resolution_margin=1.0,
+    reachable_sense=False,
 ) -> SimulationResult:
     """:func:`simulate_batch` with the guidance options unpacked (:func:`~pncag.sim.engine_checks.engine_arguments`)."""
-    if math.isfinite(time_constant) or one_sided or math.isfinite(side_release) or resolution_margin != 1.0:
+    if math.isfinite(time_constant) or one_sided or math.isfinite(side_release) or resolution_margin != 1.0 \
+            or reachable_sense:
         raise InputError(f"guidance: expected the paper's law on the batch engine (time_constant inf, one_sided False, "
-                         f"side_release inf, resolution_margin 1), found time_constant {time_constant:g}, one_sided "
-                         f"{one_sided}, side_release {side_release:g}, resolution_margin {resolution_margin:g} (the "
+                         f"side_release inf, resolution_margin 1, reachable_sense False), found time_constant "
+                         f"{time_constant:g}, one_sided {one_sided}, side_release {side_release:g}, resolution_margin "
+                         f"{resolution_margin:g}, reachable_sense {reachable_sense} (the "
                          f"robust PNCAG flies on "
                          f"the NumPy loop, the engine on sampled trajectories and the traffic engine)")
     navigation = navigation or NavigationConfig()

@@ -37,7 +37,8 @@ def engine_arguments(guidance: GuidanceConfig | None, per_encounter=None, defaul
               accel_limit=g.accel_limit, detection_range=g.detection_range, look_ahead=g.look_ahead,
               avoidance_plane=g.avoidance_plane, vertical_speed_limit=g.vertical_speed_limit,
               vertical_accel_limit=g.vertical_accel_limit, time_constant=g.time_constant, one_sided=g.one_sided,
-              side_release=g.side_release, resolution_margin=g.resolution_margin)
+              side_release=g.side_release, resolution_margin=g.resolution_margin,
+              reachable_sense=g.reachable_sense)
     per = dict(per_encounter or {})
     unknown = sorted(set(per) - set(PER_ENCOUNTER))
     if unknown:

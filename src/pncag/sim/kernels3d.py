@@ -432,6 +432,22 @@ def vertical_sense(rx, ry, rz, wx, wy, wz, R, H, t_floor):
 
 
 @njit(cache=True, error_model="numpy")
+def reachable_sense(rx, ry, rz, wx, wy, wz, R, H, t_floor, vz, vz_lim, N):
+    """:func:`pncag.core.robust.reachable_sense` ((R8)): the sense whose end speed ``vz + N deficit / (N - 1)``
+    exceeds ``vz_lim`` by less; on a tie, :func:`vertical_sense`'s."""
+    up, _ = vertical_deficit(rx, ry, rz, wx, wy, wz, R, H, 1.0, t_floor)
+    down, _ = vertical_deficit(rx, ry, rz, wx, wy, wz, R, H, -1.0, t_floor)
+    factor = N / (N - 1.0) if N > 1.0 else 1.0
+    over_up = max(abs(vz + factor * up) - vz_lim, 0.0)
+    over_down = max(abs(vz + factor * down) - vz_lim, 0.0)
+    if over_down < over_up:
+        return -1.0
+    if over_up < over_down:
+        return 1.0
+    return -1.0 if abs(down) < abs(up) else 1.0
+
+
+@njit(cache=True, error_model="numpy")
 def vertical_accel(rx, ry, rz, wx, wy, wz, R, H, N, sense, dt, a_lim):
     """:func:`pncag.core.guidance3d.vertical_command` and the policy's rate: ``(a_z, rate)``."""
     deficit, t_go = vertical_deficit(rx, ry, rz, wx, wy, wz, R, H, sense, N * dt)
@@ -507,12 +523,16 @@ def _decide(mode, rx, ry, rz, wx, wy, wz, R_P, H_law, R_law, scale, avoidance, d
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _episode_start(plane, K, N_fixed, rx, ry, rz, wx, wy, wz, tvx, tvy, tvz, R_P, H_vert, R_law, scale, dt, side,
-                   lx, ly, lz):
+                   lx, ly, lz, vz=0.0, reach_lim=math.inf):
     """The start of an episode (:meth:`~pncag.policies.pncag_law.PNCAGPolicy.decide` with
     :func:`pncag.core.supervisor.start_episode`): the side or sense, the plane's normal, N (the fixed one,
     or (33)-(34) at K, the direct optimum where they have no root) and xi_0. Returns ``(side, lx, ly, lz,
-    N, xi_0, fallback)``; what a plane does not set is returned as given."""
-    if plane == PLANE_VERTICAL:
+    N, xi_0, fallback)``; what a plane does not set is returned as given. ``vz`` and ``reach_lim`` are the
+    ownship's vertical speed and the vertical-speed limit of (R8)'s sense (inf: the sense without (R8))."""
+    if plane == PLANE_VERTICAL and reach_lim < math.inf:  # (R8), at the ownship's vertical speed vz
+        side = reachable_sense(rx, ry, rz, wx, wy, wz, R_P, H_vert, dt * N_fixed, vz, reach_lim, N_fixed)
+        N_paper, xi_ep = math.nan, math.nan
+    elif plane == PLANE_VERTICAL:
         side = vertical_sense(rx, ry, rz, wx, wy, wz, R_P, H_vert, dt * N_fixed)
         N_paper, xi_ep = math.nan, math.nan
     elif plane == PLANE_HORIZONTAL:
@@ -584,7 +604,7 @@ def exact_step(i, k, t, h, inp, S, Si, n_steps, dt, law_pn, nav_gain, omega, tol
         Si[i, SI_ENTRIES] += 1
         side, lx, ly, lz, N_ep, xi_ep, fallback = _episode_start(plane, K, inp[i, IN_N], rx, ry, rz, wx, wy, wz, tvx,
                                                                  tvy, tvz, R_P, H_vert, R_law, scale, dt, side, lx,
-                                                                 ly, lz)
+                                                                 ly, lz, vz, math.inf)
         Si[i, SI_FALLBACKS] += fallback
         S[i, S_N] = N_ep
         S[i, S_SIDE] = side

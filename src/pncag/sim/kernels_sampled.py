@@ -68,7 +68,7 @@ I_COLUMNS = 7
 S_COLUMNS = 42
 #: the columns of ``par``, a row per encounter: R_P, the law's H, margin, N, K, acceleration limit, and the
 #: robust PNCAG's tau (R1), one_sided (R2) and side_release (R3)
-PAR_COLUMNS = 9
+PAR_COLUMNS = 10
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -239,6 +239,7 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
          track_tau, influence, F, I, K0, S0, PM, PP, PG, KF, S, full):
     R_P, H_law, margin, N_fixed, K, a_lim = par[i, 0], par[i, 1], par[i, 2], par[i, 3], par[i, 4], par[i, 5]
     tau, one_sided, release = par[i, 6], par[i, 7] != 0.0, par[i, 8]
+    reach_lim = vz_lim if par[i, 9] != 0.0 else math.inf  # (R8)
     scale = R_P / H_law
     R_law = margin * R_P
     sphere = H_law == R_P
@@ -330,7 +331,7 @@ def _fly(i, own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tracke
             entries += 1
             side, lx, ly, lz, N_ep, xi_ep, fallback = _episode_start(plane, K, N_fixed, rx, ry, rz, wx, wy, wz, svx,
                                                                      svy, svz, R_P, H_vert, R_law, scale, dt, side,
-                                                                     lx, ly, lz)
+                                                                     lx, ly, lz, vz, reach_lim)
             fallbacks += fallback
             if math.isnan(first_N):
                 first_N = N_ep
@@ -449,7 +450,8 @@ def run_sampled(own_P, own_V, int_P, int_V, trk_P, trk_V, period, latency, is_tr
                 step, tol, avoidance, detection_range, look_ahead, plane, cylinder, vz_lim, az_lim, omega, method,
                 mvp_look, track_tau, influence, F, I, K0, S0, PM, PP, PG, KF, S, full):
     """Fly every encounter (rows of ``par``, :data:`PAR_COLUMNS`: R_P, the law's H, margin, N, K,
-    acceleration limit, and tau, one_sided and side_release of the robust PNCAG) to the end, with PNCAG, MVP,
+    acceleration limit, and tau, one_sided, side_release and (R8)'s reachable sense (1 or 0) of the robust
+    PNCAG) to the end, with PNCAG, MVP,
     VO or the potential field (``method``; MVP's look-ahead ``mvp_look`` [s], the velocity commands tracked
     with the time constant ``track_tau`` [s], the potential field's ``influence`` as a multiple of R_P). For the baselines the margin column is their
     ellipsoid's ``k``.

@@ -194,7 +194,7 @@ class _Run:
     def __init__(self, reference, intruders, perceived, *, safety_radius, half_height, nav_constant, weight, margin,
                  accel_limit, avoidance, detection_range, look_ahead, avoidance_plane, vertical_speed_limit,
                  vertical_accel_limit, simulation, time_constant=math.inf, one_sided=False, side_release=math.inf,
-                 resolution_margin=1.0, method="pncag"):
+                 resolution_margin=1.0, reachable_sense=False, method="pncag"):
         for name, tr in (("reference", reference), ("intruders", intruders)):
             if not isinstance(tr, SampledTrajectories) or tr.p.shape[2] != 3:
                 raise InputError(f"{name}: expected SampledTrajectories in 3-D, found {type(tr).__name__}")
@@ -226,7 +226,8 @@ class _Run:
         self.par = np.ascontiguousarray(np.stack([R_P, H, np.full(M, k), N, Kw, a_lim,
                                                   np.full(M, float(time_constant)),
                                                   np.full(M, 1.0 if one_sided else 0.0),
-                                                  np.full(M, float(side_release))], axis=1))
+                                                  np.full(M, float(side_release)),
+                                                  np.full(M, 1.0 if reachable_sense else 0.0)], axis=1))
         dt, t_max = simulation.dt, simulation.t_max
         n_steps = int(math.ceil(t_max / dt - 1e-9))
         if perceived is None:
@@ -253,7 +254,7 @@ class _Run:
             self.name = method
         else:
             self.name = "pncag-robust" if math.isfinite(time_constant) or one_sided or math.isfinite(side_release) \
-                else "pncag"
+                or reachable_sense else "pncag"
         self.name = self.name if avoidance else "nominal"
 
     def fly(self, K0=None, S0=None, probes=(), full=True):

@@ -376,9 +376,10 @@ def _python_policy(c: TrafficConfig, goal: np.ndarray, speed0: np.ndarray, R_res
 
 def _pncag_terms(c: TrafficConfig) -> tuple[float, bool, float, float, float, bool, bool, float]:
     """``(time_constant, one_sided, side_release, resolution_margin, graze_tolerance, reachable_side,
-    union_fallback, yield_rate)`` of the PNCAG the engine flies (:data:`pncag.model.options.ROBUST_TERMS`): the
-    robust PNCAG's (R1) to (R7) from its entry in the table of methods (:mod:`pncag.policies.registry`), the
-    paper's (inf, False, inf, 1, 0, False, False, inf) otherwise."""
+    union_fallback, yield_rate)`` of the PNCAG the engine flies (:data:`pncag.model.options.ROBUST_TERMS` but
+    ``reachable_sense``, (R8), which acts in the vertical plane only): the robust PNCAG's (R1) to (R7) from its
+    entry in the table of methods (:mod:`pncag.policies.registry`), the paper's (inf, False, inf, 1, 0, False,
+    False, inf) otherwise."""
     if c.method != "pncag-robust":
         return math.inf, False, math.inf, 1.0, 0.0, False, False, math.inf
     from ..policies.registry import resolve
