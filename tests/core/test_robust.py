@@ -415,9 +415,10 @@ def test_without_a_vertical_limit_the_reachable_sense_changes_nothing():
 
 
 @pytest.mark.slow
-def test_the_vertical_limits_example_prints_its_table(capsys):
-    """examples/vertical_limits.py, the docs' command for (R8)'s table, on eight conflicts: the paper's law
-    enters the cylinder once, from a climb past the transport's limit; pncag-robust does not."""
+def test_the_vertical_limits_example_prints_its_table_and_draws_its_figure(capsys, tmp_path):
+    """examples/vertical_limits.py, the docs' command for (R8)'s table and figure, on eight conflicts: the
+    paper's law and the method without (R8) enter the cylinder twice, once from a climb or descent past the
+    transport's limit and once from within it; pncag-robust does not, and the figure is drawn."""
     import importlib.util
     from pathlib import Path
 
@@ -425,10 +426,12 @@ def test_the_vertical_limits_example_prints_its_table(capsys):
     spec = importlib.util.spec_from_file_location("vertical_limits", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    module.main(["--n", "8", "--seed", "4"])
+    figure = tmp_path / "r8.png"
+    module.main(["--n", "8", "--seed", "7", "--figure", str(figure)])
     rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines()[2:]]
     assert [r[0] for r in rows] == ["| pncag", "| pncag-robust without (R8)", "| pncag-robust"]
-    assert (rows[0][1], rows[0][2], rows[2][1]) == ("1 of 8", "1", "0 of 8")
+    assert [r[1:3] for r in rows] == [["2 of 8", "1"], ["2 of 8", "1"], ["0 of 8", "0"]]
+    assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and figure.stat().st_size > 20_000
     with pytest.raises(SystemExit):
         module.main(["--n", "0"])
 
