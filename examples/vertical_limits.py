@@ -29,6 +29,7 @@ from pncag.scenarios.generator import generate_encounters_3d
 from pncag.sim.loop import simulate
 
 HALF_HEIGHT = 137.16
+SIMULATION = SimulationConfig(dt=0.1, t_max=600.0)
 LIMITS = {"transport": AircraftLimits.transport, "small-uav": AircraftLimits.small_uav}
 #: (row name, registry entry, options changed after the entry's own)
 METHODS = (("none", "none", {}), ("pncag", "pncag", {}),
@@ -49,9 +50,9 @@ def run(n: int, seed: int, limits: str, figure=None) -> list[dict]:
         policy = spec.make(dataclasses.replace(spec.options(guidance), **changes))
         r = simulate(policy, e.ownship_position, e.ownship_velocity, e.goal,
                      ConstantVelocityIntruders(e.intruder_position, e.intruder_velocity), guidance, limits=aircraft,
-                     simulation=SimulationConfig(dt=0.1, t_max=600.0), record=True)
+                     simulation=SIMULATION, record=True)
         tr = r.trajectories
-        in_avoidance = np.nansum(np.where(tr.mode == 1, np.abs(tr.accel), 0.0), axis=1) * 0.1
+        in_avoidance = np.nansum(np.where(tr.mode == 1, np.abs(tr.accel), 0.0), axis=1) * SIMULATION.dt
         base = r if base is None else base
         runs[name] = r
         rows.append({"method": name, "encounters": n, "los": int(r.cylinder_los.sum()),

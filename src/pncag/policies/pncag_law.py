@@ -425,7 +425,8 @@ class PNCAGPolicy(Policy):
                 side, nearer = yielded_side(wp[rows, jk], a_T, self.side, self._chose_nearer, self.yield_rate)
                 self.side = np.where(keep, side, self.side)
                 self._chose_nearer = np.where(keep, nearer, self._chose_nearer)
-        self._last_v_T = vTp.copy()
+        if self.yield_rate < math.inf:  # (R7)'s only reader
+            self._last_v_T = vTp.copy()
         new_mode = np.where(active, np.where(choose | keep, _AVOID, 0), self.mode).astype(np.int8)
         self.target = np.where(new_mode == _AVOID, self.target, -1)
         self.mode = new_mode

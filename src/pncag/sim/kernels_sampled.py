@@ -67,7 +67,7 @@ I_COLUMNS = 7
 #: and estimate, the reference at the end of the last step and its piece, and the metrics so far
 S_COLUMNS = 42
 #: the columns of ``par``, a row per encounter: R_P, the law's H, margin, N, K, acceleration limit, and the
-#: robust PNCAG's tau (R1), one_sided (R2) and side_release (R3)
+#: robust PNCAG's tau (R1), one_sided (R2), side_release (R3) and reachable_sense (R8, 1 or 0)
 PAR_COLUMNS = 10
 
 
